@@ -1,0 +1,42 @@
+#pragma once
+// Errors raised by grandis. Every message names the parameter, its value and the
+// valid range, so that a user can fix the input without reading the source.
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace grandis {
+
+/// Thrown when an input parameter is outside its valid range (or NaN/infinite).
+class invalid_parameter : public std::invalid_argument {
+public:
+    invalid_parameter(std::string_view parameter, double value, std::string_view valid_range)
+        : std::invalid_argument(compose(parameter, value, valid_range)),
+          parameter_(parameter), value_(value), valid_range_(valid_range) {}
+
+    [[nodiscard]] const std::string& parameter() const noexcept { return parameter_; }
+    [[nodiscard]] double value() const noexcept { return value_; }
+    [[nodiscard]] const std::string& valid_range() const noexcept { return valid_range_; }
+
+private:
+    static std::string compose(std::string_view p, double v, std::string_view range) {
+        std::ostringstream os;
+        os.precision(17);
+        os << "invalid parameter " << p << " = " << v << ": valid range is " << range;
+        return os.str();
+    }
+    std::string parameter_;
+    double value_;
+    std::string valid_range_;
+};
+
+/// Thrown when a model is evaluated where it has no real solution and the caller asked
+/// for a value rather than an outcome (e.g. the bracket of Eq. (diff) is negative).
+class model_breakdown : public std::domain_error {
+public:
+    using std::domain_error::domain_error;
+};
+
+} // namespace grandis

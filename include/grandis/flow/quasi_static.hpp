@@ -1,0 +1,87 @@
+#pragma once
+// The quasi-static flow rate of Eq. (diff): the work-energy balance with dK_in/dt = 0 and
+// W_el = 0, solved for Q = -dM/dt:
+//   Q(M) = rho_o A_o sqrt(2 g H(M)),
+//   H(M) = (M + M_p)/(rho_b A_s)
+//          - mu_o 2 pi R_s/(g rho_b A_s) [ <sigma_rr> M/(rho_b A_s) + alpha sigma^0_zz (R_s - R_o)
+//                                           + gamma g M_p/(2 pi R_s) ].
+// (rho_o A_o sqrt(2) sqrt(g) is the paper's (pi sqrt 2 / 4) rho_o sqrt(g) D_o^2 with D_e
+// for D_o.) H is an effective head (m). Where H <= 0 the model has no real flow rate:
+// the column arrests; the result says so instead of returning a NaN.
+
+#include <cmath>
+
+#include <grandis/core/math.hpp>
+#include <grandis/core/parameters.hpp>
+#include <grandis/stress/walters.hpp>
+
+namespace grandis::flow {
+
+/// Q and the head under the square root of Eq. (diff).
+template <class T = double>
+struct rate_result {
+    T flow_rate;   ///< Q (kg/s); 0 when arrested
+    T head;        ///< H (m), the bracket of Eq. (diff)
+    bool flowing;  ///< false when H <= 0: no real solution, the column arrests
+};
+
+/// Eq. (diff) with everything that does not depend on M computed once. Cheap to copy;
+/// the dynamics evaluate it millions of times.
+template <class T = double>
+class quasi_static_model {
+public:
+    explicit quasi_static_model(const scene<T>& s)
+        : walters_(stress::make_walters(s)),
+          rb_as_(bulk_density(s) * silo_area(s)),
+          prefactor_(T(0)),
+          piston_mass_(s.piston_mass) {
+        using std::sqrt;
+        prefactor_ = outlet_density(s) * orifice_area(s) * sqrt(T(2) * s.gravity);
+        const T rs = s.silo.silo_diameter / T(2);
+        const T ro = effective_orifice_diameter(s) / T(2);
+        const T two_pi_rs = T(2) * math::pi<T>() * rs;
+        friction_factor_ = s.constants.mu_o * two_pi_rs / (s.gravity * rb_as_);
+        cone_factor_ = s.constants.alpha * (rs - ro);
+        piston_term_ = s.constants.gamma * s.gravity * s.piston_mass / two_pi_rs;
+    }
+
+    /// H(M) (m). Defined for M >= 0.
+    [[nodiscard]] T head(const T& mass) const {
+        const T z = mass / rb_as_;
+        const T side = stress::mean_sigma_rr(walters_, z) * z;
+        const T cone = cone_factor_ * stress::base_sigma_zz(walters_, z);
+        return T((mass + piston_mass_) / rb_as_ - friction_factor_ * (side + cone + piston_term_));
+    }
+
+    /// Q(M) (kg/s), Eq. (diff).
+    [[nodiscard]] rate_result<T> rate(const T& mass) const {
+        using std::sqrt;
+        const T h = head(mass);
+        if (h > T(0)) return {T(prefactor_ * sqrt(h)), h, true};
+        return {T(0), h, false};
+    }
+
+    /// rho_o A_o sqrt(2 g) (kg/(s m^{1/2})): Q = prefactor sqrt(H).
+    [[nodiscard]] const T& prefactor() const { return prefactor_; }
+    [[nodiscard]] const stress::walters_model<T>& walters() const { return walters_; }
+    /// rho_b A_s (kg/m): mass per unit column height.
+    [[nodiscard]] const T& mass_per_height() const { return rb_as_; }
+
+private:
+    stress::walters_model<T> walters_;
+    T rb_as_;
+    T prefactor_;
+    T piston_mass_;
+    T friction_factor_{};
+    T cone_factor_{};
+    T piston_term_{};
+};
+
+/// Q(M) of Eq. (diff) for a scene (builds the model each call; use quasi_static_model in
+/// loops).
+template <class T>
+rate_result<T> quasi_static_rate(const scene<T>& s, const T& mass) {
+    return quasi_static_model<T>(s).rate(mass);
+}
+
+} // namespace grandis::flow

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages grandis needs; skips what is already there.
+# Usage: scripts/setup.sh            (as root, or with sudo available)
+set -euo pipefail
+
+packages=(
+  build-essential cmake            # compiler and build system
+  libeigen3-dev                    # Eigen 3.4
+  libsundials-dev                  # SUNDIALS 6.4 (CVODE)
+  libboost-dev libboost-math-dev   # Boost 1.74: Math, Multiprecision, Odeint (headers)
+  doctest-dev                      # unit tests
+  gnuplot-nox                      # figures in docs/figures
+  liggghts                         # the DEM peer the kernel is measured against
+  openmpi-bin                      # mpirun for LIGGGHTS on several cores
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
