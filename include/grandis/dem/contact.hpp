@@ -1,0 +1,165 @@
+#pragma once
+// The contact law of the DEM kernel: LIGGGHTS' `pair_style gran model hertz tangential
+// history` (with `limitForce on`), written from its documented equations and checked
+// against LIGGGHTS-PUBLIC 3.8 src/normal_model_hertz.h, src/tangential_model_history.h,
+// src/surface_model_default.h and src/global_properties.cpp (see docs/dem.md for the
+// line-by-line comparison). Closed forms for tests: Hertz contact time, peak overlap,
+// Rayleigh time, the Verlet stability bound.
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace grandis::dem {
+
+/// Elastic and frictional properties of one material (grain or wall).
+struct material {
+    double young_modulus{70e6}; ///< Y (Pa)
+    double poisson_ratio{0.25}; ///< nu
+};
+
+/// Y* = 1 / ((1 - nu_i^2)/Y_i + (1 - nu_j^2)/Y_j)  (LIGGGHTS createYeff).
+inline double effective_young(const material& a, const material& b) {
+    return 1.0 / ((1.0 - a.poisson_ratio * a.poisson_ratio) / a.young_modulus +
+                  (1.0 - b.poisson_ratio * b.poisson_ratio) / b.young_modulus);
+}
+
+/// G* = 1 / (2 (2 - nu_i)(1 + nu_i)/Y_i + 2 (2 - nu_j)(1 + nu_j)/Y_j)  (LIGGGHTS createGeff).
+inline double effective_shear(const material& a, const material& b) {
+    return 1.0 / (2.0 * (2.0 - a.poisson_ratio) * (1.0 + a.poisson_ratio) / a.young_modulus +
+                  2.0 * (2.0 - b.poisson_ratio) * (1.0 + b.poisson_ratio) / b.young_modulus);
+}
+
+/// beta = ln e / sqrt(ln^2 e + pi^2)  (LIGGGHTS createBetaEff); 0 for e = 1.
+inline double damping_beta(double restitution) {
+    const double l = std::log(restitution);
+    return l / std::sqrt(l * l + std::numbers::pi * std::numbers::pi);
+}
+
+/// The constants of one kind of contact (material pair), from which the per-contact
+/// coefficients follow with R*, m* and delta.
+struct contact_constants {
+    double Y_eff{};    ///< Y* (Pa)
+    double G_eff{};    ///< G* (Pa)
+    double beta{};     ///< beta (<= 0)
+    double friction{}; ///< mu (Coulomb)
+
+    static contact_constants make(const material& a, const material& b, double restitution, double friction) {
+        return {effective_young(a, b), effective_shear(a, b), damping_beta(restitution), friction};
+    }
+};
+
+/// The coefficients of one Hertz contact at overlap delta (LIGGGHTS normal_model_hertz.h):
+/// S_n = 2 Y* sqrt(R* delta), S_t = 8 G* sqrt(R* delta), k_n = 4/3 Y* sqrt(R* delta),
+/// k_t = S_t, gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), gamma_t = -2 sqrt(5/6) beta sqrt(S_t m*).
+struct hertz_coefficients {
+    double kn, kt, gamman, gammat;
+};
+
+inline constexpr double sqrt_five_sixths = 0.91287092917527685576161630466800355658790782499663875;
+
+inline hertz_coefficients hertz(const contact_constants& c, double r_eff, double m_eff, double delta) {
+    const double s = std::sqrt(r_eff * delta);
+    const double Sn = 2.0 * c.Y_eff * s;
+    const double St = 8.0 * c.G_eff * s;
+    const double g = -2.0 * sqrt_five_sixths * c.beta;
+    return {4.0 / 3.0 * c.Y_eff * s, St, g * std::sqrt(Sn * m_eff), g * std::sqrt(St * m_eff)};
+}
+
+/// Elastic (Hertz) energy of a normal contact: 8/15 Y* sqrt(R*) delta^(5/2) (J).
+inline double hertz_elastic_energy(const contact_constants& c, double r_eff, double delta) {
+    return 8.0 / 15.0 * c.Y_eff * std::sqrt(r_eff) * delta * delta * std::sqrt(delta);
+}
+
+/// Result of one contact evaluation: forces on "i" (the partner gets the opposite),
+/// and the power dissipated in the contact (W), for the energy balance.
+struct contact_result {
+    double fn;          ///< signed normal force magnitude along n (>= 0: never attractive)
+    double ft[3];       ///< tangential force on i
+    double dissipation; ///< power dissipated (normal damping + tangential damping or slip)
+    double kn, kt;      ///< the stiffnesses used
+};
+
+/// Evaluates the hertz/history law. n: unit normal pointing from the partner to i;
+/// delta: overlap (> 0); vn: relative normal velocity (v_i - v_j).n (negative when
+/// approaching); vt[3]: relative tangential velocity at the contact point, including
+/// rotation; shear[3]: the contact's history, updated in place (LIGGGHTS
+/// tangential_model_history.h: add vt dt, project on the tangent plane, Coulomb
+/// rescale with history reset).
+inline contact_result hertz_history(const contact_constants& c, double r_eff, double m_eff, double delta,
+                                    const double n[3], double vn, const double vt[3], double shear[3],
+                                    double dt) {
+    const hertz_coefficients k = hertz(c, r_eff, m_eff, delta);
+    const double fn_elastic = k.kn * delta;
+    double fn = fn_elastic - k.gamman * vn;
+    // Power taken from the relative motion beyond the elastic energy change: gamma_n vn^2,
+    // or, when the force is clipped (limitForce), the elastic energy k_n delta vn lost.
+    double diss;
+    if (fn < 0.0) {
+        fn = 0.0;
+        diss = fn_elastic * vn;
+    } else {
+        diss = k.gamman * vn * vn;
+    }
+
+    shear[0] += vt[0] * dt;
+    shear[1] += vt[1] * dt;
+    shear[2] += vt[2] * dt;
+    const double rsht = shear[0] * n[0] + shear[1] * n[1] + shear[2] * n[2];
+    shear[0] -= rsht * n[0];
+    shear[1] -= rsht * n[1];
+    shear[2] -= rsht * n[2];
+
+    const double shrmag = std::sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+    contact_result r{fn, {-k.kt * shear[0], -k.kt * shear[1], -k.kt * shear[2]}, diss, k.kn, k.kt};
+    const double ft_shear = k.kt * shrmag;
+    const double ft_friction = c.friction * fn;
+    if (ft_shear > ft_friction) {
+        if (shrmag != 0.0) {
+            const double ratio = ft_friction / ft_shear;
+            // Spring energy lost in the reset, per unit time.
+            r.dissipation += (ft_shear - ft_friction) * (ft_shear + ft_friction) / (2.0 * k.kt * dt);
+            for (int a = 0; a < 3; ++a) {
+                r.ft[a] *= ratio;
+                shear[a] = -r.ft[a] / k.kt;
+            }
+        } else {
+            r.ft[0] = r.ft[1] = r.ft[2] = 0.0;
+        }
+    } else {
+        for (int a = 0; a < 3; ++a) r.ft[a] -= k.gammat * vt[a];
+        r.dissipation += k.gammat * (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
+    }
+    return r;
+}
+
+// ---- closed forms ------------------------------------------------------------------------
+
+/// Peak overlap of an undamped Hertz impact at relative speed v:
+/// delta_max = (15 m* v^2 / (16 Y* sqrt(R*)))^(2/5).
+inline double hertz_peak_overlap(double Y_eff, double r_eff, double m_eff, double v) {
+    return std::pow(15.0 * m_eff * v * v / (16.0 * Y_eff * std::sqrt(r_eff)), 0.4);
+}
+
+/// Duration of an undamped Hertz impact: t_H = 2 (delta_max / v) int_0^1 dx/sqrt(1-x^(5/2))
+/// = 2 (delta_max / v) (2/5) B(2/5, 1/2) = 2.9432 delta_max / v.
+inline double hertz_contact_time(double Y_eff, double r_eff, double m_eff, double v) {
+    const double integral = 0.4 * std::tgamma(0.4) * std::sqrt(std::numbers::pi) / std::tgamma(0.9);
+    return 2.0 * integral * hertz_peak_overlap(Y_eff, r_eff, m_eff, v) / v;
+}
+
+/// Rayleigh time of a grain: pi R sqrt(rho/G) / (0.1631 nu + 0.8766), G = Y / (2 (1 + nu)),
+/// the same estimate as LIGGGHTS' fix check/timestep/gran.
+inline double rayleigh_time(double radius, double density, const material& m) {
+    const double G = m.young_modulus / (2.0 * (1.0 + m.poisson_ratio));
+    return std::numbers::pi * radius * std::sqrt(density / G) / (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+/// Velocity-Verlet stability bound 2/omega for the stiffest moment of an impact at speed v:
+/// the linearised stiffness dF/d delta = S_n = 2 Y* sqrt(R* delta_max) over m*.
+inline double verlet_stability_bound(double Y_eff, double r_eff, double m_eff, double v) {
+    const double dmax = hertz_peak_overlap(Y_eff, r_eff, m_eff, v);
+    return 2.0 / std::sqrt(2.0 * Y_eff * std::sqrt(r_eff * dmax) / m_eff);
+}
+
+} // namespace grandis::dem

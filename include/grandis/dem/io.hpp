@@ -1,0 +1,140 @@
+#pragma once
+// Files of the DEM kernel, written by hand (no VTK or HDF5 dependency): VTK legacy
+// PolyData snapshots for ParaView, and a binary checkpoint of the whole system state
+// (particles, neighbour list with contact histories, walls, piston), so that a restart
+// continues the very same trajectory.
+
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <grandis/dem/system.hpp>
+
+namespace grandis::dem {
+
+/// Writes the grains as VTK legacy ASCII PolyData: points, radius, velocity, id.
+inline void write_vtk(const system& s, const std::string& path) {
+    std::ofstream f(path);
+    if (!f) throw std::runtime_error("cannot write VTK snapshot " + path);
+    f.precision(9);
+    const std::size_t n = s.size();
+    f << "# vtk DataFile Version 3.0\ngrandis dem t=" << s.time << "\nASCII\nDATASET POLYDATA\nPOINTS " << n
+      << " double\n";
+    for (std::size_t i = 0; i < n; ++i) f << s.x[i] << ' ' << s.y[i] << ' ' << s.z[i] << '\n';
+    f << "VERTICES " << n << ' ' << 2 * n << '\n';
+    for (std::size_t i = 0; i < n; ++i) f << "1 " << i << '\n';
+    f << "POINT_DATA " << n << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
+    for (std::size_t i = 0; i < n; ++i) f << s.radius[i] << '\n';
+    f << "SCALARS id unsigned_int 1\nLOOKUP_TABLE default\n";
+    for (std::size_t i = 0; i < n; ++i) f << s.id[i] << '\n';
+    f << "VECTORS velocity double\n";
+    for (std::size_t i = 0; i < n; ++i) f << s.vx[i] << ' ' << s.vy[i] << ' ' << s.vz[i] << '\n';
+}
+
+/// Binary archive helpers (native endianness; the checkpoint is for the same machine).
+class archive_out {
+public:
+    explicit archive_out(const std::string& path) : f_(path, std::ios::binary) {
+        if (!f_) throw std::runtime_error("cannot write checkpoint " + path);
+    }
+    template <class T>
+    void put(const T& v) {
+        static_assert(std::is_trivially_copyable_v<T>);
+        f_.write(reinterpret_cast<const char*>(&v), sizeof(T));
+    }
+    template <class T>
+    void put(const std::vector<T>& v) {
+        put(static_cast<std::uint64_t>(v.size()));
+        f_.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+    }
+    void put(const std::string& s) {
+        put(static_cast<std::uint64_t>(s.size()));
+        f_.write(s.data(), static_cast<std::streamsize>(s.size()));
+    }
+    void close() {
+        f_.close();
+        if (!f_) throw std::runtime_error("checkpoint write failed");
+    }
+
+private:
+    std::ofstream f_;
+};
+
+class archive_in {
+public:
+    explicit archive_in(const std::string& path) : f_(path, std::ios::binary) {
+        if (!f_) throw std::runtime_error("cannot read checkpoint " + path);
+    }
+    template <class T>
+    void get(T& v) {
+        static_assert(std::is_trivially_copyable_v<T>);
+        f_.read(reinterpret_cast<char*>(&v), sizeof(T));
+        check();
+    }
+    template <class T>
+    void get(std::vector<T>& v) {
+        std::uint64_t n = 0;
+        get(n);
+        if (n > (std::uint64_t{1} << 34)) throw std::runtime_error("corrupt checkpoint (array size)");
+        v.resize(n);
+        f_.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+        check();
+    }
+    void get(std::string& s) {
+        std::uint64_t n = 0;
+        get(n);
+        if (n > (1u << 24)) throw std::runtime_error("corrupt checkpoint (string size)");
+        s.resize(n);
+        f_.read(s.data(), static_cast<std::streamsize>(n));
+        check();
+    }
+
+private:
+    void check() {
+        if (!f_) throw std::runtime_error("truncated or corrupt checkpoint");
+    }
+    std::ifstream f_;
+};
+
+/// Saves / loads the complete state of a system (the thread count is not part of it).
+inline void save_system(archive_out& a, const system& s) {
+    for (const auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx,
+                          &s.ty, &s.tz, &s.radius, &s.mass, &s.inv_mass, &s.inv_inertia, &s.x0, &s.y0, &s.z0,
+                          &s.h_side, &s.h_base, &s.h_piston, &s.shear})
+        a.put(*v);
+    a.put(s.id);
+    a.put(s.row_start);
+    a.put(s.nbr);
+    a.put(s.time); a.put(s.step_count); a.put(s.dt); a.put(s.gravity); a.put(s.skin);
+    a.put(s.walls); a.put(s.pp); a.put(s.pw);
+    a.put(s.piston_z); a.put(s.piston_v); a.put(s.piston_f);
+    a.put(s.next_id); a.put(s.rebuilds);
+    a.put(s.removed_log);
+    a.put(s.profile_dz); a.put(s.profile_force);
+}
+
+inline void load_system(archive_in& a, system& s) {
+    for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx, &s.ty,
+                    &s.tz, &s.radius, &s.mass, &s.inv_mass, &s.inv_inertia, &s.x0, &s.y0, &s.z0, &s.h_side,
+                    &s.h_base, &s.h_piston, &s.shear})
+        a.get(*v);
+    a.get(s.id);
+    a.get(s.row_start);
+    a.get(s.nbr);
+    a.get(s.time); a.get(s.step_count); a.get(s.dt); a.get(s.gravity); a.get(s.skin);
+    a.get(s.walls); a.get(s.pp); a.get(s.pw);
+    a.get(s.piston_z); a.get(s.piston_v); a.get(s.piston_f);
+    a.get(s.next_id); a.get(s.rebuilds);
+    a.get(s.removed_log);
+    a.get(s.profile_dz); a.get(s.profile_force);
+    const std::size_t n = s.x.size();
+    if (s.row_start.size() != n + 1 || s.shear.size() != 3 * s.nbr.size() || s.id.size() != n)
+        throw std::runtime_error("corrupt checkpoint (inconsistent arrays)");
+    s.restored();
+}
+
+} // namespace grandis::dem

@@ -1,0 +1,716 @@
+#pragma once
+// The silo scene and the paper's protocol (Sec. "Simulations"): insert grains without
+// overlaps, settle with the orifice plugged until the kinetic energy per grain falls below
+// a threshold, place the piston and settle again, remove the plug, discharge. Grains that
+// leave are removed and logged; optional re-insertion at the top keeps the column height
+// constant. Measurements: CSV time series (M, Q, base and wall stress, piston, the
+// energy terms of Eq. (energy-balance)), wall-stress profiles, VTK snapshots, checkpoints.
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <grandis/core/error.hpp>
+#include <grandis/core/parameters.hpp>
+#include <grandis/core/validation.hpp>
+#include <grandis/dem/contact.hpp>
+#include <grandis/dem/io.hpp>
+#include <grandis/dem/system.hpp>
+
+namespace grandis::dem {
+
+/// Everything a silo run needs. Defaults: the paper's material, the reference
+/// scene (D_s = 12 d, D_o = 4 d, 3000 grains, free discharge).
+struct silo_config {
+    grandis::scene<double> physics{{0.012, 0.004}, {}, 0.0}; ///< silo, grains, piston mass, g
+    std::size_t grains{3000};
+    double polydispersity{0.05};   ///< radii uniform in r (1 +- p)
+    double dt{0};                  ///< s; 0: computed from the Rayleigh and Hertz times
+    double skin{0.1e-3};           ///< Verlet skin (m)
+    std::uint64_t seed{1};
+    int threads{1};
+    bool reinsert{false};          ///< re-insert discharged grains at the top
+    double ke_threshold{1e-10};    ///< settled when kinetic energy per grain < this (J)
+    double settle_max_time{5};     ///< s; a settling phase stops here (flagged) if not settled
+    double static_window{0.01};    ///< s of averaging for the static base pressure
+    double sample_interval{0.01};  ///< s between CSV rows
+    int smooth_samples{10};        ///< trailing window of the smoothed Q (samples)
+    double t_max{0};               ///< s of discharge; 0: until empty or clogged (at most 600 s)
+    double stall_time{0.5};        ///< s without a discharged grain ending the discharge
+    double removal_depth{3e-3};    ///< grains are removed this far below the base (m)
+    double max_impact_speed{0};    ///< m/s for the dt check; 0: free fall from the top of the fill
+    double safe_rayleigh_fraction{0.4};
+    double safe_verlet_fraction{0.5};
+    double steady_from{0.1}, steady_to{0.5}; ///< discharged-mass fractions of the Q_mean fit
+    double steady_skip{0.3};       ///< s skipped before the Q_mean fit with re-insertion
+    std::string out_dir;           ///< CSV and snapshots go here; empty: no files
+    double vtk_every{0};           ///< s between VTK snapshots; 0: none
+    double checkpoint_every{0};    ///< s between checkpoints; 0: none
+    bool progress{true};           ///< progress line on stderr when it is a terminal
+};
+
+/// The time-step limits of a configuration.
+struct time_step_limits {
+    double rayleigh_time;   ///< of the smallest grain (s)
+    double hertz_time;      ///< of the stiffest impact at max_impact_speed (s)
+    double verlet_bound;    ///< 2/omega at that impact's peak stiffness (s)
+    double safe;            ///< min(f_R t_R, f_V verlet_bound): larger dt is refused
+    double recommended;     ///< 0.75 safe: the default dt
+    double impact_speed;    ///< the speed used (m/s)
+};
+
+enum class phase : int { settling = 0, static_measure, piston_settling, discharging, done };
+
+inline const char* phase_name(phase p) {
+    switch (p) {
+        case phase::settling: return "settling";
+        case phase::static_measure: return "static";
+        case phase::piston_settling: return "piston_settling";
+        case phase::discharging: return "discharging";
+        default: return "done";
+    }
+}
+
+/// The summary of a run (what `grandis dem --json` prints).
+struct silo_result {
+    std::size_t grains{0};
+    double dt{0};
+    int threads{1};
+    bool settled{false};
+    double settle_time{0};            ///< s of the first settling phase
+    double bulk_density{0};           ///< rho_b of the settled column (kg/m^3)
+    double packing_fraction{0};
+    double fill_height{0};            ///< M / (rho_b A_s) (m)
+    double base_pressure_static{0};   ///< base + plug force / A_s after filling (Pa)
+    double wall_force_static{0};      ///< radial force on the side wall after filling (N)
+    double base_pressure_piston{0};   ///< same after the piston settled (Pa)
+    double Q_mean{0};                 ///< steady flow rate (kg/s)
+    double discharge_time{0};         ///< s from unplugging to the end
+    double discharged_mass{0};        ///< kg
+    std::size_t discharged_grains{0};
+    std::size_t remaining_grains{0};
+    std::string outcome;              ///< "emptied", "clogged", "t_max"
+    double particle_steps_per_second{0}; ///< discharge phase
+    double memory_per_grain{0};       ///< bytes (particle arrays + neighbour list)
+};
+
+class silo_simulation {
+public:
+    silo_config cfg;
+    system sys;
+    std::mt19937_64 rng;
+    phase ph{phase::settling};
+    silo_result res{};
+    time_step_limits limits{};
+
+    explicit silo_simulation(const silo_config& c) : cfg(c), rng(c.seed) {
+        validate(cfg.physics);
+        check_config();
+        setup_system();
+        fill();
+        limits = time_step_limits_for(cfg, top_of_fill_);
+        if (cfg.dt == 0) cfg.dt = limits.recommended;
+        check_time_step(cfg.dt, limits);
+        sys.dt = cfg.dt;
+        res.dt = cfg.dt;
+        res.threads = cfg.threads;
+        res.grains = cfg.grains;
+    }
+
+    /// Restarts from a checkpoint written by a run of the same configuration; the
+    /// thread count, output folder, t_max and intervals may differ.
+    static silo_simulation restart(const std::string& path, const silo_config& c) {
+        silo_simulation s(c, nullptr);
+        s.load(path);
+        return s;
+    }
+
+    /// Computes the time-step limits for grains of this configuration.
+    static time_step_limits time_step_limits_for(const silo_config& c, double fill_top) {
+        const auto& g = c.physics.grains;
+        const material m{g.young_modulus, g.poisson_ratio};
+        const double rmin = 0.5 * g.diameter * (1 - c.polydispersity);
+        const double mmin = g.material_density * std::numbers::pi / 6 * std::pow(2 * rmin, 3);
+        const double Y = effective_young(m, m);
+        double v = c.max_impact_speed;
+        if (v == 0) v = std::sqrt(2 * c.physics.gravity * (fill_top + c.removal_depth)) + 0.1;
+        time_step_limits L{};
+        L.impact_speed = v;
+        L.rayleigh_time = rayleigh_time(rmin, g.material_density, m);
+        // Pair (R* = r/2, m* = m/2) and wall (R* = r, m* = m) contacts: the stiffer bounds dt.
+        L.verlet_bound = std::min(verlet_stability_bound(Y, rmin / 2, mmin / 2, v), verlet_stability_bound(Y, rmin, mmin, v));
+        L.hertz_time = std::min(hertz_contact_time(Y, rmin / 2, mmin / 2, v), hertz_contact_time(Y, rmin, mmin, v));
+        L.safe = std::min(c.safe_rayleigh_fraction * L.rayleigh_time, c.safe_verlet_fraction * L.verlet_bound);
+        L.recommended = 0.75 * L.safe;
+        return L;
+    }
+
+    /// Refuses a time step beyond the safe limit.
+    static void check_time_step(double dt, const time_step_limits& L) {
+        if (!(dt > 0) || !std::isfinite(dt) || dt > L.safe) {
+            std::ostringstream os;
+            os.precision(4);
+            os << "(0, " << L.safe << "] s: min(0.4 Rayleigh time " << L.rayleigh_time
+               << " s, 0.5 Verlet stability bound " << L.verlet_bound << " s at impact speed " << L.impact_speed
+               << " m/s)";
+            throw invalid_parameter("dt", dt, os.str());
+        }
+    }
+
+    /// Runs the protocol to the end (or continues it after a restart).
+    silo_result run() {
+        open_outputs();
+        wall_start_ = std::chrono::steady_clock::now();
+        while (ph != phase::done) advance();
+        finish();
+        return res;
+    }
+
+    /// One step of the protocol, with the phase transitions, sampling and files.
+    void advance() {
+        sys.step();
+        const std::size_t n_after = sys.size();
+        if (ph == phase::discharging) {
+            steps_discharge_ += static_cast<double>(n_after);
+            handle_removals();
+        }
+        accumulate();
+        const double t = sys.time;
+        if (t + 0.5 * sys.dt >= next_sample_) { sample(); next_sample_ += cfg.sample_interval; }
+        if (cfg.vtk_every > 0 && t + 0.5 * sys.dt >= next_vtk_) { snapshot(); next_vtk_ += cfg.vtk_every; }
+        transitions();
+        if (cfg.checkpoint_every > 0 && t + 0.5 * sys.dt >= next_checkpoint_ && ph != phase::done) {
+            save(checkpoint_path());
+            next_checkpoint_ += cfg.checkpoint_every;
+        }
+        progress_line();
+    }
+
+    /// Grains with centre above the base (in the silo).
+    [[nodiscard]] std::pair<std::size_t, double> in_silo() const {
+        std::size_t k = 0;
+        double m = 0;
+        for (std::size_t i = 0; i < sys.size(); ++i)
+            if (sys.z[i] > 0) { ++k; m += sys.mass[i]; }
+        return {k, m};
+    }
+
+    [[nodiscard]] double kinetic_energy() const {
+        double k = 0;
+        for (std::size_t i = 0; i < sys.size(); ++i) k += sys.kinetic(i);
+        return k;
+    }
+
+    void save(const std::string& path) const {
+        archive_out a(path + ".tmp");
+        a.put(std::string("grandis-dem-checkpoint-1"));
+        save_system(a, sys);
+        std::ostringstream r;
+        r << rng;
+        a.put(r.str());
+        a.put(static_cast<int>(ph));
+        a.put(res.settled); a.put(res.settle_time); a.put(res.bulk_density); a.put(res.packing_fraction);
+        a.put(res.fill_height); a.put(res.base_pressure_static); a.put(res.wall_force_static);
+        a.put(res.base_pressure_piston);
+        a.put(phase_start_); a.put(t_unplug_); a.put(last_removal_); a.put(top_of_fill_); a.put(cfg.dt);
+        a.put(next_sample_); a.put(next_vtk_); a.put(next_checkpoint_); a.put(vtk_count_);
+        a.put(acc_); a.put(acc_steps_); a.put(prev_); a.put(window_); a.put(removed_seen_);
+        a.put(static_acc_); a.put(static_steps_); a.put(cum_); a.put(q_hist_); a.put(inserted_u_);
+        a.put(discharged_mass_); a.put(discharged_n_); a.put(steps_discharge_);
+        a.close();
+        std::filesystem::rename(path + ".tmp", path);
+    }
+
+private:
+    // Energy accumulators of one sample interval (time integrals, J).
+    struct accum {
+        double diss{0}, piston_work{0}, out_energy{0}, base_force{0}, side_force{0}, piston_force{0};
+    };
+    struct snapshot_state {
+        double t{0}, K{0}, E{0}, U{0}, M{0}, discharged{0};
+        bool valid{false};
+    };
+    struct cumulative {
+        double W_g{0}, W_p{0}, W_out{0}, W_d{0}, inserted{0};
+    };
+
+    double top_of_fill_{0};
+    double phase_start_{0}, t_unplug_{0}, last_removal_{0};
+    double next_sample_{0}, next_vtk_{0}, next_checkpoint_{0};
+    int vtk_count_{0};
+    accum acc_{};
+    double acc_steps_{0};
+    snapshot_state prev_{};
+    accum window_{};
+    std::uint64_t removed_seen_{0};
+    accum static_acc_{};
+    double static_steps_{0};
+    cumulative cum_{};
+    std::vector<double> q_hist_;
+    double inserted_u_{0};
+    double discharged_mass_{0};
+    std::uint64_t discharged_n_{0};
+    double steps_discharge_{0};
+    std::ofstream series_, profile_, log_;
+    std::chrono::steady_clock::time_point wall_start_{}, last_progress_{}, discharge_wall_start_{};
+    double discharge_wall_{0};
+    bool discharge_clock_running_{false};
+
+    silo_simulation(const silo_config& c, std::nullptr_t) : cfg(c), rng(c.seed) {
+        validate(cfg.physics);
+        check_config();
+    }
+
+    void check_config() {
+        if (cfg.grains < 1 || cfg.grains > 50'000'000)
+            throw invalid_parameter("grains", static_cast<double>(cfg.grains), "[1, 5e7]");
+        if (!(cfg.polydispersity >= 0 && cfg.polydispersity < 0.5))
+            throw invalid_parameter("polydispersity", cfg.polydispersity, "[0, 0.5)");
+        if (cfg.threads < 1 || cfg.threads > 1024) throw invalid_parameter("threads", cfg.threads, "[1, 1024]");
+        if (!(cfg.skin > 0 && cfg.skin < cfg.physics.grains.diameter))
+            throw invalid_parameter("skin", cfg.skin, "(0, d) m");
+        if (!(cfg.ke_threshold > 0)) throw invalid_parameter("ke_threshold", cfg.ke_threshold, "(0, inf) J");
+        if (!(cfg.sample_interval > 0)) throw invalid_parameter("sample_interval", cfg.sample_interval, "(0, inf) s");
+        if (!(cfg.t_max >= 0)) throw invalid_parameter("t_max", cfg.t_max, "[0, inf) s");
+        if (!(cfg.vtk_every >= 0)) throw invalid_parameter("vtk_every", cfg.vtk_every, "[0, inf) s");
+        if (!(cfg.checkpoint_every >= 0))
+            throw invalid_parameter("checkpoint_every", cfg.checkpoint_every, "[0, inf) s");
+        if (cfg.reinsert && cfg.physics.piston_mass > 0)
+            throw invalid_parameter("piston_mass", cfg.physics.piston_mass, "0 kg when re-inserting grains");
+        if (!(cfg.max_impact_speed >= 0))
+            throw invalid_parameter("max_impact_speed", cfg.max_impact_speed, "[0, inf) m/s");
+    }
+
+    void setup_system() {
+        const auto& g = cfg.physics.grains;
+        const material m{g.young_modulus, g.poisson_ratio};
+        sys.pp = contact_constants::make(m, m, g.restitution, g.friction);
+        sys.pw = contact_constants::make(m, m, g.restitution, g.wall_friction);
+        sys.gravity[0] = sys.gravity[1] = 0;
+        sys.gravity[2] = -cfg.physics.gravity;
+        sys.skin = cfg.skin;
+        sys.threads = cfg.threads;
+        sys.walls.side = true;
+        sys.walls.silo_radius = 0.5 * cfg.physics.silo.silo_diameter;
+        sys.walls.base = true;
+        sys.walls.orifice_radius = 0.5 * cfg.physics.silo.orifice_diameter;
+        sys.walls.plugged = true;
+        sys.walls.removal_z = -cfg.removal_depth;
+    }
+
+    // Lattice insertion: layers of a square lattice (alternately offset) with spacing
+    // slightly above the largest diameter, jittered, so that no two grains overlap.
+    void fill() {
+        const auto& g = cfg.physics.grains;
+        const double rmax = 0.5 * g.diameter * (1 + cfg.polydispersity);
+        const double a = 2 * rmax * 1.05;
+        const double jitter = 0.4 * (a - 2 * rmax);
+        const double R = sys.walls.silo_radius - rmax * 1.02 - jitter;
+        std::uniform_real_distribution<double> u(-1, 1);
+        if (R < 0)
+            throw invalid_parameter("silo_diameter", cfg.physics.silo.silo_diameter,
+                                    "> 2.2 (1 + polydispersity) d: the grains must fit in the silo");
+        std::vector<std::pair<double, double>> layer[2];
+        for (int L = 0; L < 2; ++L) {
+            const double off = L * 0.5 * a;
+            const int k = static_cast<int>(R / a) + 2;
+            for (int ix = -k; ix <= k; ++ix)
+                for (int iy = -k; iy <= k; ++iy) {
+                    const double px = ix * a + off, py = iy * a + off;
+                    if (px * px + py * py <= R * R) layer[L].emplace_back(px, py);
+                }
+        }
+        if (layer[0].empty() && layer[1].empty())
+            throw invalid_parameter("silo_diameter", cfg.physics.silo.silo_diameter, "wide enough for one grain");
+        std::size_t placed = 0;
+        double zl = rmax * 1.02 + jitter;
+        for (int L = 0; placed < cfg.grains; ++L, zl += a) {
+            for (const auto& [px, py] : layer[L % 2]) {
+                if (placed == cfg.grains) break;
+                const double r = 0.5 * g.diameter * (1 + cfg.polydispersity * u(rng));
+                sys.add(px + jitter * u(rng), py + jitter * u(rng), zl + jitter * u(rng), r, g.material_density,
+                        0.05 * u(rng), 0.05 * u(rng), 0.0);
+                ++placed;
+            }
+        }
+        top_of_fill_ = zl + a;
+        sys.profile_dz = g.diameter;
+        sys.profile_force.assign(static_cast<std::size_t>(top_of_fill_ / g.diameter) + 4, 0.0);
+    }
+
+    void open_outputs() {
+        if (cfg.out_dir.empty()) return;
+        std::filesystem::create_directories(cfg.out_dir);
+        const bool append = sys.step_count > 0;
+        const auto mode = append ? std::ios::app : std::ios::trunc;
+        series_.open(cfg.out_dir + "/series.csv", std::ios::out | mode);
+        profile_.open(cfg.out_dir + "/wall_profile.csv", std::ios::out | mode);
+        log_.open(cfg.out_dir + "/discharged.csv", std::ios::out | mode);
+        if (!series_ || !profile_ || !log_) throw std::runtime_error("cannot write into " + cfg.out_dir);
+        series_.precision(10);
+        profile_.precision(8);
+        log_.precision(12);
+        if (!append) {
+            series_ << "t,phase,grains_in_silo,M,discharged_mass,Q,Q_smooth,base_force,base_pressure,"
+                       "wall_force,wall_pressure_mean,piston_z,piston_v,piston_force,K_in,K_rot,E_el,E_el_t,U_g,"
+                       "W_g,W_p,W_out,W_d,dK_dt,dE_el_dt,balance_residual,cum_W_g,cum_W_p,cum_W_out,cum_W_d\n";
+            profile_ << "t,z,wall_pressure\n";
+            log_ << "t,mass,id\n";
+        }
+    }
+
+    std::string checkpoint_path() const {
+        return (cfg.out_dir.empty() ? std::string(".") : cfg.out_dir) + "/checkpoint.bin";
+    }
+
+    void load(const std::string& path) {
+        archive_in a(path);
+        std::string magic;
+        a.get(magic);
+        if (magic != "grandis-dem-checkpoint-1") throw std::runtime_error(path + " is not a grandis DEM checkpoint");
+        load_system(a, sys);
+        std::string r;
+        a.get(r);
+        std::istringstream(r) >> rng;
+        int p = 0;
+        a.get(p);
+        ph = static_cast<phase>(p);
+        a.get(res.settled); a.get(res.settle_time); a.get(res.bulk_density); a.get(res.packing_fraction);
+        a.get(res.fill_height); a.get(res.base_pressure_static); a.get(res.wall_force_static);
+        a.get(res.base_pressure_piston);
+        a.get(phase_start_); a.get(t_unplug_); a.get(last_removal_); a.get(top_of_fill_); a.get(cfg.dt);
+        a.get(next_sample_); a.get(next_vtk_); a.get(next_checkpoint_); a.get(vtk_count_);
+        a.get(acc_); a.get(acc_steps_); a.get(prev_); a.get(window_); a.get(removed_seen_);
+        a.get(static_acc_); a.get(static_steps_); a.get(cum_); a.get(q_hist_); a.get(inserted_u_);
+        a.get(discharged_mass_); a.get(discharged_n_); a.get(steps_discharge_);
+        sys.threads = cfg.threads;
+        if (ph == phase::discharging) {
+            // Speed is measured over the resumed part only.
+            steps_discharge_ = 0;
+            discharge_wall_start_ = std::chrono::steady_clock::now();
+            discharge_clock_running_ = true;
+        }
+        limits = time_step_limits_for(cfg, top_of_fill_);
+        res.dt = cfg.dt;
+        res.threads = cfg.threads;
+        res.grains = cfg.grains;
+    }
+
+    void handle_removals() {
+        const auto& log = sys.removed_log;
+        std::size_t fresh = 0;
+        for (std::size_t k = removed_seen_; k < log.size(); ++k) {
+            discharged_mass_ += log[k].mass;
+            ++discharged_n_;
+            ++fresh;
+            last_removal_ = log[k].time;
+            if (log_.is_open()) log_ << log[k].time - t_unplug_ << ',' << log[k].mass << ',' << log[k].id << '\n';
+        }
+        removed_seen_ = log.size();
+        if (cfg.reinsert && fresh > 0) reinsert(fresh);
+    }
+
+    // Drops `k` grains at random points 1.5 d above the highest grain, at rest.
+    void reinsert(std::size_t k) {
+        const auto& g = cfg.physics.grains;
+        double zmax = 0;
+        for (std::size_t i = 0; i < sys.size(); ++i) zmax = std::max(zmax, sys.z[i]);
+        const double rmax = 0.5 * g.diameter * (1 + cfg.polydispersity);
+        const double R = sys.walls.silo_radius - 1.02 * rmax;
+        std::uniform_real_distribution<double> u(-1, 1);
+        std::vector<std::array<double, 3>> placed;
+        const double z_ins = zmax + 1.5 * g.diameter;
+        for (std::size_t q = 0; q < k; ++q) {
+            double px = 0, py = 0, pz = z_ins;
+            for (int attempt = 0;; ++attempt) {
+                px = R * u(rng);
+                py = R * u(rng);
+                if (px * px + py * py > R * R) continue;
+                bool ok = true;
+                for (const auto& p : placed)
+                    if ((p[0] - px) * (p[0] - px) + (p[1] - py) * (p[1] - py) + (p[2] - pz) * (p[2] - pz) <
+                        4.4 * rmax * rmax)
+                        ok = false;
+                if (ok) break;
+                if (attempt > 200) { pz += 2.2 * rmax; attempt = 0; }
+            }
+            const double r = 0.5 * g.diameter * (1 + cfg.polydispersity * u(rng));
+            sys.add(px, py, pz, r, g.material_density);
+            placed.push_back({px, py, pz});
+            const std::size_t i = sys.size() - 1;
+            inserted_u_ += sys.mass[i] * cfg.physics.gravity * pz;
+        }
+    }
+
+    void accumulate() {
+        const auto& t = sys.tally;
+        const double dt = sys.dt;
+        acc_.diss += t.dissipation * dt;
+        acc_.piston_work += t.piston_power * dt;
+        acc_.out_energy += sys.out_energy;
+        acc_.base_force += t.base_force;
+        acc_.side_force += t.side_force;
+        acc_.piston_force += t.piston_force;
+        acc_steps_ += 1;
+        if (ph == phase::static_measure) {
+            static_acc_.base_force += t.base_force;
+            static_acc_.side_force += t.side_force;
+            static_steps_ += 1;
+        }
+    }
+
+    [[nodiscard]] double potential_energy() const {
+        double u = 0;
+        for (std::size_t i = 0; i < sys.size(); ++i)
+            if (sys.z[i] > 0) u += sys.mass[i] * cfg.physics.gravity * sys.z[i];
+        return u;
+    }
+
+    void sample() {
+        const auto [k_in, M] = in_silo();
+        double K = 0, Kr = 0;
+        for (std::size_t i = 0; i < sys.size(); ++i)
+            if (sys.z[i] > 0) {
+                K += 0.5 * sys.mass[i] * (sys.vx[i] * sys.vx[i] + sys.vy[i] * sys.vy[i] + sys.vz[i] * sys.vz[i]);
+                Kr += 0.2 * sys.mass[i] * sys.radius[i] * sys.radius[i] * (sys.wx[i] * sys.wx[i] + sys.wy[i] * sys.wy[i] + sys.wz[i] * sys.wz[i]);
+            }
+        const double U = potential_energy();
+        const double E = sys.tally.elastic_normal, Et = sys.tally.elastic_tangential;
+        const double n = std::max(1.0, acc_steps_);
+        const double As = silo_area(cfg.physics);
+        const double Rs = sys.walls.silo_radius;
+        const double rho_b = res.bulk_density > 0 ? res.bulk_density : bulk_density(cfg.physics);
+        const double h_col = M / (rho_b * As);
+        const double base_f = acc_.base_force / n, side_f = acc_.side_force / n;
+        double Q = 0, W_g = 0, W_p = 0, W_out = 0, W_d = 0, dK = 0, dE = 0, resid = 0;
+        const double inserted = inserted_u_;
+        inserted_u_ = 0;
+        if (prev_.valid) {
+            const double span = sys.time - prev_.t;
+            Q = (discharged_mass_ - prev_.discharged) / span;
+            // W_g = -dU_g/dt of the grains in the silo, with U_g = 0 at the base (grains that
+            // leave carry none) plus the potential energy of re-inserted grains.
+            W_g = (prev_.U - U + inserted) / span;
+            W_p = acc_.piston_work / span;
+            W_out = acc_.out_energy / span;
+            W_d = acc_.diss / span;
+            dK = (K + Kr - prev_.K) / span;
+            dE = (E + Et - prev_.E) / span;
+            resid = dK - (W_g + W_p - W_out - dE - W_d); // Eq. (energy-balance), term by term
+            cum_.W_g += W_g * span; cum_.W_p += W_p * span; cum_.W_out += W_out * span; cum_.W_d += W_d * span;
+        }
+        q_hist_.push_back(Q);
+        const std::size_t w = std::min<std::size_t>(q_hist_.size(), static_cast<std::size_t>(std::max(1, cfg.smooth_samples)));
+        double qs = 0;
+        for (std::size_t j = q_hist_.size() - w; j < q_hist_.size(); ++j) qs += q_hist_[j];
+        qs /= static_cast<double>(w);
+        if (q_hist_.size() > 4096) q_hist_.erase(q_hist_.begin(), q_hist_.begin() + 2048);
+        if (series_.is_open()) {
+            series_ << sys.time << ',' << phase_name(ph) << ',' << k_in << ',' << M << ',' << discharged_mass_ << ','
+                    << Q << ',' << qs << ',' << base_f << ',' << base_f / As << ',' << side_f << ','
+                    << (h_col > 0 ? side_f / (2 * std::numbers::pi * Rs * h_col) : 0.0) << ','
+                    << (sys.walls.piston ? sys.piston_z : 0.0) << ',' << (sys.walls.piston ? sys.piston_v : 0.0) << ','
+                    << acc_.piston_force / n << ',' << K << ',' << Kr << ',' << E << ',' << Et << ',' << U << ','
+                    << W_g << ',' << W_p << ',' << W_out << ',' << W_d << ',' << dK << ',' << dE << ',' << resid << ','
+                    << cum_.W_g << ',' << cum_.W_p << ',' << cum_.W_out << ',' << cum_.W_d << '\n';
+        }
+        if (profile_.is_open()) {
+            const double ring = 2 * std::numbers::pi * Rs * sys.profile_dz;
+            for (std::size_t b = 0; b < sys.profile_force.size(); ++b)
+                profile_ << sys.time << ',' << (static_cast<double>(b) + 0.5) * sys.profile_dz << ','
+                         << sys.profile_force[b] / (n * ring) << '\n';
+        }
+        std::fill(sys.profile_force.begin(), sys.profile_force.end(), 0.0);
+        prev_ = {sys.time, K + Kr, E + Et, U, M, discharged_mass_, true};
+        acc_ = {};
+        acc_steps_ = 0;
+    }
+
+    void snapshot() {
+        if (cfg.out_dir.empty()) return;
+        char name[64];
+        std::snprintf(name, sizeof name, "/dem_%06d.vtk", vtk_count_++);
+        write_vtk(sys, cfg.out_dir + name);
+    }
+
+    void transitions() {
+        const double t = sys.time;
+        const double since = t - phase_start_;
+        const auto every = static_cast<std::uint64_t>(std::max(1.0, std::round(1e-3 / sys.dt)));
+        const bool check_now = sys.step_count % every == 0;
+        switch (ph) {
+            case phase::settling:
+            case phase::piston_settling: {
+                // Not before the top layer could have fallen to the base.
+                const double t_fall = std::sqrt(2 * top_of_fill_ / cfg.physics.gravity) + 0.02;
+                if (!check_now || since < (ph == phase::settling ? t_fall : 0.02)) break;
+                const double ke = kinetic_energy() / static_cast<double>(sys.size());
+                const bool ok = ke < cfg.ke_threshold;
+                if (ok || since > cfg.settle_max_time) {
+                    if (ph == phase::settling) {
+                        res.settled = ok;
+                        res.settle_time = since;
+                        ph = phase::static_measure;
+                        static_acc_ = {};
+                        static_steps_ = 0;
+                    } else {
+                        res.settled = res.settled && ok;
+                        res.base_pressure_piston = tally_base_pressure_now();
+                        unplug();
+                    }
+                    phase_start_ = t;
+                }
+                break;
+            }
+            case phase::static_measure:
+                if (since >= cfg.static_window) {
+                    const double As = silo_area(cfg.physics);
+                    res.base_pressure_static = static_acc_.base_force / std::max(1.0, static_steps_) / As;
+                    res.wall_force_static = static_acc_.side_force / std::max(1.0, static_steps_);
+                    measure_bulk_density();
+                    if (cfg.physics.piston_mass > 0) {
+                        double zmax = 0;
+                        for (std::size_t i = 0; i < sys.size(); ++i) zmax = std::max(zmax, sys.z[i] + sys.radius[i]);
+                        const double dmin = cfg.physics.grains.diameter * (1 - cfg.polydispersity);
+                        sys.place_piston(zmax + 1e-3 * dmin, cfg.physics.piston_mass, sys.walls.silo_radius - 0.25 * dmin);
+                        ph = phase::piston_settling;
+                    } else {
+                        unplug();
+                    }
+                    phase_start_ = t;
+                }
+                break;
+            case phase::discharging: {
+                const double td = t - t_unplug_;
+                const auto [k_in, M] = check_now ? in_silo() : std::pair<std::size_t, double>{1, 1};
+                std::string outcome;
+                if (sys.size() == 0 || (check_now && k_in == 0 && !cfg.reinsert)) outcome = "emptied";
+                else if (cfg.t_max > 0 && td >= cfg.t_max) outcome = "t_max";
+                else if (cfg.t_max == 0 && td >= 600) outcome = "t_max";
+                else if (check_now && t - std::max(last_removal_, t_unplug_) > cfg.stall_time) {
+                    // An arch sits over the orifice if grains rest there; else the silo
+                    // emptied down to the dead zone around it.
+                    bool over = false;
+                    const double Ro = sys.walls.orifice_radius, d = cfg.physics.grains.diameter;
+                    for (std::size_t i = 0; i < sys.size() && !over; ++i)
+                        over = sys.z[i] > 0 && sys.z[i] < 2 * d && sys.x[i] * sys.x[i] + sys.y[i] * sys.y[i] < Ro * Ro;
+                    outcome = over ? "clogged" : "emptied";
+                }
+                if (!outcome.empty()) {
+                    res.outcome = outcome;
+                    res.discharge_time = outcome == "emptied" || outcome == "clogged"
+                                             ? std::max(last_removal_, t_unplug_) - t_unplug_ : td;
+                    ph = phase::done;
+                    stop_discharge_clock();
+                }
+                break;
+            }
+            default: break;
+        }
+    }
+
+    double tally_base_pressure_now() const { return sys.tally.base_force / silo_area(cfg.physics); }
+
+    void unplug() {
+        sys.walls.plugged = false;
+        sys.invalidate();
+        ph = phase::discharging;
+        t_unplug_ = sys.time;
+        last_removal_ = sys.time;
+        sys.removed_log.clear();
+        removed_seen_ = 0;
+        discharge_wall_start_ = std::chrono::steady_clock::now();
+        discharge_clock_running_ = true;
+    }
+
+    void stop_discharge_clock() {
+        if (!discharge_clock_running_) return;
+        discharge_wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - discharge_wall_start_).count();
+        discharge_clock_running_ = false;
+    }
+
+    // Centres counted in a slab away from base and free surface: rho_b = m / V_slab.
+    void measure_bulk_density() {
+        double zmax = 0, mtot = 0;
+        for (std::size_t i = 0; i < sys.size(); ++i) { zmax = std::max(zmax, sys.z[i]); mtot += sys.mass[i]; }
+        const double d = cfg.physics.grains.diameter, As = silo_area(cfg.physics);
+        const double lo = 3 * d, hi = zmax - 3 * d;
+        double m = 0;
+        if (hi > lo + d) {
+            for (std::size_t i = 0; i < sys.size(); ++i)
+                if (sys.z[i] >= lo && sys.z[i] < hi) m += sys.mass[i];
+            res.bulk_density = m / (As * (hi - lo));
+        } else {
+            res.bulk_density = mtot / (As * (zmax + 0.5 * d));
+        }
+        res.packing_fraction = res.bulk_density / cfg.physics.grains.material_density;
+        res.fill_height = mtot / (res.bulk_density * As);
+    }
+
+    void progress_line() {
+        if (!cfg.progress || !isatty(2)) return;
+        const auto now = std::chrono::steady_clock::now();
+        if (std::chrono::duration<double>(now - last_progress_).count() < 0.5 && ph != phase::done) return;
+        last_progress_ = now;
+        const double wall = std::chrono::duration<double>(now - wall_start_).count();
+        const double rate = sys.step_count > 0 && wall > 0 ? static_cast<double>(sys.size()) * sys.step_count / wall : 0;
+        double eta = -1;
+        if (ph == phase::discharging) {
+            const double td = sys.time - t_unplug_;
+            const double remain_sim = cfg.t_max > 0 ? cfg.t_max - td
+                                                    : (discharged_mass_ > 0 ? td * (cfg.grains * grain_mass(cfg.physics) - discharged_mass_) / discharged_mass_ : -1);
+            if (remain_sim > 0) eta = remain_sim / sys.dt * static_cast<double>(sys.size()) / std::max(rate, 1.0);
+        }
+        std::fprintf(stderr, "\r t=%.4f s  %-15s grains=%zu  %.3g particle-steps/s  ETA %s   ", sys.time,
+                     phase_name(ph), sys.size(), rate, eta >= 0 ? (std::to_string(static_cast<long>(eta)) + " s").c_str() : "?");
+        if (ph == phase::done) std::fputc('\n', stderr);
+    }
+
+    void finish() {
+        stop_discharge_clock();
+        res.discharged_mass = discharged_mass_;
+        res.discharged_grains = static_cast<std::size_t>(discharged_n_);
+        res.remaining_grains = sys.size();
+        res.particle_steps_per_second = discharge_wall_ > 0 ? steps_discharge_ / discharge_wall_ : 0;
+        res.memory_per_grain = memory_per_grain();
+        res.Q_mean = steady_rate();
+        if (series_.is_open()) series_.flush();
+    }
+
+    [[nodiscard]] double memory_per_grain() const {
+        const double n = std::max<double>(1, static_cast<double>(sys.size()));
+        const double per_grain_arrays = (22 + 9) * sizeof(double) + sizeof(std::uint32_t);
+        const double list = static_cast<double>(sys.nbr.size()) * (sizeof(std::uint32_t) + 3 * sizeof(double)) +
+                            static_cast<double>(sys.row_start.size()) * sizeof(std::uint32_t);
+        return per_grain_arrays + list / n;
+    }
+
+    // Least-squares slope of the cumulative discharged mass against time over the
+    // steady window.
+    [[nodiscard]] double steady_rate() const {
+        const auto& log = sys.removed_log;
+        if (log.size() < 3) return 0;
+        const double total0 = static_cast<double>(cfg.grains) * grain_mass(cfg.physics);
+        double cum = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, k = 0;
+        for (const auto& r : log) {
+            cum += r.mass;
+            const bool in = cfg.reinsert ? (r.time - t_unplug_ >= cfg.steady_skip)
+                                         : (cum >= cfg.steady_from * total0 && cum <= cfg.steady_to * total0);
+            if (!in) continue;
+            sx += r.time; sy += cum; sxx += r.time * r.time; sxy += r.time * cum; k += 1;
+        }
+        if (k < 3) return 0;
+        const double den = k * sxx - sx * sx;
+        return den > 0 ? (k * sxy - sx * sy) / den : 0;
+    }
+};
+
+} // namespace grandis::dem
