@@ -43,9 +43,14 @@ struct contact_constants {
     double G_eff{};    ///< G* (Pa)
     double beta{};     ///< beta (<= 0)
     double friction{}; ///< mu (Coulomb)
+    /// LIGGGHTS' `limitForce on`: clip an attractive (damping-dominated) normal force to 0.
+    /// Off by default, as in LIGGGHTS: the damping law reproduces e only without the clip
+    /// (with it, e = 0.5 becomes 0.550, see docs/dem.md).
+    bool limit_force{false};
 
-    static contact_constants make(const material& a, const material& b, double restitution, double friction) {
-        return {effective_young(a, b), effective_shear(a, b), damping_beta(restitution), friction};
+    static contact_constants make(const material& a, const material& b, double restitution, double friction,
+                                  bool limit_force = false) {
+        return {effective_young(a, b), effective_shear(a, b), damping_beta(restitution), friction, limit_force};
     }
 };
 
@@ -74,7 +79,7 @@ inline double hertz_elastic_energy(const contact_constants& c, double r_eff, dou
 /// Result of one contact evaluation: forces on "i" (the partner gets the opposite),
 /// and the power dissipated in the contact (W), for the energy balance.
 struct contact_result {
-    double fn;          ///< signed normal force magnitude along n (>= 0: never attractive)
+    double fn;          ///< normal force along n (< 0: attractive, only without limit_force)
     double ft[3];       ///< tangential force on i
     double dissipation; ///< power dissipated (normal damping + tangential damping or slip)
     double kn, kt;      ///< the stiffnesses used
@@ -95,7 +100,7 @@ inline contact_result hertz_history(const contact_constants& c, double r_eff, do
     // Power taken from the relative motion beyond the elastic energy change: gamma_n vn^2,
     // or, when the force is clipped (limitForce), the elastic energy k_n delta vn lost.
     double diss;
-    if (fn < 0.0) {
+    if (c.limit_force && fn < 0.0) {
         fn = 0.0;
         diss = fn_elastic * vn;
     } else {
@@ -113,16 +118,16 @@ inline contact_result hertz_history(const contact_constants& c, double r_eff, do
     const double shrmag = std::sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
     contact_result r{fn, {-k.kt * shear[0], -k.kt * shear[1], -k.kt * shear[2]}, diss, k.kn, k.kt};
     const double ft_shear = k.kt * shrmag;
-    const double ft_friction = c.friction * fn;
+    const double ft_friction = c.friction * std::abs(fn);
     if (ft_shear > ft_friction) {
         if (shrmag != 0.0) {
             const double ratio = ft_friction / ft_shear;
-            // Spring energy lost in the reset, per unit time.
-            r.dissipation += (ft_shear - ft_friction) * (ft_shear + ft_friction) / (2.0 * k.kt * dt);
             for (int a = 0; a < 3; ++a) {
                 r.ft[a] *= ratio;
                 shear[a] = -r.ft[a] / k.kt;
             }
+            // Sliding: the Coulomb force's power on the slip velocity.
+            r.dissipation -= r.ft[0] * vt[0] + r.ft[1] * vt[1] + r.ft[2] * vt[2];
         } else {
             r.ft[0] = r.ft[1] = r.ft[2] = 0.0;
         }

@@ -17,7 +17,7 @@
 namespace grandis::dem {
 
 /// Writes the grains as VTK legacy ASCII PolyData: points, radius, velocity, id.
-inline void write_vtk(const system& s, const std::string& path) {
+inline void write_vtk(const particle_system& s, const std::string& path) {
     std::ofstream f(path);
     if (!f) throw std::runtime_error("cannot write VTK snapshot " + path);
     f.precision(9);
@@ -101,7 +101,7 @@ private:
 };
 
 /// Saves / loads the complete state of a system (the thread count is not part of it).
-inline void save_system(archive_out& a, const system& s) {
+inline void save_system(archive_out& a, const particle_system& s) {
     for (const auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx,
                           &s.ty, &s.tz, &s.radius, &s.mass, &s.inv_mass, &s.inv_inertia, &s.x0, &s.y0, &s.z0,
                           &s.h_side, &s.h_base, &s.h_piston, &s.shear})
@@ -117,7 +117,7 @@ inline void save_system(archive_out& a, const system& s) {
     a.put(s.profile_dz); a.put(s.profile_force);
 }
 
-inline void load_system(archive_in& a, system& s) {
+inline void load_system(archive_in& a, particle_system& s) {
     for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx, &s.ty,
                     &s.tz, &s.radius, &s.mass, &s.inv_mass, &s.inv_inertia, &s.x0, &s.y0, &s.z0, &s.h_side,
                     &s.h_base, &s.h_piston, &s.shear})

@@ -105,7 +105,7 @@ struct silo_result {
 class silo_simulation {
 public:
     silo_config cfg;
-    system sys;
+    particle_system sys;
     std::mt19937_64 rng;
     phase ph{phase::settling};
     silo_result res{};

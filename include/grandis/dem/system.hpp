@@ -62,7 +62,7 @@ struct removal_record {
 };
 
 /// The particle system and its integrator.
-class system {
+class particle_system {
 public:
     // ---- particle data (struct of arrays; index order changes at every rebuild) ----
     std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
@@ -448,6 +448,7 @@ private:
         const double gn_f = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(2.0 * c.Y_eff);
         const double gt_f = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(8.0 * c.G_eff);
         const double kn_f = 4.0 / 3.0 * c.Y_eff, kt_f = 8.0 * c.G_eff, mu = c.friction;
+        const bool limit = c.limit_force;
         double diss = 0, eel = 0, etl = 0;
         for (std::size_t i = lo; i < hi; ++i) {
             const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
@@ -477,21 +478,20 @@ private:
                 const double kn = kn_f * s, kt = kt_f * s, gn = gn_f * sm, gt = gt_f * sm;
                 const double fel = kn * delta;
                 double fn = fel - gn * vn;
-                if (fn < 0.0) { diss += fel * vn; fn = 0.0; } else diss += gn * vn * vn;
+                if (limit && fn < 0.0) { diss += fel * vn; fn = 0.0; } else diss += gn * vn * vn;
                 sh[0] += vtx * dt; sh[1] += vty * dt; sh[2] += vtz * dt;
                 const double rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
                 sh[0] -= rsht * nx; sh[1] -= rsht * ny; sh[2] -= rsht * nz;
                 const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
                 double ftx = -kt * sh[0], fty = -kt * sh[1], ftz = -kt * sh[2];
-                const double ffr = mu * fn;
+                const double ffr = mu * std::abs(fn);
                 const double fsh2 = kt * kt * s2;
                 if (fsh2 > ffr * ffr) {
                     if (s2 != 0.0) {
-                        const double fsh = std::sqrt(fsh2);
-                        const double ratio = ffr / fsh;
-                        diss += (fsh - ffr) * (fsh + ffr) / (2.0 * kt * dt);
+                        const double ratio = ffr / std::sqrt(fsh2);
                         ftx *= ratio; fty *= ratio; ftz *= ratio;
                         sh[0] = -ftx / kt; sh[1] = -fty / kt; sh[2] = -ftz / kt;
+                        diss -= ftx * vtx + fty * vty + ftz * vtz;
                     } else {
                         ftx = fty = ftz = 0.0;
                     }

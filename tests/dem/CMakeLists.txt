@@ -1,0 +1,5 @@
+# The DEM kernel's tests: closed-form contact limits, conservation, neighbour search,
+# protocol bookkeeping, checkpoint identity, time-step refusal. Each runs in seconds.
+grandis_add_test(test_dem_contact SOURCES test_contact.cpp LIBS grandis::dem LABELS dem)
+grandis_add_test(test_dem_kernel SOURCES test_kernel.cpp LIBS grandis::dem LABELS dem)
+grandis_add_test(test_dem_silo SOURCES test_silo.cpp LIBS grandis::dem LABELS dem TIMEOUT 600)

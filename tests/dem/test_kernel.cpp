@@ -1,0 +1,160 @@
+// Kernel invariants: energy conservation without dissipation, the cell list against an
+// O(N^2) search, contact history across rebuilds, determinism with threads.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+
+#include <grandis/dem/dem.hpp>
+
+using namespace grandis::dem;
+
+namespace {
+
+constexpr double Y = 70e6, nu = 0.25, rho = 2500;
+
+// Grains in a closed cylinder (plugged base, side wall), dropped from a loose lattice.
+particle_system closed_box(double e, double mu, int threads, std::size_t n = 150) {
+    particle_system s;
+    const material m{Y, nu};
+    s.pp = s.pw = contact_constants::make(m, m, e, mu);
+    s.dt = 2e-6;
+    s.skin = 0.1e-3;
+    s.threads = threads;
+    s.walls.side = true;
+    s.walls.silo_radius = 3e-3;
+    s.walls.base = true;
+    s.walls.plugged = true;
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1, 1);
+    std::size_t k = 0;
+    for (int layer = 0; k < n; ++layer)
+        for (int ix = -2; ix <= 2 && k < n; ++ix)
+            for (int iy = -2; iy <= 2 && k < n; ++iy) {
+                const double px = ix * 1.1e-3, py = iy * 1.1e-3;
+                if (px * px + py * py > 2.4e-3 * 2.4e-3) continue;
+                s.add(px, py, 0.6e-3 + layer * 1.1e-3, 0.5e-3 * (1 + 0.05 * u(rng)), rho, 0.1 * u(rng), 0.1 * u(rng),
+                      -0.2);
+                ++k;
+            }
+    s.initialise();
+    return s;
+}
+
+double total_energy(const particle_system& s) {
+    double e = s.tally.elastic_normal + s.tally.elastic_tangential;
+    for (std::size_t i = 0; i < s.size(); ++i) e += s.kinetic(i) - s.mass[i] * s.gravity[2] * s.z[i];
+    return e;
+}
+
+} // namespace
+
+TEST_CASE("energy is conserved with e = 1 and mu = 0 (drift below 0.1 % of the peak kinetic energy)") {
+    particle_system s = closed_box(1.0, 0.0, 1);
+    const double e0 = total_energy(s);
+    double k0 = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) k0 += s.kinetic(i);
+    // 40 ms: the grains fall about 8 mm, collide with the base, with each other and the wall.
+    double worst = 0, kmax = k0, zmin = 1;
+    for (int k = 0; k < 20000; ++k) {
+        s.step();
+        for (std::size_t i = 0; i < s.size(); ++i) zmin = std::min(zmin, s.z[i] - s.radius[i]);
+        if (k % 100 == 0) {
+            worst = std::max(worst, std::abs(total_energy(s) - e0));
+            double kin = 0;
+            for (std::size_t i = 0; i < s.size(); ++i) kin += s.kinetic(i);
+            kmax = std::max(kmax, kin);
+        }
+    }
+    INFO("max |E - E0| = " << worst << " J, max kinetic energy " << kmax << " J");
+    CHECK(zmin < 0); // the grains hit the base: collisions were exercised
+    CHECK(worst < 1e-3 * kmax);
+    CHECK(s.tally.dissipation == 0.0);
+}
+
+TEST_CASE("with e < 1 the dissipated energy closes the balance") {
+    particle_system s = closed_box(0.5, 0.5, 1, 60);
+    const double e0 = total_energy(s);
+    double dissipated = 0;
+    for (int k = 0; k < 10000; ++k) {
+        s.step();
+        dissipated += s.tally.dissipation * s.dt;
+    }
+    const double e1 = total_energy(s);
+    INFO("E0 " << e0 << " E1 " << e1 << " dissipated " << dissipated);
+    CHECK(dissipated > 0.1 * (e0 - e1));
+    CHECK(e0 - e1 == doctest::Approx(dissipated).epsilon(0.05));
+}
+
+TEST_CASE("the cell list finds exactly the pairs of an O(N^2) search") {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int trial = 0; trial < 6; ++trial) {
+        particle_system s;
+        s.skin = (trial % 2 ? 0.05 : 0.2) * 1e-3;
+        s.threads = 1 + trial % 2;
+        const double box = trial < 4 ? 8e-3 : 40e-3; // dense and sparse
+        const std::size_t n = 400 + 100 * static_cast<std::size_t>(trial);
+        for (std::size_t i = 0; i < n; ++i)
+            s.add(box * u(rng), box * u(rng), 0.5 * box * u(rng), 0.5e-3 * (0.7 + 0.6 * u(rng)), rho);
+        std::set<std::pair<std::uint32_t, std::uint32_t>> brute;
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::size_t j = i + 1; j < n; ++j) {
+                const double dx = s.x[i] - s.x[j], dy = s.y[i] - s.y[j], dz = s.z[i] - s.z[j];
+                const double c = s.radius[i] + s.radius[j] + s.skin;
+                if (dx * dx + dy * dy + dz * dz < c * c) brute.emplace(std::min(s.id[i], s.id[j]), std::max(s.id[i], s.id[j]));
+            }
+        const auto cells = s.pairs_within(s.skin);
+        const std::set<std::pair<std::uint32_t, std::uint32_t>> found(cells.begin(), cells.end());
+        CHECK(cells.size() == found.size()); // no pair listed twice
+        CHECK(found == brute);
+        CHECK(!brute.empty());
+    }
+}
+
+TEST_CASE("contact history survives a rebuild that reorders the grains") {
+    particle_system s = closed_box(0.95, 0.5, 1, 120);
+    for (int k = 0; k < 15000; ++k) s.step(); // settled: many sticking contacts
+    s.compute_forces();
+    std::vector<double> before(s.size());
+    std::size_t loaded = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) before[s.id[i]] = s.fx[i];
+    for (std::size_t k = 0; k < s.shear.size(); k += 3) loaded += s.shear[k] != 0 || s.shear[k + 1] != 0;
+    REQUIRE(loaded > 10);
+    // A rebuild re-sorts the grains by cell and maps every history to its new slot;
+    // forces recomputed from the same state must agree with the unrebuilt copy.
+    particle_system t = s;
+    t.rebuild();
+    t.compute_forces();
+    s.compute_forces();
+    double worst = 0, scale = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+        const std::size_t j = s.index_of(t.id[i]);
+        worst = std::max(worst, std::abs(t.fx[i] - s.fx[j]));
+        scale = std::max(scale, std::abs(s.fx[j]));
+    }
+    CHECK(worst <= 1e-9 * scale);
+    // And a wiped history changes them.
+    particle_system w = s;
+    std::fill(w.shear.begin(), w.shear.end(), 0.0);
+    w.compute_forces();
+    double diff = 0;
+    for (std::size_t i = 0; i < w.size(); ++i) diff = std::max(diff, std::abs(w.fx[i] - s.fx[i]));
+    CHECK(diff > 1e-3 * scale);
+}
+
+TEST_CASE("deterministic for a fixed thread count; 1 and 2 threads agree closely") {
+    auto run = [](int threads) {
+        particle_system s = closed_box(0.95, 0.5, threads, 150);
+        for (int k = 0; k < 4000; ++k) s.step();
+        std::vector<double> z(s.size());
+        for (std::size_t i = 0; i < s.size(); ++i) z[s.id[i]] = s.z[i];
+        return z;
+    };
+    const auto a = run(2), b = run(2), c = run(1);
+    CHECK(a == b);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - c[i]));
+    CHECK(worst < 1e-6); // chaotic divergence from summation order stays small over 8 ms
+}
