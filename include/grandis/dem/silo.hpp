@@ -89,6 +89,7 @@ struct silo_result {
     double bulk_density{0};           ///< rho_b of the settled column (kg/m^3)
     double packing_fraction{0};
     double fill_height{0};            ///< M / (rho_b A_s) (m)
+    double slab_lo{0}, slab_hi{0};    ///< the slab where rho_b was measured (m)
     double base_pressure_static{0};   ///< base + plug force / A_s after filling (Pa)
     double wall_force_static{0};      ///< radial force on the side wall after filling (N)
     double base_pressure_piston{0};   ///< same after the piston settled (Pa)
@@ -218,7 +219,7 @@ public:
         a.put(r.str());
         a.put(static_cast<int>(ph));
         a.put(res.settled); a.put(res.settle_time); a.put(res.bulk_density); a.put(res.packing_fraction);
-        a.put(res.fill_height); a.put(res.base_pressure_static); a.put(res.wall_force_static);
+        a.put(res.fill_height); a.put(res.slab_lo); a.put(res.slab_hi); a.put(res.base_pressure_static); a.put(res.wall_force_static);
         a.put(res.base_pressure_piston);
         a.put(phase_start_); a.put(t_unplug_); a.put(last_removal_); a.put(top_of_fill_); a.put(cfg.dt);
         a.put(next_sample_); a.put(next_vtk_); a.put(next_checkpoint_); a.put(vtk_count_);
@@ -384,7 +385,7 @@ private:
         a.get(p);
         ph = static_cast<phase>(p);
         a.get(res.settled); a.get(res.settle_time); a.get(res.bulk_density); a.get(res.packing_fraction);
-        a.get(res.fill_height); a.get(res.base_pressure_static); a.get(res.wall_force_static);
+        a.get(res.fill_height); a.get(res.slab_lo); a.get(res.slab_hi); a.get(res.base_pressure_static); a.get(res.wall_force_static);
         a.get(res.base_pressure_piston);
         a.get(phase_start_); a.get(t_unplug_); a.get(last_removal_); a.get(top_of_fill_); a.get(cfg.dt);
         a.get(next_sample_); a.get(next_vtk_); a.get(next_checkpoint_); a.get(vtk_count_);
@@ -644,6 +645,8 @@ private:
         const double d = cfg.physics.grains.diameter, As = silo_area(cfg.physics);
         const double lo = 3 * d, hi = zmax - 3 * d;
         double m = 0;
+        res.slab_lo = lo;
+        res.slab_hi = hi;
         if (hi > lo + d) {
             for (std::size_t i = 0; i < sys.size(); ++i)
                 if (sys.z[i] >= lo && sys.z[i] < hi) m += sys.mass[i];

@@ -450,25 +450,39 @@ private:
         const double kn_f = 4.0 / 3.0 * c.Y_eff, kt_f = 8.0 * c.G_eff, mu = c.friction;
         const bool limit = c.limit_force;
         double diss = 0, eel = 0, etl = 0;
+        // Local restrict pointers: the force buffers alias none of the particle arrays,
+        // which lets the compiler keep loads in registers across the stores.
+        const double* __restrict X = x.data(); const double* __restrict Yp = y.data(); const double* __restrict Z = z.data();
+        const double* __restrict VX = vx.data(); const double* __restrict VY = vy.data(); const double* __restrict VZ = vz.data();
+        const double* __restrict WX = wx.data(); const double* __restrict WY = wy.data(); const double* __restrict WZ = wz.data();
+        const double* __restrict R = radius.data(); const double* __restrict IM = inv_mass.data();
+        const std::uint32_t* __restrict RS = row_start.data(); const std::uint32_t* __restrict NB = nbr.data();
+        double* __restrict SH = shear.data();
+        double* __restrict F0 = F[0]; double* __restrict F1 = F[1]; double* __restrict F2 = F[2];
+        double* __restrict F3 = F[3]; double* __restrict F4 = F[4]; double* __restrict F5 = F[5];
+        const double h = dt;
         for (std::size_t i = lo; i < hi; ++i) {
-            const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
-            for (std::uint32_t k = row_start[i]; k < row_start[i + 1]; ++k) {
-                const std::size_t j = nbr[k];
-                const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-                const double rs = ri + radius[j];
+            const double xi = X[i], yi = Yp[i], zi = Z[i], ri = R[i];
+            for (std::uint32_t k = RS[i]; k < RS[i + 1]; ++k) {
+                const std::size_t j = NB[k];
+                const double dx = xi - X[j], dy = yi - Yp[j], dz = zi - Z[j];
+                const double rs = ri + R[j];
                 const double r2 = dx * dx + dy * dy + dz * dz;
-                double* sh = &shear[3 * static_cast<std::size_t>(k)];
-                if (r2 >= rs * rs) { sh[0] = sh[1] = sh[2] = 0.0; continue; } // history dropped
+                double* sh = &SH[3 * static_cast<std::size_t>(k)];
+                if (r2 >= rs * rs) { // history dropped (written only when set: stores cost more than loads)
+                    if (sh[0] != 0.0 || sh[1] != 0.0 || sh[2] != 0.0) sh[0] = sh[1] = sh[2] = 0.0;
+                    continue;
+                }
                 const double r = std::sqrt(r2), rinv = 1.0 / r;
                 const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
                 const double delta = rs - r;
-                const double reff = ri * radius[j] / rs;
-                const double meff = 1.0 / (inv_mass[i] + inv_mass[j]);
-                const double vrx = vx[i] - vx[j], vry = vy[i] - vy[j], vrz = vz[i] - vz[j];
+                const double reff = ri * R[j] / rs;
+                const double meff = 1.0 / (IM[i] + IM[j]);
+                const double vrx = VX[i] - VX[j], vry = VY[i] - VY[j], vrz = VZ[i] - VZ[j];
                 const double vn = vrx * nx + vry * ny + vrz * nz;
-                const double cri = ri - 0.5 * delta, crj = radius[j] - 0.5 * delta;
-                const double Wx = cri * wx[i] + crj * wx[j], Wy = cri * wy[i] + crj * wy[j],
-                             Wz = cri * wz[i] + crj * wz[j];
+                const double cri = ri - 0.5 * delta, crj = R[j] - 0.5 * delta;
+                const double Wx = cri * WX[i] + crj * WX[j], Wy = cri * WY[i] + crj * WY[j],
+                             Wz = cri * WZ[i] + crj * WZ[j];
                 // v_t at the contact: v_r - vn n + n x W  (surface_model_default.h)
                 const double vtx = vrx - vn * nx + (ny * Wz - nz * Wy);
                 const double vty = vry - vn * ny + (nz * Wx - nx * Wz);
@@ -479,7 +493,7 @@ private:
                 const double fel = kn * delta;
                 double fn = fel - gn * vn;
                 if (limit && fn < 0.0) { diss += fel * vn; fn = 0.0; } else diss += gn * vn * vn;
-                sh[0] += vtx * dt; sh[1] += vty * dt; sh[2] += vtz * dt;
+                sh[0] += vtx * h; sh[1] += vty * h; sh[2] += vtz * h;
                 const double rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
                 sh[0] -= rsht * nx; sh[1] -= rsht * ny; sh[2] -= rsht * nz;
                 const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
@@ -503,10 +517,10 @@ private:
                 etl += 0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]);
                 const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
                 const double t1 = ny * ftz - nz * fty, t2 = nz * ftx - nx * ftz, t3 = nx * fty - ny * ftx;
-                F[0][i] += Fx; F[1][i] += Fy; F[2][i] += Fz;
-                F[0][j] -= Fx; F[1][j] -= Fy; F[2][j] -= Fz;
-                F[3][i] -= cri * t1; F[4][i] -= cri * t2; F[5][i] -= cri * t3;
-                F[3][j] -= crj * t1; F[4][j] -= crj * t2; F[5][j] -= crj * t3;
+                F0[i] += Fx; F1[i] += Fy; F2[i] += Fz;
+                F0[j] -= Fx; F1[j] -= Fy; F2[j] -= Fz;
+                F3[i] -= cri * t1; F4[i] -= cri * t2; F5[i] -= cri * t3;
+                F3[j] -= crj * t1; F4[j] -= crj * t2; F5[j] -= crj * t3;
             }
         }
         acc.dissipation += diss;

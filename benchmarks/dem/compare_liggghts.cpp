@@ -1,0 +1,171 @@
+// grandis against LIGGGHTS 3.8 on the same scene and the same initial grains: bulk
+// density, static base pressure, steady flow rate, and speed (particle-steps per second
+// of the discharge) for grandis on 1 and 2 threads and LIGGGHTS serial and mpirun -np 2.
+//
+//   dem_compare --out DIR [--grains 3000] [--Ds 0.012] [--Do 0.004] [--discharge 3.5]
+//               [--threads 1,2] [--no-liggghts] [--no-mpi] [--seed 1]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <grandis/dem/dem.hpp>
+#include <grandis/dem/liggghts.hpp>
+
+using namespace grandis::dem;
+
+namespace {
+
+struct series_point { double t, M; };
+
+// M(t) (mass with centres above the base) from grandis' series.csv, discharge rows only.
+std::vector<series_point> grandis_series(const std::string& path, double t_unplug) {
+    std::ifstream f(path);
+    std::string line;
+    std::getline(f, line);
+    std::vector<series_point> out;
+    while (std::getline(f, line)) {
+        std::stringstream ss(line);
+        std::string cell[5];
+        for (auto& c : cell) std::getline(ss, c, ',');
+        if (cell[1] != "discharging") continue;
+        out.push_back({std::stod(cell[0]) - t_unplug, std::stod(cell[3])});
+    }
+    return out;
+}
+
+// Least-squares slope of the discharged mass M0 - M(t) where the discharged fraction of
+// the initial mass lies in [lo, hi].
+double flow_rate(const std::vector<series_point>& s, double M0, double lo, double hi) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0, k = 0;
+    for (const auto& p : s) {
+        const double f = (M0 - p.M) / M0;
+        if (f < lo || f > hi) continue;
+        sx += p.t; sy += M0 - p.M; sxx += p.t * p.t; sxy += p.t * (M0 - p.M); k += 1;
+    }
+    const double den = k * sxx - sx * sx;
+    return k >= 3 && den > 0 ? (k * sxy - sx * sy) / den : 0.0;
+}
+
+struct outcome {
+    std::string code;
+    int workers;
+    double bulk_density, base_pressure, Q, psps, wall;
+};
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::string out = "dem_compare_out";
+    silo_config cfg;
+    cfg.dt = 5e-6;
+    cfg.t_max = 3.5;
+    cfg.progress = false;
+    std::vector<int> threads{1, 2};
+    bool run_liggghts = true, run_mpi = true;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto next = [&]() -> std::string {
+            if (i + 1 >= argc) { std::cerr << "missing value after " << a << '\n'; std::exit(2); }
+            return argv[++i];
+        };
+        if (a == "--out") out = next();
+        else if (a == "--grains") cfg.grains = std::stoul(next());
+        else if (a == "--Ds") cfg.physics.silo.silo_diameter = std::stod(next());
+        else if (a == "--Do") cfg.physics.silo.orifice_diameter = std::stod(next());
+        else if (a == "--discharge") cfg.t_max = std::stod(next());
+        else if (a == "--seed") cfg.seed = std::stoull(next());
+        else if (a == "--no-liggghts") run_liggghts = false;
+        else if (a == "--no-mpi") run_mpi = false;
+        else if (a == "--threads") {
+            threads.clear();
+            std::stringstream ss(next());
+            std::string t;
+            while (std::getline(ss, t, ',')) threads.push_back(std::stoi(t));
+        } else { std::cerr << "unknown option " << a << '\n'; return 2; }
+    }
+    std::filesystem::create_directories(out);
+    const double As = grandis::silo_area(cfg.physics);
+    const double M0 = static_cast<double>(cfg.grains) * grandis::grain_mass(cfg.physics);
+    std::vector<outcome> rows;
+    silo_result ref{};
+    double t_unplug = 0;
+    for (int t : threads) {
+        silo_config c = cfg;
+        c.threads = t;
+        c.out_dir = out + "/grandis_t" + std::to_string(t);
+        silo_simulation sim(c);
+        const auto w0 = std::chrono::steady_clock::now();
+        const silo_result r = sim.run();
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+        t_unplug = r.settle_time + c.static_window;
+        const auto series = grandis_series(c.out_dir + "/series.csv", t_unplug);
+        rows.push_back({"grandis", t, r.bulk_density, r.base_pressure_static, flow_rate(series, M0, 0.1, 0.5),
+                        r.particle_steps_per_second, wall});
+        if (t == threads.front()) ref = r;
+        std::printf("grandis %d thread(s): settled %d in %.4f s, outcome %s, %.3g particle-steps/s, %.1f B/grain\n", t,
+                    r.settled, r.settle_time, r.outcome.c_str(), r.particle_steps_per_second, r.memory_per_grain);
+        std::fflush(stdout);
+    }
+    auto liggghts = [&](int np) {
+        const std::string dir = out + "/liggghts_np" + std::to_string(np);
+        std::filesystem::create_directories(dir);
+        silo_config c = cfg;
+        silo_simulation fresh(c); // the same inserted grains as the grandis runs
+        liggghts_case lc;
+        lc.settle_time = ref.settle_time;
+        lc.static_window = c.static_window;
+        lc.discharge_time = c.t_max;
+        lc.slab_lo = ref.slab_lo;
+        lc.slab_hi = ref.slab_hi;
+        write_liggghts_case(dir, fresh, lc);
+        const std::string cmd = "cd " + dir + " && " + (np > 1 ? "mpirun --allow-run-as-root --oversubscribe -np " + std::to_string(np) + " " : std::string()) +
+                                "liggghts -in in.silo -log log.liggghts > stdout.txt 2>&1";
+        const auto w0 = std::chrono::steady_clock::now();
+        const int rc = std::system(cmd.c_str());
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+        if (rc != 0) { std::printf("LIGGGHTS np=%d failed (rc %d), see %s/stdout.txt\n", np, rc, dir.c_str()); return; }
+        const auto st = read_liggghts_rows(dir + "/out_static.txt");
+        const auto dis = read_liggghts_rows(dir + "/out_discharge.txt");
+        const auto loops = read_liggghts_loops(dir + "/log.liggghts");
+        double fb = 0, ms = 0;
+        for (const auto& r : st) { fb += std::abs(r.base_force); ms += r.slab_mass; }
+        fb /= static_cast<double>(std::max<std::size_t>(1, st.size()));
+        ms /= static_cast<double>(std::max<std::size_t>(1, st.size()));
+        std::vector<series_point> s;
+        double psteps = 0;
+        const double t0 = dis.empty() ? 0 : dis.front().t;
+        const long every = std::max<long>(1, std::lround(lc.print_interval / c.dt));
+        for (const auto& r : dis) { s.push_back({r.t - t0, r.mass_in_silo}); psteps += r.atoms * static_cast<double>(every); }
+        const double loop = loops.size() >= 3 ? loops[2].seconds : 0;
+        const double slab_vol = As * (lc.slab_hi - lc.slab_lo);
+        rows.push_back({"LIGGGHTS", np, slab_vol > 0 ? ms / slab_vol : 0.0, fb / As, flow_rate(s, M0, 0.1, 0.5), loop > 0 ? psteps / loop : 0, wall});
+        std::printf("LIGGGHTS np=%d: discharge loop %.1f s, %.3g particle-steps/s\n", np, loop, rows.back().psps);
+        std::fflush(stdout);
+    };
+    if (run_liggghts) {
+        liggghts(1);
+        if (run_mpi) liggghts(2);
+    }
+    std::ofstream js(out + "/compare.json");
+    std::printf("\n%-9s %7s %14s %16s %12s %16s %9s\n", "code", "workers", "rho_b kg/m^3", "p_base static Pa", "Q kg/s",
+                "particle-steps/s", "wall s");
+    js << "[\n";
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        const auto& r = rows[k];
+        std::printf("%-9s %7d %14.2f %16.2f %12.5g %16.4g %9.1f\n", r.code.c_str(), r.workers, r.bulk_density,
+                    r.base_pressure, r.Q, r.psps, r.wall);
+        js << "  {\"code\": \"" << r.code << "\", \"workers\": " << r.workers << ", \"bulk_density\": " << r.bulk_density
+           << ", \"base_pressure_static\": " << r.base_pressure << ", \"Q\": " << r.Q
+           << ", \"particle_steps_per_second\": " << r.psps << ", \"wall_seconds\": " << r.wall << "}"
+           << (k + 1 < rows.size() ? "," : "") << "\n";
+    }
+    js << "]\n";
+    std::printf("grandis memory per grain: %.1f bytes\n", ref.memory_per_grain);
+    return 0;
+}
