@@ -5,6 +5,7 @@
 // the piston (free surface), z the height of the whole column.
 
 #include <cmath>
+#include <limits>
 
 #include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
@@ -31,6 +32,28 @@ T walters_y(const T& c) {
     return T(T(2) * one_minus_power / (T(3) * c));
 }
 
+/// 1 - y(c) = (2/3) sum_{n>=2} a_n c^{n-1}, a_n the (all positive) coefficients of
+/// (1-c)^{3/2} = sum a_n c^n beyond n = 1. Needed because Walters' denominator
+/// 1 + sin^2 - 2 y sin cancels when y -> 1 and sin(delta) -> 1; the series has no
+/// cancellation and is used for c < 1/2 (beyond, 1 - y is computed directly: y < 0.9).
+template <class T>
+T walters_one_minus_y(const T& c) {
+    using std::abs;
+    if (c >= T(0.5)) return T(T(1) - walters_y(c));
+    T a = math::ratio<T>(3, 8);  // a_2
+    T cn = T(1);                 // c^{n-1} for n = 2... times c below
+    T sum = T(0);
+    const T eps = std::numeric_limits<T>::epsilon();
+    for (int n = 2; n < 2000; ++n) {
+        cn = n == 2 ? c : T(cn * c);
+        const T term = T(a * cn);
+        sum += term;
+        if (abs(term) <= eps * sum * T(0.01)) break;
+        a = T(a * (T(n) - math::ratio<T>(3, 2)) / T(n + 1));  // a_{n+1} = a_n (n - 3/2)/(n + 1)
+    }
+    return T(T(2) * sum / T(3));
+}
+
 /// The textbook form of y(c), kept only to show (in tests) where it fails.
 template <class T>
 T walters_y_naive(const T& c) {
@@ -50,11 +73,15 @@ T walters_stress_ratio(const T& tan_delta, const T& tan_phi) {
         throw invalid_parameter("tan_phi", math::to_double(tan_phi),
                                 "[0, tan_delta]: Walters' B is complex for tan(phi) > tan(delta)");
     const T t2 = tan_delta * tan_delta;
+    const T root = sqrt(T(1) + t2);
     const T cos2 = T(1) / (T(1) + t2);
-    const T sin_delta = tan_delta / sqrt(T(1) + t2);
+    const T sin_delta = tan_delta / root;
+    const T one_minus_sin = T(T(1) / (root * (root + tan_delta)));  // 1 - sin(delta), no cancellation
     const T c = tan_phi * tan_phi / t2;
-    const T y = walters_y(c);
-    return T(cos2 / (T(1) + sin_delta * sin_delta - T(2) * y * sin_delta));  // Eq. (eq-B) / tan(phi)
+    // Eq. (eq-B)'s denominator 1 + sin^2 - 2 y sin = (1 - sin)^2 + 2 sin (1 - y): each part
+    // positive, so no digits are lost when y -> 1 and sin(delta) -> 1.
+    const T denominator = T(one_minus_sin * one_minus_sin + T(2) * sin_delta * walters_one_minus_y(c));
+    return T(cos2 / denominator);  // Eq. (eq-B) / tan(phi)
 }
 
 /// Walters' B(delta, phi), Eq. (eq-B).

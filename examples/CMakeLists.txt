@@ -1,0 +1,10 @@
+# The grandis program: every examples/grandis/*.cpp is a subcommand (or main.cpp).
+file(GLOB grandis_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/grandis/*.cpp)
+add_executable(grandis_cli ${grandis_cli_sources})
+set_target_properties(grandis_cli PROPERTIES OUTPUT_NAME grandis RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_link_libraries(grandis_cli PRIVATE grandis::grandis grandis_project_options)
+if(TARGET grandis::dynamics)
+    target_link_libraries(grandis_cli PRIVATE grandis::dynamics)
+endif()
+target_link_libraries(grandis_cli PRIVATE grandis::dem)
+install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,253 @@
+#pragma once
+// The `grandis` program's shared machinery: a flag parser bound to variables, the scene
+// flags every subcommand shares, a small JSON writer and the subcommand registry.
+// Bad input is reported as one line on stderr naming the flag; the program exits 2 and
+// prints nothing on stdout.
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include <grandis/core/error.hpp>
+#include <grandis/core/parameters.hpp>
+
+namespace grandis::cli {
+
+/// A problem with the command line; the message names the flag.
+struct usage_error : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+/// Flags of the form `--name value` (or `--name=value`) and switches `--name`, each
+/// bound to a variable that holds its default.
+class options {
+public:
+    explicit options(std::string program, std::string summary) : program_(std::move(program)), summary_(std::move(summary)) {}
+
+    void add(std::string flag, double& target, std::string unit, std::string help) {
+        entries_.push_back({std::move(flag), &target, std::move(unit), std::move(help), format(target)});
+    }
+    void add(std::string flag, int& target, std::string unit, std::string help) {
+        entries_.push_back({std::move(flag), &target, std::move(unit), std::move(help), std::to_string(target)});
+    }
+    void add(std::string flag, std::string& target, std::string unit, std::string help) {
+        entries_.push_back({std::move(flag), &target, std::move(unit), std::move(help), target.empty() ? "none" : target});
+    }
+    void add_switch(std::string flag, bool& target, std::string help) {
+        entries_.push_back({std::move(flag), &target, "", std::move(help), target ? "on" : "off"});
+    }
+
+    /// Parses argv[first..argc). Returns false if --help was given (help was printed).
+    bool parse(int argc, char** argv, int first = 1) {
+        for (int i = first; i < argc; ++i) {
+            std::string arg = argv[i];
+            if (arg == "--help" || arg == "-h") {
+                std::cout << help();
+                return false;
+            }
+            if (arg.rfind("--", 0) != 0) throw usage_error("unexpected argument '" + arg + "' (flags start with --)");
+            std::string name = arg.substr(2), value;
+            bool has_value = false;
+            if (auto eq = name.find('='); eq != std::string::npos) {
+                value = name.substr(eq + 1);
+                name = name.substr(0, eq);
+                has_value = true;
+            }
+            entry* e = find(name);
+            if (!e) throw usage_error("unknown flag --" + name + " (see --help)");
+            if (auto* b = std::get_if<bool*>(&e->target)) {
+                if (has_value) throw usage_error("flag --" + name + " takes no value");
+                **b = true;
+                continue;
+            }
+            if (!has_value) {
+                if (i + 1 >= argc) throw usage_error("flag --" + name + " needs a value");
+                value = argv[++i];
+            }
+            assign(*e, value);
+        }
+        return true;
+    }
+
+    [[nodiscard]] std::string help() const {
+        std::ostringstream os;
+        os << "usage: " << program_ << " [flags]\n" << summary_ << "\n\nflags:\n";
+        for (const auto& e : entries_) {
+            std::string left = "  --" + e.flag;
+            if (!std::holds_alternative<bool*>(e.target)) left += " <" + (e.unit.empty() ? std::string("value") : e.unit) + ">";
+            os << std::left << std::setw(30) << left << " " << e.help << " (default: " << e.default_text << ")\n";
+        }
+        os << "  --help                       this text\n";
+        return os.str();
+    }
+
+    static std::string format(double v) {
+        std::ostringstream os;
+        os << std::setprecision(10) << v;
+        return os.str();
+    }
+
+private:
+    struct entry {
+        std::string flag;
+        std::variant<double*, int*, std::string*, bool*> target;
+        std::string unit, help, default_text;
+    };
+
+    entry* find(const std::string& name) {
+        for (auto& e : entries_)
+            if (e.flag == name) return &e;
+        return nullptr;
+    }
+
+    static void assign(entry& e, const std::string& value) {
+        if (auto* d = std::get_if<double*>(&e.target)) {
+            double v = 0;
+            const char* first = value.data();
+            const char* last = value.data() + value.size();
+            auto [ptr, ec] = std::from_chars(first, last, v);
+            if (ec != std::errc() || ptr != last || !std::isfinite(v))
+                throw usage_error("flag --" + e.flag + ": '" + value + "' is not a finite number");
+            **d = v;
+        } else if (auto* n = std::get_if<int*>(&e.target)) {
+            int v = 0;
+            auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
+            if (ec != std::errc() || ptr != value.data() + value.size())
+                throw usage_error("flag --" + e.flag + ": '" + value + "' is not an integer");
+            **n = v;
+        } else if (auto* s = std::get_if<std::string*>(&e.target)) {
+            **s = value;
+        }
+    }
+
+    std::string program_, summary_;
+    std::vector<entry> entries_;
+};
+
+/// API parameter names (as in grandis::invalid_parameter) -> command-line flags.
+inline std::string flag_for_parameter(const std::string& parameter) {
+    static const std::map<std::string, std::string> flags = {
+        {"silo_diameter", "--Ds"},        {"orifice_diameter", "--Do"},    {"grain_diameter", "--d"},
+        {"material_density", "--rho"},    {"packing_fraction", "--packing-fraction"},
+        {"piston_mass", "--Mp"},          {"initial_mass", "--M0"},        {"k", "--k"},
+        {"beta", "--beta"},               {"mu_o", "--mu-o"},              {"alpha", "--alpha"},
+        {"gamma", "--gamma"},             {"tan_delta", "--tan-delta"},    {"wall_friction", "--mu-wall"},
+        {"friction", "--mu"},             {"beverloo_C", "--C"},           {"chi", "--chi"},
+        {"young_modulus", "--Y"},         {"poisson_ratio", "--nu"},       {"restitution", "--e"},
+        {"gravity", "--g"},               {"outlet_density_ratio", "--outlet-density-ratio"},
+        {"tan_phi", "--mu-wall"},
+    };
+    auto it = flags.find(parameter);
+    return it == flags.end() ? parameter : it->second;
+}
+
+/// The scene flags shared by predict, discharge and dem. initial_mass is M0 (kg).
+inline void add_scene_flags(options& o, scene<double>& s, double& initial_mass) {
+    o.add("Ds", s.silo.silo_diameter, "m", "silo diameter D_s");
+    o.add("Do", s.silo.orifice_diameter, "m", "orifice diameter D_o");
+    o.add("d", s.grains.diameter, "m", "grain diameter d");
+    o.add("rho", s.grains.material_density, "kg/m^3", "grain material density rho");
+    o.add("packing-fraction", s.grains.packing_fraction, "1", "packing fraction phi (rho_b = rho phi)");
+    o.add("Mp", s.piston_mass, "kg", "piston mass M_p (0: free discharge)");
+    o.add("M0", initial_mass, "kg", "initial mass of grains in the silo");
+    o.add("g", s.gravity, "m/s^2", "gravity");
+    auto& c = s.constants;
+    o.add("k", c.k, "1", "Beverloo constant k (D_e = D_o - k d)");
+    o.add("beta", c.beta, "1", "orifice correction beta of Eq. (eq-walters2)");
+    o.add("mu-o", c.mu_o, "1", "quasistatic effective friction mu_o");
+    o.add("alpha", c.alpha, "1", "stagnant-cone constant alpha (convention of Eq. wd)");
+    o.add("gamma", c.gamma, "1", "piston slip factor gamma of Eq. (eq:wd3)");
+    o.add("tan-delta", c.tan_delta, "1", "tan(delta), internal friction of the Walters model");
+    o.add("mu-wall", s.grains.wall_friction, "1", "particle-wall friction (tan(phi) by Jenike's rule)");
+    o.add("C", c.beverloo_C, "1", "Beverloo constant C");
+    o.add("chi", c.chi, "1", "prefactor chi of the empirical final rate, Eq. (eq:scaling)");
+    o.add("outlet-density-ratio", c.outlet_density_ratio, "1", "rho_o / rho_b");
+}
+
+/// Minimal JSON object writer: keys in insertion order, numbers with 17 digits.
+class json_object {
+public:
+    json_object& add(const std::string& key, double v) {
+        std::ostringstream os;
+        if (std::isfinite(v)) os << std::setprecision(17) << v; else os << "null";
+        return raw(key, os.str());
+    }
+    json_object& add(const std::string& key, long long v) { return raw(key, std::to_string(v)); }
+    json_object& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
+    json_object& add(const std::string& key, bool v) { return raw(key, v ? "true" : "false"); }
+    json_object& add(const std::string& key, const std::string& v) { return raw(key, quote(v)); }
+    json_object& add(const std::string& key, const char* v) { return raw(key, quote(v)); }
+    json_object& add(const std::string& key, const json_object& v) { return raw(key, v.str()); }
+    json_object& raw(const std::string& key, const std::string& json) {
+        items_.emplace_back(quote(key), json);
+        return *this;
+    }
+    [[nodiscard]] std::string str() const {
+        std::string out = "{";
+        for (std::size_t i = 0; i < items_.size(); ++i) {
+            if (i) out += ", ";
+            out += items_[i].first + ": " + items_[i].second;
+        }
+        return out + "}";
+    }
+    static std::string quote(std::string_view s) {
+        std::string out = "\"";
+        for (char ch : s) {
+            if (ch == '"' || ch == '\\') { out += '\\'; out += ch; }
+            else if (ch == '\n') out += "\\n";
+            else if (static_cast<unsigned char>(ch) < 0x20) { char buf[8]; std::snprintf(buf, sizeof buf, "\\u%04x", ch); out += buf; }
+            else out += ch;
+        }
+        return out + "\"";
+    }
+
+private:
+    std::vector<std::pair<std::string, std::string>> items_;
+};
+
+/// A subcommand: `grandis <name> [flags]`. run gets argv with argv[0] = the subcommand.
+struct command {
+    std::string name;
+    std::string summary;
+    std::function<int(int, char**)> run;
+};
+
+inline std::vector<command>& registry() {
+    static std::vector<command> commands;
+    return commands;
+}
+
+/// Registers a subcommand at static-initialisation time: one per examples/grandis/*.cpp.
+struct registrar {
+    explicit registrar(command c) { registry().push_back(std::move(c)); }
+};
+
+/// Runs a subcommand body, turning the library's and the parser's errors into the
+/// program's contract: one line on stderr, exit status 2.
+template <class Body>
+int guarded(const std::string& program, Body&& body) {
+    try {
+        return body();
+    } catch (const usage_error& e) {
+        std::cerr << program << ": " << e.what() << "\n";
+    } catch (const invalid_parameter& e) {
+        std::cerr << program << ": " << flag_for_parameter(e.parameter()) << " = " << options::format(e.value())
+                  << " is invalid: valid range is " << e.valid_range() << "\n";
+    } catch (const std::exception& e) {
+        std::cerr << program << ": " << e.what() << "\n";
+        return 1;
+    }
+    return 2;
+}
+
+} // namespace grandis::cli

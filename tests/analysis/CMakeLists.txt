@@ -1,0 +1,1 @@
+grandis_add_test(test_analysis SOURCES test_exponents.cpp)

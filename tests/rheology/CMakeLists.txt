@@ -1,0 +1,1 @@
+grandis_add_test(test_rheology SOURCES test_rheology.cpp)
