@@ -5,6 +5,8 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 option(GRANDIS_WARNINGS_AS_ERRORS "Treat warnings in grandis' own targets as errors" OFF)
+option(GRANDIS_BUILD_PROGRAMS "Build tests, examples and benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(GRANDIS_BUILD_BENCHMARKS "Build the benchmarks (with the programs)" ON)
 option(GRANDIS_SANITIZE "Build tests and examples with -fsanitize=address,undefined" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -56,8 +58,8 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/grandisConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/grandisConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grandis)
 
-# ---- the project's own programs: only when grandis is the top-level project ----------
-if(PROJECT_IS_TOP_LEVEL)
+# ---- the project's own programs: by default only when grandis is the top-level project
+if(GRANDIS_BUILD_PROGRAMS)
     if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
         set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
     endif()
@@ -74,5 +76,7 @@ if(PROJECT_IS_TOP_LEVEL)
     enable_testing()
     add_subdirectory(tests)
     add_subdirectory(examples)
-    add_subdirectory(benchmarks)
+    if(GRANDIS_BUILD_BENCHMARKS)
+        add_subdirectory(benchmarks)
+    endif()
 endif()

@@ -92,7 +92,7 @@ TEST_CASE("y(c) and B agree with 50-digit evaluations to a few ulps; the naive y
         }
     }
     MESSAGE("worst y ulps " << worst_y << ", worst B ulps " << worst_b);
-    CHECK(worst_b <= 8);
+    CHECK(worst_b <= 4);
 }
 
 TEST_CASE("Walters' B rejects tan(phi) > tan(delta) (complex B)") {
@@ -170,7 +170,7 @@ TEST_CASE("column mean agrees with 50-digit evaluations across the range (few ul
         }
     }
     MESSAGE("worst column-mean ulps " << worst << ", worst naive relative error " << worst_naive);
-    CHECK(worst <= 16);
+    CHECK(worst <= 8);
     // with no piston the printed form subtracts two numbers ~ g rho_b D_s/(4 tan phi) to get
     // one ~ g rho_b z: for z < 1e-9 m every digit is gone
     CHECK(worst_naive > 0.1);

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Sets up (Debian packages), builds everything warning-free (-Werror) and runs the whole
+# test suite; then builds and runs it again under -fsanitize=address,undefined.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+jobs="$(nproc)"
+start=$(date +%s)
+bash scripts/setup.sh
+
+echo "== release build (-Wall -Wextra -Wpedantic -Werror)"
+cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DGRANDIS_WARNINGS_AS_ERRORS=ON
+cmake --build build/release -j"$jobs"
+ctest --test-dir build/release --output-on-failure -j"$jobs"
+
+echo "== sanitizer build (address, undefined)"
+cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRANDIS_WARNINGS_AS_ERRORS=ON \
+      -DGRANDIS_SANITIZE=ON -DGRANDIS_BUILD_BENCHMARKS=OFF
+cmake --build build/sanitize -j"$jobs"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build/sanitize --output-on-failure -j"$jobs" -LE package
+
+echo "== all tests passed in $(( $(date +%s) - start )) s"
