@@ -23,23 +23,34 @@ int run_predict(int argc, char** argv) {
         scene<double> s;  // the paper's reference silo
         double initial_mass = 0.5;
         bool json = false;
+        std::string closure_name = "walters";
         cli::options o("grandis predict",
                        "Closed-form predictions of the work-energy theory for one scene (SI units).\n"
                        "Defaults: the paper's reference silo, D_s = 30 d, D_o = 6 d, d = 1 mm, glass, M_p = 6 kg.");
         cli::add_scene_flags(o, s, initial_mass);
+        o.add("closure", closure_name, "walters|hagen",
+              "tan(phi) and B from Jenike's rule and Eq. (eq-B) (walters), or the Hagen closure "
+              "tan(phi) = mu_o, B = 1/4, alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o (hagen)");
         o.add_switch("json", json, "print one JSON object instead of the table");
         if (!o.parse(argc, argv)) return 0;
+        if (closure_name != "walters" && closure_name != "hagen")
+            throw cli::usage_error("flag --closure: '" + closure_name + "' is not one of walters, hagen");
         validate(s);
         validate_mass("initial_mass", initial_mass);
-
-        const auto w = stress::make_walters(s);
+        const bool hagen = closure_name == "hagen";
+        auto closure_of = [hagen](const auto& sc) {
+            return hagen ? flow::hagen_closure(sc.constants.mu_o, sc.constants.beta) : flow::closure_from_scene(sc);
+        };
+        const auto closure = closure_of(s);
+        if (hagen) s = flow::with_closure(s, closure);
+        const auto w = stress::make_walters(s, closure.tan_phi, closure.B);
         const double z0 = column_height(s, initial_mass);
         const double p = piston_pressure(s);
         const double q_bev = flow::beverloo_rate(s);
         const double q_hagen = flow::hagen_rate(s);
-        const auto q_ini = flow::initial_rate(s, initial_mass);
-        const auto q_qs = flow::quasi_static_rate(s, initial_mass);
-        const auto q_end = flow::final_rate(s);
+        const auto q_ini = flow::initial_rate(s, initial_mass, closure);
+        const auto q_qs = flow::make_quasi_static_model(s, closure).rate(initial_mass);
+        const auto q_end = flow::final_rate(s, closure);
         const double q_end_red = flow::final_rate_reduced(s);
         const auto q_emp = flow::final_rate_empirical(s);
 
@@ -54,10 +65,10 @@ int run_predict(int argc, char** argv) {
             }
             exps.push_back({law, par, v});
         };
-        auto f_end = [](const auto& sc) { return flow::final_rate(sc).flow_rate; };
-        auto f_ini = [m = initial_mass](const auto& sc) {
+        auto f_end = [&](const auto& sc) { return flow::final_rate(sc, closure_of(sc)).flow_rate; };
+        auto f_ini = [&, m = initial_mass](const auto& sc) {
             using S = std::decay_t<decltype(sc.piston_mass)>;
-            return flow::initial_rate(sc, S(m)).flow_rate;
+            return flow::initial_rate(sc, S(m), closure_of(sc)).flow_rate;
         };
         auto f_bev = [](const auto& sc) { return flow::beverloo_rate(sc); };
         for (sp par : {sp::piston_pressure, sp::bulk_density, sp::silo_diameter_at_fixed_pressure, sp::effective_orifice_diameter})
@@ -71,7 +82,7 @@ int run_predict(int argc, char** argv) {
             cli::json_object j;
             j.add("Ds", s.silo.silo_diameter).add("Do", s.silo.orifice_diameter).add("d", s.grains.diameter)
                 .add("rho", s.grains.material_density).add("packing_fraction", s.grains.packing_fraction)
-                .add("Mp", s.piston_mass).add("M0", initial_mass).add("rho_b", bulk_density(s))
+                .add("Mp", s.piston_mass).add("M0", initial_mass).add("closure", closure_name).add("rho_b", bulk_density(s))
                 .add("De", effective_orifice_diameter(s)).add("column_height", z0)
                 .add("B", w.B).add("tan_phi", w.tan_phi).add("P", p)
                 .add("sigma_zz_base", stress::base_sigma_zz(w, z0)).add("sigma_rr_mean", stress::mean_sigma_rr(w, z0))
@@ -86,12 +97,12 @@ int run_predict(int argc, char** argv) {
             return 0;
         }
         auto row = [](const char* name, double v, const char* unit, const char* note = "") {
-            std::printf("  %-34s %14.6g %-8s %s\n", name, v, unit, note);
+            std::printf("  %-44s %14.6g %-8s %s\n", name, v, unit, note);
         };
         std::printf("grandis predict: D_s = %g m, D_o = %g m, d = %g m, rho = %g kg/m^3, phi = %g, M_p = %g kg, M0 = %g kg\n\n",
                     s.silo.silo_diameter, s.silo.orifice_diameter, s.grains.diameter, s.grains.material_density,
                     s.grains.packing_fraction, s.piston_mass, initial_mass);
-        std::printf("stresses (Walters, Jenike's rule)\n");
+        std::printf("stresses (Walters; closure: %s)\n", hagen ? "Hagen, tan(phi) = mu_o, B = 1/4" : "Jenike's rule and Eq. (eq-B)");
         row("tan(phi)  Eq. (ec-jenike)", w.tan_phi, "");
         row("B  Eq. (eq-B)", w.B, "");
         row("P = g M_p / A_s", p, "Pa");
@@ -110,8 +121,8 @@ int run_predict(int argc, char** argv) {
         std::printf("\nlocal exponents d ln Q / d ln x (autodiff)\n");
         for (const auto& e : exps) {
             const std::string label = e.law + " vs " + std::string(analysis::name(e.parameter));
-            if (std::isnan(e.value)) std::printf("  %-34s %14s\n", label.c_str(), "n/a");
-            else std::printf("  %-34s %14.6f\n", label.c_str(), e.value);
+            if (std::isnan(e.value)) std::printf("  %-44s %14s\n", label.c_str(), "n/a");
+            else std::printf("  %-44s %14.6f\n", label.c_str(), e.value);
         }
         return 0;
     });

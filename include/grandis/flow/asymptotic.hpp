@@ -39,6 +39,23 @@ closure<T> hagen_closure(const T& mu_o, const T& beta) {
     return {mu_o, T(1) / T(4), mu_o, T(T(1) / (T(2) * mu_o)), beta, T((T(1) - beta) / mu_o)};
 }
 
+/// The scene with the closure's dissipation constants, and Eq. (diff) under that closure:
+/// the quasi-static model with tan(phi), B, mu_o, alpha, beta, gamma taken from c.
+template <class T>
+scene<T> with_closure(scene<T> s, const closure<T>& c) {
+    s.constants.mu_o = c.mu_o;
+    s.constants.alpha = c.alpha;
+    s.constants.beta = c.beta;
+    s.constants.gamma = c.gamma;
+    return s;
+}
+
+template <class T>
+quasi_static_model<T> make_quasi_static_model(const scene<T>& s, const closure<T>& c) {
+    const scene<T> sc = with_closure(s, c);
+    return quasi_static_model<T>(sc, stress::make_walters(sc, c.tan_phi, c.B));
+}
+
 /// Q_ini at mass M in the silo, Eq. (eq-q-asint-inf) (kg/s):
 ///   (pi sqrt2/4) rho_o sqrt(g) D_e^2 [ z (1 - mu_o/tan phi) + M_p/(rho_b A_s) (1 - mu_o beta/tan phi - mu_o gamma)
 ///      + mu_o D_s/B (1/(4 tan phi) - alpha/2) + mu_o alpha D_e/(2B) ]^{1/2},  z = M/(rho_b A_s).

@@ -30,8 +30,11 @@ struct rate_result {
 template <class T = double>
 class quasi_static_model {
 public:
-    explicit quasi_static_model(const scene<T>& s)
-        : walters_(stress::make_walters(s)),
+    explicit quasi_static_model(const scene<T>& s) : quasi_static_model(s, stress::make_walters(s)) {}
+
+    /// With a given Walters model (e.g. stress::make_walters(s, tan_phi, B)).
+    quasi_static_model(const scene<T>& s, const stress::walters_model<T>& walters)
+        : walters_(walters),
           rb_as_(bulk_density(s) * silo_area(s)),
           prefactor_(T(0)),
           piston_mass_(s.piston_mass) {

@@ -113,6 +113,16 @@ walters_model<T> make_walters(const scene<T>& s) {
             s.constants.beta, piston_pressure(s)};
 }
 
+/// The Walters model of a scene with the wall yield locus and B given directly (e.g.
+/// measured, or the Hagen closure tan(phi) = mu_o, B = 1/4) instead of from Jenike's
+/// rule and Eq. (eq-B). Requires tan(phi) > 0 and B >= 0.
+template <class T>
+walters_model<T> make_walters(const scene<T>& s, const T& tan_phi, const T& B) {
+    if (!(math::to_double(tan_phi) > 0)) throw invalid_parameter("tan_phi", math::to_double(tan_phi), "(0, inf)");
+    if (!(math::to_double(B) >= 0)) throw invalid_parameter("B", math::to_double(B), "[0, inf)");
+    return {bulk_density(s), s.silo.silo_diameter, s.gravity, tan_phi, B, T(B / tan_phi), s.constants.beta, piston_pressure(s)};
+}
+
 /// sigma_zz at depth h below the piston, Eq. (eq-walters2):
 /// g rho_b D_s/(4B) [1 - e^{-4Bh/D_s}] + beta P e^{-4Bh/D_s}, written as
 /// g rho_b h (1-e^-x)/x + beta P e^-x (x = 4Bh/D_s) so that B -> 0 is hydrostatic.
