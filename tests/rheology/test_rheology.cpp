@@ -86,3 +86,32 @@ TEST_CASE("piston dissipation: pressure g M_p/A_s on A_s at slip speed gamma 2 v
     s.piston_mass = 0;
     CHECK(rh::piston_dissipation(s, x) == 0.0);
 }
+
+TEST_CASE("alpha from the cone geometry: small-angle limit, and the angle the paper's alpha = 2.5 implies") {
+    grandis::scene<double> s;
+    const auto w = grandis::stress::make_walters(s);
+    // omega -> 0: a -> B/tan(phi), sin/(2(1 - cos)) -> 1/omega
+    const double om = 1e-4;
+    CHECK(rh::cone_alpha(w.B, w.stress_ratio, om) * om == doctest::Approx(w.stress_ratio).epsilon(1e-4));
+    // the cone integral with sigma_o = mu_o sigma_zz a(omega) reproduces Eq. (wd) with this alpha
+    boost::math::quadrature::gauss_kronrod<double, 31> gk;
+    const double rs = 0.015, ro = grandis::effective_orifice_diameter(s) / 2, rb = 1500, q = 0.004, szz = 500, mu = 0.2;
+    for (double omega : {0.3, 0.5, 0.9}) {
+        const double sigma_o = mu * szz * rh::cone_normal_stress_factor(w.B, w.stress_ratio, omega);
+        const double Om = 2 * M_PI * (1 - std::cos(omega));
+        auto f = [&](double r) { return q / (Om * rb * r * r) * sigma_o * r * std::sin(omega) / rs * 2 * M_PI * r * std::sin(omega); };
+        const double integral = gk.integrate(f, ro / std::sin(omega), rs / std::sin(omega));
+        const double alpha = rh::cone_alpha(w.B, w.stress_ratio, omega);
+        const double eq_wd = mu * alpha * szz * 2 * M_PI * rs * (rs - ro) * q / (rb * M_PI * rs * rs);
+        CHECK(integral == doctest::Approx(eq_wd).epsilon(1e-12));
+    }
+    // alpha(omega) falls through 2.5 at omega = 0.4074 rad (23.3 deg): the paper's alpha
+    // corresponds to a stagnant cone at 23 deg to the axis
+    CHECK(rh::cone_alpha(w.B, w.stress_ratio, 0.35) > 2.5);
+    CHECK(rh::cone_alpha(w.B, w.stress_ratio, 0.45) < 2.5);
+    const double omega_paper = rh::cone_angle_for_alpha(w.B, w.stress_ratio, 2.5);
+    CHECK(omega_paper == doctest::Approx(0.40743).epsilon(1e-4));
+    CHECK(rh::cone_alpha(w.B, w.stress_ratio, omega_paper) == doctest::Approx(2.5).epsilon(1e-13));
+    CHECK_THROWS_WITH_AS(rh::cone_angle_for_alpha(w.B, w.stress_ratio, 0.1), doctest::Contains("alpha"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(rh::cone_alpha(w.B, w.stress_ratio, 2.0), doctest::Contains("cone_angle"), grandis::invalid_parameter);
+}
