@@ -8,3 +8,8 @@ if(TARGET grandis::dynamics)
 endif()
 target_link_libraries(grandis_cli PRIVATE grandis::dem)
 install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Example programs (each one file).
+add_executable(scaling_laws scaling_laws.cpp)
+target_link_libraries(scaling_laws PRIVATE grandis::grandis grandis_project_options)
+set_target_properties(scaling_laws PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
