@@ -195,3 +195,16 @@ TEST_CASE("the algebraic form equals the paper's Eq. (eq-walters3) where that is
     for (double z : {0.05, 0.2, 1.0})
         CHECK(st::mean_sigma_rr(w, z) == doctest::Approx(st::mean_sigma_rr_naive(w, z)).epsilon(1e-12));
 }
+
+TEST_CASE("column_stresses (one exponential) equals base_sigma_zz and mean_sigma_rr") {
+    for (double mp : {0.0, 6.0}) {
+        grandis::scene<double> s;
+        s.piston_mass = mp;
+        const auto w = st::make_walters(s);
+        for (double z = 0; z < 20; z = z * 1.7 + 1e-6) {
+            const auto c = st::column_stresses(w, z);
+            CHECK(c.base_sigma_zz == doctest::Approx(st::base_sigma_zz(w, z)).epsilon(4e-16 * 4));
+            CHECK(c.mean_sigma_rr == doctest::Approx(st::mean_sigma_rr(w, z)).epsilon(4e-16 * 4));
+        }
+    }
+}

@@ -56,9 +56,6 @@ void validate(const scene<T>& s) {
     require_positive("silo_diameter", ds, "m");
     require_positive("orifice_diameter", d0, "m");
     require_positive("grain_diameter", d, "m");
-    if (!(d0 < ds))
-        throw invalid_parameter("orifice_diameter", d0,
-                                "(k d, silo_diameter) = (.., " + detail::fmt(ds) + ") m: the orifice must be smaller than the silo");
 
     require_positive("material_density", v(s.grains.material_density), "kg/m^3");
     const double phi = v(s.grains.packing_fraction);
@@ -80,6 +77,10 @@ void validate(const scene<T>& s) {
 
     const auto& c = s.constants;
     require_non_negative("k", v(c.k), "");
+    if (!(d0 < ds))
+        throw invalid_parameter("orifice_diameter", d0,
+                                "(k d, silo_diameter) = (" + detail::fmt(v(c.k) * d) + ", " + detail::fmt(ds) +
+                                    ") m: the orifice must be smaller than the silo");
     const double de = d0 - v(c.k) * d;
     if (!(de > 0))
         throw invalid_parameter("orifice_diameter", d0,

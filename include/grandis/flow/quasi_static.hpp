@@ -51,8 +51,9 @@ public:
     /// H(M) (m). Defined for M >= 0.
     [[nodiscard]] T head(const T& mass) const {
         const T z = mass / rb_as_;
-        const T side = stress::mean_sigma_rr(walters_, z) * z;
-        const T cone = cone_factor_ * stress::base_sigma_zz(walters_, z);
+        const auto stresses = stress::column_stresses(walters_, z);
+        const T side = stresses.mean_sigma_rr * z;
+        const T cone = cone_factor_ * stresses.base_sigma_zz;
         return T((mass + piston_mass_) / rb_as_ - friction_factor_ * (side + cone + piston_term_));
     }
 

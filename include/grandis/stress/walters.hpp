@@ -157,6 +157,29 @@ T mean_sigma_rr(const walters_model<T>& w, const T& column_height) {
                                w.beta * w.piston_pressure * math::one_minus_exp_over_x(x)));
 }
 
+/// Both stresses Eq. (diff) needs at one column height, sharing one exponential: the
+/// base sigma^0_zz (eq-walters2 at h = z) and the column mean of sigma_rr (eq-walters3).
+/// Identical to base_sigma_zz and mean_sigma_rr (to rounding), about twice as fast.
+template <class T = double>
+struct column_stress {
+    T base_sigma_zz;
+    T mean_sigma_rr;
+};
+
+template <class T>
+column_stress<T> column_stresses(const walters_model<T>& w, const T& column_height) {
+    using std::abs;
+    const T& z = column_height;
+    const T x = T(4) * w.B * z / w.silo_diameter;
+    const T em1 = math::expm1(T(-x));  // e^-x - 1
+    const T e = T(T(1) + em1);
+    const T f = x == T(0) ? T(1) : T(-em1 / x);                                     // (1 - e^-x)/x
+    const T g2 = abs(x) < T(0.25) ? math::exp_remainder2_over_x2(x) : T((em1 + x) / (x * x));  // (x - 1 + e^-x)/x^2
+    const T gz = w.gravity * w.bulk_density * z;
+    const T bp = w.beta * w.piston_pressure;
+    return {T(gz * f + bp * e), T(w.stress_ratio * (gz * g2 + bp * f))};
+}
+
 /// Eq. (eq-walters3) exactly as printed, kept only to show in tests where it fails
 /// (0/0 at z = 0, cancellation for small z).
 template <class T>
