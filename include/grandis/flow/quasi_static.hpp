@@ -30,8 +30,11 @@ struct rate_result {
 template <class T = double>
 class quasi_static_model {
 public:
-    explicit quasi_static_model(const scene<T>& s)
-        : walters_(stress::make_walters(s)),
+    explicit quasi_static_model(const scene<T>& s) : quasi_static_model(s, stress::make_walters(s)) {}
+
+    /// With a given Walters model (e.g. stress::make_walters(s, tan_phi, B)).
+    quasi_static_model(const scene<T>& s, const stress::walters_model<T>& walters)
+        : walters_(walters),
           rb_as_(bulk_density(s) * silo_area(s)),
           prefactor_(T(0)),
           piston_mass_(s.piston_mass) {
@@ -48,8 +51,9 @@ public:
     /// H(M) (m). Defined for M >= 0.
     [[nodiscard]] T head(const T& mass) const {
         const T z = mass / rb_as_;
-        const T side = stress::mean_sigma_rr(walters_, z) * z;
-        const T cone = cone_factor_ * stress::base_sigma_zz(walters_, z);
+        const auto stresses = stress::column_stresses(walters_, z);
+        const T side = stresses.mean_sigma_rr * z;
+        const T cone = cone_factor_ * stresses.base_sigma_zz;
         return T((mass + piston_mass_) / rb_as_ - friction_factor_ * (side + cone + piston_term_));
     }
 

@@ -5,6 +5,7 @@
 // the piston (free surface), z the height of the whole column.
 
 #include <cmath>
+#include <limits>
 
 #include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
@@ -31,6 +32,28 @@ T walters_y(const T& c) {
     return T(T(2) * one_minus_power / (T(3) * c));
 }
 
+/// 1 - y(c) = (2/3) sum_{n>=2} a_n c^{n-1}, a_n the (all positive) coefficients of
+/// (1-c)^{3/2} = sum a_n c^n beyond n = 1. Needed because Walters' denominator
+/// 1 + sin^2 - 2 y sin cancels when y -> 1 and sin(delta) -> 1; the series has no
+/// cancellation and is used for c < 1/2 (beyond, 1 - y is computed directly: y < 0.9).
+template <class T>
+T walters_one_minus_y(const T& c) {
+    using std::abs;
+    if (c >= T(0.5)) return T(T(1) - walters_y(c));
+    T a = math::ratio<T>(3, 8);  // a_2
+    T cn = T(1);                 // c^{n-1} for n = 2... times c below
+    T sum = T(0);
+    const T eps = std::numeric_limits<T>::epsilon();
+    for (int n = 2; n < 2000; ++n) {
+        cn = n == 2 ? c : T(cn * c);
+        const T term = T(a * cn);
+        sum += term;
+        if (abs(term) <= eps * sum * T(0.01)) break;
+        a = T(a * (T(n) - math::ratio<T>(3, 2)) / T(n + 1));  // a_{n+1} = a_n (n - 3/2)/(n + 1)
+    }
+    return T(T(2) * sum / T(3));
+}
+
 /// The textbook form of y(c), kept only to show (in tests) where it fails.
 template <class T>
 T walters_y_naive(const T& c) {
@@ -50,11 +73,15 @@ T walters_stress_ratio(const T& tan_delta, const T& tan_phi) {
         throw invalid_parameter("tan_phi", math::to_double(tan_phi),
                                 "[0, tan_delta]: Walters' B is complex for tan(phi) > tan(delta)");
     const T t2 = tan_delta * tan_delta;
+    const T root = sqrt(T(1) + t2);
     const T cos2 = T(1) / (T(1) + t2);
-    const T sin_delta = tan_delta / sqrt(T(1) + t2);
+    const T sin_delta = tan_delta / root;
+    const T one_minus_sin = T(T(1) / (root * (root + tan_delta)));  // 1 - sin(delta), no cancellation
     const T c = tan_phi * tan_phi / t2;
-    const T y = walters_y(c);
-    return T(cos2 / (T(1) + sin_delta * sin_delta - T(2) * y * sin_delta));  // Eq. (eq-B) / tan(phi)
+    // Eq. (eq-B)'s denominator 1 + sin^2 - 2 y sin = (1 - sin)^2 + 2 sin (1 - y): each part
+    // positive, so no digits are lost when y -> 1 and sin(delta) -> 1.
+    const T denominator = T(one_minus_sin * one_minus_sin + T(2) * sin_delta * walters_one_minus_y(c));
+    return T(cos2 / denominator);  // Eq. (eq-B) / tan(phi)
 }
 
 /// Walters' B(delta, phi), Eq. (eq-B).
@@ -84,6 +111,16 @@ walters_model<T> make_walters(const scene<T>& s) {
     const T ratio = walters_stress_ratio(s.constants.tan_delta, tan_phi);
     return {bulk_density(s), s.silo.silo_diameter, s.gravity, tan_phi, T(tan_phi * ratio), ratio,
             s.constants.beta, piston_pressure(s)};
+}
+
+/// The Walters model of a scene with the wall yield locus and B given directly (e.g.
+/// measured, or the Hagen closure tan(phi) = mu_o, B = 1/4) instead of from Jenike's
+/// rule and Eq. (eq-B). Requires tan(phi) > 0 and B >= 0.
+template <class T>
+walters_model<T> make_walters(const scene<T>& s, const T& tan_phi, const T& B) {
+    if (!(math::to_double(tan_phi) > 0)) throw invalid_parameter("tan_phi", math::to_double(tan_phi), "(0, inf)");
+    if (!(math::to_double(B) >= 0)) throw invalid_parameter("B", math::to_double(B), "[0, inf)");
+    return {bulk_density(s), s.silo.silo_diameter, s.gravity, tan_phi, B, T(B / tan_phi), s.constants.beta, piston_pressure(s)};
 }
 
 /// sigma_zz at depth h below the piston, Eq. (eq-walters2):
@@ -118,6 +155,29 @@ T mean_sigma_rr(const walters_model<T>& w, const T& column_height) {
     const T x = T(4) * w.B * z / w.silo_diameter;
     return T(w.stress_ratio * (w.gravity * w.bulk_density * z * math::exp_remainder2_over_x2(x) +
                                w.beta * w.piston_pressure * math::one_minus_exp_over_x(x)));
+}
+
+/// Both stresses Eq. (diff) needs at one column height, sharing one exponential: the
+/// base sigma^0_zz (eq-walters2 at h = z) and the column mean of sigma_rr (eq-walters3).
+/// Identical to base_sigma_zz and mean_sigma_rr (to rounding), about twice as fast.
+template <class T = double>
+struct column_stress {
+    T base_sigma_zz;
+    T mean_sigma_rr;
+};
+
+template <class T>
+column_stress<T> column_stresses(const walters_model<T>& w, const T& column_height) {
+    using std::abs;
+    const T& z = column_height;
+    const T x = T(4) * w.B * z / w.silo_diameter;
+    const T em1 = math::expm1(T(-x));  // e^-x - 1
+    const T e = T(T(1) + em1);
+    const T f = x == T(0) ? T(1) : T(-em1 / x);                                     // (1 - e^-x)/x
+    const T g2 = abs(x) < T(0.25) ? math::exp_remainder2_over_x2(x) : T((em1 + x) / (x * x));  // (x - 1 + e^-x)/x^2
+    const T gz = w.gravity * w.bulk_density * z;
+    const T bp = w.beta * w.piston_pressure;
+    return {T(gz * f + bp * e), T(w.stress_ratio * (gz * g2 + bp * f))};
 }
 
 /// Eq. (eq-walters3) exactly as printed, kept only to show in tests where it fails
