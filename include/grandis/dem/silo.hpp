@@ -38,6 +38,7 @@ struct silo_config {
     std::uint64_t seed{1};
     int threads{1};
     bool reinsert{false};          ///< re-insert discharged grains at the top
+    bool limit_force{false};       ///< LIGGGHTS limitForce: no attractive normal force
     double ke_threshold{1e-10};    ///< settled when kinetic energy per grain < this (J)
     double settle_max_time{5};     ///< s; a settling phase stops here (flagged) if not settled
     double static_window{0.01};    ///< s of averaging for the static base pressure
@@ -293,8 +294,8 @@ private:
     void setup_system() {
         const auto& g = cfg.physics.grains;
         const material m{g.young_modulus, g.poisson_ratio};
-        sys.pp = contact_constants::make(m, m, g.restitution, g.friction);
-        sys.pw = contact_constants::make(m, m, g.restitution, g.wall_friction);
+        sys.pp = contact_constants::make(m, m, g.restitution, g.friction, cfg.limit_force);
+        sys.pw = contact_constants::make(m, m, g.restitution, g.wall_friction, cfg.limit_force);
         sys.gravity[0] = sys.gravity[1] = 0;
         sys.gravity[2] = -cfg.physics.gravity;
         sys.skin = cfg.skin;

@@ -1,0 +1,126 @@
+// `grandis dem`: a silo discharge with the embedded DEM kernel (docs/dem.md): insertion,
+// settling with the orifice plugged, optional piston, discharge; a summary on stdout
+// (a table, or one JSON object with --json), CSV time series and snapshots in --out.
+#include <iostream>
+#include <map>
+#include <string>
+
+#include <grandis/dem/dem.hpp>
+
+#include "cli.hpp"
+
+namespace {
+
+using namespace grandis;
+
+// The kernel's parameter names -> this subcommand's flags.
+std::string dem_flag(const std::string& parameter) {
+    static const std::map<std::string, std::string> flags = {
+        {"grains", "--grains"},       {"threads", "--threads"},           {"dt", "--dt"},
+        {"t_max", "--t-max"},         {"vtk_every", "--vtk-every"},       {"checkpoint_every", "--checkpoint-every"},
+        {"polydispersity", "--polydispersity"}, {"skin", "--skin"},       {"ke_threshold", "--ke-threshold"},
+        {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
+        {"piston_mass", "--Mp"},
+    };
+    auto it = flags.find(parameter);
+    return it != flags.end() ? it->second : cli::flag_for_parameter(parameter);
+}
+
+int run_dem(int argc, char** argv) {
+    return cli::guarded("grandis dem", [&]() -> int {
+        dem::silo_config c;
+        auto& s = c.physics;
+        int grains = static_cast<int>(c.grains), threads = 1, seed = 1;
+        bool json = false, reinsert = false, limit_force = false;
+        std::string out, restart;
+        cli::options o("grandis dem",
+                       "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, SI units).\n"
+                       "Defaults: the reference scene D_s = 12 d, D_o = 4 d, 3000 glass grains d = 1 mm, free discharge.");
+        o.add("Ds", s.silo.silo_diameter, "m", "silo diameter D_s");
+        o.add("Do", s.silo.orifice_diameter, "m", "orifice diameter D_o");
+        o.add("d", s.grains.diameter, "m", "mean grain diameter d");
+        o.add("rho", s.grains.material_density, "kg/m^3", "grain material density rho");
+        o.add("Mp", s.piston_mass, "kg", "piston mass M_p (0: free discharge)");
+        o.add("g", s.gravity, "m/s^2", "gravity");
+        o.add("Y", s.grains.young_modulus, "Pa", "Young modulus Y");
+        o.add("nu", s.grains.poisson_ratio, "1", "Poisson ratio nu");
+        o.add("e", s.grains.restitution, "1", "restitution coefficient e");
+        o.add("mu", s.grains.friction, "1", "particle-particle friction mu");
+        o.add("mu-wall", s.grains.wall_friction, "1", "particle-wall friction (side wall, base, piston)");
+        o.add("grains", grains, "count", "number of grains");
+        o.add("polydispersity", c.polydispersity, "1", "radii uniform in r (1 +- p)");
+        o.add("dt", c.dt, "s", "time step (0: 0.75 of the safe limit from the Rayleigh and Hertz times)");
+        o.add("seed", seed, "int", "random seed of insertion and re-insertion");
+        o.add("threads", threads, "count", "OpenMP threads (results are deterministic per thread count)");
+        o.add_switch("reinsert", reinsert, "re-insert discharged grains at the top (steady flow rate)");
+        o.add_switch("limit-force", limit_force, "clip attractive normal forces (LIGGGHTS limitForce on)");
+        o.add("ke-threshold", c.ke_threshold, "J", "settled when the kinetic energy per grain is below this");
+        o.add("t-max", c.t_max, "s", "discharge time limit (0: until emptied or clogged, at most 600 s)");
+        o.add("sample-interval", c.sample_interval, "s", "interval of the CSV time series");
+        o.add("out", out, "DIR", "write series.csv, wall_profile.csv, discharged.csv, snapshots, checkpoints here");
+        o.add("vtk-every", c.vtk_every, "s", "VTK snapshot interval (0: none; needs --out)");
+        o.add("checkpoint-every", c.checkpoint_every, "s", "checkpoint interval (0: none)");
+        o.add("restart", restart, "FILE", "continue the run saved in this checkpoint (same scene flags)");
+        o.add_switch("json", json, "print one JSON object instead of the table");
+        if (!o.parse(argc, argv)) return 0;
+        if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
+        if (threads < 1) throw cli::usage_error("flag --threads: " + std::to_string(threads) + " is not a positive count");
+        if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
+        if (c.vtk_every > 0 && out.empty()) throw cli::usage_error("flag --vtk-every needs --out DIR");
+        c.grains = static_cast<std::size_t>(grains);
+        c.threads = threads;
+        c.seed = static_cast<std::uint64_t>(seed);
+        c.reinsert = reinsert;
+        c.limit_force = limit_force;
+        c.out_dir = out;
+        if (reinsert && c.t_max == 0) c.t_max = 2.0; // a steady run needs an end
+        dem::silo_result r;
+        try {
+            validate(s);
+            dem::silo_simulation sim = restart.empty() ? dem::silo_simulation(c) : dem::silo_simulation::restart(restart, c);
+            r = sim.run();
+        } catch (const invalid_parameter& e) {
+            throw cli::usage_error(dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
+                                   " is invalid: valid range is " + e.valid_range());
+        }
+        if (json) {
+            cli::json_object j;
+            j.add("grains", static_cast<long long>(r.grains))
+                .add("bulk_density", r.bulk_density)
+                .add("packing_fraction", r.packing_fraction)
+                .add("fill_height", r.fill_height)
+                .add("base_pressure_static", r.base_pressure_static)
+                .add("base_pressure_piston", r.base_pressure_piston)
+                .add("Q_mean", r.Q_mean)
+                .add("discharge_time", r.discharge_time)
+                .add("discharged_mass", r.discharged_mass)
+                .add("discharged_grains", static_cast<long long>(r.discharged_grains))
+                .add("remaining_grains", static_cast<long long>(r.remaining_grains))
+                .add("outcome", r.outcome)
+                .add("settled", r.settled)
+                .add("dt", r.dt)
+                .add("particle_steps_per_second", r.particle_steps_per_second)
+                .add("memory_per_grain", r.memory_per_grain)
+                .add("threads", r.threads);
+            std::cout << j.str() << "\n";
+        } else {
+            std::cout << "grains                     " << r.grains << "\n"
+                      << "settled (KE threshold)     " << (r.settled ? "yes" : "no (settle_max_time reached)") << "\n"
+                      << "time step                  " << r.dt << " s\n"
+                      << "bulk density               " << r.bulk_density << " kg/m^3 (phi = " << r.packing_fraction << ")\n"
+                      << "fill height                " << r.fill_height << " m\n"
+                      << "static base pressure       " << r.base_pressure_static << " Pa\n";
+            if (s.piston_mass > 0) std::cout << "base pressure with piston  " << r.base_pressure_piston << " Pa\n";
+            std::cout << "steady flow rate Q_mean    " << r.Q_mean << " kg/s\n"
+                      << "outcome                    " << r.outcome << " after " << r.discharge_time << " s\n"
+                      << "discharged                 " << r.discharged_grains << " grains, " << r.discharged_mass << " kg\n"
+                      << "speed                      " << r.particle_steps_per_second << " particle-steps/s on "
+                      << r.threads << " thread(s)\n";
+        }
+        return 0;
+    });
+}
+
+grandis::cli::registrar reg{{"dem", "DEM simulation of a silo discharge (embedded kernel, LIGGGHTS' contact model)", &run_dem}};
+
+} // namespace
