@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
     cfg.dt = 5e-6;
     cfg.t_max = 3.5;
     cfg.progress = false;
+    cfg.pour = false; // LIGGGHTS starts from the same whole inserted lattice
     std::vector<int> threads{1, 2};
     bool run_liggghts = true, run_mpi = true;
     for (int i = 1; i < argc; ++i) {

@@ -39,6 +39,12 @@ struct silo_config {
     int threads{1};
     bool reinsert{false};          ///< re-insert discharged grains at the top
     bool limit_force{false};       ///< LIGGGHTS limitForce: no attractive normal force
+    /// Pour the grains layer by layer (a lattice layer every 1.2 a / v_pour, just above
+    /// the highest grain), as the paper pours them; false: the whole lattice at once (the
+    /// LIGGGHTS comparison reads that state). A block drop rebounds and locks the wall
+    /// friction downwards (base load above the weight); pouring mobilises it upwards.
+    bool pour{true};
+    double pour_speed{0.5};        ///< m/s, downward speed of a poured layer
     double ke_threshold{1e-10};    ///< settled when kinetic energy per grain < this (J)
     double settle_max_time{5};     ///< s; a settling phase stops here (flagged) if not settled
     double static_window{0.01};    ///< s of averaging for the static base pressure
@@ -143,7 +149,8 @@ public:
         const double mmin = g.material_density * std::numbers::pi / 6 * std::pow(2 * rmin, 3);
         const double Y = effective_young(m, m);
         double v = c.max_impact_speed;
-        if (v == 0) v = std::sqrt(2 * c.physics.gravity * (fill_top + c.removal_depth)) + 0.1;
+        if (v == 0)
+            v = std::sqrt((c.pour ? c.pour_speed * c.pour_speed : 0.0) + 2 * c.physics.gravity * (fill_top + c.removal_depth)) + 0.1;
         time_step_limits L{};
         L.impact_speed = v;
         L.rayleigh_time = rayleigh_time(rmin, g.material_density, m);
@@ -178,6 +185,7 @@ public:
 
     /// One step of the protocol, with the phase transitions, sampling and files.
     void advance() {
+        if (pour_layer_ < layer_end_.size() && sys.time + 0.5 * sys.dt >= pour_next_) pour_layer();
         sys.step();
         const std::size_t n_after = sys.size();
         if (ph == phase::discharging) {
@@ -227,6 +235,7 @@ public:
         a.put(acc_); a.put(acc_steps_); a.put(prev_); a.put(window_); a.put(removed_seen_);
         a.put(static_acc_); a.put(static_steps_); a.put(cum_); a.put(q_hist_); a.put(inserted_u_);
         a.put(discharged_mass_); a.put(discharged_n_); a.put(steps_discharge_);
+        a.put(pending_); a.put(layer_end_); a.put(pour_layer_); a.put(pour_next_); a.put(pour_layer_spacing_); a.put(last_insert_);
         a.close();
         std::filesystem::rename(path + ".tmp", path);
     }
@@ -245,6 +254,11 @@ private:
     };
 
     double top_of_fill_{0};
+    struct pending_grain { double x, y, z, r, vx, vy; };
+    std::vector<pending_grain> pending_;   ///< grains still to pour (z relative to the layer)
+    std::vector<std::size_t> layer_end_;   ///< end index in pending_ of each layer
+    std::size_t pour_layer_{0};
+    double pour_next_{0}, pour_layer_spacing_{0}, last_insert_{0};
     double phase_start_{0}, t_unplug_{0}, last_removal_{0};
     double next_sample_{0}, next_vtk_{0}, next_checkpoint_{0};
     int vtk_count_{0};
@@ -334,18 +348,54 @@ private:
             throw invalid_parameter("silo_diameter", cfg.physics.silo.silo_diameter, "wide enough for one grain");
         std::size_t placed = 0;
         double zl = rmax * 1.02 + jitter;
+        const double phi_guess = 0.58;
         for (int L = 0; placed < cfg.grains; ++L, zl += a) {
+            std::vector<pending_grain> layer_grains;
             for (const auto& [px, py] : layer[L % 2]) {
                 if (placed == cfg.grains) break;
                 const double r = 0.5 * g.diameter * (1 + cfg.polydispersity * u(rng));
-                sys.add(px + jitter * u(rng), py + jitter * u(rng), zl + jitter * u(rng), r, g.material_density,
-                        0.05 * u(rng), 0.05 * u(rng), 0.0);
+                layer_grains.push_back({px + jitter * u(rng), py + jitter * u(rng), jitter * u(rng), r, 0.05 * u(rng),
+                                        0.05 * u(rng)});
                 ++placed;
             }
+            if (!cfg.pour) {
+                for (const auto& q : layer_grains) sys.add(q.x, q.y, zl + q.z, q.r, g.material_density, q.vx, q.vy, 0.0);
+            } else {
+                pending_.insert(pending_.end(), layer_grains.begin(), layer_grains.end());
+                layer_end_.push_back(pending_.size());
+            }
+        }
+        if (cfg.pour) {
+            // Highest insertion: 3 d above the estimated final column.
+            const double h_final = static_cast<double>(cfg.grains) * grain_mass(cfg.physics) /
+                                   (phi_guess * g.material_density * silo_area(cfg.physics));
+            zl = h_final + 3 * g.diameter;
+            pour_layer_spacing_ = a;
+            pour_next_ = 0;
         }
         top_of_fill_ = zl + a;
         sys.profile_dz = g.diameter;
         sys.profile_force.assign(static_cast<std::size_t>(top_of_fill_ / g.diameter) + 4, 0.0);
+    }
+
+    // Drops the next lattice layer just above everything already in the silo.
+    void pour_layer() {
+        const auto& g = cfg.physics.grains;
+        const std::size_t b = pour_layer_ == 0 ? 0 : layer_end_[pour_layer_ - 1], e = layer_end_[pour_layer_];
+        // Just above the highest grain (the column or the previous, still falling layer).
+        double ztop = 0;
+        for (std::size_t i = 0; i < sys.size(); ++i) ztop = std::max(ztop, sys.z[i] + sys.radius[i]);
+        const double rmax = 0.5 * g.diameter * (1 + cfg.polydispersity);
+        const double zl = ztop + 1.1 * rmax + 0.4 * (pour_layer_spacing_ - 2 * rmax);
+        for (std::size_t k = b; k < e; ++k) {
+            const auto& q = pending_[k];
+            sys.add(q.x, q.y, zl + q.z, q.r, g.material_density, q.vx, q.vy, -cfg.pour_speed);
+        }
+        ++pour_layer_;
+        last_insert_ = sys.time;
+        // The previous layer falls at least v t: spacing plus a margin before the next.
+        pour_next_ = sys.time + 1.2 * pour_layer_spacing_ / cfg.pour_speed;
+        if (pour_layer_ == layer_end_.size()) { pending_.clear(); pending_.shrink_to_fit(); }
     }
 
     void open_outputs() {
@@ -393,6 +443,7 @@ private:
         a.get(acc_); a.get(acc_steps_); a.get(prev_); a.get(window_); a.get(removed_seen_);
         a.get(static_acc_); a.get(static_steps_); a.get(cum_); a.get(q_hist_); a.get(inserted_u_);
         a.get(discharged_mass_); a.get(discharged_n_); a.get(steps_discharge_);
+        a.get(pending_); a.get(layer_end_); a.get(pour_layer_); a.get(pour_next_); a.get(pour_layer_spacing_); a.get(last_insert_);
         sys.threads = cfg.threads;
         if (ph == phase::discharging) {
             // Speed is measured over the resumed part only.
@@ -553,7 +604,8 @@ private:
             case phase::piston_settling: {
                 // Not before the top layer could have fallen to the base.
                 const double t_fall = std::sqrt(2 * top_of_fill_ / cfg.physics.gravity) + 0.02;
-                if (!check_now || since < (ph == phase::settling ? t_fall : 0.02)) break;
+                if (!check_now || pour_layer_ < layer_end_.size()) break;
+                if (ph == phase::settling ? sys.time - last_insert_ < t_fall : since < 0.02) break;
                 const double ke = kinetic_energy() / static_cast<double>(sys.size());
                 const bool ok = ke < cfg.ke_threshold;
                 if (ok || since > cfg.settle_max_time) {
