@@ -62,14 +62,22 @@ int main(int argc, char** argv) {
     std::string line;
     std::vector<std::string> janssen, beverloo;
     std::string forced, free_run;
+    // theory_runs.sh order: Janssen fills (discharge_time 0.001), the forced run, its free
+    // twin, then the Beverloo runs (re-insertion, t_max; a clogged one has Q_mean 0).
+    bool after_forced = false;
     while (std::getline(in, line)) {
         if (line.find("\"grains\"") == std::string::npos) continue;
-        const double Mp = field(line, "Mp");
-        if (Mp > 0) forced = line;
-        else if (line.find("\"discharge_time\": 0.001") != std::string::npos) janssen.push_back(line);
-        else if (field(line, "Q_mean") > 0 && sfield(line, "outcome") == "t_max") beverloo.push_back(line);
-        else free_run = line;
+        if (line.find("\"discharge_time\": 0.001,") != std::string::npos) janssen.push_back(line);
+        else if (field(line, "Mp") > 0) { forced = line; after_forced = true; }
+        else if (after_forced && free_run.empty()) free_run = line;
+        else beverloo.push_back(line);
     }
+    std::vector<std::string> flowing;
+    for (const auto& l : beverloo) {
+        if (field(l, "Q_mean") > 0) flowing.push_back(l);
+        else std::printf("Beverloo run D_o = %.3g m: %s, left out of the fit\n", field(l, "Do"), sfield(l, "outcome").c_str());
+    }
+    beverloo = flowing;
     grandis::scene<double> sc{{0.012, 0.004}, {}, 0.0};
     const double d = sc.grains.diameter, g = sc.gravity, As = grandis::silo_area(sc), m = grandis::grain_mass(sc);
 
@@ -150,20 +158,41 @@ int main(int argc, char** argv) {
             if (r.phase == "discharging") Mmax = std::max(Mmax, r.M);
         std::ofstream o(dir + "/forced.dat");
         o << "# t(s) M(kg) Q(kg/s) Q_smooth(kg/s) piston_z(m)\n";
-        for (const auto& r : s) {
-            if (r.phase != "discharging") continue;
-            o << r.t << ' ' << r.M << ' ' << r.Q << ' ' << r.Qs << ' ' << r.piston_z << '\n';
-            // Fit Q(M) over the discharge, leaving out the start-up (first 5 %) and the final
-            // drop to zero (last 3 % of the mass), as the paper does.
-            if (r.M < 0.97 * Mmax && r.M > 0.03 * Mmax && r.Q > 0) { M.push_back(r.M); Q.push_back(r.Q); }
+        // Q from M(t) by centred differences over 0.1 s (10 samples): the per-interval
+        // rate counts ~15 grains and is too noisy to fit.
+        std::vector<series_row> dis;
+        for (const auto& r : s)
+            if (r.phase == "discharging") dis.push_back(r);
+        const std::size_t w = 5;
+        for (std::size_t i = w; i + w < dis.size(); ++i) {
+            const double q = (dis[i - w].M - dis[i + w].M) / (dis[i + w].t - dis[i - w].t);
+            o << dis[i].t << ' ' << dis[i].M << ' ' << q << ' ' << dis[i].Qs << ' ' << dis[i].piston_z << '\n';
+            // Fit Q(M) leaving out the start (first 5 % of the mass) and the final drop.
+            if (dis[i].M < 0.95 * Mmax && dis[i].M > 0.05 * Mmax) { M.push_back(dis[i].M); Q.push_back(q); }
         }
         std::vector<double> Mf, Qf;
-        if (!free_run.empty())
-            for (const auto& r : read_series(dir + "/free_5/series.csv")) {
-                if (r.phase != "discharging") continue;
-                Mf.push_back(r.M);
-                Qf.push_back(r.Q);
+        if (!free_run.empty()) {
+            std::vector<series_row> fr;
+            for (const auto& r : read_series(dir + "/free_5/series.csv"))
+                if (r.phase == "discharging") fr.push_back(r);
+            for (std::size_t i = w; i + w < fr.size(); ++i) {
+                Mf.push_back(fr[i].M);
+                Qf.push_back((fr[i - w].M - fr[i + w].M) / (fr[i + w].t - fr[i - w].t));
             }
+        }
+        // Robust summary: mean rate while the column is tall and near the end.
+        auto band = [](const std::vector<double>& m, const std::vector<double>& q, double lo, double hi) {
+            double sum = 0, n = 0;
+            for (std::size_t i = 0; i < m.size(); ++i)
+                if (m[i] >= lo && m[i] <= hi) { sum += q[i]; n += 1; }
+            return n > 0 ? sum / n : std::nan("");
+        };
+        std::printf("Forced: mean Q at M in [60, 95] %% of M_0: %.4g kg/s; in [5, 25] %%: %.4g kg/s (ratio %.2f)\n",
+                    band(M, Q, 0.6 * Mmax, 0.95 * Mmax), band(M, Q, 0.05 * Mmax, 0.25 * Mmax),
+                    band(M, Q, 0.05 * Mmax, 0.25 * Mmax) / band(M, Q, 0.6 * Mmax, 0.95 * Mmax));
+        std::printf("Free:   mean Q at M in [60, 95] %% of M_0: %.4g kg/s; in [5, 25] %%: %.4g kg/s (ratio %.2f)\n",
+                    band(Mf, Qf, 0.6 * Mmax, 0.95 * Mmax), band(Mf, Qf, 0.05 * Mmax, 0.25 * Mmax),
+                    band(Mf, Qf, 0.05 * Mmax, 0.25 * Mmax) / band(Mf, Qf, 0.6 * Mmax, 0.95 * Mmax));
         if (M.size() >= 4) {
             const auto fit = grandis::flow::fit_exponential_rate(M, Q);
             std::ofstream c(dir + "/forced_fit.dat");

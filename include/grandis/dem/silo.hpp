@@ -606,7 +606,10 @@ private:
                 const double t_fall = std::sqrt(2 * top_of_fill_ / cfg.physics.gravity) + 0.02;
                 if (!check_now || pour_layer_ < layer_end_.size()) break;
                 if (ph == phase::settling ? sys.time - last_insert_ < t_fall : since < 0.02) break;
-                const double ke = kinetic_energy() / static_cast<double>(sys.size());
+                // The piston's kinetic energy counts: a heavy disc rocking on the column is
+                // not settled even if the grains are.
+                const double ke_piston = sys.walls.piston ? 0.5 * sys.walls.piston_mass * sys.piston_v * sys.piston_v : 0.0;
+                const double ke = (kinetic_energy() + ke_piston) / static_cast<double>(sys.size());
                 const bool ok = ke < cfg.ke_threshold;
                 if (ok || since > cfg.settle_max_time) {
                     if (ph == phase::settling) {
@@ -617,7 +620,7 @@ private:
                         static_steps_ = 0;
                     } else {
                         res.settled = res.settled && ok;
-                        res.base_pressure_piston = tally_base_pressure_now();
+                        res.base_pressure_piston = tally_base_pressure_now(); // instantaneous, settled
                         unplug();
                     }
                     phase_start_ = t;
