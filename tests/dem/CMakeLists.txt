@@ -6,3 +6,13 @@ grandis_add_test(test_dem_silo SOURCES test_silo.cpp LIBS grandis::dem LABELS de
 # Threads that sleep at barriers: on a loaded 2-core CI machine, spinning OpenMP threads
 # would steal the core from the thread they wait for (a 20x slowdown seen here).
 set_tests_properties(test_dem_contact test_dem_kernel test_dem_silo PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# `grandis dem` contract: a tiny run prints the JSON summary; bad input exits 2 with the
+# flag named on stderr (WILL_FAIL: the non-zero status is the expected outcome).
+add_test(NAME dem_cli_json COMMAND $<TARGET_FILE:grandis_cli> dem --grains 80 --Ds 0.006 --Do 0.004 --t-max 0.05 --json)
+set_tests_properties(dem_cli_json PROPERTIES LABELS dem ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE"
+    PASS_REGULAR_EXPRESSION "\"grains\": 80, .*\"bulk_density\": .*\"base_pressure_static\": .*\"Q_mean\": .*\"discharge_time\": .*\"particle_steps_per_second\": .*\"threads\": 1}")
+add_test(NAME dem_cli_bad_dt COMMAND $<TARGET_FILE:grandis_cli> dem --dt 1e-3)
+set_tests_properties(dem_cli_bad_dt PROPERTIES LABELS dem WILL_FAIL TRUE)
+add_test(NAME dem_cli_bad_dt_message COMMAND $<TARGET_FILE:grandis_cli> dem --dt 1e-3)
+set_tests_properties(dem_cli_bad_dt_message PROPERTIES LABELS dem PASS_REGULAR_EXPRESSION "--dt = 0.001 is invalid")

@@ -1,0 +1,13 @@
+#!/bin/bash
+# Analysis and figures of docs/dem.md: make_figures.sh BUILD_DIR THEORY_DIR OUT_DIR [REF_DIR TAG]...
+set -euo pipefail
+BUILD=$1; THEORY=$2; OUT=$3; shift 3
+"$BUILD/benchmarks/dem/dem_analyze" "$THEORY" | tee "$THEORY/summary.txt"
+gnuplot -e "dir='$THEORY'; out='$OUT'" "$(dirname "$0")/plots.gp"
+while [ $# -ge 2 ]; do
+  REF=$1; TAG=$2; shift 2
+  tu=$(awk -F, '$2=="discharging"{print $1; exit}' "$REF/grandis_t1/series.csv")
+  awk -F, -v tu="$tu" '$2=="discharging"{print $1-tu+0.01, $4}' "$REF/grandis_t1/series.csv" > "$REF/grandis.dat"
+  awk 'NR==1{t0=$1} {print $1-t0, $4}' "$REF/liggghts_np1/out_discharge.txt" > "$REF/liggghts.dat"
+  gnuplot -e "ref='$REF'; tag='$TAG'; out='$OUT'" "$(dirname "$0")/plot_compare.gp"
+done
