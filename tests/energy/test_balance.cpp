@@ -111,3 +111,31 @@ TEST_CASE("no dissipation, no piston: Torricelli v_out = sqrt(2 g h), Eq. (berno
         CHECK(grandis::energy::outflow_speed(s, x) == doctest::Approx(std::sqrt(2 * 9.81 * h)).epsilon(1e-14));
     }
 }
+
+TEST_CASE("keeping the M'^3 term of K_in multiplies Eq. (diff) by the orifice-plate factor") {
+    int checked = 0;
+    for (double ds : {0.0086, 0.012, 0.03, 0.3}) {  // D_e/D_s from 0.5 to 0.014
+        grandis::scene<double> s;
+        s.silo.silo_diameter = ds;
+        s.piston_mass = 0.2;
+        const grandis::flow::quasi_static_model<double> model(s);
+        const double factor = grandis::flow::orifice_plate_factor(s);
+        const double de = grandis::effective_orifice_diameter(s);
+        CHECK(factor == doctest::Approx(1 / std::sqrt(1 - std::pow(de / ds, 4) / 16)).epsilon(1e-15).scale(0));
+        for (double m : {0.001, 0.05}) {
+            // balance Q (a - b Q^2) = dK/dt = -c Q^3 with c from kinetic_rate_mass_loss at Q = 1
+            const discharge_state<double> unit{m, -1.0, 0.0};
+            const auto b1 = grandis::energy::evaluate_balance(s, unit);
+            const double a = b1.gravity + grandis::energy::piston_power_quasistatic(s, unit) - b1.dissipation();
+            const double c = -grandis::energy::kinetic_rate_mass_loss(s, unit);
+            if (a <= 0) {
+                CHECK_FALSE(model.rate(m).flowing);
+                continue;
+            }
+            const double q = std::sqrt(a / (b1.outflow - c));
+            CHECK(q == doctest::Approx(model.rate(m).flow_rate * factor).epsilon(1e-13).scale(0));
+            ++checked;
+        }
+    }
+    CHECK(checked >= 7);
+}

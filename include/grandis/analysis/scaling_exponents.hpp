@@ -3,6 +3,7 @@
 // parameter, by forward-mode automatic differentiation (Boost.Math autodiff) through the
 // templated components: exact to rounding, no step size to choose.
 
+#include <cmath>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -97,10 +98,10 @@ double scaling_exponent(const scene<double>& s, scene_parameter p, Law&& law) {
             break;
     }
     const dual q = law(sd);
-    const double value = q.derivative(0);
-    if (!(value != 0))
+    const double value = q.derivative(0);  // a NaN value or derivative is refused below
+    if (!(std::isfinite(value) && value != 0 && std::isfinite(q.derivative(1))))
         throw model_breakdown("scaling_exponent: the law is zero at this scene (d ln Q/d " + std::string(name(p)) +
-                              " undefined)");
+                              " undefined: zero or non-finite)");
     return q.derivative(1) * x / value;
 }
 

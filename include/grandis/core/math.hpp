@@ -44,12 +44,24 @@ T ratio(int num, int den) {
 
 namespace detail {
 // Kept out of grandis::math so that the unqualified calls below cannot find
-// grandis::math::expm1 itself; ADL finds boost::multiprecision's overloads.
+// grandis::math::expm1 itself; ADL finds boost::multiprecision's overloads. Autodiff
+// variables have no expm1/log1p: below |x| = 1/2 their Taylor series is summed in T, so
+// value and derivatives keep full precision (exp(x) - 1 would lose both near 0).
 template <class T>
 T expm1_impl(const T& x) {
     if constexpr (requires { x.derivative(0); }) {
+        using std::abs;
         using std::exp;
-        return T(exp(x) - T(1)); // autodiff: derivatives are exact either way
+        if (abs(x) < T(0.5)) {
+            T term = x, sum = x;
+            for (int n = 2; n < 60; ++n) {
+                term = T(term * x / T(n));
+                sum += term;
+                if (abs(term) <= std::numeric_limits<T>::epsilon() * abs(sum) * T(0.01)) break;
+            }
+            return sum;
+        }
+        return T(exp(x) - T(1));
     } else {
         using std::expm1;
         return T(expm1(x));
@@ -58,7 +70,18 @@ T expm1_impl(const T& x) {
 template <class T>
 T log1p_impl(const T& x) {
     if constexpr (requires { x.derivative(0); }) {
+        using std::abs;
         using std::log;
+        if (abs(x) < T(0.5)) {
+            T power = x, sum = x;
+            for (int n = 2; n < 200; ++n) {
+                power = T(-power * x);
+                const T term = T(power / T(n));
+                sum += term;
+                if (abs(term) <= std::numeric_limits<T>::epsilon() * abs(sum) * T(0.01)) break;
+            }
+            return sum;
+        }
         return T(log(T(1) + x));
     } else {
         using std::log1p;
@@ -67,8 +90,7 @@ T log1p_impl(const T& x) {
 }
 } // namespace detail
 
-/// e^x - 1 without cancellation for double and Boost.Multiprecision; a plain
-/// exp(x) - 1 for autodiff variables (whose derivatives are exact either way).
+/// e^x - 1 without cancellation, for double, Boost.Multiprecision and autodiff variables.
 template <class T>
 T expm1(const T& x) { return detail::expm1_impl(x); }
 

@@ -3,7 +3,8 @@
 // calibration constants. All lengths in m, masses in kg, densities in kg/m^3, pressures
 // in Pa, g in m/s^2. Templated on the scalar so the same scene can be evaluated in
 // double, in 50-digit multiprecision (references) or with autodiff variables (scaling
-// exponents). Validation lives in core/validation.hpp.
+// exponents). Defaults are exact ratios in T, so a multiprecision scene's k is 1.72 to
+// 50 digits, not the double 1.7199999999999999734. Validation: core/validation.hpp.
 
 #include <grandis/core/math.hpp>
 
@@ -15,8 +16,8 @@ inline constexpr double standard_gravity = 9.81;
 /// A flat-bottomed cylindrical silo with a centred circular orifice.
 template <class T = double>
 struct silo_geometry {
-    T silo_diameter{0.03};     ///< D_s (m). Paper's reference: 30 d.
-    T orifice_diameter{0.006}; ///< D_o (m). Paper's reference: 6 d.
+    T silo_diameter{math::ratio<T>(3, 100)};     ///< D_s (m). Paper's reference: 30 d.
+    T orifice_diameter{math::ratio<T>(6, 1000)}; ///< D_o (m). Paper's reference: 6 d.
 };
 
 /// Grains and their contact material. Packing fraction and material density give the
@@ -24,14 +25,14 @@ struct silo_geometry {
 /// used by the DEM kernel and by the rheology.
 template <class T = double>
 struct grain_properties {
-    T diameter{0.001};          ///< d (m): mean grain diameter.
+    T diameter{math::ratio<T>(1, 1000)};          ///< d (m): mean grain diameter.
     T material_density{2500};   ///< rho (kg/m^3): density of the grain material (glass).
-    T packing_fraction{0.6};    ///< phi: solid fraction of the column, in (0, 0.74].
-    T friction{0.5};            ///< mu: particle-particle Coulomb friction (paper, Sec. 2).
-    T wall_friction{0.5};       ///< mu_wall: particle-wall Coulomb friction (paper, Sec. 2).
-    T young_modulus{70e6};      ///< Y (Pa) (paper, Sec. 2).
-    T poisson_ratio{0.25};      ///< nu, in (-1, 0.5) (paper, Sec. 2).
-    T restitution{0.95};        ///< e, in (0, 1] (paper, Sec. 2).
+    T packing_fraction{math::ratio<T>(6, 10)};    ///< phi: solid fraction of the column, in (0, 0.74].
+    T friction{math::ratio<T>(1, 2)};            ///< mu: particle-particle Coulomb friction (paper, Sec. 2).
+    T wall_friction{math::ratio<T>(1, 2)};       ///< mu_wall: particle-wall Coulomb friction (paper, Sec. 2).
+    T young_modulus{70000000};      ///< Y (Pa) (paper, Sec. 2).
+    T poisson_ratio{math::ratio<T>(1, 4)};      ///< nu, in (-1, 0.5) (paper, Sec. 2).
+    T restitution{math::ratio<T>(95, 100)};        ///< e, in (0, 1] (paper, Sec. 2).
 };
 
 /// Calibration constants of the continuum model. Defaults are the paper's values.
@@ -39,29 +40,29 @@ template <class T = double>
 struct model_constants {
     /// Beverloo empty-annulus constant k in D_e = D_o - k d. The paper fits k = 1.72 to
     /// its free-discharge DEM data (Sec. "Initial flow rate").
-    T k{1.72};
+    T k{math::ratio<T>(172, 100)};
     /// Orifice correction of the Walters base pressure, Eq. (eq-walters2); fitted 0.7
     /// to the DEM base pressure (Fig. szz).
-    T beta{0.7};
+    T beta{math::ratio<T>(7, 10)};
     /// Quasistatic effective friction mu_o of the mu(I) dissipation terms; 0.20 makes
     /// Eq. (eq-q-asint-inf) reduce to Hagen (mu_o = tan(phi)).
-    T mu_o{0.20};
+    T mu_o{math::ratio<T>(2, 10)};
     /// Stagnant-cone constant alpha in the convention of Eq. (wd) (the 2*pi is written
     /// out, see docs/theory.md); 2.5 = 1/(2 mu_o), the Hagen condition.
-    T alpha{2.5};
+    T alpha{math::ratio<T>(5, 2)};
     /// Piston slip factor gamma of Eq. (eq:wd3); 1.5 = (1 - beta)/mu_o, Hagen condition.
-    T gamma{1.5};
+    T gamma{math::ratio<T>(3, 2)};
     /// tan(delta), effective internal friction of the Walters model; 0.204 fits the DEM
     /// pressures (Fig. szz) and gives B = 1/4 with Jenike's rule.
-    T tan_delta{0.204};
+    T tan_delta{math::ratio<T>(204, 1000)};
     /// Beverloo constant C; 0.58 is the experimental universal value (Nedderman).
-    T beverloo_C{0.58};
+    T beverloo_C{math::ratio<T>(58, 100)};
     /// Prefactor chi of the empirical final-rate scaling, Eq. (eq:scaling); 0.25 from
     /// the paper's DEM data (Fig. scaling).
-    T chi{0.25};
+    T chi{math::ratio<T>(1, 4)};
     /// rho_o / rho_b: bulk density at the orifice over that in the silo; 1/2 from DEM
     /// measurements (Darias et al. 2020), used in Eq. (diff).
-    T outlet_density_ratio{0.5};
+    T outlet_density_ratio{math::ratio<T>(1, 2)};
 };
 
 /// A full scene: what the closed forms and the dynamics need.
@@ -71,7 +72,7 @@ struct scene {
     grain_properties<T> grains{};
     T piston_mass{6};                 ///< M_p (kg); 0 for free discharge.
     model_constants<T> constants{};
-    T gravity{standard_gravity};      ///< g (m/s^2).
+    T gravity{math::ratio<T>(981, 100)};  ///< g (m/s^2), the paper's 9.81.
 
     /// Converts every field to another scalar type (e.g. double -> multiprecision).
     template <class U>

@@ -19,14 +19,19 @@ inline void require_finite(std::string_view name, double v) {
     if (!std::isfinite(v)) throw invalid_parameter(name, v, "finite real numbers");
 }
 
+inline std::string with_unit(std::string range, std::string_view unit) {
+    if (!unit.empty()) (range += ' ') += unit;
+    return range;
+}
+
 inline void require_positive(std::string_view name, double v, std::string_view unit) {
     require_finite(name, v);
-    if (!(v > 0)) throw invalid_parameter(name, v, std::string("(0, inf) ") + std::string(unit));
+    if (!(v > 0)) throw invalid_parameter(name, v, with_unit("(0, inf)", unit));
 }
 
 inline void require_non_negative(std::string_view name, double v, std::string_view unit) {
     require_finite(name, v);
-    if (!(v >= 0)) throw invalid_parameter(name, v, std::string("[0, inf) ") + std::string(unit));
+    if (!(v >= 0)) throw invalid_parameter(name, v, with_unit("[0, inf)", unit));
 }
 
 inline std::string fmt(double v) {
@@ -96,6 +101,18 @@ void validate(const scene<T>& s) {
     const double ro = v(c.outlet_density_ratio);
     require_finite("outlet_density_ratio", ro);
     if (!(ro > 0 && ro <= 1)) throw invalid_parameter("outlet_density_ratio", ro, "(0, 1]");
+
+    // Inputs finite one by one can still overflow together (D_s = 1e308 m): the model's
+    // derived scales must be finite too.
+    const double area = 0.7853981633974483 * ds * ds;
+    if (!std::isfinite(area)) throw invalid_parameter("silo_diameter", ds, "values whose cross-section pi D_s^2/4 is finite");
+    const double rho_b = v(s.grains.material_density) * phi;
+    const double pressure = v(s.gravity) * v(s.piston_mass) / area;
+    if (!std::isfinite(pressure)) throw invalid_parameter("piston_mass", v(s.piston_mass), "values whose pressure g M_p / A_s is finite");
+    const double rate_scale = rho_b * std::sqrt(v(s.gravity)) * ds * ds * std::sqrt(ds);
+    if (!std::isfinite(rate_scale) || !std::isfinite(rho_b * v(s.gravity) * ds))
+        throw invalid_parameter("material_density", v(s.grains.material_density),
+                                "values whose stress and flow-rate scales rho_b g D_s, rho_b sqrt(g) D_s^{5/2} are finite");
 }
 
 } // namespace grandis

@@ -24,18 +24,25 @@ struct power_balance {
     [[nodiscard]] T residual() const { return gravity + piston - outflow - elastic - dissipation() - kinetic_rate; }
 };
 
+/// All terms at one state with a given Walters model (e.g. stress::make_walters(s, tan_phi, B)).
 template <class T>
-power_balance<T> evaluate_balance(const scene<T>& s, const discharge_state<T>& x) {
+power_balance<T> evaluate_balance(const scene<T>& s, const stress::walters_model<T>& w, const discharge_state<T>& x) {
     power_balance<T> b{};
     b.gravity = gravity_power(s, x);
     b.piston = piston_power(s, x);
     b.outflow = outflow_power(s, x);
     b.elastic = T(0);
-    b.dissipation_side_wall = rheology::side_wall_dissipation(s, x);
-    b.dissipation_cone = rheology::cone_dissipation(s, x);
+    b.dissipation_side_wall = rheology::side_wall_dissipation(s, w, x);
+    b.dissipation_cone = rheology::cone_dissipation(s, w, x);
     b.dissipation_piston = rheology::piston_dissipation(s, x);
     b.kinetic_rate = kinetic_rate(s, x);
     return b;
+}
+
+/// All terms with the Walters model of the scene (Jenike's rule).
+template <class T>
+power_balance<T> evaluate_balance(const scene<T>& s, const discharge_state<T>& x) {
+    return evaluate_balance(s, stress::make_walters(s), x);
 }
 
 } // namespace grandis::energy

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/flow/quasi_static.hpp>
@@ -36,6 +37,8 @@ closure<T> closure_from_scene(const scene<T>& s) {
 /// B = 1/4, gamma = (1 - beta)/mu_o (paper, after Eq. eq-q-asint-inf).
 template <class T>
 closure<T> hagen_closure(const T& mu_o, const T& beta) {
+    if (!(math::to_double(mu_o) > 0 && std::isfinite(math::to_double(mu_o))))
+        throw invalid_parameter("mu_o", math::to_double(mu_o), "(0, inf): the Hagen closure divides by mu_o");
     return {mu_o, T(1) / T(4), mu_o, T(T(1) / (T(2) * mu_o)), beta, T((T(1) - beta) / mu_o)};
 }
 
@@ -60,9 +63,21 @@ quasi_static_model<T> make_quasi_static_model(const scene<T>& s, const closure<T
 ///   (pi sqrt2/4) rho_o sqrt(g) D_e^2 [ z (1 - mu_o/tan phi) + M_p/(rho_b A_s) (1 - mu_o beta/tan phi - mu_o gamma)
 ///      + mu_o D_s/B (1/(4 tan phi) - alpha/2) + mu_o alpha D_e/(2B) ]^{1/2},  z = M/(rho_b A_s).
 /// head is the bracket; flowing is false where it is not positive.
+namespace detail {
+template <class T>
+void require_tall_column_closure(const closure<T>& c) {
+    if (!(math::to_double(c.tan_phi) > 0))
+        throw invalid_parameter("tan_phi", math::to_double(c.tan_phi),
+                                "(0, inf): a frictionless wall has no tall-column limit (the stress never saturates)");
+    if (!(math::to_double(c.B) > 0)) throw invalid_parameter("B", math::to_double(c.B), "(0, inf)");
+}
+}  // namespace detail
+
 template <class T>
 rate_result<T> initial_rate(const scene<T>& s, const T& mass, const closure<T>& c) {
     using std::sqrt;
+    if (!(mass >= T(0))) throw invalid_parameter("mass", math::to_double(mass), "[0, inf) kg");
+    detail::require_tall_column_closure(c);
     const T rb_as = bulk_density(s) * silo_area(s);
     const T de = effective_orifice_diameter(s);
     const T ds = s.silo.silo_diameter;

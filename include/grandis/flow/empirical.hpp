@@ -122,8 +122,12 @@ inline exponential_fit fit_exponential_rate(std::span<const double> mass, std::s
     (void)f;
     const double decay = std::exp(x);
     const linear l = solve(decay);
-    // undo the shift: a e^{-(M - mmin)/decay} = a e^{mmin/decay} e^{-M/decay}
+    // undo the shift: a e^{-(M - mmin)/decay} = a e^{mmin/decay} e^{-M/decay}. Samples far
+    // from M = 0 (mmin >> M_decay) make the extrapolated Q_end meaningless: refuse it.
     const double amp = l.a * std::exp(mmin / decay);
+    if (!std::isfinite(amp) || !std::isfinite(l.b + amp))
+        throw model_breakdown("fit_exponential_rate: the samples start at M = " + std::to_string(mmin) +
+                              " kg, " + std::to_string(mmin / decay) + " decay masses from M = 0; Q_end = Q(0) overflows");
     exponential_fit out{{l.b, l.b + amp, decay}, std::sqrt(l.sse / static_cast<double>(mass.size())), mass.size()};
     return out;
 }

@@ -11,6 +11,7 @@
 
 #include <cmath>
 
+#include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/stress/walters.hpp>
@@ -48,8 +49,10 @@ public:
         piston_term_ = s.constants.gamma * s.gravity * s.piston_mass / two_pi_rs;
     }
 
-    /// H(M) (m). Defined for M >= 0.
+    /// H(M) (m). Defined for M >= 0; a negative or NaN mass throws invalid_parameter
+    /// (a solver that steps past M = 0 must stop at the event, not evaluate beyond it).
     [[nodiscard]] T head(const T& mass) const {
+        if (!(mass >= T(0))) throw invalid_parameter("mass", math::to_double(mass), "[0, inf) kg");
         const T z = mass / rb_as_;
         const auto stresses = stress::column_stresses(walters_, z);
         const T side = stresses.mean_sigma_rr * z;
@@ -80,6 +83,18 @@ private:
     T cone_factor_{};
     T piston_term_{};
 };
+
+/// The orifice-plate factor: keeping the second term of Eq. (k-in),
+/// dK/dt = M'^3/(8 rho_b^2 A_s^2), in the balance of Eq. (diff) gives
+///   Q = Q_diff / sqrt(1 - (rho_o A_o / (2 rho_b A_s))^2),
+/// i.e. 1/sqrt(1 - (D_e/D_s)^4/16) for rho_o = rho_b/2. The paper prints
+/// 1/sqrt(1 - (D_s/D_o)^4), imaginary for every silo (erratum; docs/theory.md).
+template <class T>
+T orifice_plate_factor(const scene<T>& s) {
+    using std::sqrt;
+    const T r = outlet_density(s) * orifice_area(s) / (T(2) * bulk_density(s) * silo_area(s));
+    return T(T(1) / sqrt(T(1) - r * r));
+}
 
 /// Q(M) of Eq. (diff) for a scene (builds the model each call; use quasi_static_model in
 /// loops).

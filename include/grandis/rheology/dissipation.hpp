@@ -20,12 +20,17 @@ namespace grandis::rheology {
 /// Side wall, Eq. (eq:wd1): mu_o <sigma_rr> (pi D_s 2 z_cm) (2 v_cm)
 ///   = -mu_o <sigma_rr> 2 pi R_s (M / rho_b A_s) (dM/dt / rho_b A_s).
 template <class T>
-T side_wall_dissipation(const scene<T>& s, const discharge_state<T>& x) {
-    const auto w = stress::make_walters(s);
+T side_wall_dissipation(const scene<T>& s, const stress::walters_model<T>& w, const discharge_state<T>& x) {
     const T rb_as = bulk_density(s) * silo_area(s);
     const T z = x.mass / rb_as;
     return T(-s.constants.mu_o * stress::mean_sigma_rr(w, z) * math::pi<T>() * s.silo.silo_diameter * z * x.mass_rate /
              rb_as);
+}
+
+/// Side wall with the Walters model of the scene (Jenike's rule).
+template <class T>
+T side_wall_dissipation(const scene<T>& s, const discharge_state<T>& x) {
+    return side_wall_dissipation(s, stress::make_walters(s), x);
 }
 
 /// Stagnant cone in the convention of Eq. (wd):
@@ -35,14 +40,19 @@ T side_wall_dissipation(const scene<T>& s, const discharge_state<T>& x) {
 /// is 2 pi times it. The cone integral Eq. (eq:wcint) gives
 ///   alpha_wd = a sin(omega) / (2 (1 - cos(omega))), with sigma_o = a mu_o sigma^0_zz.
 template <class T>
-T cone_dissipation(const scene<T>& s, const discharge_state<T>& x) {
-    const auto w = stress::make_walters(s);
+T cone_dissipation(const scene<T>& s, const stress::walters_model<T>& w, const discharge_state<T>& x) {
     const T rb_as = bulk_density(s) * silo_area(s);
     const T z = x.mass / rb_as;
     const T rs = s.silo.silo_diameter / T(2);
     const T ro = effective_orifice_diameter(s) / T(2);
     return T(-s.constants.mu_o * s.constants.alpha * stress::base_sigma_zz(w, z) * T(2) * math::pi<T>() * rs * (rs - ro) *
              x.mass_rate / rb_as);
+}
+
+/// Cone with the Walters model of the scene (Jenike's rule).
+template <class T>
+T cone_dissipation(const scene<T>& s, const discharge_state<T>& x) {
+    return cone_dissipation(s, stress::make_walters(s), x);
 }
 
 /// The cone constant of Eq. (eq:wd2)'s own convention, alpha_wd2 = 2 pi alpha_wd.
@@ -99,10 +109,16 @@ T piston_dissipation(const scene<T>& s, const discharge_state<T>& x) {
              (bulk_density(s) * silo_area(s)));
 }
 
-/// W_d, Eq. (wd): the sum of the three.
+/// W_d, Eq. (wd): the sum of the three, with a given Walters model (any closure).
+template <class T>
+T total_dissipation(const scene<T>& s, const stress::walters_model<T>& w, const discharge_state<T>& x) {
+    return T(side_wall_dissipation(s, w, x) + cone_dissipation(s, w, x) + piston_dissipation(s, x));
+}
+
+/// W_d with the Walters model of the scene (Jenike's rule).
 template <class T>
 T total_dissipation(const scene<T>& s, const discharge_state<T>& x) {
-    return T(side_wall_dissipation(s, x) + cone_dissipation(s, x) + piston_dissipation(s, x));
+    return total_dissipation(s, stress::make_walters(s), x);
 }
 
 } // namespace grandis::rheology

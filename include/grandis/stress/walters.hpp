@@ -194,10 +194,14 @@ T mean_sigma_rr_naive(const walters_model<T>& w, const T& z) {
 /// Tall-column limits, Eq. (eq-asint-inf).
 template <class T>
 T base_sigma_zz_tall(const walters_model<T>& w) {
+    if (!(math::to_double(w.B) > 0))
+        throw invalid_parameter("B", math::to_double(w.B), "(0, inf): without wall friction the stress never saturates");
     return T(w.gravity * w.bulk_density * w.silo_diameter / (T(4) * w.B));
 }
 template <class T>
 T mean_sigma_rr_tall(const walters_model<T>& w, const T& column_height) {
+    if (!(math::to_double(w.B) > 0))
+        throw invalid_parameter("B", math::to_double(w.B), "(0, inf): without wall friction the stress never saturates");
     // g D_s/(4 tan phi) [rho_b + (beta P/g - rho_b D_s/(4B))/z], written with B/tan(phi)
     // times D_s/(4B) so that it needs no division by tan(phi).
     const T ds = w.silo_diameter;
