@@ -4,6 +4,7 @@
 function(grandis_add_test name)
     cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
     add_executable(${name} ${ARG_SOURCES})
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
     target_link_libraries(${name} PRIVATE grandis::grandis grandis_project_options grandis_doctest_main ${ARG_LIBS})
     add_test(NAME ${name} COMMAND ${name})
     if(ARG_TIMEOUT)

@@ -1,6 +1,8 @@
 // Local scaling exponents by autodiff: the exact exponents of the closed forms.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 
 #include <grandis/analysis/scaling_exponents.hpp>
@@ -17,27 +19,27 @@ TEST_CASE("reduced Q_end: 1/2 in P and rho_b, -1/2 in D_s at fixed P, 5/2 in D_e
     for (double ds : {0.02, 0.03, 0.08}) {
         grandis::scene<double> s;
         s.silo.silo_diameter = ds;
-        CHECK(an::scaling_exponent(s, sp::piston_pressure, law) == doctest::Approx(0.5).epsilon(1e-14));
-        CHECK(an::scaling_exponent(s, sp::bulk_density, law) == doctest::Approx(0.5).epsilon(1e-14));
-        CHECK(an::scaling_exponent(s, sp::silo_diameter_at_fixed_pressure, law) == doctest::Approx(-0.5).epsilon(1e-14));
-        CHECK(an::scaling_exponent(s, sp::effective_orifice_diameter, law) == doctest::Approx(2.5).epsilon(1e-14));
+        CHECK(an::scaling_exponent(s, sp::piston_pressure, law) == rel(0.5).epsilon(1e-14));
+        CHECK(an::scaling_exponent(s, sp::bulk_density, law) == rel(0.5).epsilon(1e-14));
+        CHECK(an::scaling_exponent(s, sp::silo_diameter_at_fixed_pressure, law) == rel(-0.5).epsilon(1e-14));
+        CHECK(an::scaling_exponent(s, sp::effective_orifice_diameter, law) == rel(2.5).epsilon(1e-14));
         // at fixed piston mass, P ~ D_s^-2 adds -1
-        CHECK(an::scaling_exponent(s, sp::silo_diameter, law) == doctest::Approx(-1.5).epsilon(1e-14));
+        CHECK(an::scaling_exponent(s, sp::silo_diameter, law) == rel(-1.5).epsilon(1e-14));
     }
     // the explicit-argument form through log_derivative
     const double e = an::log_derivative([](const auto& p) { return fl::final_rate_reduced<std::decay_t<decltype(p)>>(1500.0, p, 0.00428, 0.03, 0.7); }, 8e4);
-    CHECK(e == doctest::Approx(0.5).epsilon(1e-14));
+    CHECK(e == rel(0.5).epsilon(1e-14));
 }
 
 TEST_CASE("Beverloo: 5/2 in D_o - k d, 1 in rho") {
     auto law = [](const auto& s) { return fl::beverloo_rate(s); };
     grandis::scene<double> s;
-    CHECK(an::scaling_exponent(s, sp::effective_orifice_diameter, law) == doctest::Approx(2.5).epsilon(1e-14));
-    CHECK(an::scaling_exponent(s, sp::material_density, law) == doctest::Approx(1.0).epsilon(1e-14));
+    CHECK(an::scaling_exponent(s, sp::effective_orifice_diameter, law) == rel(2.5).epsilon(1e-14));
+    CHECK(an::scaling_exponent(s, sp::material_density, law) == rel(1.0).epsilon(1e-14));
     // with respect to D_o itself: 5/2 D_o/(D_o - k d)
-    CHECK(an::scaling_exponent(s, sp::orifice_diameter, law) == doctest::Approx(2.5 * 0.006 / 0.00428).epsilon(1e-13));
+    CHECK(an::scaling_exponent(s, sp::orifice_diameter, law) == rel(2.5 * 0.006 / 0.00428).epsilon(1e-13));
     // and with respect to d: -5/2 k d/(D_o - k d)
-    CHECK(an::scaling_exponent(s, sp::grain_diameter, law) == doctest::Approx(-2.5 * 0.00172 / 0.00428).epsilon(1e-13));
+    CHECK(an::scaling_exponent(s, sp::grain_diameter, law) == rel(-2.5 * 0.00172 / 0.00428).epsilon(1e-13));
 }
 
 TEST_CASE("Q_ini does not depend on M_p or D_s under the Hagen relations") {
@@ -50,8 +52,8 @@ TEST_CASE("Q_ini does not depend on M_p or D_s under the Hagen relations") {
         };
         CHECK(std::abs(an::scaling_exponent(s, sp::piston_mass, law)) < 1e-11);
         CHECK(std::abs(an::scaling_exponent(s, sp::silo_diameter, law)) < 1e-11);
-        CHECK(an::scaling_exponent(s, sp::effective_orifice_diameter, law) == doctest::Approx(2.5).epsilon(1e-12));
-        CHECK(an::scaling_exponent(s, sp::material_density, law) == doctest::Approx(1.0).epsilon(1e-12));
+        CHECK(an::scaling_exponent(s, sp::effective_orifice_diameter, law) == rel(2.5).epsilon(1e-12));
+        CHECK(an::scaling_exponent(s, sp::material_density, law) == rel(1.0).epsilon(1e-12));
     }
 }
 
@@ -67,7 +69,7 @@ TEST_CASE("autodiff exponents agree with a central difference of the same law") 
     up.piston_mass *= std::exp(h);
     dn.piston_mass *= std::exp(-h);
     const double fd = (std::log(law(up)) - std::log(law(dn))) / (2 * h);
-    CHECK(ad == doctest::Approx(fd).epsilon(1e-7));
+    CHECK(ad == rel(fd).epsilon(1e-7));
 }
 
 TEST_CASE("an exponent of a vanishing law is refused, not NaN") {

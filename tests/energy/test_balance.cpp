@@ -3,7 +3,10 @@
 // the balance with K_in = E_el = 0 solved for Q against Eq. (diff).
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
+#include <limits>
 
 #include <boost/math/differentiation/autodiff.hpp>
 
@@ -36,12 +39,12 @@ TEST_CASE("W_g = -dU_g/dt with U_g = g M^2/(2 rho_b A_s); K_in rate = d/dt (M v_
         const auto t1 = make_fvar<double, 1>(t0);
         const auto m1 = tr.mass(t1);
         const auto u = 9.81 * m1 * m1 / (2 * rb_as);
-        CHECK(grandis::energy::gravity_power(s, x) == doctest::Approx(-u.derivative(1)).epsilon(1e-14));
+        CHECK(grandis::energy::gravity_power(s, x) == rel(-u.derivative(1)).epsilon(1e-14));
         // K = M Mdot^2/(8 rho_b^2 A_s^2): need Mdot(t) as an fvar too: Mdot = -a - 2 b t
         const auto mdot1 = -tr.a - 2 * tr.b * t1;
         const auto k = m1 * mdot1 * mdot1 / (8 * rb_as * rb_as);
-        CHECK(grandis::energy::kinetic_rate(s, x) == doctest::Approx(k.derivative(1)).epsilon(1e-14));
-        CHECK(grandis::energy::kinetic_energy(s, x) == doctest::Approx(k.derivative(0)).epsilon(1e-14));
+        CHECK(grandis::energy::kinetic_rate(s, x) == rel(k.derivative(1)).epsilon(1e-14));
+        CHECK(grandis::energy::kinetic_energy(s, x) == rel(k.derivative(0)).epsilon(1e-14));
     }
 }
 
@@ -54,21 +57,21 @@ TEST_CASE("W_p from Newton's law for the piston: force on the grains M_p (g + z'
     const discharge_state<double> x{m.derivative(0), m.derivative(1), m.derivative(2)};
     const double zdot = x.mass_rate / rb_as, zddot = x.mass_acceleration / rb_as;
     const double normal_force = s.piston_mass * (s.gravity + zddot);  // M_p z'' = N - M_p g
-    CHECK(grandis::energy::piston_power(s, x) == doctest::Approx(-normal_force * zdot).epsilon(1e-14));
+    CHECK(grandis::energy::piston_power(s, x) == rel(-normal_force * zdot).epsilon(1e-14));
     // a piston in free fall (z'' = -g) pushes nothing: W_p = 0 exactly; the paper's sign
     // (M_p (g - z'')) would give twice the quasi-static power instead
     const discharge_state<double> falling{0.3, -0.01, -s.gravity * rb_as};
-    CHECK(grandis::energy::piston_power(s, falling) == doctest::Approx(0.0).epsilon(1e-15).scale(1));
+    CHECK(grandis::energy::piston_power(s, falling) == rel(0.0).epsilon(1e-15).scale(1));
     const double paper_sign = grandis::energy::piston_power_quasistatic(s, falling) - grandis::energy::piston_power_acceleration(s, falling);
-    CHECK(paper_sign == doctest::Approx(2 * grandis::energy::piston_power_quasistatic(s, falling)).epsilon(1e-14));
+    CHECK(paper_sign == rel(2 * grandis::energy::piston_power_quasistatic(s, falling)).epsilon(1e-14));
 }
 
 TEST_CASE("W_out: kinetic energy flux of grains leaving at v_out = -M'/(rho_o A_o)") {
     grandis::scene<double> s;
     const discharge_state<double> x{0.2, -0.005, 0};
     const double v = grandis::energy::outflow_speed(s, x);
-    CHECK(v == doctest::Approx(0.005 / (750 * grandis::orifice_area(s))).epsilon(1e-15));
-    CHECK(grandis::energy::outflow_power(s, x) == doctest::Approx(0.5 * 0.005 * v * v).epsilon(1e-14));
+    CHECK(v == rel(0.005 / (750 * grandis::orifice_area(s))).epsilon(1e-15));
+    CHECK(grandis::energy::outflow_power(s, x) == rel(0.5 * 0.005 * v * v).epsilon(1e-14));
 }
 
 TEST_CASE("the balance with K_in = 0, E_el = 0, solved for Q, is exactly Eq. (diff)") {
@@ -88,7 +91,11 @@ TEST_CASE("the balance with K_in = 0, E_el = 0, solved for Q, is exactly Eq. (di
                 continue;
             }
             REQUIRE(r.flowing);
-            CHECK(r.flow_rate == doctest::Approx(std::sqrt(a / b)).epsilon(1e-13));
+            // a is a difference of terms up to ~3000 times larger (the head is small next to
+            // M_p/(rho_b A_s)): allow the rounding that conditioning implies, no more
+            const double terms = std::abs(b1.gravity) + std::abs(grandis::energy::piston_power_quasistatic(s, unit)) + std::abs(b1.dissipation());
+            const double tolerance = 8 * std::numeric_limits<double>::epsilon() * terms / a;
+            CHECK(r.flow_rate == rel(std::sqrt(a / b)).epsilon(tolerance));
             // and at that Q every term balances (residual relative to the largest term)
             const discharge_state<double> x{m, -r.flow_rate, 0.0};
             auto bal = grandis::energy::evaluate_balance(s, x);
@@ -108,7 +115,7 @@ TEST_CASE("no dissipation, no piston: Torricelli v_out = sqrt(2 g h), Eq. (berno
         const auto r = model.rate(m);
         const double h = grandis::column_height(s, m);
         const discharge_state<double> x{m, -r.flow_rate, 0};
-        CHECK(grandis::energy::outflow_speed(s, x) == doctest::Approx(std::sqrt(2 * 9.81 * h)).epsilon(1e-14));
+        CHECK(grandis::energy::outflow_speed(s, x) == rel(std::sqrt(2 * 9.81 * h)).epsilon(1e-14));
     }
 }
 
@@ -121,7 +128,7 @@ TEST_CASE("keeping the M'^3 term of K_in multiplies Eq. (diff) by the orifice-pl
         const grandis::flow::quasi_static_model<double> model(s);
         const double factor = grandis::flow::orifice_plate_factor(s);
         const double de = grandis::effective_orifice_diameter(s);
-        CHECK(factor == doctest::Approx(1 / std::sqrt(1 - std::pow(de / ds, 4) / 16)).epsilon(1e-15).scale(0));
+        CHECK(factor == rel(1 / std::sqrt(1 - std::pow(de / ds, 4) / 16)).epsilon(1e-15).scale(0));
         for (double m : {0.001, 0.05}) {
             // balance Q (a - b Q^2) = dK/dt = -c Q^3 with c from kinetic_rate_mass_loss at Q = 1
             const discharge_state<double> unit{m, -1.0, 0.0};
@@ -133,7 +140,7 @@ TEST_CASE("keeping the M'^3 term of K_in multiplies Eq. (diff) by the orifice-pl
                 continue;
             }
             const double q = std::sqrt(a / (b1.outflow - c));
-            CHECK(q == doctest::Approx(model.rate(m).flow_rate * factor).epsilon(1e-13).scale(0));
+            CHECK(q == rel(model.rate(m).flow_rate * factor).epsilon(1e-13).scale(0));
             ++checked;
         }
     }

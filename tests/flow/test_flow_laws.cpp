@@ -2,6 +2,8 @@
 // forms and Eq. (diff), the empirical laws' validity flags, and the exponential fit.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 #include <random>
 #include <vector>
@@ -17,12 +19,12 @@ using grandis::scene;
 TEST_CASE("Beverloo and Hagen at the reference silo") {
     scene<double> s;
     const double de = 0.006 - 1.72e-3;
-    CHECK(fl::beverloo_rate(s) == doctest::Approx(0.58 * 1500 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
-    CHECK(fl::hagen_rate(s) == doctest::Approx(M_PI * std::sqrt(2.0) / 4 * 750 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
+    CHECK(fl::beverloo_rate(s) == rel(0.58 * 1500 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
+    CHECK(fl::hagen_rate(s) == rel(M_PI * std::sqrt(2.0) / 4 * 750 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
     // with rho_o = rho_b/2, Hagen is Beverloo with C = pi sqrt(2)/8 = 0.5554 (paper: "less than 4 %" from 0.58)
-    CHECK(fl::hagen_rate(s) / fl::beverloo_rate(s) == doctest::Approx(M_PI * std::sqrt(2.0) / 8 / 0.58).epsilon(1e-14));
+    CHECK(fl::hagen_rate(s) / fl::beverloo_rate(s) == rel(M_PI * std::sqrt(2.0) / 8 / 0.58).epsilon(1e-14));
     CHECK(1 - M_PI * std::sqrt(2.0) / 8 / 0.58 < 0.045);
-    CHECK(fl::hagen_rate(s) == doctest::Approx(3.1268717e-3).epsilon(1e-7));
+    CHECK(fl::hagen_rate(s) == rel(3.1268717e-3).epsilon(1e-7));
 }
 
 TEST_CASE("Q_ini is Hagen exactly under mu_o = tan(phi) = 1/(2 alpha), B = 1/4, gamma = (1-beta)/mu_o") {
@@ -37,8 +39,8 @@ TEST_CASE("Q_ini is Hagen exactly under mu_o = tan(phi) = 1/(2 alpha), B = 1/4, 
                     for (double m : {0.01, 1.0, 100.0}) {
                         const auto r = fl::initial_rate(s, m, c);
                         REQUIRE(r.flowing);
-                        CHECK(r.head == doctest::Approx(grandis::effective_orifice_diameter(s)).epsilon(1e-9));
-                        CHECK(r.flow_rate == doctest::Approx(fl::hagen_rate(s)).epsilon(1e-9));
+                        CHECK(r.head == rel(grandis::effective_orifice_diameter(s)).epsilon(1e-9));
+                        CHECK(r.flow_rate == rel(fl::hagen_rate(s)).epsilon(1e-9));
                     }
                 }
             }
@@ -57,15 +59,15 @@ TEST_CASE("the general Q_end equals the reduced Eq. (eq-q-0) under the same rela
                 const auto c = fl::hagen_closure(0.2, beta);
                 const auto r = fl::final_rate(s, c);
                 REQUIRE(r.flowing);
-                CHECK(r.flow_rate == doctest::Approx(fl::final_rate_reduced(s)).epsilon(1e-13));
+                CHECK(r.flow_rate == rel(fl::final_rate_reduced(s)).epsilon(1e-13));
             }
         }
     }
     // the paper's defaults satisfy mu_o alpha = 1/2 and mu_o gamma = 1 - beta, so the general
     // form with the Walters closure is the reduced one too (Q_end does not involve B or tan phi)
     scene<double> s;
-    CHECK(fl::final_rate(s).flow_rate == doctest::Approx(fl::final_rate_reduced(s)).epsilon(1e-14));
-    CHECK(fl::final_rate_reduced(s) == doctest::Approx(0.0359304).epsilon(1e-6));
+    CHECK(fl::final_rate(s).flow_rate == rel(fl::final_rate_reduced(s)).epsilon(1e-14));
+    CHECK(fl::final_rate_reduced(s) == rel(0.0359304).epsilon(1e-6));
 }
 
 TEST_CASE("Q_end (eq-q-inf) is Eq. (diff) at M = 0; Q_ini (eq-q-asint-inf) is Eq. (diff) for a tall column") {
@@ -76,8 +78,8 @@ TEST_CASE("Q_end (eq-q-inf) is Eq. (diff) at M = 0; Q_ini (eq-q-asint-inf) is Eq
         s.constants.mu_o = 0.15;
         const fl::quasi_static_model<double> model(s);
         const auto end = fl::final_rate(s);
-        CHECK(model.rate(0.0).flow_rate == doctest::Approx(end.flow_rate).epsilon(1e-14));
-        CHECK(model.head(0.0) == doctest::Approx(end.head).epsilon(1e-14));
+        CHECK(model.rate(0.0).flow_rate == rel(end.flow_rate).epsilon(1e-14));
+        CHECK(model.head(0.0) == rel(end.head).epsilon(1e-14));
         // tall column: Eq. (diff) -> Eq. (eq-q-asint-inf) as e^{-4Bz/D_s} -> 0
         const double rb_as = grandis::bulk_density(s) * grandis::silo_area(s);
         const auto w = grandis::stress::make_walters(s);
@@ -116,7 +118,7 @@ TEST_CASE("empirical final rate, Eq. (eq:scaling), with its validity range") {
     scene<double> s;
     const auto r = fl::final_rate_empirical(s);
     const double p = grandis::piston_pressure(s), de = 0.006 - 1.72e-3;
-    CHECK(r.flow_rate == doctest::Approx(0.25 * std::sqrt(1500 * p) * de * de * de / 0.03).epsilon(1e-14));
+    CHECK(r.flow_rate == rel(0.25 * std::sqrt(1500 * p) * de * de * de / 0.03).epsilon(1e-14));
     CHECK(r.within_validity);
     scene<double> wide = s;
     wide.silo.silo_diameter = 0.07;  // > 10 D_o
@@ -129,7 +131,7 @@ TEST_CASE("empirical final rate, Eq. (eq:scaling), with its validity range") {
 }
 
 TEST_CASE("Peng et al.'s linear model") {
-    CHECK(fl::peng_linear_rate(0.003, 2e-8, 1e5) == doctest::Approx(0.005).epsilon(1e-15));
+    CHECK(fl::peng_linear_rate(0.003, 2e-8, 1e5) == rel(0.005).epsilon(1e-15));
 }
 
 TEST_CASE("the exponential fit recovers Q_ini, Q_end, M_decay from noisy samples") {
@@ -142,15 +144,15 @@ TEST_CASE("the exponential fit recovers Q_ini, Q_end, M_decay from noisy samples
         q.push_back(truth(m.back()) + noise(rng));
     }
     const auto fit = fl::fit_exponential_rate(m, q);
-    CHECK(fit.law.initial_rate == doctest::Approx(truth.initial_rate).epsilon(2e-3));
-    CHECK(fit.law.final_rate == doctest::Approx(truth.final_rate).epsilon(2e-3));
-    CHECK(fit.law.decay_mass == doctest::Approx(truth.decay_mass).epsilon(2e-2));
-    CHECK(fit.rms_residual == doctest::Approx(1e-5).epsilon(0.2));
+    CHECK(fit.law.initial_rate == rel(truth.initial_rate).epsilon(2e-3));
+    CHECK(fit.law.final_rate == rel(truth.final_rate).epsilon(2e-3));
+    CHECK(fit.law.decay_mass == rel(truth.decay_mass).epsilon(2e-2));
+    CHECK(fit.rms_residual == rel(1e-5).epsilon(0.2));
     // exact data: exact fit
     std::vector<double> qe;
     for (double mi : m) qe.push_back(truth(mi));
     const auto exact = fl::fit_exponential_rate(m, qe);
-    CHECK(exact.law.decay_mass == doctest::Approx(truth.decay_mass).epsilon(1e-6));
+    CHECK(exact.law.decay_mass == rel(truth.decay_mass).epsilon(1e-6));
     CHECK(exact.rms_residual < 1e-10);
     CHECK_THROWS_AS(fl::fit_exponential_rate(std::vector<double>{1, 2}, std::vector<double>{1, 2}), grandis::invalid_parameter);
 }

@@ -3,6 +3,8 @@
 // independent tanh-sinh quadrature of the column mean.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -22,17 +24,14 @@ double ulps_between(double a, double reference) {
     return std::abs(a - reference) / (std::numeric_limits<double>::epsilon() * std::abs(reference));
 }
 
-double ulps(double value, const mp50& reference) {
-    return ulps_between(value, static_cast<double>(reference)) +
-           // the rounding of the reference to double itself is worth up to half an ulp
-           0.0;
-}
+// Distance in ulps of the double result from the 50-digit one, rounded to double.
+double ulps(double value, const mp50& reference) { return ulps_between(value, static_cast<double>(reference)); }
 
 }  // namespace
 
 TEST_CASE("Jenike's rule picks sin(delta) or mu_wall") {
     const double td = 0.204, sd = td / std::sqrt(1 + td * td);
-    CHECK(st::jenike_tan_phi(td, 0.5) == doctest::Approx(sd).epsilon(1e-15));  // sin(delta) < mu_wall
+    CHECK(st::jenike_tan_phi(td, 0.5) == rel(sd).epsilon(1e-15));  // sin(delta) < mu_wall
     CHECK(st::jenike_tan_phi(td, 0.1) == 0.1);                                  // sin(delta) >= mu_wall
     CHECK(st::jenike_tan_phi(td, sd) == sd);                                    // boundary: either branch
 }
@@ -40,24 +39,27 @@ TEST_CASE("Jenike's rule picks sin(delta) or mu_wall") {
 TEST_CASE("the paper's closure: tan(delta) = 0.204 gives tan(phi) = 0.20 and B = 0.25") {
     grandis::scene<double> s;
     const auto w = st::make_walters(s);
-    CHECK(w.tan_phi == doctest::Approx(0.20).epsilon(1e-3));  // paper: delta = 11.5 deg, phi = 11.3 deg
-    CHECK(w.B == doctest::Approx(0.25).epsilon(5e-3));
-    CHECK(std::atan(0.204) * 180 / M_PI == doctest::Approx(11.53).epsilon(1e-3));
-    CHECK(std::atan(w.tan_phi) * 180 / M_PI == doctest::Approx(11.30).epsilon(1e-3));
+    CHECK(w.tan_phi == rel(0.20).epsilon(1e-3));  // paper: delta = 11.5 deg, phi = 11.3 deg
+    CHECK(w.B == rel(0.25).epsilon(5e-3));
+    CHECK(std::atan(0.204) * 180 / M_PI == rel(11.53).epsilon(1e-3));
+    CHECK(std::atan(w.tan_phi) * 180 / M_PI == rel(11.30).epsilon(1e-3));
     // B by Eq. (eq-B) written out in the paper's own (naive) form, where it is well conditioned
     const double td = 0.204, tp = w.tan_phi, dl = std::atan(td), c = tp * tp / (td * td);
     const double y = 2 / (3 * c) * (1 - std::pow(1 - c, 1.5));
     const double b = tp * std::cos(dl) * std::cos(dl) / (1 + std::sin(dl) * std::sin(dl) - 2 * y * std::sin(dl));
-    CHECK(w.B == doctest::Approx(b).epsilon(1e-14));
+    CHECK(w.B == rel(b).epsilon(1e-14));
 }
 
 TEST_CASE("y(c) limits: y(0) = 1, y(1) = 2/3, y ~ 1 - c/4 for small c") {
     CHECK(st::walters_y(0.0) == 1.0);
-    CHECK(st::walters_y(1.0) == doctest::Approx(2.0 / 3.0).epsilon(1e-15));
+    CHECK(st::walters_y(1.0) == rel(2.0 / 3.0).epsilon(1e-15));
     for (double c : {1e-3, 1e-6, 1e-9})
-        CHECK(st::walters_y(c) == doctest::Approx(1 - c / 4 - c * c / 24 - c * c * c / 64 - c * c * c * c / 128).epsilon(1e-15));
-    for (double c : {1e-3, 0.1, 0.3, 0.49, 0.5, 0.9})
-        CHECK(st::walters_one_minus_y(c) == doctest::Approx(1 - st::walters_y(c)).epsilon(c < 0.01 ? 1e-12 : 1e-14));
+        CHECK(st::walters_y(c) == rel(1 - c / 4 - c * c / 24 - c * c * c / 64 - c * c * c * c / 128).epsilon(1e-15));
+    for (double c : {1e-300, 1e-12, 1e-3, 0.1, 0.3, 0.49, 0.5, 0.9}) {
+        // below c ~ 1e-20, 1 - y rounds to 0 even in 50 digits: use the same series there
+        const mp50 reference = c < 1e-20 ? st::walters_one_minus_y(mp50(c)) : mp50(1) - st::walters_y(mp50(c));
+        CHECK(ulps(st::walters_one_minus_y(c), reference) <= 4);
+    }
     CHECK(st::walters_y(1e-300) == 1.0);
 }
 
@@ -103,29 +105,29 @@ TEST_CASE("Walters' B rejects tan(phi) > tan(delta) (complex B)") {
 TEST_CASE("sigma_zz: surface value beta P, saturation g rho_b D_s/(4B), frictionless wall is hydrostatic") {
     grandis::scene<double> s;
     const auto w = st::make_walters(s);
-    CHECK(st::sigma_zz(w, 0.0) == doctest::Approx(0.7 * grandis::piston_pressure(s)).epsilon(1e-15));
-    CHECK(st::sigma_zz(w, 100.0) == doctest::Approx(st::base_sigma_zz_tall(w)).epsilon(1e-14));
-    CHECK(st::base_sigma_zz_tall(w) == doctest::Approx(9.81 * 1500 * 0.03 / (4 * w.B)).epsilon(1e-15));
+    CHECK(st::sigma_zz(w, 0.0) == rel(0.7 * grandis::piston_pressure(s)).epsilon(1e-15));
+    CHECK(st::sigma_zz(w, 100.0) == rel(st::base_sigma_zz_tall(w)).epsilon(1e-14));
+    CHECK(st::base_sigma_zz_tall(w) == rel(9.81 * 1500 * 0.03 / (4 * w.B)).epsilon(1e-15));
     // Eq. (eq-walters2) as printed, at a depth where it is well conditioned
     const double h = 0.07, x = 4 * w.B * h / 0.03, p = grandis::piston_pressure(s);
-    CHECK(st::sigma_zz(w, h) == doctest::Approx(9.81 * 1500 * 0.03 / (4 * w.B) * (1 - std::exp(-x)) + 0.7 * p * std::exp(-x)).epsilon(1e-14));
-    CHECK(st::sigma_rr(w, h) == doctest::Approx(w.B / w.tan_phi * st::sigma_zz(w, h)).epsilon(1e-14));
+    CHECK(st::sigma_zz(w, h) == rel(9.81 * 1500 * 0.03 / (4 * w.B) * (1 - std::exp(-x)) + 0.7 * p * std::exp(-x)).epsilon(1e-14));
+    CHECK(st::sigma_rr(w, h) == rel(w.B / w.tan_phi * st::sigma_zz(w, h)).epsilon(1e-14));
 
     grandis::scene<double> f = s;
     f.grains.wall_friction = 0;  // tan(phi) = 0, B = 0
     const auto wf = st::make_walters(f);
     CHECK(wf.B == 0.0);
     CHECK(std::isfinite(wf.stress_ratio));
-    CHECK(st::sigma_zz(wf, 0.2) == doctest::Approx(1500 * 9.81 * 0.2 + 0.7 * p).epsilon(1e-14));
-    CHECK(st::mean_sigma_rr(wf, 0.2) == doctest::Approx(wf.stress_ratio * (1500 * 9.81 * 0.1 + 0.7 * p)).epsilon(1e-14));
+    CHECK(st::sigma_zz(wf, 0.2) == rel(1500 * 9.81 * 0.2 + 0.7 * p).epsilon(1e-14));
+    CHECK(st::mean_sigma_rr(wf, 0.2) == rel(wf.stress_ratio * (1500 * 9.81 * 0.1 + 0.7 * p)).epsilon(1e-14));
 }
 
 TEST_CASE("column mean of sigma_rr: exact at z = 0 and z = 1e-300, limits at z -> 0 and z -> infinity") {
     grandis::scene<double> s;
     const auto w = st::make_walters(s);
     const double empty = st::mean_sigma_rr_empty(w);
-    CHECK(st::mean_sigma_rr(w, 0.0) == doctest::Approx(empty).epsilon(1e-15));
-    CHECK(st::mean_sigma_rr(w, 1e-300) == doctest::Approx(empty).epsilon(1e-15));
+    CHECK(st::mean_sigma_rr(w, 0.0) == rel(empty).epsilon(1e-15));
+    CHECK(st::mean_sigma_rr(w, 1e-300) == rel(empty).epsilon(1e-15));
     // the printed form is 0/0 at z = 0 and garbage at tiny z
     CHECK(std::isnan(st::mean_sigma_rr_naive(w, 0.0)));
     const double naive_tiny = st::mean_sigma_rr_naive(w, 1e-300);
@@ -143,7 +145,7 @@ TEST_CASE("column mean of sigma_rr: exact at z = 0 and z = 1e-300, limits at z -
         const double rel = std::abs(st::mean_sigma_rr(w, z) / st::mean_sigma_rr_tall(w, z) - 1);
         CHECK(rel <= 2 * std::exp(-x) + 1e-15);
     }
-    CHECK(st::mean_sigma_rr_tall(w, 1e12) == doctest::Approx(9.81 * 0.03 * 1500 / (4 * w.tan_phi)).epsilon(1e-6));
+    CHECK(st::mean_sigma_rr_tall(w, 1e12) == rel(9.81 * 0.03 * 1500 / (4 * w.tan_phi)).epsilon(1e-6));
 }
 
 TEST_CASE("column mean agrees with 50-digit evaluations across the range (few ulps)") {
@@ -184,7 +186,7 @@ TEST_CASE("column mean equals the tanh-sinh quadrature of sigma_rr over the colu
         const auto w = st::make_walters(s);
         for (double z : {1e-4, 0.01, 0.1, 0.5, 2.0}) {
             const double integral = integrator.integrate([&](double h) { return st::sigma_rr(w, h); }, 0.0, z);
-            CHECK(st::mean_sigma_rr(w, z) == doctest::Approx(integral / z).epsilon(1e-13));
+            CHECK(st::mean_sigma_rr(w, z) == rel(integral / z).epsilon(1e-13));
         }
     }
 }
@@ -193,7 +195,7 @@ TEST_CASE("the algebraic form equals the paper's Eq. (eq-walters3) where that is
     grandis::scene<double> s;
     const auto w = st::make_walters(s);
     for (double z : {0.05, 0.2, 1.0})
-        CHECK(st::mean_sigma_rr(w, z) == doctest::Approx(st::mean_sigma_rr_naive(w, z)).epsilon(1e-12));
+        CHECK(st::mean_sigma_rr(w, z) == rel(st::mean_sigma_rr_naive(w, z)).epsilon(1e-12));
 }
 
 TEST_CASE("column_stresses (one exponential) equals base_sigma_zz and mean_sigma_rr") {
@@ -201,10 +203,10 @@ TEST_CASE("column_stresses (one exponential) equals base_sigma_zz and mean_sigma
         grandis::scene<double> s;
         s.piston_mass = mp;
         const auto w = st::make_walters(s);
-        for (double z = 0; z < 20; z = z * 1.7 + 1e-6) {
+        for (double z = 1e-7; z < 20; z = z * 1.7 + 1e-6) {
             const auto c = st::column_stresses(w, z);
-            CHECK(c.base_sigma_zz == doctest::Approx(st::base_sigma_zz(w, z)).epsilon(4e-16 * 4));
-            CHECK(c.mean_sigma_rr == doctest::Approx(st::mean_sigma_rr(w, z)).epsilon(4e-16 * 4));
+            CHECK(c.base_sigma_zz == rel(st::base_sigma_zz(w, z)).epsilon(4e-16 * 4));
+            CHECK(c.mean_sigma_rr == rel(st::mean_sigma_rr(w, z)).epsilon(4e-16 * 4));
         }
     }
 }

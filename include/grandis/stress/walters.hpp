@@ -171,8 +171,17 @@ column_stress<T> column_stresses(const walters_model<T>& w, const T& column_heig
     using std::abs;
     const T& z = column_height;
     const T x = T(4) * w.B * z / w.silo_diameter;
-    const T em1 = math::expm1(T(-x));  // e^-x - 1
-    const T e = T(T(1) + em1);
+    // one transcendental call: expm1 where e^-x ~ 1 (1 + expm1 is then exact enough),
+    // exp where e^-x is small (e - 1 has no cancellation there, 1 + expm1 would)
+    T e, em1;  // e^-x and e^-x - 1
+    if (x < T(0.5)) {
+        em1 = math::expm1(T(-x));
+        e = T(T(1) + em1);
+    } else {
+        using std::exp;
+        e = exp(-x);
+        em1 = T(e - T(1));
+    }
     const T f = x == T(0) ? T(1) : T(-em1 / x);                                     // (1 - e^-x)/x
     const T g2 = abs(x) < T(0.25) ? math::exp_remainder2_over_x2(x) : T((em1 + x) / (x * x));  // (x - 1 + e^-x)/x^2
     const T gz = w.gravity * w.bulk_density * z;
