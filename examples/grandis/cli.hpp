@@ -65,6 +65,7 @@ public:
             }
             entry* e = find(name);
             if (!e) throw usage_error("unknown flag --" + name + " (see --help)");
+            given_.push_back(name);
             if (auto* b = std::get_if<bool*>(&e->target)) {
                 if (has_value) throw usage_error("flag --" + name + " takes no value");
                 **b = true;
@@ -77,6 +78,13 @@ public:
             assign(*e, value);
         }
         return true;
+    }
+
+    /// Whether the flag (without the leading --) was on the command line.
+    [[nodiscard]] bool given(std::string_view flag) const {
+        for (const auto& g : given_)
+            if (g == flag) return true;
+        return false;
     }
 
     [[nodiscard]] std::string help() const {
@@ -132,6 +140,7 @@ private:
 
     std::string program_, summary_;
     std::vector<entry> entries_;
+    std::vector<std::string> given_;
 };
 
 /// API parameter names (as in grandis::invalid_parameter) -> command-line flags.

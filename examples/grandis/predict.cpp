@@ -1,4 +1,5 @@
 // `grandis predict`: the closed-form results of the theory for one scene.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -35,6 +36,12 @@ int run_predict(int argc, char** argv) {
         if (!o.parse(argc, argv)) return 0;
         if (closure_name != "walters" && closure_name != "hagen")
             throw cli::usage_error("flag --closure: '" + closure_name + "' is not one of walters, hagen");
+        if (closure_name == "hagen")
+            for (const char* f : {"alpha", "gamma", "mu-wall", "tan-delta"})
+                if (o.given(f))
+                    throw cli::usage_error(std::string("flag --") + f +
+                                           " has no effect with --closure hagen (which sets tan(phi) = mu_o, B = 1/4, "
+                                           "alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o)");
         validate(s);
         validate_mass("initial_mass", initial_mass);
         const bool hagen = closure_name == "hagen";
@@ -53,6 +60,11 @@ int run_predict(int argc, char** argv) {
         const auto q_end = flow::final_rate(s, closure);
         const double q_end_red = flow::final_rate_reduced(s);
         const auto q_emp = flow::final_rate_empirical(s);
+        const auto q_ini_hagen = flow::initial_rate(s, initial_mass, flow::hagen_closure(s.constants.mu_o, s.constants.beta));
+        // Eq. (eq-q-0) presumes rho_o = rho_b/2, mu_o alpha = 1/2, mu_o gamma = 1 - beta
+        const auto& k = s.constants;
+        const bool reduced_holds = std::abs(k.outlet_density_ratio - 0.5) < 1e-12 && std::abs(k.mu_o * k.alpha - 0.5) < 1e-12 &&
+                                   std::abs(k.mu_o * k.gamma - (1 - k.beta)) < 1e-12;
 
         using sp = analysis::scene_parameter;
         std::vector<exponent_row> exps;
@@ -87,10 +99,13 @@ int run_predict(int argc, char** argv) {
                 .add("B", w.B).add("tan_phi", w.tan_phi).add("P", p)
                 .add("sigma_zz_base", stress::base_sigma_zz(w, z0)).add("sigma_rr_mean", stress::mean_sigma_rr(w, z0))
                 .add("Q_beverloo", q_bev).add("Q_hagen", q_hagen)
+                .add("mu_o", s.constants.mu_o).add("alpha", s.constants.alpha).add("beta", s.constants.beta)
+                .add("gamma", s.constants.gamma)
                 .add("Q_ini", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing)
+                .add("Q_ini_hagen_closure", q_ini_hagen.flow_rate)
                 .add("Q_quasi_static", q_qs.flow_rate).add("Q_quasi_static_flowing", q_qs.flowing)
                 .add("Q_end", q_end.flow_rate).add("Q_end_flowing", q_end.flowing)
-                .add("Q_end_reduced", q_end_red)
+                .add("Q_end_reduced", q_end_red).add("Q_end_reduced_relations_hold", reduced_holds)
                 .add("Q_end_empirical", q_emp.flow_rate).add("Q_end_empirical_valid", q_emp.within_validity)
                 .add("exponents", exponents);
             std::cout << j.str() << "\n";
@@ -107,15 +122,21 @@ int run_predict(int argc, char** argv) {
         row("B  Eq. (eq-B)", w.B, "");
         row("P = g M_p / A_s", p, "Pa");
         row("column height z0", z0, "m");
+        row("mu_o", s.constants.mu_o, "");
+        row("alpha (convention of Eq. wd)", s.constants.alpha, "");
+        row("beta", s.constants.beta, "");
+        row("gamma", s.constants.gamma, "");
         row("sigma_zz at the base  (eq-walters2)", stress::base_sigma_zz(w, z0), "Pa");
         row("<sigma_rr> over the column (eq-walters3)", stress::mean_sigma_rr(w, z0), "Pa");
         std::printf("\nflow rates\n");
         row("Q Beverloo", q_bev, "kg/s");
         row("Q Hagen  (eq-q-asint2)", q_hagen, "kg/s");
         row("Q_ini at M0  (eq-q-asint-inf)", q_ini.flow_rate, "kg/s", q_ini.flowing ? "" : "arrested: no real rate");
+        if (!hagen) row("Q_ini at M0, Hagen closure", q_ini_hagen.flow_rate, "kg/s", q_ini_hagen.flowing ? "" : "arrested: no real rate");
         row("Q quasi-static at M0  (diff)", q_qs.flow_rate, "kg/s", q_qs.flowing ? "" : "arrested: no real rate");
         row("Q_end general  (eq-q-inf)", q_end.flow_rate, "kg/s", q_end.flowing ? "" : "no real rate");
-        row("Q_end reduced  (eq-q-0)", q_end_red, "kg/s");
+        row("Q_end reduced  (eq-q-0)", q_end_red, "kg/s",
+            reduced_holds ? "" : "its relations do not hold for these constants (rho_o = rho_b/2, mu_o alpha = 1/2, mu_o gamma = 1 - beta)");
         row("Q_end empirical  (eq:scaling)", q_emp.flow_rate, "kg/s",
             q_emp.within_validity ? "within stated validity" : "OUTSIDE stated validity (Ds < 10 Do, P > 10 g rho_b Ds)");
         std::printf("\nlocal exponents d ln Q / d ln x (autodiff)\n");

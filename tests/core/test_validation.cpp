@@ -26,7 +26,7 @@ void check_rejected(const std::function<void(scene<double>&)>& mutate, const std
         const std::string what = e.what();
         CHECK(what.find(parameter) != std::string::npos);
         CHECK(what.find("valid range") != std::string::npos);
-        if (!range_fragment.empty() && std::isfinite(e.value())) CHECK(what.find(range_fragment) != std::string::npos);
+        if (!range_fragment.empty()) CHECK(what.find(range_fragment) != std::string::npos);
     }
 }
 
@@ -72,7 +72,8 @@ TEST_CASE("the orifice must be smaller than the silo and larger than k d") {
 }
 
 TEST_CASE("packing fraction in (0, 0.74]") {
-    for (double bad : {0.0, -0.1, 0.7401, 1.0, not_a_number}) check_rejected([&](auto& s) { s.grains.packing_fraction = bad; }, "packing_fraction", "(0, 0.74]");
+    for (double bad : {0.0, -0.1, 0.7401, 1.0}) check_rejected([&](auto& s) { s.grains.packing_fraction = bad; }, "packing_fraction", "(0, 0.74]");
+    for (double bad : {not_a_number, infinity}) check_rejected([&](auto& s) { s.grains.packing_fraction = bad; }, "packing_fraction", "finite");
     scene<double> ok;
     ok.grains.packing_fraction = 0.74;
     CHECK_NOTHROW(grandis::validate(ok));
@@ -90,8 +91,8 @@ TEST_CASE("friction coefficients are non-negative") {
 }
 
 TEST_CASE("restitution in (0, 1] and Poisson ratio in (-1, 0.5)") {
-    for (double bad : {0.0, -0.5, 1.0000001, not_a_number}) check_rejected([&](auto& s) { s.grains.restitution = bad; }, "restitution", "(0, 1]");
-    for (double bad : {-1.0, 0.5, 0.7, not_a_number}) check_rejected([&](auto& s) { s.grains.poisson_ratio = bad; }, "poisson_ratio", "(-1, 0.5)");
+    for (double bad : {0.0, -0.5, 1.0000001}) check_rejected([&](auto& s) { s.grains.restitution = bad; }, "restitution", "(0, 1]");
+    for (double bad : {-1.0, 0.5, 0.7}) check_rejected([&](auto& s) { s.grains.poisson_ratio = bad; }, "poisson_ratio", "(-1, 0.5)");
     scene<double> ok;
     ok.grains.restitution = 1;
     ok.grains.poisson_ratio = -0.99;
@@ -102,6 +103,17 @@ TEST_CASE("NaN or infinity anywhere is rejected") {
     using M = std::function<void(scene<double>&, double)>;
     const std::pair<const char*, M> fields[] = {
         {"young_modulus", [](auto& s, double v) { s.grains.young_modulus = v; }},
+        {"silo_diameter", [](auto& s, double v) { s.silo.silo_diameter = v; }},
+        {"orifice_diameter", [](auto& s, double v) { s.silo.orifice_diameter = v; }},
+        {"grain_diameter", [](auto& s, double v) { s.grains.diameter = v; }},
+        {"material_density", [](auto& s, double v) { s.grains.material_density = v; }},
+        {"packing_fraction", [](auto& s, double v) { s.grains.packing_fraction = v; }},
+        {"friction", [](auto& s, double v) { s.grains.friction = v; }},
+        {"wall_friction", [](auto& s, double v) { s.grains.wall_friction = v; }},
+        {"poisson_ratio", [](auto& s, double v) { s.grains.poisson_ratio = v; }},
+        {"restitution", [](auto& s, double v) { s.grains.restitution = v; }},
+        {"piston_mass", [](auto& s, double v) { s.piston_mass = v; }},
+        {"mu_o", [](auto& s, double v) { s.constants.mu_o = v; }},
         {"k", [](auto& s, double v) { s.constants.k = v; }},
         {"beta", [](auto& s, double v) { s.constants.beta = v; }},
         {"alpha", [](auto& s, double v) { s.constants.alpha = v; }},
@@ -114,6 +126,37 @@ TEST_CASE("NaN or infinity anywhere is rejected") {
     };
     for (const auto& [name, set] : fields)
         for (double bad : {not_a_number, infinity, -infinity}) check_rejected([&](auto& s) { set(s, bad); }, name, "finite");
+}
+
+TEST_CASE("calibration constants: signs and ranges") {
+    check_rejected([](auto& s) { s.grains.young_modulus = 0; }, "young_modulus", "(0, inf) Pa");
+    check_rejected([](auto& s) { s.grains.young_modulus = -7e7; }, "young_modulus", "(0, inf) Pa");
+    check_rejected([](auto& s) { s.constants.k = -0.1; }, "k", "[0, inf)");
+    check_rejected([](auto& s) { s.constants.beta = -0.1; }, "beta", "[0, inf)");
+    check_rejected([](auto& s) { s.constants.alpha = -1; }, "alpha", "[0, inf)");
+    check_rejected([](auto& s) { s.constants.gamma = -1; }, "gamma", "[0, inf)");
+    check_rejected([](auto& s) { s.constants.tan_delta = 0; }, "tan_delta", "(0, inf)");
+    check_rejected([](auto& s) { s.constants.beverloo_C = 0; }, "beverloo_C", "(0, inf)");
+    check_rejected([](auto& s) { s.constants.chi = -0.25; }, "chi", "(0, inf)");
+    check_rejected([](auto& s) { s.constants.outlet_density_ratio = 0; }, "outlet_density_ratio", "(0, 1]");
+    check_rejected([](auto& s) { s.constants.outlet_density_ratio = 1.5; }, "outlet_density_ratio", "(0, 1]");
+    check_rejected([](auto& s) { s.gravity = -9.81; }, "gravity", "(0, inf) m/s^2");
+}
+
+TEST_CASE("inputs finite one by one but overflowing together are rejected") {
+    check_rejected([](auto& s) { s.silo.silo_diameter = 1e308; s.silo.orifice_diameter = 1e307; }, "silo_diameter", "finite");
+    check_rejected([](auto& s) { s.piston_mass = 1e308; s.silo.silo_diameter = 1e-3; s.silo.orifice_diameter = 5e-4; s.grains.diameter = 1e-5; }, "piston_mass", "finite");
+}
+
+TEST_CASE("a dimensionless range has no trailing unit") {
+    scene<double> s;
+    s.constants.k = -1;
+    try {
+        grandis::validate(s);
+        FAIL("accepted k < 0");
+    } catch (const grandis::invalid_parameter& e) {
+        CHECK(e.valid_range() == "[0, inf)");
+    }
 }
 
 TEST_CASE("the message carries the value") {

@@ -83,8 +83,13 @@ TEST_CASE("piston dissipation: pressure g M_p/A_s on A_s at slip speed gamma 2 v
     const double p = grandis::piston_pressure(s), area = grandis::silo_area(s), v_cm = q / (2 * rb_as);
     const grandis::discharge_state<double> x{0.1, -q, 0};
     CHECK(rh::piston_dissipation(s, x) == rel(0.2 * p * area * 1.5 * 2 * v_cm).epsilon(1e-14));
-    CHECK(rh::total_dissipation(s, x) ==
-          rel(rh::side_wall_dissipation(s, x) + rh::cone_dissipation(s, x) + rh::piston_dissipation(s, x)));
+    // Eq. (wd) written out: -mu_o M' [<s_rr> 2 pi R_s z + alpha s0 2 pi R_s (R_s - R_o) + gamma g M_p] / (rho_b A_s)
+    const auto w = grandis::stress::make_walters(s);
+    const double z = 0.1 / rb_as, rs = 0.015, ro = grandis::effective_orifice_diameter(s) / 2;
+    const double wd = 0.2 * q / rb_as *
+                      (grandis::stress::mean_sigma_rr(w, z) * 2 * M_PI * rs * z + 2.5 * grandis::stress::base_sigma_zz(w, z) * 2 * M_PI * rs * (rs - ro) +
+                       1.5 * 9.81 * 6.0);
+    CHECK(rh::total_dissipation(s, x) == rel(wd).epsilon(1e-14));
     s.piston_mass = 0;
     CHECK(rh::piston_dissipation(s, x) == 0.0);
 }

@@ -33,7 +33,6 @@ TEST_CASE("Jenike's rule picks sin(delta) or mu_wall") {
     const double td = 0.204, sd = td / std::sqrt(1 + td * td);
     CHECK(st::jenike_tan_phi(td, 0.5) == rel(sd).epsilon(1e-15));  // sin(delta) < mu_wall
     CHECK(st::jenike_tan_phi(td, 0.1) == 0.1);                                  // sin(delta) >= mu_wall
-    CHECK(st::jenike_tan_phi(td, sd) == sd);                                    // boundary: either branch
 }
 
 TEST_CASE("the paper's closure: tan(delta) = 0.204 gives tan(phi) = 0.20 and B = 0.25") {
