@@ -23,7 +23,8 @@ TEST_CASE("Beverloo and Hagen at the reference silo") {
     CHECK(fl::hagen_rate(s) == rel(M_PI * std::sqrt(2.0) / 4 * 750 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
     // with rho_o = rho_b/2, Hagen is Beverloo with C = pi sqrt(2)/8 = 0.5554 (paper: "less than 4 %" from 0.58)
     CHECK(fl::hagen_rate(s) / fl::beverloo_rate(s) == rel(M_PI * std::sqrt(2.0) / 8 / 0.58).epsilon(1e-14));
-    CHECK(1 - M_PI * std::sqrt(2.0) / 8 / 0.58 < 0.045);
+    // the paper says "less than 4 %"; it is 4.25 % (erratum 7 in docs/theory.md)
+    CHECK(1 - M_PI * std::sqrt(2.0) / 8 / 0.58 == rel(0.04248).epsilon(1e-3));
     CHECK(fl::hagen_rate(s) == rel(3.1268717e-3).epsilon(1e-7));
 }
 
