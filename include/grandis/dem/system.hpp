@@ -138,12 +138,13 @@ public:
         const std::size_t n = size();
         const double h = 0.5 * dt;
         double maxd2 = 0;
+        bool below = false;
         out_energy = 0;
         out_mass = 0;
         // Half kick and drift; detect crossings of z = 0 for W_out, and removals.
         {
             std::vector<double> part_out(static_cast<std::size_t>(threads) * 3, 0.0);
-#pragma omp parallel num_threads(threads) reduction(max : maxd2)
+#pragma omp parallel num_threads(threads) reduction(max : maxd2) reduction(|| : below)
             {
                 const auto [lo, hi] = chunk(n);
                 double eo = 0, mo = 0;
@@ -159,6 +160,7 @@ public:
                         eo += s * ke;
                         mo += s * mass[i];
                     }
+                    below = below || z[i] < walls.removal_z;
                     const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
                     maxd2 = std::max(maxd2, ddx * ddx + ddy * ddy + ddz * ddz);
                 }
@@ -176,25 +178,14 @@ public:
         }
         time += dt;
         ++step_count;
-        for (std::size_t i = 0; i < n; ++i)
-            if (z[i] < walls.removal_z) {
-                removed_log.push_back({time, mass[i], id[i]});
-                mark_dead(i);
-            }
+        if (below)
+            for (std::size_t i = 0; i < n; ++i)
+                if (z[i] < walls.removal_z) {
+                    removed_log.push_back({time, mass[i], id[i]});
+                    mark_dead(i);
+                }
         if (dirty_ || 4.0 * maxd2 > skin * skin) rebuild();
-        compute_forces();
-        // Second half kick (done inside compute_forces' parallel region would save a
-        // barrier; kept separate for clarity of the force routine used by the tests).
-        const std::size_t m = size();
-#pragma omp parallel num_threads(threads)
-        {
-            const auto [lo, hi] = chunk(m);
-            for (std::size_t i = lo; i < hi; ++i) {
-                const double a = h * inv_mass[i], b = h * inv_inertia[i];
-                vx[i] += a * fx[i]; vy[i] += a * fy[i]; vz[i] += a * fz[i];
-                wx[i] += b * tx[i]; wy[i] += b * ty[i]; wz[i] += b * tz[i];
-            }
-        }
+        compute_forces(h); // with the second half kick, in the same parallel region
         if (walls.piston) piston_v += h * piston_f / walls.piston_mass;
     }
 
@@ -343,7 +334,8 @@ public:
 
     /// Forces and torques on every grain and on the piston for the current positions and
     /// (half-step) velocities; fills `tally`.
-    void compute_forces() {
+    /// kick > 0: also applies the half kick v += kick F/m (the second half of a step).
+    void compute_forces(double kick = 0.0) {
         if (dirty_) rebuild();
         const std::size_t n = size();
         const int T = threads;
@@ -376,6 +368,11 @@ public:
                 }
                 fx[i] += mass[i] * gravity[0]; fy[i] += mass[i] * gravity[1]; fz[i] += mass[i] * gravity[2];
                 wall_forces(i, acc, pf, nbins);
+                if (kick > 0) {
+                    const double a = kick * inv_mass[i], b = kick * inv_inertia[i];
+                    vx[i] += a * fx[i]; vy[i] += a * fy[i]; vz[i] += a * fz[i];
+                    wx[i] += b * tx[i]; wy[i] += b * ty[i]; wz[i] += b * tz[i];
+                }
             }
         }
         tally = {};
@@ -556,8 +553,15 @@ private:
         const double ri = radius[i];
         const double zero[3] = {0, 0, 0};
         double f[3];
-        if (walls.side) {
-            const double rxy = std::sqrt(x[i] * x[i] + y[i] * y[i]);
+        auto clear = [](double* h) {
+            if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) h[0] = h[1] = h[2] = 0.0;
+        };
+        const double r2xy = x[i] * x[i] + y[i] * y[i];
+        const double inner = walls.silo_radius - ri;
+        if (walls.side && inner > 0 && r2xy < inner * inner) {
+            clear(&h_side[3 * i]); // far from the wall: no square root
+        } else if (walls.side) {
+            const double rxy = std::sqrt(r2xy);
             const double delta = ri - (walls.silo_radius - rxy);
             double* h = &h_side[3 * i];
             if (delta > 0 && rxy > 0) {
@@ -572,7 +576,9 @@ private:
                 h[0] = h[1] = h[2] = 0;
             }
         }
-        if (walls.base) {
+        if (walls.base && z[i] >= ri) {
+            clear(&h_base[3 * i]); // above the base plane and its rim
+        } else if (walls.base) {
             double* h = &h_base[3 * i];
             const double rxy = std::sqrt(x[i] * x[i] + y[i] * y[i]);
             bool touch = false;
