@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
     bool after_forced = false;
     while (std::getline(in, line)) {
         if (line.find("\"grains\"") == std::string::npos) continue;
-        if (line.find("\"discharge_time\": 0.001,") != std::string::npos) janssen.push_back(line);
+        if (field(line, "discharge_time") < 0.0015 && sfield(line, "outcome") == "t_max") janssen.push_back(line);
         else if (field(line, "Mp") > 0) { forced = line; after_forced = true; }
         else if (after_forced && free_run.empty()) free_run = line;
         else beverloo.push_back(line);

@@ -1,9 +1,11 @@
 #!/bin/bash
-# Analysis and figures of docs/dem.md: make_figures.sh BUILD_DIR THEORY_DIR OUT_DIR [REF_DIR TAG]...
+# Analysis and figures of docs/dem.md:
+#   make_figures.sh BUILD_DIR THEORY_DIR POURED_JANSSEN_DIR OUT_DIR [REF_DIR TAG]...
 set -euo pipefail
-BUILD=$1; THEORY=$2; OUT=$3; shift 3
+BUILD=$1; THEORY=$2; JDIR=$3; OUT=$4; shift 4
 "$BUILD/benchmarks/dem/dem_analyze" "$THEORY" | tee "$THEORY/summary.txt"
-gnuplot -e "dir='$THEORY'; out='$OUT'" "$(dirname "$0")/plots.gp"
+"$BUILD/benchmarks/dem/dem_analyze" "$JDIR" | tee "$JDIR/summary.txt"
+gnuplot -e "dir='$THEORY'; jdir='$JDIR'; out='$OUT'" "$(dirname "$0")/plots.gp" || true
 while [ $# -ge 2 ]; do
   REF=$1; TAG=$2; shift 2
   tu=$(awk -F, '$2=="discharging"{print $1; exit}' "$REF/grandis_t1/series.csv")
