@@ -1,0 +1,348 @@
+#pragma once
+// grandis::dynamics: the whole discharge M(t), Q(t) of a scene with a chosen model and
+// solver, or with model::automatic, the cheapest model whose estimated error against the
+// richer ones is below the requested tolerance.
+//
+//   grandis::dynamics::discharge_solver solver;          // re-use it across a sweep
+//   auto r = solver.solve(scene, 0.5, {.chosen = model::automatic, .rtol = 1e-6});
+//   r.end, r.discharge_time, r.mass_left, r.flow_rate_start, r.flow_rate_end ...
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <grandis/core/error.hpp>
+#include <grandis/core/parameters.hpp>
+#include <grandis/core/validation.hpp>
+#include <grandis/dynamics/cvode.hpp>
+#include <grandis/dynamics/integrate.hpp>
+#include <grandis/dynamics/models.hpp>
+#include <grandis/dynamics/quadrature.hpp>
+
+namespace grandis::dynamics {
+
+enum class solver { quadrature, cvode_bdf, cvode_adams, dopri5, rk4 };
+
+inline const char* to_string(solver s) {
+    switch (s) {
+    case solver::quadrature: return "quadrature";
+    case solver::cvode_bdf: return "cvode-bdf";
+    case solver::cvode_adams: return "cvode-adams";
+    case solver::dopri5: return "dopri5";
+    case solver::rk4: return "rk4";
+    }
+    return "?";
+}
+
+/// How the CVODE quasi-static problem is posed. regular: the pair (M, sqrt H) with
+/// tolerances scaled to the problem (the default). naive: dM/dt = -Q(M) alone with a fixed
+/// absolute tolerance of 1e-10 kg and the root on M, kept to show why it fails (its root
+/// is double where Q(0) = 0, so the time error goes like sqrt(atol); docs/dynamics.md).
+enum class formulation { regular, naive };
+
+struct discharge_options {
+    model chosen{model::quasi_static};
+    solver method{solver::cvode_bdf};
+    double rtol{1e-8};
+    start from{start::rest};                             ///< inertial model only
+    double t_max{std::numeric_limits<double>::infinity()}; ///< s
+    std::vector<double> grid{};                          ///< output times (s), ascending
+    double rk4_step{0};   ///< s; 0: chosen from rtol and the scene's time scale
+    formulation posed{formulation::regular};
+};
+
+struct discharge_result {
+    model used{model::quasi_static};
+    solver method{solver::cvode_bdf};
+    outcome end{outcome::unfinished};
+    double discharge_time{0};    ///< s: time of the end (emptied/arrested) or t_max
+    double mass_left{0};         ///< kg: 0 when emptied
+    double flow_rate_start{0};   ///< Q at t = 0 (kg/s)
+    double flow_rate_end{0};     ///< Q just before the end (kg/s)
+    long rhs_evaluations{0};
+    long steps{0};
+    /// model::automatic: estimated relative difference of the discharge time between the
+    /// model used and the inertial model (0 for a model chosen by the caller).
+    double model_error_estimate{0};
+    std::vector<double> time{};           ///< the grid (s)
+    std::vector<double> mass{};           ///< M (kg)
+    std::vector<double> flow_rate{};      ///< Q (kg/s)
+    std::vector<double> flow_rate_rate{}; ///< dQ/dt (kg/s^2); d2M/dt2 = -dQ/dt
+};
+
+/// The estimates behind model::automatic, from the scene's own numbers.
+struct model_error_estimates {
+    /// (t_qs - t_op)/t_op = f - 1 with f the orifice-plate factor: exact (Q scales by f).
+    double quasi_static_vs_orifice_plate{0};
+    /// |t_in - t_op|/t_op to first order in 1/(relaxation rate x discharge time):
+    /// the start-up delay from rest, 2 ln 2 / lambda_0, plus the lag of an adiabatic
+    /// follower, (1/(2 a^2 c)) [(M0/4 + Mp)/Q0 - Mp/Q_end - t_op/4] (docs/dynamics.md).
+    double orifice_plate_vs_inertial{0};
+    double relaxation_rate_start{0};  ///< lambda_0 = 2 a^2 c Q0 / (M0/4 + Mp) (1/s)
+    double discharge_time{0};         ///< t_op (s), orifice-plate, by quadrature
+};
+
+class discharge_solver {
+public:
+    discharge_solver() = default;
+
+    discharge_result solve(const scene<double>& s, double initial_mass, const discharge_options& o) {
+        validate(s);
+        validate_mass("initial_mass", initial_mass);
+        if (!(o.rtol >= 1e-14 && o.rtol <= 1e-1)) throw invalid_parameter("rtol", o.rtol, "[1e-14, 0.1]");
+        if (!(o.t_max > 0)) throw invalid_parameter("t_max", o.t_max, "(0, inf] s");
+        if (o.rk4_step < 0 || !std::isfinite(o.rk4_step)) throw invalid_parameter("rk4_step", o.rk4_step, "[0, inf) s");
+        for (std::size_t i = 0; i < o.grid.size(); ++i)
+            if (!(o.grid[i] >= 0) || !std::isfinite(o.grid[i]) || (i > 0 && o.grid[i] < o.grid[i - 1]))
+                throw invalid_parameter("grid", o.grid[i], "finite, >= 0 s, ascending");
+
+        model m = o.chosen;
+        double estimate = 0;
+        if (m == model::automatic) {
+            const auto e = estimate_model_errors(s, initial_mass, o.from);
+            const double tol = o.rtol;
+            if (e.quasi_static_vs_orifice_plate + e.orifice_plate_vs_inertial <= tol) {
+                m = model::quasi_static;
+                estimate = e.quasi_static_vs_orifice_plate + e.orifice_plate_vs_inertial;
+            } else if (e.orifice_plate_vs_inertial <= tol) {
+                m = model::orifice_plate;
+                estimate = e.orifice_plate_vs_inertial;
+            } else {
+                m = model::inertial;
+            }
+            // The quadrature reference exists only for the quasi-static models.
+        }
+        if (m == model::inertial && o.method == solver::quadrature)
+            throw std::invalid_argument("solver quadrature needs a separable model (quasi-static or orifice-plate): "
+                                        "the inertial model is second order in M");
+        if (o.posed == formulation::naive && (m == model::inertial || (o.method != solver::cvode_bdf &&
+                                                                       o.method != solver::cvode_adams)))
+            throw std::invalid_argument("the naive formulation exists only for CVODE and the quasi-static models");
+
+        discharge_result r;
+        r.used = m;
+        r.method = o.method;
+        r.model_error_estimate = estimate;
+        if (m == model::inertial) {
+            inertial_system sys(s, initial_mass, o.from);
+            run(sys, s, initial_mass, o, r);
+        } else if (o.method == solver::quadrature) {
+            run_quadrature(s, initial_mass, m == model::orifice_plate, o, r);
+        } else if (o.posed == formulation::naive) {
+            naive_system sys(s, initial_mass, m == model::orifice_plate);
+            run(sys, s, initial_mass, o, r);
+        } else {
+            quasi_static_system sys(s, initial_mass, m == model::orifice_plate);
+            run(sys, s, initial_mass, o, r);
+        }
+        return r;
+    }
+
+    /// The automatic choice's estimates (see model_error_estimates).
+    model_error_estimates estimate_model_errors(const scene<double>& s, double initial_mass, start from) {
+        model_error_estimates e;
+        const double f = orifice_plate_factor(s);
+        e.quasi_static_vs_orifice_plate = f - 1;
+        inertial_system in(s, initial_mass, from);
+        const auto q = quadrature().solve(s, initial_mass, true);
+        e.discharge_time = q.discharge_time;
+        const double q0 = in.steady_rate(initial_mass);
+        if (q.end != outcome::emptied || !(q0 > 0)) {
+            // Arrest: the models disagree on whether and when the column stops; no
+            // first-order estimate. Use the inertial model.
+            e.orifice_plate_vs_inertial = std::numeric_limits<double>::infinity();
+            return e;
+        }
+        const double a = in.mass_per_height(), c = in.c(), mp = s.piston_mass;
+        const double k = 1 / (2 * a * a * c);
+        e.relaxation_rate_start = in.relaxation_rate(initial_mass, q0);
+        const double qe = in.steady_rate(0.0);
+        const double end_term = mp > 0 ? mp / qe : 0.0;  // M_p/Q_end -> 0 without a piston
+        const double lag = k * ((initial_mass / 4 + mp) / q0 - end_term - q.discharge_time / 4);
+        const double startup = from == start::rest ? 2 * std::log(2.0) / e.relaxation_rate_start : 0.0;
+        e.orifice_plate_vs_inertial = (std::abs(startup) + std::abs(lag)) / q.discharge_time;
+        return e;
+    }
+
+    /// The tanh-sinh reference solver kept by this object.
+    quadrature_solver<double>& quadrature() {
+        if (!quadrature_) quadrature_ = std::make_unique<quadrature_solver<double>>();
+        return *quadrature_;
+    }
+
+private:
+    /// dM/dt = -Q(M) alone (y1 is a constant dummy), Q continued through M = 0 by
+    /// p sqrt(|H|) so that the root on M is crossed. Only to show why it fails.
+    class naive_system {
+    public:
+        naive_system(const scene<double>& s, double m0, bool orifice_plate) : qs_(s, m0, orifice_plate), m0_(m0) {}
+        bool rhs(const state2& y, state2& dy) const {
+            const double h = qs_.head().head(y[0] * m0_);
+            dy[0] = -qs_.prefactor() * std::sqrt(std::abs(h)) / m0_;
+            dy[1] = 0;
+            return true;
+        }
+        void jacobian(const state2& y, jacobian2& J) const {
+            const auto h = qs_.head()(y[0] * m0_);
+            const double sq = std::sqrt(std::abs(h.head));
+            J[0][0] = sq > 0 ? -qs_.prefactor() * h.slope * (h.head >= 0 ? 1 : -1) / (2 * sq) : 0;
+            J[0][1] = J[1][0] = J[1][1] = 0;
+        }
+        bool initial_state(state2& y) const {
+            y = {1.0, 1.0};
+            return qs_.head().head(m0_) > 0;
+        }
+        physical_state physical(const state2& y) const {
+            const double m = y[0] * m0_;
+            const auto h = qs_.head()(m);
+            const double q = qs_.prefactor() * std::sqrt(std::max(h.head, 0.0));
+            return {m, q, -qs_.prefactor() * qs_.prefactor() * h.slope / 2};
+        }
+        double mass_scale() const { return m0_; }
+        double end_mass() const { return qs_.end_mass(); }
+
+    private:
+        quasi_static_system qs_;
+        double m0_;
+    };
+
+    cvode::integrator& cvode_for(solver m) {
+        auto& slot = m == solver::cvode_bdf ? bdf_ : adams_;
+        if (!slot)
+            slot = std::make_unique<cvode::integrator>(2, m == solver::cvode_bdf ? cvode::method::bdf
+                                                                                 : cvode::method::adams, 2);
+        return *slot;
+    }
+
+    template <class System>
+    void run(const System& sys, const scene<double>& s, double m0, const discharge_options& o,
+             discharge_result& r) {
+        state2 y0{};
+        const bool flowing = sys.initial_state(y0);
+        const auto p0 = sys.physical(y0);
+        r.flow_rate_start = p0.flow_rate;
+        if (!flowing) {
+            // No real flow rate at M0 (H <= 0): the column does not move.
+            r.end = outcome::arrested;
+            r.discharge_time = 0;
+            r.mass_left = m0;
+            r.flow_rate_start = 0;
+            fill_constant(o.grid, 0, m0, r);
+            return;
+        }
+        integration_settings st;
+        st.rtol = o.rtol;
+        st.atol = o.rtol * atol_fraction;
+        st.t_max = o.t_max;
+        st.grid = o.grid;
+        const double q_scale = std::max(p0.flow_rate, quasi_static_system(s, m0, false).flow_rate(0.0));
+        st.time_scale = q_scale > 0 ? m0 / q_scale : 1.0;
+        st.emptied_mass = sys.end_mass() > 0 ? -1.0 : std::numeric_limits<double>::infinity();
+        st.rk4_step = o.rk4_step > 0 ? o.rk4_step : st.time_scale * std::pow(o.rtol, 0.25) / 4;
+        if (o.method == solver::cvode_bdf || o.method == solver::cvode_adams) {
+            // CVODE controls the error per step, so its global error grows like
+            // rtol^(q/(q+1)) (q <= 5) rather than rtol. Asking it for
+            // 0.3 rtol (rtol/1e-4)^0.2 makes the global error proportional to rtol over
+            // 1e-4 ... 1e-10 (measured: 0.5 ... 3 rtol; tests/dynamics/test_solvers.cpp).
+            const double internal = cvode_tolerance(o.rtol);
+            st.rtol = internal;
+            st.atol = internal * atol_fraction;
+        }
+        if (o.posed == formulation::naive) {  // the naive probe: rtol as given, atol 1e-10 kg
+            st.rtol = o.rtol;
+            st.atol = 1e-10 / m0;
+        }
+        trajectory tr;
+        switch (o.method) {
+        case solver::cvode_bdf:
+        case solver::cvode_adams: tr = integrate_cvode(cvode_for(o.method), sys, st); break;
+        case solver::dopri5: tr = integrate_dopri5(sys, st); break;
+        case solver::rk4: tr = integrate_rk4(sys, st); break;
+        case solver::quadrature: break;  // handled by the caller
+        }
+        r.end = tr.end;
+        r.discharge_time = tr.end_time;
+        r.rhs_evaluations = tr.rhs_evaluations;
+        r.steps = tr.steps;
+        const auto pe = sys.physical(tr.end_state);
+        r.mass_left = tr.end == outcome::emptied ? 0.0 : std::max(pe.mass, 0.0);
+        r.flow_rate_end = tr.end == outcome::arrested ? 0.0 : std::max(pe.flow_rate, 0.0);
+        const std::size_t n = o.grid.size();
+        r.time = o.grid;
+        r.mass.resize(n);
+        r.flow_rate.resize(n);
+        r.flow_rate_rate.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            if (i < tr.grid_states.size() && o.grid[i] <= tr.end_time) {
+                const auto p = sys.physical(tr.grid_states[i]);
+                r.mass[i] = std::max(p.mass, 0.0);
+                r.flow_rate[i] = std::max(p.flow_rate, 0.0);
+                r.flow_rate_rate[i] = p.flow_rate_rate;
+            } else {  // after the end: the silo is empty or the column at rest
+                r.mass[i] = r.mass_left;
+                r.flow_rate[i] = 0;
+                r.flow_rate_rate[i] = 0;
+            }
+        }
+    }
+
+    void run_quadrature(const scene<double>& s, double m0, bool orifice_plate, const discharge_options& o,
+                        discharge_result& r) {
+        auto& q = quadrature();
+        const auto qr = q.solve(s, m0, orifice_plate, std::min(1e-6, std::sqrt(o.rtol)));
+        r.end = qr.end;
+        r.discharge_time = qr.discharge_time;
+        r.mass_left = qr.mass_left;
+        r.flow_rate_start = qr.flow_rate_start;
+        r.flow_rate_end = qr.flow_rate_end;
+        if (qr.discharge_time > o.t_max) {
+            r.end = outcome::unfinished;
+            r.discharge_time = o.t_max;
+        }
+        r.time = o.grid;
+        if (!o.grid.empty()) r.mass = q.mass_on_grid(o.grid, qr.discharge_time);
+        r.rhs_evaluations = static_cast<long>(q.evaluations());
+        r.steps = 0;
+        if (r.end == outcome::unfinished) {
+            r.mass_left = q.mass_on_grid({o.t_max}, qr.discharge_time)[0];
+        }
+        quasi_static_system sys(s, m0, orifice_plate);
+        r.flow_rate.resize(r.mass.size());
+        r.flow_rate_rate.resize(r.mass.size());
+        for (std::size_t i = 0; i < r.mass.size(); ++i) {
+            const auto h = sys.head()(r.mass[i]);
+            const bool moving = o.grid[i] < qr.discharge_time && h.head > 0;
+            r.flow_rate[i] = moving ? sys.prefactor() * std::sqrt(h.head) : 0.0;
+            r.flow_rate_rate[i] = moving ? -sys.prefactor() * sys.prefactor() * h.slope / 2 : 0.0;
+        }
+    }
+
+    static void fill_constant(const std::vector<double>& grid, double q, double m, discharge_result& r) {
+        r.time = grid;
+        r.mass.assign(grid.size(), m);
+        r.flow_rate.assign(grid.size(), q);
+        r.flow_rate_rate.assign(grid.size(), 0.0);
+    }
+
+public:
+    /// The relative tolerance handed to CVODE for a requested rtol (see run()).
+    static double cvode_tolerance(double rtol) { return 0.3 * rtol * std::pow(rtol / 1e-4, 0.2); }
+
+private:
+    /// atol of the O(1) scaled state as a fraction of rtol.
+    static constexpr double atol_fraction = 1e-2;
+
+    std::unique_ptr<cvode::integrator> bdf_;
+    std::unique_ptr<cvode::integrator> adams_;
+    std::unique_ptr<quadrature_solver<double>> quadrature_;
+};
+
+/// One-off solve (builds the integrators; use discharge_solver in loops).
+inline discharge_result solve_discharge(const scene<double>& s, double initial_mass, const discharge_options& o = {}) {
+    discharge_solver solver;
+    return solver.solve(s, initial_mass, o);
+}
+
+} // namespace grandis::dynamics

@@ -1,0 +1,336 @@
+#pragma once
+// Time integration of the systems of models.hpp by CVODE (Adams, BDF), Boost.Odeint's
+// dopri5 (adaptive, dense output) and a fixed-step classical RK4, all with the same
+// events: the first zero of y0 (the silo empties) or of y1 (the column stops, or, with
+// M = 0 there, a free discharge ends), located on each solver's own interpolant, never by
+// stepping past it. A solver that cannot finish says why (solver_failure).
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <boost/numeric/odeint/integrate/integrate_adaptive.hpp>
+#include <boost/numeric/odeint/stepper/generation.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
+
+#include <grandis/dynamics/cvode.hpp>
+#include <grandis/dynamics/models.hpp>
+
+namespace grandis::dynamics {
+
+/// A solver could not integrate the model (unstable step, too much work, a trial state
+/// outside the model's domain); the message says which and why.
+class solver_failure : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+/// How to integrate: tolerances on the scaled state, a time limit and the output grid.
+struct integration_settings {
+    double rtol{1e-8};
+    /// Absolute tolerance of the O(1) scaled state. Proportional to rtol: the same
+    /// fraction of the problem's own scale at every tolerance.
+    double atol{1e-8};
+    double t_max{std::numeric_limits<double>::infinity()};
+    double time_scale{1};          ///< rough duration (s): a bound for the first output time
+    double rk4_step{0};            ///< RK4 step (s)
+    /// A stop on y1 = 0 with y0 <= this counts as emptied. The driver sets +inf where H > 0
+    /// down to M = 0 (y1 can only vanish together with M: a free discharge) and -1 where
+    /// H has a zero with grains left (the stop is an arrest).
+    double emptied_mass{-1};
+    std::vector<double> grid{};    ///< output times (s), ascending
+};
+
+/// What an integration produced (scaled state converted by the system).
+struct trajectory {
+    outcome end{outcome::unfinished};
+    double end_time{0};
+    state2 end_state{};
+    long rhs_evaluations{0};
+    long steps{0};
+    std::vector<state2> grid_states{};  ///< at settings.grid times up to end_time
+};
+
+namespace detail {
+
+/// Classifies a stop on y1 = 0: emptied if there is (next to) no mass left.
+inline outcome classify_stop(const state2& y, int which, double emptied_mass) {
+    if (which == 0) return outcome::emptied;
+    return y[0] <= emptied_mass ? outcome::emptied : outcome::arrested;
+}
+
+/// First decreasing zero crossing of y0 or y1 between two states (index, or -1).
+inline int crossing(const state2& a, const state2& b) {
+    const bool c0 = a[0] > 0 && b[0] <= 0;
+    const bool c1 = a[1] > 0 && b[1] <= 0;
+    if (c0 && c1) return 2;  // both: the caller refines each and takes the first
+    return c0 ? 0 : (c1 ? 1 : -1);
+}
+
+/// Bisection for the zero of component i of an interpolant on [t0, t1].
+template <class Interp>
+double refine_root(Interp&& at, double t0, double t1, int i) {
+    state2 y{};
+    for (int it = 0; it < 200 && t1 - t0 > 4 * std::numeric_limits<double>::epsilon() * std::abs(t1); ++it) {
+        const double tm = 0.5 * (t0 + t1);
+        at(tm, y);
+        if (y[static_cast<std::size_t>(i)] > 0) t0 = tm; else t1 = tm;
+    }
+    return t1;
+}
+
+template <class System>
+struct cvode_thunks {
+    static int rhs(void* d, double, const double* y, double* dy) {
+        const auto& s = *static_cast<const System*>(d);
+        state2 yy{y[0], y[1]}, dd{};
+        const bool ok = s.rhs(yy, dd);
+        dy[0] = dd[0];
+        dy[1] = dd[1];
+        return ok ? cvode::success : cvode::recoverable;
+    }
+    static int jacobian(void* d, double, const double* y, double* J) {
+        const auto& s = *static_cast<const System*>(d);
+        jacobian2 j{};
+        s.jacobian(state2{y[0], y[1]}, j);
+        J[0] = j[0][0]; J[1] = j[1][0]; J[2] = j[0][1]; J[3] = j[1][1];  // column-major
+        return cvode::success;
+    }
+    static int roots(void*, double, const double* y, double* g) {
+        g[0] = y[0];
+        g[1] = y[1];
+        return cvode::success;
+    }
+};
+
+} // namespace detail
+
+/// Integrates with CVODE (the integrator must have n = 2 and 2 roots; it is re-used).
+template <class System>
+trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integration_settings& st) {
+    trajectory tr;
+    state2 y{};
+    (void)sys.initial_state(y);
+    cv.bind({const_cast<void*>(static_cast<const void*>(&sys)), &detail::cvode_thunks<System>::rhs,
+             &detail::cvode_thunks<System>::jacobian, &detail::cvode_thunks<System>::roots});
+    cv.reinit(0.0, y.data());
+    const std::array<double, 2> atol{st.atol, st.atol};
+    cv.set_tolerances(st.rtol, atol.data());
+    cv.set_root_directions({-1, -1});
+    const bool bounded = std::isfinite(st.t_max);
+    if (bounded) cv.set_stop_time(st.t_max);
+    std::size_t next = 0;
+    double horizon = st.time_scale;
+    for (;;) {
+        double t_out;
+        const bool to_grid = next < st.grid.size() && st.grid[next] <= st.t_max;
+        if (to_grid) {
+            t_out = st.grid[next];
+        } else {
+            t_out = bounded ? st.t_max : horizon;
+            horizon *= 2;
+        }
+        state2 yn{};
+        if (t_out <= cv.time()) {  // a grid time at the start
+            tr.grid_states.push_back(y);
+            ++next;
+            continue;
+        }
+        const auto stop = cv.advance(t_out, yn.data());
+        if (stop == cvode::integrator::stop::root) {
+            const auto found = cv.roots_found();
+            const int which = found[0] != 0 ? 0 : 1;
+            tr.end = detail::classify_stop(yn, which, st.emptied_mass);
+            tr.end_time = cv.time();
+            tr.end_state = yn;
+            break;
+        }
+        y = yn;
+        if (to_grid) {
+            tr.grid_states.push_back(yn);
+            ++next;
+        }
+        if (bounded && cv.time() >= st.t_max) {
+            tr.end = outcome::unfinished;
+            tr.end_time = cv.time();
+            tr.end_state = yn;
+            break;
+        }
+    }
+    const auto stats = cv.stats();
+    tr.rhs_evaluations = stats.rhs_evaluations;
+    tr.steps = stats.steps;
+    return tr;
+}
+
+/// Integrates with Boost.Odeint's dopri5 (error per component: atol + rtol |y|) and its
+/// dense output; events are located on the dense output.
+template <class System>
+trajectory integrate_dopri5(const System& sys, const integration_settings& st, long max_steps = 20'000'000) {
+    namespace odeint = boost::numeric::odeint;
+    trajectory tr;
+    long evaluations = 0;
+    struct outside_domain { double t; };
+    auto f = [&](const state2& y, state2& dy, double t) {
+        ++evaluations;
+        if (!sys.rhs(y, dy)) throw outside_domain{t};  // caught below: retry with a smaller step
+    };
+    auto stepper = odeint::make_dense_output(st.atol, st.rtol, odeint::runge_kutta_dopri5<state2>());
+    state2 y{};
+    (void)sys.initial_state(y);
+    stepper.initialize(y, 0.0, 1e-6 * st.time_scale);
+    std::size_t next = 0;
+    int retries = 0;
+    auto at = [&](double t, state2& out) { stepper.calc_state(t, out); };
+    for (long step = 0;; ++step) {
+        if (step >= max_steps)
+            throw solver_failure("dopri5: more than " + std::to_string(max_steps) +
+                                 " steps (the problem is stiff: the step is bounded by stability, not accuracy)");
+        std::pair<double, double> interval;
+        try {
+            interval = stepper.do_step(f);
+        } catch (const outside_domain& e) {
+            // A trial stage left the model's domain (past the end point): restart from the
+            // last accepted state with a smaller step, as CVODE does on a recoverable error.
+            if (++retries > 60)
+                throw solver_failure("dopri5: stages keep leaving the model's domain near t = " +
+                                     std::to_string(e.t) + " s (M < 0 without a piston: the end point of the "
+                                     "inertial free discharge is singular)");
+            const double t_now = stepper.current_time();
+            stepper.initialize(y, t_now, std::max(stepper.current_time_step() / 8, 1e-15 * std::max(t_now, 1.0)));
+            continue;
+        }
+        ++tr.steps;
+        const state2 y0 = y;
+        const state2 y1 = stepper.current_state();
+        double t_end = interval.second;
+        int which = detail::crossing(y0, y1);
+        if (which >= 0) {
+            if (which == 2) {
+                const double ta = detail::refine_root(at, interval.first, interval.second, 0);
+                const double tb = detail::refine_root(at, interval.first, interval.second, 1);
+                which = ta <= tb ? 0 : 1;
+                t_end = std::min(ta, tb);
+            } else {
+                t_end = detail::refine_root(at, interval.first, interval.second, which);
+            }
+        }
+        const double limit = std::min(t_end, st.t_max);
+        while (next < st.grid.size() && st.grid[next] <= limit) {
+            state2 g{};
+            at(st.grid[next], g);
+            tr.grid_states.push_back(g);
+            ++next;
+        }
+        if (which >= 0 && t_end <= st.t_max) {
+            state2 ye{};
+            at(t_end, ye);
+            tr.end = detail::classify_stop(ye, which, st.emptied_mass);
+            tr.end_time = t_end;
+            tr.end_state = ye;
+            break;
+        }
+        if (interval.second >= st.t_max) {
+            at(st.t_max, tr.end_state);
+            tr.end = outcome::unfinished;
+            tr.end_time = st.t_max;
+            break;
+        }
+        y = y1;
+    }
+    tr.rhs_evaluations = evaluations;
+    return tr;
+}
+
+/// Classical RK4 with a fixed step h; events and grid values from the cubic Hermite
+/// interpolant (4th order, like the method). Fails (solver_failure) if the step is
+/// beyond the method's stability limit and the state blows up.
+template <class System>
+trajectory integrate_rk4(const System& sys, const integration_settings& st, long max_steps = 50'000'000) {
+    trajectory tr;
+    const double h = st.rk4_step;
+    if (!(h > 0)) throw solver_failure("rk4: the step must be positive");
+    long evaluations = 0;
+    auto f = [&](const state2& y, state2& dy) {
+        ++evaluations;
+        if (!sys.rhs(y, dy))
+            throw solver_failure("rk4: a stage left the model's domain (M < 0 without a piston): the end point of "
+                                 "the inertial free discharge is singular");
+    };
+    auto axpy = [](const state2& a, double s, const state2& b) { return state2{a[0] + s * b[0], a[1] + s * b[1]}; };
+    state2 y{};
+    (void)sys.initial_state(y);
+    state2 k1{};
+    f(y, k1);
+    double t = 0;
+    std::size_t next = 0;
+    for (long step = 0;; ++step) {
+        if (step >= max_steps) throw solver_failure("rk4: more than " + std::to_string(max_steps) + " steps");
+        state2 k2{}, k3{}, k4{};
+        f(axpy(y, h / 2, k1), k2);
+        f(axpy(y, h / 2, k2), k3);
+        f(axpy(y, h, k3), k4);
+        state2 yn{};
+        for (std::size_t i = 0; i < 2; ++i) yn[i] = y[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        ++tr.steps;
+        if (!std::isfinite(yn[0]) || !std::isfinite(yn[1]) || std::abs(yn[0]) > 10 || std::abs(yn[1]) > 1e3)
+            throw solver_failure("rk4: the solution blew up at t = " + std::to_string(t) + " s with h = " +
+                                 std::to_string(h) + " s: the step is beyond RK4's stability limit |h lambda| < 2.8 "
+                                 "(the problem is stiff)");
+        state2 kn{};
+        const bool crosses = detail::crossing(y, yn) >= 0;
+        // The end state may lie outside the model's domain when the step crosses the end.
+        if (!sys.rhs(yn, kn)) kn = k4;
+        ++evaluations;
+        const double t0 = t;
+        const state2 ya = y, fa = k1;
+        auto at = [&](double tt, state2& out) {  // cubic Hermite on [t0, t0 + h]
+            const double s = (tt - t0) / h, s2 = s * s, s3 = s2 * s;
+            const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+            for (std::size_t i = 0; i < 2; ++i) out[i] = h00 * ya[i] + h10 * h * fa[i] + h01 * yn[i] + h11 * h * kn[i];
+        };
+        double t_end = t0 + h;
+        int which = detail::crossing(y, yn);
+        if (crosses) {
+            if (which == 2) {
+                const double ta = detail::refine_root(at, t0, t0 + h, 0);
+                const double tb = detail::refine_root(at, t0, t0 + h, 1);
+                which = ta <= tb ? 0 : 1;
+                t_end = std::min(ta, tb);
+            } else {
+                t_end = detail::refine_root(at, t0, t0 + h, which);
+            }
+        }
+        const double limit = std::min(t_end, st.t_max);
+        while (next < st.grid.size() && st.grid[next] <= limit) {
+            state2 g{};
+            at(st.grid[next], g);
+            tr.grid_states.push_back(g);
+            ++next;
+        }
+        if (crosses && t_end <= st.t_max) {
+            state2 ye{};
+            at(t_end, ye);
+            tr.end = detail::classify_stop(ye, which, st.emptied_mass);
+            tr.end_time = t_end;
+            tr.end_state = ye;
+            break;
+        }
+        if (t0 + h >= st.t_max) {
+            at(st.t_max, tr.end_state);
+            tr.end = outcome::unfinished;
+            tr.end_time = st.t_max;
+            break;
+        }
+        y = yn;
+        k1 = kn;
+        t = t0 + h;
+    }
+    tr.rhs_evaluations = evaluations;
+    return tr;
+}
+
+} // namespace grandis::dynamics

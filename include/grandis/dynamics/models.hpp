@@ -1,0 +1,313 @@
+#pragma once
+// The discharge models of grandis::dynamics, written as ODE systems ready for any solver.
+//
+//  * quasi-static (Eq. diff): dM/dt = -Q(M), Q = p sqrt(H(M)).
+//  * orifice-plate: the same with the 1/2 Mdot^3 part of K_in (Eq. k-in) kept; this only
+//    multiplies p by the factor of orifice_plate_factor() (derivation: docs/dynamics.md).
+//  * inertial: the full balance, both terms of Eq. (k-in) and the piston-acceleration
+//    term of Eq. (eq:wp1) (sign from Newton's law for the piston); second order in M,
+//    state (M, Q):  dQ/dt = (rho_b A_s)^2 [g H(M) - c Q^2] / (M/4 + M_p).
+//
+// The quasi-static ODE has a 1/sqrt singularity in its Jacobian where H -> 0 (the end of a
+// free discharge, an arrest), and its solution touches M = 0 tangentially, so an event on
+// M has a double root. grandis integrates it as the regular pair (M, s), s = sqrt(H):
+//   dM/dt = -p s,   ds/dt = -p H'(M)/2,
+// whose right-hand side is smooth, and whose end (M = 0 or s = 0) is a simple root.
+// Both states are scaled to O(1) (y = x / scale) so that one relative tolerance means the
+// same thing for every component and for every solver.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include <boost/math/tools/toms748_solve.hpp>
+
+#include <grandis/core/error.hpp>
+#include <grandis/core/math.hpp>
+#include <grandis/core/parameters.hpp>
+#include <grandis/core/validation.hpp>
+#include <grandis/stress/walters.hpp>
+
+namespace grandis::dynamics {
+
+/// Which model of the hierarchy.
+enum class model { quasi_static, orifice_plate, inertial, automatic };
+/// How the inertial model starts: from rest (Q = 0) or on its own steady rate.
+enum class start { rest, quasi_static };
+/// How a discharge ended.
+enum class outcome { emptied, arrested, unfinished };
+
+inline const char* to_string(model m) {
+    switch (m) {
+    case model::quasi_static: return "quasi-static";
+    case model::orifice_plate: return "orifice-plate";
+    case model::inertial: return "inertial";
+    case model::automatic: return "auto";
+    }
+    return "?";
+}
+inline const char* to_string(outcome o) {
+    switch (o) {
+    case outcome::emptied: return "emptied";
+    case outcome::arrested: return "arrested";
+    case outcome::unfinished: return "unfinished";
+    }
+    return "?";
+}
+
+/// Orifice-plate factor 1/sqrt(1 - (rho_o A_o / (2 rho_b A_s))^2): the ratio of the flow
+/// rate with the mass-loss part of dK_in/dt (second term of Eq. k-in) to that of Eq. (diff).
+/// With rho_o = rho_b/2 it is 1/sqrt(1 - (A_o/A_s)^2/16); the fluid's orifice plate is
+/// 1/sqrt(1 - (A_o/A_s)^2) (the paper prints the ratio inverted). docs/dynamics.md.
+template <class T>
+T orifice_plate_factor(const scene<T>& s) {
+    using std::sqrt;
+    const T r = outlet_density(s) * orifice_area(s) / (T(2) * bulk_density(s) * silo_area(s));
+    return T(T(1) / sqrt(T(1) - r * r));
+}
+
+/// H(M) of Eq. (diff) with its first two derivatives in M, all from one exponential.
+template <class T = double>
+struct head_value {
+    T head;         ///< H (m)
+    T slope;        ///< dH/dM (m/kg)
+    T curvature;    ///< d2H/dM2 (m/kg^2)
+};
+
+/// The bracket H(M) of Eq. (diff) and its derivatives, precomputed per scene. The value
+/// is the same function as flow::quasi_static_model::head (tests check the identity);
+/// the derivatives use d(z <sigma_rr>)/dz = sigma_rr(z) (the column mean times z is the
+/// integral of sigma_rr) and d sigma_zz/dz = e^{-x} (g rho_b - 4 B beta P / D_s).
+template <class T = double>
+class head_function {
+public:
+    explicit head_function(const scene<T>& s) : walters_(stress::make_walters(s)) {
+        const T rs = s.silo.silo_diameter / T(2);
+        const T ro = effective_orifice_diameter(s) / T(2);
+        a_ = bulk_density(s) * silo_area(s);
+        mp_ = s.piston_mass;
+        const T two_pi_rs = T(2) * math::pi<T>() * rs;
+        ff_ = s.constants.mu_o * two_pi_rs / (s.gravity * a_);
+        cone_ = s.constants.alpha * (rs - ro);
+        pt_ = s.constants.gamma * s.gravity * s.piston_mass / two_pi_rs;
+        k4_ = T(4) * walters_.B / walters_.silo_diameter;
+        grb_ = walters_.gravity * walters_.bulk_density;
+        bp_ = walters_.beta * walters_.piston_pressure;
+        g_ = grb_ - k4_ * bp_;
+    }
+
+    [[nodiscard]] head_value<T> operator()(const T& mass) const {
+        using std::exp;
+        const T z = mass / a_;
+        const T x = k4_ * z;
+        const T ex = exp(-x);
+        const T e1 = math::one_minus_exp_over_x(x);
+        const T r2 = math::exp_remainder2_over_x2(x);
+        const T K = walters_.stress_ratio;
+        const T szz = grb_ * z * e1 + bp_ * ex;                 // Eq. (eq-walters2), h = z
+        const T msrr_z = K * (grb_ * z * r2 + bp_ * e1) * z;     // Eq. (eq-walters3) times z
+        head_value<T> h;
+        h.head = (mass + mp_) / a_ - ff_ * (msrr_z + cone_ * szz + pt_);  // Eq. (diff)
+        h.slope = (T(1) - ff_ * (K * szz + cone_ * ex * g_)) / a_;
+        h.curvature = -ff_ / (a_ * a_) * ex * g_ * (K - cone_ * k4_);
+        return h;
+    }
+    [[nodiscard]] T head(const T& mass) const { return (*this)(mass).head; }
+    /// rho_b A_s (kg/m).
+    [[nodiscard]] const T& mass_per_height() const { return a_; }
+
+private:
+    stress::walters_model<T> walters_;
+    T a_{}, mp_{}, ff_{}, cone_{}, pt_{}, k4_{}, grb_{}, bp_{}, g_{};
+};
+
+/// Where a quasi-static discharge from M0 stops: the largest zero of H below M0 (an
+/// arrest; H > 0 just above it), or 0 when H stays positive down to M = 0 (H(0) = 0 counts
+/// as emptying: a free discharge). H is sampled on 32 points to find the first sign change
+/// from the top, then the zero is refined by TOMS 748; a dip narrower than M0/32 that
+/// starts and ends between two samples would be missed.
+template <class T>
+T arrest_mass(const head_function<T>& head, const T& initial_mass) {
+    const int n = 32;
+    T upper = initial_mass;
+    for (int k = n - 1; k >= 0; --k) {
+        const T m = initial_mass * T(k) / T(n);
+        const T h = head.head(m);
+        const bool stops = (k > 0) ? (h <= T(0)) : (h < T(0));
+        if (stops) {
+            if (h == T(0)) return m;
+            std::uintmax_t iterations = 200;
+            auto tol = boost::math::tools::eps_tolerance<T>(std::numeric_limits<T>::digits - 3);
+            auto f = [&head](const T& mm) { return head.head(mm); };
+            // The upper end of the bracket: H > 0 above it, so the flow is real there.
+            return boost::math::tools::toms748_solve(f, m, upper, tol, iterations).second;
+        }
+        upper = m;
+    }
+    return T(0);
+}
+
+/// Two-component state used by every solver (scaled, dimensionless).
+using state2 = std::array<double, 2>;
+using jacobian2 = std::array<std::array<double, 2>, 2>;
+
+/// Physical quantities at one state, for output.
+struct physical_state {
+    double mass;        ///< M (kg)
+    double flow_rate;   ///< Q = -dM/dt (kg/s)
+    double flow_rate_rate; ///< dQ/dt (kg/s^2) = -d2M/dt2
+};
+
+/// Quasi-static (or orifice-plate) discharge as the regular system (M, s), s = sqrt(H):
+///   dM/dt = -p s,  ds/dt = -p H'(M)/2,   y = (M/M_ref, s/s_ref).
+/// Events: y0 = 0 (emptied with Q_end = p s > 0), y1 = 0 (H = 0: arrested, or emptied
+/// when M = 0 there too, as in a free discharge where H(0) = 0).
+class quasi_static_system {
+public:
+    quasi_static_system(const scene<double>& s, double initial_mass, bool orifice_plate)
+        : head_(s), mass_ref_(initial_mass) {
+        validate(s);
+        validate_mass("initial_mass", initial_mass);
+        prefactor_ = outlet_density(s) * orifice_area(s) * std::sqrt(2 * s.gravity);  // Eq. (diff)
+        if (orifice_plate) prefactor_ *= orifice_plate_factor(s);
+        const double h0 = head_.head(initial_mass), he = head_.head(0.0);
+        head_start_ = h0;
+        s_ref_ = std::sqrt(std::max({h0, he, std::numeric_limits<double>::min()}));
+        arrest_mass_ = h0 > 0 ? arrest_mass(head_, initial_mass) : initial_mass;
+    }
+
+    static constexpr bool second_order = false;
+
+    /// Right-hand side in scaled variables; returns false where it is undefined.
+    bool rhs(const state2& y, state2& dy) const {
+        const double m = y[0] * mass_ref_;
+        const auto h = head_(m);
+        dy[0] = -prefactor_ * s_ref_ * y[1] / mass_ref_;
+        dy[1] = -prefactor_ * h.slope / (2 * s_ref_);
+        return std::isfinite(dy[1]);
+    }
+    void jacobian(const state2& y, jacobian2& J) const {
+        const auto h = head_(y[0] * mass_ref_);
+        J[0][0] = 0;
+        J[0][1] = -prefactor_ * s_ref_ / mass_ref_;
+        J[1][0] = -prefactor_ * h.curvature * mass_ref_ / (2 * s_ref_);
+        J[1][1] = 0;
+    }
+    /// Initial scaled state; flowing == false when H(M0) <= 0 (arrested at once).
+    [[nodiscard]] bool initial_state(state2& y) const {
+        y = {1.0, head_start_ > 0 ? std::sqrt(head_start_) / s_ref_ : 0.0};
+        return head_start_ > 0;
+    }
+    [[nodiscard]] physical_state physical(const state2& y) const {
+        const double m = y[0] * mass_ref_;
+        const double s = y[1] * s_ref_;
+        const auto h = head_(m);
+        // dQ/dt = p ds/dt = -p^2 H'/2
+        return {m, prefactor_ * s, -prefactor_ * prefactor_ * h.slope / 2};
+    }
+    /// Q(M) = p sqrt(H) (kg/s), 0 where H <= 0.
+    [[nodiscard]] double flow_rate(double mass) const {
+        const double h = head_.head(mass);
+        return h > 0 ? prefactor_ * std::sqrt(h) : 0.0;
+    }
+    [[nodiscard]] double mass_scale() const { return mass_ref_; }
+    /// Where the model stops (kg): 0 if it empties, else the mass of the arrest.
+    [[nodiscard]] double end_mass() const { return arrest_mass_; }
+    [[nodiscard]] double prefactor() const { return prefactor_; }
+    [[nodiscard]] const head_function<double>& head() const { return head_; }
+
+private:
+    head_function<double> head_;
+    double mass_ref_;
+    double prefactor_{};
+    double head_start_{};
+    double s_ref_{};
+    double arrest_mass_{};
+};
+
+/// The inertial model, state (M, Q), y = (M/M_ref, Q/Q_ref):
+///   dM/dt = -Q,  dQ/dt = a^2 [g H(M) - c Q^2] / (M/4 + M_p),
+///   a = rho_b A_s, c = 1/(2 (rho_o A_o)^2) - 1/(8 a^2).
+/// From Eq. (energy-balance) with Eq. (k-in) (both terms), Eq. (wg), Eq. (eq:wp1) with the
+/// sign from Newton's law for the piston, Eq. (wout) and Eq. (wd), divided by Q
+/// (docs/dynamics.md). Its steady rate is the orifice-plate rate sqrt(g H / c); it relaxes
+/// to it at the rate 2 a^2 c Q / (M/4 + M_p) ~ (A_s/A_o)^2 Q / (M/4 + M_p).
+/// Events: y0 = 0 (emptied), y1 = 0 decreasing (the column stops: arrested, or emptied
+/// if M = 0 there, the end of a free discharge, where M ~ t^2 and Q ~ t).
+class inertial_system {
+public:
+    inertial_system(const scene<double>& s, double initial_mass, start from)
+        : head_(s), mass_ref_(initial_mass), from_(from) {
+        validate(s);
+        validate_mass("initial_mass", initial_mass);
+        a_ = bulk_density(s) * silo_area(s);
+        const double b = outlet_density(s) * orifice_area(s);
+        c_ = 1 / (2 * b * b) - 1 / (8 * a_ * a_);
+        g_ = s.gravity;
+        mp_ = s.piston_mass;
+        const double q0 = steady_rate(initial_mass), qe = steady_rate(0.0);
+        rate_ref_ = std::max({q0, qe, std::numeric_limits<double>::min()});
+        head_start_ = head_.head(initial_mass);
+        arrest_mass_ = head_start_ > 0 ? arrest_mass(head_, initial_mass) : initial_mass;
+    }
+
+    static constexpr bool second_order = true;
+
+    bool rhs(const state2& y, state2& dy) const {
+        const double m = y[0] * mass_ref_;
+        const double q = y[1] * rate_ref_;
+        const double d = m / 4 + mp_;
+        dy[0] = -rate_ref_ * y[1] / mass_ref_;
+        if (!(d > 0)) { dy[1] = 0; return false; }  // past the empty silo without a piston
+        const double h = head_.head(m);
+        dy[1] = a_ * a_ * (g_ * h - c_ * q * q) / (d * rate_ref_);
+        return std::isfinite(dy[1]);
+    }
+    void jacobian(const state2& y, jacobian2& J) const {
+        const double m = y[0] * mass_ref_;
+        const double q = y[1] * rate_ref_;
+        const double d = m / 4 + mp_;
+        const auto h = head_(m);
+        const double n = g_ * h.head - c_ * q * q;
+        J[0][0] = 0;
+        J[0][1] = -rate_ref_ / mass_ref_;
+        J[1][0] = a_ * a_ * (g_ * h.slope * d - n / 4) / (d * d) * mass_ref_ / rate_ref_;
+        J[1][1] = -2 * a_ * a_ * c_ * q / d;
+    }
+    [[nodiscard]] bool initial_state(state2& y) const {
+        const double q = from_ == start::rest ? 0.0 : steady_rate(mass_ref_);
+        y = {1.0, q / rate_ref_};
+        return head_start_ > 0;
+    }
+    [[nodiscard]] physical_state physical(const state2& y) const {
+        state2 dy{};
+        const bool ok = rhs(y, dy);
+        return {y[0] * mass_ref_, y[1] * rate_ref_, ok ? dy[1] * rate_ref_ : 0.0};
+    }
+    /// The steady (orifice-plate) rate sqrt(g H / c) (kg/s), 0 where H <= 0.
+    [[nodiscard]] double steady_rate(double mass) const {
+        const double h = head_.head(mass);
+        return h > 0 ? std::sqrt(g_ * h / c_) : 0.0;
+    }
+    /// Relaxation rate 2 a^2 c Q / (M/4 + M_p) (1/s) of Q towards the steady rate.
+    [[nodiscard]] double relaxation_rate(double mass, double rate) const {
+        return 2 * a_ * a_ * c_ * rate / (mass / 4 + mp_);
+    }
+    [[nodiscard]] double mass_scale() const { return mass_ref_; }
+    /// 0 if H > 0 down to M = 0 (the column can empty), else the largest zero of H (kg).
+    [[nodiscard]] double end_mass() const { return arrest_mass_; }
+    [[nodiscard]] double rate_scale() const { return rate_ref_; }
+    [[nodiscard]] double c() const { return c_; }
+    [[nodiscard]] double mass_per_height() const { return a_; }
+    [[nodiscard]] const head_function<double>& head() const { return head_; }
+
+private:
+    head_function<double> head_;
+    double mass_ref_;
+    start from_;
+    double a_{}, c_{}, g_{}, mp_{}, rate_ref_{}, head_start_{}, arrest_mass_{};
+};
+
+} // namespace grandis::dynamics

@@ -1,0 +1,179 @@
+#pragma once
+// The reference solver of the quasi-static models: their ODE dM/dt = -Q(M) is separable,
+//   t(M) = integral_M^{M0} dM' / Q(M'),
+// so the discharge time is one integral and M(t) on a grid follows by inverting t(M).
+// The integrand 1/(p sqrt(H)) has a 1/sqrt singularity where H vanishes (the end of a
+// free discharge, H(0) = 0, or an arrest at H(M_a) = 0). The substitution
+// M = M_end + u^2 turns it into 2u / (p sqrt(H(M_end + u^2))), which is finite (and
+// smooth) at u = 0 in both cases, and tanh-sinh quadrature (Boost.Math) converges
+// double-exponentially on it. Templated on the scalar: double for speed, long double or
+// Boost.Multiprecision for the references of the other solvers.
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <limits>
+#include <vector>
+
+#include <boost/math/quadrature/tanh_sinh.hpp>
+#include <boost/math/tools/toms748_solve.hpp>
+
+#include <grandis/core/parameters.hpp>
+#include <grandis/core/validation.hpp>
+#include <grandis/dynamics/models.hpp>
+
+namespace grandis::dynamics {
+
+template <class T = double>
+struct quadrature_result {
+    outcome end{outcome::emptied};
+    T discharge_time{0};   ///< time to empty or to arrest (s)
+    T mass_left{0};        ///< M at the end (kg): 0 when emptied
+    T error_estimate{0};   ///< tanh-sinh's estimate of the absolute error of the time (s)
+    T flow_rate_start{0};  ///< Q(M0) (kg/s)
+    T flow_rate_end{0};    ///< Q at the end (kg/s): p sqrt(H(0)) when emptied, 0 when arrested
+    std::size_t evaluations{0}; ///< integrand (H) evaluations
+};
+
+/// Tanh-sinh reference for the quasi-static (orifice_plate = false) and orifice-plate
+/// models. Keep one object per thread: building the abscissas is the expensive part.
+template <class T = double>
+class quadrature_solver {
+public:
+    explicit quadrature_solver(std::size_t max_refinements = 10) : integrator_(max_refinements) {}
+
+    /// The discharge time and outcome. tolerance: tanh-sinh's termination tolerance (the
+    /// error achieved is usually far below it: each level doubles the correct digits).
+    quadrature_result<T> solve(const scene<T>& s, const T& initial_mass, bool orifice_plate,
+                               T tolerance = std::sqrt(std::numeric_limits<T>::epsilon())) {
+        setup(s, initial_mass, orifice_plate);
+        quadrature_result<T> r;
+        r.flow_rate_start = rate(initial_mass);
+        if (!(head_start_ > T(0))) {  // no real flow rate at M0: arrested at once
+            r.end = outcome::arrested;
+            r.mass_left = initial_mass;
+            return r;
+        }
+        r.end = end_ == outcome::arrested ? outcome::arrested : outcome::emptied;
+        r.mass_left = end_mass_;
+        r.flow_rate_end = r.end == outcome::emptied ? rate(T(0)) : T(0);
+        T err = 0;
+        r.discharge_time = segment(T(0), u_max_, tolerance, &err);
+        r.error_estimate = err;
+        r.evaluations = evaluations_;
+        return r;
+    }
+
+    /// M(t) at the (ascending, >= 0) times, by Newton on t(M) with the integral marched
+    /// from grid point to grid point. Call after solve() on the same scene.
+    std::vector<T> mass_on_grid(const std::vector<T>& times, const T& discharge_time,
+                                T tolerance = std::sqrt(std::numeric_limits<T>::epsilon())) {
+        using std::abs;
+        using std::sqrt;
+        std::vector<T> masses;
+        masses.reserve(times.size());
+        T u_prev = u_max_;
+        T t_prev = 0;  // t at u_prev
+        for (const T& t : times) {
+            if (!(head_start_ > T(0))) { masses.push_back(initial_mass_); continue; }
+            if (t >= discharge_time) { masses.push_back(end_mass_); continue; }
+            if (t <= T(0)) { masses.push_back(initial_mass_); continue; }
+            // Newton on F(u) = t_prev + int_u^{u_prev} g - t, dF/du = -g(u); bracketed in [0, u_prev].
+            T lo = 0, hi = u_prev;
+            T u = u_prev - (t - t_prev) / integrand(u_prev);
+            if (!(u > lo && u < hi)) u = (lo + hi) / 2;
+            T tu = 0;
+            for (int it = 0; it < 60; ++it) {
+                tu = t_prev + segment(u, u_prev, tolerance, nullptr);
+                const T f = tu - t;
+                if (f > T(0)) lo = u; else hi = u;  // t(u) decreases with u
+                const T step = f / integrand(u);
+                T next = u + step;
+                if (!(next > lo && next < hi)) next = (lo + hi) / 2;
+                const bool done = abs(next - u) <= T(8) * std::numeric_limits<T>::epsilon() * u_max_;
+                u = next;
+                if (done) break;
+            }
+            tu = t_prev + segment(u, u_prev, tolerance, nullptr);
+            t_prev = tu;
+            u_prev = u;
+            masses.push_back(end_mass_ + u * u);
+        }
+        return masses;
+    }
+
+    [[nodiscard]] std::size_t evaluations() const { return evaluations_; }
+
+private:
+    void setup(const scene<T>& s, const T& initial_mass, bool orifice_plate) {
+        using std::sqrt;
+        validate(s);
+        validate_mass("initial_mass", initial_mass);
+        head_.emplace(s);
+        evaluations_ = 0;
+        initial_mass_ = initial_mass;
+        prefactor_ = outlet_density(s) * orifice_area(s) * sqrt(T(2) * s.gravity);  // Eq. (diff)
+        if (orifice_plate) prefactor_ *= orifice_plate_factor(s);
+        head_start_ = H(initial_mass);
+        end_mass_ = 0;
+        end_ = outcome::emptied;
+        if (head_start_ > T(0)) find_end();
+        u_max_ = sqrt(T(initial_mass_ - end_mass_));
+        const auto h = (*head_)(end_mass_);
+        // At an arrest H(M_a) = 0 by definition; the root finder's residual is noise.
+        end_head_ = end_ == outcome::arrested ? T(0) : T(h.head);
+        end_slope_ = h.slope;
+        end_curvature_ = h.curvature;
+        // Where H(M_end) = 0 the integrand is 2 / (p sqrt(H/u^2)); H/u^2 is taken from the
+        // Taylor series below u^2 = taylor_ * (M0 - M_end), where the direct quotient
+        // would lose digits (an arrest: H is a difference of O(1) terms) or underflow.
+        const T eps = std::numeric_limits<T>::epsilon();
+        using std::cbrt;
+        taylor_ = end_ == outcome::arrested ? T(cbrt(eps)) : T(eps * eps);
+    }
+
+    void find_end() {
+        end_mass_ = arrest_mass(*head_, initial_mass_);
+        end_ = end_mass_ > T(0) ? outcome::arrested : outcome::emptied;
+    }
+
+    T H(const T& m) {
+        ++evaluations_;
+        return head_->head(m);
+    }
+    T rate(const T& m) {
+        using std::sqrt;
+        const T h = H(m);
+        return h > T(0) ? T(prefactor_ * sqrt(h)) : T(0);
+    }
+
+    /// g(u) = dt/du = 2u / (p sqrt(H(M_end + u^2))).
+    T integrand(const T& u) {
+        using std::sqrt;
+        const T u2 = u * u;
+        if (end_head_ > T(0)) return T(T(2) * u / (prefactor_ * sqrt(H(end_mass_ + u2))));
+        T q;  // H / u^2
+        if (u2 <= taylor_ * (initial_mass_ - end_mass_)) {
+            q = end_slope_ + end_curvature_ * u2 / T(2);
+        } else {
+            q = H(end_mass_ + u2) / u2;
+        }
+        return q > T(0) ? T(T(2) / (prefactor_ * sqrt(q))) : std::numeric_limits<T>::infinity();
+    }
+
+    T segment(const T& a, const T& b, const T& tolerance, T* err) {
+        if (!(b > a)) return T(0);
+        auto f = [this](const T& u) { return integrand(u); };
+        return integrator_.integrate(f, a, b, tolerance, err);
+    }
+
+    boost::math::quadrature::tanh_sinh<T> integrator_;
+    std::optional<head_function<T>> head_;
+    std::size_t evaluations_{0};
+    T initial_mass_{0}, prefactor_{0}, head_start_{0}, end_mass_{0}, u_max_{0};
+    T end_head_{0}, end_slope_{0}, end_curvature_{0}, taylor_{0};
+    outcome end_{outcome::emptied};
+};
+
+} // namespace grandis::dynamics

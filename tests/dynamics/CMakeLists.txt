@@ -1,0 +1,11 @@
+# grandis::dynamics tests: each program runs in seconds (Release) so that the sanitizer
+# run of CI stays short; they count right-hand-side evaluations, never time.
+if(NOT TARGET grandis::dynamics)
+    message(STATUS "grandis: SUNDIALS not found, dynamics tests skipped")
+    return()
+endif()
+grandis_add_test(test_dynamics_models SOURCES test_models.cpp LIBS grandis::dynamics LABELS dynamics)
+grandis_add_test(test_dynamics_cvode SOURCES test_cvode.cpp LIBS grandis::dynamics LABELS dynamics)
+grandis_add_test(test_dynamics_quadrature SOURCES test_quadrature.cpp LIBS grandis::dynamics LABELS dynamics)
+grandis_add_test(test_dynamics_solvers SOURCES test_solvers.cpp LIBS grandis::dynamics LABELS dynamics)
+grandis_add_test(test_dynamics_inertial SOURCES test_inertial.cpp LIBS grandis::dynamics LABELS dynamics)

@@ -1,0 +1,156 @@
+// The model layer: H and its derivatives, the orifice-plate factor, and the energy
+// balance of each model checked against the independent power terms of energy/.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include <grandis/dynamics/models.hpp>
+#include <grandis/energy/balance.hpp>
+#include <grandis/flow/quasi_static.hpp>
+
+using namespace grandis;
+using namespace grandis::dynamics;
+
+namespace {
+scene<double> forced(double mp) {
+    scene<double> s;
+    s.piston_mass = mp;
+    return s;
+}
+} // namespace
+
+TEST_CASE("head_function equals flow::quasi_static_model::head, and its derivatives are right") {
+    for (double mp : {0.0, 0.5, 6.0, 40.0}) {
+        const auto s = forced(mp);
+        const head_function<double> h(s);
+        const flow::quasi_static_model<double> lead(s);
+        const head_function<long double> hl(s.cast<long double>());
+        for (double m : {1e-9, 1e-3, 0.05, 0.3, 1.0, 3.0}) {
+            const auto v = h(m);
+            CHECK(v.head == doctest::Approx(lead.head(m)).epsilon(1e-12).scale(1e-12));
+            // Central differences in long double: step ~ eps^(1/3) M.
+            const long double dm = 1e-5L * (m + 0.01L);
+            const long double lm = m;
+            const long double d1 = (hl.head(lm + dm) - hl.head(lm - dm)) / (2 * dm);
+            const long double d2 = (hl.head(lm + dm) - 2 * hl.head(lm) + hl.head(lm - dm)) / (dm * dm);
+            CHECK(v.slope == doctest::Approx(static_cast<double>(d1)).epsilon(1e-8));
+            CHECK(v.curvature == doctest::Approx(static_cast<double>(d2)).epsilon(1e-4));
+        }
+    }
+}
+
+TEST_CASE("orifice-plate factor: closed form, and it is the inertial model's steady rate") {
+    auto s = forced(6.0);
+    // With rho_o = rho_b/2: 1/sqrt(1 - (A_o/A_s)^2/16) = 1/sqrt(1 - (D_e/D_s)^4/16).
+    const double r = effective_orifice_diameter(s) / s.silo.silo_diameter;
+    CHECK(orifice_plate_factor(s) == doctest::Approx(1 / std::sqrt(1 - std::pow(r, 4) / 16)).epsilon(1e-14));
+    s.constants.outlet_density_ratio = 1.0;  // a fluid-like column: 1/sqrt(1 - (A_o/A_s)^2/4)
+    CHECK(orifice_plate_factor(s) == doctest::Approx(1 / std::sqrt(1 - std::pow(r, 4) / 4)).epsilon(1e-14));
+    s.constants.outlet_density_ratio = 0.5;
+    const inertial_system in(s, 0.7, start::quasi_static);
+    const quasi_static_system op(s, 0.7, true), qs(s, 0.7, false);
+    for (double m : {0.0, 0.1, 0.7}) {
+        CHECK(in.steady_rate(m) == doctest::Approx(op.flow_rate(m)).epsilon(1e-13));
+        CHECK(op.flow_rate(m) == doctest::Approx(orifice_plate_factor(s) * qs.flow_rate(m)).epsilon(1e-13));
+        CHECK(qs.flow_rate(m) == doctest::Approx(flow::quasi_static_model<double>(s).rate(m).flow_rate).epsilon(1e-12));
+    }
+    // Started on its steady rate, the inertial model has Q' = 0 only where the steady rate
+    // does not change... but its bracket g H - c Q^2 vanishes exactly.
+    state2 y{}, dy{};
+    REQUIRE(in.initial_state(y));
+    REQUIRE(in.rhs(y, dy));
+    CHECK(std::abs(dy[1]) < 1e-12 * std::abs(dy[0]));
+}
+
+TEST_CASE("each model satisfies the work-energy balance of energy/ term by term") {
+    for (double mp : {0.0, 6.0}) {
+        const auto s = forced(mp);
+        const double m = 0.4;
+        // Inertial: the full balance (both terms of Eq. k-in, piston acceleration) with
+        // an arbitrary state off the steady rate.
+        const inertial_system in(s, 1.0, start::rest);
+        const double q = 0.6 * in.steady_rate(m);
+        state2 y{m / in.mass_scale(), q / in.rate_scale()}, dy{};
+        REQUIRE(in.rhs(y, dy));
+        const double qdot = dy[1] * in.rate_scale();
+        const auto b = energy::evaluate_balance(s, discharge_state<double>{m, -q, -qdot});
+        const double scale = std::abs(b.gravity) + std::abs(b.piston) + std::abs(b.outflow) + std::abs(b.dissipation());
+        CHECK(std::abs(b.residual()) < 1e-12 * scale);
+
+        // Quasi-static: dK/dt = 0 and no piston acceleration: W_g + W_p - W_out - W_d = 0.
+        const quasi_static_system qs(s, 1.0, false);
+        const double qq = qs.flow_rate(m);
+        const discharge_state<double> xq{m, -qq, 0.0};
+        const auto bq = energy::evaluate_balance(s, xq);
+        CHECK(std::abs(bq.gravity + bq.piston - bq.outflow - bq.dissipation()) < 1e-12 * (bq.gravity + bq.piston));
+
+        // Orifice plate: the mass-loss term of Eq. (k-in) kept, the acceleration term not.
+        const quasi_static_system op(s, 1.0, true);
+        const double qo = op.flow_rate(m);
+        const discharge_state<double> xo{m, -qo, 0.0};
+        const auto bo = energy::evaluate_balance(s, xo);
+        CHECK(std::abs(bo.gravity + bo.piston - bo.outflow - bo.dissipation() - energy::kinetic_rate_mass_loss(s, xo)) <
+              1e-12 * (bo.gravity + bo.piston));
+    }
+}
+
+TEST_CASE("the regular quasi-static system conserves s^2 = H along its flow direction") {
+    const auto s = forced(6.0);
+    const quasi_static_system qs(s, 1.0, false);
+    // d(s^2)/dt = 2 s s' must equal H'(M) dM/dt at any state on the manifold s = sqrt(H).
+    for (double m : {0.05, 0.5, 0.9}) {
+        const auto h = qs.head()(m);
+        state2 y{m / qs.mass_scale(), 0}, dy{};
+        const auto p0 = qs.physical({1.0, 1.0});
+        const double s_ref = p0.flow_rate / qs.prefactor();
+        y[1] = std::sqrt(h.head) / s_ref;
+        REQUIRE(qs.rhs(y, dy));
+        const double sdot = dy[1] * s_ref, mdot = dy[0] * qs.mass_scale();
+        CHECK(2 * std::sqrt(h.head) * sdot == doctest::Approx(h.slope * mdot).epsilon(1e-13));
+        CHECK(-mdot == doctest::Approx(qs.flow_rate(m)).epsilon(1e-13));
+    }
+}
+
+TEST_CASE("the analytic Jacobians match difference quotients") {
+    const auto s = forced(2.0);
+    const inertial_system in(s, 1.0, start::rest);
+    const quasi_static_system qs(s, 1.0, false);
+    auto check = [](const auto& sys, state2 y) {
+        jacobian2 J{};
+        sys.jacobian(y, J);
+        for (int j = 0; j < 2; ++j) {
+            const double h = 1e-6 * (std::abs(y[j]) + 1e-3);
+            state2 yp = y, ym = y, fp{}, fm{};
+            yp[j] += h;
+            ym[j] -= h;
+            REQUIRE(sys.rhs(yp, fp));
+            REQUIRE(sys.rhs(ym, fm));
+            for (int i = 0; i < 2; ++i) {
+                const double fd = (fp[i] - fm[i]) / (2 * h);
+                CHECK(J[i][j] == doctest::Approx(fd).epsilon(1e-5).scale(1e-9));
+            }
+        }
+    };
+    check(in, {0.5, 0.3});
+    check(in, {0.01, 0.9});
+    check(qs, {0.5, 0.7});
+    check(qs, {0.02, 0.9});
+}
+
+TEST_CASE("arrest_mass: the largest zero of H below M0, or 0") {
+    auto s = forced(0.0);
+    CHECK(arrest_mass(head_function<double>(s), 1.0) == 0.0);  // free discharge empties
+    s.piston_mass = 6;
+    CHECK(arrest_mass(head_function<double>(s), 1.0) == 0.0);
+    // Heavy friction at the piston: H(0) < 0, so a column that starts flowing stops early.
+    s.constants.mu_o = 0.1;
+    s.constants.gamma = 12.0;
+    const head_function<double> h(s);
+    const double m0 = 10.0;
+    REQUIRE(h.head(m0) > 0);
+    REQUIRE(h.head(0.0) < 0);
+    const double ma = arrest_mass(h, m0);
+    CHECK(ma > 0);
+    CHECK(ma < m0);
+    CHECK(std::abs(h.head(ma)) < 1e-13);
+}
