@@ -114,28 +114,38 @@ public:
             }
             // The quadrature reference exists only for the quasi-static models.
         }
-        if (m == model::inertial && o.method == solver::quadrature)
+        discharge_options numeric = o;
+        if (m == model::inertial && o.method == solver::quadrature && o.chosen == model::automatic)
+            numeric.method = solver::cvode_bdf;  // the reference needs a separable model
+        else if (m == model::inertial && o.method == solver::quadrature)
             throw std::invalid_argument("solver quadrature needs a separable model (quasi-static or orifice-plate): "
                                         "the inertial model is second order in M");
         if (o.posed == formulation::naive && (m == model::inertial || (o.method != solver::cvode_bdf &&
                                                                        o.method != solver::cvode_adams)))
             throw std::invalid_argument("the naive formulation exists only for CVODE and the quasi-static models");
 
+        if (o.chosen == model::automatic) {
+            // rtol is the budget for model and numerics together: the solve gets a tenth.
+            numeric.rtol = std::max(o.rtol / 10, 1e-14);
+        }
         discharge_result r;
         r.used = m;
-        r.method = o.method;
+        r.method = numeric.method;
         r.model_error_estimate = estimate;
         if (m == model::inertial) {
-            inertial_system sys(s, initial_mass, o.from);
-            run(sys, s, initial_mass, o, r);
-        } else if (o.method == solver::quadrature) {
-            run_quadrature(s, initial_mass, m == model::orifice_plate, o, r);
-        } else if (o.posed == formulation::naive) {
+            inertial_system sys(s, initial_mass, numeric.from);
+            // Stop short of the singular end of a free discharge: the closed-form tail's
+            // relative error is O(fraction^1.5) of the discharge time (docs/dynamics.md).
+            sys.set_stop_mass_fraction(0.1 * std::pow(numeric.rtol, 2.0 / 3.0));
+            run(sys, s, initial_mass, numeric, r);
+        } else if (numeric.method == solver::quadrature) {
+            run_quadrature(s, initial_mass, m == model::orifice_plate, numeric, r);
+        } else if (numeric.posed == formulation::naive) {
             naive_system sys(s, initial_mass, m == model::orifice_plate);
-            run(sys, s, initial_mass, o, r);
+            run(sys, s, initial_mass, numeric, r);
         } else {
             quasi_static_system sys(s, initial_mass, m == model::orifice_plate);
-            run(sys, s, initial_mass, o, r);
+            run(sys, s, initial_mass, numeric, r);
         }
         return r;
     }
@@ -202,6 +212,8 @@ private:
         }
         double mass_scale() const { return m0_; }
         double end_mass() const { return qs_.end_mass(); }
+        double stop_level() const { return 0.0; }
+        double tail_time(const state2&) const { return 0.0; }
 
     private:
         quasi_static_system qs_;
@@ -262,13 +274,27 @@ private:
         case solver::rk4: tr = integrate_rk4(sys, st); break;
         case solver::quadrature: break;  // handled by the caller
         }
+        double tail = 0;  // closed-form end of the inertial free discharge (models.hpp)
+        if (tr.end == outcome::emptied) tail = sys.tail_time(tr.end_state);
+        if (tail > 0 && tr.end_time + tail > st.t_max) {
+            tr.end = outcome::unfinished;
+            tail = st.t_max - tr.end_time;
+        }
         r.end = tr.end;
-        r.discharge_time = tr.end_time;
+        r.discharge_time = tr.end_time + tail;
         r.rhs_evaluations = tr.rhs_evaluations;
         r.steps = tr.steps;
         const auto pe = sys.physical(tr.end_state);
         r.mass_left = tr.end == outcome::emptied ? 0.0 : std::max(pe.mass, 0.0);
         r.flow_rate_end = tr.end == outcome::arrested ? 0.0 : std::max(pe.flow_rate, 0.0);
+        double tail_total = 0;
+        if (tail > 0) {  // the tail ends with M = Q = 0 (or is cut by t_max)
+            tail_total = sys.tail_time(tr.end_state);
+            const double tau = tail_total - tail;  // left at t_max (0 when emptied)
+            const double A = pe.mass / (tail_total * tail_total);
+            r.mass_left = A * tau * tau;
+            r.flow_rate_end = 2 * A * tau;
+        }
         const std::size_t n = o.grid.size();
         r.time = o.grid;
         r.mass.resize(n);
@@ -280,6 +306,14 @@ private:
                 r.mass[i] = std::max(p.mass, 0.0);
                 r.flow_rate[i] = std::max(p.flow_rate, 0.0);
                 r.flow_rate_rate[i] = p.flow_rate_rate;
+            } else if (tail > 0 && o.grid[i] < tr.end_time + tail) {  // tail <= tail_total
+                // On the self-similar tail M = A tau^2, Q = 2 A tau.
+                const auto pe_ = sys.physical(tr.end_state);
+                const double tau_s = tail_total, tau = tr.end_time + tail_total - o.grid[i];
+                const double A = pe_.mass / (tau_s * tau_s);
+                r.mass[i] = A * tau * tau;
+                r.flow_rate[i] = 2 * A * tau;
+                r.flow_rate_rate[i] = -2 * A;
             } else {  // after the end: the silo is empty or the column at rest
                 r.mass[i] = r.mass_left;
                 r.flow_rate[i] = 0;

@@ -63,8 +63,8 @@ inline outcome classify_stop(const state2& y, int which, double emptied_mass) {
 }
 
 /// First decreasing zero crossing of y0 or y1 between two states (index, or -1).
-inline int crossing(const state2& a, const state2& b) {
-    const bool c0 = a[0] > 0 && b[0] <= 0;
+inline int crossing(const state2& a, const state2& b, double level0) {
+    const bool c0 = a[0] > level0 && b[0] <= level0;
     const bool c1 = a[1] > 0 && b[1] <= 0;
     if (c0 && c1) return 2;  // both: the caller refines each and takes the first
     return c0 ? 0 : (c1 ? 1 : -1);
@@ -72,14 +72,22 @@ inline int crossing(const state2& a, const state2& b) {
 
 /// Bisection for the zero of component i of an interpolant on [t0, t1].
 template <class Interp>
-double refine_root(Interp&& at, double t0, double t1, int i) {
+double refine_root(Interp&& at, double t0, double t1, int i, double level) {
     state2 y{};
     for (int it = 0; it < 200 && t1 - t0 > 4 * std::numeric_limits<double>::epsilon() * std::abs(t1); ++it) {
         const double tm = 0.5 * (t0 + t1);
         at(tm, y);
-        if (y[static_cast<std::size_t>(i)] > 0) t0 = tm; else t1 = tm;
+        if (y[static_cast<std::size_t>(i)] > level) t0 = tm; else t1 = tm;
     }
     return t1;
+}
+
+/// Largest modulus of the eigenvalues of a 2 x 2 matrix.
+inline double spectral_radius(const jacobian2& J) {
+    const double tr = J[0][0] + J[1][1], det = J[0][0] * J[1][1] - J[0][1] * J[1][0];
+    const double disc = tr * tr / 4 - det;
+    if (disc >= 0) return std::max(std::abs(tr / 2 + std::sqrt(disc)), std::abs(tr / 2 - std::sqrt(disc)));
+    return std::sqrt(det);  // complex pair: |lambda|^2 = det
 }
 
 template <class System>
@@ -99,8 +107,8 @@ struct cvode_thunks {
         J[0] = j[0][0]; J[1] = j[1][0]; J[2] = j[0][1]; J[3] = j[1][1];  // column-major
         return cvode::success;
     }
-    static int roots(void*, double, const double* y, double* g) {
-        g[0] = y[0];
+    static int roots(void* d, double, const double* y, double* g) {
+        g[0] = y[0] - static_cast<const System*>(d)->stop_level();
         g[1] = y[1];
         return cvode::success;
     }
@@ -184,6 +192,7 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
     stepper.initialize(y, 0.0, 1e-6 * st.time_scale);
     std::size_t next = 0;
     int retries = 0;
+    const double level0 = sys.stop_level();
     auto at = [&](double t, state2& out) { stepper.calc_state(t, out); };
     for (long step = 0;; ++step) {
         if (step >= max_steps)
@@ -207,15 +216,15 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
         const state2 y0 = y;
         const state2 y1 = stepper.current_state();
         double t_end = interval.second;
-        int which = detail::crossing(y0, y1);
+        int which = detail::crossing(y0, y1, level0);
         if (which >= 0) {
             if (which == 2) {
-                const double ta = detail::refine_root(at, interval.first, interval.second, 0);
-                const double tb = detail::refine_root(at, interval.first, interval.second, 1);
+                const double ta = detail::refine_root(at, interval.first, interval.second, 0, level0);
+                const double tb = detail::refine_root(at, interval.first, interval.second, 1, 0.0);
                 which = ta <= tb ? 0 : 1;
                 t_end = std::min(ta, tb);
             } else {
-                t_end = detail::refine_root(at, interval.first, interval.second, which);
+                t_end = detail::refine_root(at, interval.first, interval.second, which, which == 0 ? level0 : 0.0);
             }
         }
         const double limit = std::min(t_end, st.t_max);
@@ -269,6 +278,18 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
     std::size_t next = 0;
     for (long step = 0;; ++step) {
         if (step >= max_steps) throw solver_failure("rk4: more than " + std::to_string(max_steps) + " steps");
+        {
+            // Beyond |h lambda| ~ 2.8 an RK4 step is not an approximation at all (it may even
+            // jump across the end and report a wrong time): refuse it.
+            jacobian2 J{};
+            sys.jacobian(y, J);
+            const double hl = h * detail::spectral_radius(J);
+            if (hl > 2.78)
+                throw solver_failure("rk4: h |lambda| = " + std::to_string(hl) + " at t = " + std::to_string(t) +
+                                     " s with h = " + std::to_string(h) + " s is beyond RK4's stability limit 2.78 "
+                                     "(the problem is stiff; use cvode-bdf or a step below " +
+                                     std::to_string(2.78 / detail::spectral_radius(J)) + " s)");
+        }
         state2 k2{}, k3{}, k4{};
         f(axpy(y, h / 2, k1), k2);
         f(axpy(y, h / 2, k2), k3);
@@ -281,7 +302,8 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
                                  std::to_string(h) + " s: the step is beyond RK4's stability limit |h lambda| < 2.8 "
                                  "(the problem is stiff)");
         state2 kn{};
-        const bool crosses = detail::crossing(y, yn) >= 0;
+        const double level0 = sys.stop_level();
+        const bool crosses = detail::crossing(y, yn, level0) >= 0;
         // The end state may lie outside the model's domain when the step crosses the end.
         if (!sys.rhs(yn, kn)) kn = k4;
         ++evaluations;
@@ -293,15 +315,15 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
             for (std::size_t i = 0; i < 2; ++i) out[i] = h00 * ya[i] + h10 * h * fa[i] + h01 * yn[i] + h11 * h * kn[i];
         };
         double t_end = t0 + h;
-        int which = detail::crossing(y, yn);
+        int which = detail::crossing(y, yn, level0);
         if (crosses) {
             if (which == 2) {
-                const double ta = detail::refine_root(at, t0, t0 + h, 0);
-                const double tb = detail::refine_root(at, t0, t0 + h, 1);
+                const double ta = detail::refine_root(at, t0, t0 + h, 0, level0);
+                const double tb = detail::refine_root(at, t0, t0 + h, 1, 0.0);
                 which = ta <= tb ? 0 : 1;
                 t_end = std::min(ta, tb);
             } else {
-                t_end = detail::refine_root(at, t0, t0 + h, which);
+                t_end = detail::refine_root(at, t0, t0 + h, which, which == 0 ? level0 : 0.0);
             }
         }
         const double limit = std::min(t_end, st.t_max);

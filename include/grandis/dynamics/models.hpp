@@ -215,6 +215,10 @@ public:
     [[nodiscard]] double mass_scale() const { return mass_ref_; }
     /// Where the model stops (kg): 0 if it empties, else the mass of the arrest.
     [[nodiscard]] double end_mass() const { return arrest_mass_; }
+    /// The emptied event is y0 = stop_level(); here M = 0 itself (a simple root).
+    [[nodiscard]] double stop_level() const { return 0.0; }
+    /// Time from the emptied event to M = 0 (s) and the shape of M there; none here.
+    [[nodiscard]] double tail_time(const state2&) const { return 0.0; }
     [[nodiscard]] double prefactor() const { return prefactor_; }
     [[nodiscard]] const head_function<double>& head() const { return head_; }
 
@@ -286,6 +290,20 @@ public:
         const bool ok = rhs(y, dy);
         return {y[0] * mass_ref_, y[1] * rate_ref_, ok ? dy[1] * rate_ref_ : 0.0};
     }
+    /// Without a piston the model is singular at M = 0 (the factor 1/(M/4)): its
+    /// solution ends on the self-similar branch M = A tau^2, Q = 2 A tau (tau = t_e - t;
+    /// A = g H'(0)/(4c - 1/(2a^2)), docs/dynamics.md), to which it is attracted at the
+    /// rate ~ 16 a^2 c / tau. The integration stops at M = stop_mass (a simple root,
+    /// Q > 0) and the last tau = 2 M / Q is added in closed form, with a relative error
+    /// O(stop_mass / M0) of that short tail. With a piston the end is regular and the
+    /// event is M = 0. Set by the driver from the tolerance (scaled by M0).
+    void set_stop_mass_fraction(double fraction) { stop_level_ = mp_ > 0 ? 0.0 : fraction; }
+    [[nodiscard]] double stop_level() const { return stop_level_; }
+    [[nodiscard]] double tail_time(const state2& y) const {
+        if (!(stop_level_ > 0) || !(y[1] > 0)) return 0.0;
+        return 2 * y[0] * mass_ref_ / (y[1] * rate_ref_);
+    }
+
     /// The steady (orifice-plate) rate sqrt(g H / c) (kg/s), 0 where H <= 0.
     [[nodiscard]] double steady_rate(double mass) const {
         const double h = head_.head(mass);
@@ -308,6 +326,7 @@ private:
     double mass_ref_;
     start from_;
     double a_{}, c_{}, g_{}, mp_{}, rate_ref_{}, head_start_{}, arrest_mass_{};
+    double stop_level_{0};
 };
 
 } // namespace grandis::dynamics
