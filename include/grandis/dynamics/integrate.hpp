@@ -301,6 +301,18 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
             throw solver_failure("rk4: the solution blew up at t = " + std::to_string(t) + " s with h = " +
                                  std::to_string(h) + " s: the step is beyond RK4's stability limit |h lambda| < 2.8 "
                                  "(the problem is stiff)");
+        if (detail::crossing(y, yn, sys.stop_level()) < 0) {
+            // The stiffness can grow within the step (an inertial start from rest): check
+            // the end of the step too (unless it is the last one, which ends at the event),
+            // so that a wild step is refused, not reported.
+            jacobian2 J{};
+            sys.jacobian(yn, J);
+            const double hl = h * detail::spectral_radius(J);
+            if (!(hl <= 2.78))
+                throw solver_failure("rk4: h |lambda| = " + std::to_string(hl) + " at t = " + std::to_string(t + h) +
+                                     " s with h = " + std::to_string(h) + " s is beyond RK4's stability limit 2.78 "
+                                     "(the problem is stiff; use cvode-bdf or a smaller step)");
+        }
         state2 kn{};
         const double level0 = sys.stop_level();
         const bool crosses = detail::crossing(y, yn, level0) >= 0;

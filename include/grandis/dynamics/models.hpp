@@ -103,8 +103,11 @@ public:
         const T z = mass / a_;
         const T x = k4_ * z;
         const T ex = exp(-x);
-        const T e1 = math::one_minus_exp_over_x(x);
-        const T r2 = math::exp_remainder2_over_x2(x);
+        // For x >= 1 the direct forms of (1 - e^-x)/x and (x - 1 + e^-x)/x^2 lose at most a
+        // factor e in precision and reuse e^-x; below, the cancellation-free helpers.
+        const bool direct = x >= T(1);
+        const T e1 = direct ? T((T(1) - ex) / x) : math::one_minus_exp_over_x(x);
+        const T r2 = direct ? T((x - T(1) + ex) / (x * x)) : math::exp_remainder2_over_x2(x);
         const T K = walters_.stress_ratio;
         const T szz = grb_ * z * e1 + bp_ * ex;                 // Eq. (eq-walters2), h = z
         const T msrr_z = K * (grb_ * z * r2 + bp_ * e1) * z;     // Eq. (eq-walters3) times z

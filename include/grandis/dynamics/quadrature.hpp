@@ -59,7 +59,21 @@ public:
         r.mass_left = end_mass_;
         r.flow_rate_end = r.end == outcome::emptied ? rate(T(0)) : T(0);
         T err = 0;
+        met_no_flow_ = false;
         r.discharge_time = segment(T(0), u_max_, tolerance, &err);
+        if (met_no_flow_ && end_ == outcome::emptied) {
+            // The integrand met H <= 0 inside (0, M0) although H(0) >= 0: a dip of H below
+            // zero stops the column on the way. Locate it and integrate to it instead.
+            find_end();
+            if (end_ == outcome::arrested) {
+                prepare_end();
+                met_no_flow_ = false;
+                r.discharge_time = segment(T(0), u_max_, tolerance, &err);
+            }
+            r.end = end_;
+            r.mass_left = end_mass_;
+            r.flow_rate_end = r.end == outcome::emptied ? rate(T(0)) : T(0);
+        }
         r.error_estimate = err;
         r.evaluations = evaluations_;
         return r;
@@ -118,7 +132,12 @@ private:
         head_start_ = H(initial_mass);
         end_mass_ = 0;
         end_ = outcome::emptied;
-        if (head_start_ > T(0)) find_end();
+        if (head_start_ > T(0) && !(H(T(0)) >= T(0))) find_end();  // H(0) < 0: an arrest for sure
+        prepare_end();
+    }
+
+    void prepare_end() {
+        using std::sqrt;
         u_max_ = sqrt(T(initial_mass_ - end_mass_));
         const auto h = (*head_)(end_mass_);
         // At an arrest H(M_a) = 0 by definition; the root finder's residual is noise.
@@ -152,14 +171,19 @@ private:
     T integrand(const T& u) {
         using std::sqrt;
         const T u2 = u * u;
-        if (end_head_ > T(0)) return T(T(2) * u / (prefactor_ * sqrt(H(end_mass_ + u2))));
+        if (end_head_ > T(0)) {
+            const T h = H(end_mass_ + u2);
+            if (!(h > T(0))) { met_no_flow_ = true; return T(0); }
+            return T(T(2) * u / (prefactor_ * sqrt(h)));
+        }
         T q;  // H / u^2
         if (u2 <= taylor_ * (initial_mass_ - end_mass_)) {
             q = end_slope_ + end_curvature_ * u2 / T(2);
         } else {
             q = H(end_mass_ + u2) / u2;
         }
-        return q > T(0) ? T(T(2) / (prefactor_ * sqrt(q))) : std::numeric_limits<T>::infinity();
+        if (!(q > T(0))) { met_no_flow_ = true; return T(0); }
+        return T(T(2) / (prefactor_ * sqrt(q)));
     }
 
     T segment(const T& a, const T& b, const T& tolerance, T* err) {
@@ -174,6 +198,7 @@ private:
     T initial_mass_{0}, prefactor_{0}, head_start_{0}, end_mass_{0}, u_max_{0};
     T end_head_{0}, end_slope_{0}, end_curvature_{0}, taylor_{0};
     outcome end_{outcome::emptied};
+    bool met_no_flow_{false};
 };
 
 } // namespace grandis::dynamics
