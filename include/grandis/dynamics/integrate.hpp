@@ -301,10 +301,11 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
             throw solver_failure("rk4: the solution blew up at t = " + std::to_string(t) + " s with h = " +
                                  std::to_string(h) + " s: the step is beyond RK4's stability limit |h lambda| < 2.8 "
                                  "(the problem is stiff)");
-        if (detail::crossing(y, yn, sys.stop_level()) < 0) {
+        {
             // The stiffness can grow within the step (an inertial start from rest): check
-            // the end of the step too (unless it is the last one, which ends at the event),
-            // so that a wild step is refused, not reported.
+            // the end of the step too, so that a wild step is refused, not reported. Near
+            // the singular end of an inertial free discharge this refuses the last steps:
+            // RK4 cannot end that problem at any fixed step, and says so.
             jacobian2 J{};
             sys.jacobian(yn, J);
             const double hl = h * detail::spectral_radius(J);
