@@ -8,3 +8,9 @@ if(TARGET grandis::dynamics)
 endif()
 target_link_libraries(grandis_cli PRIVATE grandis::dem)
 install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The paper's Fig. 2 from the theory (grandis::dynamics); renders with docs/figures/fig2_theory.gp.
+if(TARGET grandis::dynamics)
+    add_executable(fig2_discharge fig2_discharge.cpp)
+    target_link_libraries(fig2_discharge PRIVATE grandis::dynamics grandis_project_options)
+endif()

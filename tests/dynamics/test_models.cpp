@@ -6,6 +6,8 @@
 
 #include <grandis/dynamics/models.hpp>
 #include <grandis/energy/balance.hpp>
+#include <grandis/flow/asymptotic.hpp>
+#include <grandis/flow/beverloo.hpp>
 #include <grandis/flow/quasi_static.hpp>
 
 using namespace grandis;
@@ -153,4 +155,16 @@ TEST_CASE("arrest_mass: the largest zero of H below M0, or 0") {
     CHECK(ma > 0);
     CHECK(ma < m0);
     CHECK(std::abs(h.head(ma)) < 1e-13);
+}
+
+TEST_CASE("under the Hagen closure a tall column discharges at Hagen's rate for any piston") {
+    for (double mp : {0.0, 6.0, 20.0}) {
+        const auto s = forced(mp);
+        const auto c = flow::hagen_closure(s.constants.mu_o, s.constants.beta);
+        const auto sc = flow::with_closure(s, c);
+        const head_function<double> h(sc, stress::make_walters(sc, c.tan_phi, c.B));
+        const quasi_static_system qs(sc, stress::make_walters(sc, c.tan_phi, c.B), 3.0, false);
+        CHECK(h.head(3.0) == doctest::Approx(effective_orifice_diameter(s)).epsilon(1e-12));  // H = D_e
+        CHECK(qs.flow_rate(3.0) == doctest::Approx(flow::hagen_rate(s)).epsilon(1e-12));
+    }
 }

@@ -20,6 +20,8 @@
 #include <grandis/dynamics/integrate.hpp>
 #include <grandis/dynamics/models.hpp>
 #include <grandis/dynamics/quadrature.hpp>
+#include <grandis/flow/asymptotic.hpp>
+#include <optional>
 
 namespace grandis::dynamics {
 
@@ -51,6 +53,9 @@ struct discharge_options {
     std::vector<double> grid{};                          ///< output times (s), ascending
     double rk4_step{0};   ///< s; 0: chosen from rtol and the scene's time scale
     formulation posed{formulation::regular};
+    /// The constants that close Eq. (diff); none: from the scene (Jenike's rule, Eq. eq-B).
+    /// flow::hagen_closure(mu_o, beta) makes the tall-column rate Hagen's exactly.
+    std::optional<flow::closure<double>> closure{};
 };
 
 struct discharge_result {
@@ -88,8 +93,11 @@ class discharge_solver {
 public:
     discharge_solver() = default;
 
-    discharge_result solve(const scene<double>& s, double initial_mass, const discharge_options& o) {
-        validate(s);
+    discharge_result solve(const scene<double>& scene_in, double initial_mass, const discharge_options& o) {
+        validate(scene_in);
+        const scene<double> s = o.closure ? flow::with_closure(scene_in, *o.closure) : scene_in;
+        const auto walters = o.closure ? stress::make_walters(s, o.closure->tan_phi, o.closure->B) : stress::make_walters(s);
+        walters_ = walters;
         validate_mass("initial_mass", initial_mass);
         if (!(o.rtol >= 1e-14 && o.rtol <= 1e-1)) throw invalid_parameter("rtol", o.rtol, "[1e-14, 0.1]");
         if (!(o.t_max > 0)) throw invalid_parameter("t_max", o.t_max, "(0, inf] s");
@@ -101,7 +109,7 @@ public:
         model m = o.chosen;
         double estimate = 0;
         if (m == model::automatic) {
-            const auto e = estimate_model_errors(s, initial_mass, o.from);
+            const auto e = estimate_model_errors(s, walters, initial_mass, o.from);
             const double tol = o.rtol;
             if (e.quasi_static_vs_orifice_plate + e.orifice_plate_vs_inertial <= tol) {
                 m = model::quasi_static;
@@ -133,7 +141,7 @@ public:
         r.method = numeric.method;
         r.model_error_estimate = estimate;
         if (m == model::inertial) {
-            inertial_system sys(s, initial_mass, numeric.from);
+            inertial_system sys(s, walters, initial_mass, numeric.from);
             // Stop short of the singular end of a free discharge: the closed-form tail's
             // relative error is O(fraction^1.5) of the discharge time (docs/dynamics.md).
             sys.set_stop_mass_fraction(0.1 * std::pow(numeric.rtol, 2.0 / 3.0));
@@ -141,10 +149,10 @@ public:
         } else if (numeric.method == solver::quadrature) {
             run_quadrature(s, initial_mass, m == model::orifice_plate, numeric, r);
         } else if (numeric.posed == formulation::naive) {
-            naive_system sys(s, initial_mass, m == model::orifice_plate);
+            naive_system sys(s, walters, initial_mass, m == model::orifice_plate);
             run(sys, s, initial_mass, numeric, r);
         } else {
-            quasi_static_system sys(s, initial_mass, m == model::orifice_plate);
+            quasi_static_system sys(s, walters, initial_mass, m == model::orifice_plate);
             run(sys, s, initial_mass, numeric, r);
         }
         return r;
@@ -152,11 +160,15 @@ public:
 
     /// The automatic choice's estimates (see model_error_estimates).
     model_error_estimates estimate_model_errors(const scene<double>& s, double initial_mass, start from) {
+        return estimate_model_errors(s, stress::make_walters(s), initial_mass, from);
+    }
+    model_error_estimates estimate_model_errors(const scene<double>& s, const stress::walters_model<double>& walters,
+                                                double initial_mass, start from) {
         model_error_estimates e;
         const double f = orifice_plate_factor(s);
         e.quasi_static_vs_orifice_plate = f - 1;
-        inertial_system in(s, initial_mass, from);
-        const auto q = quadrature().solve(s, initial_mass, true);
+        inertial_system in(s, walters, initial_mass, from);
+        const auto q = quadrature().solve(s, walters, initial_mass, true);
         e.discharge_time = q.discharge_time;
         const double q0 = in.steady_rate(initial_mass);
         if (q.end != outcome::emptied || !(q0 > 0)) {
@@ -187,7 +199,8 @@ private:
     /// p sqrt(|H|) so that the root on M is crossed. Only to show why it fails.
     class naive_system {
     public:
-        naive_system(const scene<double>& s, double m0, bool orifice_plate) : qs_(s, m0, orifice_plate), m0_(m0) {}
+        naive_system(const scene<double>& s, const stress::walters_model<double>& w, double m0, bool orifice_plate)
+            : qs_(s, w, m0, orifice_plate), m0_(m0) {}
         bool rhs(const state2& y, state2& dy) const {
             const double h = qs_.head().head(y[0] * m0_);
             dy[0] = -qs_.prefactor() * std::sqrt(std::abs(h)) / m0_;
@@ -249,7 +262,7 @@ private:
         st.atol = o.rtol * atol_fraction;
         st.t_max = o.t_max;
         st.grid = o.grid;
-        const double q_scale = std::max(p0.flow_rate, quasi_static_system(s, m0, false).flow_rate(0.0));
+        const double q_scale = std::max(p0.flow_rate, quasi_static_system(s, *walters_, m0, false).flow_rate(0.0));
         st.time_scale = q_scale > 0 ? m0 / q_scale : 1.0;
         st.emptied_mass = sys.end_mass() > 0 ? -1.0 : std::numeric_limits<double>::infinity();
         st.rk4_step = o.rk4_step > 0 ? o.rk4_step : st.time_scale * std::pow(o.rtol, 0.25) / 4;
@@ -325,7 +338,7 @@ private:
     void run_quadrature(const scene<double>& s, double m0, bool orifice_plate, const discharge_options& o,
                         discharge_result& r) {
         auto& q = quadrature();
-        const auto qr = q.solve(s, m0, orifice_plate, std::min(1e-6, std::sqrt(o.rtol)));
+        const auto qr = q.solve(s, *walters_, m0, orifice_plate, std::min(1e-6, std::sqrt(o.rtol)));
         r.end = qr.end;
         r.discharge_time = qr.discharge_time;
         r.mass_left = qr.mass_left;
@@ -342,7 +355,7 @@ private:
         if (r.end == outcome::unfinished) {
             r.mass_left = q.mass_on_grid({o.t_max}, qr.discharge_time)[0];
         }
-        quasi_static_system sys(s, m0, orifice_plate);
+        quasi_static_system sys(s, *walters_, m0, orifice_plate);
         r.flow_rate.resize(r.mass.size());
         r.flow_rate_rate.resize(r.mass.size());
         for (std::size_t i = 0; i < r.mass.size(); ++i) {
@@ -371,6 +384,7 @@ private:
     std::unique_ptr<cvode::integrator> bdf_;
     std::unique_ptr<cvode::integrator> adams_;
     std::unique_ptr<quadrature_solver<double>> quadrature_;
+    std::optional<stress::walters_model<double>> walters_;  // of the solve in progress
 };
 
 /// One-off solve (builds the integrators; use discharge_solver in loops).

@@ -83,7 +83,9 @@ struct head_value {
 template <class T = double>
 class head_function {
 public:
-    explicit head_function(const scene<T>& s) : walters_(stress::make_walters(s)) {
+    explicit head_function(const scene<T>& s) : head_function(s, stress::make_walters(s)) {}
+    /// With an explicit Walters model (a closure: tan(phi) and B given, e.g. Hagen's).
+    head_function(const scene<T>& s, const stress::walters_model<T>& walters) : walters_(walters) {
         const T rs = s.silo.silo_diameter / T(2);
         const T ro = effective_orifice_diameter(s) / T(2);
         a_ = bulk_density(s) * silo_area(s);
@@ -170,7 +172,10 @@ struct physical_state {
 class quasi_static_system {
 public:
     quasi_static_system(const scene<double>& s, double initial_mass, bool orifice_plate)
-        : head_(s), mass_ref_(initial_mass) {
+        : quasi_static_system(s, stress::make_walters(s), initial_mass, orifice_plate) {}
+    quasi_static_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
+                        bool orifice_plate)
+        : head_(s, walters), mass_ref_(initial_mass) {
         validate(s);
         validate_mass("initial_mass", initial_mass);
         prefactor_ = outlet_density(s) * orifice_area(s) * std::sqrt(2 * s.gravity);  // Eq. (diff)
@@ -246,7 +251,10 @@ private:
 class inertial_system {
 public:
     inertial_system(const scene<double>& s, double initial_mass, start from)
-        : head_(s), mass_ref_(initial_mass), from_(from) {
+        : inertial_system(s, stress::make_walters(s), initial_mass, from) {}
+    inertial_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
+                    start from)
+        : head_(s, walters), mass_ref_(initial_mass), from_(from) {
         validate(s);
         validate_mass("initial_mass", initial_mass);
         a_ = bulk_density(s) * silo_area(s);

@@ -47,7 +47,12 @@ public:
     /// error achieved is usually far below it: each level doubles the correct digits).
     quadrature_result<T> solve(const scene<T>& s, const T& initial_mass, bool orifice_plate,
                                T tolerance = std::sqrt(std::numeric_limits<T>::epsilon())) {
-        setup(s, initial_mass, orifice_plate);
+        return solve(s, stress::make_walters(s), initial_mass, orifice_plate, tolerance);
+    }
+    /// With an explicit Walters model (a closure such as Hagen's).
+    quadrature_result<T> solve(const scene<T>& s, const stress::walters_model<T>& walters, const T& initial_mass,
+                               bool orifice_plate, T tolerance = std::sqrt(std::numeric_limits<T>::epsilon())) {
+        setup(s, walters, initial_mass, orifice_plate);
         quadrature_result<T> r;
         r.flow_rate_start = rate(initial_mass);
         if (!(head_start_ > T(0))) {  // no real flow rate at M0: arrested at once
@@ -120,11 +125,11 @@ public:
     [[nodiscard]] std::size_t evaluations() const { return evaluations_; }
 
 private:
-    void setup(const scene<T>& s, const T& initial_mass, bool orifice_plate) {
+    void setup(const scene<T>& s, const stress::walters_model<T>& walters, const T& initial_mass, bool orifice_plate) {
         using std::sqrt;
         validate(s);
         validate_mass("initial_mass", initial_mass);
-        head_.emplace(s);
+        head_.emplace(s, walters);
         evaluations_ = 0;
         initial_mass_ = initial_mass;
         prefactor_ = outlet_density(s) * orifice_area(s) * sqrt(T(2) * s.gravity);  // Eq. (diff)
