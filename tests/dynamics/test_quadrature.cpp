@@ -66,20 +66,37 @@ TEST_CASE("quadrature: double agrees with a long double reference on the full mo
     CHECK(q.solve(s, 1.0, false).end == outcome::arrested);
 }
 
-TEST_CASE("quadrature: without the substitution the 1/sqrt end point costs accuracy") {
-    // Free discharge: 1/Q ~ M^{-1/2} at M = 0. Integrating 1/Q(M) directly in M with the
-    // same tanh-sinh rule is far less accurate than the substituted form.
-    scene<double> s = frictionless<double>(0.0);
-    const double p = outlet_density(s) * orifice_area(s) * std::sqrt(2 * s.gravity);
-    const double a = bulk_density(s) * silo_area(s);
-    boost::math::quadrature::tanh_sinh<double> ts(4);
-    auto direct = [&](double m) { return 1 / (p * std::sqrt(m / a)); };
-    const double t_direct = ts.integrate(direct, 0.0, 1.0, 1e-6);
-    quadrature_solver<double> q(4);
-    const double exact = torricelli_time(s, 1.0, 0.0);
-    const double t_sub = q.solve(s, 1.0, false, 1e-6).discharge_time;
-    CHECK(std::abs(t_sub / exact - 1) < 1e-14);
-    CHECK(std::abs(t_direct / exact - 1) > 100 * std::abs(t_sub / exact - 1));
+TEST_CASE("quadrature: the substitution is what makes an arrest's 1/sqrt end point integrable") {
+    // At an arrest H(M_a) = 0 with M_a > 0: tanh-sinh samples M_a + 1e-300, which rounds to
+    // M_a, where H is rounding noise. Integrating 1/Q(M) directly in M fails (Boost throws
+    // on the singular value, or the result is noise); in u = sqrt(M - M_a) with the Taylor
+    // form of H/u^2 the arrest time agrees with a long double reference. (At M = 0, the end
+    // of a free discharge, tanh-sinh copes with 1/sqrt(M) directly: no rounding there.)
+    scene<double> f;
+    f.piston_mass = 6;
+    f.constants.mu_o = 0.1;
+    f.constants.gamma = 12.0;
+    quadrature_solver<double> q;
+    const auto r = q.solve(f, 10.0, false);
+    REQUIRE(r.end == outcome::arrested);
+    quadrature_solver<long double> ql;
+    const double ref = static_cast<double>(ql.solve(f.cast<long double>(), 10.0L, false, 1e-9L).discharge_time);
+    CHECK(std::abs(r.discharge_time / ref - 1) < 1e-11);
+    const head_function<double> h(f);
+    const double p = outlet_density(f) * orifice_area(f) * std::sqrt(2 * f.gravity);
+    boost::math::quadrature::tanh_sinh<double> ts(10);
+    auto direct = [&](double m) {
+        const double hh = h.head(m);
+        return hh > 0 ? 1 / (p * std::sqrt(hh)) : std::numeric_limits<double>::infinity();
+    };
+    bool failed = false;
+    try {
+        const double t = ts.integrate(direct, r.mass_left, 10.0);
+        failed = !(std::abs(t / ref - 1) < 1e-8);
+    } catch (const std::exception&) {
+        failed = true;
+    }
+    CHECK(failed);
 }
 
 TEST_CASE("quadrature: M(t) by inversion matches the closed form on a grid") {

@@ -16,6 +16,8 @@
 #include <limits>
 #include <vector>
 
+#include <boost/math/quadrature/gauss.hpp>
+#include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <boost/math/quadrature/tanh_sinh.hpp>
 #include <boost/math/tools/toms748_solve.hpp>
 
@@ -194,6 +196,21 @@ private:
     T segment(const T& a, const T& b, const T& tolerance, T* err) {
         if (!(b > a)) return T(0);
         auto f = [this](const T& u) { return integrand(u); };
+        // Short pieces (the marching of mass_on_grid) are smooth on their own scale: 30-point
+        // Gauss-Legendre is exact to rounding there, and tanh-sinh's abscissas would round
+        // onto the end points of a very short interval.
+        if (b - a <= T(1e-2) * u_max_) {
+            if (err) *err = T(0);
+            return boost::math::quadrature::gauss<T, 30>::integrate(f, a, b);
+        }
+        // Pieces away from u = 0 (the marching): the integrand is smooth there, and adaptive
+        // Gauss-Kronrod needs no abscissas next to a (tanh-sinh's round onto a > 0).
+        if (a > T(0)) {
+            T e = 0;
+            const T v = boost::math::quadrature::gauss_kronrod<T, 31>::integrate(f, a, b, 15, tolerance, &e);
+            if (err) *err = e;
+            return v;
+        }
         return integrator_.integrate(f, a, b, tolerance, err);
     }
 
