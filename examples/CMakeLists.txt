@@ -9,6 +9,11 @@ endif()
 target_link_libraries(grandis_cli PRIVATE grandis::dem)
 install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# Example programs (each one file).
+add_executable(scaling_laws scaling_laws.cpp)
+target_link_libraries(scaling_laws PRIVATE grandis::grandis grandis_project_options)
+set_target_properties(scaling_laws PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
 # The paper's Fig. 2 from the theory (grandis::dynamics); renders with docs/figures/fig2_theory.gp.
 if(TARGET grandis::dynamics)
     add_executable(fig2_discharge fig2_discharge.cpp)
