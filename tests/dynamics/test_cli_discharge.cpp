@@ -1,0 +1,179 @@
+// The `grandis discharge` contract: the JSON keys and values (against the library),
+// the CSV, the outcomes, and bad input: exit status 2, one line on stderr naming the
+// flag, nothing on stdout.
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <grandis/dynamics/discharge.hpp>
+
+namespace {
+
+struct result {
+    int status;
+    std::string out, err;
+};
+
+result run(const std::string& args) {
+    char tmpl[] = "/tmp/grandis-discharge-XXXXXX";
+    const int fd = mkstemp(tmpl);
+    REQUIRE(fd >= 0);
+    close(fd);
+    const std::string cmd = std::string(GRANDIS_CLI) + " discharge " + args + " 2>" + tmpl;
+    FILE* p = popen(cmd.c_str(), "r");
+    REQUIRE(p != nullptr);
+    result r;
+    char buf[4096];
+    std::size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+    const int st = pclose(p);
+    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    std::ifstream e(tmpl);
+    std::stringstream ss;
+    ss << e.rdbuf();
+    r.err = ss.str();
+    std::remove(tmpl);
+    return r;
+}
+
+bool has_key(const std::string& json, const std::string& key) {
+    return json.find("\"" + key + "\": ") != std::string::npos;
+}
+double number(const std::string& json, const std::string& key) {
+    const std::string pattern = "\"" + key + "\": ";
+    const auto pos = json.find(pattern);
+    if (pos == std::string::npos) FAIL("no key " << key << " in " << json);
+    return std::strtod(json.c_str() + pos + pattern.size(), nullptr);
+}
+std::string text(const std::string& json, const std::string& key) {
+    const std::string pattern = "\"" + key + "\": \"";
+    const auto pos = json.find(pattern);
+    if (pos == std::string::npos) return "";
+    const auto start = pos + pattern.size();
+    return json.substr(start, json.find('"', start) - start);
+}
+
+void expect_usage_error(const std::string& args, const std::string& mention) {
+    CAPTURE(args);
+    const auto r = run(args);
+    CHECK(r.status == 2);
+    CHECK(r.out.empty());
+    CHECK(r.err.find(mention) != std::string::npos);
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+}
+
+} // namespace
+
+TEST_CASE("grandis discharge --json: every key, and the library's numbers") {
+    using namespace grandis::dynamics;
+    grandis::scene<double> s;
+    s.piston_mass = 6;
+    discharge_solver lib;
+    for (const std::string solver : {"quadrature", "cvode-bdf", "cvode-adams", "dopri5", "rk4"}) {
+        const auto r = run("--json --Mp 6 --M0 1 --model quasi-static --rtol 1e-8 --solver " + solver);
+        CAPTURE(solver);
+        REQUIRE(r.status == 0);
+        for (const char* key : {"model", "solver", "outcome", "discharge_time", "mass_left", "Q_start", "Q_end",
+                                "rhs_evaluations", "steps"})
+            CHECK(has_key(r.out, key));
+        CHECK(text(r.out, "model") == "quasi-static");
+        CHECK(text(r.out, "solver") == solver);
+        CHECK(text(r.out, "outcome") == "emptied");
+        discharge_options o;
+        o.chosen = model::quasi_static;
+        o.method = solver::quadrature;
+        const auto ref = lib.solve(s, 1.0, o);
+        CHECK(number(r.out, "discharge_time") == doctest::Approx(ref.discharge_time).epsilon(1e-7));
+        CHECK(number(r.out, "mass_left") == 0.0);
+        CHECK(number(r.out, "Q_start") == doctest::Approx(ref.flow_rate_start).epsilon(1e-12));
+        CHECK(number(r.out, "Q_end") == doctest::Approx(ref.flow_rate_end).epsilon(1e-6));
+    }
+    const auto in = run("--json --Mp 6 --M0 1 --model inertial --start quasi-static");
+    REQUIRE(in.status == 0);
+    CHECK(text(in.out, "model") == "inertial");
+    CHECK(number(in.out, "rhs_evaluations") > 0);
+    CHECK(number(in.out, "steps") > 0);
+    // auto: a wide silo with a heavy piston needs no inertia at 1 %.
+    const auto a = run("--json --Ds 0.06 --Mp 20 --M0 0.5 --model auto --rtol 1e-2");
+    REQUIRE(a.status == 0);
+    CHECK(text(a.out, "model") == "quasi-static");
+    CHECK(number(a.out, "model_error_estimate") < 1e-2);
+}
+
+TEST_CASE("grandis discharge: the outcomes") {
+    auto r = run("--json --t-max 10 --model quasi-static");
+    REQUIRE(r.status == 0);
+    CHECK(text(r.out, "outcome") == "unfinished");
+    CHECK(number(r.out, "discharge_time") == doctest::Approx(10));
+    CHECK(number(r.out, "mass_left") > 0);
+    r = run("--json --mu-o 0.5 --M0 2 --model quasi-static --solver cvode-bdf");
+    REQUIRE(r.status == 0);
+    CHECK(text(r.out, "outcome") == "arrested");
+    CHECK(number(r.out, "mass_left") == 2.0);
+    r = run("--json --Mp 0 --model inertial --M0 0.1");
+    REQUIRE(r.status == 0);
+    CHECK(text(r.out, "outcome") == "emptied");
+    CHECK(number(r.out, "Q_end") == 0.0);
+}
+
+TEST_CASE("grandis discharge --csv: the time grid with stresses and power terms") {
+    char tmpl[] = "/tmp/grandis-discharge-csv-XXXXXX";
+    const int fd = mkstemp(tmpl);
+    REQUIRE(fd >= 0);
+    close(fd);
+    const auto r = run(std::string("--model quasi-static --solver quadrature --Mp 0 --M0 1 --points 11 --csv ") + tmpl);
+    REQUIRE(r.status == 0);
+    std::ifstream in(tmpl);
+    std::string line;
+    std::vector<std::vector<double>> rows;
+    std::string header;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        if (header.empty()) { header = line; continue; }
+        std::vector<double> v;
+        std::stringstream ss(line);
+        std::string cell;
+        while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+        rows.push_back(v);
+    }
+    std::remove(tmpl);
+    CHECK(header.find("sigma_zz_base") != std::string::npos);
+    CHECK(header.find("mean_sigma_rr") != std::string::npos);
+    CHECK(header.find("W_out") != std::string::npos);
+    REQUIRE(rows.size() == 11);
+    CHECK(rows.front()[0] == 0.0);
+    CHECK(rows.front()[1] == doctest::Approx(1.0));
+    CHECK(rows.back()[1] < 1e-6);
+    for (const auto& v : rows) {
+        REQUIRE(v.size() == 10);
+        CHECK(v[1] >= 0);
+        // Quasi-static, no piston (so no piston-acceleration power): W_g - W_out - W_d = 0.
+        if (v[2] > 0) CHECK(std::abs(v[5] + v[6] - v[7] - v[8]) < 1e-9 * (std::abs(v[5]) + std::abs(v[6])));
+    }
+}
+
+TEST_CASE("grandis discharge: bad input is exit status 2 with the flag named") {
+    expect_usage_error("--model inertial --solver quadrature", "quadrature");
+    expect_usage_error("--model fast", "--model");
+    expect_usage_error("--solver euler", "--solver");
+    expect_usage_error("--start moving", "--start");
+    expect_usage_error("--rtol 0", "--rtol");
+    expect_usage_error("--t-max -1", "--t-max");
+    expect_usage_error("--points 1 --csv /tmp/x.csv", "--points");
+    expect_usage_error("--Do -1", "--Do");
+    expect_usage_error("--M0 0", "--M0");
+    expect_usage_error("--closure janssen", "--closure");
+    const auto h = run("--help");
+    CHECK(h.status == 0);
+    for (const char* flag : {"--model", "--solver", "--rtol", "--start", "--t-max", "--csv", "--points", "--json", "--Mp"})
+        CHECK(h.out.find(flag) != std::string::npos);
+}
