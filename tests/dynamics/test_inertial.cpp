@@ -178,6 +178,16 @@ TEST_CASE("stiffness: a wide silo costs explicit methods many times BDF's evalua
     // RK4 at the step its accuracy alone would suggest is unstable: it refuses, and says why.
     o.method = solver::rk4;
     CHECK_THROWS_WITH_AS(solver.solve(s, m0, o), doctest::Contains("stability limit"), solver_failure);
+    // A step that makes Q overshoot through zero where H > 0 would look like an arrest (or,
+    // seen before this check, an 'emptied' 84 % too early): it is refused too.
+    {
+        discharge_options w;
+        w.chosen = model::inertial;
+        w.method = solver::rk4;
+        w.rtol = 1e-3;
+        CHECK_THROWS_WITH_AS(solver.solve(make_scene(0.03, 0.006, 6), 1.0, w), doctest::Contains("unstable"),
+                             solver_failure);
+    }
     // Below the stability limit it works, at the price of many evaluations.
     o.rk4_step = 0.005;
     const auto rk = solver.solve(s, m0, o);

@@ -217,6 +217,7 @@ private:
             y = {1.0, 1.0};
             return qs_.head().head(m0_) > 0;
         }
+        const head_function<double>& head() const { return qs_.head(); }
         physical_state physical(const state2& y) const {
             const double m = y[0] * m0_;
             const auto h = qs_.head()(m);
@@ -286,6 +287,19 @@ private:
         case solver::dopri5: tr = integrate_dopri5(sys, st); break;
         case solver::rk4: tr = integrate_rk4(sys, st); break;
         case solver::quadrature: break;  // handled by the caller
+        }
+        if (tr.event == 1) {
+            // The flow can only stop where the bracket H vanishes (quasi-static: s^2 = H) or is
+            // negative (inertial: Q' = a^2 (g H - c Q^2)/(M/4 + M_p) <= 0 at Q = 0). A stop
+            // where H is clearly positive is an artefact of an unstable step: say so.
+            const double m_stop = sys.physical(tr.end_state).mass;
+            const double h_stop = sys.head().head(std::max(m_stop, 0.0));
+            const double h_scale = std::abs(sys.head().head(m0));  // > 0: it flowed
+            if (h_stop > std::sqrt(o.rtol) * h_scale)
+                throw solver_failure(std::string(to_string(o.method)) + ": the flow rate vanished at t = " +
+                                     std::to_string(tr.end_time) + " s where the bracket of Eq. (diff) is positive (H = " +
+                                     std::to_string(h_stop) + " m): an unstable step, not an arrest; use cvode-bdf or a "
+                                     "smaller step");
         }
         double tail = 0;  // closed-form end of the inertial free discharge (models.hpp)
         if (tr.end == outcome::emptied) tail = sys.tail_time(tr.end_state);

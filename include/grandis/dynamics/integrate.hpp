@@ -47,6 +47,7 @@ struct integration_settings {
 /// What an integration produced (scaled state converted by the system).
 struct trajectory {
     outcome end{outcome::unfinished};
+    int event{-1};  ///< 0: y0 reached its stop level, 1: y1 vanished, -1: none (t_max)
     double end_time{0};
     state2 end_state{};
     long rhs_evaluations{0};
@@ -151,6 +152,7 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
         if (stop == cvode::integrator::stop::root) {
             const auto found = cv.roots_found();
             const int which = found[0] != 0 ? 0 : 1;
+            tr.event = which;
             tr.end = detail::classify_stop(yn, which, st.emptied_mass);
             tr.end_time = cv.time();
             tr.end_state = yn;
@@ -237,6 +239,7 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
         if (which >= 0 && t_end <= st.t_max) {
             state2 ye{};
             at(t_end, ye);
+            tr.event = which;
             tr.end = detail::classify_stop(ye, which, st.emptied_mass);
             tr.end_time = t_end;
             tr.end_state = ye;
@@ -349,6 +352,7 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
         if (crosses && t_end <= st.t_max) {
             state2 ye{};
             at(t_end, ye);
+            tr.event = which;
             tr.end = detail::classify_stop(ye, which, st.emptied_mass);
             tr.end_time = t_end;
             tr.end_state = ye;
