@@ -1,0 +1,38 @@
+// The quadrature reference is templated on the scalar: in 50-digit arithmetic it reaches
+// the Torricelli closed form to ~1e-45 and confirms the long double reference used by
+// the other tests to its own precision.
+#include <doctest/doctest.h>
+
+#include <boost/multiprecision/cpp_bin_float.hpp>
+
+#include <grandis/dynamics/quadrature.hpp>
+
+using namespace grandis;
+using namespace grandis::dynamics;
+using mp50 = boost::multiprecision::cpp_bin_float_50;
+
+TEST_CASE("50-digit quadrature: Torricelli closed form and the long double reference") {
+    for (int piston : {0, 6}) {
+        // The scene built in 50 digits (exact decimal inputs), mu_o = 0: H = (M + M_p)/a.
+        scene<mp50> s;
+        s.constants.mu_o = 0;
+        s.piston_mass = piston;
+        quadrature_solver<mp50> q(12);
+        const auto r = q.solve(s, mp50(1), false, mp50(1e-25));
+        const mp50 a = bulk_density(s) * silo_area(s);
+        const mp50 p = outlet_density(s) * orifice_area(s) * sqrt(mp50(2) * s.gravity);
+        const mp50 exact = mp50(2) * sqrt(a) / p * (sqrt(mp50(1) + s.piston_mass) - sqrt(s.piston_mass));
+        CHECK(static_cast<double>(abs(r.discharge_time / exact - 1)) < 1e-40);
+    }
+    for (double piston : {0.0, 6.0}) {
+        scene<double> sd;
+        sd.piston_mass = piston;
+        quadrature_solver<mp50> q(12);
+        quadrature_solver<long double> ql;
+        const auto r50 = q.solve(sd.cast<mp50>(), mp50(1), false, mp50(1e-20));
+        const auto rl = ql.solve(sd.cast<long double>(), 1.0L, false, 1e-9L);
+        const double rel = std::abs(static_cast<double>(rl.discharge_time / static_cast<long double>(r50.discharge_time) - 1));
+        CAPTURE(piston);
+        CHECK(rel < 1e-16);
+    }
+}
