@@ -3,6 +3,8 @@
 // flag, nothing on stdout.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -92,10 +94,10 @@ TEST_CASE("grandis discharge --json: every key, and the library's numbers") {
         o.chosen = model::quasi_static;
         o.method = solver::quadrature;
         const auto ref = lib.solve(s, 1.0, o);
-        CHECK(number(r.out, "discharge_time") == doctest::Approx(ref.discharge_time).epsilon(1e-7));
+        CHECK(number(r.out, "discharge_time") == rel(ref.discharge_time).epsilon(1e-7));
         CHECK(number(r.out, "mass_left") == 0.0);
-        CHECK(number(r.out, "Q_start") == doctest::Approx(ref.flow_rate_start).epsilon(1e-12));
-        CHECK(number(r.out, "Q_end") == doctest::Approx(ref.flow_rate_end).epsilon(1e-6));
+        CHECK(number(r.out, "Q_start") == rel(ref.flow_rate_start).epsilon(1e-12));
+        CHECK(number(r.out, "Q_end") == rel(ref.flow_rate_end).epsilon(1e-6));
     }
     const auto in = run("--json --Mp 6 --M0 1 --model inertial --start quasi-static");
     REQUIRE(in.status == 0);
@@ -113,7 +115,7 @@ TEST_CASE("grandis discharge: the outcomes") {
     auto r = run("--json --t-max 10 --model quasi-static");
     REQUIRE(r.status == 0);
     CHECK(text(r.out, "outcome") == "unfinished");
-    CHECK(number(r.out, "discharge_time") == doctest::Approx(10));
+    CHECK(number(r.out, "discharge_time") == rel(10));
     CHECK(number(r.out, "mass_left") > 0);
     r = run("--json --mu-o 0.5 --M0 2 --model quasi-static --solver cvode-bdf");
     REQUIRE(r.status == 0);
@@ -151,7 +153,7 @@ TEST_CASE("grandis discharge --csv: the time grid with stresses and power terms"
     CHECK(header.find("W_out") != std::string::npos);
     REQUIRE(rows.size() == 11);
     CHECK(rows.front()[0] == 0.0);
-    CHECK(rows.front()[1] == doctest::Approx(1.0));
+    CHECK(rows.front()[1] == rel(1.0));
     CHECK(rows.back()[1] < 1e-6);
     for (const auto& v : rows) {
         REQUIRE(v.size() == 10);

@@ -1,6 +1,8 @@
 // The CVODE wrapper on problems with closed-form solutions, and its error handling.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -47,7 +49,7 @@ TEST_CASE("cvode: exponential decay to the closed form, both methods, with re-us
             integ.set_tolerances(rtol, &atol);
             double y = 0;
             CHECK(integ.advance(1.0, &y) == cv::integrator::stop::reached);
-            CHECK(integ.time() == doctest::Approx(1.0));
+            CHECK(integ.time() == rel(1.0));
             CHECK(std::abs(y - std::exp(-2.0)) < 200 * rtol * std::exp(-2.0));
             const auto st = integ.stats();
             CHECK(st.steps > 0);
@@ -76,9 +78,9 @@ TEST_CASE("cvode: root finding locates y = 1/2 at ln 2 / k") {
     integ.set_tolerances(1e-10, &atol);
     double y = 0;
     REQUIRE(integ.advance(10.0, &y) == cv::integrator::stop::root);
-    CHECK(integ.time() == doctest::Approx(std::log(2.0) / 2).epsilon(1e-8));
+    CHECK(integ.time() == rel(std::log(2.0) / 2).epsilon(1e-8));
     CHECK(integ.roots_found()[0] != 0);
-    CHECK(y == doctest::Approx(0.5).epsilon(1e-8));
+    CHECK(y == rel(0.5).epsilon(1e-8));
 }
 
 TEST_CASE("cvode: an exception in the right-hand side is rethrown, not lost in C") {

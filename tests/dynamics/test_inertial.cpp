@@ -3,6 +3,8 @@
 // right-hand-side evaluations), the singular end point and arrests.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -66,10 +68,10 @@ TEST_CASE("the error estimate from the scene's numbers tracks the inertial model
             const double t_op = time_of(solver, s, c.m0, model::orifice_plate, from);
             const double t_qs = time_of(solver, s, c.m0, model::quasi_static, from);
             const double t_in = time_of(solver, s, c.m0, model::inertial, from);
-            CHECK(e.quasi_static_vs_orifice_plate == doctest::Approx(t_qs / t_op - 1).epsilon(1e-6));
+            CHECK(e.quasi_static_vs_orifice_plate == rel(t_qs / t_op - 1).epsilon(1e-6));
             const double actual = std::abs(t_in / t_op - 1);
             if (actual > 1e-6) {
-                CHECK(e.orifice_plate_vs_inertial == doctest::Approx(actual).epsilon(0.1));
+                CHECK(e.orifice_plate_vs_inertial == rel(actual).epsilon(0.1));
             } else {
                 CHECK(e.orifice_plate_vs_inertial < 3e-6);
             }
@@ -96,7 +98,7 @@ TEST_CASE("model::automatic on both sides of its boundaries") {
         CHECK(std::abs(loose.discharge_time / t_in - 1) < 3e-3);  // the estimate holds
         const auto tight = pick(s, 1.0, start::rest, 1e-3);
         CHECK(tight.used == model::inertial);
-        CHECK(tight.discharge_time == doctest::Approx(t_in).epsilon(1e-3));
+        CHECK(tight.discharge_time == rel(t_in).epsilon(1e-3));
         CHECK(std::abs(loose.discharge_time / t_in - 1) > 1e-3);  // the cheap model would fail
     }
     {   // Free discharge started on the steady rate: only the orifice-plate factor matters.
@@ -211,7 +213,7 @@ TEST_CASE("the singular end of the inertial free discharge ends cleanly") {
         CHECK(r.end == outcome::emptied);
         CHECK(r.mass_left == 0.0);
         CHECK(r.flow_rate_end == 0.0);
-        CHECK(r.discharge_time == doctest::Approx(ref0.discharge_time).epsilon(1e-6));
+        CHECK(r.discharge_time == rel(ref0.discharge_time).epsilon(1e-6));
         for (std::size_t k = 0; k < r.mass.size(); ++k) {
             CHECK(r.mass[k] >= 0);
             CHECK(std::isfinite(r.flow_rate[k]));

@@ -2,6 +2,8 @@
 // balance of each model checked against the independent power terms of energy/.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 
 #include <grandis/dynamics/models.hpp>
@@ -29,14 +31,17 @@ TEST_CASE("head_function equals flow::quasi_static_model::head, and its derivati
         const head_function<long double> hl(s.cast<long double>());
         for (double m : {1e-9, 1e-3, 0.05, 0.3, 1.0, 3.0}) {
             const auto v = h(m);
-            CHECK(v.head == doctest::Approx(lead.head(m)).epsilon(1e-12).scale(1e-12));
+            CHECK(v.head == rel(lead.head(m)).epsilon(1e-12).scale(1e-12));
             // Central differences in long double: step ~ eps^(1/3) M.
             const long double dm = 1e-5L * (m + 0.01L);
             const long double lm = m;
             const long double d1 = (hl.head(lm + dm) - hl.head(lm - dm)) / (2 * dm);
             const long double d2 = (hl.head(lm + dm) - 2 * hl.head(lm) + hl.head(lm - dm)) / (dm * dm);
-            CHECK(v.slope == doctest::Approx(static_cast<double>(d1)).epsilon(1e-8));
-            CHECK(v.curvature == doctest::Approx(static_cast<double>(d2)).epsilon(1e-4));
+            CHECK(v.slope == rel(static_cast<double>(d1)).epsilon(1e-8));
+            // For a tall column H'' ~ e^{-4Bz/D_s} is far below the difference quotient's noise
+            // (~1e-9): compare relatively, with a floor of 1e-7 of H''(0).
+            const double c0 = std::abs(h(0.0).curvature);
+            CHECK(std::abs(v.curvature - static_cast<double>(d2)) <= 1e-4 * std::abs(static_cast<double>(d2)) + 1e-7 * c0);
         }
     }
 }
@@ -45,16 +50,16 @@ TEST_CASE("orifice-plate factor: closed form, and it is the inertial model's ste
     auto s = forced(6.0);
     // With rho_o = rho_b/2: 1/sqrt(1 - (A_o/A_s)^2/16) = 1/sqrt(1 - (D_e/D_s)^4/16).
     const double r = effective_orifice_diameter(s) / s.silo.silo_diameter;
-    CHECK(orifice_plate_factor(s) == doctest::Approx(1 / std::sqrt(1 - std::pow(r, 4) / 16)).epsilon(1e-14));
+    CHECK(orifice_plate_factor(s) == rel(1 / std::sqrt(1 - std::pow(r, 4) / 16)).epsilon(1e-14));
     s.constants.outlet_density_ratio = 1.0;  // a fluid-like column: 1/sqrt(1 - (A_o/A_s)^2/4)
-    CHECK(orifice_plate_factor(s) == doctest::Approx(1 / std::sqrt(1 - std::pow(r, 4) / 4)).epsilon(1e-14));
+    CHECK(orifice_plate_factor(s) == rel(1 / std::sqrt(1 - std::pow(r, 4) / 4)).epsilon(1e-14));
     s.constants.outlet_density_ratio = 0.5;
     const inertial_system in(s, 0.7, start::quasi_static);
     const quasi_static_system op(s, 0.7, true), qs(s, 0.7, false);
     for (double m : {0.0, 0.1, 0.7}) {
-        CHECK(in.steady_rate(m) == doctest::Approx(op.flow_rate(m)).epsilon(1e-13));
-        CHECK(op.flow_rate(m) == doctest::Approx(orifice_plate_factor(s) * qs.flow_rate(m)).epsilon(1e-13));
-        CHECK(qs.flow_rate(m) == doctest::Approx(flow::quasi_static_model<double>(s).rate(m).flow_rate).epsilon(1e-12));
+        CHECK(in.steady_rate(m) == rel(op.flow_rate(m)).epsilon(1e-13));
+        CHECK(op.flow_rate(m) == rel(orifice_plate_factor(s) * qs.flow_rate(m)).epsilon(1e-13));
+        CHECK(qs.flow_rate(m) == rel(flow::quasi_static_model<double>(s).rate(m).flow_rate).epsilon(1e-12));
     }
     // Started on its steady rate, the inertial model has Q' = 0 only where the steady rate
     // does not change... but its bracket g H - c Q^2 vanishes exactly.
@@ -108,8 +113,8 @@ TEST_CASE("the regular quasi-static system conserves s^2 = H along its flow dire
         y[1] = std::sqrt(h.head) / s_ref;
         REQUIRE(qs.rhs(y, dy));
         const double sdot = dy[1] * s_ref, mdot = dy[0] * qs.mass_scale();
-        CHECK(2 * std::sqrt(h.head) * sdot == doctest::Approx(h.slope * mdot).epsilon(1e-13));
-        CHECK(-mdot == doctest::Approx(qs.flow_rate(m)).epsilon(1e-13));
+        CHECK(2 * std::sqrt(h.head) * sdot == rel(h.slope * mdot).epsilon(1e-13));
+        CHECK(-mdot == rel(qs.flow_rate(m)).epsilon(1e-13));
     }
 }
 
@@ -129,7 +134,7 @@ TEST_CASE("the analytic Jacobians match difference quotients") {
             REQUIRE(sys.rhs(ym, fm));
             for (int i = 0; i < 2; ++i) {
                 const double fd = (fp[i] - fm[i]) / (2 * h);
-                CHECK(J[i][j] == doctest::Approx(fd).epsilon(1e-5).scale(1e-9));
+                CHECK(J[i][j] == rel(fd).epsilon(1e-5).scale(1e-9));
             }
         }
     };
@@ -164,7 +169,7 @@ TEST_CASE("under the Hagen closure a tall column discharges at Hagen's rate for 
         const auto sc = flow::with_closure(s, c);
         const head_function<double> h(sc, stress::make_walters(sc, c.tan_phi, c.B));
         const quasi_static_system qs(sc, stress::make_walters(sc, c.tan_phi, c.B), 3.0, false);
-        CHECK(h.head(3.0) == doctest::Approx(effective_orifice_diameter(s)).epsilon(1e-12));  // H = D_e
-        CHECK(qs.flow_rate(3.0) == doctest::Approx(flow::hagen_rate(s)).epsilon(1e-12));
+        CHECK(h.head(3.0) == rel(effective_orifice_diameter(s)).epsilon(1e-12));  // H = D_e
+        CHECK(qs.flow_rate(3.0) == rel(flow::hagen_rate(s)).epsilon(1e-12));
     }
 }

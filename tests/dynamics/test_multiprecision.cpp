@@ -3,6 +3,8 @@
 // the other tests to its own precision.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <boost/multiprecision/cpp_bin_float.hpp>
 
 #include <grandis/dynamics/quadrature.hpp>

@@ -2,6 +2,8 @@
 // substitution at the 1/sqrt end point, arrests, and M(t) by inversion.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 #include <vector>
 
@@ -35,12 +37,12 @@ TEST_CASE("quadrature: Torricelli limit (mu_o = 0) to 1e-14, with and without a 
         quadrature_solver<double> q;
         const auto r = q.solve(s, 0.8, false);
         REQUIRE(r.end == outcome::emptied);
-        CHECK(r.discharge_time == doctest::Approx(torricelli_time(s, 0.8, 0.0)).epsilon(1e-14));
+        CHECK(r.discharge_time == rel(torricelli_time(s, 0.8, 0.0)).epsilon(1e-14));
         CHECK(r.mass_left == 0.0);
         CHECK(r.evaluations < 400);
         // Orifice plate: the same time divided by the factor.
         const auto ro = q.solve(s, 0.8, true);
-        CHECK(ro.discharge_time * orifice_plate_factor(s) == doctest::Approx(r.discharge_time).epsilon(1e-14));
+        CHECK(ro.discharge_time * orifice_plate_factor(s) == rel(r.discharge_time).epsilon(1e-14));
     }
 }
 
@@ -148,7 +150,7 @@ TEST_CASE("quadrature: arrests (at once, and after flowing) are outcomes, not Na
     const auto rl = ql.solve(f.cast<long double>(), 10.0L, false, 1e-9L);
     CHECK(rl.end == outcome::arrested);
     CHECK(std::abs(r.discharge_time / static_cast<double>(rl.discharge_time) - 1) < 1e-10);
-    CHECK(r.mass_left == doctest::Approx(static_cast<double>(rl.mass_left)).epsilon(1e-12));
+    CHECK(r.mass_left == rel(static_cast<double>(rl.mass_left)).epsilon(1e-12));
 }
 
 TEST_CASE("quadrature: rejects bad input with the parameter's name") {

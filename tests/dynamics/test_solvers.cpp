@@ -2,6 +2,8 @@
 // against the tanh-sinh reference (discharge time and M(t) on a grid).
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -117,8 +119,8 @@ TEST_CASE("a time limit gives the unfinished outcome with the mass left then") {
         const auto r = solver.solve(s, 1.0, o);
         CAPTURE(to_string(method));
         CHECK(r.end == outcome::unfinished);
-        CHECK(r.discharge_time == doctest::Approx(t_max));
-        CHECK(r.mass_left == doctest::Approx(m_half).epsilon(1e-6));
+        CHECK(r.discharge_time == rel(t_max));
+        CHECK(r.mass_left == rel(m_half).epsilon(1e-6));
     }
 }
 
@@ -147,8 +149,8 @@ TEST_CASE("arrest is an outcome for every solver, never a NaN or a CVODE failure
         const auto r = solver.solve(f, 10.0, o);
         CHECK(r.end == outcome::arrested);
         CHECK(std::isfinite(r.discharge_time));
-        CHECK(r.discharge_time == doctest::Approx(ref.discharge_time).epsilon(1e-4));
-        CHECK(r.mass_left == doctest::Approx(ref.mass_left).epsilon(1e-4));
+        CHECK(r.discharge_time == rel(ref.discharge_time).epsilon(1e-4));
+        CHECK(r.mass_left == rel(ref.mass_left).epsilon(1e-4));
         CHECK(r.flow_rate_end == 0.0);
     }
 }
