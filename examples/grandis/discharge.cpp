@@ -56,7 +56,7 @@ void write_csv(const std::string& path, const scene<double>& scene_in, const dis
         const double z = column_height(s, m);
         // The state of the model: dM/dt = -Q, d2M/dt2 = -dQ/dt.
         const discharge_state<double> x{m, -q, -r.flow_rate_rate[i]};
-        const auto b = energy::evaluate_balance(s, x);
+        const auto b = energy::evaluate_balance(s, w, x);  // the same closure as the solve
         out << r.time[i] << "," << m << "," << q << "," << stress::base_sigma_zz(w, z) << ","
             << stress::mean_sigma_rr(w, z) << "," << b.gravity << "," << b.piston << "," << b.outflow << ","
             << b.dissipation() << "," << b.kinetic_rate << "\n";

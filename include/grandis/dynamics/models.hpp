@@ -28,6 +28,7 @@
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/core/validation.hpp>
+#include <grandis/flow/quasi_static.hpp>
 #include <grandis/stress/walters.hpp>
 
 namespace grandis::dynamics {
@@ -57,16 +58,9 @@ inline const char* to_string(outcome o) {
     return "?";
 }
 
-/// Orifice-plate factor 1/sqrt(1 - (rho_o A_o / (2 rho_b A_s))^2): the ratio of the flow
-/// rate with the mass-loss part of dK_in/dt (second term of Eq. k-in) to that of Eq. (diff).
-/// With rho_o = rho_b/2 it is 1/sqrt(1 - (A_o/A_s)^2/16); the fluid's orifice plate is
-/// 1/sqrt(1 - (A_o/A_s)^2) (the paper prints the ratio inverted). docs/dynamics.md.
-template <class T>
-T orifice_plate_factor(const scene<T>& s) {
-    using std::sqrt;
-    const T r = outlet_density(s) * orifice_area(s) / (T(2) * bulk_density(s) * silo_area(s));
-    return T(T(1) / sqrt(T(1) - r * r));
-}
+/// Orifice-plate factor 1/sqrt(1 - (rho_o A_o / (2 rho_b A_s))^2) (flow/quasi_static.hpp;
+/// derivation in docs/dynamics.md): the orifice-plate model is Eq. (diff) times it.
+using flow::orifice_plate_factor;
 
 /// H(M) of Eq. (diff) with its first two derivatives in M, all from one exponential.
 template <class T = double>
