@@ -2,8 +2,7 @@
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
-
-#include <sys/wait.h>
+#include "run_program.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,46 +11,15 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 
 #include <grandis/grandis.hpp>
 
 namespace {
 
-struct result {
-    int status;
-    std::string out, err;
-};
+using result = grandis_test::program_result;
+using grandis_test::json_number;
 
-result run(const std::string& args) {
-    char tmpl[] = "/tmp/grandis-cli-XXXXXX";
-    const int fd = mkstemp(tmpl);
-    REQUIRE(fd >= 0);
-    close(fd);
-    const std::string cmd = std::string(GRANDIS_CLI) + " " + args + " 2>" + tmpl;
-    FILE* p = popen(cmd.c_str(), "r");
-    REQUIRE(p != nullptr);
-    result r;
-    char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-    const int st = pclose(p);
-    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    std::ifstream e(tmpl);
-    std::stringstream ss;
-    ss << e.rdbuf();
-    r.err = ss.str();
-    std::remove(tmpl);
-    return r;
-}
-
-// The number after "key": in a flat JSON object (keys are unique in grandis' output).
-double json_number(const std::string& json, const std::string& key) {
-    const std::string pattern = "\"" + key + "\": ";
-    const auto pos = json.find(pattern);
-    if (pos == std::string::npos) FAIL("no key " << key << " in " << json);
-    return std::strtod(json.c_str() + pos + pattern.size(), nullptr);
-}
+result run(const std::string& args) { return grandis_test::run_program(GRANDIS_CLI, args); }
 
 void expect_usage_error(const std::string& args, const std::string& flag) {
     CAPTURE(args);

@@ -4,9 +4,7 @@
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
-
-#include <sys/wait.h>
-#include <unistd.h>
+#include "run_program.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -20,42 +18,14 @@
 
 namespace {
 
-struct result {
-    int status;
-    std::string out, err;
-};
+using result = grandis_test::program_result;
 
-result run(const std::string& args) {
-    char tmpl[] = "/tmp/grandis-discharge-XXXXXX";
-    const int fd = mkstemp(tmpl);
-    REQUIRE(fd >= 0);
-    close(fd);
-    const std::string cmd = std::string(GRANDIS_CLI) + " discharge " + args + " 2>" + tmpl;
-    FILE* p = popen(cmd.c_str(), "r");
-    REQUIRE(p != nullptr);
-    result r;
-    char buf[4096];
-    std::size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-    const int st = pclose(p);
-    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    std::ifstream e(tmpl);
-    std::stringstream ss;
-    ss << e.rdbuf();
-    r.err = ss.str();
-    std::remove(tmpl);
-    return r;
-}
+result run(const std::string& args) { return grandis_test::run_program(GRANDIS_CLI, "discharge " + args); }
 
 bool has_key(const std::string& json, const std::string& key) {
     return json.find("\"" + key + "\": ") != std::string::npos;
 }
-double number(const std::string& json, const std::string& key) {
-    const std::string pattern = "\"" + key + "\": ";
-    const auto pos = json.find(pattern);
-    if (pos == std::string::npos) FAIL("no key " << key << " in " << json);
-    return std::strtod(json.c_str() + pos + pattern.size(), nullptr);
-}
+double number(const std::string& json, const std::string& key) { return grandis_test::json_number(json, key); }
 std::string text(const std::string& json, const std::string& key) {
     const std::string pattern = "\"" + key + "\": \"";
     const auto pos = json.find(pattern);
