@@ -55,6 +55,11 @@ public:
         put(static_cast<std::uint64_t>(s.size()));
         f_.write(s.data(), static_cast<std::streamsize>(s.size()));
     }
+    /// Writes each argument in turn (the order is the format).
+    template <class... Ts>
+    void fields(const Ts&... v) {
+        (put(v), ...);
+    }
     void close() {
         f_.close();
         if (!f_) throw std::runtime_error("checkpoint write failed");
@@ -93,6 +98,12 @@ public:
         check();
     }
 
+    /// Reads each argument in turn, in the order fields() wrote them.
+    template <class... Ts>
+    void fields(Ts&... v) {
+        (get(v), ...);
+    }
+
 private:
     void check() {
         if (!f_) throw std::runtime_error("truncated or corrupt checkpoint");
@@ -100,37 +111,21 @@ private:
     std::ifstream f_;
 };
 
-/// Saves / loads the complete state of a system (the thread count is not part of it).
-inline void save_system(archive_out& a, const particle_system& s) {
-    for (const auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx,
-                          &s.ty, &s.tz, &s.radius, &s.mass, &s.inv_mass, &s.inv_inertia, &s.x0, &s.y0, &s.z0,
-                          &s.h_side, &s.h_base, &s.h_piston, &s.shear})
-        a.put(*v);
-    a.put(s.id);
-    a.put(s.row_start);
-    a.put(s.nbr);
-    a.put(s.time); a.put(s.step_count); a.put(s.dt); a.put(s.gravity); a.put(s.skin);
-    a.put(s.walls); a.put(s.pp); a.put(s.pw);
-    a.put(s.piston_z); a.put(s.piston_v); a.put(s.piston_f);
-    a.put(s.next_id); a.put(s.rebuilds);
-    a.put(s.removed_log);
-    a.put(s.profile_dz); a.put(s.profile_force);
+/// The complete state of a system in archive order (the thread count is not part of it):
+/// one list serves saving (archive_out, const system) and loading (archive_in), so the
+/// two cannot drift apart.
+template <class Archive, class System>
+void system_fields(Archive& a, System& s) {
+    a.fields(s.x, s.y, s.z, s.vx, s.vy, s.vz, s.wx, s.wy, s.wz, s.fx, s.fy, s.fz, s.tx, s.ty, s.tz, s.radius, s.mass,
+             s.inv_mass, s.inv_inertia, s.x0, s.y0, s.z0, s.h_side, s.h_base, s.h_piston, s.shear, s.id, s.row_start,
+             s.nbr, s.time, s.step_count, s.dt, s.gravity, s.skin, s.walls, s.pp, s.pw, s.piston_z, s.piston_v,
+             s.piston_f, s.next_id, s.rebuilds, s.removed_log, s.profile_dz, s.profile_force);
 }
 
+inline void save_system(archive_out& a, const particle_system& s) { system_fields(a, s); }
+
 inline void load_system(archive_in& a, particle_system& s) {
-    for (auto* v : {&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.wx, &s.wy, &s.wz, &s.fx, &s.fy, &s.fz, &s.tx, &s.ty,
-                    &s.tz, &s.radius, &s.mass, &s.inv_mass, &s.inv_inertia, &s.x0, &s.y0, &s.z0, &s.h_side,
-                    &s.h_base, &s.h_piston, &s.shear})
-        a.get(*v);
-    a.get(s.id);
-    a.get(s.row_start);
-    a.get(s.nbr);
-    a.get(s.time); a.get(s.step_count); a.get(s.dt); a.get(s.gravity); a.get(s.skin);
-    a.get(s.walls); a.get(s.pp); a.get(s.pw);
-    a.get(s.piston_z); a.get(s.piston_v); a.get(s.piston_f);
-    a.get(s.next_id); a.get(s.rebuilds);
-    a.get(s.removed_log);
-    a.get(s.profile_dz); a.get(s.profile_force);
+    system_fields(a, s);
     const std::size_t n = s.x.size();
     if (s.row_start.size() != n + 1 || s.shear.size() != 3 * s.nbr.size() || s.id.size() != n)
         throw std::runtime_error("corrupt checkpoint (inconsistent arrays)");

@@ -219,6 +219,20 @@ public:
         return k;
     }
 
+    /// The protocol's state after the particles, the RNG and the phase, in archive order:
+    /// one list for save() and load().
+    template <class Archive, class Self>
+    static void protocol_fields(Archive& a, Self& self) {
+        auto& r = self.res;
+        a.fields(r.settled, r.settle_time, r.bulk_density, r.packing_fraction, r.fill_height, r.slab_lo, r.slab_hi,
+                 r.base_pressure_static, r.wall_force_static, r.base_pressure_piston);
+        a.fields(self.phase_start_, self.t_unplug_, self.last_removal_, self.top_of_fill_, self.cfg.dt, self.next_sample_,
+                 self.next_vtk_, self.next_checkpoint_, self.vtk_count_, self.acc_, self.acc_steps_, self.prev_, self.window_,
+                 self.removed_seen_, self.static_acc_, self.static_steps_, self.cum_, self.q_hist_, self.inserted_u_,
+                 self.discharged_mass_, self.discharged_n_, self.steps_discharge_, self.pending_, self.layer_end_,
+                 self.pour_layer_, self.pour_next_, self.pour_layer_spacing_, self.last_insert_);
+    }
+
     void save(const std::string& path) const {
         archive_out a(path + ".tmp");
         a.put(std::string("grandis-dem-checkpoint-1"));
@@ -227,15 +241,7 @@ public:
         r << rng;
         a.put(r.str());
         a.put(static_cast<int>(ph));
-        a.put(res.settled); a.put(res.settle_time); a.put(res.bulk_density); a.put(res.packing_fraction);
-        a.put(res.fill_height); a.put(res.slab_lo); a.put(res.slab_hi); a.put(res.base_pressure_static); a.put(res.wall_force_static);
-        a.put(res.base_pressure_piston);
-        a.put(phase_start_); a.put(t_unplug_); a.put(last_removal_); a.put(top_of_fill_); a.put(cfg.dt);
-        a.put(next_sample_); a.put(next_vtk_); a.put(next_checkpoint_); a.put(vtk_count_);
-        a.put(acc_); a.put(acc_steps_); a.put(prev_); a.put(window_); a.put(removed_seen_);
-        a.put(static_acc_); a.put(static_steps_); a.put(cum_); a.put(q_hist_); a.put(inserted_u_);
-        a.put(discharged_mass_); a.put(discharged_n_); a.put(steps_discharge_);
-        a.put(pending_); a.put(layer_end_); a.put(pour_layer_); a.put(pour_next_); a.put(pour_layer_spacing_); a.put(last_insert_);
+        protocol_fields(a, *this);
         a.close();
         std::filesystem::rename(path + ".tmp", path);
     }
@@ -435,15 +441,7 @@ private:
         int p = 0;
         a.get(p);
         ph = static_cast<phase>(p);
-        a.get(res.settled); a.get(res.settle_time); a.get(res.bulk_density); a.get(res.packing_fraction);
-        a.get(res.fill_height); a.get(res.slab_lo); a.get(res.slab_hi); a.get(res.base_pressure_static); a.get(res.wall_force_static);
-        a.get(res.base_pressure_piston);
-        a.get(phase_start_); a.get(t_unplug_); a.get(last_removal_); a.get(top_of_fill_); a.get(cfg.dt);
-        a.get(next_sample_); a.get(next_vtk_); a.get(next_checkpoint_); a.get(vtk_count_);
-        a.get(acc_); a.get(acc_steps_); a.get(prev_); a.get(window_); a.get(removed_seen_);
-        a.get(static_acc_); a.get(static_steps_); a.get(cum_); a.get(q_hist_); a.get(inserted_u_);
-        a.get(discharged_mass_); a.get(discharged_n_); a.get(steps_discharge_);
-        a.get(pending_); a.get(layer_end_); a.get(pour_layer_); a.get(pour_next_); a.get(pour_layer_spacing_); a.get(last_insert_);
+        protocol_fields(a, *this);
         sys.threads = cfg.threads;
         if (ph == phase::discharging) {
             // Speed is measured over the resumed part only.
