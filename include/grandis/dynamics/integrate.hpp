@@ -84,6 +84,37 @@ double refine_root(Interp&& at, double t0, double t1, int i, double level) {
 }
 
 /// Largest modulus of the eigenvalues of a 2 x 2 matrix.
+/// End of one accepted step of an explicit driver, on its interpolant `at`: emits the grid
+/// points up to min(t_end, t_max), then stops at an event inside the step (crossed, at
+/// t_end) or at the time limit (step_end >= t_max). Returns true when the run is over.
+template <class Interp>
+bool finish_step(Interp&& at, double t_end, double step_end, bool crossed, int which, const integration_settings& st,
+                 std::size_t& next, trajectory& tr) {
+    const double limit = std::min(t_end, st.t_max);
+    while (next < st.grid.size() && st.grid[next] <= limit) {
+        state2 g{};
+        at(st.grid[next], g);
+        tr.grid_states.push_back(g);
+        ++next;
+    }
+    if (crossed && t_end <= st.t_max) {
+        state2 ye{};
+        at(t_end, ye);
+        tr.event = which;
+        tr.end = classify_stop(ye, which, st.emptied_mass);
+        tr.end_time = t_end;
+        tr.end_state = ye;
+        return true;
+    }
+    if (step_end >= st.t_max) {
+        at(st.t_max, tr.end_state);
+        tr.end = outcome::unfinished;
+        tr.end_time = st.t_max;
+        return true;
+    }
+    return false;
+}
+
 inline double spectral_radius(const jacobian2& J) {
     const double tr = J[0][0] + J[1][1], det = J[0][0] * J[1][1] - J[0][1] * J[1][0];
     const double disc = tr * tr / 4 - det;
@@ -229,28 +260,7 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
                 t_end = detail::refine_root(at, interval.first, interval.second, which, which == 0 ? level0 : 0.0);
             }
         }
-        const double limit = std::min(t_end, st.t_max);
-        while (next < st.grid.size() && st.grid[next] <= limit) {
-            state2 g{};
-            at(st.grid[next], g);
-            tr.grid_states.push_back(g);
-            ++next;
-        }
-        if (which >= 0 && t_end <= st.t_max) {
-            state2 ye{};
-            at(t_end, ye);
-            tr.event = which;
-            tr.end = detail::classify_stop(ye, which, st.emptied_mass);
-            tr.end_time = t_end;
-            tr.end_state = ye;
-            break;
-        }
-        if (interval.second >= st.t_max) {
-            at(st.t_max, tr.end_state);
-            tr.end = outcome::unfinished;
-            tr.end_time = st.t_max;
-            break;
-        }
+        if (detail::finish_step(at, t_end, interval.second, which >= 0, which, st, next, tr)) break;
         y = y1;
     }
     tr.rhs_evaluations = evaluations;
@@ -342,28 +352,7 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
                 t_end = detail::refine_root(at, t0, t0 + h, which, which == 0 ? level0 : 0.0);
             }
         }
-        const double limit = std::min(t_end, st.t_max);
-        while (next < st.grid.size() && st.grid[next] <= limit) {
-            state2 g{};
-            at(st.grid[next], g);
-            tr.grid_states.push_back(g);
-            ++next;
-        }
-        if (crosses && t_end <= st.t_max) {
-            state2 ye{};
-            at(t_end, ye);
-            tr.event = which;
-            tr.end = detail::classify_stop(ye, which, st.emptied_mass);
-            tr.end_time = t_end;
-            tr.end_state = ye;
-            break;
-        }
-        if (t0 + h >= st.t_max) {
-            at(st.t_max, tr.end_state);
-            tr.end = outcome::unfinished;
-            tr.end_time = st.t_max;
-            break;
-        }
+        if (detail::finish_step(at, t_end, t0 + h, crosses, which, st, next, tr)) break;
         y = yn;
         k1 = kn;
         t = t0 + h;
