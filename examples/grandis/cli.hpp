@@ -183,6 +183,28 @@ inline void add_scene_flags(options& o, scene<double>& s, double& initial_mass) 
     o.add("outlet-density-ratio", c.outlet_density_ratio, "1", "rho_o / rho_b");
 }
 
+/// The --closure flag shared by the subcommands that evaluate Eq. (diff).
+inline void add_closure_flag(options& o, std::string& closure_name) {
+    o.add("closure", closure_name, "walters|hagen",
+          "tan(phi) and B from Jenike's rule and Eq. (eq-B) (walters), or the Hagen closure "
+          "tan(phi) = mu_o, B = 1/4, alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o (hagen)");
+}
+
+/// Checks --closure after parsing and returns whether it selects the Hagen closure, which
+/// overrides alpha, gamma and the wall yield locus: giving those flags with it is an error,
+/// not a silently ignored value.
+inline bool hagen_closure_selected(const options& o, const std::string& closure_name) {
+    if (closure_name != "walters" && closure_name != "hagen")
+        throw usage_error("flag --closure: '" + closure_name + "' is not one of walters, hagen");
+    if (closure_name == "walters") return false;
+    for (const char* f : {"alpha", "gamma", "mu-wall", "tan-delta"})
+        if (o.given(f))
+            throw usage_error(std::string("flag --") + f +
+                              " has no effect with --closure hagen (which sets tan(phi) = mu_o, B = 1/4, "
+                              "alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o)");
+    return true;
+}
+
 /// Minimal JSON object writer: keys in insertion order, numbers with 17 digits.
 class json_object {
 public:

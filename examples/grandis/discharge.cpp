@@ -77,9 +77,7 @@ int run_discharge(int argc, char** argv) {
                        "orifice-plate correction, or inertial (state M, Q), and the time it takes to empty or arrest.\n"
                        "Defaults: the paper's reference silo, D_s = 30 d, D_o = 6 d, d = 1 mm, glass, M_p = 6 kg.");
         cli::add_scene_flags(o, s, initial_mass);
-        o.add("closure", closure_name, "walters|hagen",
-              "tan(phi) and B from Jenike's rule and Eq. (eq-B) (walters), or the Hagen closure "
-              "tan(phi) = mu_o, B = 1/4, alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o (hagen)");
+        cli::add_closure_flag(o, closure_name);
         o.add("model", model_name, "quasi-static|orifice-plate|inertial|auto",
               "model; auto: the cheapest whose estimated error is below --rtol");
         o.add("solver", solver_name, "quadrature|cvode-bdf|cvode-adams|dopri5|rk4",
@@ -92,10 +90,9 @@ int run_discharge(int argc, char** argv) {
         o.add_switch("json", json, "print one JSON object instead of the summary");
         if (!o.parse(argc, argv)) return 0;
 
-        if (closure_name != "walters" && closure_name != "hagen")
-            throw cli::usage_error("flag --closure: '" + closure_name + "' is not one of walters, hagen");
+        const bool hagen = cli::hagen_closure_selected(o, closure_name);
         discharge_options opt;
-        if (closure_name == "hagen") opt.closure = flow::hagen_closure(s.constants.mu_o, s.constants.beta);
+        if (hagen) opt.closure = flow::hagen_closure(s.constants.mu_o, s.constants.beta);
         opt.chosen = parse_model(model_name);
         opt.method = parse_solver(solver_name);
         opt.from = parse_start(start_name);

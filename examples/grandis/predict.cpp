@@ -29,22 +29,12 @@ int run_predict(int argc, char** argv) {
                        "Closed-form predictions of the work-energy theory for one scene (SI units).\n"
                        "Defaults: the paper's reference silo, D_s = 30 d, D_o = 6 d, d = 1 mm, glass, M_p = 6 kg.");
         cli::add_scene_flags(o, s, initial_mass);
-        o.add("closure", closure_name, "walters|hagen",
-              "tan(phi) and B from Jenike's rule and Eq. (eq-B) (walters), or the Hagen closure "
-              "tan(phi) = mu_o, B = 1/4, alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o (hagen)");
+        cli::add_closure_flag(o, closure_name);
         o.add_switch("json", json, "print one JSON object instead of the table");
         if (!o.parse(argc, argv)) return 0;
-        if (closure_name != "walters" && closure_name != "hagen")
-            throw cli::usage_error("flag --closure: '" + closure_name + "' is not one of walters, hagen");
-        if (closure_name == "hagen")
-            for (const char* f : {"alpha", "gamma", "mu-wall", "tan-delta"})
-                if (o.given(f))
-                    throw cli::usage_error(std::string("flag --") + f +
-                                           " has no effect with --closure hagen (which sets tan(phi) = mu_o, B = 1/4, "
-                                           "alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o)");
+        const bool hagen = cli::hagen_closure_selected(o, closure_name);
         validate(s);
         validate_mass("initial_mass", initial_mass);
-        const bool hagen = closure_name == "hagen";
         auto closure_of = [hagen](const auto& sc) {
             return hagen ? flow::hagen_closure(sc.constants.mu_o, sc.constants.beta) : flow::closure_from_scene(sc);
         };

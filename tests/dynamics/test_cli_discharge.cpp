@@ -136,6 +136,7 @@ TEST_CASE("grandis discharge --csv: the time grid with stresses and power terms"
 TEST_CASE("grandis discharge: bad input is exit status 2 with the flag named") {
     expect_usage_error("--model inertial --solver quadrature", "quadrature");
     expect_usage_error("--model fast", "--model");
+    expect_usage_error("--closure hagen --alpha 3", "--alpha");
     expect_usage_error("--solver euler", "--solver");
     expect_usage_error("--start moving", "--start");
     expect_usage_error("--rtol 0", "--rtol");
