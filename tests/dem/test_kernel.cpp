@@ -2,6 +2,8 @@
 // O(N^2) search, contact history across rebuilds, determinism with threads.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 #include <random>
 #include <set>
@@ -15,18 +17,19 @@ namespace {
 constexpr double Y = 70e6, nu = 0.25, rho = 2500;
 
 // Grains in a closed cylinder (plugged base, side wall), dropped from a loose lattice.
-particle_system closed_box(double e, double mu, int threads, std::size_t n = 150) {
+particle_system closed_box(double e, double mu, int threads, std::size_t n = 150, std::uint64_t seed = 7,
+                           double dt = 2e-6) {
     particle_system s;
     const material m{Y, nu};
     s.pp = s.pw = contact_constants::make(m, m, e, mu);
-    s.dt = 2e-6;
+    s.dt = dt;
     s.skin = 0.1e-3;
     s.threads = threads;
     s.walls.side = true;
     s.walls.silo_radius = 3e-3;
     s.walls.base = true;
     s.walls.plugged = true;
-    std::mt19937_64 rng(7);
+    std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(-1, 1);
     std::size_t k = 0;
     for (int layer = 0; k < n; ++layer)
@@ -73,18 +76,49 @@ TEST_CASE("energy is conserved with e = 1 and mu = 0 (drift below 0.1 % of the p
     CHECK(s.tally.dissipation == 0.0);
 }
 
-TEST_CASE("with e < 1 the dissipated energy closes the balance") {
-    particle_system s = closed_box(0.5, 0.5, 1, 60);
+namespace {
+// Relative mismatch (E_0 - E_1)/D - 1 of 20 ms in the closed box: E the mechanical energy
+// (kinetic, gravity, Hertz and tangential-spring energy), D the booked dissipation.
+double balance_mismatch(double e, double mu, std::uint64_t seed, double dt) {
+    particle_system s = closed_box(e, mu, 1, 60, seed, dt);
     const double e0 = total_energy(s);
     double dissipated = 0;
-    for (int k = 0; k < 10000; ++k) {
+    const int steps = static_cast<int>(std::lround(0.02 / dt));
+    for (int k = 0; k < steps; ++k) {
         s.step();
         dissipated += s.tally.dissipation * s.dt;
     }
     const double e1 = total_energy(s);
-    INFO("E0 " << e0 << " E1 " << e1 << " dissipated " << dissipated);
-    CHECK(dissipated > 0.1 * (e0 - e1));
-    CHECK(e0 - e1 == doctest::Approx(dissipated).epsilon(0.05));
+    INFO("e " << e << " mu " << mu << " seed " << seed << " dt " << dt << ": E0 " << e0 << " E1 " << e1
+              << " dissipated " << dissipated);
+    REQUIRE(dissipated > 0.1 * e0); // the run exercised the losses
+    return (e0 - e1) / dissipated - 1;
+}
+} // namespace
+
+// Seeded scenes: restitution e in [0.3, 1], friction mu in [0.1, 1], 60 grains dropped in
+// the closed box for 20 ms at dt = 2 us (0.12 Rayleigh times) and at dt/2. The booked
+// power uses the half-step velocities, so the balance closes at first order in dt: the
+// mismatch m halves with dt and its extrapolation 2 m(dt/2) - m(dt) is zero up to the
+// next order (measured |.| <= 1.1e-2, at e = 1, mu = 1; below 3e-3 elsewhere; m(2 us)
+// between -1.7 % and -11 %). Booking only gamma v^2 and -F_t . v_t (no stiffening of the
+// loaded tangential spring, -F_t . v_t when the Coulomb cap bites) leaves a dt-independent
+// gap of up to 10 % (2.5 % at e = 0.5, mu = 0.5).
+TEST_CASE("the dissipated energy closes the balance at first order in dt (seeded e, mu)") {
+    std::mt19937_64 rng(2024);
+    std::uniform_real_distribution<double> ue(0.3, 1.0), umu(0.1, 1.0);
+    std::vector<std::pair<double, double>> scenes{{0.5, 0.5}, {1.0, 1.0}, {0.5, 0.0}};
+    for (int k = 0; k < 5; ++k) scenes.emplace_back(ue(rng), umu(rng));
+    std::uint64_t seed = 1;
+    for (const auto& [e, mu] : scenes) {
+        const double dt = 2e-6;
+        const double m1 = balance_mismatch(e, mu, seed, dt), m2 = balance_mismatch(e, mu, seed, dt / 2);
+        INFO("e " << e << " mu " << mu << ": mismatch " << m1 << " at dt, " << m2 << " at dt/2");
+        CHECK(std::abs(m1) < 0.12);
+        CHECK(std::abs(m2) < 0.6 * std::abs(m1) + 1e-3); // first order: halves with dt
+        CHECK(std::abs(2 * m2 - m1) < 0.015);             // the extrapolated balance closes
+        ++seed;
+    }
 }
 
 TEST_CASE("the cell list finds exactly the pairs of an O(N^2) search") {

@@ -76,6 +76,17 @@ inline double hertz_elastic_energy(const contact_constants& c, double r_eff, dou
     return 8.0 / 15.0 * c.Y_eff * std::sqrt(r_eff) * delta * delta * std::sqrt(delta);
 }
 
+/// Energy (J) the tangential spring gains when its stiffness changes from last step's
+/// k_t(delta + v_n dt) to k_t(delta) under the stored history xi: (k_t - k_t,old) |xi|^2 / 2,
+/// k_t proportional to sqrt(delta) (the Hertz-Mindlin stiffness of hertz()).
+inline double history_stiffening_energy(double kt, double delta, double vn, double dt, const double xi[3]) {
+    const double xi2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+    if (xi2 == 0.0) return 0.0;
+    const double delta_old = delta + vn * dt;
+    const double kt_old = delta_old > 0.0 ? kt * std::sqrt(delta_old / delta) : 0.0;
+    return 0.5 * (kt - kt_old) * xi2;
+}
+
 /// Result of one contact evaluation: forces on "i" (the partner gets the opposite),
 /// and the power dissipated in the contact (W), for the energy balance.
 struct contact_result {
@@ -107,6 +118,11 @@ inline contact_result hertz_history(const contact_constants& c, double r_eff, do
         diss = k.gamman * vn * vn;
     }
 
+    // The spring's energy k_t |xi|^2/2 also changes when k_t = 8 G* sqrt(R* delta) does
+    // (last step's overlap: delta + v_n dt): the history law does no work for that change,
+    // so it is booked with the losses (negative while the overlap grows).
+    diss -= history_stiffening_energy(k.kt, delta, vn, dt, shear) / dt;
+    const double xi2_old = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
     shear[0] += vt[0] * dt;
     shear[1] += vt[1] * dt;
     shear[2] += vt[2] * dt;
@@ -126,14 +142,18 @@ inline contact_result hertz_history(const contact_constants& c, double r_eff, do
                 r.ft[a] *= ratio;
                 shear[a] = -r.ft[a] / k.kt;
             }
-            // Sliding: the Coulomb force's power on the slip velocity.
-            r.dissipation -= r.ft[0] * vt[0] + r.ft[1] * vt[1] + r.ft[2] * vt[2];
+            // Sliding: the Coulomb force's power on the slip velocity less what went into
+            // (or came out of) the spring: -F_t . v_t alone counts the onset of sliding
+            // twice and is negative when the cap bites on an unloading spring.
+            r.dissipation -= r.ft[0] * vt[0] + r.ft[1] * vt[1] + r.ft[2] * vt[2] +
+                             0.5 * k.kt * (shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2] - xi2_old) / dt;
         } else {
             r.ft[0] = r.ft[1] = r.ft[2] = 0.0;
         }
     } else {
         for (int a = 0; a < 3; ++a) r.ft[a] -= k.gammat * vt[a];
-        r.dissipation += k.gammat * (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
+        r.dissipation += k.gammat * (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]) +
+                         0.5 * k.kt * rsht * rsht / dt; // and the spring energy the projection removed
     }
     return r;
 }

@@ -467,7 +467,15 @@ private:
                 const double r2 = dx * dx + dy * dy + dz * dz;
                 double* sh = &SH[3 * static_cast<std::size_t>(k)];
                 if (r2 >= rs * rs) { // history dropped (written only when set: stores cost more than loads)
-                    if (sh[0] != 0.0 || sh[1] != 0.0 || sh[2] != 0.0) sh[0] = sh[1] = sh[2] = 0.0;
+                    if (sh[0] != 0.0 || sh[1] != 0.0 || sh[2] != 0.0) {
+                        // its spring energy at last step's overlap is lost with it
+                        const double r = std::sqrt(r2);
+                        const double vn = ((VX[i] - VX[j]) * dx + (VY[i] - VY[j]) * dy + (VZ[i] - VZ[j]) * dz) / r;
+                        const double delta_old = rs - r + vn * h;
+                        if (delta_old > 0.0)
+                            diss += 0.5 * kt_f * std::sqrt(ri * R[j] / rs * delta_old) * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]) / h;
+                        sh[0] = sh[1] = sh[2] = 0.0;
+                    }
                     continue;
                 }
                 const double r = std::sqrt(r2), rinv = 1.0 / r;
@@ -490,6 +498,8 @@ private:
                 const double fel = kn * delta;
                 double fn = fel - gn * vn;
                 if (limit && fn < 0.0) { diss += fel * vn; fn = 0.0; } else diss += gn * vn * vn;
+                diss -= history_stiffening_energy(kt, delta, vn, h, sh) / h; // as in hertz_history
+                const double s2_old = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
                 sh[0] += vtx * h; sh[1] += vty * h; sh[2] += vtz * h;
                 const double rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
                 sh[0] -= rsht * nx; sh[1] -= rsht * ny; sh[2] -= rsht * nz;
@@ -502,13 +512,14 @@ private:
                         const double ratio = ffr / std::sqrt(fsh2);
                         ftx *= ratio; fty *= ratio; ftz *= ratio;
                         sh[0] = -ftx / kt; sh[1] = -fty / kt; sh[2] = -ftz / kt;
-                        diss -= ftx * vtx + fty * vty + ftz * vtz;
+                        diss -= ftx * vtx + fty * vty + ftz * vtz +
+                                0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2] - s2_old) / h; // as in hertz_history
                     } else {
                         ftx = fty = ftz = 0.0;
                     }
                 } else {
                     ftx -= gt * vtx; fty -= gt * vty; ftz -= gt * vtz;
-                    diss += gt * (vtx * vtx + vty * vty + vtz * vtz);
+                    diss += gt * (vtx * vtx + vty * vty + vtz * vtz) + 0.5 * kt * rsht * rsht / h;
                 }
                 eel += 0.4 * kn * delta * delta;
                 etl += 0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]);
