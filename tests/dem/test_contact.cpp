@@ -2,6 +2,8 @@
 // time, a sphere on a tilted plane, and the time-step limit with the Verlet blow-up.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 #include <numbers>
 
@@ -48,11 +50,11 @@ std::pair<double, double> collide(double e, double v_rel, double dt, bool limit_
 TEST_CASE("coefficients are LIGGGHTS' (global_properties.cpp, normal_model_hertz.h)") {
     const material m{Y, nu};
     // Y* = 1/(2 (1 - nu^2)/Y), G* = 1/(4 (2 - nu)(1 + nu)/Y) for identical materials.
-    CHECK(effective_young(m, m) == doctest::Approx(Y / (2 * (1 - nu * nu))).epsilon(1e-14));
-    CHECK(effective_shear(m, m) == doctest::Approx(Y / (4 * (2 - nu) * (1 + nu))).epsilon(1e-14));
+    CHECK(effective_young(m, m) == rel(Y / (2 * (1 - nu * nu))).epsilon(1e-14));
+    CHECK(effective_shear(m, m) == rel(Y / (4 * (2 - nu) * (1 + nu))).epsilon(1e-14));
     CHECK(damping_beta(1.0) == 0.0);
     const double l = std::log(0.5);
-    CHECK(damping_beta(0.5) == doctest::Approx(l / std::hypot(l, std::numbers::pi)).epsilon(1e-14));
+    CHECK(damping_beta(0.5) == rel(l / std::hypot(l, std::numbers::pi)).epsilon(1e-14));
 }
 
 TEST_CASE("pair force against the closed form: Hertz spring, damping, first tangential step") {
@@ -77,14 +79,14 @@ TEST_CASE("pair force against the closed form: Hertz spring, damping, first tang
     const double kt = 8 * Gs * std::sqrt(Rs * delta);
     const double ft = -kt * vt * dt - gt * vt; // below the Coulomb limit here
     REQUIRE(std::abs(ft) < 0.5 * fn);
-    CHECK(s.fx[i] == doctest::Approx(fn).epsilon(1e-12));
-    CHECK(s.fx[j] == doctest::Approx(-fn).epsilon(1e-12));
-    CHECK(s.fy[i] == doctest::Approx(ft).epsilon(1e-12));
+    CHECK(s.fx[i] == rel(fn).epsilon(1e-12));
+    CHECK(s.fx[j] == rel(-fn).epsilon(1e-12));
+    CHECK(s.fy[i] == rel(ft).epsilon(1e-12));
     // Torque on i: (-cr n) x F_t, cr = r - delta/2.
-    CHECK(s.tz[i] == doctest::Approx(-(r - 0.5 * delta) * ft).epsilon(1e-12));
-    CHECK(s.tz[j] == doctest::Approx(-(r - 0.5 * delta) * ft).epsilon(1e-12));
+    CHECK(s.tz[i] == rel(-(r - 0.5 * delta) * ft).epsilon(1e-12));
+    CHECK(s.tz[j] == rel(-(r - 0.5 * delta) * ft).epsilon(1e-12));
     // Elastic energy 8/15 Y* sqrt(R*) delta^(5/2).
-    CHECK(s.tally.elastic_normal == doctest::Approx(8.0 / 15 * Ys * std::sqrt(Rs) * std::pow(delta, 2.5)).epsilon(1e-12));
+    CHECK(s.tally.elastic_normal == rel(8.0 / 15 * Ys * std::sqrt(Rs) * std::pow(delta, 2.5)).epsilon(1e-12));
 
     // Coulomb limit: a large tangential velocity saturates at mu |F_n| with the history reset.
     particle_system c;
@@ -97,20 +99,20 @@ TEST_CASE("pair force against the closed form: Hertz spring, damping, first tang
     c.compute_forces();
     const std::size_t a = c.index_of(0);
     const double fn0 = 4.0 / 3 * Ys * std::sqrt(Rs) * std::pow(delta, 1.5);
-    CHECK(c.fy[a] == doctest::Approx(-0.5 * fn0).epsilon(1e-12));
-    CHECK(std::hypot(c.shear[0], c.shear[1], c.shear[2]) == doctest::Approx(0.5 * fn0 / kt).epsilon(1e-12));
+    CHECK(c.fy[a] == rel(-0.5 * fn0).epsilon(1e-12));
+    CHECK(std::hypot(c.shear[0], c.shear[1], c.shear[2]) == rel(0.5 * fn0 / kt).epsilon(1e-12));
 }
 
 TEST_CASE("head-on collision reproduces e within 1% (e = 0.5 and 0.95)") {
     for (double e : {0.5, 0.95}) {
         const auto [e_measured, tc] = collide(e, 1.0, 2e-7);
         INFO("e = " << e << ", measured " << e_measured);
-        CHECK(e_measured == doctest::Approx(e).epsilon(0.01));
+        CHECK(e_measured == rel(e).epsilon(0.01));
     }
     // LIGGGHTS' limitForce (no attraction at the end of the contact) raises e: the damping
     // law was derived for the unclipped force. Independent ODE integration: 0.5503, 0.9505.
-    CHECK(collide(0.5, 1.0, 2e-7, true).first == doctest::Approx(0.5503).epsilon(0.002));
-    CHECK(collide(0.95, 1.0, 2e-7, true).first == doctest::Approx(0.9505).epsilon(0.0005));
+    CHECK(collide(0.5, 1.0, 2e-7, true).first == rel(0.5503).epsilon(0.002));
+    CHECK(collide(0.95, 1.0, 2e-7, true).first == rel(0.9505).epsilon(0.0005));
 }
 
 TEST_CASE("elastic collision lasts the Hertz contact time 2.9432 delta_max / v") {
@@ -120,8 +122,8 @@ TEST_CASE("elastic collision lasts the Hertz contact time 2.9432 delta_max / v")
         const double th = hertz_contact_time(Ys, r / 2, ms, v);
         const auto [e_measured, tc] = collide(1.0, v, th / 2000);
         INFO("v = " << v << " t_H = " << th << " measured " << tc);
-        CHECK(tc == doctest::Approx(th).epsilon(0.002));
-        CHECK(e_measured == doctest::Approx(1.0).epsilon(1e-4));
+        CHECK(tc == rel(th).epsilon(0.002));
+        CHECK(e_measured == rel(1.0).epsilon(1e-4));
     }
 }
 
@@ -165,7 +167,7 @@ TEST_CASE("tilted plane: a non-rotating sphere sticks below tan(theta) = mu and 
             CHECK(std::abs(s.x[0] - x1) < 5e-9);
         } else {
             const double expected = 9.81 * (std::sin(theta) - mu * std::cos(theta));
-            CHECK(a == doctest::Approx(expected).epsilon(0.01));
+            CHECK(a == rel(expected).epsilon(0.01));
         }
     }
 }
@@ -182,7 +184,7 @@ TEST_CASE("tilted plane: a free sphere rolls below tan(theta) = 7/2 mu, slips ab
         const double expected = f < 1 ? 5.0 / 7 * 9.81 * std::sin(theta)
                                        : 9.81 * (std::sin(theta) - mu * std::cos(theta));
         INFO("f = " << f << " a = " << a << " expected " << expected);
-        CHECK(a == doctest::Approx(expected).epsilon(0.01));
+        CHECK(a == rel(expected).epsilon(0.01));
     }
 }
 
@@ -215,13 +217,13 @@ TEST_CASE("time step: the Verlet bound 2/omega is a sharp blow-up; the silo refu
     // The closed-form bound used by the silo check, at the peak overlap of an impact.
     const double v = 0.5, dmax = hertz_peak_overlap(Ys, r, mass, v);
     CHECK(verlet_stability_bound(Ys, r, mass, v) ==
-          doctest::Approx(2 / std::sqrt(2 * Ys * std::sqrt(r * dmax) / mass)).epsilon(1e-12));
+          rel(2 / std::sqrt(2 * Ys * std::sqrt(r * dmax) / mass)).epsilon(1e-12));
 
     silo_config c;
     c.grains = 50;
     const auto L = silo_simulation::time_step_limits_for(c, 0.02);
-    CHECK(L.safe == doctest::Approx(std::min(0.4 * L.rayleigh_time, 0.5 * L.verlet_bound)));
-    CHECK(L.rayleigh_time == doctest::Approx(std::numbers::pi * 0.475e-3 * std::sqrt(2500 / (70e6 / 2.5)) /
+    CHECK(L.safe == rel(std::min(0.4 * L.rayleigh_time, 0.5 * L.verlet_bound)).epsilon(1e-15));
+    CHECK(L.rayleigh_time == rel(std::numbers::pi * 0.475e-3 * std::sqrt(2500 / (70e6 / 2.5)) /
                                              (0.1631 * 0.25 + 0.8766)).epsilon(1e-12));
     c.dt = 5e-6; // the paper's step is accepted
     CHECK_NOTHROW(silo_simulation{c});

@@ -2,6 +2,8 @@
 // checkpoint continues the identical trajectory; bad input is refused.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cstdio>
 #include <filesystem>
 #include <set>
@@ -41,7 +43,7 @@ TEST_CASE("a short discharge ends with every grain in the silo or logged once") 
     for (std::size_t i = 0; i < s.sys.size(); ++i) CHECK(ids.insert(s.sys.id[i]).second); // not logged and present
     CHECK(ids.size() == 250);
     CHECK(*ids.rbegin() == 249);
-    CHECK(mass == doctest::Approx(r.discharged_mass).epsilon(1e-12));
+    CHECK(mass == rel(r.discharged_mass).epsilon(1e-12));
     CHECK(r.discharged_grains > 150); // most of the silo emptied
     CHECK((r.outcome == "emptied" || r.outcome == "clogged"));
     // The bulk density of a settled random packing of spheres.
