@@ -62,8 +62,22 @@ TEST_CASE("W_p from Newton's law for the piston: force on the grains M_p (g + z'
     // (M_p (g - z'')) would give twice the quasi-static power instead
     const discharge_state<double> falling{0.3, -0.01, -s.gravity * rb_as};
     CHECK(grandis::energy::piston_power(s, falling) == rel(0.0).epsilon(1e-15).scale(1));
-    const double paper_sign = grandis::energy::piston_power_quasistatic(s, falling) - grandis::energy::piston_power_acceleration(s, falling);
-    CHECK(paper_sign == rel(2 * grandis::energy::piston_power_quasistatic(s, falling)).epsilon(1e-14));
+    // there the acceleration part cancels the quasi-static one (g M_p v > 0): the paper's
+    // sign, quasi-static minus acceleration part, would double it instead of cancelling
+    CHECK(grandis::energy::piston_power_quasistatic(s, falling) > 0);
+    CHECK(grandis::energy::piston_power_acceleration(s, falling) == rel(-grandis::energy::piston_power_quasistatic(s, falling)).epsilon(1e-14));
+    // W_p is the rate of the work the grains do against the piston's weight and inertia:
+    // d/dt (M_p g z + M_p z'^2/2) = -W_p along M(t) of the trajectory (autodiff in t)
+    for (double t0 : {0.0, 1.3, 7.0}) {
+        const auto t2 = make_fvar<double, 2>(t0);
+        const auto m2 = tr.mass(t2);
+        const discharge_state<double> y{m2.derivative(0), m2.derivative(1), m2.derivative(2)};
+        const auto t1 = make_fvar<double, 1>(t0);
+        const auto z1 = tr.mass(t1) / rb_as;
+        const auto zdot1 = (-tr.a - 2 * tr.b * t1) / rb_as;
+        const auto piston_energy = s.piston_mass * (s.gravity * z1 + 0.5 * zdot1 * zdot1);
+        CHECK(grandis::energy::piston_power(s, y) == rel(-piston_energy.derivative(1)).epsilon(1e-13));
+    }
 }
 
 TEST_CASE("W_out: kinetic energy flux of grains leaving at v_out = -M'/(rho_o A_o)") {

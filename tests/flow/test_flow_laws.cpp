@@ -19,7 +19,17 @@ using grandis::scene;
 TEST_CASE("Beverloo and Hagen at the reference silo") {
     scene<double> s;
     const double de = 0.006 - 1.72e-3;
-    CHECK(fl::beverloo_rate(s) == rel(0.58 * 1500 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
+    // Independent value (python3 + mpmath, mp.dps = 30):
+    //   mpf('0.58')*1500*sqrt(mpf('9.81'))*(mpf('0.006')-mpf('1.72e-3'))**mpf(2.5) = 3.26560143972133e-3
+    CHECK(fl::beverloo_rate(s) == rel(3.26560143972133e-3).epsilon(1e-13));
+    // and its exponents: Q proportional to rho_b, sqrt(g), D_e^(5/2)
+    scene<double> heavy = s, strong = s, wide = s;
+    heavy.grains.material_density *= 3;
+    strong.gravity *= 4;
+    wide.silo.orifice_diameter = 2 * de + (s.silo.orifice_diameter - de);  // D_e doubled
+    CHECK(fl::beverloo_rate(heavy) == rel(3 * fl::beverloo_rate(s)).epsilon(1e-14));
+    CHECK(fl::beverloo_rate(strong) == rel(2 * fl::beverloo_rate(s)).epsilon(1e-14));
+    CHECK(fl::beverloo_rate(wide) == rel(std::pow(2.0, 2.5) * fl::beverloo_rate(s)).epsilon(1e-14));
     CHECK(fl::hagen_rate(s) == rel(M_PI * std::sqrt(2.0) / 4 * 750 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
     // with rho_o = rho_b/2, Hagen is Beverloo with C = pi sqrt(2)/8 = 0.5554 (paper: "less than 4 %" from 0.58)
     CHECK(fl::hagen_rate(s) / fl::beverloo_rate(s) == rel(M_PI * std::sqrt(2.0) / 8 / 0.58).epsilon(1e-14));
@@ -118,8 +128,19 @@ TEST_CASE("no real rate is reported, not returned as NaN") {
 TEST_CASE("empirical final rate, Eq. (eq:scaling), with its validity range") {
     scene<double> s;
     const auto r = fl::final_rate_empirical(s);
-    const double p = grandis::piston_pressure(s), de = 0.006 - 1.72e-3;
-    CHECK(r.flow_rate == rel(0.25 * std::sqrt(1500 * p) * de * de * de / 0.03).epsilon(1e-14));
+    // Independent value (python3 + mpmath, mp.dps = 30): P = 9.81*6/(pi*0.015**2),
+    //   mpf('0.25')*sqrt(1500*P)*(mpf('0.006')-mpf('1.72e-3'))**3/mpf('0.03') = 7.30196293285312e-3
+    CHECK(r.flow_rate == rel(7.30196293285312e-3).epsilon(1e-13));
+    // exponents: sqrt(P) (4 M_p), D_e^3 (D_e doubled), 1/D_s at fixed P (D_s doubled, 4 M_p)
+    const double de = grandis::effective_orifice_diameter(s);
+    scene<double> loaded = s, open = s, broad = s;
+    loaded.piston_mass *= 4;
+    open.silo.orifice_diameter = 2 * de + (s.silo.orifice_diameter - de);
+    broad.silo.silo_diameter *= 2;
+    broad.piston_mass *= 4;
+    CHECK(fl::final_rate_empirical(loaded).flow_rate == rel(2 * r.flow_rate).epsilon(1e-14));
+    CHECK(fl::final_rate_empirical(open).flow_rate == rel(8 * r.flow_rate).epsilon(1e-14));
+    CHECK(fl::final_rate_empirical(broad).flow_rate == rel(0.5 * r.flow_rate).epsilon(1e-14));
     CHECK(r.within_validity);
     scene<double> wide = s;
     wide.silo.silo_diameter = 0.07;  // > 10 D_o
@@ -132,7 +153,11 @@ TEST_CASE("empirical final rate, Eq. (eq:scaling), with its validity range") {
 }
 
 TEST_CASE("Peng et al.'s linear model") {
-    CHECK(fl::peng_linear_rate(0.003, 2e-8, 1e5) == rel(0.005).epsilon(1e-15));
+    // Q_free at P = 0, and linear in P: equal increments for equal pressure steps
+    CHECK(fl::peng_linear_rate(0.003, 2e-8, 0.0) == 0.003);
+    const double q1 = fl::peng_linear_rate(0.003, 2e-8, 1e5), q2 = fl::peng_linear_rate(0.003, 2e-8, 2e5);
+    CHECK(q2 - q1 == rel(q1 - 0.003).epsilon(1e-12));
+    CHECK(q1 - 0.003 == rel(2e-3).epsilon(1e-12));  // a P = 2e-8 kg/(s Pa) x 1e5 Pa
 }
 
 TEST_CASE("the exponential fit recovers Q_ini, Q_end, M_decay from noisy samples") {
