@@ -1,18 +1,22 @@
 // Walters' stresses: closed-form values, limits, stability where the naive formulas
-// cancel, and agreement with 50-digit evaluations of the same templates and with an
-// independent tanh-sinh quadrature of the column mean.
+// cancel, agreement with 50-digit evaluations of the same templates (rounding only: they
+// share any error of the formula), and, for the formulas themselves, independent mpmath
+// values of the printed equations, a tanh-sinh quadrature of the column mean, and the
+// equilibrium ODE and Janssen limit on seeded scenes.
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include <boost/math/quadrature/tanh_sinh.hpp>
 #include <boost/multiprecision/cpp_bin_float.hpp>
 
 #include <grandis/core/parameters.hpp>
+#include <grandis/stress/janssen.hpp>
 #include <grandis/stress/walters.hpp>
 
 namespace st = grandis::stress;
@@ -208,4 +212,85 @@ TEST_CASE("column_stresses (one exponential) equals base_sigma_zz and mean_sigma
             CHECK(c.mean_sigma_rr == rel(st::mean_sigma_rr(w, z)).epsilon(4e-16 * 4));
         }
     }
+}
+
+// Independent references: Eq. (eq-B) and the quadrature of Eq. (eq-walters2) evaluated
+// directly from the paper's printed forms with mpmath at 50 digits (not grandis's
+// templates), by this script (python3, mpmath 1.3):
+//   from mpmath import mp, mpf, sqrt, atan, sin, cos, exp, pi, quad
+//   mp.dps = 50
+//   def y(c): return 2 / (3 * c) * (1 - (1 - c) ** mpf(1.5))
+//   def B(td, tp):
+//       d = atan(td); c = tp**2 / td**2
+//       return tp * cos(d)**2 / ((1 + sin(d)**2) - 2 * y(c) * sin(d))
+//   g, rb, Ds, beta, Mp = mpf('9.81'), mpf(1500), mpf('0.03'), mpf('0.7'), mpf(6)
+//   td = mpf('0.204'); tp = sin(atan(td)); b = B(td, tp)      # Jenike: mu_wall 0.5 > sin(delta)
+//   def szz(h): return g*rb*Ds/(4*b)*(1 - exp(-4*b*h/Ds)) + beta*4*g*Mp/(pi*Ds**2)*exp(-4*b*h/Ds)
+//   mean(z) = quad(lambda h: b / tp * szz(h), [0, z]) / z;  base(z) = szz(z)
+TEST_CASE("y(c), B and the reference column's stresses against independent mpmath values of the printed equations") {
+    const std::vector<std::pair<double, double>> y_table{{1e-12, 0.99999999999975},          {1e-3, 0.99974995831770051627},
+                                                         {0.1, 0.97456687836358386907},       {0.5, 0.8619288125423016504},
+                                                         {0.9, 0.71731646177653052347},       {1.0, 0.66666666666666666667}};
+    for (const auto& [c, ref] : y_table) CHECK(st::walters_y(c) == rel(ref).epsilon(1e-15));
+    struct b_row { double td, tp, B; };
+    const std::vector<b_row> b_table{{0.05, 0.025, 0.027429675084833083885}, {0.5, 0.45, 0.68595791729702913246},
+                                     {1.0, 0.999, 0.89937296514188032872},   {3.0, 3e-6, 0.00011392099786251081811},
+                                     {3.0, 2.9, 0.50960313319675322567}};
+    for (const auto& r : b_table) CHECK(st::walters_B(r.td, r.tp) == rel(r.B).epsilon(1e-14));
+    grandis::scene<double> s;
+    const auto w = st::make_walters(s);
+    CHECK(w.B == rel(0.25098773743926195262).epsilon(1e-14));
+    struct z_row { double z, mean_rr, base_zz; };
+    const std::vector<z_row> z_table{{0.001, 71989.741015836376795, 56385.015818543097308},
+                                     {0.05, 35818.679815743953785, 11294.301629700437025},
+                                     {0.5, 4893.3589171302613472, 439.71584652495666987}};
+    for (const auto& r : z_table) {
+        CHECK(st::mean_sigma_rr(w, r.z) == rel(r.mean_rr).epsilon(1e-13));
+        CHECK(st::base_sigma_zz(w, r.z) == rel(r.base_zz).epsilon(1e-13));
+    }
+}
+
+namespace {
+// Fourth-order central difference of f at x with step h.
+template <class F>
+double derivative(F f, double x, double h) {
+    return (8 * (f(x + h) - f(x - h)) - (f(x + 2 * h) - f(x - 2 * h))) / (12 * h);
+}
+}  // namespace
+
+// Seeded scenes: tan(delta) 0.05-2, mu_wall 0.02-1 (Jenike), M_p 0 (1 in 4) or 0.01-100 kg,
+// D_s 0.01-1 m, beta 0.3-1, depths 1e-3 D_s to 10 D_s (log-uniform). The identities are the
+// differential forms behind Eqs. (eq-walters2) and (eq-walters3), independent of how
+// their closed forms are written.
+TEST_CASE("Walters' equilibrium: d sigma_zz/dh = g rho_b - 4 B sigma_zz/D_s, d(z <sigma_rr>)/dz = sigma_rr(z), Janssen at B = K mu_w") {
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> u(0, 1);
+    auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, u(rng)); };
+    double worst_ode = 0, worst_mean = 0, worst_janssen = 0;
+    for (int k = 0; k < 300; ++k) {
+        grandis::scene<double> s;
+        s.constants.tan_delta = log_uniform(0.05, 2.0);
+        s.grains.wall_friction = log_uniform(0.02, 1.0);
+        s.piston_mass = k % 4 == 0 ? 0.0 : log_uniform(0.01, 100.0);
+        s.silo.silo_diameter = log_uniform(0.01, 1.0);
+        s.silo.orifice_diameter = 0.2 * s.silo.silo_diameter;
+        s.constants.beta = 0.3 + 0.7 * u(rng);
+        const auto w = st::make_walters(s);
+        const double ds = s.silo.silo_diameter, z = ds * log_uniform(1e-3, 10.0), step = 1e-3 * z;
+        const double slope = derivative([&](double h) { return st::sigma_zz(w, h); }, z, step);
+        const double rhs = w.gravity * w.bulk_density - 4 * w.B * st::sigma_zz(w, z) / ds;
+        // the two sides are differences of terms ~ g rho_b and 4 B sigma/D_s: compare on that scale
+        const double scale = w.gravity * w.bulk_density + 4 * w.B * st::sigma_zz(w, z) / ds;
+        worst_ode = std::max(worst_ode, std::abs(slope - rhs) / scale);
+        const double d_total = derivative([&](double h) { return h * st::mean_sigma_rr(w, h); }, z, step);
+        worst_mean = std::max(worst_mean, std::abs(d_total / st::sigma_rr(w, z) - 1));
+        // Walters' sigma_zz is Janssen's with K = B/tan(phi), mu_w = tan(phi), surcharge beta P
+        const st::janssen_parameters<double> j{w.bulk_density, ds, w.stress_ratio, w.tan_phi, w.gravity,
+                                               w.beta * w.piston_pressure};
+        worst_janssen = std::max(worst_janssen, std::abs(st::janssen_vertical_stress(j, z) / st::sigma_zz(w, z) - 1));
+    }
+    MESSAGE("worst ODE residual " << worst_ode << ", worst d(z<s_rr>)/dz " << worst_mean << ", worst Janssen " << worst_janssen);
+    CHECK(worst_ode < 1e-8);
+    CHECK(worst_mean < 1e-8);
+    CHECK(worst_janssen < 1e-13);
 }
