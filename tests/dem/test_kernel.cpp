@@ -96,12 +96,12 @@ double balance_mismatch(double e, double mu, std::uint64_t seed, double dt) {
 }
 } // namespace
 
-// Seeded scenes: restitution e in [0.3, 1], friction mu in [0.1, 1], 60 grains dropped in
+// Seeded scenes: restitution e in [0.3, 1], friction mu in [0.1, 1] (and mu = 0), 60 grains dropped in
 // the closed box for 20 ms at dt = 2 us (0.12 Rayleigh times) and at dt/2. The booked
 // power uses the half-step velocities, so the balance closes at first order in dt: the
 // mismatch m halves with dt and its extrapolation 2 m(dt/2) - m(dt) is zero up to the
 // next order (measured |.| <= 1.1e-2, at e = 1, mu = 1; below 3e-3 elsewhere; m(2 us)
-// between -1.7 % and -11 %). Booking only gamma v^2 and -F_t . v_t (no stiffening of the
+// between -1.8 % and -11 %). Booking only gamma v^2 and -F_t . v_t (no stiffening of the
 // loaded tangential spring, -F_t . v_t when the Coulomb cap bites) leaves a dt-independent
 // gap of up to 10 % (2.5 % at e = 0.5, mu = 0.5).
 TEST_CASE("the dissipated energy closes the balance at first order in dt (seeded e, mu)") {
