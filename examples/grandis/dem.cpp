@@ -1,6 +1,11 @@
 // `grandis dem`: a silo discharge with the embedded DEM kernel (docs/dem.md): insertion,
 // settling with the orifice plugged, optional piston, discharge; a summary on stdout
 // (a table, or one JSON object with --json), CSV time series and snapshots in --out.
+// SIGINT/SIGTERM end the run after the current step with a checkpoint: exit status
+// 128 + the signal number (130, 143), a message on stderr, nothing on stdout; --restart
+// from it continues the run and its files as if it had not stopped. A second signal
+// kills the program at once.
+#include <csignal>
 #include <iostream>
 #include <map>
 #include <string>
@@ -24,6 +29,18 @@ std::string dem_flag(const std::string& parameter) {
     };
     auto it = flags.find(parameter);
     return it != flags.end() ? it->second : cli::flag_for_parameter(parameter);
+}
+
+extern "C" void request_stop(int signo) { dem::stop_request = signo; }
+
+// SIGINT and SIGTERM ask the simulation to stop (SA_RESETHAND: a second one kills).
+void install_stop_handlers() {
+    struct sigaction sa {};
+    sa.sa_handler = request_stop;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
 }
 
 int run_dem(int argc, char** argv) {
@@ -60,9 +77,12 @@ int run_dem(int argc, char** argv) {
         o.add("out", out, "DIR", "write series.csv, wall_profile.csv, discharged.csv, snapshots, checkpoints here");
         o.add("vtk-every", c.vtk_every, "s", "VTK snapshot interval (0: none; needs --out)");
         o.add("checkpoint-every", c.checkpoint_every, "s", "checkpoint interval (0: none)");
-        o.add("restart", restart, "FILE", "continue the run saved in this checkpoint (same scene flags)");
+        o.add("restart", restart, "FILE",
+              "continue the run saved in this checkpoint (same scene flags; --dt may be left out; the CSV files in --out "
+              "are cut back to the checkpoint and continued)");
         o.add_switch("json", json, "print one JSON object instead of the table");
         if (!o.parse(argc, argv)) return 0;
+        if (o.given("restart") && restart.empty()) throw cli::usage_error("flag --restart: no checkpoint file name given");
         if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
         if (threads < 1) throw cli::usage_error("flag --threads: " + std::to_string(threads) + " is not a positive count");
         if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
@@ -78,10 +98,23 @@ int run_dem(int argc, char** argv) {
         try {
             validate(s);
             dem::silo_simulation sim = restart.empty() ? dem::silo_simulation(c) : dem::silo_simulation::restart(restart, c);
+            install_stop_handlers();
             r = sim.run();
+        } catch (const dem::checkpoint_error& e) {
+            throw cli::usage_error(std::string("flag --restart: ") + e.what());
+        } catch (const dem::scene_mismatch& e) {
+            throw cli::usage_error(dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
+                                   " differs from the run given to --restart: " + e.valid_range() +
+                                   "; give the flags of that run");
         } catch (const invalid_parameter& e) {
             throw cli::usage_error(dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
                                    " is invalid: valid range is " + e.valid_range());
+        }
+        if (r.outcome == "interrupted") {
+            std::cerr << "grandis dem: stopped by signal " << r.stop_signal << " at t = " << r.stopped_at
+                      << " s; state saved in " << r.checkpoint << "; continue with --restart " << r.checkpoint
+                      << " and the same flags\n";
+            return 128 + r.stop_signal;
         }
         if (json) {
             cli::json_object j;

@@ -2,15 +2,28 @@
 // Files of the DEM kernel, written by hand (no VTK or HDF5 dependency): VTK legacy
 // PolyData snapshots for ParaView, and a binary checkpoint of the whole system state
 // (particles, neighbour list with contact histories, walls, piston), so that a restart
-// continues the very same trajectory.
+// continues the very same trajectory. A checkpoint carries a format version, a layout
+// fingerprint and a checksum, is written atomically, and is validated field by field
+// when it is read (docs/dem.md, "Checkpoints").
 
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <grandis/dem/system.hpp>
 
@@ -35,67 +48,206 @@ inline void write_vtk(const particle_system& s, const std::string& path) {
     for (std::size_t i = 0; i < n; ++i) f << s.vx[i] << ' ' << s.vy[i] << ' ' << s.vz[i] << '\n';
 }
 
-/// Binary archive helpers (native endianness; the checkpoint is for the same machine).
+/// A checkpoint that cannot be used (unreadable, truncated, corrupt, from another build,
+/// or holding a state that no run of this program produces): the message names the file
+/// and what is wrong.
+class checkpoint_error : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+/// FNV-1a, 64 bits: the checkpoint's checksum. Every single-byte change of the input
+/// changes it (each step is a bijection of the state for a fixed input byte).
+inline std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ULL) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < n; ++k) {
+        h ^= p[k];
+        h *= 0x100000001b3ULL;
+    }
+    return h;
+}
+
+/// The checkpoint file: a header (magic, format version, layout fingerprint, payload
+/// size), the payload (fields in archive order, native byte order, no padding bytes),
+/// and the FNV-1a 64 checksum of header and payload.
+struct checkpoint_format {
+    static constexpr char magic[8] = {'G', 'R', 'D', 'E', 'M', 'C', 'K', '\n'};
+    static constexpr std::uint32_t version = 2;
+    static constexpr std::size_t header_bytes = 8 + 4 + 8 + 8;
+    static constexpr std::size_t trailer_bytes = 8;
+    /// Byte order and scalar sizes of this build: a file of another machine or build
+    /// differs here and is refused.
+    static std::uint64_t layout() {
+        const std::uint64_t probe[] = {0x0102030405060708ULL, sizeof(double), sizeof(std::uint32_t),
+                                       sizeof(std::uint64_t), sizeof(int), std::numeric_limits<double>::digits};
+        return fnv1a64(probe, sizeof probe);
+    }
+};
+
+/// Writes a checkpoint: fields collect in memory; commit() writes header, payload and
+/// checksum to PATH.tmp, flushes it to the disk (fsync) and renames it over PATH, so a
+/// kill at any moment leaves either the previous checkpoint or the new one.
+/// A struct is written field by field (no padding bytes in the file) through its static
+/// `archive_fields(Archive&, Self&)`.
 class archive_out {
 public:
-    explicit archive_out(const std::string& path) : f_(path, std::ios::binary) {
-        if (!f_) throw std::runtime_error("cannot write checkpoint " + path);
-    }
+    archive_out() = default;
     template <class T>
     void put(const T& v) {
-        static_assert(std::is_trivially_copyable_v<T>);
-        f_.write(reinterpret_cast<const char*>(&v), sizeof(T));
+        if constexpr (std::is_same_v<T, bool>) {
+            const std::uint8_t b = v ? 1 : 0;
+            raw(&b, 1);
+        } else if constexpr (std::is_arithmetic_v<T> || std::is_enum_v<T>) {
+            raw(&v, sizeof(T));
+        } else if constexpr (std::is_array_v<T>) {
+            for (const auto& e : v) put(e);
+        } else {
+            T::archive_fields(*this, v); // a struct listing its fields
+        }
+    }
+    template <class T, std::size_t N>
+    void put(const std::array<T, N>& v) {
+        for (const auto& e : v) put(e);
     }
     template <class T>
     void put(const std::vector<T>& v) {
         put(static_cast<std::uint64_t>(v.size()));
-        f_.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+        if constexpr (std::is_arithmetic_v<T>) raw(v.data(), v.size() * sizeof(T));
+        else
+            for (const auto& e : v) put(e);
     }
     void put(const std::string& s) {
         put(static_cast<std::uint64_t>(s.size()));
-        f_.write(s.data(), static_cast<std::streamsize>(s.size()));
+        raw(s.data(), s.size());
     }
     /// Writes each argument in turn (the order is the format).
     template <class... Ts>
     void fields(const Ts&... v) {
         (put(v), ...);
     }
-    void close() {
-        f_.close();
-        if (!f_) throw std::runtime_error("checkpoint write failed");
+    /// A vector of records: the count, then `f(archive, element)` for each.
+    template <class T, class F>
+    void each(const std::vector<T>& v, F&& f) {
+        put(static_cast<std::uint64_t>(v.size()));
+        for (const auto& e : v) f(*this, e);
+    }
+
+    /// Writes the file atomically (see the class comment).
+    void commit(const std::string& path) const {
+        std::string head(checkpoint_format::magic, 8);
+        auto append = [&head](const auto& v) { head.append(reinterpret_cast<const char*>(&v), sizeof v); };
+        append(checkpoint_format::version);
+        append(checkpoint_format::layout());
+        append(static_cast<std::uint64_t>(buf_.size()));
+        const std::uint64_t sum = fnv1a64(buf_.data(), buf_.size(), fnv1a64(head.data(), head.size()));
+        const std::string tmp = path + ".tmp";
+        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp + ": " + std::strerror(errno));
+        auto write_all = [&](const void* p, std::size_t n) {
+            const auto* c = static_cast<const char*>(p);
+            while (n > 0) {
+                const ssize_t w = ::write(fd, c, n);
+                if (w < 0 && errno == EINTR) continue;
+                if (w <= 0) return false;
+                c += w;
+                n -= static_cast<std::size_t>(w);
+            }
+            return true;
+        };
+        const bool ok = write_all(head.data(), head.size()) && write_all(buf_.data(), buf_.size()) &&
+                        write_all(&sum, sizeof sum) && ::fsync(fd) == 0;
+        const int err = errno;
+        ::close(fd);
+        if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+            const int e = ok ? errno : err;
+            std::remove(tmp.c_str());
+            throw std::runtime_error("cannot write checkpoint " + path + ": " + std::strerror(e));
+        }
+        // The rename itself reaches the disk with the folder's entry.
+        const auto slash = path.find_last_of('/');
+        const std::string dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash + 1);
+        const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        if (dfd >= 0) {
+            ::fsync(dfd);
+            ::close(dfd);
+        }
     }
 
 private:
-    std::ofstream f_;
+    void raw(const void* p, std::size_t n) { buf_.append(static_cast<const char*>(p), n); }
+    std::string buf_;
 };
 
+/// Reads a checkpoint: the whole file is checked (size, magic, version, layout,
+/// checksum) before a field is read; every array size is checked against the bytes left
+/// before anything is allocated. Any failure is a checkpoint_error naming the file.
 class archive_in {
 public:
-    explicit archive_in(const std::string& path) : f_(path, std::ios::binary) {
-        if (!f_) throw std::runtime_error("cannot read checkpoint " + path);
+    explicit archive_in(std::string path) : path_(std::move(path)) {
+        if (path_.empty()) fail("no file name given");
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(path_, ec)) fail("no such file");
+        const auto size = std::filesystem::file_size(path_, ec);
+        if (ec) fail("cannot read (" + ec.message() + ")");
+        constexpr std::size_t frame = checkpoint_format::header_bytes + checkpoint_format::trailer_bytes;
+        if (size < frame) fail("truncated (" + std::to_string(size) + " bytes, shorter than the header)");
+        std::ifstream f(path_, std::ios::binary);
+        if (!f) fail("cannot open for reading");
+        char head[checkpoint_format::header_bytes];
+        f.read(head, sizeof head);
+        if (!f) fail("cannot read the header");
+        if (std::memcmp(head, checkpoint_format::magic, 8) != 0) fail("not a grandis DEM checkpoint (wrong magic bytes)");
+        std::uint32_t version = 0;
+        std::uint64_t layout = 0, payload = 0;
+        std::memcpy(&version, head + 8, 4);
+        std::memcpy(&layout, head + 12, 8);
+        std::memcpy(&payload, head + 20, 8);
+        if (version != checkpoint_format::version)
+            fail("format version " + std::to_string(version) + ", this build reads version " +
+                 std::to_string(checkpoint_format::version));
+        if (layout != checkpoint_format::layout())
+            fail("written by a build with another byte order or scalar sizes (layout fingerprint differs)");
+        if (payload != size - frame)
+            fail("truncated or extended: the header announces " + std::to_string(payload) + " payload bytes, the file holds " +
+                 std::to_string(size - frame));
+        buf_.resize(static_cast<std::size_t>(payload));
+        std::uint64_t sum = 0;
+        f.read(buf_.data(), static_cast<std::streamsize>(buf_.size()));
+        f.read(reinterpret_cast<char*>(&sum), sizeof sum);
+        if (!f) fail("cannot read the payload");
+        if (sum != fnv1a64(buf_.data(), buf_.size(), fnv1a64(head, sizeof head))) fail("checksum mismatch (corrupt file)");
     }
+
     template <class T>
     void get(T& v) {
-        static_assert(std::is_trivially_copyable_v<T>);
-        f_.read(reinterpret_cast<char*>(&v), sizeof(T));
-        check();
+        if constexpr (std::is_same_v<T, bool>) {
+            std::uint8_t b = 0;
+            raw(&b, 1);
+            if (b > 1) fail("a flag holds " + std::to_string(b) + ", not 0 or 1");
+            v = b != 0;
+        } else if constexpr (std::is_arithmetic_v<T> || std::is_enum_v<T>) {
+            raw(&v, sizeof(T));
+        } else if constexpr (std::is_array_v<T>) {
+            for (auto& e : v) get(e);
+        } else {
+            T::archive_fields(*this, v);
+        }
+    }
+    template <class T, std::size_t N>
+    void get(std::array<T, N>& v) {
+        for (auto& e : v) get(e);
     }
     template <class T>
     void get(std::vector<T>& v) {
-        std::uint64_t n = 0;
-        get(n);
-        if (n > (std::uint64_t{1} << 34)) throw std::runtime_error("corrupt checkpoint (array size)");
+        const std::size_t n = count(std::is_arithmetic_v<T> ? sizeof(T) : 1);
         v.resize(n);
-        f_.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
-        check();
+        if constexpr (std::is_arithmetic_v<T>) raw(v.data(), n * sizeof(T));
+        else
+            for (auto& e : v) get(e);
     }
     void get(std::string& s) {
-        std::uint64_t n = 0;
-        get(n);
-        if (n > (1u << 24)) throw std::runtime_error("corrupt checkpoint (string size)");
-        s.resize(n);
-        f_.read(s.data(), static_cast<std::streamsize>(n));
-        check();
+        s.resize(count(1));
+        raw(s.data(), s.size());
     }
 
     /// Reads each argument in turn, in the order fields() wrote them.
@@ -103,12 +255,40 @@ public:
     void fields(Ts&... v) {
         (get(v), ...);
     }
+    /// A vector of records written by archive_out::each.
+    template <class T, class F>
+    void each(std::vector<T>& v, F&& f) {
+        v.resize(count(1));
+        for (auto& e : v) f(*this, e);
+    }
+
+    /// Every byte read: the file holds nothing after the last field.
+    void finish() const {
+        if (pos_ != buf_.size())
+            fail(std::to_string(buf_.size() - pos_) + " bytes after the last field (written by another build?)");
+    }
+
+    [[noreturn]] void fail(const std::string& what) const { throw checkpoint_error("checkpoint " + path_ + ": " + what); }
+    [[nodiscard]] const std::string& path() const { return path_; }
 
 private:
-    void check() {
-        if (!f_) throw std::runtime_error("truncated or corrupt checkpoint");
+    // An element count, checked against the bytes left (each element takes at least
+    // `min_bytes`): a corrupt size cannot allocate more than the file holds.
+    std::size_t count(std::size_t min_bytes) {
+        std::uint64_t n = 0;
+        get(n);
+        if (n > (buf_.size() - pos_) / min_bytes)
+            fail("an array of " + std::to_string(n) + " elements at byte " + std::to_string(pos_) + " exceeds the file");
+        return static_cast<std::size_t>(n);
     }
-    std::ifstream f_;
+    void raw(void* p, std::size_t n) {
+        if (n > buf_.size() - pos_) fail("truncated: a field ends past the payload");
+        std::memcpy(p, buf_.data() + pos_, n);
+        pos_ += n;
+    }
+    std::string path_;
+    std::string buf_;
+    std::size_t pos_{0};
 };
 
 /// The complete state of a system in archive order (the thread count is not part of it):
@@ -118,17 +298,80 @@ template <class Archive, class System>
 void system_fields(Archive& a, System& s) {
     a.fields(s.x, s.y, s.z, s.vx, s.vy, s.vz, s.wx, s.wy, s.wz, s.fx, s.fy, s.fz, s.tx, s.ty, s.tz, s.radius, s.mass,
              s.inv_mass, s.inv_inertia, s.x0, s.y0, s.z0, s.h_side, s.h_base, s.h_piston, s.shear, s.id, s.row_start,
-             s.nbr, s.time, s.step_count, s.dt, s.gravity, s.skin, s.walls, s.pp, s.pw, s.piston_z, s.piston_v,
-             s.piston_f, s.next_id, s.rebuilds, s.removed_log, s.profile_dz, s.profile_force);
+             s.nbr, s.time, s.step_count, s.dt, s.gravity, s.skin);
+    auto& w = s.walls;
+    a.fields(w.side, w.silo_radius, w.base, w.orifice_radius, w.plugged, w.piston, w.piston_mass, w.piston_radius,
+             w.removal_z);
+    for (auto* c : {&s.pp, &s.pw}) a.fields(c->Y_eff, c->G_eff, c->beta, c->friction, c->limit_force);
+    a.fields(s.piston_z, s.piston_v, s.piston_f, s.next_id, s.rebuilds);
+    a.each(s.removed_log, [](auto& ar, auto& r) { ar.fields(r.time, r.mass, r.id); });
+    a.fields(s.profile_dz, s.profile_force);
 }
 
 inline void save_system(archive_out& a, const particle_system& s) { system_fields(a, s); }
 
-inline void load_system(archive_in& a, particle_system& s) {
-    system_fields(a, s);
+/// Checks that a loaded system is one the kernel can continue: array sizes agree with the
+/// grain count, the neighbour list is a half list of in-range indices, every value is
+/// finite and every mass, radius and inverse positive. Throws checkpoint_error via `a`.
+inline void check_system(const archive_in& a, const particle_system& s, std::size_t max_grains) {
     const std::size_t n = s.x.size();
-    if (s.row_start.size() != n + 1 || s.shear.size() != 3 * s.nbr.size() || s.id.size() != n)
-        throw std::runtime_error("corrupt checkpoint (inconsistent arrays)");
+    if (n > max_grains)
+        a.fail(std::to_string(n) + " grains, more than the " + std::to_string(max_grains) + " of the scene");
+    auto sized = [&](const auto& v, std::size_t want, const char* name) {
+        if (v.size() != want)
+            a.fail(std::string("array ") + name + " has " + std::to_string(v.size()) + " entries, expected " +
+                   std::to_string(want) + " (" + std::to_string(n) + " grains)");
+    };
+    const std::pair<const std::vector<double>*, const char*> per_grain[] = {
+        {&s.y, "y"}, {&s.z, "z"}, {&s.vx, "vx"}, {&s.vy, "vy"}, {&s.vz, "vz"}, {&s.wx, "wx"}, {&s.wy, "wy"},
+        {&s.wz, "wz"}, {&s.fx, "fx"}, {&s.fy, "fy"}, {&s.fz, "fz"}, {&s.tx, "tx"}, {&s.ty, "ty"}, {&s.tz, "tz"},
+        {&s.radius, "radius"}, {&s.mass, "mass"}, {&s.inv_mass, "inv_mass"}, {&s.inv_inertia, "inv_inertia"},
+        {&s.x0, "x0"}, {&s.y0, "y0"}, {&s.z0, "z0"}};
+    for (const auto& [v, name] : per_grain) sized(*v, n, name);
+    sized(s.h_side, 3 * n, "h_side");
+    sized(s.h_base, 3 * n, "h_base");
+    sized(s.h_piston, 3 * n, "h_piston");
+    sized(s.id, n, "id");
+    sized(s.row_start, n + 1, "row_start");
+    if (s.row_start[0] != 0) a.fail("row_start[0] = " + std::to_string(s.row_start[0]) + ", not 0");
+    for (std::size_t i = 0; i < n; ++i)
+        if (s.row_start[i + 1] < s.row_start[i])
+            a.fail("row_start decreases at grain " + std::to_string(i));
+    sized(s.nbr, s.row_start[n], "nbr");
+    sized(s.shear, 3 * s.nbr.size(), "shear");
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::uint32_t k = s.row_start[i]; k < s.row_start[i + 1]; ++k)
+            if (s.nbr[k] <= i || s.nbr[k] >= n)
+                a.fail("neighbour " + std::to_string(s.nbr[k]) + " of grain " + std::to_string(i) + " is outside (" +
+                       std::to_string(i) + ", " + std::to_string(n) + ")");
+    auto finite = [&](const std::vector<double>& v, const char* name) {
+        for (std::size_t i = 0; i < v.size(); ++i)
+            if (!std::isfinite(v[i])) a.fail(std::string(name) + "[" + std::to_string(i) + "] is not finite");
+    };
+    finite(s.x, "x");
+    for (const auto& [v, name] : per_grain) finite(*v, name);
+    for (const auto* v : {&s.h_side, &s.h_base, &s.h_piston, &s.shear, &s.profile_force}) finite(*v, "history or profile");
+    for (const auto* v : {&s.radius, &s.mass, &s.inv_mass, &s.inv_inertia})
+        for (std::size_t i = 0; i < n; ++i)
+            if (!((*v)[i] > 0)) a.fail("grain " + std::to_string(i) + ": a radius, mass or inverse is not positive");
+    std::vector<std::uint32_t> ids(s.id);
+    std::sort(ids.begin(), ids.end());
+    if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) a.fail("two grains share an id");
+    if (!ids.empty() && ids.back() >= s.next_id)
+        a.fail("grain id " + std::to_string(ids.back()) + " is not below next_id " + std::to_string(s.next_id));
+    for (const auto& r : s.removed_log)
+        if (!std::isfinite(r.time) || !(r.mass > 0) || r.id >= s.next_id) a.fail("a removal record is invalid");
+    const double scalars[] = {s.time, s.dt, s.skin, s.gravity[0], s.gravity[1], s.gravity[2], s.piston_z, s.piston_v,
+                              s.piston_f, s.profile_dz, s.walls.silo_radius, s.walls.orifice_radius,
+                              s.walls.piston_mass, s.walls.piston_radius, s.walls.removal_z};
+    for (double v : scalars)
+        if (!std::isfinite(v)) a.fail("a time, wall or piston value is not finite");
+    if (!(s.time >= 0)) a.fail("time is negative");
+}
+
+inline void load_system(archive_in& a, particle_system& s, std::size_t max_grains) {
+    system_fields(a, s);
+    check_system(a, s, max_grains);
     s.restored();
 }
 

@@ -6,8 +6,11 @@
 // constant. Measurements: CSV time series (M, Q, base and wall stress, piston, the
 // energy terms of Eq. (energy-balance)), wall-stress profiles, VTK snapshots, checkpoints.
 
+#include <array>
+#include <charconv>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -105,9 +108,24 @@ struct silo_result {
     double discharged_mass{0};        ///< kg
     std::size_t discharged_grains{0};
     std::size_t remaining_grains{0};
-    std::string outcome;              ///< "emptied", "clogged", "t_max"
+    std::string outcome;              ///< "emptied", "clogged", "t_max", "interrupted"
+    int stop_signal{0};               ///< the signal that interrupted the run (outcome "interrupted")
+    std::string checkpoint;           ///< the checkpoint written when the run was interrupted
+    double stopped_at{0};             ///< simulated time of the interruption (s)
     double particle_steps_per_second{0}; ///< discharge phase
     double memory_per_grain{0};       ///< bytes (particle arrays + neighbour list)
+};
+
+/// Set (to the signal number) by a SIGINT/SIGTERM handler: run() finishes the current
+/// step, flushes the outputs, writes a checkpoint and returns with outcome "interrupted".
+/// A plain sig_atomic_t: the only thing a signal handler may safely write.
+inline volatile std::sig_atomic_t stop_request = 0;
+
+/// A restart whose configuration differs from the scene saved in the checkpoint: names
+/// the parameter, the value given and (in valid_range) the saved one.
+class scene_mismatch : public invalid_parameter {
+public:
+    using invalid_parameter::invalid_parameter;
 };
 
 class silo_simulation {
@@ -133,12 +151,58 @@ public:
         res.grains = cfg.grains;
     }
 
-    /// Restarts from a checkpoint written by a run of the same configuration; the
-    /// thread count, output folder, t_max and intervals may differ.
+    /// Restarts from a checkpoint written by a run of the same scene (scene_fields(); a
+    /// mismatch is a scene_mismatch naming the parameter; dt = 0 takes the saved step);
+    /// the thread count, output folder, t_max and the VTK and checkpoint intervals may
+    /// differ. The configuration passes the checks of a fresh run, the file is checked
+    /// whole (checkpoint_error on any defect), and the outputs in out_dir are cut back to
+    /// the checkpoint's rows, so the continued files equal an uninterrupted run's.
     static silo_simulation restart(const std::string& path, const silo_config& c) {
+        silo_simulation fresh(c); // every check of a fresh run, and the scene's derived state
         silo_simulation s(c, nullptr);
-        s.load(path);
+        s.load(path, fresh, c.dt);
         return s;
+    }
+
+    /// The scene of a run, as (parameter name, field) pairs: saved in the checkpoint, and
+    /// a restart must give the same values (the names are invalid_parameter's).
+    template <class Config, class F>
+    static void scene_fields(Config& c, F&& f) {
+        auto& p = c.physics;
+        auto& g = p.grains;
+        f("silo_diameter", p.silo.silo_diameter);
+        f("orifice_diameter", p.silo.orifice_diameter);
+        f("grain_diameter", g.diameter);
+        f("material_density", g.material_density);
+        f("packing_fraction", g.packing_fraction);
+        f("friction", g.friction);
+        f("wall_friction", g.wall_friction);
+        f("young_modulus", g.young_modulus);
+        f("poisson_ratio", g.poisson_ratio);
+        f("restitution", g.restitution);
+        f("piston_mass", p.piston_mass);
+        f("gravity", p.gravity);
+        f("grains", c.grains);
+        f("polydispersity", c.polydispersity);
+        f("skin", c.skin);
+        f("seed", c.seed);
+        f("reinsert", c.reinsert);
+        f("limit_force", c.limit_force);
+        f("pour", c.pour);
+        f("pour_speed", c.pour_speed);
+        f("ke_threshold", c.ke_threshold);
+        f("settle_max_time", c.settle_max_time);
+        f("static_window", c.static_window);
+        f("sample_interval", c.sample_interval);
+        f("smooth_samples", c.smooth_samples);
+        f("stall_time", c.stall_time);
+        f("removal_depth", c.removal_depth);
+        f("max_impact_speed", c.max_impact_speed);
+        f("safe_rayleigh_fraction", c.safe_rayleigh_fraction);
+        f("safe_verlet_fraction", c.safe_verlet_fraction);
+        f("steady_from", c.steady_from);
+        f("steady_to", c.steady_to);
+        f("steady_skip", c.steady_skip);
     }
 
     /// Computes the time-step limits for grains of this configuration.
@@ -175,10 +239,23 @@ public:
     }
 
     /// Runs the protocol to the end (or continues it after a restart).
+    /// A stop_request (SIGINT/SIGTERM) ends it after the current step with a checkpoint
+    /// (outcome "interrupted"); a restart from it continues the identical run and files.
     silo_result run() {
         open_outputs();
         wall_start_ = std::chrono::steady_clock::now();
-        while (ph != phase::done) advance();
+        while (ph != phase::done) {
+            advance();
+            if (stop_request != 0 && ph != phase::done) {
+                res.outcome = "interrupted";
+                res.stop_signal = static_cast<int>(stop_request);
+                res.checkpoint = checkpoint_path();
+                save(res.checkpoint);
+                res.stopped_at = sys.time;
+                res.discharge_time = ph == phase::discharging ? sys.time - t_unplug_ : 0.0;
+                break;
+            }
+        }
         finish();
         return res;
     }
@@ -229,35 +306,59 @@ public:
         a.fields(self.phase_start_, self.t_unplug_, self.last_removal_, self.top_of_fill_, self.cfg.dt, self.next_sample_,
                  self.next_vtk_, self.next_checkpoint_, self.vtk_count_, self.acc_, self.acc_steps_, self.prev_, self.window_,
                  self.removed_seen_, self.static_acc_, self.static_steps_, self.cum_, self.q_hist_, self.inserted_u_,
-                 self.discharged_mass_, self.discharged_n_, self.steps_discharge_, self.pending_, self.layer_end_,
-                 self.pour_layer_, self.pour_next_, self.pour_layer_spacing_, self.last_insert_);
+                 self.discharged_mass_, self.discharged_n_, self.steps_discharge_);
+        a.each(self.pending_, [](auto& ar, auto& q) { ar.fields(q.x, q.y, q.z, q.r, q.vx, q.vy); });
+        a.fields(self.layer_end_, self.pour_layer_, self.pour_next_, self.pour_layer_spacing_, self.last_insert_,
+                 self.output_bytes_);
     }
 
-    void save(const std::string& path) const {
-        archive_out a(path + ".tmp");
-        a.put(std::string("grandis-dem-checkpoint-1"));
+    /// Writes the whole state to `path` atomically (archive_out::commit). The outputs are
+    /// flushed first and their lengths saved, so a restart cuts them back to this step.
+    void save(const std::string& path) {
+        output_bytes_.fill(no_output);
+        if (series_.is_open()) {
+            std::ofstream* files[3] = {&series_, &profile_, &log_};
+            for (std::size_t k = 0; k < 3; ++k) {
+                files[k]->flush();
+                if (!*files[k]) throw std::runtime_error("cannot write " + output_path(k));
+                output_bytes_[k] = static_cast<std::uint64_t>(std::filesystem::file_size(output_path(k)));
+            }
+        }
+        archive_out a;
+        scene_fields(cfg, [&a](const char*, const auto& v) { a.put(v); });
         save_system(a, sys);
         std::ostringstream r;
         r << rng;
         a.put(r.str());
         a.put(static_cast<int>(ph));
         protocol_fields(a, *this);
-        a.close();
-        std::filesystem::rename(path + ".tmp", path);
+        a.commit(path);
     }
 
 private:
     // Energy accumulators of one sample interval (time integrals, J).
     struct accum {
         double diss{0}, piston_work{0}, out_energy{0}, base_force{0}, side_force{0}, piston_force{0};
+        template <class A, class S>
+        static void archive_fields(A& a, S& s) { a.fields(s.diss, s.piston_work, s.out_energy, s.base_force, s.side_force, s.piston_force); }
     };
     struct snapshot_state {
         double t{0}, K{0}, E{0}, U{0}, M{0}, discharged{0};
         bool valid{false};
+        template <class A, class S>
+        static void archive_fields(A& a, S& s) { a.fields(s.t, s.K, s.E, s.U, s.M, s.discharged, s.valid); }
     };
     struct cumulative {
         double W_g{0}, W_p{0}, W_out{0}, W_d{0}, inserted{0};
+        template <class A, class S>
+        static void archive_fields(A& a, S& s) { a.fields(s.W_g, s.W_p, s.W_out, s.W_d, s.inserted); }
     };
+    static constexpr std::uint64_t no_output = ~std::uint64_t{0};
+    /// Bytes of series.csv, wall_profile.csv, discharged.csv at the last checkpoint
+    /// (no_output: no files were written).
+    std::array<std::uint64_t, 3> output_bytes_{no_output, no_output, no_output};
+    bool resumed_{false};
+    std::string loaded_from_;
 
     double top_of_fill_{0};
     struct pending_grain { double x, y, z, r, vx, vy; };
@@ -404,14 +505,30 @@ private:
         if (pour_layer_ == layer_end_.size()) { pending_.clear(); pending_.shrink_to_fit(); }
     }
 
+    static constexpr const char* output_names[3] = {"series.csv", "wall_profile.csv", "discharged.csv"};
+    [[nodiscard]] std::string output_path(std::size_t k) const { return cfg.out_dir + "/" + output_names[k]; }
+
+    // A fresh run writes the headers; a restart cuts each file back to its length at the
+    // checkpoint (the rows after it are written again) and appends.
     void open_outputs() {
         if (cfg.out_dir.empty()) return;
         std::filesystem::create_directories(cfg.out_dir);
-        const bool append = sys.step_count > 0;
+        const bool append = resumed_ && output_bytes_[0] != no_output;
+        if (append)
+            for (std::size_t k = 0; k < 3; ++k) {
+                std::error_code ec;
+                const auto have = std::filesystem::file_size(output_path(k), ec);
+                if (ec || have < output_bytes_[k])
+                    throw checkpoint_error("checkpoint " + loaded_from_ + ": it continues " + output_path(k) + " of " +
+                                           std::to_string(output_bytes_[k]) + " bytes, but that file " +
+                                           (ec ? std::string("is missing") : "holds " + std::to_string(have)) +
+                                           " (restart with the output folder of the run that wrote the checkpoint)");
+                std::filesystem::resize_file(output_path(k), output_bytes_[k]);
+            }
         const auto mode = append ? std::ios::app : std::ios::trunc;
-        series_.open(cfg.out_dir + "/series.csv", std::ios::out | mode);
-        profile_.open(cfg.out_dir + "/wall_profile.csv", std::ios::out | mode);
-        log_.open(cfg.out_dir + "/discharged.csv", std::ios::out | mode);
+        series_.open(output_path(0), std::ios::out | mode);
+        profile_.open(output_path(1), std::ios::out | mode);
+        log_.open(output_path(2), std::ios::out | mode);
         if (!series_ || !profile_ || !log_) throw std::runtime_error("cannot write into " + cfg.out_dir);
         series_.precision(10);
         profile_.precision(8);
@@ -429,30 +546,140 @@ private:
         return (cfg.out_dir.empty() ? std::string(".") : cfg.out_dir) + "/checkpoint.bin";
     }
 
-    void load(const std::string& path) {
+    // The shortest text that reads back as v.
+    template <class T>
+    static std::string shortest(T v) {
+        if constexpr (std::is_same_v<T, bool>) return v ? "on" : "off";
+        char buf[64];
+        const auto r = std::to_chars(buf, buf + sizeof buf, v);
+        return std::string(buf, r.ptr);
+    }
+
+    // Reads a checkpoint over this (unfilled) simulation and checks it against `fresh`,
+    // a new simulation of the configuration given for the restart: the scene must be the
+    // same, and every array, index, phase and value one this program can produce.
+    void load(const std::string& path, const silo_simulation& fresh, double dt_given) {
         archive_in a(path);
-        std::string magic;
-        a.get(magic);
-        if (magic != "grandis-dem-checkpoint-1") throw std::runtime_error(path + " is not a grandis DEM checkpoint");
-        load_system(a, sys);
+        loaded_from_ = path;
+        scene_fields(cfg, [&a](const char* name, const auto& given) {
+            std::remove_cvref_t<decltype(given)> saved{};
+            a.get(saved);
+            if (saved != given)
+                throw scene_mismatch(name, static_cast<double>(given),
+                                     shortest(saved) + ", the value saved in checkpoint " + a.path() +
+                                         " (a restart continues the saved scene)");
+        });
+        load_system(a, sys, cfg.grains);
         std::string r;
         a.get(r);
-        std::istringstream(r) >> rng;
+        std::istringstream rs(r);
+        rs >> rng;
+        if (!rs) a.fail("the random generator's state does not parse");
         int p = 0;
         a.get(p);
+        if (p < static_cast<int>(phase::settling) || p > static_cast<int>(phase::done))
+            a.fail("phase " + std::to_string(p) + " is not one of 0 (settling) to 4 (done)");
         ph = static_cast<phase>(p);
         protocol_fields(a, *this);
+        a.finish();
+        check_loaded(a, fresh, dt_given);
         sys.threads = cfg.threads;
+        resumed_ = true;
         if (ph == phase::discharging) {
             // Speed is measured over the resumed part only.
             steps_discharge_ = 0;
             discharge_wall_start_ = std::chrono::steady_clock::now();
             discharge_clock_running_ = true;
         }
-        limits = time_step_limits_for(cfg, top_of_fill_);
         res.dt = cfg.dt;
         res.threads = cfg.threads;
         res.grains = cfg.grains;
+    }
+
+    // The loaded state against the fresh run of the same scene (same walls, contact
+    // constants, fill, pour schedule) and the rules of a fresh run (the time step).
+    void check_loaded(const archive_in& a, const silo_simulation& fresh, double dt_given) {
+        const auto& w = sys.walls;
+        const auto& fw = fresh.sys.walls;
+        if (w.side != fw.side || w.base != fw.base || w.silo_radius != fw.silo_radius ||
+            w.orifice_radius != fw.orifice_radius || w.removal_z != fw.removal_z)
+            a.fail("the walls differ from the scene's");
+        const bool piston_expected = cfg.physics.piston_mass > 0 && ph >= phase::piston_settling;
+        if (w.plugged != (ph < phase::discharging) || w.piston != piston_expected)
+            a.fail(std::string("the plug or piston state does not fit the phase ") + phase_name(ph));
+        if (w.piston && !(w.piston_mass == cfg.physics.piston_mass && w.piston_radius > 0 && w.piston_radius < w.silo_radius))
+            a.fail("the piston differs from the scene's");
+        auto same = [](const contact_constants& u, const contact_constants& v) {
+            return u.Y_eff == v.Y_eff && u.G_eff == v.G_eff && u.beta == v.beta && u.friction == v.friction &&
+                   u.limit_force == v.limit_force;
+        };
+        if (!same(sys.pp, fresh.sys.pp) || !same(sys.pw, fresh.sys.pw)) a.fail("the contact constants differ from the scene's");
+        for (int k = 0; k < 3; ++k)
+            if (sys.gravity[k] != fresh.sys.gravity[k]) a.fail("gravity differs from the scene's");
+        if (sys.skin != cfg.skin) a.fail("the Verlet skin differs from the scene's");
+        if (top_of_fill_ != fresh.top_of_fill_ || layer_end_ != fresh.layer_end_ ||
+            pour_layer_spacing_ != fresh.pour_layer_spacing_ || sys.profile_dz != fresh.sys.profile_dz ||
+            sys.profile_force.size() != fresh.sys.profile_force.size())
+            a.fail("the fill (column height, pour layers, profile bins) differs from the scene's");
+        if (pour_layer_ > layer_end_.size()) a.fail("pour layer " + std::to_string(pour_layer_) + " is past the last");
+        const bool pouring = pour_layer_ < layer_end_.size();
+        if (pouring ? pending_.size() != fresh.pending_.size() : !pending_.empty())
+            a.fail("the grains still to pour do not fit the pour layer");
+        std::size_t unpoured = 0;
+        if (pouring) unpoured = pending_.size() - (pour_layer_ == 0 ? 0 : layer_end_[pour_layer_ - 1]);
+        if (sys.size() + unpoured > cfg.grains) a.fail("more grains than the scene's " + std::to_string(cfg.grains));
+        // Time step: the saved one, under the rules of a fresh run.
+        if (dt_given != 0 && dt_given != cfg.dt) {
+            throw scene_mismatch("dt", dt_given, shortest(cfg.dt) + ", the value saved in checkpoint " + a.path() +
+                                                     " (a restart continues the saved scene)");
+        }
+        if (sys.dt != cfg.dt) a.fail("the system's time step differs from the protocol's");
+        limits = fresh.limits;
+        try {
+            check_time_step(cfg.dt, limits);
+        } catch (const invalid_parameter& e) {
+            std::ostringstream os;
+            os.precision(17);
+            os << "time step dt = " << cfg.dt << " s is invalid: valid range is " << e.valid_range();
+            a.fail(os.str());
+        }
+        const double t_steps = static_cast<double>(sys.step_count) * sys.dt;
+        if (!(std::abs(sys.time - t_steps) <= 1e-8 * t_steps + sys.dt)) a.fail("time and step count disagree");
+        // Grains: inside the silo's reach, radii of the scene's distribution.
+        const auto& g = cfg.physics.grains;
+        const double rmin = 0.5 * g.diameter * (1 - cfg.polydispersity), rmax = 0.5 * g.diameter * (1 + cfg.polydispersity);
+        const double reach = w.silo_radius + g.diameter, z_top = 1e3 * (top_of_fill_ + g.diameter);
+        for (std::size_t i = 0; i < sys.size(); ++i) {
+            if (!(sys.radius[i] >= rmin * (1 - 1e-12) && sys.radius[i] <= rmax * (1 + 1e-12)))
+                a.fail("grain " + std::to_string(i) + ": radius outside the scene's range");
+            if (!(std::abs(sys.mass[i] * sys.inv_mass[i] - 1) < 1e-12)) a.fail("grain " + std::to_string(i) + ": 1/mass");
+            if (!(sys.x[i] * sys.x[i] + sys.y[i] * sys.y[i] <= reach * reach && sys.z[i] >= w.removal_z && sys.z[i] <= z_top))
+                a.fail("grain " + std::to_string(i) + ": position outside the silo");
+        }
+        // Protocol values.
+        const double values[] = {phase_start_, t_unplug_, last_removal_, next_sample_, next_vtk_, next_checkpoint_,
+                                 acc_steps_, static_steps_, inserted_u_, discharged_mass_, steps_discharge_, pour_next_,
+                                 last_insert_, prev_.t, prev_.K, prev_.E, prev_.U, prev_.M, prev_.discharged,
+                                 acc_.diss, acc_.piston_work, acc_.out_energy, acc_.base_force, acc_.side_force,
+                                 acc_.piston_force, cum_.W_g, cum_.W_p, cum_.W_out, cum_.W_d, res.settle_time,
+                                 res.bulk_density, res.fill_height, res.base_pressure_static, res.base_pressure_piston};
+        for (double v : values)
+            if (!std::isfinite(v)) a.fail("a protocol value (time, sum or result) is not finite");
+        for (double q : q_hist_)
+            if (!std::isfinite(q)) a.fail("a flow-rate sample is not finite");
+        if (q_hist_.size() > 4096) a.fail("more flow-rate samples than the window keeps");
+        for (const auto& q : pending_)
+            if (!(std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && q.r >= rmin * (1 - 1e-12) &&
+                  q.r <= rmax * (1 + 1e-12) && std::isfinite(q.vx) && std::isfinite(q.vy)))
+                a.fail("a grain still to pour is invalid");
+        if (vtk_count_ < 0 || removed_seen_ > sys.removed_log.size() || acc_steps_ < 0 || static_steps_ < 0)
+            a.fail("a counter is out of range");
+        if (!(sys.dt > 0 && next_sample_ >= 0 && next_sample_ <= sys.time + cfg.sample_interval + sys.dt))
+            a.fail("the next sample time does not follow the clock");
+        const bool files = output_bytes_[0] != no_output;
+        for (auto b : output_bytes_)
+            if ((b != no_output) != files || (files && b > (std::uint64_t{1} << 50)))
+                a.fail("the recorded output lengths are invalid");
     }
 
     void handle_removals() {
