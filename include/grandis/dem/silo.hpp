@@ -549,10 +549,13 @@ private:
     // The shortest text that reads back as v.
     template <class T>
     static std::string shortest(T v) {
-        if constexpr (std::is_same_v<T, bool>) return v ? "on" : "off";
-        char buf[64];
-        const auto r = std::to_chars(buf, buf + sizeof buf, v);
-        return std::string(buf, r.ptr);
+        if constexpr (std::is_same_v<T, bool>) {
+            return v ? "on" : "off";
+        } else {
+            char buf[64];
+            const auto r = std::to_chars(buf, buf + sizeof buf, v);
+            return std::string(buf, r.ptr);
+        }
     }
 
     // Reads a checkpoint over this (unfilled) simulation and checks it against `fresh`,
