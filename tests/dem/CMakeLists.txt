@@ -16,3 +16,8 @@ add_test(NAME dem_cli_bad_dt COMMAND $<TARGET_FILE:grandis_cli> dem --dt 1e-3)
 set_tests_properties(dem_cli_bad_dt PROPERTIES LABELS dem WILL_FAIL TRUE)
 add_test(NAME dem_cli_bad_dt_message COMMAND $<TARGET_FILE:grandis_cli> dem --dt 1e-3)
 set_tests_properties(dem_cli_bad_dt_message PROPERTIES LABELS dem PASS_REGULAR_EXPRESSION "--dt = 0.001 is invalid")
+
+# Checkpoints: bit flips, truncations, foreign files, impossible states and scene
+# mismatches are refused; interrupted runs restart to the same files.
+grandis_add_test(test_dem_checkpoint SOURCES test_checkpoint.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
+set_tests_properties(test_dem_checkpoint PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

@@ -361,11 +361,13 @@ inline void check_system(const archive_in& a, const particle_system& s, std::siz
         a.fail("grain id " + std::to_string(ids.back()) + " is not below next_id " + std::to_string(s.next_id));
     for (const auto& r : s.removed_log)
         if (!std::isfinite(r.time) || !(r.mass > 0) || r.id >= s.next_id) a.fail("a removal record is invalid");
-    const double scalars[] = {s.time, s.dt, s.skin, s.gravity[0], s.gravity[1], s.gravity[2], s.piston_z, s.piston_v,
-                              s.piston_f, s.profile_dz, s.walls.silo_radius, s.walls.orifice_radius,
-                              s.walls.piston_mass, s.walls.piston_radius, s.walls.removal_z};
-    for (double v : scalars)
-        if (!std::isfinite(v)) a.fail("a time, wall or piston value is not finite");
+    const std::pair<double, const char*> scalars[] = {
+        {s.time, "time"}, {s.dt, "dt"}, {s.skin, "skin"}, {s.gravity[0], "gravity"}, {s.gravity[1], "gravity"},
+        {s.gravity[2], "gravity"}, {s.piston_z, "piston_z"}, {s.piston_v, "piston_v"}, {s.piston_f, "piston_f"},
+        {s.profile_dz, "profile_dz"}, {s.walls.silo_radius, "silo_radius"}, {s.walls.orifice_radius, "orifice_radius"},
+        {s.walls.piston_mass, "piston_mass"}, {s.walls.piston_radius, "piston_radius"}, {s.walls.removal_z, "removal_z"}};
+    for (const auto& [v, name] : scalars)
+        if (!std::isfinite(v)) a.fail(std::string(name) + " = " + std::to_string(v) + " is not finite");
     if (!(s.time >= 0)) a.fail("time is negative");
 }
 

@@ -1,0 +1,255 @@
+// A checkpoint is checked before it is trusted: flipped bits, truncations, a foreign
+// format, out-of-range indices, phases and time steps, non-finite positions and a
+// different scene are each refused with an error that says what is wrong; a good file
+// restarts the identical state.
+//
+// Ranges: a 60-grain scene (D_s = 8 mm, D_o = 5 mm, d = 1 mm) saved while pouring and
+// while discharging (piston M_p = 0 and 0.01 kg); 320 single-bit flips at seeded random
+// bit positions of each file (every byte of header, payload and checksum can be hit) and
+// 60 truncations at random lengths in [0, size).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <string>
+
+#include <grandis/dem/dem.hpp>
+
+using namespace grandis::dem;
+
+namespace {
+
+silo_config small(std::size_t n, double piston_mass) {
+    silo_config c;
+    c.physics.silo.silo_diameter = 8e-3;
+    c.physics.silo.orifice_diameter = 5e-3;
+    c.physics.piston_mass = piston_mass;
+    c.grains = n;
+    c.dt = 5e-6;
+    c.ke_threshold = 1e-9;
+    c.static_window = 2e-3;
+    c.stall_time = 0.1;
+    c.progress = false;
+    return c;
+}
+
+std::string temp_path(const std::string& name) {
+    return (std::filesystem::temp_directory_path() / ("grandis_ckpt_test_" + name)).string();
+}
+
+std::string read_bytes(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+// Rewrites the checksum of a checkpoint image after an edit (a "valid" file holding
+// edited content: what a buggy writer or another build could produce).
+std::string reseal(std::string bytes) {
+    const std::size_t body = bytes.size() - checkpoint_format::trailer_bytes;
+    const std::uint64_t sum = fnv1a64(bytes.data(), body);
+    std::memcpy(bytes.data() + body, &sum, sizeof sum);
+    return bytes;
+}
+
+// The restart's message, or "" if it was accepted.
+template <class Error = checkpoint_error>
+std::string refusal(const std::string& path, const silo_config& c) {
+    try {
+        silo_simulation s = silo_simulation::restart(path, c);
+        return "";
+    } catch (const Error& e) {
+        return e.what();
+    }
+}
+
+// A simulation advanced to `steps`, saved to `path`.
+silo_simulation saved_at(const silo_config& c, std::uint64_t steps, const std::string& path) {
+    silo_simulation s(c);
+    while (s.sys.step_count < steps && s.ph != phase::done) s.advance();
+    s.save(path);
+    return s;
+}
+
+} // namespace
+
+TEST_CASE("a checkpoint restores the identical state, and loading it again gives the same file") {
+    const silo_config c = small(60, 0.0);
+    const std::string path = temp_path("roundtrip.bin"), again = temp_path("roundtrip2.bin");
+    silo_simulation a = saved_at(c, 3000, path);
+    silo_simulation b = silo_simulation::restart(path, c);
+    b.save(again);
+    CHECK(read_bytes(path) == read_bytes(again)); // every saved byte is state (no padding)
+    CHECK(b.sys.x == a.sys.x);
+    CHECK(b.sys.shear == a.sys.shear);
+    CHECK(b.ph == a.ph);
+    std::filesystem::remove(path);
+    std::filesystem::remove(again);
+}
+
+TEST_CASE("every single-bit flip and every truncation of a checkpoint is refused") {
+    std::mt19937_64 rng(20260413);
+    for (const auto& [piston, steps] : {std::pair{0.0, 6000ULL}, std::pair{0.01, 40000ULL}}) {
+        const silo_config c = small(60, piston);
+        const std::string path = temp_path("flip_src.bin"), bad = temp_path("flip.bin");
+        saved_at(c, steps, path);
+        const std::string good = read_bytes(path);
+        REQUIRE(good.size() > 1000);
+        REQUIRE(refusal(path, c).empty());
+        int refused = 0;
+        const int flips = 320;
+        for (int k = 0; k < flips; ++k) {
+            const std::size_t bit = std::uniform_int_distribution<std::size_t>(0, 8 * good.size() - 1)(rng);
+            std::string b = good;
+            b[bit / 8] = static_cast<char>(b[bit / 8] ^ (1 << (bit % 8)));
+            write_bytes(bad, b);
+            const std::string why = refusal(bad, c);
+            INFO("bit " << bit << " of " << 8 * good.size());
+            CHECK(!why.empty());
+            if (!why.empty()) ++refused;
+        }
+        CHECK(refused == flips);
+        for (int k = 0; k < 60; ++k) {
+            const std::size_t len = std::uniform_int_distribution<std::size_t>(0, good.size() - 1)(rng);
+            write_bytes(bad, good.substr(0, len));
+            INFO("truncated to " << len << " of " << good.size() << " bytes");
+            CHECK(refusal(bad, c).find("checkpoint " + bad) == 0);
+        }
+        write_bytes(bad, good + "x");
+        CHECK(refusal(bad, c).find("truncated or extended") != std::string::npos);
+        std::filesystem::remove(path);
+        std::filesystem::remove(bad);
+    }
+}
+
+TEST_CASE("a file of another format, version or build is refused by name") {
+    const silo_config c = small(60, 0.0);
+    const std::string path = temp_path("format.bin"), bad = temp_path("format_bad.bin");
+    saved_at(c, 3000, path);
+    const std::string good = read_bytes(path);
+    // The first format: a length-prefixed magic string and no checksum.
+    std::string old(8, '\0');
+    const std::string magic1 = "grandis-dem-checkpoint-1";
+    old[0] = static_cast<char>(magic1.size());
+    write_bytes(bad, old + magic1 + good.substr(64));
+    CHECK(refusal(bad, c).find("not a grandis DEM checkpoint") != std::string::npos);
+    std::string v = good;
+    v[8] = 1; // format version 1 with a valid checksum
+    write_bytes(bad, reseal(v));
+    CHECK(refusal(bad, c).find("format version 1") != std::string::npos);
+    std::string l = good;
+    l[12] ^= 0x40; // layout fingerprint of another build
+    write_bytes(bad, reseal(l));
+    CHECK(refusal(bad, c).find("layout") != std::string::npos);
+    CHECK(refusal(temp_path("does_not_exist.bin"), c).find("no such file") != std::string::npos);
+    CHECK(refusal("", c).find("no file name") != std::string::npos);
+    write_bytes(bad, "");
+    CHECK(refusal(bad, c).find("truncated") != std::string::npos);
+    std::filesystem::remove(path);
+    std::filesystem::remove(bad);
+}
+
+TEST_CASE("an array size beyond the file is refused before anything is allocated") {
+    const std::string path = temp_path("huge.bin");
+    archive_out w;
+    w.put(std::uint64_t{1} << 34); // the size of a vector<double> of 128 GiB
+    w.put(1.0);
+    w.commit(path);
+    archive_in r(path);
+    std::vector<double> v;
+    try {
+        r.get(v);
+        FAIL("accepted an array of 2^34 elements");
+    } catch (const checkpoint_error& e) {
+        CHECK(std::string(e.what()).find("17179869184 elements") != std::string::npos);
+    }
+    CHECK(v.capacity() == 0);
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("a checksum-valid checkpoint holding an impossible state is refused, naming what is wrong") {
+    const silo_config c = small(60, 0.01);
+    const std::string base_path = temp_path("state_base.bin"), path = temp_path("state.bin");
+    // Saved while discharging: neighbour list, piston and removals are all in use.
+    {
+        silo_simulation base(c);
+        while (base.ph != phase::discharging || base.sys.nbr.empty()) base.advance();
+        for (int k = 0; k < 200; ++k) base.advance();
+        REQUIRE(base.ph == phase::discharging);
+        base.save(base_path);
+    }
+    silo_config taking_dt = c;
+    taking_dt.dt = 0; // the saved dt is taken, and checked
+    auto refused_after = [&](const std::string& what, auto edit) {
+        silo_simulation s = silo_simulation::restart(base_path, taking_dt);
+        edit(s);
+        s.save(path);
+        const std::string why = refusal(path, taking_dt);
+        INFO(what << ": " << why);
+        CHECK(why.find(what) != std::string::npos);
+    };
+    for (double dt : {0.0, 1e-3, 1.0, -5e-6, std::nan("")})
+        refused_after("dt ", [dt](silo_simulation& s) { s.cfg.dt = s.sys.dt = dt; });
+    refused_after("x[0] is not finite", [](silo_simulation& s) { s.sys.x[0] = std::nan(""); });
+    refused_after("position outside the silo", [](silo_simulation& s) { s.sys.z[3] = 1e6; });
+    refused_after("neighbour", [](silo_simulation& s) { s.sys.nbr[0] = static_cast<std::uint32_t>(s.sys.size() + 5); });
+    refused_after("neighbour", [](silo_simulation& s) { s.sys.nbr.back() = 0; });
+    refused_after("array row_start", [](silo_simulation& s) { s.sys.row_start.push_back(s.sys.row_start.back()); });
+    refused_after("array shear", [](silo_simulation& s) { s.sys.shear.pop_back(); });
+    refused_after("array vz", [](silo_simulation& s) { s.sys.vz.push_back(0); });
+    refused_after("share an id", [](silo_simulation& s) { s.sys.id[1] = s.sys.id[0]; });
+    refused_after("radius", [](silo_simulation& s) { s.sys.radius[2] *= 3; });
+    for (int p : {5, 7, -1})
+        refused_after("phase " + std::to_string(p), [p](silo_simulation& s) { s.ph = static_cast<phase>(p); });
+    refused_after("plug or piston", [](silo_simulation& s) { s.ph = phase::settling; });
+    refused_after("plug or piston", [](silo_simulation& s) { s.sys.walls.piston = false; });
+    refused_after("walls differ", [](silo_simulation& s) { s.sys.walls.orifice_radius *= 0.5; });
+    refused_after("contact constants", [](silo_simulation& s) { s.sys.pp.friction = 2; });
+    refused_after("time and step count", [](silo_simulation& s) { s.sys.time *= 2; });
+    refused_after("more than the 60", [](silo_simulation& s) {
+        for (int k = 0; k < 80; ++k) s.sys.add(0, 0, 0.01 + 1e-3 * k, 0.5e-3, 2500);
+    });
+    std::filesystem::remove(base_path);
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("a restart with a scene other than the saved one is refused, naming the parameter") {
+    const silo_config c = small(60, 0.0);
+    const std::string path = temp_path("scene.bin");
+    saved_at(c, 3000, path);
+    auto mismatch = [&](const std::string& name, auto edit) {
+        silo_config d = c;
+        edit(d);
+        try {
+            silo_simulation s = silo_simulation::restart(path, d);
+            FAIL("restarted with a different " << name);
+        } catch (const scene_mismatch& e) {
+            CHECK(e.parameter() == name);
+            CHECK(e.valid_range().find("the value saved in checkpoint " + path) != std::string::npos);
+        }
+    };
+    mismatch("grains", [](silo_config& d) { d.grains = 61; });
+    mismatch("orifice_diameter", [](silo_config& d) { d.physics.silo.orifice_diameter = 4e-3; });
+    mismatch("seed", [](silo_config& d) { d.seed = 2; });
+    mismatch("reinsert", [](silo_config& d) { d.reinsert = true; });
+    mismatch("sample_interval", [](silo_config& d) { d.sample_interval = 0.02; });
+    mismatch("dt", [](silo_config& d) { d.dt = 4e-6; });
+    // dt = 0 takes the saved step; threads, t_max and the intervals of files may change.
+    silo_config d = c;
+    d.dt = 0;
+    d.threads = 2;
+    d.t_max = 0.05;
+    d.checkpoint_every = 0.01;
+    silo_simulation s = silo_simulation::restart(path, d);
+    CHECK(s.sys.dt == c.dt);
+    CHECK(s.sys.threads == 2);
+    std::filesystem::remove(path);
+}
