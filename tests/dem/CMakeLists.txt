@@ -21,3 +21,6 @@ set_tests_properties(dem_cli_bad_dt_message PROPERTIES LABELS dem PASS_REGULAR_E
 # mismatches are refused; interrupted runs restart to the same files.
 grandis_add_test(test_dem_checkpoint SOURCES test_checkpoint.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
 set_tests_properties(test_dem_checkpoint PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+grandis_add_test(test_dem_interrupt SOURCES test_interrupt.cpp LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_interrupt PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_interrupt grandis_cli)
