@@ -253,3 +253,36 @@ TEST_CASE("a restart with a scene other than the saved one is refused, naming th
     CHECK(s.sys.threads == 2);
     std::filesystem::remove(path);
 }
+
+TEST_CASE("edits of grain data through the system rebuild the neighbour list") {
+    // Two grains 1.5 mm apart (gap 0.5 mm, beyond the 0.1 mm skin): no list entry. Grown
+    // to overlap, they must repel at the next step; a direct write of the radius misses it.
+    auto two_grains = [] {
+        particle_system s;
+        s.gravity[2] = 0;
+        s.dt = 1e-7;
+        s.skin = 1e-4;
+        const material m{};
+        s.pp = s.pw = contact_constants::make(m, m, 0.9, 0.5);
+        s.add(0, 0, 0, 0.5e-3, 2500);
+        s.add(1.5e-3, 0, 0, 0.5e-3, 2500);
+        s.initialise();
+        REQUIRE(s.nbr.empty());
+        return s;
+    };
+    particle_system direct = two_grains(), edited = two_grains();
+    direct.radius[0] = 1.1e-3; // bypasses the rebuild: the list stays empty
+    direct.step();
+    CHECK(direct.fx[direct.index_of(0)] == 0.0);
+    edited.edit([](particle_system& s) { s.radius[s.index_of(0)] = 1.1e-3; });
+    edited.step();
+    const std::size_t a = edited.index_of(0), b = edited.index_of(1);
+    CHECK(edited.fx[a] < 0); // pushed away from grain 1 (at +x)
+    CHECK(edited.fx[b] == -edited.fx[a]);
+    // A teleport by set_position is seen too, and edit() refuses a change of the count.
+    particle_system moved = two_grains();
+    moved.set_position(moved.index_of(1), 0.95e-3, 0, 0);
+    moved.step();
+    CHECK(moved.fx[moved.index_of(1)] > 0);
+    CHECK_THROWS_AS(moved.edit([](particle_system& s) { s.x.push_back(0); }), std::logic_error);
+}

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -64,7 +65,8 @@ struct removal_record {
 /// The particle system and its integrator.
 class particle_system {
 public:
-    // ---- particle data (struct of arrays; index order changes at every rebuild) ----
+    // ---- particle data (struct of arrays; index order changes at every rebuild; read
+    //      them, write through edit(), set_position(), set_velocity(), add()) ----
     std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
     std::vector<double> radius, mass, inv_mass, inv_inertia;
     std::vector<double> x0, y0, z0;                      ///< positions at the last rebuild
@@ -400,6 +402,30 @@ public:
 
     /// Forces must be recomputed (e.g. after a wall change).
     void invalidate() { initialised_ = false; }
+
+    /// Changes grain data from outside the kernel: `f(*this)` may write any particle
+    /// array (not their lengths); the cells and neighbour list are rebuilt and the forces
+    /// recomputed before the next step. The public arrays are for reading: a direct write
+    /// bypasses the rebuild.
+    template <class F>
+    void edit(F&& f) {
+        const std::size_t n = size();
+        f(*this);
+        if (size() != n) throw std::logic_error("particle_system::edit changed the number of grains (use add or mark_dead)");
+        dirty_ = true;
+        initialised_ = false;
+    }
+    /// Moves grain i (through edit()).
+    void set_position(std::size_t i, double px, double py, double pz) {
+        edit([&](particle_system& s) { s.x.at(i) = px; s.y[i] = py; s.z[i] = pz; });
+    }
+    /// Sets the velocity and spin of grain i (through edit()).
+    void set_velocity(std::size_t i, double pvx, double pvy, double pvz, double pwx = 0, double pwy = 0, double pwz = 0) {
+        edit([&](particle_system& s) {
+            s.vx.at(i) = pvx; s.vy[i] = pvy; s.vz[i] = pvz;
+            s.wx[i] = pwx; s.wy[i] = pwy; s.wz[i] = pwz;
+        });
+    }
     [[nodiscard]] bool dirty() const { return dirty_; }
 
 private:
