@@ -6,6 +6,7 @@
 // from it continues the run and its files as if it had not stopped. A second signal
 // kills the program at once.
 #include <csignal>
+#include <unistd.h>
 #include <iostream>
 #include <map>
 #include <string>
@@ -111,6 +112,7 @@ int run_dem(int argc, char** argv) {
                                    " is invalid: valid range is " + e.valid_range());
         }
         if (r.outcome == "interrupted") {
+            if (isatty(2)) std::cerr << "\n"; // after the progress line
             std::cerr << "grandis dem: stopped by signal " << r.stop_signal << " at t = " << r.stopped_at
                       << " s; state saved in " << r.checkpoint << "; continue with --restart " << r.checkpoint
                       << " and the same flags\n";

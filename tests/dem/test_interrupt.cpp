@@ -25,6 +25,8 @@
 #include <thread>
 #include <vector>
 
+#include "run_program.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -147,5 +149,34 @@ TEST_CASE("a run stopped by SIGTERM, SIGINT and SIGKILL and restarted writes the
     const std::string summary = without_speed(read_bytes(root / "ref.out"));
     CHECK(summary.find("\"outcome\": \"t_max\"") != std::string::npos);
     CHECK(summary == without_speed(read_bytes(root / "final.out")));
+    fs::remove_all(root);
+}
+
+TEST_CASE("grandis dem refuses a bad --restart with exit status 2, naming the flag") {
+    const fs::path root = fs::temp_directory_path() / ("grandis_restart_cli_" + std::to_string(getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const std::string flags = " --grains 60 --Ds 0.008 --Do 0.005 --t-max 0.01 --checkpoint-every 0.05 --out " + root.string();
+    const std::string ckpt = (root / "checkpoint.bin").string();
+    REQUIRE(grandis_test::run_program(GRANDIS_CLI, "dem" + flags).status == 0);
+    REQUIRE(fs::exists(ckpt));
+    auto refused = [&](const std::string& args, const std::string& message) {
+        const auto r = grandis_test::run_program(GRANDIS_CLI, args);
+        INFO(args << " -> " << r.err);
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(message) != std::string::npos);
+    };
+    refused("dem" + flags + " --restart ''", "flag --restart: no checkpoint file name given");
+    refused("dem" + flags + " --restart " + (root / "none.bin").string(), "flag --restart: checkpoint " + (root / "none.bin").string() + ": no such file");
+    {
+        std::ofstream f(root / "short.bin", std::ios::binary);
+        f << read_bytes(ckpt).substr(0, 100);
+    }
+    refused("dem" + flags + " --restart " + (root / "short.bin").string(), "flag --restart: checkpoint " + (root / "short.bin").string() + ": truncated");
+    refused("dem --grains 61 --Ds 0.008 --Do 0.005 --restart " + ckpt,
+            "--grains = 61 differs from the run given to --restart: 60, the value saved in checkpoint " + ckpt);
+    refused("dem --grains 60 --Ds 0.008 --Do 0.004 --restart " + ckpt, "--Do = 0.004 differs from the run given to --restart: 0.005");
+    refused("dem" + flags + " --dt 4e-6 --restart " + ckpt, "--dt = 4e-06 differs from the run given to --restart");
     fs::remove_all(root);
 }
