@@ -104,7 +104,11 @@ int run_dem(int argc, char** argv) {
         } catch (const dem::checkpoint_error& e) {
             throw cli::usage_error(std::string("flag --restart: ") + e.what());
         } catch (const dem::scene_mismatch& e) {
-            throw cli::usage_error(dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
+            static const std::map<std::string, std::string> switches = {
+                {"seed", "--seed"}, {"reinsert", "--reinsert"}, {"limit_force", "--limit-force"}};
+            const auto sw = switches.find(e.parameter());
+            throw cli::usage_error((sw != switches.end() ? sw->second : dem_flag(e.parameter())) + " = " +
+                                   cli::options::format(e.value()) +
                                    " differs from the run given to --restart: " + e.valid_range() +
                                    "; give the flags of that run");
         } catch (const invalid_parameter& e) {

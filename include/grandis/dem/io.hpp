@@ -186,7 +186,8 @@ public:
     explicit archive_in(std::string path) : path_(std::move(path)) {
         if (path_.empty()) fail("no file name given");
         std::error_code ec;
-        if (!std::filesystem::is_regular_file(path_, ec)) fail("no such file");
+        if (!std::filesystem::exists(path_, ec)) fail("no such file");
+        if (!std::filesystem::is_regular_file(path_, ec)) fail("not a regular file");
         const auto size = std::filesystem::file_size(path_, ec);
         if (ec) fail("cannot read (" + ec.message() + ")");
         constexpr std::size_t frame = checkpoint_format::header_bytes + checkpoint_format::trailer_bytes;

@@ -539,6 +539,7 @@ private:
                        "W_g,W_p,W_out,W_d,dK_dt,dE_el_dt,balance_residual,cum_W_g,cum_W_p,cum_W_out,cum_W_d\n";
             profile_ << "t,z,wall_pressure\n";
             log_ << "t,mass,id\n";
+            for (auto* f : {&series_, &profile_, &log_}) f->flush();
         }
     }
 
