@@ -140,6 +140,10 @@ TEST_CASE("a file of another format, version or build is refused by name") {
     const std::string magic1 = "grandis-dem-checkpoint-1";
     old[0] = static_cast<char>(magic1.size());
     write_bytes(bad, old + magic1 + good.substr(64));
+    CHECK(refusal(bad, c).find("format version 1 (an earlier build") != std::string::npos);
+    std::string m = good;
+    m[0] = 'X';
+    write_bytes(bad, m);
     CHECK(refusal(bad, c).find("not a grandis DEM checkpoint") != std::string::npos);
     std::string v = good;
     v[8] = 1; // format version 1 with a valid checksum

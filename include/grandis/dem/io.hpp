@@ -197,7 +197,13 @@ public:
         char head[checkpoint_format::header_bytes];
         f.read(head, sizeof head);
         if (!f) fail("cannot read the header");
-        if (std::memcmp(head, checkpoint_format::magic, 8) != 0) fail("not a grandis DEM checkpoint (wrong magic bytes)");
+        if (std::memcmp(head, checkpoint_format::magic, 8) != 0) {
+            // The first format: a length-prefixed "grandis-dem-checkpoint-1", no checksum.
+            if (std::memcmp(head + 8, "grandis-dem-checkp", 18) == 0)
+                fail("format version 1 (an earlier build, no checksum), this build reads version " +
+                     std::to_string(checkpoint_format::version) + ": rerun the scene");
+            fail("not a grandis DEM checkpoint (wrong magic bytes)");
+        }
         std::uint32_t version = 0;
         std::uint64_t layout = 0, payload = 0;
         std::memcpy(&version, head + 8, 4);
