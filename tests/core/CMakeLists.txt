@@ -1,1 +1,4 @@
 grandis_add_test(test_core SOURCES test_validation.cpp)
+# The summed series: convergence to working precision, an error naming the function
+# when the budget of terms is not enough.
+grandis_add_test(test_series SOURCES test_series.cpp)

@@ -39,4 +39,23 @@ public:
     using std::domain_error::domain_error;
 };
 
+/// Thrown when a series that grandis sums term by term has not converged within its
+/// budget of terms; the message names the function, its argument and the budget.
+class series_not_converged : public std::runtime_error {
+public:
+    series_not_converged(std::string_view function, double argument, unsigned long long max_terms)
+        : std::runtime_error(compose(function, argument, max_terms)), function_(function) {}
+
+    [[nodiscard]] const std::string& function() const noexcept { return function_; }
+
+private:
+    static std::string compose(std::string_view f, double x, unsigned long long n) {
+        std::ostringstream os;
+        os.precision(17);
+        os << f << "(" << x << "): the series did not converge to working precision within " << n << " terms";
+        return os.str();
+    }
+    std::string function_;
+};
+
 } // namespace grandis

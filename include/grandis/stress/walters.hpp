@@ -5,6 +5,7 @@
 // the piston (free surface), z the height of the whole column.
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include <grandis/core/error.hpp>
@@ -36,21 +37,23 @@ T walters_y(const T& c) {
 /// (1-c)^{3/2} = sum a_n c^n beyond n = 1. Needed because Walters' denominator
 /// 1 + sin^2 - 2 y sin cancels when y -> 1 and sin(delta) -> 1; the series has no
 /// cancellation and is used for c < 1/2 (beyond, 1 - y is computed directly: y < 0.9).
+/// The series is summed to the precision of T (math::sum_series); series_not_converged
+/// if max_terms are not enough.
 template <class T>
-T walters_one_minus_y(const T& c) {
-    using std::abs;
+T walters_one_minus_y(const T& c, std::uintmax_t max_terms = math::series_max_terms) {
     if (c >= T(0.5)) return T(T(1) - walters_y(c));
     T a = math::ratio<T>(3, 8);  // a_2
-    T cn = T(1);                 // c^{n-1} for n = 2... times c below
-    T sum = T(0);
-    const T eps = std::numeric_limits<T>::epsilon();
-    for (int n = 2; n < 2000; ++n) {
-        cn = n == 2 ? c : T(cn * c);
-        const T term = T(a * cn);
-        sum += term;
-        if (abs(term) <= eps * sum * T(0.01)) break;
-        a = T(a * (T(n) - math::ratio<T>(3, 2)) / T(n + 1));  // a_{n+1} = a_n (n - 3/2)/(n + 1)
-    }
+    T cn = T(1);                 // c^{n-1}
+    int n = 1;
+    const T sum = math::sum_series<T>(
+        "walters_one_minus_y", c,
+        [&] {
+            ++n;
+            if (n > 2) a = T(a * (T(n - 1) - math::ratio<T>(3, 2)) / T(n));  // a_n = a_{n-1} (n - 5/2)/n
+            cn = T(cn * c);
+            return T(a * cn);
+        },
+        max_terms);
     return T(T(2) * sum / T(3));
 }
 
