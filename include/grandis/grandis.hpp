@@ -5,6 +5,7 @@
 
 #include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
+#include <grandis/core/least_squares.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/core/validation.hpp>
 

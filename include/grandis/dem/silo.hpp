@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <grandis/core/error.hpp>
+#include <grandis/core/least_squares.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/core/validation.hpp>
 #include <grandis/dem/contact.hpp>
@@ -751,22 +752,25 @@ private:
     }
 
     // Least-squares slope of the cumulative discharged mass against time over the
-    // steady window.
+    // steady window (math::fit_line: QR on centred data; the times are absolute, offset
+    // by the settling phase, which the uncentred normal equations would cancel).
     [[nodiscard]] double steady_rate() const {
         const auto& log = sys.removed_log;
         if (log.size() < 3) return 0;
         const double total0 = static_cast<double>(cfg.grains) * grain_mass(cfg.physics);
-        double cum = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, k = 0;
+        double cum = 0;
+        std::vector<double> t, m;
         for (const auto& r : log) {
             cum += r.mass;
             const bool in = cfg.reinsert ? (r.time - t_unplug_ >= cfg.steady_skip)
                                          : (cum >= cfg.steady_from * total0 && cum <= cfg.steady_to * total0);
             if (!in) continue;
-            sx += r.time; sy += cum; sxx += r.time * r.time; sxy += r.time * cum; k += 1;
+            t.push_back(r.time);
+            m.push_back(cum);
         }
-        if (k < 3) return 0;
-        const double den = k * sxx - sx * sx;
-        return den > 0 ? (k * sxy - sx * sy) / den : 0;
+        if (t.size() < 3) return 0;
+        const math::line_fit line = math::fit_line(t, m);
+        return line.slope_determined ? line.slope : 0;
     }
 };
 

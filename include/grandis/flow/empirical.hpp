@@ -3,6 +3,7 @@
 // model of Peng et al. (2021) and the exponential form Q(M) the paper fits to DEM data
 // (Fig. 2), with a least-squares fit of that form.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -13,6 +14,7 @@
 #include <boost/math/tools/minima.hpp>
 
 #include <grandis/core/error.hpp>
+#include <grandis/core/least_squares.hpp>
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 
@@ -88,39 +90,35 @@ inline exponential_fit fit_exponential_rate(std::span<const double> mass, std::s
     const double span = mmax - mmin;
     if (!(span > 0)) throw invalid_parameter("mass range", span, "(0, inf) kg: samples at distinct masses");
 
+    // For a fixed M_decay, q = a e + b with e = exp(-(M - mmin)/decay) (shifted for range)
+    // is a straight line in e: solved by QR on centred data (core/least_squares.hpp).
     struct linear { double a, b, sse; };
+    std::vector<double> e(mass.size());
     auto solve = [&](double decay) {
-        // normal equations for q = a e + b, e = exp(-(M - mmin)/decay) (shifted for range)
-        double see = 0, se = 0, sq = 0, seq = 0, n = 0;
-        for (std::size_t i = 0; i < mass.size(); ++i) {
-            const double e = std::exp(-(mass[i] - mmin) / decay);
-            see += e * e; se += e; sq += rate[i]; seq += e * rate[i]; n += 1;
-        }
-        const double det = see * n - se * se;
-        linear l{0, sq / n, 0};
-        if (std::abs(det) > 1e-300) {
-            l.a = (seq * n - se * sq) / det;
-            l.b = (see * sq - se * seq) / det;
-        }
-        for (std::size_t i = 0; i < mass.size(); ++i) {
-            const double r = l.a * std::exp(-(mass[i] - mmin) / decay) + l.b - rate[i];
-            l.sse += r * r;
-        }
-        return l;
+        for (std::size_t i = 0; i < mass.size(); ++i) e[i] = std::exp(-(mass[i] - mmin) / decay);
+        const math::line_fit line = math::fit_line(e, rate);
+        // a decay far beyond the range makes every e = 1: a = 0 and b the mean
+        return linear{line.slope, line.intercept(), line.residual_sum_of_squares};
     };
-    const double lo = std::log(span * 1e-3), hi = std::log(span * 1e2);
+    // ln M_decay over [ln(1e-3 span), ln(1e2 span)], formed in logarithms (span * 1e2
+    // overflows for masses spread over 1e307 kg) and kept where exp(-(M - mmin)/M_decay)
+    // is defined: DBL_MIN <= M_decay <= DBL_MAX.
+    const double ln_span = std::log(span);
+    const double lo = std::max(ln_span + std::log(1e-3), std::log(std::numeric_limits<double>::min()));
+    const double hi = std::max(lo, std::min(ln_span + std::log(1e2), std::log(std::numeric_limits<double>::max())));
+    const auto decay_of = [](double ln_decay) { return std::min(std::exp(ln_decay), std::numeric_limits<double>::max()); };
     int best = 0;
     const int n_scan = 60;
     double best_sse = std::numeric_limits<double>::infinity();
     for (int i = 0; i <= n_scan; ++i) {
-        const double sse = solve(std::exp(lo + (hi - lo) * i / n_scan)).sse;
+        const double sse = solve(decay_of(lo + (hi - lo) * i / n_scan)).sse;
         if (sse < best_sse) { best_sse = sse; best = i; }
     }
     const double a = lo + (hi - lo) * std::max(0, best - 1) / n_scan;
     const double b = lo + (hi - lo) * std::min(n_scan, best + 1) / n_scan;
-    auto [x, f] = boost::math::tools::brent_find_minima([&](double t) { return solve(std::exp(t)).sse; }, a, b, 40);
+    auto [x, f] = boost::math::tools::brent_find_minima([&](double t) { return solve(decay_of(t)).sse; }, a, b, 40);
     (void)f;
-    const double decay = std::exp(x);
+    const double decay = decay_of(x);
     const linear l = solve(decay);
     // undo the shift: a e^{-(M - mmin)/decay} = a e^{mmin/decay} e^{-M/decay}. Samples far
     // from M = 0 (mmin >> M_decay) make the extrapolated Q_end meaningless: refuse it.
