@@ -73,6 +73,9 @@ public:
             }
             if (!has_value) {
                 if (i + 1 >= argc) throw usage_error("flag --" + name + " needs a value");
+                // `--csv --json`: the next word is a flag, not the value (negative numbers have one dash)
+                if (std::string_view next = argv[i + 1]; next.rfind("--", 0) == 0 && next.size() > 2)
+                    throw usage_error("flag --" + name + " needs a value (got the flag " + std::string(next) + ")");
                 value = argv[++i];
             }
             assign(*e, value);

@@ -2,6 +2,8 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -13,11 +15,96 @@ namespace {
 
 using namespace grandis;
 
+/// A local exponent; empty where its law has no real rate (arrested: no log-derivative).
 struct exponent_row {
     std::string law;
     analysis::scene_parameter parameter;
-    double value;
+    std::optional<double> value;
 };
+
+/// Everything `grandis predict` prints, for one scene at initial mass M0.
+struct prediction {
+    scene<double> s;  ///< with the Hagen closure's constants when it is selected
+    stress::walters_model<double> w;
+    double z0, p, sigma_zz_base, sigma_rr_mean, q_bev, q_hagen, q_end_red;
+    flow::rate_result<double> q_ini, q_qs, q_end;
+    std::optional<flow::rate_result<double>> q_ini_hagen;  ///< empty where the Hagen closure does not apply
+    std::string hagen_not_applicable;                      ///< why, then
+    flow::empirical_result<double> q_emp;
+    bool reduced_holds;
+    std::vector<exponent_row> exps;
+};
+
+prediction evaluate(scene<double> s, double initial_mass, bool hagen) {
+    auto closure_of = [hagen](const auto& sc) {
+        return hagen ? flow::hagen_closure(sc.constants.mu_o, sc.constants.beta) : flow::closure_from_scene(sc);
+    };
+    const auto closure = closure_of(s);
+    if (hagen) s = flow::with_closure(s, closure);
+    prediction r{s, stress::make_walters(s, closure.tan_phi, closure.B), 0, 0, 0, 0, 0, 0, 0, {}, {}, {}, {}, {}, {}, false, {}};
+    const auto& w = r.w;
+    r.z0 = column_height(s, initial_mass);
+    r.p = piston_pressure(s);
+    r.sigma_zz_base = stress::base_sigma_zz(w, r.z0);
+    r.sigma_rr_mean = stress::mean_sigma_rr(w, r.z0);
+    r.q_bev = flow::beverloo_rate(s);
+    r.q_hagen = flow::hagen_rate(s);
+    r.q_ini = flow::initial_rate(s, initial_mass, closure);
+    r.q_qs = flow::make_quasi_static_model(s, closure).rate(initial_mass);
+    r.q_end = flow::final_rate(s, closure);
+    r.q_end_red = flow::final_rate_reduced(s);
+    r.q_emp = flow::final_rate_empirical(s);
+    try {
+        r.q_ini_hagen = flow::initial_rate(s, initial_mass, flow::hagen_closure(s.constants.mu_o, s.constants.beta));
+    } catch (const invalid_parameter& e) {
+        r.hagen_not_applicable = e.what();
+    }
+    // Eq. (eq-q-0) presumes rho_o = rho_b/2, mu_o alpha = 1/2, mu_o gamma = 1 - beta
+    const auto& k = s.constants;
+    r.reduced_holds = std::abs(k.outlet_density_ratio - 0.5) < 1e-12 && std::abs(k.mu_o * k.alpha - 0.5) < 1e-12 &&
+                      std::abs(k.mu_o * k.gamma - (1 - k.beta)) < 1e-12;
+
+    using sp = analysis::scene_parameter;
+    auto add_exp = [&](const std::string& law, sp par, auto&& f) {
+        std::optional<double> v;
+        try {
+            v = analysis::scaling_exponent(s, par, f);
+        } catch (const model_breakdown&) {
+        }
+        r.exps.push_back({law, par, v});
+    };
+    auto f_end = [&](const auto& sc) { return flow::final_rate(sc, closure_of(sc)).flow_rate; };
+    auto f_ini = [&, m = initial_mass](const auto& sc) {
+        using S = std::decay_t<decltype(sc.piston_mass)>;
+        return flow::initial_rate(sc, S(m), closure_of(sc)).flow_rate;
+    };
+    auto f_bev = [](const auto& sc) { return flow::beverloo_rate(sc); };
+    for (sp par : {sp::piston_pressure, sp::bulk_density, sp::silo_diameter_at_fixed_pressure, sp::effective_orifice_diameter})
+        add_exp("Q_end", par, f_end);
+    for (sp par : {sp::piston_mass, sp::silo_diameter, sp::effective_orifice_diameter}) add_exp("Q_ini", par, f_ini);
+    add_exp("Q_beverloo", sp::effective_orifice_diameter, f_bev);
+    return r;
+}
+
+/// The first printed quantity of r that is not a finite number, or "".
+std::string first_non_finite(const prediction& r) {
+    const std::pair<const char*, double> values[] = {
+        {"rho_b", bulk_density(r.s)}, {"the column height M0/(rho_b A_s)", r.z0}, {"B (Eq. eq-B)", r.w.B},
+        {"tan(phi)", r.w.tan_phi}, {"P = g M_p/A_s", r.p}, {"sigma_zz at the base (Eq. eq-walters2)", r.sigma_zz_base},
+        {"<sigma_rr> (Eq. eq-walters3)", r.sigma_rr_mean}, {"Q Beverloo", r.q_bev}, {"Q Hagen (Eq. eq-q-asint2)", r.q_hagen},
+        {"alpha", r.s.constants.alpha}, {"gamma", r.s.constants.gamma},
+        {"Q_ini (Eq. eq-q-asint-inf)", r.q_ini.flow_rate}, {"Q_ini's head", r.q_ini.head},
+        {"Q quasi-static (Eq. diff)", r.q_qs.flow_rate}, {"the head of Eq. (diff)", r.q_qs.head},
+        {"Q_end (Eq. eq-q-inf)", r.q_end.flow_rate}, {"Q_end's head", r.q_end.head},
+        {"Q_end reduced (Eq. eq-q-0)", r.q_end_red}, {"Q_end empirical (Eq. eq:scaling)", r.q_emp.flow_rate},
+        {"Q_ini with the Hagen closure", r.q_ini_hagen ? r.q_ini_hagen->flow_rate : 0.0},
+    };
+    for (const auto& [name, v] : values)
+        if (!std::isfinite(v)) return name;
+    for (const auto& e : r.exps)
+        if (e.value && !std::isfinite(*e.value)) return "the exponent of " + e.law + " in " + std::string(analysis::name(e.parameter));
+    return "";
+}
 
 int run_predict(int argc, char** argv) {
     return cli::guarded("grandis predict", [&]() -> int {
@@ -35,52 +122,27 @@ int run_predict(int argc, char** argv) {
         const bool hagen = cli::hagen_closure_selected(o, closure_name);
         validate(s);
         validate_mass("initial_mass", initial_mass);
-        auto closure_of = [hagen](const auto& sc) {
-            return hagen ? flow::hagen_closure(sc.constants.mu_o, sc.constants.beta) : flow::closure_from_scene(sc);
-        };
-        const auto closure = closure_of(s);
-        if (hagen) s = flow::with_closure(s, closure);
-        const auto w = stress::make_walters(s, closure.tan_phi, closure.B);
-        const double z0 = column_height(s, initial_mass);
-        const double p = piston_pressure(s);
-        const double q_bev = flow::beverloo_rate(s);
-        const double q_hagen = flow::hagen_rate(s);
-        const auto q_ini = flow::initial_rate(s, initial_mass, closure);
-        const auto q_qs = flow::make_quasi_static_model(s, closure).rate(initial_mass);
-        const auto q_end = flow::final_rate(s, closure);
-        const double q_end_red = flow::final_rate_reduced(s);
-        const auto q_emp = flow::final_rate_empirical(s);
-        const auto q_ini_hagen = flow::initial_rate(s, initial_mass, flow::hagen_closure(s.constants.mu_o, s.constants.beta));
-        // Eq. (eq-q-0) presumes rho_o = rho_b/2, mu_o alpha = 1/2, mu_o gamma = 1 - beta
-        const auto& k = s.constants;
-        const bool reduced_holds = std::abs(k.outlet_density_ratio - 0.5) < 1e-12 && std::abs(k.mu_o * k.alpha - 0.5) < 1e-12 &&
-                                   std::abs(k.mu_o * k.gamma - (1 - k.beta)) < 1e-12;
-
-        using sp = analysis::scene_parameter;
-        std::vector<exponent_row> exps;
-        auto add_exp = [&](const std::string& law, sp par, auto&& f) {
-            double v = 0;
-            try {
-                v = analysis::scaling_exponent(s, par, f);
-            } catch (const model_breakdown&) {
-                v = std::numeric_limits<double>::quiet_NaN();  // printed as null / "n/a"
-            }
-            exps.push_back({law, par, v});
-        };
-        auto f_end = [&](const auto& sc) { return flow::final_rate(sc, closure_of(sc)).flow_rate; };
-        auto f_ini = [&, m = initial_mass](const auto& sc) {
-            using S = std::decay_t<decltype(sc.piston_mass)>;
-            return flow::initial_rate(sc, S(m), closure_of(sc)).flow_rate;
-        };
-        auto f_bev = [](const auto& sc) { return flow::beverloo_rate(sc); };
-        for (sp par : {sp::piston_pressure, sp::bulk_density, sp::silo_diameter_at_fixed_pressure, sp::effective_orifice_diameter})
-            add_exp("Q_end", par, f_end);
-        for (sp par : {sp::piston_mass, sp::silo_diameter, sp::effective_orifice_diameter}) add_exp("Q_ini", par, f_ini);
-        add_exp("Q_beverloo", sp::effective_orifice_diameter, f_bev);
+        // every printed number finite, or the input that prevents it named with its range
+        require_finite_results(s, initial_mass, [hagen](const scene<double>& sc, double m) { return first_non_finite(evaluate(sc, m, hagen)); });
+        const prediction pr = evaluate(s, initial_mass, hagen);
+        s = pr.s;
+        const auto& w = pr.w;
+        const double z0 = pr.z0, p = pr.p, q_bev = pr.q_bev, q_hagen = pr.q_hagen, q_end_red = pr.q_end_red;
+        const auto &q_ini = pr.q_ini, &q_qs = pr.q_qs, &q_end = pr.q_end;
+        const auto& q_emp = pr.q_emp;
+        const bool reduced_holds = pr.reduced_holds;
+        const auto& exps = pr.exps;
 
         if (json) {
+            // an exponent whose law has no real rate (arrested) is left out and listed instead
             cli::json_object exponents;
-            for (const auto& e : exps) exponents.add(e.law + "_vs_" + std::string(analysis::name(e.parameter)), e.value);
+            std::string undefined = "[";
+            for (const auto& e : exps) {
+                const std::string key = e.law + "_vs_" + std::string(analysis::name(e.parameter));
+                if (e.value) exponents.add(key, *e.value);
+                else undefined += (undefined.size() > 1 ? ", " : "") + cli::json_object::quote(key);
+            }
+            undefined += "]";
             cli::json_object j;
             j.add("Ds", s.silo.silo_diameter).add("Do", s.silo.orifice_diameter).add("d", s.grains.diameter)
                 .add("rho", s.grains.material_density).add("packing_fraction", s.grains.packing_fraction)
@@ -92,12 +154,14 @@ int run_predict(int argc, char** argv) {
                 .add("mu_o", s.constants.mu_o).add("alpha", s.constants.alpha).add("beta", s.constants.beta)
                 .add("gamma", s.constants.gamma)
                 .add("Q_ini", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing)
-                .add("Q_ini_hagen_closure", q_ini_hagen.flow_rate)
+;
+            if (pr.q_ini_hagen) j.add("Q_ini_hagen_closure", pr.q_ini_hagen->flow_rate);
+            j.add("Q_ini_hagen_closure_applicable", pr.q_ini_hagen.has_value())
                 .add("Q_quasi_static", q_qs.flow_rate).add("Q_quasi_static_flowing", q_qs.flowing)
                 .add("Q_end", q_end.flow_rate).add("Q_end_flowing", q_end.flowing)
                 .add("Q_end_reduced", q_end_red).add("Q_end_reduced_relations_hold", reduced_holds)
                 .add("Q_end_empirical", q_emp.flow_rate).add("Q_end_empirical_valid", q_emp.within_validity)
-                .add("exponents", exponents);
+                .add("exponents", exponents).raw("exponents_undefined", undefined);
             std::cout << j.str() << "\n";
             return 0;
         }
@@ -122,7 +186,12 @@ int run_predict(int argc, char** argv) {
         row("Q Beverloo", q_bev, "kg/s");
         row("Q Hagen  (eq-q-asint2)", q_hagen, "kg/s");
         row("Q_ini at M0  (eq-q-asint-inf)", q_ini.flow_rate, "kg/s", q_ini.flowing ? "" : "arrested: no real rate");
-        if (!hagen) row("Q_ini at M0, Hagen closure", q_ini_hagen.flow_rate, "kg/s", q_ini_hagen.flowing ? "" : "arrested: no real rate");
+        if (!hagen) {
+            if (pr.q_ini_hagen)
+                row("Q_ini at M0, Hagen closure", pr.q_ini_hagen->flow_rate, "kg/s", pr.q_ini_hagen->flowing ? "" : "arrested: no real rate");
+            else
+                std::printf("  %-44s %14s %-8s %s\n", "Q_ini at M0, Hagen closure", "n/a", "", "the Hagen closure needs mu_o > 0, beta <= 1");
+        }
         row("Q quasi-static at M0  (diff)", q_qs.flow_rate, "kg/s", q_qs.flowing ? "" : "arrested: no real rate");
         row("Q_end general  (eq-q-inf)", q_end.flow_rate, "kg/s", q_end.flowing ? "" : "no real rate");
         row("Q_end reduced  (eq-q-0)", q_end_red, "kg/s",
@@ -132,8 +201,8 @@ int run_predict(int argc, char** argv) {
         std::printf("\nlocal exponents d ln Q / d ln x (autodiff)\n");
         for (const auto& e : exps) {
             const std::string label = e.law + " vs " + std::string(analysis::name(e.parameter));
-            if (std::isnan(e.value)) std::printf("  %-44s %14s\n", label.c_str(), "n/a");
-            else std::printf("  %-44s %14.6f\n", label.c_str(), e.value);
+            if (!e.value) std::printf("  %-44s %14s %-8s %s\n", label.c_str(), "n/a", "", "no real rate (arrested)");
+            else std::printf("  %-44s %14.6f\n", label.c_str(), *e.value);
         }
         return 0;
     });

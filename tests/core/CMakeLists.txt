@@ -2,3 +2,5 @@ grandis_add_test(test_core SOURCES test_validation.cpp)
 # The summed series: convergence to working precision, an error naming the function
 # when the budget of terms is not enough.
 grandis_add_test(test_series SOURCES test_series.cpp)
+# Inputs that overflow together: the input named and its range given the others.
+grandis_add_test(test_combined_rules SOURCES test_combined_rules.cpp)

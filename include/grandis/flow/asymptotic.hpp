@@ -5,6 +5,7 @@
 // D_e = D_o - k d replaces D_o throughout (prefactor D_o^2, the cone's R_o, D_o/D_s).
 
 #include <cmath>
+#include <limits>
 
 #include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
@@ -37,8 +38,12 @@ closure<T> closure_from_scene(const scene<T>& s) {
 /// B = 1/4, gamma = (1 - beta)/mu_o (paper, after Eq. eq-q-asint-inf).
 template <class T>
 closure<T> hagen_closure(const T& mu_o, const T& beta) {
-    if (!(math::to_double(mu_o) > 0 && std::isfinite(math::to_double(mu_o))))
-        throw invalid_parameter("mu_o", math::to_double(mu_o), "(0, inf): the Hagen closure divides by mu_o");
+    const double m = math::to_double(mu_o), b = math::to_double(beta);
+    // alpha = 1/(2 mu_o) and gamma <= 1/mu_o must be finite numbers: mu_o >= 1/DBL_MAX = 5.6e-309
+    if (!(m >= 1 / std::numeric_limits<double>::max() && std::isfinite(m)))
+        throw invalid_parameter("mu_o", m, "[5.6e-309, inf) with the Hagen closure: it sets alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o");
+    if (!(b >= 0 && b <= 1))
+        throw invalid_parameter("beta", b, "[0, 1] with the Hagen closure: its piston slip factor gamma = (1 - beta)/mu_o must be >= 0");
     return {mu_o, T(1) / T(4), mu_o, T(T(1) / (T(2) * mu_o)), beta, T((T(1) - beta) / mu_o)};
 }
 

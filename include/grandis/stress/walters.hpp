@@ -14,12 +14,30 @@
 
 namespace grandis::stress {
 
+namespace detail {
+/// sec(delta) = sqrt(1 + tan^2) without overflow (tan^2 overflows beyond 1.3e154).
+template <class T>
+T sec_from_tan(const T& tan_delta) {
+    using std::sqrt;
+    if (tan_delta <= T(1)) return T(sqrt(T(1) + tan_delta * tan_delta));
+    const T inv = T(T(1) / tan_delta);
+    return T(tan_delta * sqrt(T(1) + inv * inv));
+}
+/// sin(delta) from tan(delta), finite for every finite tan(delta) > 0.
+template <class T>
+T sin_from_tan(const T& tan_delta) {
+    using std::sqrt;
+    if (tan_delta <= T(1)) return T(tan_delta / sqrt(T(1) + tan_delta * tan_delta));
+    const T inv = T(T(1) / tan_delta);
+    return T(T(1) / sqrt(T(1) + inv * inv));
+}
+}  // namespace detail
+
 /// tan(phi) of the wall yield locus by Jenike's rule, Eq. (ec-jenike):
 /// tan(phi) = mu_wall if sin(delta) >= mu_wall, else sin(delta).
 template <class T>
 T jenike_tan_phi(const T& tan_delta, const T& wall_friction) {
-    using std::sqrt;
-    const T sin_delta = tan_delta / sqrt(T(1) + tan_delta * tan_delta);
+    const T sin_delta = detail::sin_from_tan(tan_delta);
     return (sin_delta >= wall_friction) ? T(wall_friction) : T(sin_delta);
 }
 
@@ -75,16 +93,28 @@ T walters_stress_ratio(const T& tan_delta, const T& tan_phi) {
     if (!(tan_phi >= T(0) && tan_phi <= tan_delta))
         throw invalid_parameter("tan_phi", math::to_double(tan_phi),
                                 "[0, tan_delta]: Walters' B is complex for tan(phi) > tan(delta)");
-    const T t2 = tan_delta * tan_delta;
-    const T root = sqrt(T(1) + t2);
-    const T cos2 = T(1) / (T(1) + t2);
-    const T sin_delta = tan_delta / root;
-    const T one_minus_sin = T(T(1) / (root * (root + tan_delta)));  // 1 - sin(delta), no cancellation
-    const T c = tan_phi * tan_phi / t2;
-    // Eq. (eq-B)'s denominator 1 + sin^2 - 2 y sin = (1 - sin)^2 + 2 sin (1 - y): each part
-    // positive, so no digits are lost when y -> 1 and sin(delta) -> 1.
-    const T denominator = T(one_minus_sin * one_minus_sin + T(2) * sin_delta * walters_one_minus_y(c));
-    return T(cos2 / denominator);  // Eq. (eq-B) / tan(phi)
+    const T& t = tan_delta;
+    const T root = detail::sec_from_tan(t);
+    const T sin_delta = detail::sin_from_tan(t);
+    const T one_minus_sin = T(T(1) / (root * (root + t)));  // 1 - sin(delta), no cancellation
+    // c = tan^2(phi)/tan^2(delta); below tan(delta) = 1e-150 squared after the division
+    // (the squares underflow)
+    const T ratio = T(tan_phi / t);
+    const T c = t >= T(1e-150) ? T(tan_phi * tan_phi / (t * t)) : T(ratio * ratio);
+    if (t <= T(1)) {
+        const T cos2 = T(T(1) / (T(1) + t * t));
+        // Eq. (eq-B)'s denominator 1 + sin^2 - 2 y sin = (1 - sin)^2 + 2 sin (1 - y): each part
+        // positive, so no digits are lost when y -> 1 and sin(delta) -> 1.
+        const T denominator = T(one_minus_sin * one_minus_sin + T(2) * sin_delta * walters_one_minus_y(c));
+        return T(cos2 / denominator);  // Eq. (eq-B) / tan(phi)
+    }
+    // tan(delta) > 1: numerator and denominator times tan^2(delta), so that cos^2(delta) and
+    // 1 - y(c) (both -> 0 as tan(delta) -> inf) are not formed: cos^2 tan^2 = sin^2, and
+    // tan^2 (1 - y(c)) = tan^2(phi) (1 - y(c))/c, with (1 - y)/c -> 1/4 as c -> 0.
+    const T t_one_minus_sin = T(t * one_minus_sin);
+    const T one_minus_y_over_c = c < T(1e-100) ? T(T(1) / T(4) + c / T(24)) : T(walters_one_minus_y(c) / c);
+    const T denominator = T(t_one_minus_sin * t_one_minus_sin + T(2) * sin_delta * tan_phi * tan_phi * one_minus_y_over_c);
+    return T(sin_delta * sin_delta / denominator);  // Eq. (eq-B) / tan(phi)
 }
 
 /// Walters' B(delta, phi), Eq. (eq-B).
@@ -126,14 +156,30 @@ walters_model<T> make_walters(const scene<T>& s, const T& tan_phi, const T& B) {
     return {bulk_density(s), s.silo.silo_diameter, s.gravity, tan_phi, B, T(B / tan_phi), s.constants.beta, piston_pressure(s)};
 }
 
+namespace detail {
+/// Beyond x = 4Bh/D_s = 1e10, e^-x < 10^-(4e9): nothing next to 1 in any precision
+/// grandis uses. The column is saturated there and its factors are formed without x
+/// (4Bh/D_s may overflow): h (1-e^-x)/x = D_s/(4B), h (x - 1 + e^-x)/x^2 = D_s/(4B) (1 - 1/x).
+inline constexpr double saturated_x = 1e10;
+
+template <class T>
+T saturation_depth(const walters_model<T>& w) {
+    return T(w.silo_diameter / (T(4) * w.B));  // D_s/(4B), Eq. (eq-asint-inf)
+}
+}  // namespace detail
+
 /// sigma_zz at depth h below the piston, Eq. (eq-walters2):
 /// g rho_b D_s/(4B) [1 - e^{-4Bh/D_s}] + beta P e^{-4Bh/D_s}, written as
 /// g rho_b h (1-e^-x)/x + beta P e^-x (x = 4Bh/D_s) so that B -> 0 is hydrostatic.
 template <class T>
 T sigma_zz(const walters_model<T>& w, const T& depth) {
     using std::exp;
+    if (!(depth >= T(0))) throw invalid_parameter("depth", math::to_double(depth), "[0, inf) m below the piston");
     const T x = T(4) * w.B * depth / w.silo_diameter;
-    return T(w.gravity * w.bulk_density * depth * math::one_minus_exp_over_x(x) + w.beta * w.piston_pressure * exp(-x));
+    if (x > T(detail::saturated_x)) return T(w.gravity * w.bulk_density * detail::saturation_depth(w) + w.beta * w.piston_pressure * exp(-x));
+    // h (1-e^-x)/x <= min(h, D_s/(4B)) is formed before the weight g rho_b multiplies it,
+    // so that a column whose g rho_b h overflows still has its (saturated) stress
+    return T(w.gravity * w.bulk_density * (depth * math::one_minus_exp_over_x(x)) + w.beta * w.piston_pressure * exp(-x));
 }
 
 /// sigma_rr at depth h, Eq. (eq-waltersrr): (B / tan phi) sigma_zz.
@@ -155,8 +201,12 @@ T base_sigma_zz(const walters_model<T>& w, const T& column_height) {
 template <class T>
 T mean_sigma_rr(const walters_model<T>& w, const T& column_height) {
     const T& z = column_height;
+    if (!(z >= T(0))) throw invalid_parameter("column_height", math::to_double(z), "[0, inf) m");
     const T x = T(4) * w.B * z / w.silo_diameter;
-    return T(w.stress_ratio * (w.gravity * w.bulk_density * z * math::exp_remainder2_over_x2(x) +
+    if (x > T(detail::saturated_x))
+        return T(w.stress_ratio * (w.gravity * w.bulk_density * (detail::saturation_depth(w) * (T(1) - T(1) / x)) +
+                                   w.beta * w.piston_pressure / x));
+    return T(w.stress_ratio * (w.gravity * w.bulk_density * (z * math::exp_remainder2_over_x2(x)) +
                                w.beta * w.piston_pressure * math::one_minus_exp_over_x(x)));
 }
 
@@ -173,7 +223,15 @@ template <class T>
 column_stress<T> column_stresses(const walters_model<T>& w, const T& column_height) {
     using std::abs;
     const T& z = column_height;
+    if (!(z >= T(0))) throw invalid_parameter("column_height", math::to_double(z), "[0, inf) m");
     const T x = T(4) * w.B * z / w.silo_diameter;
+    const T weight = w.gravity * w.bulk_density;
+    const T bp = w.beta * w.piston_pressure;
+    if (x > T(detail::saturated_x)) {
+        using std::exp;
+        const T zs = detail::saturation_depth(w);
+        return {T(weight * zs + bp * exp(-x)), T(w.stress_ratio * (weight * (zs * (T(1) - T(1) / x)) + bp / x))};
+    }
     // one transcendental call: expm1 where e^-x ~ 1 (1 + expm1 is then exact enough),
     // exp where e^-x is small (e - 1 has no cancellation there, 1 + expm1 would)
     T e, em1;  // e^-x and e^-x - 1
@@ -186,10 +244,11 @@ column_stress<T> column_stresses(const walters_model<T>& w, const T& column_heig
         em1 = T(e - T(1));
     }
     const T f = x == T(0) ? T(1) : T(-em1 / x);                                     // (1 - e^-x)/x
-    const T g2 = abs(x) < T(0.25) ? math::exp_remainder2_over_x2(x) : T((em1 + x) / (x * x));  // (x - 1 + e^-x)/x^2
-    const T gz = w.gravity * w.bulk_density * z;
-    const T bp = w.beta * w.piston_pressure;
-    return {T(gz * f + bp * e), T(w.stress_ratio * (gz * g2 + bp * f))};
+    // (x - 1 + e^-x)/x^2, divided by x twice: x^2 overflows for x > 1.3e154 (tall columns)
+    const T g2 = abs(x) < T(0.25) ? math::exp_remainder2_over_x2(x) : T((em1 + x) / x / x);
+    // z f and z g2 are bounded by D_s/(4B) (saturation): formed before the weight g rho_b,
+    // whose product with z alone may overflow
+    return {T(weight * (z * f) + bp * e), T(w.stress_ratio * (weight * (z * g2) + bp * f))};
 }
 
 /// Eq. (eq-walters3) exactly as printed, kept only to show in tests where it fails
