@@ -55,12 +55,16 @@ public:
         if (!(mass >= T(0))) throw invalid_parameter("mass", math::to_double(mass), "[0, inf) kg");
         const T z = mass / rb_as_;
         const auto stresses = stress::column_stresses(walters_, z);
-        // the side-wall term mu_o 2 pi R_s <sigma_rr> z/(g rho_b A_s) as (factor <sigma_rr>) z:
-        // <sigma_rr> z alone overflows for tall columns (z > 1e154 on a frictionless wall),
-        // the dimensionless factor <sigma_rr> times z at worst to -inf (arrested, rightly)
-        const T side = T(friction_factor_ * stresses.mean_sigma_rr) * z;
+        const T side = stresses.mean_sigma_rr * z;
         const T cone = cone_factor_ * stresses.base_sigma_zz;
-        return T(mass / rb_as_ + piston_mass_ / rb_as_ - side - friction_factor_ * (cone + piston_term_));
+        if (!std::isfinite(math::to_double(side))) {
+            // <sigma_rr> z overflows for very tall columns (z > 1e154 on a frictionless wall):
+            // the side-wall term mu_o 2 pi R_s <sigma_rr> z/(g rho_b A_s) as (factor <sigma_rr>) z,
+            // which at worst overflows to -inf (arrested, rightly)
+            return T(mass / rb_as_ + piston_mass_ / rb_as_ - T(friction_factor_ * stresses.mean_sigma_rr) * z -
+                     friction_factor_ * (cone + piston_term_));
+        }
+        return T((mass + piston_mass_) / rb_as_ - friction_factor_ * (side + cone + piston_term_));
     }
 
     /// Q(M) (kg/s), Eq. (diff).
