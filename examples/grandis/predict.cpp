@@ -29,7 +29,6 @@ struct prediction {
     double z0, p, sigma_zz_base, sigma_rr_mean, q_bev, q_hagen, q_end_red;
     flow::rate_result<double> q_ini, q_qs, q_end;
     std::optional<flow::rate_result<double>> q_ini_hagen;  ///< empty where the Hagen closure does not apply
-    std::string hagen_not_applicable;                      ///< why, then
     flow::empirical_result<double> q_emp;
     bool reduced_holds;
     std::vector<exponent_row> exps;
@@ -41,7 +40,7 @@ prediction evaluate(scene<double> s, double initial_mass, bool hagen) {
     };
     const auto closure = closure_of(s);
     if (hagen) s = flow::with_closure(s, closure);
-    prediction r{s, stress::make_walters(s, closure.tan_phi, closure.B), 0, 0, 0, 0, 0, 0, 0, {}, {}, {}, {}, {}, {}, false, {}};
+    prediction r{s, stress::make_walters(s, closure.tan_phi, closure.B), 0, 0, 0, 0, 0, 0, 0, {}, {}, {}, {}, {}, false, {}};
     const auto& w = r.w;
     r.z0 = column_height(s, initial_mass);
     r.p = piston_pressure(s);
@@ -56,8 +55,8 @@ prediction evaluate(scene<double> s, double initial_mass, bool hagen) {
     r.q_emp = flow::final_rate_empirical(s);
     try {
         r.q_ini_hagen = flow::initial_rate(s, initial_mass, flow::hagen_closure(s.constants.mu_o, s.constants.beta));
-    } catch (const invalid_parameter& e) {
-        r.hagen_not_applicable = e.what();
+    } catch (const invalid_parameter&) {
+        // mu_o = 0 or beta > 1: no Hagen closure (its gamma = (1 - beta)/mu_o would be negative or infinite)
     }
     // Eq. (eq-q-0) presumes rho_o = rho_b/2, mu_o alpha = 1/2, mu_o gamma = 1 - beta
     const auto& k = s.constants;
@@ -149,12 +148,11 @@ int run_predict(int argc, char** argv) {
                 .add("Mp", s.piston_mass).add("M0", initial_mass).add("closure", closure_name).add("rho_b", bulk_density(s))
                 .add("De", effective_orifice_diameter(s)).add("column_height", z0)
                 .add("B", w.B).add("tan_phi", w.tan_phi).add("P", p)
-                .add("sigma_zz_base", stress::base_sigma_zz(w, z0)).add("sigma_rr_mean", stress::mean_sigma_rr(w, z0))
+                .add("sigma_zz_base", pr.sigma_zz_base).add("sigma_rr_mean", pr.sigma_rr_mean)
                 .add("Q_beverloo", q_bev).add("Q_hagen", q_hagen)
                 .add("mu_o", s.constants.mu_o).add("alpha", s.constants.alpha).add("beta", s.constants.beta)
                 .add("gamma", s.constants.gamma)
-                .add("Q_ini", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing)
-;
+                .add("Q_ini", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing);
             if (pr.q_ini_hagen) j.add("Q_ini_hagen_closure", pr.q_ini_hagen->flow_rate);
             j.add("Q_ini_hagen_closure_applicable", pr.q_ini_hagen.has_value())
                 .add("Q_quasi_static", q_qs.flow_rate).add("Q_quasi_static_flowing", q_qs.flowing)
@@ -180,8 +178,8 @@ int run_predict(int argc, char** argv) {
         row("alpha (convention of Eq. wd)", s.constants.alpha, "");
         row("beta", s.constants.beta, "");
         row("gamma", s.constants.gamma, "");
-        row("sigma_zz at the base  (eq-walters2)", stress::base_sigma_zz(w, z0), "Pa");
-        row("<sigma_rr> over the column (eq-walters3)", stress::mean_sigma_rr(w, z0), "Pa");
+        row("sigma_zz at the base  (eq-walters2)", pr.sigma_zz_base, "Pa");
+        row("<sigma_rr> over the column (eq-walters3)", pr.sigma_rr_mean, "Pa");
         std::printf("\nflow rates\n");
         row("Q Beverloo", q_bev, "kg/s");
         row("Q Hagen  (eq-q-asint2)", q_hagen, "kg/s");
