@@ -5,7 +5,13 @@ set -euo pipefail
 BUILD=$1; THEORY=$2; JDIR=$3; OUT=$4; shift 4
 "$BUILD/benchmarks/dem/dem_analyze" "$THEORY" | tee "$THEORY/summary.txt"
 "$BUILD/benchmarks/dem/dem_analyze" "$JDIR" | tee "$JDIR/summary.txt"
-gnuplot -e "dir='$THEORY'; jdir='$JDIR'; out='$OUT'" "$(dirname "$0")/plots.gp" || true
+# the data behind the figures, under the names docs/figures/ commits them with
+cp "$THEORY/janssen.dat" "$OUT/dem_janssen_lattice.dat"
+cp "$JDIR/janssen.dat" "$OUT/dem_janssen_poured.dat"
+cp "$THEORY/forced.dat" "$OUT/dem_forced.dat"
+cp "$THEORY/free.dat" "$OUT/dem_free.dat"
+cp "$THEORY/beverloo.dat" "$OUT/dem_beverloo.dat"
+gnuplot -e "data='$OUT'; out='$OUT'" "$(dirname "$0")/plots.gp"
 while [ $# -ge 2 ]; do
   REF=$1; TAG=$2; shift 2
   tu=$(awk -F, '$2=="discharging"{print $1; exit}' "$REF/grandis_t1/series.csv")

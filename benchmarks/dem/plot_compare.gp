@@ -1,4 +1,7 @@
-# gnuplot -e "ref='REF_DIR'; tag='Do4'; out='docs/figures'" benchmarks/dem/plot_compare.gp
+# docs/figures/dem_vs_liggghts_TAG.png from a dem_compare run's REF_DIR/grandis.dat and
+# REF_DIR/liggghts.dat (make_figures.sh writes them). From the repository root:
+#   gnuplot -e "ref='REF_DIR'; tag='Do4'" benchmarks/dem/plot_compare.gp
+if (!exists("out")) out = 'docs/figures'
 set terminal pngcairo size 900,620 font ",12"
 set grid
 set output out.'/dem_vs_liggghts_'.tag.'.png'
