@@ -1,5 +1,16 @@
 cmake_minimum_required(VERSION 3.25)
-project(grandis VERSION 0.1.0 DESCRIPTION "Granular silo discharge theory" LANGUAGES CXX)
+# The version is written once, in include/grandis/core/version.hpp; the project takes it from there.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/grandis/core/version.hpp grandis_version_lines
+     REGEX "^#define GRANDIS_VERSION_(MAJOR|MINOR|PATCH) [0-9]+$")
+foreach(part MAJOR MINOR PATCH)
+    string(REGEX MATCH "GRANDIS_VERSION_${part} ([0-9]+)" _ "${grandis_version_lines}")
+    if(CMAKE_MATCH_1 STREQUAL "")
+        message(FATAL_ERROR "include/grandis/core/version.hpp: no '#define GRANDIS_VERSION_${part} <number>'")
+    endif()
+    set(grandis_version_${part} ${CMAKE_MATCH_1})
+endforeach()
+project(grandis VERSION ${grandis_version_MAJOR}.${grandis_version_MINOR}.${grandis_version_PATCH}
+        DESCRIPTION "Granular silo discharge theory" HOMEPAGE_URL "https://arxiv.org/abs/2509.04368" LANGUAGES CXX)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -8,6 +19,9 @@ option(GRANDIS_WARNINGS_AS_ERRORS "Treat warnings in grandis' own targets as err
 option(GRANDIS_BUILD_PROGRAMS "Build tests, examples and benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GRANDIS_BUILD_BENCHMARKS "Build the benchmarks (with the programs)" ON)
 option(GRANDIS_SANITIZE "Build tests and examples with -fsanitize=address,undefined" OFF)
+# A parent project that uses add_subdirectory(grandis) and does not want grandis' headers,
+# CMake package and pkg-config file in its own install sets this OFF.
+option(GRANDIS_INSTALL "Install grandis (headers, CMake package, grandis.pc, LICENSE)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
@@ -46,17 +60,47 @@ endif()
 list(APPEND grandis_export_targets grandis_dem)
 
 # ---- install and package export ------------------------------------------------------
-install(DIRECTORY include/grandis DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS ${grandis_export_targets} EXPORT grandisTargets)
-install(EXPORT grandisTargets NAMESPACE grandis:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grandis)
-configure_package_config_file(cmake/grandisConfig.cmake.in
-    ${CMAKE_CURRENT_BINARY_DIR}/grandisConfig.cmake
-    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grandis)
-write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/grandisConfigVersion.cmake
-    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/grandisConfig.cmake
-              ${CMAKE_CURRENT_BINARY_DIR}/grandisConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grandis)
+# One export set per component, so that a consumer lacking SUNDIALS (or OpenMP) still
+# gets grandis::grandis and a message naming what grandis::dynamics (grandis::dem) needs.
+set(GRANDIS_HAS_DYNAMICS OFF)
+set(GRANDIS_DEM_USES_OPENMP OFF)
+if(TARGET grandis_dynamics)
+    set(GRANDIS_HAS_DYNAMICS ON)
+endif()
+if(OpenMP_CXX_FOUND)
+    set(GRANDIS_DEM_USES_OPENMP ON)
+endif()
+if(GRANDIS_INSTALL)
+    set(grandis_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/grandis)
+    install(DIRECTORY include/grandis DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+    install(TARGETS grandis EXPORT grandisTargets)
+    install(EXPORT grandisTargets NAMESPACE grandis:: DESTINATION ${grandis_cmake_dir})
+    if(TARGET grandis_dynamics)
+        install(TARGETS grandis_dynamics EXPORT grandisDynamicsTargets)
+        install(EXPORT grandisDynamicsTargets NAMESPACE grandis:: DESTINATION ${grandis_cmake_dir})
+    endif()
+    install(TARGETS grandis_dem EXPORT grandisDemTargets)
+    install(EXPORT grandisDemTargets NAMESPACE grandis:: DESTINATION ${grandis_cmake_dir})
+    configure_package_config_file(cmake/grandisConfig.cmake.in
+        ${CMAKE_CURRENT_BINARY_DIR}/grandisConfig.cmake
+        INSTALL_DESTINATION ${grandis_cmake_dir})
+    write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/grandisConfigVersion.cmake
+        COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+    install(FILES ${CMAKE_CURRENT_BINARY_DIR}/grandisConfig.cmake
+                  ${CMAKE_CURRENT_BINARY_DIR}/grandisConfigVersion.cmake
+            DESTINATION ${grandis_cmake_dir})
+    # pkg-config (the closed forms: headers only): -std=c++20 and the Eigen/Boost include flags
+    get_target_property(grandis_eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+    set(GRANDIS_PC_CFLAGS "-std=c++20 -I\${includedir}")
+    foreach(dir IN LISTS grandis_eigen_includes Boost_INCLUDE_DIRS)
+        if(dir AND NOT dir STREQUAL "/usr/include")
+            string(APPEND GRANDIS_PC_CFLAGS " -I${dir}")
+        endif()
+    endforeach()
+    configure_file(cmake/grandis.pc.in ${CMAKE_CURRENT_BINARY_DIR}/grandis.pc @ONLY)
+    install(FILES ${CMAKE_CURRENT_BINARY_DIR}/grandis.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
+    install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+endif()
 
 # ---- the project's own programs: by default only when grandis is the top-level project
 if(GRANDIS_BUILD_PROGRAMS)
@@ -76,6 +120,7 @@ if(GRANDIS_BUILD_PROGRAMS)
     enable_testing()
     add_subdirectory(tests)
     add_subdirectory(examples)
+    add_subdirectory(docs)
     if(GRANDIS_BUILD_BENCHMARKS)
         add_subdirectory(benchmarks)
     endif()

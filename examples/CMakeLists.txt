@@ -7,7 +7,9 @@ if(TARGET grandis::dynamics)
     target_link_libraries(grandis_cli PRIVATE grandis::dynamics)
 endif()
 target_link_libraries(grandis_cli PRIVATE grandis::dem)
-install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(GRANDIS_INSTALL)
+    install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 
 # Example programs (each one file).
 add_executable(scaling_laws scaling_laws.cpp)
@@ -19,3 +21,6 @@ if(TARGET grandis::dynamics)
     add_executable(fig2_discharge fig2_discharge.cpp)
     target_link_libraries(fig2_discharge PRIVATE grandis::dynamics grandis_project_options)
 endif()
+
+# The code shown in README.md and docs/guide.md (built and run by CTest).
+add_subdirectory(snippets)

@@ -7,6 +7,7 @@
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/core/validation.hpp>
+#include <grandis/core/version.hpp>
 
 #include <grandis/stress/janssen.hpp>
 #include <grandis/stress/walters.hpp>
