@@ -10,6 +10,8 @@ packages=(
   libboost-dev libboost-math-dev   # Boost 1.74: Math, Multiprecision, Odeint (headers)
   doctest-dev                      # unit tests
   gnuplot-nox                      # figures in docs/figures
+  doxygen                          # the API reference (cmake --build ... --target docs)
+  pkg-config                       # the package test reads grandis.pc
   liggghts                         # the DEM peer the kernel is measured against
   openmpi-bin                      # mpirun for LIGGGHTS on several cores
 )

@@ -10,6 +10,7 @@ bash scripts/setup.sh
 echo "== release build (-Wall -Wextra -Wpedantic -Werror)"
 cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DGRANDIS_WARNINGS_AS_ERRORS=ON
 cmake --build build/release -j"$jobs"
+cmake --build build/release --target docs   # Doxygen: undocumented public API fails
 ctest --test-dir build/release --output-on-failure -j"$jobs"
 
 echo "== sanitizer build (address, undefined)"

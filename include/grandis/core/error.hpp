@@ -12,12 +12,16 @@ namespace grandis {
 /// Thrown when an input parameter is outside its valid range (or NaN/infinite).
 class invalid_parameter : public std::invalid_argument {
 public:
+    /// The parameter's name, its offending value and its valid range, as the message shows them.
     invalid_parameter(std::string_view parameter, double value, std::string_view valid_range)
         : std::invalid_argument(compose(parameter, value, valid_range)),
           parameter_(parameter), value_(value), valid_range_(valid_range) {}
 
+    /// The name of the offending parameter (e.g. "orifice_diameter").
     [[nodiscard]] const std::string& parameter() const noexcept { return parameter_; }
+    /// The offending value.
     [[nodiscard]] double value() const noexcept { return value_; }
+    /// The valid range, in words (e.g. "(0, silo_diameter) m").
     [[nodiscard]] const std::string& valid_range() const noexcept { return valid_range_; }
 
 private:

@@ -68,9 +68,12 @@ struct model_constants {
 /// A full scene: what the closed forms and the dynamics need.
 template <class T = double>
 struct scene {
+    /// Silo, orifice and column geometry.
     silo_geometry<T> silo{};
+    /// Grain diameter and densities.
     grain_properties<T> grains{};
     T piston_mass{6};                 ///< M_p (kg); 0 for free discharge.
+    /// Calibration constants of the continuum model.
     model_constants<T> constants{};
     T gravity{math::ratio<T>(981, 100)};  ///< g (m/s^2), the paper's 9.81.
 

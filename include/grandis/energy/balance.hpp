@@ -19,6 +19,7 @@ struct power_balance {
     T dissipation_piston;     ///< Eq. (eq:wd3)
     T kinetic_rate;           ///< dK_in/dt, Eq. (k-in), both terms
 
+    /// W_d, Eq. (wd): the sum of the three dissipation terms.
     [[nodiscard]] T dissipation() const { return dissipation_side_wall + dissipation_cone + dissipation_piston; }
     /// W_g + W_p - W_out - W_el - W_d - dK/dt: zero on a solution of the model.
     [[nodiscard]] T residual() const { return gravity + piston - outflow - elastic - dissipation() - kinetic_rate; }

@@ -13,8 +13,10 @@ namespace grandis {
 /// The kinematic state of the column: M (kg), dM/dt (kg/s), d^2M/dt^2 (kg/s^2).
 template <class T = double>
 struct discharge_state {
+    /// M (kg), the mass in the silo
     T mass;
     T mass_rate;          ///< dM/dt; negative while the silo empties (Q = -dM/dt)
+    /// d^2M/dt^2 (kg/s^2)
     T mass_acceleration{0};
 };
 

@@ -19,11 +19,16 @@ namespace grandis::flow {
 /// a user may set tan_phi and B directly (e.g. measured), as the Hagen relations do.
 template <class T = double>
 struct closure {
+    /// tan(phi), the wall yield locus of Walters' model (Jenike's rule: sin(delta)).
     T tan_phi;
+    /// Walters' B, Eq. (eq-B).
     T B;
+    /// mu_o, the quasistatic friction of the mu(I) dissipation terms.
     T mu_o;
     T alpha;  ///< convention of Eq. (wd)
+    /// beta, the orifice correction of Eq. (eq-walters2).
     T beta;
+    /// gamma, the piston slip factor of Eq. (eq:wd3).
     T gamma;
 };
 

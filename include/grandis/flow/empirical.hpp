@@ -57,6 +57,7 @@ struct exponential_rate {
     T final_rate;    ///< Q_end = Q(M -> 0) (kg/s)
     T decay_mass;    ///< M_decay (kg)
 
+    /// Q(M) (kg/s) at the mass in the silo M (kg).
     [[nodiscard]] T operator()(const T& mass) const {
         using std::exp;
         return T((final_rate - initial_rate) * exp(-mass / decay_mass) + initial_rate);
@@ -65,8 +66,10 @@ struct exponential_rate {
 
 /// Result of fitting the exponential form to samples.
 struct exponential_fit {
+    /// The fitted law Q(M).
     exponential_rate<double> law;
     double rms_residual;  ///< kg/s
+    /// Number of (M, Q) samples fitted.
     std::size_t samples;
 };
 

@@ -31,6 +31,7 @@ struct rate_result {
 template <class T = double>
 class quasi_static_model {
 public:
+    /// From a scene (Walters' model by Jenike's rule and Eq. (eq-B)).
     explicit quasi_static_model(const scene<T>& s) : quasi_static_model(s, stress::make_walters(s)) {}
 
     /// With a given Walters model (e.g. stress::make_walters(s, tan_phi, B)).
@@ -70,6 +71,7 @@ public:
 
     /// rho_o A_o sqrt(2 g) (kg/(s m^{1/2})): Q = prefactor sqrt(H).
     [[nodiscard]] const T& prefactor() const { return prefactor_; }
+    /// The Walters model behind the stresses.
     [[nodiscard]] const stress::walters_model<T>& walters() const { return walters_; }
     /// rho_b A_s (kg/m): mass per unit column height.
     [[nodiscard]] const T& mass_per_height() const { return rb_as_; }

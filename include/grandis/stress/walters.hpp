@@ -162,7 +162,9 @@ T mean_sigma_rr(const walters_model<T>& w, const T& column_height) {
 /// Identical to base_sigma_zz and mean_sigma_rr (to rounding), about twice as fast.
 template <class T = double>
 struct column_stress {
+    /// sigma^0_zz at the base (Pa), Eq. (eq-walters2).
     T base_sigma_zz;
+    /// The column mean of sigma_rr (Pa), Eq. (eq-walters3).
     T mean_sigma_rr;
 };
 

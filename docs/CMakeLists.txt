@@ -1,0 +1,36 @@
+# `docs`: the API reference by Doxygen (Debian: doxygen), defined when doxygen is found.
+find_package(Doxygen QUIET)
+if(NOT DOXYGEN_FOUND)
+    message(STATUS "doxygen not found: no `docs` target (Debian: doxygen)")
+    return()
+endif()
+# Folders of include/grandis whose undocumented public API is reported but does not fail
+# the target yet (each one leaves this list once its warnings are fixed).
+set(GRANDIS_DOCS_UNCHECKED "dem;dynamics" CACHE STRING "include/grandis folders exempt from the undocumented-API check")
+
+set(include_root ${PROJECT_SOURCE_DIR}/include/grandis)
+file(GLOB parts RELATIVE ${include_root} ${include_root}/*)
+set(checked "")
+foreach(part IN LISTS parts)
+    if(NOT part IN_LIST GRANDIS_DOCS_UNCHECKED)
+        list(APPEND checked "${include_root}/${part}")
+    endif()
+endforeach()
+
+list(JOIN checked " " GRANDIS_DOXYGEN_INPUT)
+set(GRANDIS_DOXYGEN_WARN_AS_ERROR FAIL_ON_WARNINGS)
+set(GRANDIS_DOCS_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/check)
+configure_file(Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile-check @ONLY)
+
+set(GRANDIS_DOXYGEN_INPUT ${include_root})
+set(GRANDIS_DOXYGEN_WARN_AS_ERROR NO)
+set(GRANDIS_DOCS_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/api)
+configure_file(Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile @ONLY)
+
+add_custom_target(docs
+    COMMAND ${CMAKE_COMMAND} -E echo "docs: undocumented public API outside ${GRANDIS_DOCS_UNCHECKED} fails"
+    COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile-check
+    COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile
+    COMMAND ${CMAKE_COMMAND} -E echo "docs: ${CMAKE_CURRENT_BINARY_DIR}/api/html/index.html"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    COMMENT "API reference (Doxygen)" VERBATIM)
