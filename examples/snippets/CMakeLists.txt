@@ -1,0 +1,20 @@
+# The code shown in README.md and docs/guide.md: each file here is built and run by CTest,
+# and test_doc_snippets checks that the documents show these files verbatim.
+function(grandis_add_snippet name)
+    add_executable(snippet_${name} ${name}.cpp)
+    target_link_libraries(snippet_${name} PRIVATE grandis_project_options ${ARGN})
+    add_test(NAME snippet_${name} COMMAND snippet_${name})
+    set_tests_properties(snippet_${name} PROPERTIES LABELS snippet TIMEOUT 120)
+endfunction()
+
+grandis_add_snippet(closed_forms grandis::grandis)
+grandis_add_snippet(invalid_input grandis::grandis)
+if(TARGET grandis::dynamics)
+    grandis_add_snippet(discharge grandis::dynamics)
+    grandis_add_snippet(choose_model grandis::dynamics)
+endif()
+
+# The documents show exactly these files (```cpp blocks tagged with the file's path).
+add_test(NAME doc_snippets COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_snippets.cmake)
+set_tests_properties(doc_snippets PROPERTIES LABELS snippet)
