@@ -4,16 +4,23 @@ if(NOT DOXYGEN_FOUND)
     message(STATUS "doxygen not found: no `docs` target (Debian: doxygen)")
     return()
 endif()
-# Folders of include/grandis whose undocumented public API is reported but does not fail
-# the target yet (each one leaves this list once its warnings are fixed).
-set(GRANDIS_DOCS_UNCHECKED "dem;dynamics" CACHE STRING "include/grandis folders exempt from the undocumented-API check")
+# Folders or headers of include/grandis (relative paths) whose undocumented public API is
+# reported but does not fail the target yet; each leaves this list once its warnings are fixed.
+set(GRANDIS_DOCS_UNCHECKED dem dynamics/models.hpp dynamics/cvode.hpp)
 
 set(include_root ${PROJECT_SOURCE_DIR}/include/grandis)
-file(GLOB parts RELATIVE ${include_root} ${include_root}/*)
+file(GLOB_RECURSE headers RELATIVE ${include_root} ${include_root}/*.hpp)
+list(SORT headers)
 set(checked "")
-foreach(part IN LISTS parts)
-    if(NOT part IN_LIST GRANDIS_DOCS_UNCHECKED)
-        list(APPEND checked "${include_root}/${part}")
+foreach(header IN LISTS headers)
+    set(exempt FALSE)
+    foreach(entry IN LISTS GRANDIS_DOCS_UNCHECKED)
+        if(header STREQUAL entry OR header MATCHES "^${entry}/")
+            set(exempt TRUE)
+        endif()
+    endforeach()
+    if(NOT exempt)
+        list(APPEND checked "${include_root}/${header}")
     endif()
 endforeach()
 
@@ -28,7 +35,7 @@ set(GRANDIS_DOCS_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/api)
 configure_file(Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile @ONLY)
 
 add_custom_target(docs
-    COMMAND ${CMAKE_COMMAND} -E echo "docs: undocumented public API outside ${GRANDIS_DOCS_UNCHECKED} fails"
+    COMMAND ${CMAKE_COMMAND} -E echo "docs: undocumented public API fails, except in (reported only): ${GRANDIS_DOCS_UNCHECKED}"
     COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile-check
     COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile
     COMMAND ${CMAKE_COMMAND} -E echo "docs: ${CMAKE_CURRENT_BINARY_DIR}/api/html/index.html"

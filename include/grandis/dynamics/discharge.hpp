@@ -44,29 +44,40 @@ inline const char* to_string(solver s) {
 /// is double where Q(0) = 0, so the time error goes like sqrt(atol); docs/dynamics.md).
 enum class formulation { regular, naive };
 
+/// What to solve and how: the model, the solver, the tolerance, the output grid.
 struct discharge_options {
+    /// The model; model::automatic picks the cheapest one within rtol.
     model chosen{model::quasi_static};
+    /// The numerical method.
     solver method{solver::cvode_bdf};
+    /// Relative tolerance of the discharge time, in [1e-14, 0.1].
     double rtol{1e-8};
     start from{start::rest};                             ///< inertial model only
     double t_max{std::numeric_limits<double>::infinity()}; ///< s
     std::vector<double> grid{};                          ///< output times (s), ascending
     double rk4_step{0};   ///< s; 0: chosen from rtol and the scene's time scale
+    /// How the CVODE quasi-static problem is posed (regular unless studying the naive form).
     formulation posed{formulation::regular};
     /// The constants that close Eq. (diff); none: from the scene (Jenike's rule, Eq. eq-B).
     /// flow::hagen_closure(mu_o, beta) makes the tall-column rate Hagen's exactly.
     std::optional<flow::closure<double>> closure{};
 };
 
+/// What a solve produced: the model and solver used, how and when it ended, M(t) on the grid.
 struct discharge_result {
+    /// The model used (the choice of model::automatic, or the one requested).
     model used{model::quasi_static};
+    /// The solver used.
     solver method{solver::cvode_bdf};
+    /// How the discharge ended: emptied, arrested, or unfinished at t_max.
     outcome end{outcome::unfinished};
     double discharge_time{0};    ///< s: time of the end (emptied/arrested) or t_max
     double mass_left{0};         ///< kg: 0 when emptied
     double flow_rate_start{0};   ///< Q at t = 0 (kg/s)
     double flow_rate_end{0};     ///< Q just before the end (kg/s)
+    /// Right-hand-side (or integrand) evaluations.
     long rhs_evaluations{0};
+    /// Solver steps.
     long steps{0};
     /// model::automatic: estimated relative difference of the discharge time between the
     /// model used and the inertial model (0 for a model chosen by the caller).
@@ -89,10 +100,12 @@ struct model_error_estimates {
     double discharge_time{0};         ///< t_op (s), orifice-plate, by quadrature
 };
 
+/// Solves discharges; keep one per thread and re-use it (CVODE memory, tanh-sinh abscissas).
 class discharge_solver {
 public:
     discharge_solver() = default;
 
+    /// The discharge of a scene from initial_mass (kg); throws invalid_parameter on bad input.
     discharge_result solve(const scene<double>& scene_in, double initial_mass, const discharge_options& o) {
         validate(scene_in);
         const scene<double> s = o.closure ? flow::with_closure(scene_in, *o.closure) : scene_in;
@@ -162,6 +175,7 @@ public:
     model_error_estimates estimate_model_errors(const scene<double>& s, double initial_mass, start from) {
         return estimate_model_errors(s, stress::make_walters(s), initial_mass, from);
     }
+    /// The same, with a given Walters model (e.g. under a closure).
     model_error_estimates estimate_model_errors(const scene<double>& s, const stress::walters_model<double>& walters,
                                                 double initial_mass, start from) {
         model_error_estimates e;

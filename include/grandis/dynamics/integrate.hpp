@@ -30,10 +30,12 @@ public:
 
 /// How to integrate: tolerances on the scaled state, a time limit and the output grid.
 struct integration_settings {
+    /// Relative tolerance handed to the integrator.
     double rtol{1e-8};
     /// Absolute tolerance of the O(1) scaled state. Proportional to rtol: the same
     /// fraction of the problem's own scale at every tolerance.
     double atol{1e-8};
+    /// Time limit (s): the integration ends unfinished there.
     double t_max{std::numeric_limits<double>::infinity()};
     double time_scale{1};          ///< rough duration (s): a bound for the first output time
     double rk4_step{0};            ///< RK4 step (s)
@@ -46,11 +48,16 @@ struct integration_settings {
 
 /// What an integration produced (scaled state converted by the system).
 struct trajectory {
+    /// How the integration ended.
     outcome end{outcome::unfinished};
     int event{-1};  ///< 0: y0 reached its stop level, 1: y1 vanished, -1: none (t_max)
+    /// Time of the end (s).
     double end_time{0};
+    /// The state at the end.
     state2 end_state{};
+    /// Right-hand-side evaluations.
     long rhs_evaluations{0};
+    /// Integrator steps.
     long steps{0};
     std::vector<state2> grid_states{};  ///< at settings.grid times up to end_time
 };

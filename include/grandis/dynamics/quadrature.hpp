@@ -27,8 +27,10 @@
 
 namespace grandis::dynamics {
 
+/// The result of the tanh-sinh reference: the discharge time and how it ended.
 template <class T = double>
 struct quadrature_result {
+    /// emptied, or arrested where H vanishes with grains left.
     outcome end{outcome::emptied};
     T discharge_time{0};   ///< time to empty or to arrest (s)
     T mass_left{0};        ///< M at the end (kg): 0 when emptied
@@ -43,6 +45,7 @@ struct quadrature_result {
 template <class T = double>
 class quadrature_solver {
 public:
+    /// max_refinements: the most tanh-sinh levels (each halves the step).
     explicit quadrature_solver(std::size_t max_refinements = 10) : integrator_(max_refinements) {}
 
     /// The discharge time and outcome. tolerance: tanh-sinh's termination tolerance (the
@@ -124,6 +127,7 @@ public:
         return masses;
     }
 
+    /// Integrand (H) evaluations since construction.
     [[nodiscard]] std::size_t evaluations() const { return evaluations_; }
 
 private:
