@@ -1,4 +1,4 @@
-# The code shown in README.md and docs/guide.md: each file here is built and run by CTest,
+# The code shown in README.md and docs/*.md: each file here is built and run by CTest,
 # and test_doc_snippets checks that the documents show these files verbatim.
 function(grandis_add_snippet name)
     add_executable(snippet_${name} ${name}.cpp)
@@ -12,6 +12,7 @@ grandis_add_snippet(invalid_input grandis::grandis)
 if(TARGET grandis::dynamics)
     grandis_add_snippet(discharge grandis::dynamics)
     grandis_add_snippet(choose_model grandis::dynamics)
+    grandis_add_snippet(solver_reuse grandis::dynamics)
 endif()
 
 # The documents show exactly these files (```cpp blocks tagged with the file's path).

@@ -1,9 +1,12 @@
-# Checks that README.md and docs/guide.md show the files under examples/ verbatim: every
+# Checks that README.md and docs/*.md show the files under examples/ verbatim: every
 # ```cpp or ```cmake block must follow a line "<!-- snippet: PATH -->" (PATH from the
-# repository root) and equal that file's content. Run: cmake -DSOURCE_DIR=. -P THIS
+# repository root) and equal that file's content. Run: cmake -DSOURCE_DIR="$PWD" -P THIS
 cmake_minimum_required(VERSION 3.25)
+get_filename_component(SOURCE_DIR "${SOURCE_DIR}" ABSOLUTE)
 set(failures "")
-foreach(doc README.md docs/guide.md)
+file(GLOB docs RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/docs/*.md)
+list(SORT docs)
+foreach(doc README.md ${docs})
     file(READ ${SOURCE_DIR}/${doc} text)
     set(marker "<!-- snippet: ")
     set(checked 0)
@@ -52,7 +55,7 @@ foreach(doc README.md docs/guide.md)
     if(NOT n_blocks EQUAL checked)
         string(APPEND failures "\n${doc}: ${n_blocks} ```cpp/```cmake blocks but ${checked} follow a snippet marker")
     endif()
-    message(STATUS "${doc}: ${checked} snippets equal their files")
+    message(STATUS "${doc}: ${n_blocks} C++/CMake blocks, ${checked} snippets equal their files")
 endforeach()
 if(failures)
     message(FATAL_ERROR "documents and examples/ disagree:${failures}")
