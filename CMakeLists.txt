@@ -10,7 +10,7 @@ foreach(part MAJOR MINOR PATCH)
     set(grandis_version_${part} ${CMAKE_MATCH_1})
 endforeach()
 project(grandis VERSION ${grandis_version_MAJOR}.${grandis_version_MINOR}.${grandis_version_PATCH}
-        DESCRIPTION "Granular silo discharge theory" HOMEPAGE_URL "https://arxiv.org/abs/2509.04368" LANGUAGES CXX)
+        DESCRIPTION "Granular silo discharge theory" LANGUAGES CXX)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -36,7 +36,6 @@ target_include_directories(grandis INTERFACE
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(grandis INTERFACE cxx_std_20)
 target_link_libraries(grandis INTERFACE Eigen3::Eigen Boost::headers)
-set(grandis_export_targets grandis)
 
 # ---- grandis::dynamics: the M(t) models on CVODE -------------------------------------
 if(SUNDIALS_FOUND)
@@ -46,7 +45,6 @@ if(SUNDIALS_FOUND)
     target_link_libraries(grandis_dynamics INTERFACE grandis
         SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
         SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
-    list(APPEND grandis_export_targets grandis_dynamics)
 endif()
 
 # ---- grandis::dem: the DEM kernel (OpenMP when available) ----------------------------
@@ -57,7 +55,6 @@ target_link_libraries(grandis_dem INTERFACE grandis)
 if(OpenMP_CXX_FOUND)
     target_link_libraries(grandis_dem INTERFACE OpenMP::OpenMP_CXX)
 endif()
-list(APPEND grandis_export_targets grandis_dem)
 
 # ---- install and package export ------------------------------------------------------
 # One export set per component, so that a consumer lacking SUNDIALS (or OpenMP) still
