@@ -19,9 +19,6 @@ option(GRANDIS_WARNINGS_AS_ERRORS "Treat warnings in grandis' own targets as err
 option(GRANDIS_BUILD_PROGRAMS "Build tests, examples and benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GRANDIS_BUILD_BENCHMARKS "Build the benchmarks (with the programs)" ON)
 option(GRANDIS_SANITIZE "Build tests and examples with -fsanitize=address,undefined" OFF)
-# A parent project that uses add_subdirectory(grandis) and does not want grandis' headers,
-# CMake package and pkg-config file in its own install sets this OFF.
-option(GRANDIS_INSTALL "Install grandis (headers, CMake package, grandis.pc, LICENSE)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
@@ -57,6 +54,9 @@ if(OpenMP_CXX_FOUND)
 endif()
 
 # ---- install and package export ------------------------------------------------------
+# A parent project that uses add_subdirectory(grandis) and does not want grandis' headers,
+# CMake package and pkg-config file in its own install sets this OFF.
+option(GRANDIS_INSTALL "Install grandis (headers, CMake package, grandis.pc, LICENSE)" ON)
 # One export set per component, so that a consumer lacking SUNDIALS (or OpenMP) still
 # gets grandis::grandis and a message naming what grandis::dynamics (grandis::dem) needs.
 set(GRANDIS_HAS_DYNAMICS OFF)
