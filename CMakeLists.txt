@@ -8,6 +8,7 @@ option(GRANDIS_WARNINGS_AS_ERRORS "Treat warnings in grandis' own targets as err
 option(GRANDIS_BUILD_PROGRAMS "Build tests, examples and benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GRANDIS_BUILD_BENCHMARKS "Build the benchmarks (with the programs)" ON)
 option(GRANDIS_SANITIZE "Build tests and examples with -fsanitize=address,undefined" OFF)
+option(GRANDIS_PYTHON "Build the grandis Python module (pybind11, NumPy) and its tests" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
@@ -79,4 +80,9 @@ if(GRANDIS_BUILD_PROGRAMS)
     if(GRANDIS_BUILD_BENCHMARKS)
         add_subdirectory(benchmarks)
     endif()
+endif()
+
+# ---- the Python module (python/): optional, needs pybind11, NumPy and grandis::dynamics
+if(GRANDIS_PYTHON)
+    add_subdirectory(python)
 endif()

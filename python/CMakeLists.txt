@@ -1,0 +1,38 @@
+# The grandis Python module: python/grandis_module.cpp with pybind11 (Debian's
+# pybind11-dev) for the interpreter Python3_EXECUTABLE (default: the first python3 found;
+# scripts/test.sh passes /usr/bin/python3, Debian's, where python3-numpy lives).
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.10 CONFIG)
+if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "GRANDIS_PYTHON needs pybind11 (Debian: apt-get install pybind11-dev)")
+endif()
+if(NOT TARGET grandis::dynamics)
+    message(FATAL_ERROR "GRANDIS_PYTHON needs SUNDIALS (grandis::dynamics); Debian: apt-get install libsundials-dev")
+endif()
+execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy"
+                RESULT_VARIABLE grandis_numpy_missing OUTPUT_QUIET ERROR_QUIET)
+if(grandis_numpy_missing)
+    message(FATAL_ERROR "GRANDIS_PYTHON needs NumPy for ${Python3_EXECUTABLE} (Debian: apt-get install python3-numpy)")
+endif()
+
+# NO_EXTRAS: no link-time optimisation (its late -Wstringop-overflow false positives in
+# libstdc++ would break -Werror, and it doubles the build time on two cores).
+pybind11_add_module(grandis_python MODULE NO_EXTRAS grandis_module.cpp)
+set_target_properties(grandis_python PROPERTIES OUTPUT_NAME grandis
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+# pybind11's and Python's headers come from imported targets, hence as SYSTEM: -Werror
+# applies to grandis' own code only.
+target_link_libraries(grandis_python PRIVATE grandis::grandis grandis::dynamics grandis::dem)
+if(TARGET grandis_project_options)
+    target_link_libraries(grandis_python PRIVATE grandis_project_options)
+endif()
+
+if(GRANDIS_BUILD_PROGRAMS)
+    # The suite (python -m unittest) with the module on PYTHONPATH and the grandis program
+    # it compares against in GRANDIS_CLI; the guide's example script runs in it too.
+    add_test(NAME python_grandis
+             COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/tests -v)
+    set_tests_properties(python_grandis PROPERTIES
+        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANDIS_CLI=$<TARGET_FILE:grandis_cli>;MPLBACKEND=Agg;GRANDIS_EXAMPLES=${CMAKE_CURRENT_SOURCE_DIR}/examples;PYTHONDONTWRITEBYTECODE=1"
+        LABELS python TIMEOUT 300)
+endif()

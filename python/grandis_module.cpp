@@ -1,0 +1,848 @@
+// The grandis Python module: the scene, the closed forms, the discharge M(t), Q(t), the
+// DEM silo run and the exponential-rate fit, with NumPy arrays for every series.
+// Errors: grandis::invalid_parameter -> grandis.InvalidParameter (a ValueError with
+// .parameter, .value, .valid_range); grandis::model_breakdown -> grandis.ModelBreakdown,
+// solver failures -> grandis.SolverFailure (both RuntimeError). See docs/python.md.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <unistd.h>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <grandis/dem/silo.hpp>
+#include <grandis/dynamics/discharge.hpp>
+#include <grandis/grandis.hpp>
+
+namespace py = pybind11;
+using namespace grandis;
+
+namespace {
+
+// ---- errors ------------------------------------------------------------------------------
+
+PyObject* invalid_parameter_type = nullptr;  // grandis.InvalidParameter(ValueError)
+PyObject* model_breakdown_type = nullptr;    // grandis.ModelBreakdown(RuntimeError)
+PyObject* solver_failure_type = nullptr;     // grandis.SolverFailure(RuntimeError)
+
+/// Raises grandis.InvalidParameter with its attributes set.
+[[noreturn]] void raise_invalid(const std::string& message, const std::string& parameter, py::object value,
+                                const std::string& valid_range) {
+    py::object err = py::reinterpret_borrow<py::object>(invalid_parameter_type)(message);
+    err.attr("parameter") = parameter;
+    err.attr("value") = std::move(value);
+    err.attr("valid_range") = valid_range;
+    PyErr_SetObject(invalid_parameter_type, err.ptr());
+    throw py::error_already_set();
+}
+
+/// A keyword with a value outside a set of names (model, solver, ...).
+[[noreturn]] void raise_invalid_choice(const std::string& parameter, const std::string& value,
+                                       const std::string& choices) {
+    raise_invalid("invalid parameter " + parameter + " = '" + value + "': valid values are " + choices, parameter,
+                  py::str(value), choices);
+}
+
+void translate(std::exception_ptr p) {
+    try {
+        if (p) std::rethrow_exception(p);
+    } catch (const invalid_parameter& e) {
+        py::object err = py::reinterpret_borrow<py::object>(invalid_parameter_type)(e.what());
+        err.attr("parameter") = e.parameter();
+        err.attr("value") = e.value();
+        err.attr("valid_range") = e.valid_range();
+        PyErr_SetObject(invalid_parameter_type, err.ptr());
+    } catch (const model_breakdown& e) {
+        PyErr_SetString(model_breakdown_type, e.what());
+    } catch (const dynamics::solver_failure& e) {
+        PyErr_SetString(solver_failure_type, e.what());
+    }
+}
+
+// ---- keyword fields ----------------------------------------------------------------------
+
+/// One keyword of a class: its name, its description (unit) and where it lives.
+template <class Target>
+struct field {
+    const char* name;
+    const char* doc;
+    std::function<double&(Target&)> ref;
+};
+
+const std::vector<field<scene<double>>>& scene_fields() {
+    using S = scene<double>;
+    static const std::vector<field<S>> f = {
+        {"silo_diameter", "D_s (m)", [](S& s) -> double& { return s.silo.silo_diameter; }},
+        {"orifice_diameter", "D_o (m)", [](S& s) -> double& { return s.silo.orifice_diameter; }},
+        {"grain_diameter", "d (m)", [](S& s) -> double& { return s.grains.diameter; }},
+        {"material_density", "rho (kg/m^3)", [](S& s) -> double& { return s.grains.material_density; }},
+        {"packing_fraction", "phi, in (0, 0.74]", [](S& s) -> double& { return s.grains.packing_fraction; }},
+        {"friction", "particle-particle mu", [](S& s) -> double& { return s.grains.friction; }},
+        {"wall_friction", "particle-wall mu_wall", [](S& s) -> double& { return s.grains.wall_friction; }},
+        {"young_modulus", "Y (Pa)", [](S& s) -> double& { return s.grains.young_modulus; }},
+        {"poisson_ratio", "nu, in (-1, 0.5)", [](S& s) -> double& { return s.grains.poisson_ratio; }},
+        {"restitution", "e, in (0, 1]", [](S& s) -> double& { return s.grains.restitution; }},
+        {"piston_mass", "M_p (kg); 0: free discharge", [](S& s) -> double& { return s.piston_mass; }},
+        {"gravity", "g (m/s^2)", [](S& s) -> double& { return s.gravity; }},
+        {"k", "Beverloo k, D_e = D_o - k d", [](S& s) -> double& { return s.constants.k; }},
+        {"beta", "orifice correction of Eq. (eq-walters2)", [](S& s) -> double& { return s.constants.beta; }},
+        {"mu_o", "quasistatic effective friction", [](S& s) -> double& { return s.constants.mu_o; }},
+        {"alpha", "stagnant-cone constant (Eq. wd)", [](S& s) -> double& { return s.constants.alpha; }},
+        {"gamma", "piston slip factor (Eq. eq:wd3)", [](S& s) -> double& { return s.constants.gamma; }},
+        {"tan_delta", "tan(delta) of the Walters model", [](S& s) -> double& { return s.constants.tan_delta; }},
+        {"beverloo_C", "Beverloo C", [](S& s) -> double& { return s.constants.beverloo_C; }},
+        {"chi", "prefactor of Eq. (eq:scaling)", [](S& s) -> double& { return s.constants.chi; }},
+        {"outlet_density_ratio", "rho_o / rho_b, in (0, 1]", [](S& s) -> double& { return s.constants.outlet_density_ratio; }},
+    };
+    return f;
+}
+
+/// A float from a keyword value; anything else is a TypeError naming the keyword.
+double as_double(const char* name, py::handle v) {
+    if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) ||
+                                          py::hasattr(v, "__float__")))
+        throw py::type_error(std::string(name) + " must be a real number, got " +
+                             std::string(py::str(py::type::handle_of(v).attr("__name__"))));
+    return v.cast<double>();
+}
+
+/// Sets the fields named in kwargs (TypeError for an unknown one); returns the keys used.
+template <class Target>
+void apply_fields(Target& t, const std::vector<field<Target>>& fields, const py::kwargs& kw, const char* what,
+                  std::vector<std::string>* rest = nullptr) {
+    for (auto item : kw) {
+        const std::string key = py::str(item.first);
+        bool found = false;
+        for (const auto& f : fields)
+            if (key == f.name) {
+                f.ref(t) = as_double(f.name, item.second);
+                found = true;
+                break;
+            }
+        if (!found) {
+            if (rest) {
+                rest->push_back(key);
+                continue;
+            }
+            std::string names;
+            for (const auto& f : fields) names += (names.empty() ? "" : ", ") + std::string(f.name);
+            throw py::type_error(std::string(what) + "() got an unexpected keyword argument '" + key +
+                                 "'; the keywords are " + names);
+        }
+    }
+}
+
+/// A Python scene: immutable and validated at construction.
+struct py_scene {
+    scene<double> s;
+};
+
+std::string scene_repr(const scene<double>& s0) {
+    auto s = s0;
+    std::string out = "grandis.Scene(";
+    bool first = true;
+    for (const auto& f : scene_fields()) {  // Python's shortest round-trip repr of each float
+        out += (first ? "" : ", ") + std::string(f.name) + "=" + std::string(py::repr(py::float_(f.ref(s))));
+        first = false;
+    }
+    return out + ")";
+}
+
+// ---- closures ----------------------------------------------------------------------------
+
+/// closure=None / "walters": from the scene; "hagen": flow::hagen_closure; or a Closure.
+using closure_arg = std::variant<std::monostate, std::string, flow::closure<double>>;
+
+std::optional<flow::closure<double>> closure_of(const scene<double>& s, const closure_arg& c) {
+    if (std::holds_alternative<flow::closure<double>>(c)) return std::get<flow::closure<double>>(c);
+    if (std::holds_alternative<std::string>(c)) {
+        const auto& name = std::get<std::string>(c);
+        if (name == "hagen") return flow::hagen_closure(s.constants.mu_o, s.constants.beta);
+        if (name != "walters") raise_invalid_choice("closure", name, "'walters', 'hagen' or a grandis.Closure");
+    }
+    return std::nullopt;
+}
+
+flow::closure<double> resolved_closure(const scene<double>& s, const closure_arg& c) {
+    auto o = closure_of(s, c);
+    return o ? *o : flow::closure_from_scene(s);
+}
+
+// ---- names of the dynamics' enums ---------------------------------------------------------
+
+dynamics::model model_from(const std::string& name) {
+    using dynamics::model;
+    if (name == "automatic" || name == "auto") return model::automatic;
+    if (name == "quasi-static" || name == "quasi_static") return model::quasi_static;
+    if (name == "orifice-plate" || name == "orifice_plate") return model::orifice_plate;
+    if (name == "inertial") return model::inertial;
+    raise_invalid_choice("model", name, "'automatic', 'quasi-static', 'orifice-plate', 'inertial'");
+}
+
+dynamics::solver solver_from(const std::string& name) {
+    using dynamics::solver;
+    for (solver m : {solver::quadrature, solver::cvode_bdf, solver::cvode_adams, solver::dopri5, solver::rk4})
+        if (name == dynamics::to_string(m)) return m;
+    raise_invalid_choice("solver", name, "'quadrature', 'cvode-bdf', 'cvode-adams', 'dopri5', 'rk4'");
+}
+
+dynamics::start start_from(const std::string& name) {
+    if (name == "rest") return dynamics::start::rest;
+    if (name == "quasi-static" || name == "quasi_static") return dynamics::start::quasi_static;
+    raise_invalid_choice("start", name, "'rest', 'quasi-static'");
+}
+
+const char* model_name(dynamics::model m) {
+    switch (m) {
+    case dynamics::model::quasi_static: return "quasi-static";
+    case dynamics::model::orifice_plate: return "orifice-plate";
+    case dynamics::model::inertial: return "inertial";
+    case dynamics::model::automatic: return "automatic";
+    }
+    return "?";
+}
+
+/// f applied to each element of x (a float, a sequence or a NumPy array): a float for a
+/// scalar, else an array of x's shape.
+using double_array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+template <class F>
+py::object elementwise(const double_array& x, F&& f) {
+    if (x.ndim() == 0) return py::float_(f(*x.data()));
+    double_array y(x.request().shape);
+    const double* in = x.data();
+    double* out = y.mutable_data();
+    for (py::ssize_t i = 0; i < x.size(); ++i) out[i] = f(in[i]);
+    return y;
+}
+
+py::array_t<double> to_numpy(const std::vector<double>& v) {
+    py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
+    std::copy(v.begin(), v.end(), a.mutable_data());
+    return a;
+}
+
+/// grid: None -> 200 points; an int n >= 2 -> n points over [0, T] of a first solve;
+/// a sequence -> those times (s), ascending.
+struct discharge_out {
+    dynamics::discharge_result r;
+    double rtol{0};
+};
+
+discharge_out run_discharge(const py_scene& sc, double initial_mass, const std::string& model, const std::string& solver,
+                            double rtol, std::optional<double> t_max, const py::object& grid, const std::string& start,
+                            const closure_arg& closure) {
+    dynamics::discharge_options o;
+    o.chosen = model_from(model);
+    o.method = solver_from(solver);
+    o.from = start_from(start);
+    o.rtol = rtol;
+    if (t_max) o.t_max = *t_max;
+    o.closure = closure_of(sc.s, closure);
+    std::optional<std::vector<double>> times;
+    long points = 200;
+    if (!grid.is_none()) {
+        if (py::isinstance<py::int_>(grid) && !py::isinstance<py::bool_>(grid)) {
+            points = grid.cast<long>();
+            if (points < 2 || points > 10'000'000)
+                raise_invalid("invalid parameter grid = " + std::to_string(points) +
+                                  ": valid range is [2, 1e7] points, or a sequence of times (s)",
+                              "grid", py::int_(points), "[2, 1e7] points");
+        } else {
+            times = grid.cast<std::vector<double>>();
+        }
+    }
+    dynamics::discharge_solver s;
+    discharge_out out;
+    out.rtol = rtol;
+    if (times) {
+        o.grid = *times;
+        py::gil_scoped_release unlock;
+        out.r = s.solve(sc.s, initial_mass, o);
+        return out;
+    }
+    // As `grandis discharge --csv`: a first solve finds the discharge time, a second one
+    // puts the points over it with the model the first one chose.
+    py::gil_scoped_release unlock;
+    auto first = s.solve(sc.s, initial_mass, o);
+    const double span = first.discharge_time > 0 ? first.discharge_time : (t_max ? *t_max : 1.0);
+    for (long i = 0; i < points; ++i) o.grid.push_back(span * static_cast<double>(i) / static_cast<double>(points - 1));
+    if (o.chosen == dynamics::model::automatic) {
+        o.chosen = first.used;
+        o.rtol = std::max(rtol / 10, 1e-14);  // as model::automatic gives the numerics
+    }
+    o.method = first.method;
+    out.r = s.solve(sc.s, initial_mass, o);
+    out.r.model_error_estimate = first.model_error_estimate;
+    return out;
+}
+
+// ---- DEM ---------------------------------------------------------------------------------
+
+const std::vector<field<dem::silo_config>>& dem_fields() {
+    using C = dem::silo_config;
+    static const std::vector<field<C>> f = {
+        {"silo_diameter", "D_s (m)", [](C& c) -> double& { return c.physics.silo.silo_diameter; }},
+        {"orifice_diameter", "D_o (m)", [](C& c) -> double& { return c.physics.silo.orifice_diameter; }},
+        {"grain_diameter", "mean d (m)", [](C& c) -> double& { return c.physics.grains.diameter; }},
+        {"material_density", "rho (kg/m^3)", [](C& c) -> double& { return c.physics.grains.material_density; }},
+        {"friction", "particle-particle mu", [](C& c) -> double& { return c.physics.grains.friction; }},
+        {"wall_friction", "particle-wall mu", [](C& c) -> double& { return c.physics.grains.wall_friction; }},
+        {"young_modulus", "Y (Pa)", [](C& c) -> double& { return c.physics.grains.young_modulus; }},
+        {"poisson_ratio", "nu", [](C& c) -> double& { return c.physics.grains.poisson_ratio; }},
+        {"restitution", "e", [](C& c) -> double& { return c.physics.grains.restitution; }},
+        {"piston_mass", "M_p (kg)", [](C& c) -> double& { return c.physics.piston_mass; }},
+        {"gravity", "g (m/s^2)", [](C& c) -> double& { return c.physics.gravity; }},
+        {"polydispersity", "radii uniform in r (1 +- p)", [](C& c) -> double& { return c.polydispersity; }},
+        {"dt", "s; 0: from the Rayleigh and Hertz times", [](C& c) -> double& { return c.dt; }},
+        {"skin", "Verlet skin (m)", [](C& c) -> double& { return c.skin; }},
+        {"pour_speed", "m/s", [](C& c) -> double& { return c.pour_speed; }},
+        {"ke_threshold", "J per grain", [](C& c) -> double& { return c.ke_threshold; }},
+        {"settle_max_time", "s", [](C& c) -> double& { return c.settle_max_time; }},
+        {"sample_interval", "s between series rows", [](C& c) -> double& { return c.sample_interval; }},
+        {"t_max", "s of discharge; 0: until emptied or clogged", [](C& c) -> double& { return c.t_max; }},
+        {"stall_time", "s", [](C& c) -> double& { return c.stall_time; }},
+        {"vtk_every", "s between VTK snapshots (needs out_dir)", [](C& c) -> double& { return c.vtk_every; }},
+    };
+    return f;
+}
+
+struct py_silo_config {
+    dem::silo_config c;
+};
+
+/// Integer, boolean and text keywords of SiloConfig (the float ones are dem_fields()).
+void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) {
+    auto as_int = [&](const char* name) -> long long {
+        if (py::isinstance<py::bool_>(v) || !py::isinstance<py::int_>(v))
+            throw py::type_error(std::string(name) + " must be an int");
+        return v.cast<long long>();
+    };
+    auto as_bool = [&](const char* name) -> bool {
+        if (!py::isinstance<py::bool_>(v)) throw py::type_error(std::string(name) + " must be a bool");
+        return v.cast<bool>();
+    };
+    if (key == "grains") {
+        const long long n = as_int("grains");
+        if (n < 1 || n > 50'000'000) throw invalid_parameter("grains", static_cast<double>(n), "[1, 5e7]");
+        c.grains = static_cast<std::size_t>(n);
+    } else if (key == "seed") {
+        const long long n = as_int("seed");
+        if (n < 0) throw invalid_parameter("seed", static_cast<double>(n), "[0, 2^63)");
+        c.seed = static_cast<std::uint64_t>(n);
+    } else if (key == "threads") {
+        const long long n = as_int("threads");
+        if (n < 1 || n > 1024) throw invalid_parameter("threads", static_cast<double>(n), "[1, 1024]");
+        c.threads = static_cast<int>(n);
+    } else if (key == "smooth_samples") {
+        const long long n = as_int("smooth_samples");
+        if (n < 1 || n > 1'000'000) throw invalid_parameter("smooth_samples", static_cast<double>(n), "[1, 1e6]");
+        c.smooth_samples = static_cast<int>(n);
+    } else if (key == "reinsert") {
+        c.reinsert = as_bool("reinsert");
+    } else if (key == "limit_force") {
+        c.limit_force = as_bool("limit_force");
+    } else if (key == "pour") {
+        c.pour = as_bool("pour");
+    } else if (key == "progress") {
+        c.progress = as_bool("progress");
+    } else if (key == "out_dir") {
+        if (!py::isinstance<py::str>(v)) throw py::type_error("out_dir must be a str");
+        c.out_dir = v.cast<std::string>();
+    } else {
+        std::string names;
+        for (const auto& f : dem_fields()) names += std::string(f.name) + ", ";
+        throw py::type_error("SiloConfig() got an unexpected keyword argument '" + key + "'; the keywords are " + names +
+                             "grains, seed, threads, smooth_samples, reinsert, limit_force, pour, progress, out_dir");
+    }
+}
+
+/// The columns of series.csv: numbers as float arrays, the phase as str.
+struct series_table {
+    std::vector<std::string> names;
+    std::vector<std::vector<double>> numbers;   // per column (empty for text columns)
+    std::vector<std::vector<std::string>> text; // per column (empty for number columns)
+};
+
+series_table read_series(const std::filesystem::path& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot read " + path.string());
+    series_table t;
+    std::string line;
+    while (std::getline(in, line)) {  // the header: the first line that is not a comment
+        if (!line.empty() && line[0] != '#') break;
+    }
+    {
+        std::stringstream ss(line);
+        std::string name;
+        while (std::getline(ss, name, ',')) t.names.push_back(name);
+    }
+    const std::size_t n = t.names.size();
+    t.numbers.resize(n);
+    t.text.resize(n);
+    std::vector<bool> is_text(n, false);
+    bool first_row = true;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        std::size_t col = 0, pos = 0;
+        while (col < n) {
+            const std::size_t end = std::min(line.find(',', pos), line.size());
+            const std::string_view cell(line.data() + pos, end - pos);
+            if (first_row) {
+                double x = 0;
+                const auto r = std::from_chars(cell.data(), cell.data() + cell.size(), x);
+                is_text[col] = r.ec != std::errc{} || r.ptr != cell.data() + cell.size();
+            }
+            if (is_text[col]) {
+                t.text[col].emplace_back(cell);
+            } else {
+                double x = std::numeric_limits<double>::quiet_NaN();
+                std::from_chars(cell.data(), cell.data() + cell.size(), x);
+                t.numbers[col].push_back(x);
+            }
+            ++col;
+            if (end >= line.size()) break;
+            pos = end + 1;
+        }
+        for (; col < n; ++col) {  // a short row: missing cells
+            if (is_text[col]) t.text[col].emplace_back();
+            else t.numbers[col].push_back(std::numeric_limits<double>::quiet_NaN());
+        }
+        first_row = false;
+    }
+    return t;
+}
+
+struct py_dem_result {
+    dem::silo_result summary;
+    dem::silo_config config;
+    py::dict series;  // column name -> NumPy array
+    std::string out_dir;
+};
+
+py::object series_column(const py_dem_result& r, const std::string& quantity) {
+    // The bare quantity name, or the name with its unit appended (t_s, M_kg, Q_kg_s).
+    for (const char* suffix : {"", "_s", "_kg", "_kg_s", "_kg/s", "_kg_per_s"}) {
+        const std::string key = quantity + suffix;
+        if (r.series.contains(key)) return r.series[key.c_str()];
+    }
+    std::string names;
+    for (auto item : r.series) names += (names.empty() ? "" : ", ") + std::string(py::str(item.first));
+    throw py::key_error("series has no column for " + quantity + "; its columns are " + names);
+}
+
+py_dem_result run_dem(const py_silo_config& pc) {
+    dem::silo_config c = pc.c;
+    std::filesystem::path dir = c.out_dir;
+    bool temporary = false;
+    if (c.out_dir.empty()) {  // the series is read back from series.csv in a private folder
+        static std::atomic<unsigned> counter{0};
+        dir = std::filesystem::temp_directory_path() /
+              ("grandis-py-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        std::filesystem::remove_all(dir);
+        std::filesystem::create_directories(dir);
+        c.out_dir = dir.string();
+        temporary = true;
+    }
+    py_dem_result out;
+    out.config = pc.c;
+    series_table table;
+    try {
+        py::gil_scoped_release unlock;
+        dem::silo_simulation sim(c);
+        out.summary = sim.run();
+        table = read_series(dir / "series.csv");
+    } catch (...) {
+        if (temporary) {
+            std::error_code ec;
+            std::filesystem::remove_all(dir, ec);
+        }
+        throw;
+    }
+    if (temporary) {
+        std::error_code ec;
+        std::filesystem::remove_all(dir, ec);
+    } else {
+        out.out_dir = c.out_dir;
+    }
+    for (std::size_t k = 0; k < table.names.size(); ++k) {
+        if (!table.text[k].empty() || table.numbers[k].empty())
+            out.series[table.names[k].c_str()] = py::module_::import("numpy").attr("array")(table.text[k]);
+        else
+            out.series[table.names[k].c_str()] = to_numpy(table.numbers[k]);
+    }
+    return out;
+}
+
+} // namespace
+
+PYBIND11_MODULE(grandis, m) {
+    m.doc() = "grandis: the work-energy theory of forced silo discharge (Pugnaloni, Madrid, Darias, "
+              "arXiv:2509.04368): closed forms, the discharge M(t), a DEM silo and fits. SI units.";
+
+    invalid_parameter_type = PyErr_NewExceptionWithDoc(
+        "grandis.InvalidParameter",
+        "An input outside its valid range; .parameter names it, .value and .valid_range say why.", PyExc_ValueError,
+        nullptr);
+    model_breakdown_type = PyErr_NewExceptionWithDoc(
+        "grandis.ModelBreakdown", "The model has no real solution where a value was asked for.", PyExc_RuntimeError,
+        nullptr);
+    solver_failure_type = PyErr_NewExceptionWithDoc(
+        "grandis.SolverFailure", "A solver could not finish on accepted input; the message says what to try.",
+        PyExc_RuntimeError, nullptr);
+    m.add_object("InvalidParameter", py::handle(invalid_parameter_type));
+    m.add_object("ModelBreakdown", py::handle(model_breakdown_type));
+    m.add_object("SolverFailure", py::handle(solver_failure_type));
+    py::register_exception_translator(&translate);
+
+    // ---- Scene ---------------------------------------------------------------------------
+    std::string scene_doc =
+        "A silo scene. Every keyword is optional (defaults: the paper's reference scene) and the\n"
+        "scene is validated at once: a value outside its range raises InvalidParameter (a\n"
+        "ValueError) naming the field. The attributes are read-only; replace(**kw) gives a copy\n"
+        "with some fields changed.\n\nKeywords (default):\n";
+    {
+        scene<double> d{};
+        for (const auto& f : scene_fields()) {
+            std::ostringstream os;
+            os << "  " << f.name << " = " << f.ref(d) << ": " << f.doc << "\n";
+            scene_doc += os.str();
+        }
+    }
+    auto scene_cls = py::class_<py_scene>(m, "Scene", scene_doc.c_str());
+    scene_cls.def(py::init([](const py::kwargs& kw) {
+                      py_scene p;
+                      apply_fields(p.s, scene_fields(), kw, "Scene");
+                      validate(p.s);
+                      return p;
+                  }))
+        .def(
+            "replace",
+            [](const py_scene& self, const py::kwargs& kw) {
+                py_scene p = self;
+                apply_fields(p.s, scene_fields(), kw, "replace");
+                validate(p.s);
+                return p;
+            },
+            "A copy with the given fields changed (validated).")
+        .def("__repr__", [](const py_scene& self) { return scene_repr(self.s); })
+        .def("as_dict",
+             [](const py_scene& self) {
+                 auto s = self.s;
+                 py::dict d;
+                 for (const auto& f : scene_fields()) d[f.name] = f.ref(s);
+                 return d;
+             })
+        .def_property_readonly("bulk_density", [](const py_scene& p) { return bulk_density(p.s); },
+                               "rho_b = rho phi (kg/m^3)")
+        .def_property_readonly("outlet_density", [](const py_scene& p) { return outlet_density(p.s); },
+                               "rho_o (kg/m^3)")
+        .def_property_readonly("effective_orifice_diameter",
+                               [](const py_scene& p) { return effective_orifice_diameter(p.s); }, "D_e = D_o - k d (m)")
+        .def_property_readonly("silo_area", [](const py_scene& p) { return silo_area(p.s); }, "A_s (m^2)")
+        .def_property_readonly("orifice_area", [](const py_scene& p) { return orifice_area(p.s); },
+                               "A_o with D_e (m^2)")
+        .def_property_readonly("piston_pressure", [](const py_scene& p) { return piston_pressure(p.s); },
+                               "P = g M_p / A_s (Pa)")
+        .def_property_readonly("grain_mass", [](const py_scene& p) { return grain_mass(p.s); }, "kg")
+        .def(
+            "column_height",
+            [](const py_scene& p, double mass) {
+                validate_mass("mass", mass);
+                return column_height(p.s, mass);
+            },
+            py::arg("mass"), "z = M / (rho_b A_s) (m), Eq. (equiv)")
+        .def(
+            "with_piston_pressure",
+            [](const py_scene& p, double pressure) {
+                detail::require_non_negative("pressure", pressure, "Pa");
+                py_scene q{with_piston_pressure(p.s, pressure)};
+                validate(q.s);
+                return q;
+            },
+            py::arg("pressure"), "A copy whose piston mass gives P = pressure (Pa).");
+    for (const auto& f : scene_fields()) {
+        auto ref = f.ref;
+        scene_cls.def_property_readonly(
+            f.name, [ref](const py_scene& p) { auto s = p.s; return ref(s); }, f.doc);
+    }
+
+    // ---- closures and results ------------------------------------------------------------
+    py::class_<flow::closure<double>>(m, "Closure",
+                                      "The constants that close Eq. (diff): tan_phi, B, mu_o, alpha, beta, gamma.")
+        .def(py::init([](double tan_phi, double B, double mu_o, double alpha, double beta, double gamma) {
+                 return flow::closure<double>{tan_phi, B, mu_o, alpha, beta, gamma};
+             }),
+             py::kw_only(), py::arg("tan_phi"), py::arg("B"), py::arg("mu_o"), py::arg("alpha"), py::arg("beta"),
+             py::arg("gamma"))
+        .def_static(
+            "from_scene", [](const py_scene& p) { return flow::closure_from_scene(p.s); }, py::arg("scene"),
+            "Jenike's rule and Eq. (eq-B) from the scene's constants.")
+        .def_static("hagen", &flow::hagen_closure<double>, py::arg("mu_o"), py::arg("beta"),
+                    "tan_phi = mu_o, B = 1/4, alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o: Q_ini is Hagen's rate.")
+        .def_readonly("tan_phi", &flow::closure<double>::tan_phi)
+        .def_readonly("B", &flow::closure<double>::B)
+        .def_readonly("mu_o", &flow::closure<double>::mu_o)
+        .def_readonly("alpha", &flow::closure<double>::alpha)
+        .def_readonly("beta", &flow::closure<double>::beta)
+        .def_readonly("gamma", &flow::closure<double>::gamma);
+
+    py::class_<flow::rate_result<double>>(m, "RateResult", "Q (kg/s), the head H (m) under the root, and whether H > 0.")
+        .def_readonly("flow_rate", &flow::rate_result<double>::flow_rate)
+        .def_readonly("head", &flow::rate_result<double>::head)
+        .def_readonly("flowing", &flow::rate_result<double>::flowing)
+        .def_property_readonly("arrested", [](const flow::rate_result<double>& r) { return !r.flowing; })
+        .def("__float__", [](const flow::rate_result<double>& r) { return r.flow_rate; })
+        .def("__repr__", [](const flow::rate_result<double>& r) {
+            std::ostringstream os;
+            os.precision(17);
+            os << "grandis.RateResult(flow_rate=" << r.flow_rate << ", head=" << r.head
+               << ", flowing=" << (r.flowing ? "True" : "False") << ")";
+            return os.str();
+        });
+
+    py::class_<flow::empirical_result<double>>(m, "EmpiricalResult",
+                                               "Eq. (eq:scaling) and the validity range the paper states for it.")
+        .def_readonly("flow_rate", &flow::empirical_result<double>::flow_rate)
+        .def_readonly("within_validity", &flow::empirical_result<double>::within_validity)
+        .def_readonly("silo_narrow_enough", &flow::empirical_result<double>::silo_narrow_enough)
+        .def_readonly("pressure_high_enough", &flow::empirical_result<double>::pressure_high_enough)
+        .def("__float__", [](const flow::empirical_result<double>& r) { return r.flow_rate; });
+
+    // ---- closed forms --------------------------------------------------------------------
+    m.def(
+        "beverloo_rate", [](const py_scene& p) { return flow::beverloo_rate(p.s); }, py::arg("scene"),
+        "Beverloo: C rho_b sqrt(g) (D_o - k d)^{5/2} (kg/s).");
+    m.def(
+        "hagen_rate", [](const py_scene& p) { return flow::hagen_rate(p.s); }, py::arg("scene"),
+        "Hagen, Eq. (eq-q-asint2): (pi sqrt2/4) rho_o sqrt(g) D_e^{5/2} (kg/s).");
+    m.def(
+        "initial_rate",
+        [](const py_scene& p, double mass, const closure_arg& c) {
+            return flow::initial_rate(p.s, mass, resolved_closure(p.s, c));
+        },
+        py::arg("scene"), py::arg("mass"), py::arg("closure") = py::none(),
+        "Q_ini, the tall-column rate at mass M, Eq. (eq-q-asint-inf). closure: None/'walters', 'hagen' or a Closure.");
+    m.def(
+        "final_rate",
+        [](const py_scene& p, const closure_arg& c) { return flow::final_rate(p.s, resolved_closure(p.s, c)); },
+        py::arg("scene"), py::arg("closure") = py::none(), "Q_end, Eq. (eq-q-inf).");
+    m.def(
+        "final_rate_reduced", [](const py_scene& p) { return flow::final_rate_reduced(p.s); }, py::arg("scene"),
+        "Q_end, reduced form Eq. (eq-q-0) (valid under rho_o = rho_b/2, mu_o alpha = 1/2, mu_o gamma = 1 - beta).");
+    m.def(
+        "final_rate_empirical", [](const py_scene& p) { return flow::final_rate_empirical(p.s); }, py::arg("scene"),
+        "Q_end = chi sqrt(rho_b P) D_e^3 / D_s, Eq. (eq:scaling), with its validity range.");
+    m.def("peng_linear_rate", py::vectorize(&flow::peng_linear_rate<double>), py::arg("free_rate"),
+          py::arg("pressure_coefficient"), py::arg("pressure"),
+          "Peng et al. (2021): Q = Q_free + a P (kg/s); NumPy arrays broadcast.");
+    m.def(
+        "quasi_static_rate",
+        [](const py_scene& p, double mass, const closure_arg& c) {
+            const auto cl = closure_of(p.s, c);
+            return cl ? flow::make_quasi_static_model(p.s, *cl).rate(mass) : flow::quasi_static_rate(p.s, mass);
+        },
+        py::arg("scene"), py::arg("mass"), py::arg("closure") = py::none(),
+        "Q(M) of Eq. (diff); .flowing is False (and Q = 0) where the column arrests (H <= 0).");
+    m.def(
+        "quasi_static_rates",
+        [](const py_scene& p, py::array_t<double, py::array::c_style | py::array::forcecast> masses,
+           const closure_arg& c) {
+            const auto cl = closure_of(p.s, c);
+            const auto model = cl ? flow::make_quasi_static_model(p.s, *cl) : flow::quasi_static_model<double>(p.s);
+            py::array_t<double> q(masses.request().shape);
+            const double* in = masses.data();
+            double* out = q.mutable_data();
+            for (py::ssize_t i = 0; i < masses.size(); ++i) out[i] = model.rate(in[i]).flow_rate;
+            return q;
+        },
+        py::arg("scene"), py::arg("masses"), py::arg("closure") = py::none(),
+        "Q(M) of Eq. (diff) over an array of masses (kg/s; 0 where arrested).");
+    m.def(
+        "orifice_plate_factor", [](const py_scene& p) { return flow::orifice_plate_factor(p.s); }, py::arg("scene"),
+        "1/sqrt(1 - (rho_o A_o / (2 rho_b A_s))^2): the orifice-plate correction of Eq. (diff).");
+
+    py::class_<stress::walters_model<double>>(m, "Walters",
+                                              "Walters' stresses in the column, Eqs. (eq-walters2, eq-walters3).")
+        .def_readonly("tan_phi", &stress::walters_model<double>::tan_phi)
+        .def_readonly("B", &stress::walters_model<double>::B)
+        .def_readonly("stress_ratio", &stress::walters_model<double>::stress_ratio)
+        .def_readonly("piston_pressure", &stress::walters_model<double>::piston_pressure)
+        .def("sigma_zz", [](const stress::walters_model<double>& w, const double_array& x) {
+                 return elementwise(x, [&w](double v) { return stress::sigma_zz(w, v); });
+             },
+             py::arg("depth"), "sigma_zz at depth h below the piston (Pa), Eq. (eq-walters2)")
+        .def("sigma_rr", [](const stress::walters_model<double>& w, const double_array& x) {
+                 return elementwise(x, [&w](double v) { return stress::sigma_rr(w, v); });
+             },
+             py::arg("depth"), "sigma_rr at depth h (Pa), Eq. (eq-waltersrr)")
+        .def("base_sigma_zz", [](const stress::walters_model<double>& w, const double_array& x) {
+                 return elementwise(x, [&w](double v) { return stress::base_sigma_zz(w, v); });
+             },
+             py::arg("column_height"), "sigma_zz at the base of a column of height z (Pa)")
+        .def("mean_sigma_rr", [](const stress::walters_model<double>& w, const double_array& x) {
+                 return elementwise(x, [&w](double v) { return stress::mean_sigma_rr(w, v); });
+             },
+             py::arg("column_height"), "column mean of sigma_rr over a column of height z (Pa), Eq. (eq-walters3)");
+    m.def(
+        "walters",
+        [](const py_scene& p, const closure_arg& c) {
+            const auto cl = closure_of(p.s, c);
+            return cl ? stress::make_walters(p.s, cl->tan_phi, cl->B) : stress::make_walters(p.s);
+        },
+        py::arg("scene"), py::arg("closure") = py::none(),
+        "The Walters model of a scene (tan_phi by Jenike's rule, B by Eq. (eq-B), or from a closure).");
+
+    // ---- discharge -----------------------------------------------------------------------
+    py::class_<discharge_out>(m, "DischargeResult", "A discharge M(t), Q(t): see grandis.discharge.")
+        .def_property_readonly("model", [](const discharge_out& o) { return model_name(o.r.used); })
+        .def_property_readonly("solver", [](const discharge_out& o) { return dynamics::to_string(o.r.method); })
+        .def_property_readonly("end", [](const discharge_out& o) { return dynamics::to_string(o.r.end); },
+                               "'emptied', 'arrested' or 'unfinished' (t_max reached)")
+        .def_property_readonly("outcome", [](const discharge_out& o) { return dynamics::to_string(o.r.end); })
+        .def_property_readonly("discharge_time", [](const discharge_out& o) { return o.r.discharge_time; }, "s")
+        .def_property_readonly("mass_left", [](const discharge_out& o) { return o.r.mass_left; }, "kg")
+        .def_property_readonly("flow_rate_start", [](const discharge_out& o) { return o.r.flow_rate_start; }, "kg/s")
+        .def_property_readonly("flow_rate_end", [](const discharge_out& o) { return o.r.flow_rate_end; }, "kg/s")
+        .def_property_readonly("rhs_evaluations", [](const discharge_out& o) { return o.r.rhs_evaluations; })
+        .def_property_readonly("steps", [](const discharge_out& o) { return o.r.steps; })
+        .def_property_readonly("model_error_estimate", [](const discharge_out& o) { return o.r.model_error_estimate; })
+        .def_property_readonly("t", [](const discharge_out& o) { return to_numpy(o.r.time); }, "times (s)")
+        .def_property_readonly("M", [](const discharge_out& o) { return to_numpy(o.r.mass); }, "mass in the silo (kg)")
+        .def_property_readonly("Q", [](const discharge_out& o) { return to_numpy(o.r.flow_rate); },
+                               "flow rate -dM/dt (kg/s)")
+        .def_property_readonly("dQdt", [](const discharge_out& o) { return to_numpy(o.r.flow_rate_rate); },
+                               "dQ/dt (kg/s^2)")
+        .def("__repr__", [](const discharge_out& o) {
+            std::ostringstream os;
+            os.precision(10);
+            os << "grandis.DischargeResult(model='" << model_name(o.r.used) << "', end='"
+               << dynamics::to_string(o.r.end) << "', discharge_time=" << o.r.discharge_time
+               << ", mass_left=" << o.r.mass_left << ", points=" << o.r.time.size() << ")";
+            return os.str();
+        });
+    m.def("discharge", &run_discharge, py::arg("scene"), py::arg("initial_mass"), py::kw_only(),
+          py::arg("model") = "automatic", py::arg("solver") = "cvode-bdf", py::arg("rtol") = 1e-8,
+          py::arg("t_max") = py::none(), py::arg("grid") = py::none(), py::arg("start") = "rest",
+          py::arg("closure") = py::none(),
+          "The whole discharge of a scene from initial_mass (kg).\n\n"
+          "model: 'automatic' (the cheapest model whose estimated error is below rtol),\n"
+          "  'quasi-static' (Eq. diff), 'orifice-plate', 'inertial'.\n"
+          "solver: 'cvode-bdf', 'cvode-adams', 'quadrature' (quasi-static models), 'dopri5', 'rk4'.\n"
+          "rtol: relative tolerance in [1e-14, 0.1]; t_max: time limit (s), None for none.\n"
+          "grid: None (200 points over the discharge), a number of points over the discharge,\n"
+          "  or ascending times (s). start: the inertial model's initial rate, 'rest' or 'quasi-static'.\n"
+          "Returns a DischargeResult: end, discharge_time, mass_left and arrays t, M, Q.");
+
+    // ---- DEM -----------------------------------------------------------------------------
+    std::string dem_doc =
+        "A DEM silo run (the paper's protocol: fill, settle, piston, unplug, discharge).\n"
+        "Keywords (default: the reference scene D_s = 12 d, D_o = 4 d, 3000 glass grains):\n";
+    {
+        dem::silo_config d{};
+        for (const auto& f : dem_fields()) {
+            std::ostringstream os;
+            os << "  " << f.name << " = " << f.ref(d) << ": " << f.doc << "\n";
+            dem_doc += os.str();
+        }
+        dem_doc += "  grains = 3000, seed = 1, threads = 1, smooth_samples = 10, reinsert = False,\n"
+                   "  limit_force = False, pour = True, progress = False, out_dir = '' (files kept there)\n";
+    }
+    auto dem_cls = py::class_<py_silo_config>(m, "SiloConfig", dem_doc.c_str());
+    dem_cls
+        .def(py::init([](const py::kwargs& kw) {
+            py_silo_config p;
+            p.c.progress = false;  // a notebook's stderr: no progress line unless asked
+            std::vector<std::string> rest;
+            apply_fields(p.c, dem_fields(), kw, "SiloConfig", &rest);
+            for (const auto& key : rest) apply_dem_extra(p.c, key, kw[key.c_str()]);
+            validate(p.c.physics);
+            return p;
+        }))
+        .def_property_readonly("grains", [](const py_silo_config& p) { return p.c.grains; })
+        .def_property_readonly("seed", [](const py_silo_config& p) { return p.c.seed; })
+        .def_property_readonly("threads", [](const py_silo_config& p) { return p.c.threads; })
+        .def_property_readonly("reinsert", [](const py_silo_config& p) { return p.c.reinsert; })
+        .def_property_readonly("pour", [](const py_silo_config& p) { return p.c.pour; })
+        .def_property_readonly("out_dir", [](const py_silo_config& p) { return p.c.out_dir; })
+        .def_property_readonly("scene", [](const py_silo_config& p) { return py_scene{p.c.physics}; })
+        .def("run", &run_dem, "Runs the protocol to the end; returns a DemResult.");
+    for (const auto& f : dem_fields()) {
+        auto ref = f.ref;
+        dem_cls.def_property_readonly(
+            f.name, [ref](const py_silo_config& p) { auto c = p.c; return ref(c); }, f.doc);
+    }
+    m.def("run_dem", &run_dem, py::arg("config"), "Runs a SiloConfig; the same as config.run().");
+
+    using R = dem::silo_result;
+    py::class_<py_dem_result>(m, "DemResult",
+                              "The summary of a DEM run (as `grandis dem --json`) and its time series as arrays.")
+        .def_property_readonly("series", [](const py_dem_result& r) { return r.series; },
+                               "dict: column of series.csv -> NumPy array (one row per sample)")
+        .def_property_readonly("t", [](const py_dem_result& r) { return series_column(r, "t"); }, "times (s)")
+        .def_property_readonly("M", [](const py_dem_result& r) { return series_column(r, "M"); },
+                               "mass in the silo (kg)")
+        .def_property_readonly("Q", [](const py_dem_result& r) { return series_column(r, "Q"); },
+                               "flow rate over each sample interval (kg/s)")
+        .def_property_readonly("out_dir", [](const py_dem_result& r) { return r.out_dir; })
+        .def_property_readonly("outcome", [](const py_dem_result& r) { return r.summary.outcome; })
+#define GRANDIS_PY_FIELD(name) .def_property_readonly(#name, [](const py_dem_result& r) { return r.summary.name; })
+            GRANDIS_PY_FIELD(grains) GRANDIS_PY_FIELD(dt) GRANDIS_PY_FIELD(threads) GRANDIS_PY_FIELD(settled)
+                GRANDIS_PY_FIELD(settle_time) GRANDIS_PY_FIELD(bulk_density) GRANDIS_PY_FIELD(packing_fraction)
+                    GRANDIS_PY_FIELD(fill_height) GRANDIS_PY_FIELD(base_pressure_static)
+                        GRANDIS_PY_FIELD(wall_force_static) GRANDIS_PY_FIELD(base_pressure_piston)
+                            GRANDIS_PY_FIELD(Q_mean) GRANDIS_PY_FIELD(discharge_time) GRANDIS_PY_FIELD(discharged_mass)
+                                GRANDIS_PY_FIELD(discharged_grains) GRANDIS_PY_FIELD(remaining_grains)
+                                    GRANDIS_PY_FIELD(particle_steps_per_second) GRANDIS_PY_FIELD(memory_per_grain);
+#undef GRANDIS_PY_FIELD
+    (void)sizeof(R);
+
+    // ---- fits ----------------------------------------------------------------------------
+    py::class_<flow::exponential_rate<double>>(m, "ExponentialRate",
+                                               "Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini, the paper's fit form.")
+        .def(py::init([](double initial_rate, double final_rate, double decay_mass) {
+                 return flow::exponential_rate<double>{initial_rate, final_rate, decay_mass};
+             }),
+             py::kw_only(), py::arg("initial_rate"), py::arg("final_rate"), py::arg("decay_mass"))
+        .def_readonly("initial_rate", &flow::exponential_rate<double>::initial_rate, "Q_ini (kg/s)")
+        .def_readonly("final_rate", &flow::exponential_rate<double>::final_rate, "Q_end (kg/s)")
+        .def_readonly("decay_mass", &flow::exponential_rate<double>::decay_mass, "M_decay (kg)")
+        .def("__call__", [](const flow::exponential_rate<double>& law, const double_array& mass) {
+                 return elementwise(mass, [&law](double m) { return law(m); });
+             },
+             py::arg("mass"));
+    py::class_<flow::exponential_fit>(m, "ExponentialFit")
+        .def_readonly("law", &flow::exponential_fit::law)
+        .def_readonly("rms_residual", &flow::exponential_fit::rms_residual, "kg/s")
+        .def_readonly("samples", &flow::exponential_fit::samples);
+    m.def(
+        "fit_exponential_rate",
+        [](py::array_t<double, py::array::c_style | py::array::forcecast> mass,
+           py::array_t<double, py::array::c_style | py::array::forcecast> rate) {
+            if (mass.ndim() != 1 || rate.ndim() != 1)
+                raise_invalid("invalid parameter mass, rate: valid range is one-dimensional arrays", "mass",
+                              py::int_(mass.ndim()), "one-dimensional arrays");
+            return flow::fit_exponential_rate(std::span<const double>(mass.data(), static_cast<std::size_t>(mass.size())),
+                                              std::span<const double>(rate.data(), static_cast<std::size_t>(rate.size())));
+        },
+        py::arg("mass"), py::arg("rate"),
+        "Least-squares fit of Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini to samples (M_i, Q_i).");
+
+    m.attr("standard_gravity") = standard_gravity;
+}

@@ -1,0 +1,374 @@
+"""The grandis Python module against the C++ library, through the grandis program.
+
+The module and the program are built from the same headers; these tests check that the
+binding passes every argument through and gives back the same numbers: `grandis predict
+--json` and `grandis discharge --json/--csv` (GRANDIS_CLI), `grandis dem --json --out`,
+on seeded random scenes. Ranges of the random scenes (SI units):
+  D_s in [0.02, 0.2] m, d in [0.5, 2] mm, D_o in [4 d, 0.5 D_s], rho in [1000, 8000] kg/m^3,
+  phi in [0.5, 0.64], M_p in [0, 50] kg (a quarter of the scenes free, M_p = 0),
+  M0 in [0.05, 5] kg, mu_wall in [0.1, 0.9], tan_delta in [0.1, 0.4], beta in [0.5, 0.9],
+  mu_o in [0.1, 0.3], k in [1, 2], g in [1, 20] m/s^2.
+Run: PYTHONPATH=build/release/python GRANDIS_CLI=build/release/bin/grandis \
+     python3 -m unittest discover -s python/tests -v
+"""
+
+import json
+import math
+import os
+import random
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+import grandis
+
+CLI = os.environ.get("GRANDIS_CLI", "grandis")
+EXAMPLES = os.environ.get("GRANDIS_EXAMPLES",
+                          os.path.join(os.path.dirname(__file__), "..", "examples"))
+
+# Scene keyword -> flag of `grandis predict` / `grandis discharge`.
+FLAGS = {
+    "silo_diameter": "--Ds", "orifice_diameter": "--Do", "grain_diameter": "--d",
+    "material_density": "--rho", "packing_fraction": "--packing-fraction",
+    "piston_mass": "--Mp", "gravity": "--g", "k": "--k", "beta": "--beta", "mu_o": "--mu-o",
+    "alpha": "--alpha", "gamma": "--gamma", "tan_delta": "--tan-delta",
+    "wall_friction": "--mu-wall", "beverloo_C": "--C", "chi": "--chi",
+    "outlet_density_ratio": "--outlet-density-ratio",
+}
+
+
+def relative(a, b):
+    """|a - b| / max(|a|, |b|), 0 when both are 0."""
+    scale = max(abs(a), abs(b))
+    return 0.0 if scale == 0 else abs(a - b) / scale
+
+
+def random_scene(rng):
+    """A scene drawn from the ranges in the module docstring, and its initial mass."""
+    ds = rng.uniform(0.02, 0.2)
+    d = rng.uniform(0.5e-3, 2e-3)
+    kw = dict(
+        silo_diameter=ds, grain_diameter=d, orifice_diameter=rng.uniform(4 * d, 0.5 * ds),
+        material_density=rng.uniform(1000, 8000), packing_fraction=rng.uniform(0.5, 0.64),
+        piston_mass=0.0 if rng.random() < 0.25 else rng.uniform(0, 50),
+        wall_friction=rng.uniform(0.1, 0.9), tan_delta=rng.uniform(0.1, 0.4),
+        beta=rng.uniform(0.5, 0.9), mu_o=rng.uniform(0.1, 0.3), k=rng.uniform(1, 2),
+        gravity=rng.uniform(1, 20),
+    )
+    return kw, rng.uniform(0.05, 5)
+
+
+def cli_flags(kw):
+    return [x for key, value in kw.items() for x in (FLAGS[key], repr(float(value)))]
+
+
+def cli_json(*args):
+    out = subprocess.run([CLI, *args, "--json"], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+def read_csv(path):
+    """Columns of a CSV file by name (comment lines before the header are skipped)."""
+    with open(path) as f:
+        lines = [line for line in f if not line.startswith("#")]
+    names = lines[0].strip().split(",")
+    rows = [line.strip().split(",") for line in lines[1:] if line.strip()]
+    columns = {}
+    for j, name in enumerate(names):
+        cells = [r[j] for r in rows]
+        try:
+            columns[name] = np.array([float(c) for c in cells])
+        except ValueError:
+            columns[name] = np.array(cells)
+    return columns
+
+
+def column(columns, quantity):
+    """The column of a quantity with or without its unit in the name (t, t_s; M, M_kg)."""
+    for suffix in ("", "_s", "_kg", "_kg_s", "_kg/s", "_kg_per_s"):
+        if quantity + suffix in columns:
+            return columns[quantity + suffix]
+    raise KeyError(quantity)
+
+
+class ClosedForms(unittest.TestCase):
+    """Every closed form of `grandis predict --json` on 12 seeded random scenes."""
+
+    def test_predict_matches_the_program(self):
+        rng = random.Random(20251)
+        for _ in range(12):
+            kw, m0 = random_scene(rng)
+            s = grandis.Scene(**kw)
+            ref = cli_json("predict", *cli_flags(kw), "--M0", repr(m0))
+            z0 = s.column_height(m0)
+            w = grandis.walters(s)
+            mine = {
+                "rho_b": s.bulk_density, "De": s.effective_orifice_diameter,
+                "P": s.piston_pressure, "column_height": z0, "B": w.B, "tan_phi": w.tan_phi,
+                "sigma_zz_base": float(w.base_sigma_zz(z0)),
+                "sigma_rr_mean": float(w.mean_sigma_rr(z0)),
+                "Q_beverloo": grandis.beverloo_rate(s), "Q_hagen": grandis.hagen_rate(s),
+                "Q_ini": grandis.initial_rate(s, m0).flow_rate,
+                "Q_ini_hagen_closure": grandis.initial_rate(s, m0, closure="hagen").flow_rate,
+                "Q_quasi_static": grandis.quasi_static_rate(s, m0).flow_rate,
+                "Q_end": grandis.final_rate(s).flow_rate,
+                "Q_end_reduced": grandis.final_rate_reduced(s),
+                "Q_end_empirical": grandis.final_rate_empirical(s).flow_rate,
+            }
+            for key, value in mine.items():
+                with self.subTest(scene=kw, key=key):
+                    self.assertLessEqual(relative(value, ref[key]), 1e-13, (value, ref[key]))
+            with self.subTest(scene=kw):
+                self.assertEqual(grandis.initial_rate(s, m0).flowing, ref["Q_ini_flowing"])
+                self.assertEqual(grandis.quasi_static_rate(s, m0).flowing, ref["Q_quasi_static_flowing"])
+                self.assertEqual(grandis.final_rate(s).flowing, ref["Q_end_flowing"])
+                self.assertEqual(grandis.final_rate_empirical(s).within_validity, ref["Q_end_empirical_valid"])
+                q = grandis.quasi_static_rates(s, np.array([m0, m0]))
+                self.assertEqual(q.shape, (2,))
+                self.assertEqual(q[0], grandis.quasi_static_rate(s, m0).flow_rate)
+
+    def test_walters_limits_and_closures(self):
+        """sigma_zz at the piston is beta P, Eq. (eq-asint-0); Q_ini under the Hagen closure
+        is Hagen's rate at every mass (the paper, after Eq. eq-q-asint-inf); Closure.hagen
+        and closure='hagen' are the same closure."""
+        rng = random.Random(7)
+        for _ in range(8):
+            kw, m0 = random_scene(rng)
+            s = grandis.Scene(**kw)
+            w = grandis.walters(s)
+            self.assertLessEqual(relative(float(w.sigma_zz(0.0)), s.beta * s.piston_pressure), 1e-15)
+            z = s.column_height(m0)
+            self.assertLessEqual(relative(float(w.sigma_rr(z)), w.stress_ratio * float(w.sigma_zz(z))), 1e-15)
+            for m in (0.0, m0, 10 * m0):
+                q = grandis.initial_rate(s, m, closure="hagen").flow_rate
+                self.assertLessEqual(relative(q, grandis.hagen_rate(s)), 1e-12)
+            c = grandis.Closure.hagen(s.mu_o, s.beta)
+            self.assertEqual(grandis.final_rate(s, closure=c).flow_rate,
+                             grandis.final_rate(s, closure="hagen").flow_rate)
+
+    def test_peng_is_the_free_rate_at_zero_pressure_and_broadcasts(self):
+        p = np.linspace(0, 1e5, 11)
+        q = grandis.peng_linear_rate(3e-3, 2e-8, p)
+        self.assertEqual(q.shape, p.shape)
+        self.assertEqual(q[0], 3e-3)
+        # linear in P: equal steps
+        self.assertLessEqual(np.max(np.abs(np.diff(q, 2))), 1e-15)
+
+
+class Discharge(unittest.TestCase):
+    """`discharge` against `grandis discharge` on 6 seeded random scenes, every model."""
+
+    def test_summary_matches_the_program(self):
+        rng = random.Random(4242)
+        cases = [("auto", "cvode-bdf"), ("quasi-static", "cvode-bdf"), ("orifice-plate", "quadrature"),
+                 ("inertial", "cvode-adams"), ("quasi-static", "dopri5"), ("auto", "cvode-bdf")]
+        for model, solver in cases:
+            kw, m0 = random_scene(rng)
+            s = grandis.Scene(**kw)
+            ref = cli_json("discharge", *cli_flags(kw), "--M0", repr(m0), "--model", model,
+                           "--solver", solver, "--rtol", "1e-8")
+            r = grandis.discharge(s, m0, model=model, solver=solver, rtol=1e-8, grid=[])
+            with self.subTest(scene=kw, model=model, solver=solver):
+                self.assertEqual(r.model, ref["model"])
+                self.assertEqual(r.solver, ref["solver"])
+                self.assertEqual(r.end, ref["outcome"])
+                self.assertEqual(r.outcome, r.end)
+                for mine, key in ((r.discharge_time, "discharge_time"), (r.mass_left, "mass_left"),
+                                  (r.flow_rate_start, "Q_start"), (r.flow_rate_end, "Q_end")):
+                    self.assertLessEqual(relative(mine, ref[key]), 1e-12, (key, mine, ref[key]))
+                self.assertEqual(r.steps, ref["steps"])
+                self.assertEqual(len(r.t), 0)
+
+    def test_curve_matches_the_program_and_is_consistent(self):
+        """M(t) and Q(t) on 401 points: equal to `grandis discharge --csv` (its 12 digits),
+        M(0) = M0, M non-increasing, M(T) = mass_left, Q = -dM/dt by central differences
+        within 1e-3 of max Q, and the integral of Q dt equals M0 - M(T) within 1e-4."""
+        rng = random.Random(99)
+        for model in ("quasi-static", "orifice-plate", "auto"):
+            kw, m0 = random_scene(rng)
+            s = grandis.Scene(**kw)
+            r = grandis.discharge(s, m0, model=model, grid=401)
+            with tempfile.TemporaryDirectory() as tmp:
+                path = os.path.join(tmp, "d.csv")
+                subprocess.run([CLI, "discharge", *cli_flags(kw), "--M0", repr(m0), "--model", model,
+                                "--points", "401", "--csv", path], check=True, capture_output=True)
+                ref = read_csv(path)
+            with self.subTest(scene=kw, model=model):
+                t, M, Q = r.t, r.M, r.Q
+                self.assertEqual(len(t), 401)
+                self.assertEqual(len(M), 401)
+                self.assertEqual(len(Q), 401)
+                for mine, quantity in ((t, "t"), (M, "M"), (Q, "Q")):
+                    theirs = column(ref, quantity)
+                    scale = np.max(np.abs(theirs))
+                    self.assertLessEqual(np.max(np.abs(mine - theirs)) / scale, 1e-10, quantity)
+                self.assertEqual(M[0], m0)
+                self.assertTrue(np.all(np.diff(M) <= 0))
+                self.assertLessEqual(abs(M[-1] - r.mass_left), 1e-12 * m0)
+                if r.end == "emptied":
+                    self.assertEqual(r.mass_left, 0.0)
+                # central differences inside the discharge (not across its end)
+                inside = np.arange(1, len(t) - 2)
+                dMdt = (M[inside + 1] - M[inside - 1]) / (t[inside + 1] - t[inside - 1])
+                self.assertLessEqual(np.max(np.abs(-dMdt - Q[inside])) / np.max(Q), 1e-3)
+                integral = np.trapz(Q, t)
+                self.assertLessEqual(relative(integral, m0 - M[-1]), 1e-4)
+
+    def test_arrest_is_an_outcome(self):
+        """A tall wide column with a weak piston and a small orifice: Eq. (diff) has H <= 0
+        at M0; the result says arrested, with the mass left."""
+        s = grandis.Scene(silo_diameter=0.3, orifice_diameter=0.004, piston_mass=0.0, mu_o=0.3,
+                          alpha=5.0)
+        q = grandis.quasi_static_rate(s, 5.0)
+        self.assertFalse(q.flowing)
+        self.assertTrue(q.arrested)
+        self.assertEqual(q.flow_rate, 0.0)
+        r = grandis.discharge(s, 5.0, model="quasi-static", grid=5)
+        self.assertEqual(r.end, "arrested")
+        self.assertEqual(r.mass_left, 5.0)
+        self.assertTrue(np.all(r.M == 5.0))
+
+
+class Errors(unittest.TestCase):
+    """Bad input: grandis.InvalidParameter, a ValueError naming the field; as the program."""
+
+    def check(self, parameter, call, *args, **kw):
+        with self.assertRaises(ValueError) as cm:
+            call(*args, **kw)
+        self.assertIsInstance(cm.exception, grandis.InvalidParameter)
+        self.assertEqual(cm.exception.parameter, parameter)
+        self.assertIn(parameter, str(cm.exception))
+        self.assertIn("valid", str(cm.exception))
+        return cm.exception
+
+    def test_scene_fields(self):
+        bad = {"silo_diameter": -1.0, "orifice_diameter": 0.5, "grain_diameter": 0.0,
+               "material_density": float("nan"), "packing_fraction": 0.8, "poisson_ratio": 0.5,
+               "restitution": 0.0, "piston_mass": -1.0, "gravity": float("inf"), "k": -1.0,
+               "tan_delta": 0.0, "outlet_density_ratio": 1.5, "friction": -0.1}
+        for key, value in bad.items():
+            with self.subTest(key=key):
+                e = self.check(key, grandis.Scene, **{key: value})
+                if not math.isnan(value):
+                    self.assertEqual(e.value, value)
+                # the program rejects the same value, exit status 2, nothing on stdout
+                if key in FLAGS:
+                    out = subprocess.run([CLI, "predict", FLAGS[key], repr(value)], capture_output=True, text=True)
+                    self.assertEqual(out.returncode, 2)
+                    self.assertEqual(out.stdout, "")
+        self.check("piston_mass", grandis.Scene().replace, piston_mass=-2.0)
+
+    def test_other_arguments(self):
+        s = grandis.Scene()
+        self.check("initial_mass", grandis.discharge, s, -1.0)
+        self.check("rtol", grandis.discharge, s, 0.5, rtol=1.0)
+        self.check("t_max", grandis.discharge, s, 0.5, t_max=-1.0)
+        self.check("model", grandis.discharge, s, 0.5, model="fast")
+        self.check("solver", grandis.discharge, s, 0.5, solver="euler")
+        self.check("grid", grandis.discharge, s, 0.5, grid=1)
+        self.check("closure", grandis.final_rate, s, closure="jenike")
+        self.check("mass", grandis.initial_rate, s, -1.0)
+        self.check("mass", s.column_height, -1.0)
+        self.check("grains", grandis.SiloConfig, grains=0)
+        self.check("polydispersity", grandis.SiloConfig, polydispersity=0.6)
+        self.check("samples", grandis.fit_exponential_rate, [1.0, 2.0], [1.0, 2.0])
+        with self.assertRaises(TypeError):
+            grandis.Scene(silo_diametre=0.1)
+        with self.assertRaises(TypeError):
+            grandis.Scene(silo_diameter="wide")
+        with self.assertRaises(AttributeError):
+            s.silo_diameter = 1.0
+
+    def test_solver_limits_are_value_errors(self):
+        # the inertial model is second order: no quadrature
+        with self.assertRaises(ValueError):
+            grandis.discharge(grandis.Scene(), 0.5, model="inertial", solver="quadrature")
+
+
+class Dem(unittest.TestCase):
+    """A 100-grain silo, 0.3 s of discharge (about 2 s): the module's run is the program's."""
+
+    KW = dict(grains=100, t_max=0.3, seed=3)
+
+    def test_tiny_run_matches_the_program(self):
+        cfg = grandis.SiloConfig(**self.KW)
+        self.assertEqual(cfg.grains, 100)
+        r = cfg.run()
+        t, M, Q = r.t, r.M, r.Q
+        n = len(t)
+        self.assertGreater(n, 10)
+        for name, a in r.series.items():
+            self.assertEqual(len(a), n, name)
+        self.assertTrue(np.all(np.diff(t) > 0))
+        self.assertEqual(len(M), n)
+        self.assertEqual(len(Q), n)
+        self.assertTrue(np.all(np.diff(M) <= 0))   # grains only leave (no re-insertion)
+        self.assertTrue(np.all(Q >= 0))
+        self.assertEqual(r.outcome, "t_max")
+        self.assertEqual(r.grains, 100)
+        with tempfile.TemporaryDirectory() as tmp:
+            ref = cli_json("dem", "--grains", "100", "--t-max", "0.3", "--seed", "3", "--out", tmp)
+            series = read_csv(os.path.join(tmp, "series.csv"))
+        for key in ("bulk_density", "packing_fraction", "fill_height", "base_pressure_static", "Q_mean",
+                    "discharge_time", "discharged_mass", "dt"):
+            self.assertLessEqual(relative(getattr(r, key), ref[key]), 1e-12, key)
+        self.assertEqual(r.discharged_grains, ref["discharged_grains"])
+        self.assertEqual(r.remaining_grains, ref["remaining_grains"])
+        for quantity, mine in (("t", t), ("M", M), ("Q", Q)):
+            theirs = column(series, quantity)
+            self.assertEqual(len(theirs), n)
+            self.assertLessEqual(np.max(np.abs(mine - theirs)) / np.max(np.abs(theirs)), 1e-9, quantity)
+
+
+class Fit(unittest.TestCase):
+    """fit_exponential_rate recovers known parameters from synthetic Q(M)."""
+
+    def test_exact_samples(self):
+        rng = random.Random(5)
+        for _ in range(10):
+            law = grandis.ExponentialRate(initial_rate=rng.uniform(1e-3, 1e-2),
+                                          final_rate=rng.uniform(1e-2, 1e-1),
+                                          decay_mass=rng.uniform(0.02, 0.5))
+            m = np.linspace(0, 5 * law.decay_mass, 80)
+            fit = grandis.fit_exponential_rate(m, law(m))
+            self.assertEqual(fit.samples, 80)
+            for key in ("initial_rate", "final_rate", "decay_mass"):
+                self.assertLessEqual(relative(getattr(fit.law, key), getattr(law, key)), 1e-6, key)
+            self.assertLessEqual(fit.rms_residual, 1e-9 * law.final_rate)
+
+    def test_noisy_samples(self):
+        """1% Gaussian noise on 400 samples: the parameters within 3%."""
+        law = grandis.ExponentialRate(initial_rate=2e-3, final_rate=3.6e-2, decay_mass=0.05)
+        m = np.linspace(0, 0.5, 400)
+        noise = np.random.default_rng(11).normal(0, 0.01, m.size)
+        fit = grandis.fit_exponential_rate(m, law(m) * (1 + noise))
+        for key in ("initial_rate", "final_rate", "decay_mass"):
+            self.assertLessEqual(relative(getattr(fit.law, key), getattr(law, key)), 0.03, key)
+
+    def test_fit_of_a_discharge_gives_its_end_rates(self):
+        """A discharge's own Q(M) fitted: Q_end of the fit is Eq. (eq-q-inf)'s within 5%."""
+        s = grandis.Scene()
+        r = grandis.discharge(s, 0.5, model="quasi-static", grid=400)
+        moving = r.Q > 0
+        fit = grandis.fit_exponential_rate(r.M[moving], r.Q[moving])
+        self.assertLessEqual(relative(fit.law.final_rate, grandis.final_rate(s).flow_rate), 0.05)
+
+
+class Example(unittest.TestCase):
+    """The guide's example (docs/python.md) runs and writes its figure."""
+
+    def test_discharge_plot_runs(self):
+        script = os.path.join(EXAMPLES, "discharge_plot.py")
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "discharge.png")
+            env = dict(os.environ, MPLBACKEND="Agg")
+            subprocess.run([sys.executable, script, "--out", out], check=True, env=env, timeout=120)
+            with open(out, "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+
+
+if __name__ == "__main__":
+    unittest.main()
