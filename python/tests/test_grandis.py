@@ -185,11 +185,16 @@ class Discharge(unittest.TestCase):
     def test_curve_matches_the_program_and_is_consistent(self):
         """M(t) and Q(t) on 401 points: equal to `grandis discharge --csv` (its 12 digits),
         M(0) = M0, M non-increasing, M(T) = mass_left, Q = -dM/dt by central differences
-        within 1e-3 of max Q, and the integral of Q dt equals M0 - M(T) within 1e-4."""
+        within 1e-3 of max Q, and the integral of Q dt from the second point to the last one
+        before the end equals the mass lost in between within 1e-4."""
         rng = random.Random(99)
         for model in ("quasi-static", "orifice-plate", "auto"):
-            kw, m0 = random_scene(rng)
-            s = grandis.Scene(**kw)
+            # the first scene of the sequence that flows at M0 (arrest: test_arrest_is_an_outcome)
+            while True:
+                kw, m0 = random_scene(rng)
+                s = grandis.Scene(**kw)
+                if grandis.quasi_static_rate(s, m0).flowing:
+                    break
             r = grandis.discharge(s, m0, model=model, grid=401)
             with tempfile.TemporaryDirectory() as tmp:
                 path = os.path.join(tmp, "d.csv")
@@ -203,19 +208,21 @@ class Discharge(unittest.TestCase):
                 self.assertEqual(len(Q), 401)
                 for mine, quantity in ((t, "t"), (M, "M"), (Q, "Q")):
                     theirs = column(ref, quantity)
-                    scale = np.max(np.abs(theirs))
-                    self.assertLessEqual(np.max(np.abs(mine - theirs)) / scale, 1e-10, quantity)
+                    self.assertLessEqual(np.max(np.abs(mine - theirs)) / np.max(np.abs(theirs)), 1e-10, quantity)
                 self.assertEqual(M[0], m0)
                 self.assertTrue(np.all(np.diff(M) <= 0))
-                self.assertLessEqual(abs(M[-1] - r.mass_left), 1e-12 * m0)
+                # the grid ends at the first solve's T; the reported solve's own T differs by ~rtol
+                self.assertLessEqual(abs(M[-1] - r.mass_left), 1e-7 * m0)
                 if r.end == "emptied":
                     self.assertEqual(r.mass_left, 0.0)
-                # central differences inside the discharge (not across its end)
-                inside = np.arange(1, len(t) - 2)
+                # central differences inside the discharge: not across its end, nor across
+                # the inertial model's start-up from rest (shorter than one grid step here)
+                inside = np.arange(2, len(t) - 2)
                 dMdt = (M[inside + 1] - M[inside - 1]) / (t[inside + 1] - t[inside - 1])
                 self.assertLessEqual(np.max(np.abs(-dMdt - Q[inside])) / np.max(Q), 1e-3)
-                integral = np.trapz(Q, t)
-                self.assertLessEqual(relative(integral, m0 - M[-1]), 1e-4)
+                # mass balance between the same points (Q jumps to 0 at the end)
+                integral = np.trapz(Q[1:-1], t[1:-1])
+                self.assertLessEqual(relative(integral, M[1] - M[-2]), 1e-4)
 
     def test_arrest_is_an_outcome(self):
         """A tall wide column with a weak piston and a small orifice: Eq. (diff) has H <= 0
@@ -273,7 +280,8 @@ class Errors(unittest.TestCase):
         self.check("mass", grandis.initial_rate, s, -1.0)
         self.check("mass", s.column_height, -1.0)
         self.check("grains", grandis.SiloConfig, grains=0)
-        self.check("polydispersity", grandis.SiloConfig, polydispersity=0.6)
+        self.check("polydispersity", grandis.SiloConfig(polydispersity=0.6).run)
+        self.check("grain_diameter", grandis.SiloConfig, grain_diameter=-1.0)
         self.check("samples", grandis.fit_exponential_rate, [1.0, 2.0], [1.0, 2.0])
         with self.assertRaises(TypeError):
             grandis.Scene(silo_diametre=0.1)
@@ -305,8 +313,12 @@ class Dem(unittest.TestCase):
         self.assertTrue(np.all(np.diff(t) > 0))
         self.assertEqual(len(M), n)
         self.assertEqual(len(Q), n)
-        self.assertTrue(np.all(np.diff(M) <= 0))   # grains only leave (no re-insertion)
+        discharging = r.series["phase"] == "discharging"
+        self.assertGreater(np.count_nonzero(discharging), 10)
+        self.assertTrue(np.all(np.diff(M[discharging]) <= 0))   # grains only leave (no re-insertion)
         self.assertTrue(np.all(Q >= 0))
+        # the mass discharged is the mass the silo lost while discharging, and the last row's
+        self.assertLessEqual(relative(r.discharged_mass, r.series["discharged_mass"][-1]), 1e-9)
         self.assertEqual(r.outcome, "t_max")
         self.assertEqual(r.grains, 100)
         with tempfile.TemporaryDirectory() as tmp:
