@@ -1,6 +1,10 @@
 # The grandis Python module: python/grandis_module.cpp with pybind11 (Debian's
 # pybind11-dev) for the interpreter Python3_EXECUTABLE (default: the first python3 found;
 # scripts/test.sh passes /usr/bin/python3, Debian's, where python3-numpy lives).
+if(GRANDIS_SANITIZE)
+    message(FATAL_ERROR "GRANDIS_PYTHON with GRANDIS_SANITIZE: a module built with -fsanitize cannot be loaded "
+                        "by an uninstrumented python3; configure the sanitizer build with -DGRANDIS_PYTHON=OFF")
+endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.10 CONFIG)
 if(NOT pybind11_FOUND)
@@ -12,7 +16,8 @@ endif()
 execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy"
                 RESULT_VARIABLE grandis_numpy_missing OUTPUT_QUIET ERROR_QUIET)
 if(grandis_numpy_missing)
-    message(FATAL_ERROR "GRANDIS_PYTHON needs NumPy for ${Python3_EXECUTABLE} (Debian: apt-get install python3-numpy)")
+    message(FATAL_ERROR "GRANDIS_PYTHON needs NumPy for ${Python3_EXECUTABLE} (Debian: apt-get install "
+                        "python3-numpy, and -DPython3_EXECUTABLE=/usr/bin/python3 if another python3 comes first on PATH)")
 endif()
 
 # NO_EXTRAS: no link-time optimisation (its late -Wstringop-overflow false positives in
@@ -33,6 +38,6 @@ if(GRANDIS_BUILD_PROGRAMS)
     add_test(NAME python_grandis
              COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/tests -v)
     set_tests_properties(python_grandis PROPERTIES
-        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANDIS_CLI=$<TARGET_FILE:grandis_cli>;MPLBACKEND=Agg;GRANDIS_EXAMPLES=${CMAKE_CURRENT_SOURCE_DIR}/examples;PYTHONDONTWRITEBYTECODE=1"
+        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANDIS_CLI=$<TARGET_FILE:grandis_cli>;MPLBACKEND=Agg;GRANDIS_EXAMPLES=${CMAKE_CURRENT_SOURCE_DIR}/examples;GRANDIS_PYTHON_DOC=${PROJECT_SOURCE_DIR}/docs/python.md;PYTHONDONTWRITEBYTECODE=1"
         LABELS python TIMEOUT 300)
 endif()

@@ -12,6 +12,8 @@ packages=(
   gnuplot-nox                      # figures in docs/figures
   liggghts                         # the DEM peer the kernel is measured against
   openmpi-bin                      # mpirun for LIGGGHTS on several cores
+  pybind11-dev python3-numpy       # the grandis Python module (GRANDIS_PYTHON)
+  python3-matplotlib               # the Python example's figure (docs/python.md)
 )
 
 missing=()

@@ -8,13 +8,16 @@ start=$(date +%s)
 bash scripts/setup.sh
 
 echo "== release build (-Wall -Wextra -Wpedantic -Werror)"
-cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DGRANDIS_WARNINGS_AS_ERRORS=ON
+# The Python module is built for Debian's interpreter, where python3-numpy lives (a
+# python3 earlier on PATH, e.g. pyenv's, would lack it).
+cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DGRANDIS_WARNINGS_AS_ERRORS=ON \
+      -DGRANDIS_PYTHON=ON -DPython3_EXECUTABLE=/usr/bin/python3
 cmake --build build/release -j"$jobs"
 ctest --test-dir build/release --output-on-failure -j"$jobs"
 
 echo "== sanitizer build (address, undefined)"
 cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRANDIS_WARNINGS_AS_ERRORS=ON \
-      -DGRANDIS_SANITIZE=ON -DGRANDIS_BUILD_BENCHMARKS=OFF
+      -DGRANDIS_SANITIZE=ON -DGRANDIS_BUILD_BENCHMARKS=OFF -DGRANDIS_PYTHON=OFF
 cmake --build build/sanitize -j"$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build/sanitize --output-on-failure -j"$jobs" -LE package

@@ -159,19 +159,23 @@ class ClosedForms(unittest.TestCase):
 
 
 class Discharge(unittest.TestCase):
-    """`discharge` against `grandis discharge` on 6 seeded random scenes, every model."""
+    """`discharge` against `grandis discharge` on 8 seeded random scenes, every model."""
 
     def test_summary_matches_the_program(self):
         rng = random.Random(4242)
-        cases = [("auto", "cvode-bdf"), ("quasi-static", "cvode-bdf"), ("orifice-plate", "quadrature"),
-                 ("inertial", "cvode-adams"), ("quasi-static", "dopri5"), ("auto", "cvode-bdf")]
-        for model, solver in cases:
+        cases = [("auto", "cvode-bdf", "walters"), ("quasi-static", "cvode-bdf", "walters"),
+                 ("orifice-plate", "quadrature", "walters"), ("inertial", "cvode-adams", "walters"),
+                 ("quasi-static", "dopri5", "walters"), ("auto", "cvode-bdf", "walters"),
+                 ("quasi-static", "cvode-bdf", "hagen"), ("inertial", "cvode-bdf", "hagen")]
+        for model, solver, closure in cases:
             kw, m0 = random_scene(rng)
+            if closure == "hagen":  # the program refuses flags the Hagen closure overrides
+                del kw["wall_friction"], kw["tan_delta"]
             s = grandis.Scene(**kw)
             ref = cli_json("discharge", *cli_flags(kw), "--M0", repr(m0), "--model", model,
-                           "--solver", solver, "--rtol", "1e-8")
-            r = grandis.discharge(s, m0, model=model, solver=solver, rtol=1e-8, grid=[])
-            with self.subTest(scene=kw, model=model, solver=solver):
+                           "--solver", solver, "--rtol", "1e-8", "--closure", closure)
+            r = grandis.discharge(s, m0, model=model, solver=solver, rtol=1e-8, grid=[], closure=closure)
+            with self.subTest(scene=kw, model=model, solver=solver, closure=closure):
                 self.assertEqual(r.model, ref["model"])
                 self.assertEqual(r.solver, ref["solver"])
                 self.assertEqual(r.end, ref["outcome"])
@@ -360,6 +364,15 @@ class Fit(unittest.TestCase):
         for key in ("initial_rate", "final_rate", "decay_mass"):
             self.assertLessEqual(relative(getattr(fit.law, key), getattr(law, key)), 0.03, key)
 
+    def test_extrapolation_that_overflows_is_a_model_breakdown(self):
+        """Samples 1e6 decay masses away from M = 0: Q_end = Q(0) overflows, and the C++
+        model_breakdown arrives as grandis.ModelBreakdown, a RuntimeError."""
+        m = np.linspace(1000, 1001, 50)
+        with self.assertRaises(RuntimeError) as cm:
+            grandis.fit_exponential_rate(m, 1e-3 + np.exp(-(m - 1000) / 1e-3))
+        self.assertIsInstance(cm.exception, grandis.ModelBreakdown)
+        self.assertIn("overflows", str(cm.exception))
+
     def test_fit_of_a_discharge_gives_its_end_rates(self):
         """A discharge's own Q(M) fitted: Q_end of the fit is Eq. (eq-q-inf)'s within 5%."""
         s = grandis.Scene()
@@ -370,7 +383,18 @@ class Fit(unittest.TestCase):
 
 
 class Example(unittest.TestCase):
-    """The guide's example (docs/python.md) runs and writes its figure."""
+    """The examples of docs/python.md run: its code blocks and the figure's script."""
+
+    def test_doc_code_blocks_run(self):
+        doc = os.environ.get("GRANDIS_PYTHON_DOC",
+                             os.path.join(os.path.dirname(__file__), "..", "..", "docs", "python.md"))
+        with open(doc) as f:
+            text = f.read()
+        blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+        self.assertGreaterEqual(len(blocks), 5)
+        namespace = {}
+        exec(compile("\n".join(blocks), doc, "exec"), namespace)
+        self.assertEqual(namespace["r"].end, "emptied")
 
     def test_discharge_plot_runs(self):
         script = os.path.join(EXAMPLES, "discharge_plot.py")
