@@ -41,3 +41,11 @@ if(GRANDIS_BUILD_PROGRAMS)
         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANDIS_CLI=$<TARGET_FILE:grandis_cli>;MPLBACKEND=Agg;GRANDIS_EXAMPLES=${CMAKE_CURRENT_SOURCE_DIR}/examples;GRANDIS_PYTHON_DOC=${PROJECT_SOURCE_DIR}/docs/python.md;PYTHONDONTWRITEBYTECODE=1"
         LABELS python TIMEOUT 300)
 endif()
+
+# Installed where Debian's python3 looks for site packages under the prefix
+# (/usr/local/lib/python3.X/dist-packages by default); GRANDIS_PYTHON_INSTALL_DIR moves it.
+set(GRANDIS_PYTHON_INSTALL_DIR "lib/python3.${Python3_VERSION_MINOR}/dist-packages" CACHE STRING
+    "Where `cmake --install` puts the grandis Python module (relative to the prefix, or absolute)")
+if(NOT DEFINED GRANDIS_INSTALL OR GRANDIS_INSTALL)
+    install(TARGETS grandis_python LIBRARY DESTINATION ${GRANDIS_PYTHON_INSTALL_DIR})
+endif()

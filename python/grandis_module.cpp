@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <charconv>
+#include <csignal>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -447,6 +448,32 @@ py::object series_column(const py_dem_result& r, const std::string& quantity) {
     throw py::key_error("series has no column for " + quantity + "; its columns are " + names);
 }
 
+extern "C" void grandis_request_stop(int signo) { dem::stop_request = signo; }
+
+/// While a DEM run holds the process, SIGINT (Ctrl-C, a notebook's "interrupt") asks it to
+/// stop after the current step, as in `grandis dem`; Python's handler is restored after.
+class stop_on_interrupt {
+public:
+    stop_on_interrupt() {
+        dem::stop_request = 0;
+        struct sigaction sa {};
+        sa.sa_handler = grandis_request_stop;
+        sigemptyset(&sa.sa_mask);
+        sa.sa_flags = SA_RESTART;
+        installed_ = sigaction(SIGINT, &sa, &previous_) == 0;
+    }
+    ~stop_on_interrupt() {
+        if (installed_) sigaction(SIGINT, &previous_, nullptr);
+        dem::stop_request = 0;
+    }
+    stop_on_interrupt(const stop_on_interrupt&) = delete;
+    stop_on_interrupt& operator=(const stop_on_interrupt&) = delete;
+
+private:
+    struct sigaction previous_ {};
+    bool installed_{false};
+};
+
 py_dem_result run_dem(const py_silo_config& pc) {
     dem::silo_config c = pc.c;
     std::filesystem::path dir = c.out_dir;
@@ -466,6 +493,7 @@ py_dem_result run_dem(const py_silo_config& pc) {
     try {
         py::gil_scoped_release unlock;
         dem::silo_simulation sim(c);
+        stop_on_interrupt interrupt;
         out.summary = sim.run();
         table = read_series(dir / "series.csv");
     } catch (...) {
@@ -478,6 +506,7 @@ py_dem_result run_dem(const py_silo_config& pc) {
     if (temporary) {
         std::error_code ec;
         std::filesystem::remove_all(dir, ec);
+        out.summary.checkpoint.clear();  // it was in the removed folder
     } else {
         out.out_dir = c.out_dir;
     }
@@ -801,7 +830,12 @@ PYBIND11_MODULE(grandis, m) {
         .def_property_readonly("Q", [](const py_dem_result& r) { return series_column(r, "Q"); },
                                "flow rate over each sample interval (kg/s)")
         .def_property_readonly("out_dir", [](const py_dem_result& r) { return r.out_dir; })
-        .def_property_readonly("outcome", [](const py_dem_result& r) { return r.summary.outcome; })
+        .def_property_readonly("outcome", [](const py_dem_result& r) { return r.summary.outcome; },
+                               "'emptied', 'clogged', 't_max' or 'interrupted' (SIGINT during the run)")
+        .def_property_readonly("stopped_at", [](const py_dem_result& r) { return r.summary.stopped_at; },
+                               "simulated time of an interruption (s)")
+        .def_property_readonly("checkpoint", [](const py_dem_result& r) { return r.summary.checkpoint; },
+                               "the checkpoint an interrupted run wrote into out_dir ('' without out_dir)")
 #define GRANDIS_PY_FIELD(name) .def_property_readonly(#name, [](const py_dem_result& r) { return r.summary.name; })
             GRANDIS_PY_FIELD(grains) GRANDIS_PY_FIELD(dt) GRANDIS_PY_FIELD(threads) GRANDIS_PY_FIELD(settled)
                 GRANDIS_PY_FIELD(settle_time) GRANDIS_PY_FIELD(bulk_density) GRANDIS_PY_FIELD(packing_fraction)

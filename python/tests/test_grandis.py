@@ -339,6 +339,22 @@ class Dem(unittest.TestCase):
             self.assertLessEqual(np.max(np.abs(mine - theirs)) / np.max(np.abs(theirs)), 1e-9, quantity)
 
 
+    def test_interrupt_stops_the_run_with_its_series(self):
+        """SIGINT during a 3000-grain run (a notebook's interrupt): the run stops after the
+        current step with outcome 'interrupted', its series so far, and Python's own SIGINT
+        handler back in place."""
+        script = (
+            "import signal, threading, os, grandis\n"
+            "before = signal.getsignal(signal.SIGINT)\n"
+            "threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()\n"
+            "r = grandis.SiloConfig(grains=3000).run()\n"
+            "print(r.outcome, len(r.t) == len(r.M) > 0, r.stopped_at > 0, signal.getsignal(signal.SIGINT) is before)\n"
+        )
+        out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+        self.assertEqual(out.returncode, 0, out.stderr)
+        self.assertEqual(out.stdout.split(), ["interrupted", "True", "True", "True"])
+
+
 class Fit(unittest.TestCase):
     """fit_exponential_rate recovers known parameters from synthetic Q(M)."""
 
