@@ -14,6 +14,8 @@ packages=(
   pkg-config                       # the package test reads grandis.pc
   liggghts                         # the DEM peer the kernel is measured against
   openmpi-bin                      # mpirun for LIGGGHTS on several cores
+  pybind11-dev python3-numpy       # the grandis Python module (GRANDIS_PYTHON)
+  python3-matplotlib               # the Python example's figure (docs/python.md)
 )
 
 missing=()
