@@ -1,9 +1,12 @@
 // `grandis dem`: a silo discharge with the embedded DEM kernel (docs/dem.md): insertion,
 // settling with the orifice plugged, optional piston, discharge; a summary on stdout
 // (a table, or one JSON object with --json), CSV time series and snapshots in --out.
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <string>
+#include <system_error>
 
 #include <grandis/dem/dem.hpp>
 
@@ -18,12 +21,33 @@ std::string dem_flag(const std::string& parameter) {
     static const std::map<std::string, std::string> flags = {
         {"grains", "--grains"},       {"threads", "--threads"},           {"dt", "--dt"},
         {"t_max", "--t-max"},         {"vtk_every", "--vtk-every"},       {"checkpoint_every", "--checkpoint-every"},
-        {"polydispersity", "--polydispersity"}, {"skin", "--skin"},       {"ke_threshold", "--ke-threshold"},
+        {"polydispersity", "--polydispersity"}, {"ke_threshold", "--ke-threshold"},
         {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
         {"piston_mass", "--Mp"},
     };
     auto it = flags.find(parameter);
     return it != flags.end() ? it->second : cli::flag_for_parameter(parameter);
+}
+
+// --out must name a folder this program can write into (created if missing): checked
+// before the run, so a long run cannot end without its files.
+void check_out_dir(const std::string& out) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path dir(out);
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+        throw cli::usage_error("flag --out: '" + out + "' is a file, not a folder");
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir))
+        throw cli::usage_error("flag --out: cannot create the folder '" + out + "' (" + ec.message() + ")");
+    const fs::path probe = dir / ".grandis-write-test";
+    bool writable = false;
+    {
+        std::ofstream f(probe);
+        writable = static_cast<bool>(f << "x" << std::flush);
+    }
+    fs::remove(probe, ec);
+    if (!writable) throw cli::usage_error("flag --out: the folder '" + out + "' is not writable");
 }
 
 int run_dem(int argc, char** argv) {
@@ -67,6 +91,7 @@ int run_dem(int argc, char** argv) {
         if (threads < 1) throw cli::usage_error("flag --threads: " + std::to_string(threads) + " is not a positive count");
         if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
         if (c.vtk_every > 0 && out.empty()) throw cli::usage_error("flag --vtk-every needs --out DIR");
+        if (!out.empty()) check_out_dir(out);
         c.grains = static_cast<std::size_t>(grains);
         c.threads = threads;
         c.seed = static_cast<std::uint64_t>(seed);

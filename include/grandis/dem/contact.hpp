@@ -85,15 +85,23 @@ struct contact_result {
     double kn, kt;      ///< the stiffnesses used
 };
 
+/// A force evaluation that keeps the history (advance_history = false: the same state
+/// evaluated again, as LIGGGHTS' setup with shearupdate = 0) meets histories that the
+/// last update left exactly on the Coulomb limit. Within this relative margin of the limit
+/// it counts the contact as sliding, so rounding of |F_t| cannot turn a sliding contact
+/// into a sticking one (which would add the tangential damping force).
+inline constexpr double coulomb_recheck_margin = 1.0 - 1e-9;
+
 /// Evaluates the hertz/history law. n: unit normal pointing from the partner to i;
 /// delta: overlap (> 0); vn: relative normal velocity (v_i - v_j).n (negative when
 /// approaching); vt[3]: relative tangential velocity at the contact point, including
 /// rotation; shear[3]: the contact's history, updated in place (LIGGGHTS
 /// tangential_model_history.h: add vt dt, project on the tangent plane, Coulomb
-/// rescale with history reset).
+/// rescale with history reset). advance_history = false: the force of the stored
+/// history, which is left untouched (a re-evaluation within the same step).
 inline contact_result hertz_history(const contact_constants& c, double r_eff, double m_eff, double delta,
                                     const double n[3], double vn, const double vt[3], double shear[3],
-                                    double dt) {
+                                    double dt, bool advance_history = true) {
     const hertz_coefficients k = hertz(c, r_eff, m_eff, delta);
     const double fn_elastic = k.kn * delta;
     double fn = fn_elastic - k.gamman * vn;
@@ -107,24 +115,27 @@ inline contact_result hertz_history(const contact_constants& c, double r_eff, do
         diss = k.gamman * vn * vn;
     }
 
-    shear[0] += vt[0] * dt;
-    shear[1] += vt[1] * dt;
-    shear[2] += vt[2] * dt;
-    const double rsht = shear[0] * n[0] + shear[1] * n[1] + shear[2] * n[2];
-    shear[0] -= rsht * n[0];
-    shear[1] -= rsht * n[1];
-    shear[2] -= rsht * n[2];
+    double s[3] = {shear[0], shear[1], shear[2]};
+    if (advance_history) {
+        s[0] += vt[0] * dt;
+        s[1] += vt[1] * dt;
+        s[2] += vt[2] * dt;
+        const double rsht = s[0] * n[0] + s[1] * n[1] + s[2] * n[2];
+        s[0] -= rsht * n[0];
+        s[1] -= rsht * n[1];
+        s[2] -= rsht * n[2];
+    }
 
-    const double shrmag = std::sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
-    contact_result r{fn, {-k.kt * shear[0], -k.kt * shear[1], -k.kt * shear[2]}, diss, k.kn, k.kt};
+    const double shrmag = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+    contact_result r{fn, {-k.kt * s[0], -k.kt * s[1], -k.kt * s[2]}, diss, k.kn, k.kt};
     const double ft_shear = k.kt * shrmag;
     const double ft_friction = c.friction * std::abs(fn);
-    if (ft_shear > ft_friction) {
+    if (ft_shear > ft_friction * (advance_history ? 1.0 : coulomb_recheck_margin)) {
         if (shrmag != 0.0) {
             const double ratio = ft_friction / ft_shear;
             for (int a = 0; a < 3; ++a) {
                 r.ft[a] *= ratio;
-                shear[a] = -r.ft[a] / k.kt;
+                s[a] = -r.ft[a] / k.kt;
             }
             // Sliding: the Coulomb force's power on the slip velocity.
             r.dissipation -= r.ft[0] * vt[0] + r.ft[1] * vt[1] + r.ft[2] * vt[2];
@@ -135,6 +146,8 @@ inline contact_result hertz_history(const contact_constants& c, double r_eff, do
         for (int a = 0; a < 3; ++a) r.ft[a] -= k.gammat * vt[a];
         r.dissipation += k.gammat * (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
     }
+    if (advance_history)
+        for (int a = 0; a < 3; ++a) shear[a] = s[a];
     return r;
 }
 
@@ -160,11 +173,22 @@ inline double rayleigh_time(double radius, double density, const material& m) {
     return std::numbers::pi * radius * std::sqrt(density / G) / (0.1631 * m.poisson_ratio + 0.8766);
 }
 
-/// Velocity-Verlet stability bound 2/omega for the stiffest moment of an impact at speed v:
-/// the linearised stiffness dF/d delta = S_n = 2 Y* sqrt(R* delta_max) over m*.
+/// Static overlap under a normal force F: F = k_n delta = 4/3 Y* sqrt(R*) delta^(3/2), so
+/// delta = (3 F / (4 Y* sqrt(R*)))^(2/3).
+inline double hertz_static_overlap(double Y_eff, double r_eff, double force) {
+    return std::pow(3.0 * force / (4.0 * Y_eff * std::sqrt(r_eff)), 2.0 / 3.0);
+}
+
+/// Velocity-Verlet stability bound 2/omega of a contact at overlap delta: the linearised
+/// stiffness dF/d delta = S_n = 2 Y* sqrt(R* delta) over m*.
+inline double verlet_stability_bound_at_overlap(double Y_eff, double r_eff, double m_eff, double delta) {
+    return 2.0 / std::sqrt(2.0 * Y_eff * std::sqrt(r_eff * delta) / m_eff);
+}
+
+/// Velocity-Verlet stability bound 2/omega for the stiffest moment of an impact at speed v
+/// (at its peak overlap delta_max).
 inline double verlet_stability_bound(double Y_eff, double r_eff, double m_eff, double v) {
-    const double dmax = hertz_peak_overlap(Y_eff, r_eff, m_eff, v);
-    return 2.0 / std::sqrt(2.0 * Y_eff * std::sqrt(r_eff * dmax) / m_eff);
+    return verlet_stability_bound_at_overlap(Y_eff, r_eff, m_eff, hertz_peak_overlap(Y_eff, r_eff, m_eff, v));
 }
 
 } // namespace grandis::dem

@@ -6,6 +6,7 @@
 // constant. Measurements: CSV time series (M, Q, base and wall stress, piston, the
 // energy terms of Eq. (energy-balance)), wall-stress profiles, VTK snapshots, checkpoints.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -34,7 +35,7 @@ struct silo_config {
     std::size_t grains{3000};
     double polydispersity{0.05};   ///< radii uniform in r (1 +- p)
     double dt{0};                  ///< s; 0: computed from the Rayleigh and Hertz times
-    double skin{0.1e-3};           ///< Verlet skin (m)
+    double skin{0};                ///< Verlet skin (m); 0: 0.1 d
     std::uint64_t seed{1};
     int threads{1};
     bool reinsert{false};          ///< re-insert discharged grains at the top
@@ -56,6 +57,14 @@ struct silo_config {
     double max_impact_speed{0};    ///< m/s for the dt check; 0: free fall from the top of the fill
     double safe_rayleigh_fraction{0.4};
     double safe_verlet_fraction{0.5};
+    double min_dt_fraction{1e-3};  ///< dt below this fraction of the safe limit is refused (runs without end)
+    /// A contact overlapping beyond this fraction of the grain diameter stops the run;
+    /// the undamped peak overlap of an impact at the expected impact speed must stay below it.
+    double max_overlap_fraction{0.1};
+    /// The mean static overlap under the largest load (column weight and piston on the
+    /// base, p d^2 per contact) must stay below this fraction of d: the force network's
+    /// tail (contact forces 3-5 times the mean) then stays below max_overlap_fraction.
+    double load_overlap_fraction{0.02};
     double steady_from{0.1}, steady_to{0.5}; ///< discharged-mass fractions of the Q_mean fit
     double steady_skip{0.3};       ///< s skipped before the Q_mean fit with re-insertion
     std::string out_dir;           ///< CSV and snapshots go here; empty: no files
@@ -72,6 +81,10 @@ struct time_step_limits {
     double safe;            ///< min(f_R t_R, f_V verlet_bound): larger dt is refused
     double recommended;     ///< 0.75 safe: the default dt
     double impact_speed;    ///< the speed used (m/s)
+    double minimum;         ///< min_dt_fraction safe: smaller dt is refused
+    double impact_overlap;  ///< undamped peak overlap of that impact / d (the wall contact: the deepest)
+    double load_pressure;   ///< g (M_grains + M_p) / A_s (Pa), the largest base pressure
+    double load_overlap;    ///< static pair overlap / d under the contact force load_pressure d^2
 };
 
 enum class phase : int { settling = 0, static_measure, piston_settling, discharging, done };
@@ -125,6 +138,7 @@ public:
         setup_system();
         fill();
         limits = time_step_limits_for(cfg, top_of_fill_);
+        check_stiffness(cfg, limits);
         if (cfg.dt == 0) cfg.dt = limits.recommended;
         check_time_step(cfg.dt, limits);
         sys.dt = cfg.dt;
@@ -157,19 +171,63 @@ public:
         // Pair (R* = r/2, m* = m/2) and wall (R* = r, m* = m) contacts: the stiffer bounds dt.
         L.verlet_bound = std::min(verlet_stability_bound(Y, rmin / 2, mmin / 2, v), verlet_stability_bound(Y, rmin, mmin, v));
         L.hertz_time = std::min(hertz_contact_time(Y, rmin / 2, mmin / 2, v), hertz_contact_time(Y, rmin, mmin, v));
+        // delta_max / d does not depend on the grain size (delta_max scales with r).
+        L.impact_overlap = hertz_peak_overlap(Y, rmin, mmin, v) / (2 * rmin);
+        // The static load: the whole weight and the piston on the base (no wall friction).
+        const double column_mass = static_cast<double>(c.grains) * grain_mass(c.physics);
+        L.load_pressure = c.physics.gravity * (column_mass + c.physics.piston_mass) / silo_area(c.physics);
+        const double load_force = L.load_pressure * g.diameter * g.diameter;
+        const double load_delta = hertz_static_overlap(Y, rmin / 2, load_force);
+        L.load_overlap = load_delta / (2 * rmin);
+        // The loaded contact's stiffness bounds dt as well (a heavy piston squeezes the grains).
+        L.verlet_bound = std::min(L.verlet_bound, verlet_stability_bound_at_overlap(Y, rmin / 2, mmin / 2, load_delta));
         L.safe = std::min(c.safe_rayleigh_fraction * L.rayleigh_time, c.safe_verlet_fraction * L.verlet_bound);
         L.recommended = 0.75 * L.safe;
+        L.minimum = c.min_dt_fraction * L.safe;
         return L;
     }
 
-    /// Refuses a time step beyond the safe limit.
+    /// Refuses grains too soft for the run: an impact at the expected speed or the static
+    /// load would push contacts beyond the overlaps Hertz' law describes (the run would
+    /// stop, or grains pass through each other and the walls). Names the Young modulus,
+    /// or the piston mass where the column alone would be fine.
+    static void check_stiffness(const silo_config& c, const time_step_limits& L) {
+        const double Y = c.physics.grains.young_modulus;
+        std::ostringstream os;
+        os.precision(4);
+        if (L.impact_overlap > c.max_overlap_fraction) {
+            // delta_max ~ Y^(-2/5) (hertz_peak_overlap)
+            const double Y_min = Y * std::pow(L.impact_overlap / c.max_overlap_fraction, 2.5);
+            os << "[" << Y_min << ", inf) Pa: an impact at " << L.impact_speed << " m/s overlaps " << L.impact_overlap
+               << " d, beyond " << c.max_overlap_fraction << " d";
+            throw invalid_parameter("young_modulus", Y, os.str());
+        }
+        if (L.load_overlap > c.load_overlap_fraction) {
+            // delta ~ (F / Y)^(2/3) (hertz_static_overlap)
+            const double f = std::pow(c.load_overlap_fraction / L.load_overlap, 1.5); // allowed / actual load
+            const double column_mass = static_cast<double>(c.grains) * grain_mass(c.physics);
+            const double Mp_max = f * (column_mass + c.physics.piston_mass) - column_mass;
+            if (c.physics.piston_mass > 0 && Mp_max > 0) {
+                os << "[0, " << Mp_max << "] kg at Y = " << Y << " Pa: the base pressure " << L.load_pressure
+                   << " Pa squeezes the contacts by " << L.load_overlap << " d, beyond " << c.load_overlap_fraction << " d";
+                throw invalid_parameter("piston_mass", c.physics.piston_mass, os.str());
+            }
+            const double Y_min = Y * std::pow(L.load_overlap / c.load_overlap_fraction, 1.5);
+            os << "[" << Y_min << ", inf) Pa: the base pressure " << L.load_pressure << " Pa squeezes the contacts by "
+               << L.load_overlap << " d, beyond " << c.load_overlap_fraction << " d";
+            throw invalid_parameter("young_modulus", Y, os.str());
+        }
+    }
+
+    /// Refuses a time step beyond the safe limit, or so far below it that the run would
+    /// not end (more than 1 / min_dt_fraction times the steps it needs).
     static void check_time_step(double dt, const time_step_limits& L) {
-        if (!(dt > 0) || !std::isfinite(dt) || dt > L.safe) {
+        if (!(dt >= L.minimum) || !std::isfinite(dt) || dt > L.safe) {
             std::ostringstream os;
             os.precision(4);
-            os << "(0, " << L.safe << "] s: min(0.4 Rayleigh time " << L.rayleigh_time
+            os << "[" << L.minimum << ", " << L.safe << "] s: at most min(0.4 Rayleigh time " << L.rayleigh_time
                << " s, 0.5 Verlet stability bound " << L.verlet_bound << " s at impact speed " << L.impact_speed
-               << " m/s)";
+               << " m/s and under the static load), at least " << L.minimum / L.safe << " of that";
             throw invalid_parameter("dt", dt, os.str());
         }
     }
@@ -186,7 +244,15 @@ public:
     /// One step of the protocol, with the phase transitions, sampling and files.
     void advance() {
         if (pour_layer_ < layer_end_.size() && sys.time + 0.5 * sys.dt >= pour_next_) pour_layer();
-        sys.step();
+        sys.step(); // stops with a run_error on a non-finite, escaped or too deep grain
+        if (ph != phase::discharging && !sys.removed_log.empty()) {
+            const auto& lost = sys.removed_log.front();
+            std::ostringstream os;
+            os << "DEM run stopped at step " << sys.step_count << " (t = " << sys.time << " s): grain " << lost.id
+               << " left the silo while " << phase_name(ph) << " with the orifice plugged (grains lost: "
+               << sys.removed_log.size() << ")";
+            throw run_error(os.str(), lost.id, sys.step_count, "grains_lost");
+        }
         const std::size_t n_after = sys.size();
         if (ph == phase::discharging) {
             steps_discharge_ += static_cast<double>(n_after);
@@ -198,6 +264,9 @@ public:
         if (cfg.vtk_every > 0 && t + 0.5 * sys.dt >= next_vtk_) { snapshot(); next_vtk_ += cfg.vtk_every; }
         transitions();
         if (cfg.checkpoint_every > 0 && t + 0.5 * sys.dt >= next_checkpoint_ && ph != phase::done) {
+            // A wall change of this step (unplug, piston) is evaluated now, as the next
+            // step would: the saved state is the one a restart continues from.
+            if (!sys.forces_current()) sys.refresh_forces();
             save(checkpoint_path());
             next_checkpoint_ += cfg.checkpoint_every;
         }
@@ -297,8 +366,15 @@ private:
         if (!(cfg.polydispersity >= 0 && cfg.polydispersity < 0.5))
             throw invalid_parameter("polydispersity", cfg.polydispersity, "[0, 0.5)");
         if (cfg.threads < 1 || cfg.threads > 1024) throw invalid_parameter("threads", cfg.threads, "[1, 1024]");
+        if (cfg.skin == 0) cfg.skin = 0.1 * cfg.physics.grains.diameter;
         if (!(cfg.skin > 0 && cfg.skin < cfg.physics.grains.diameter))
-            throw invalid_parameter("skin", cfg.skin, "(0, d) m");
+            throw invalid_parameter("skin", cfg.skin, "(0, d) m (0: 0.1 d)");
+        if (!(cfg.max_overlap_fraction > 0 && cfg.max_overlap_fraction <= 0.5))
+            throw invalid_parameter("max_overlap_fraction", cfg.max_overlap_fraction, "(0, 0.5]");
+        if (!(cfg.load_overlap_fraction > 0 && cfg.load_overlap_fraction <= cfg.max_overlap_fraction))
+            throw invalid_parameter("load_overlap_fraction", cfg.load_overlap_fraction, "(0, max_overlap_fraction]");
+        if (!(cfg.min_dt_fraction > 0 && cfg.min_dt_fraction <= 1))
+            throw invalid_parameter("min_dt_fraction", cfg.min_dt_fraction, "(0, 1]");
         if (!(cfg.ke_threshold > 0)) throw invalid_parameter("ke_threshold", cfg.ke_threshold, "(0, inf) J");
         if (!(cfg.sample_interval > 0)) throw invalid_parameter("sample_interval", cfg.sample_interval, "(0, inf) s");
         if (!(cfg.t_max >= 0)) throw invalid_parameter("t_max", cfg.t_max, "[0, inf) s");
@@ -320,6 +396,7 @@ private:
         sys.gravity[2] = -cfg.physics.gravity;
         sys.skin = cfg.skin;
         sys.threads = cfg.threads;
+        sys.max_overlap_fraction = cfg.max_overlap_fraction;
         sys.walls.side = true;
         sys.walls.silo_radius = 0.5 * cfg.physics.silo.silo_diameter;
         sys.walls.base = true;
@@ -595,7 +672,7 @@ private:
     void transitions() {
         const double t = sys.time;
         const double since = t - phase_start_;
-        const auto every = static_cast<std::uint64_t>(std::max(1.0, std::round(1e-3 / sys.dt)));
+        const auto every = static_cast<std::uint64_t>(std::clamp(std::round(1e-3 / sys.dt), 1.0, 1e12));
         const bool check_now = sys.step_count % every == 0;
         switch (ph) {
             case phase::settling:

@@ -6,13 +6,20 @@
 //
 // Determinism: for a fixed thread count every run is bit-identical. Pair forces of a
 // thread go to its own buffers (thread 0: the main arrays), reduced in thread order;
-// the work split depends only on the neighbour list and the thread count.
+// the work split depends only on the neighbour list and the thread count. The thread
+// count is the team OpenMP actually starts (omp_get_num_threads() inside the region),
+// which can be less than `threads` (OMP_THREAD_LIMIT, nested parallelism, a build
+// without OpenMP): every grain is still integrated, and the run equals one with the
+// smaller `threads`.
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -38,6 +45,36 @@ struct wall_setup {
     double removal_z{-1e300};    ///< grains whose centre falls below this are removed (m)
 };
 
+/// A run that cannot go on: a grain with a non-finite position, one that escaped the
+/// domain, went through a wall, or overlaps a partner or a wall beyond the limit. The
+/// message names the grain, the step and the quantity; the state is left as it was when
+/// the problem was found (nothing is written after it).
+class run_error : public std::runtime_error {
+public:
+    run_error(const std::string& what, std::uint32_t grain, std::uint64_t step, std::string quantity)
+        : std::runtime_error(what), grain_(grain), step_(step), quantity_(std::move(quantity)) {}
+    [[nodiscard]] std::uint32_t grain() const noexcept { return grain_; }       ///< the grain's id
+    [[nodiscard]] std::uint64_t step() const noexcept { return step_; }         ///< the step it happened in
+    [[nodiscard]] const std::string& quantity() const noexcept { return quantity_; } ///< e.g. "x", "overlap"
+
+private:
+    std::uint32_t grain_;
+    std::uint64_t step_;
+    std::string quantity_;
+};
+
+/// The largest overlap beyond the limit found in one force evaluation (indices of the
+/// current order; wall: -1 a pair, else the wall_kind).
+struct overlap_record {
+    double ratio{0};          ///< overlap / (r_i + r_j), or / (2 r_i) for a wall
+    double overlap{0};        ///< m
+    std::size_t grain{0}, partner{0};
+    int wall{-1};
+    void keep_worse(const overlap_record& o) {
+        if (o.ratio > ratio) *this = o;
+    }
+};
+
 /// What one step's forces cost the grains, summed over the step (for the energy terms).
 struct step_tally {
     double dissipation{0};     ///< power dissipated in all contacts (W)
@@ -47,10 +84,12 @@ struct step_tally {
     double piston_power{0};    ///< power of the piston on the grains (W)
     double elastic_normal{0};  ///< sum 8/15 Y* sqrt(R*) delta^(5/2) (J)
     double elastic_tangential{0}; ///< sum |F_t|^2 / (2 k_t) (J)
+    overlap_record worst_overlap{}; ///< the worst contact beyond max_overlap_fraction (ratio 0: none)
     void add(const step_tally& o) {
         dissipation += o.dissipation; base_force += o.base_force; side_force += o.side_force;
         piston_force += o.piston_force; piston_power += o.piston_power;
         elastic_normal += o.elastic_normal; elastic_tangential += o.elastic_tangential;
+        worst_overlap.keep_worse(o.worst_overlap);
     }
 };
 
@@ -78,6 +117,12 @@ public:
     double gravity[3]{0, 0, -9.81};
     double skin{1e-4};
     int threads{1};
+    /// A contact whose overlap exceeds this fraction of r_i + r_j (a wall: of 2 r_i) stops
+    /// the run with a run_error: Hertz' law no longer describes it, and a grain that
+    /// goes on sinking passes through its partner or the wall. Off (infinite) by default
+    /// for the bare kernel (a stability study drives contacts far in on purpose); the
+    /// silo sets silo_config::max_overlap_fraction (0.1).
+    double max_overlap_fraction{std::numeric_limits<double>::infinity()};
     wall_setup walls{};
     contact_constants pp{}, pw{};   ///< particle-particle and particle-wall constants
     double piston_z{0}, piston_v{0}, piston_f{0}; ///< piston state; piston_f: last total force
@@ -124,27 +169,28 @@ public:
     /// Removes the grains flagged in `dead` (by index) at the next rebuild.
     void mark_dead(std::size_t i) { dead_.push_back(static_cast<std::uint32_t>(i)); dirty_ = true; }
 
-    /// Computes forces for the current state (needed once before the first step).
+    /// Computes forces for the current state (needed once before the first step); the
+    /// contact histories are not advanced (see refresh_forces()).
     void initialise() {
         rebuild();
-        compute_forces();
-        initialised_ = true;
+        refresh_forces();
     }
 
     /// One velocity-Verlet step (LIGGGHTS fix nve/sphere order: half kick, drift,
     /// forces, half kick).
     void step() {
-        if (!initialised_ || dirty_) { rebuild(); compute_forces(); initialised_ = true; }
+        if (!initialised_ || dirty_) refresh_forces();
         const std::size_t n = size();
         const double h = 0.5 * dt;
         double maxd2 = 0;
-        bool below = false;
+        bool below = false, bad = false;
+        const double ro2 = walls.orifice_radius * walls.orifice_radius;
         out_energy = 0;
         out_mass = 0;
         // Half kick and drift; detect crossings of z = 0 for W_out, and removals.
         {
             std::vector<double> part_out(static_cast<std::size_t>(threads) * 3, 0.0);
-#pragma omp parallel num_threads(threads) reduction(max : maxd2) reduction(|| : below)
+#pragma omp parallel num_threads(threads) reduction(max : maxd2) reduction(|| : below, bad)
             {
                 const auto [lo, hi] = chunk(n);
                 double eo = 0, mo = 0;
@@ -159,10 +205,14 @@ public:
                         const double s = zold > 0 ? 1.0 : -1.0;
                         eo += s * ke;
                         mo += s * mass[i];
+                        // Across the base plane or the plug: only the open orifice lets a grain through.
+                        bad = bad || (walls.base && (walls.plugged || x[i] * x[i] + y[i] * y[i] >= ro2));
                     }
                     below = below || z[i] < walls.removal_z;
                     const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
-                    maxd2 = std::max(maxd2, ddx * ddx + ddy * ddy + ddz * ddz);
+                    const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
+                    maxd2 = std::max(maxd2, d2);
+                    bad = bad || !(d2 <= std::numeric_limits<double>::max()); // a NaN or infinite position
                 }
                 part_out[static_cast<std::size_t>(thread_id()) * 3] = eo;
                 part_out[static_cast<std::size_t>(thread_id()) * 3 + 1] = mo;
@@ -178,6 +228,7 @@ public:
         }
         time += dt;
         ++step_count;
+        if (bad) stop_on_position(true);
         if (below)
             for (std::size_t i = 0; i < n; ++i)
                 if (z[i] < walls.removal_z) {
@@ -187,6 +238,34 @@ public:
         if (dirty_ || 4.0 * maxd2 > skin * skin) rebuild();
         compute_forces(h); // with the second half kick, in the same parallel region
         if (walls.piston) piston_v += h * piston_f / walls.piston_mass;
+        piston_fresh_ = false;
+        stop_on_overlap();
+    }
+
+    /// Forces for the current state without advancing any contact history (LIGGGHTS'
+    /// setup evaluation, shearupdate = 0), for a state that changed between steps:
+    /// grains added, a wall changed (invalidate(), place_piston()). After a step, the
+    /// velocities are v(t) = v(t - dt/2) + dt/2 F/m: the evaluation takes that half kick
+    /// back (the forces of a step see the half-step velocities), evaluates, and applies
+    /// it again with the new forces. Without a change the forces and the trajectory are
+    /// those of a run without the call, to rounding.
+    void refresh_forces() {
+        if (dirty_) rebuild();
+        const std::size_t n = size();
+        const double h = 0.5 * dt;
+        const bool redo = step_count > 0;
+        const bool piston_redo = redo && walls.piston && !piston_fresh_;
+        if (redo)
+            for (std::size_t i = 0; i < n; ++i) {
+                const double a = h * inv_mass[i], b = h * inv_inertia[i];
+                vx[i] -= a * fx[i]; vy[i] -= a * fy[i]; vz[i] -= a * fz[i];
+                wx[i] -= b * tx[i]; wy[i] -= b * ty[i]; wz[i] -= b * tz[i];
+            }
+        if (piston_redo) piston_v -= h * piston_f / walls.piston_mass;
+        evaluate<false>(redo ? h : 0.0);
+        if (piston_redo) piston_v += h * piston_f / walls.piston_mass;
+        initialised_ = true;
+        stop_on_overlap();
     }
 
     /// Translational + rotational kinetic energy of grain i (J).
@@ -229,6 +308,7 @@ public:
             rmax = std::max(rmax, radius[i]);
         }
         double cell = 2.0 * rmax + skin;
+        check_positions(alive, lo, hi, cell);
         int nc[3] = {1, 1, 1};
         std::size_t ncell = 1;
         const std::size_t n_alive = n_old - static_cast<std::size_t>(std::count(alive.begin(), alive.end(), 0));
@@ -271,8 +351,11 @@ public:
         std::vector<std::vector<std::uint32_t>> rows_t(static_cast<std::size_t>(threads));
         std::vector<std::vector<std::uint32_t>> len_t(static_cast<std::size_t>(threads));
         std::vector<std::uint32_t> row_len(n, 0);
+        int list_team = 1; // the team that built rows_t (the copy below follows its split)
 #pragma omp parallel num_threads(threads)
         {
+#pragma omp master
+            list_team = team_size();
             auto& mine = rows_t[static_cast<std::size_t>(thread_id())];
             const auto [a0, a1] = chunk(n);
             for (std::size_t i = a0; i < a1; ++i) {
@@ -307,9 +390,11 @@ public:
         std::vector<double> new_shear(3 * static_cast<std::size_t>(new_start[n]), 0.0);
 #pragma omp parallel num_threads(threads)
         {
-            const auto& mine = rows_t[static_cast<std::size_t>(thread_id())];
+            // Thread u of the first region listed rows [n u / U, n (u + 1) / U).
+            const auto U = static_cast<std::size_t>(list_team);
+            for (auto u = static_cast<std::size_t>(thread_id()); u < U; u += static_cast<std::size_t>(team_size()))
+                std::copy(rows_t[u].begin(), rows_t[u].end(), new_nbr.begin() + new_start[n * u / U]);
             const auto [a0, a1] = chunk(n);
-            if (a1 > a0) std::copy(mine.begin(), mine.end(), new_nbr.begin() + new_start[a0]);
             // History transfer: the old owner of a pair was the smaller old index.
             if (!nbr.empty())
                 for (std::size_t a = a0; a < a1; ++a)
@@ -333,55 +418,10 @@ public:
     }
 
     /// Forces and torques on every grain and on the piston for the current positions and
-    /// (half-step) velocities; fills `tally`.
+    /// (half-step) velocities, advancing every contact history by v_t dt (the force
+    /// evaluation of a step); fills `tally`.
     /// kick > 0: also applies the half kick v += kick F/m (the second half of a step).
-    void compute_forces(double kick = 0.0) {
-        if (dirty_) rebuild();
-        const std::size_t n = size();
-        const int T = threads;
-        if (split_.empty()) make_split();
-        buf_.resize(static_cast<std::size_t>(T > 1 ? T - 1 : 0) * 6 * n);
-        std::vector<step_tally> part(static_cast<std::size_t>(T));
-        const bool profiling = profile_dz > 0;
-        const std::size_t nbins = profile_force.size();
-        std::vector<double> prof(profiling ? static_cast<std::size_t>(T) * nbins : 0, 0.0);
-#pragma omp parallel num_threads(T)
-        {
-            const int t = thread_id();
-            double* F[6];
-            if (t == 0) {
-                F[0] = fx.data(); F[1] = fy.data(); F[2] = fz.data(); F[3] = tx.data(); F[4] = ty.data(); F[5] = tz.data();
-            } else {
-                for (int c = 0; c < 6; ++c) F[c] = buf_.data() + (static_cast<std::size_t>(t - 1) * 6 + c) * n;
-            }
-            for (int c = 0; c < 6; ++c) std::fill(F[c], F[c] + n, 0.0);
-            step_tally& acc = part[static_cast<std::size_t>(t)];
-            pair_forces(split_[static_cast<std::size_t>(t)], split_[static_cast<std::size_t>(t) + 1], F, acc);
-#pragma omp barrier
-            const auto [lo, hi] = chunk(n);
-            double* pf = profiling ? prof.data() + static_cast<std::size_t>(t) * nbins : nullptr;
-            for (std::size_t i = lo; i < hi; ++i) {
-                for (int u = 1; u < T; ++u) {
-                    const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
-                    fx[i] += B[i]; fy[i] += B[n + i]; fz[i] += B[2 * n + i];
-                    tx[i] += B[3 * n + i]; ty[i] += B[4 * n + i]; tz[i] += B[5 * n + i];
-                }
-                fx[i] += mass[i] * gravity[0]; fy[i] += mass[i] * gravity[1]; fz[i] += mass[i] * gravity[2];
-                wall_forces(i, acc, pf, nbins);
-                if (kick > 0) {
-                    const double a = kick * inv_mass[i], b = kick * inv_inertia[i];
-                    vx[i] += a * fx[i]; vy[i] += a * fy[i]; vz[i] += a * fz[i];
-                    wx[i] += b * tx[i]; wy[i] += b * ty[i]; wz[i] += b * tz[i];
-                }
-            }
-        }
-        tally = {};
-        for (const auto& p : part) tally.add(p);
-        if (profiling)
-            for (int t = 0; t < T; ++t)
-                for (std::size_t b = 0; b < nbins; ++b) profile_force[b] += prof[static_cast<std::size_t>(t) * nbins + b];
-        if (walls.piston) piston_f = tally.piston_force + walls.piston_mass * gravity[2];
-    }
+    void compute_forces(double kick = 0.0) { evaluate<true>(kick); }
 
     /// Sets the piston's position and velocity (placing it on the column).
     void place_piston(double zp, double mp, double rp) {
@@ -393,6 +433,7 @@ public:
         piston_f = 0;
         for (auto& h : h_piston) h = 0;
         initialised_ = false;
+        piston_fresh_ = true;
     }
 
     /// After loading a checkpoint: the saved list and forces are valid as they are.
@@ -401,13 +442,81 @@ public:
     /// Forces must be recomputed (e.g. after a wall change).
     void invalidate() { initialised_ = false; }
     [[nodiscard]] bool dirty() const { return dirty_; }
+    /// Whether the stored forces belong to the current state (else the next step, or
+    /// refresh_forces(), evaluates them).
+    [[nodiscard]] bool forces_current() const { return initialised_ && !dirty_; }
 
 private:
+    template <bool Advance>
+    void evaluate(double kick) {
+        if (dirty_) rebuild();
+        const std::size_t n = size();
+        const bool profiling = Advance && profile_dz > 0; // a re-evaluation adds no samples
+        const std::size_t nbins = profile_force.size();
+        // Buffers for the team seen last time; re-made inside the region if OpenMP starts
+        // a different team (the split and the reduction must cover the team that runs).
+        int T = std::max(1, std::min(team_, threads));
+        std::vector<step_tally> part;
+        std::vector<double> prof;
+        auto prepare = [&](int team) {
+            T = team;
+            if (split_.size() != static_cast<std::size_t>(T) + 1) make_split(T);
+            buf_.resize(static_cast<std::size_t>(T - 1) * 6 * n);
+            part.assign(static_cast<std::size_t>(T), step_tally{});
+            prof.assign(profiling ? static_cast<std::size_t>(T) * nbins : 0, 0.0);
+        };
+        prepare(T);
+#pragma omp parallel num_threads(threads)
+        {
+            if (team_size() != T) { // the same for the whole team
+#pragma omp barrier
+#pragma omp single
+                prepare(team_size());
+            }
+            const int t = thread_id();
+            double* F[6];
+            if (t == 0) {
+                F[0] = fx.data(); F[1] = fy.data(); F[2] = fz.data(); F[3] = tx.data(); F[4] = ty.data(); F[5] = tz.data();
+            } else {
+                for (int c = 0; c < 6; ++c) F[c] = buf_.data() + (static_cast<std::size_t>(t - 1) * 6 + c) * n;
+            }
+            for (int c = 0; c < 6; ++c) std::fill(F[c], F[c] + n, 0.0);
+            step_tally& acc = part[static_cast<std::size_t>(t)];
+            pair_forces<Advance>(split_[static_cast<std::size_t>(t)], split_[static_cast<std::size_t>(t) + 1], F, acc);
+#pragma omp barrier
+            const auto [lo, hi] = chunk(n);
+            double* pf = profiling ? prof.data() + static_cast<std::size_t>(t) * nbins : nullptr;
+            for (std::size_t i = lo; i < hi; ++i) {
+                for (int u = 1; u < T; ++u) {
+                    const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
+                    fx[i] += B[i]; fy[i] += B[n + i]; fz[i] += B[2 * n + i];
+                    tx[i] += B[3 * n + i]; ty[i] += B[4 * n + i]; tz[i] += B[5 * n + i];
+                }
+                fx[i] += mass[i] * gravity[0]; fy[i] += mass[i] * gravity[1]; fz[i] += mass[i] * gravity[2];
+                wall_forces(i, acc, pf, nbins, Advance);
+                if (kick > 0) {
+                    const double a = kick * inv_mass[i], b = kick * inv_inertia[i];
+                    vx[i] += a * fx[i]; vy[i] += a * fy[i]; vz[i] += a * fz[i];
+                    wx[i] += b * tx[i]; wy[i] += b * ty[i]; wz[i] += b * tz[i];
+                }
+            }
+        }
+        team_ = T;
+        tally = {};
+        for (const auto& p : part) tally.add(p);
+        if (profiling)
+            for (int t = 0; t < T; ++t)
+                for (std::size_t b = 0; b < nbins; ++b) profile_force[b] += prof[static_cast<std::size_t>(t) * nbins + b];
+        if (walls.piston) piston_f = tally.piston_force + walls.piston_mass * gravity[2];
+    }
+
     std::vector<std::uint32_t> dead_;
     bool dirty_{true};
     bool initialised_{false};
     std::vector<double> buf_;
     std::vector<std::size_t> split_;
+    int team_{1 << 30}; ///< the team of the last force evaluation (capped by `threads`)
+    bool piston_fresh_{false}; ///< placed since the last step: at rest, never kicked
 
     static int thread_id() {
 #ifdef _OPENMP
@@ -416,9 +525,99 @@ private:
         return 0;
 #endif
     }
-    [[nodiscard]] std::pair<std::size_t, std::size_t> chunk(std::size_t n) const {
-        const auto t = static_cast<std::size_t>(thread_id()), T = static_cast<std::size_t>(threads);
+    /// The size of the team running the current region (1 outside any region).
+    static int team_size() {
+#ifdef _OPENMP
+        return omp_get_num_threads();
+#else
+        return 1;
+#endif
+    }
+    /// This thread's share [lo, hi) of n items, split over the team that actually runs.
+    [[nodiscard]] static std::pair<std::size_t, std::size_t> chunk(std::size_t n) {
+        const auto t = static_cast<std::size_t>(thread_id()), T = static_cast<std::size_t>(team_size());
         return {n * t / T, n * (t + 1) / T};
+    }
+
+    // Before the cell index converts positions to integers: every live grain finite, and
+    // the grains span at most 2^20 cells along each axis (a grain beyond that escaped).
+    void check_positions(const std::vector<char>& alive, const double lo[3], const double hi[3], double cell) const {
+        for (std::size_t i = 0; i < alive.size(); ++i)
+            if (alive[i] && !(std::isfinite(x[i]) && std::isfinite(y[i]) && std::isfinite(z[i]))) stop_on_position(false);
+        const double max_span = static_cast<double>(1 << 20) * cell;
+        const std::vector<double>* coord[3] = {&x, &y, &z};
+        const char* axis[3] = {"x", "y", "z"};
+        for (int a = 0; a < 3; ++a) {
+            if (!(hi[a] - lo[a] > max_span)) continue;
+            // The escaped grain: the one farthest from the median along this axis.
+            std::vector<double> c;
+            for (std::size_t i = 0; i < alive.size(); ++i)
+                if (alive[i]) c.push_back((*coord[a])[i]);
+            std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
+            const double med = c[c.size() / 2];
+            std::size_t far = 0;
+            double dist = -1;
+            for (std::size_t i = 0; i < alive.size(); ++i)
+                if (alive[i] && std::abs((*coord[a])[i] - med) > dist) { dist = std::abs((*coord[a])[i] - med); far = i; }
+            std::ostringstream os;
+            os.precision(6);
+            os << where() << "grain " << id[far] << " escaped: " << axis[a] << " = " << (*coord[a])[far] << " m, "
+               << dist << " m from the median of the grains (at most 2^20 cells of " << cell << " m)";
+            throw run_error(os.str(), id[far], step_count, axis[a]);
+        }
+    }
+
+    [[nodiscard]] std::string where() const {
+        std::ostringstream os;
+        os.precision(6);
+        os << "DEM run stopped at step " << step_count << " (t = " << time << " s): ";
+        return os.str();
+    }
+
+    // A grain with a non-finite position, or one that crossed the base plane outside the
+    // open orifice (tunnelled in one step: v dt beyond a radius); only_moved: the step's
+    // drift was checked (the crossing test needs the previous z = z - v dt).
+    void stop_on_position(bool only_moved) const {
+        const char* axis[3] = {"x", "y", "z"};
+        for (std::size_t i = 0; i < size(); ++i) {
+            const double p[3] = {x[i], y[i], z[i]};
+            for (int a = 0; a < 3; ++a)
+                if (!std::isfinite(p[a])) {
+                    std::ostringstream os;
+                    os << where() << "grain " << id[i] << " has position " << axis[a] << " = " << p[a]
+                       << " m (not finite): the forces on it or its time step blew up (is dt below the safe limit?)";
+                    throw run_error(os.str(), id[i], step_count, axis[a]);
+                }
+        }
+        if (!only_moved || !walls.base) return;
+        const double ro2 = walls.orifice_radius * walls.orifice_radius;
+        for (std::size_t i = 0; i < size(); ++i) {
+            const double zold = z[i] - dt * vz[i];
+            if ((zold > 0) != (z[i] > 0) && (walls.plugged || x[i] * x[i] + y[i] * y[i] >= ro2)) {
+                std::ostringstream os;
+                os.precision(6);
+                os << where() << "grain " << id[i] << " went through " << (walls.plugged ? "the closed plug" : "the base")
+                   << ": z from " << zold << " to " << z[i] << " m at r = " << std::hypot(x[i], y[i])
+                   << " m in one step (speed " << std::abs(vz[i]) << " m/s; lower dt or the load)";
+                throw run_error(os.str(), id[i], step_count, "z");
+            }
+        }
+    }
+
+    // The worst contact of the last evaluation beyond max_overlap_fraction.
+    void stop_on_overlap() const {
+        const overlap_record& w = tally.worst_overlap;
+        if (!(w.ratio > 0)) return;
+        std::ostringstream os;
+        os.precision(4);
+        os << where() << "grain " << id[w.grain] << " overlaps ";
+        if (w.wall < 0) os << "grain " << id[w.partner];
+        else os << wall_name(w.wall);
+        os << " by " << w.overlap << " m = " << w.ratio << (w.wall < 0 ? " (r_i + r_j)" : " (2 r_i)") << ", beyond "
+           << max_overlap_fraction
+           << ": the contact is too soft for the load or the impact (raise the Young modulus, lower the load "
+              "or the time step)";
+        throw run_error(os.str(), id[w.grain], step_count, "overlap");
     }
 
     template <class V>
@@ -429,9 +628,9 @@ private:
         a = std::move(out);
     }
 
-    // Rows split so that each thread gets about the same number of list entries.
-    void make_split() {
-        const std::size_t n = size(), T = static_cast<std::size_t>(threads);
+    // Rows split so that each of T threads gets about the same number of list entries.
+    void make_split(int team) {
+        const std::size_t n = size(), T = static_cast<std::size_t>(team);
         split_.assign(T + 1, n);
         split_[0] = 0;
         const std::size_t total = row_start[n] + n; // entries plus one unit per row
@@ -440,6 +639,9 @@ private:
             while (t < T && row_start[i] + i >= total * t / T) split_[t++] = i;
     }
 
+    // Advance: add v_t dt to each history (a step's evaluation); else evaluate the stored
+    // history and leave it as it is (refresh_forces()).
+    template <bool Advance>
     void pair_forces(std::size_t lo, std::size_t hi, double* const F[6], step_tally& acc) {
         const contact_constants& c = pp;
         const double gn_f = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(2.0 * c.Y_eff);
@@ -458,6 +660,8 @@ private:
         double* __restrict F0 = F[0]; double* __restrict F1 = F[1]; double* __restrict F2 = F[2];
         double* __restrict F3 = F[3]; double* __restrict F4 = F[4]; double* __restrict F5 = F[5];
         const double h = dt;
+        const double olim = max_overlap_fraction;
+        const double slide = Advance ? 1.0 : coulomb_recheck_margin * coulomb_recheck_margin;
         for (std::size_t i = lo; i < hi; ++i) {
             const double xi = X[i], yi = Yp[i], zi = Z[i], ri = R[i];
             for (std::uint32_t k = RS[i]; k < RS[i + 1]; ++k) {
@@ -473,6 +677,7 @@ private:
                 const double r = std::sqrt(r2), rinv = 1.0 / r;
                 const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
                 const double delta = rs - r;
+                if (delta > olim * rs) acc.worst_overlap.keep_worse({delta / rs, delta, i, j, -1});
                 const double reff = ri * R[j] / rs;
                 const double meff = 1.0 / (IM[i] + IM[j]);
                 const double vrx = VX[i] - VX[j], vry = VY[i] - VY[j], vrz = VZ[i] - VZ[j];
@@ -490,18 +695,21 @@ private:
                 const double fel = kn * delta;
                 double fn = fel - gn * vn;
                 if (limit && fn < 0.0) { diss += fel * vn; fn = 0.0; } else diss += gn * vn * vn;
-                sh[0] += vtx * h; sh[1] += vty * h; sh[2] += vtz * h;
-                const double rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
-                sh[0] -= rsht * nx; sh[1] -= rsht * ny; sh[2] -= rsht * nz;
-                const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
-                double ftx = -kt * sh[0], fty = -kt * sh[1], ftz = -kt * sh[2];
+                double s0 = sh[0], s1 = sh[1], s2v = sh[2];
+                if constexpr (Advance) {
+                    s0 += vtx * h; s1 += vty * h; s2v += vtz * h;
+                    const double rsht = s0 * nx + s1 * ny + s2v * nz;
+                    s0 -= rsht * nx; s1 -= rsht * ny; s2v -= rsht * nz;
+                }
+                const double s2 = s0 * s0 + s1 * s1 + s2v * s2v;
+                double ftx = -kt * s0, fty = -kt * s1, ftz = -kt * s2v;
                 const double ffr = mu * std::abs(fn);
                 const double fsh2 = kt * kt * s2;
-                if (fsh2 > ffr * ffr) {
+                if (fsh2 > ffr * ffr * slide) {
                     if (s2 != 0.0) {
                         const double ratio = ffr / std::sqrt(fsh2);
                         ftx *= ratio; fty *= ratio; ftz *= ratio;
-                        sh[0] = -ftx / kt; sh[1] = -fty / kt; sh[2] = -ftz / kt;
+                        s0 = -ftx / kt; s1 = -fty / kt; s2v = -ftz / kt;
                         diss -= ftx * vtx + fty * vty + ftz * vtz;
                     } else {
                         ftx = fty = ftz = 0.0;
@@ -510,8 +718,9 @@ private:
                     ftx -= gt * vtx; fty -= gt * vty; ftz -= gt * vtz;
                     diss += gt * (vtx * vtx + vty * vty + vtz * vtz);
                 }
+                if constexpr (Advance) { sh[0] = s0; sh[1] = s1; sh[2] = s2v; }
                 eel += 0.4 * kn * delta * delta;
-                etl += 0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]);
+                etl += 0.5 * kt * (s0 * s0 + s1 * s1 + s2v * s2v);
                 const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
                 const double t1 = ny * ftz - nz * fty, t2 = nz * ftx - nx * ftz, t3 = nx * fty - ny * ftx;
                 F0[i] += Fx; F1[i] += Fy; F2[i] += Fz;
@@ -527,9 +736,10 @@ private:
 
     // One wall contact of grain i with normal n (from the wall to the grain), overlap
     // delta, wall velocity vw; returns the normal force magnitude.
-    double wall_contact(std::size_t i, const double n[3], double delta, const double vw[3], double* hist,
-                        step_tally& acc, double out_force[3]) {
+    double wall_contact(std::size_t i, int wall, const double n[3], double delta, const double vw[3], double* hist,
+                        step_tally& acc, double out_force[3], bool advance) {
         const double ri = radius[i];
+        if (delta > max_overlap_fraction * 2 * ri) acc.worst_overlap.keep_worse({delta / (2 * ri), delta, i, i, wall});
         const double vr[3] = {vx[i] - vw[0], vy[i] - vw[1], vz[i] - vw[2]};
         const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
         const double cr = ri - 0.5 * delta;
@@ -537,7 +747,7 @@ private:
         const double vt[3] = {vr[0] - vn * n[0] + (n[1] * W[2] - n[2] * W[1]),
                               vr[1] - vn * n[1] + (n[2] * W[0] - n[0] * W[2]),
                               vr[2] - vn * n[2] + (n[0] * W[1] - n[1] * W[0])};
-        const contact_result res = hertz_history(pw, ri, mass[i], delta, n, vn, vt, hist, dt);
+        const contact_result res = hertz_history(pw, ri, mass[i], delta, n, vn, vt, hist, dt, advance);
         acc.dissipation += res.dissipation;
         acc.elastic_normal += 0.4 * res.kn * delta * delta;
         acc.elastic_tangential += 0.5 * res.kt * (hist[0] * hist[0] + hist[1] * hist[1] + hist[2] * hist[2]);
@@ -549,7 +759,18 @@ private:
         return res.fn;
     }
 
-    void wall_forces(std::size_t i, step_tally& acc, double* prof, std::size_t nbins) {
+    enum wall_kind : int { side_wall = 0, base_plane, rim_edge, piston_disc };
+    static const char* wall_name(int w) {
+        switch (w) {
+            case side_wall: return "the side wall";
+            case base_plane: return "the base (or plug)";
+            case rim_edge: return "the orifice rim";
+            case piston_disc: return "the piston";
+            default: return "a grain";
+        }
+    }
+
+    void wall_forces(std::size_t i, step_tally& acc, double* prof, std::size_t nbins, bool advance) {
         const double ri = radius[i];
         const double zero[3] = {0, 0, 0};
         double f[3];
@@ -566,7 +787,7 @@ private:
             double* h = &h_side[3 * i];
             if (delta > 0 && rxy > 0) {
                 const double n[3] = {-x[i] / rxy, -y[i] / rxy, 0};
-                const double fnm = wall_contact(i, n, delta, zero, h, acc, f);
+                const double fnm = wall_contact(i, side_wall, n, delta, zero, h, acc, f, advance);
                 acc.side_force += fnm;
                 if (prof && z[i] >= 0) {
                     const auto b = static_cast<std::size_t>(z[i] / profile_dz);
@@ -587,7 +808,7 @@ private:
                 const double dist = std::abs(z[i]);
                 if (dist < ri && (z[i] > 0 || !walls.plugged) && rxy <= walls.silo_radius + ri) {
                     const double n[3] = {0, 0, z[i] >= 0 ? 1.0 : -1.0};
-                    wall_contact(i, n, ri - dist, zero, h, acc, f);
+                    wall_contact(i, base_plane, n, ri - dist, zero, h, acc, f, advance);
                     acc.base_force += f[2];
                     touch = true;
                 }
@@ -598,7 +819,7 @@ private:
                 if (d2 < ri * ri) {
                     const double d = std::sqrt(d2);
                     const double n[3] = {ex / d, ey / d, z[i] / d};
-                    wall_contact(i, n, ri - d, zero, h, acc, f);
+                    wall_contact(i, rim_edge, n, ri - d, zero, h, acc, f, advance);
                     acc.base_force += f[2];
                     touch = true;
                 }
@@ -611,7 +832,7 @@ private:
             if (delta > 0) {
                 const double n[3] = {0, 0, -1};
                 const double vw[3] = {0, 0, piston_v};
-                wall_contact(i, n, delta, vw, h, acc, f);
+                wall_contact(i, piston_disc, n, delta, vw, h, acc, f, advance);
                 acc.piston_force -= f[2];
                 acc.piston_power += f[2] * piston_v;
             } else {
