@@ -16,3 +16,10 @@ add_test(NAME dem_cli_bad_dt COMMAND $<TARGET_FILE:grandis_cli> dem --dt 1e-3)
 set_tests_properties(dem_cli_bad_dt PROPERTIES LABELS dem WILL_FAIL TRUE)
 add_test(NAME dem_cli_bad_dt_message COMMAND $<TARGET_FILE:grandis_cli> dem --dt 1e-3)
 set_tests_properties(dem_cli_bad_dt_message PROPERTIES LABELS dem PASS_REGULAR_EXPRESSION "--dt = 0.001 is invalid")
+
+# The thread split follows the team OpenMP starts: once under OMP_THREAD_LIMIT=1, once
+# nested in a parallel region (no limit, only that case).
+grandis_add_test(test_dem_threads SOURCES test_threads.cpp LIBS grandis::dem LABELS dem)
+set_tests_properties(test_dem_threads PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_THREAD_LIMIT=1")
+add_test(NAME test_dem_threads_nested COMMAND test_dem_threads --test-case=nested*)
+set_tests_properties(test_dem_threads_nested PROPERTIES LABELS dem ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
