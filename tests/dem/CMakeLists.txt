@@ -23,3 +23,7 @@ grandis_add_test(test_dem_threads SOURCES test_threads.cpp LIBS grandis::dem LAB
 set_tests_properties(test_dem_threads PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;OMP_THREAD_LIMIT=1")
 add_test(NAME test_dem_threads_nested COMMAND test_dem_threads --test-case=nested*)
 set_tests_properties(test_dem_threads_nested PROPERTIES LABELS dem ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# Histories advance once per step; a re-evaluation between steps keeps them.
+grandis_add_test(test_dem_history SOURCES test_history.cpp LIBS grandis::dem LABELS dem)
+set_tests_properties(test_dem_history PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
