@@ -27,3 +27,14 @@ set_tests_properties(test_dem_threads_nested PROPERTIES LABELS dem ENVIRONMENT "
 # Histories advance once per step; a re-evaluation between steps keeps them.
 grandis_add_test(test_dem_history SOURCES test_history.cpp LIBS grandis::dem LABELS dem)
 set_tests_properties(test_dem_history PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# Run-time guards (non-finite, escaped, through a wall, overlap, lost grains) and the
+# rules before the start (stiffness, load, dt).
+grandis_add_test(test_dem_guards SOURCES test_guards.cpp LIBS grandis::dem LABELS dem)
+set_tests_properties(test_dem_guards PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# `grandis dem` refusals before the start (flag named, exit 2, nothing on stdout).
+grandis_add_test(test_dem_cli SOURCES test_dem_cli.cpp LABELS dem)
+target_compile_definitions(test_dem_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_cli grandis_cli)
+set_tests_properties(test_dem_cli PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

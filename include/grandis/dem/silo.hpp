@@ -193,28 +193,26 @@ public:
     /// or the piston mass where the column alone would be fine.
     static void check_stiffness(const silo_config& c, const time_step_limits& L) {
         const double Y = c.physics.grains.young_modulus;
+        // delta_max ~ Y^(-2/5) (hertz_peak_overlap), the static delta ~ (F / Y)^(2/3)
+        // (hertz_static_overlap): the smallest Y for each rule, and the load allowed.
+        const double Y_impact = Y * std::pow(L.impact_overlap / c.max_overlap_fraction, 2.5);
+        const double Y_load = Y * std::pow(L.load_overlap / c.load_overlap_fraction, 1.5);
+        const double load_ratio = std::pow(c.load_overlap_fraction / L.load_overlap, 1.5); // allowed / actual
+        const double column_mass = static_cast<double>(c.grains) * grain_mass(c.physics);
+        const double Mp_max = load_ratio * (column_mass + c.physics.piston_mass) - column_mass;
         std::ostringstream os;
         os.precision(4);
-        if (L.impact_overlap > c.max_overlap_fraction) {
-            // delta_max ~ Y^(-2/5) (hertz_peak_overlap)
-            const double Y_min = Y * std::pow(L.impact_overlap / c.max_overlap_fraction, 2.5);
-            os << "[" << Y_min << ", inf) Pa: an impact at " << L.impact_speed << " m/s overlaps " << L.impact_overlap
-               << " d, beyond " << c.max_overlap_fraction << " d";
-            throw invalid_parameter("young_modulus", Y, os.str());
+        const bool impact_bad = L.impact_overlap > c.max_overlap_fraction, load_bad = L.load_overlap > c.load_overlap_fraction;
+        if (!impact_bad && load_bad && c.physics.piston_mass > 0 && Mp_max > 0) {
+            os << "[0, " << Mp_max << "] kg at Y = " << Y << " Pa: the base pressure " << L.load_pressure
+               << " Pa squeezes the contacts by " << L.load_overlap << " d, beyond " << c.load_overlap_fraction << " d";
+            throw invalid_parameter("piston_mass", c.physics.piston_mass, os.str());
         }
-        if (L.load_overlap > c.load_overlap_fraction) {
-            // delta ~ (F / Y)^(2/3) (hertz_static_overlap)
-            const double f = std::pow(c.load_overlap_fraction / L.load_overlap, 1.5); // allowed / actual load
-            const double column_mass = static_cast<double>(c.grains) * grain_mass(c.physics);
-            const double Mp_max = f * (column_mass + c.physics.piston_mass) - column_mass;
-            if (c.physics.piston_mass > 0 && Mp_max > 0) {
-                os << "[0, " << Mp_max << "] kg at Y = " << Y << " Pa: the base pressure " << L.load_pressure
-                   << " Pa squeezes the contacts by " << L.load_overlap << " d, beyond " << c.load_overlap_fraction << " d";
-                throw invalid_parameter("piston_mass", c.physics.piston_mass, os.str());
-            }
-            const double Y_min = Y * std::pow(L.load_overlap / c.load_overlap_fraction, 1.5);
-            os << "[" << Y_min << ", inf) Pa: the base pressure " << L.load_pressure << " Pa squeezes the contacts by "
-               << L.load_overlap << " d, beyond " << c.load_overlap_fraction << " d";
+        if (impact_bad || load_bad) {
+            os << "[" << std::max(Y_impact, Y_load) << ", inf) Pa: an impact at " << L.impact_speed << " m/s overlaps "
+               << L.impact_overlap << " d (at most " << c.max_overlap_fraction << " d), the base pressure "
+               << L.load_pressure << " Pa squeezes the contacts by " << L.load_overlap << " d (at most "
+               << c.load_overlap_fraction << " d)";
             throw invalid_parameter("young_modulus", Y, os.str());
         }
     }
