@@ -119,6 +119,49 @@ TEST_CASE("an overlap beyond max_overlap_fraction stops the run; below it the ru
     }
 }
 
+TEST_CASE("a head-on impact too fast for the stiffness stops at the pair overlap limit") {
+    // Two equal grains (r 0.3-0.7 mm, Y 2e7-2e8 Pa, e = 0.9) approach at the speed whose
+    // undamped peak overlap is 0.3 (r_i + r_j): the run stops before the overlap exceeds
+    // the limit plus the skin; at the speed for 0.05 (r_i + r_j) the collision goes through.
+    std::mt19937_64 rng(81);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int scene = 0; scene < 6; ++scene) {
+        const double r = 0.3e-3 + 0.4e-3 * u(rng), Y = std::exp(std::log(2e7) + std::log(10.0) * u(rng)), rho = 2500;
+        const material m{Y, 0.25};
+        const double mass = rho * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+        auto collide = [&](double peak_fraction) {
+            particle_system s;
+            s.pp = s.pw = contact_constants::make(m, m, 0.9, 0.3);
+            s.gravity[2] = 0;
+            s.skin = 0.2 * r;
+            s.max_overlap_fraction = 0.1;
+            // delta_max = (15 m* v^2 / (16 Y* sqrt(R*)))^(2/5) solved for v.
+            const double dmax = peak_fraction * 2 * r, ms = mass / 2, Rs = r / 2;
+            const double v = std::sqrt(std::pow(dmax, 2.5) * 16 * s.pp.Y_eff * std::sqrt(Rs) / (15 * ms));
+            s.dt = 0.02 * hertz_contact_time(s.pp.Y_eff, Rs, ms, v);
+            s.add(-r - 0.1 * r, 0, 0, r, rho, 0.5 * v, 0, 0);
+            s.add(r + 0.1 * r, 0, 0, r, rho, -0.5 * v, 0, 0);
+            s.initialise();
+            for (int k = 0; k < 400; ++k) s.step();
+            return s;
+        };
+        INFO("r " << r << " m, Y " << Y << " Pa");
+        CHECK_NOTHROW(collide(0.05));
+        try {
+            collide(0.3);
+            FAIL("no run_error");
+        } catch (const run_error& e) {
+            INFO(std::string(e.what()));
+            CHECK(e.quantity() == "overlap");
+            CHECK(std::string(e.what()).find("overlaps grain") != std::string::npos);
+            const auto at = std::string(e.what()).find(" m = ");
+            const double ratio = std::stod(std::string(e.what()).substr(at + 5));
+            CHECK(ratio > 0.1);
+            CHECK(ratio < 0.1 + 0.2 * r / (2 * r) + 0.02);
+        }
+    }
+}
+
 TEST_CASE("the silo stops on a NaN and leaves the last checkpoint as it was") {
     silo_config c = small(60);
     const auto dir = std::filesystem::temp_directory_path() / "grandis_dem_guard";

@@ -119,7 +119,10 @@ public:
     int threads{1};
     /// A contact whose overlap exceeds this fraction of r_i + r_j (a wall: of 2 r_i) stops
     /// the run with a run_error: Hertz' law no longer describes it, and a grain that
-    /// goes on sinking passes through its partner or the wall. Off (infinite) by default
+    /// goes on sinking passes through its partner or the wall. Walls are checked at every
+    /// force evaluation, pairs in the first one after each neighbour-list rebuild
+    /// (between two rebuilds no grain moves more than skin/2, so an overlap grows by at
+    /// most skin unchecked). Off (infinite) by default
     /// for the bare kernel (a stability study drives contacts far in on purpose); the
     /// silo sets silo_config::max_overlap_fraction (0.1).
     double max_overlap_fraction{std::numeric_limits<double>::infinity()};
@@ -182,7 +185,7 @@ public:
         if (!initialised_ || dirty_) refresh_forces();
         const std::size_t n = size();
         const double h = 0.5 * dt;
-        double maxd2 = 0;
+        double maxd2 = 0, sumd2 = 0; // sumd2: infinite or NaN if a position is
         bool below = false, bad = false;
         const double ro2 = walls.orifice_radius * walls.orifice_radius;
         out_energy = 0;
@@ -190,7 +193,7 @@ public:
         // Half kick and drift; detect crossings of z = 0 for W_out, and removals.
         {
             std::vector<double> part_out(static_cast<std::size_t>(threads) * 3, 0.0);
-#pragma omp parallel num_threads(threads) reduction(max : maxd2) reduction(|| : below, bad)
+#pragma omp parallel num_threads(threads) reduction(max : maxd2) reduction(+ : sumd2) reduction(|| : below, bad)
             {
                 const auto [lo, hi] = chunk(n);
                 double eo = 0, mo = 0;
@@ -212,7 +215,7 @@ public:
                     const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
                     const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
                     maxd2 = std::max(maxd2, d2);
-                    bad = bad || !(d2 <= std::numeric_limits<double>::max()); // a NaN or infinite position
+                    sumd2 += d2;
                 }
                 part_out[static_cast<std::size_t>(thread_id()) * 3] = eo;
                 part_out[static_cast<std::size_t>(thread_id()) * 3 + 1] = mo;
@@ -228,7 +231,7 @@ public:
         }
         time += dt;
         ++step_count;
-        if (bad) stop_on_position(true);
+        if (bad || !(sumd2 <= std::numeric_limits<double>::max())) stop_on_position(true);
         if (below)
             for (std::size_t i = 0; i < n; ++i)
                 if (z[i] < walls.removal_z) {
@@ -415,6 +418,7 @@ public:
         shear = std::move(new_shear);
         dirty_ = false;
         split_.clear();
+        check_pairs_ = true;
     }
 
     /// Forces and torques on every grain and on the piston for the current positions and
@@ -452,6 +456,8 @@ private:
         if (dirty_) rebuild();
         const std::size_t n = size();
         const bool profiling = Advance && profile_dz > 0; // a re-evaluation adds no samples
+        const bool check_pairs = check_pairs_ || !Advance;
+        check_pairs_ = false;
         const std::size_t nbins = profile_force.size();
         // Buffers for the team seen last time; re-made inside the region if OpenMP starts
         // a different team (the split and the reduction must cover the team that runs).
@@ -473,7 +479,7 @@ private:
 #pragma omp single
                 prepare(team_size());
             }
-            const int t = thread_id();
+            const int t = thread_id(), team = T; // T is final here: keep it in a register
             double* F[6];
             if (t == 0) {
                 F[0] = fx.data(); F[1] = fy.data(); F[2] = fz.data(); F[3] = tx.data(); F[4] = ty.data(); F[5] = tz.data();
@@ -482,12 +488,14 @@ private:
             }
             for (int c = 0; c < 6; ++c) std::fill(F[c], F[c] + n, 0.0);
             step_tally& acc = part[static_cast<std::size_t>(t)];
-            pair_forces<Advance>(split_[static_cast<std::size_t>(t)], split_[static_cast<std::size_t>(t) + 1], F, acc);
+            const std::size_t r0 = split_[static_cast<std::size_t>(t)], r1 = split_[static_cast<std::size_t>(t) + 1];
+            if (check_pairs) pair_forces<Advance, true>(r0, r1, F, acc);
+            else pair_forces<Advance, false>(r0, r1, F, acc);
 #pragma omp barrier
             const auto [lo, hi] = chunk(n);
             double* pf = profiling ? prof.data() + static_cast<std::size_t>(t) * nbins : nullptr;
             for (std::size_t i = lo; i < hi; ++i) {
-                for (int u = 1; u < T; ++u) {
+                for (int u = 1; u < team; ++u) {
                     const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
                     fx[i] += B[i]; fy[i] += B[n + i]; fz[i] += B[2 * n + i];
                     tx[i] += B[3 * n + i]; ty[i] += B[4 * n + i]; tz[i] += B[5 * n + i];
@@ -517,6 +525,7 @@ private:
     std::vector<std::size_t> split_;
     int team_{1 << 30}; ///< the team of the last force evaluation (capped by `threads`)
     bool piston_fresh_{false}; ///< placed since the last step: at rest, never kicked
+    bool check_pairs_{true};   ///< the next evaluation checks pair overlaps (set by rebuild())
 
     static int thread_id() {
 #ifdef _OPENMP
@@ -604,9 +613,10 @@ private:
         }
     }
 
-    // The worst contact of the last evaluation beyond max_overlap_fraction.
-    void stop_on_overlap() const {
-        const overlap_record& w = tally.worst_overlap;
+    // The worst contact of the last evaluation beyond max_overlap_fraction (pairs are
+    // checked in the first evaluation after each rebuild and in every re-evaluation).
+    void stop_on_overlap() const { stop_on_overlap(tally.worst_overlap); }
+    void stop_on_overlap(const overlap_record& w) const {
         if (!(w.ratio > 0)) return;
         std::ostringstream os;
         os.precision(4);
@@ -641,7 +651,9 @@ private:
 
     // Advance: add v_t dt to each history (a step's evaluation); else evaluate the stored
     // history and leave it as it is (refresh_forces()).
-    template <bool Advance>
+    // Check: record overlaps beyond max_overlap_fraction (the first evaluation after a
+    // rebuild: the check costs the hot loop ~3 %, so it runs every ~35 steps, not every step).
+    template <bool Advance, bool Check>
     void pair_forces(std::size_t lo, std::size_t hi, double* const F[6], step_tally& acc) {
         const contact_constants& c = pp;
         const double gn_f = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(2.0 * c.Y_eff);
@@ -677,7 +689,8 @@ private:
                 const double r = std::sqrt(r2), rinv = 1.0 / r;
                 const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
                 const double delta = rs - r;
-                if (delta > olim * rs) acc.worst_overlap.keep_worse({delta / rs, delta, i, j, -1});
+                if constexpr (Check)
+                    if (delta > olim * rs) acc.worst_overlap.keep_worse({delta / rs, delta, i, j, -1});
                 const double reff = ri * R[j] / rs;
                 const double meff = 1.0 / (IM[i] + IM[j]);
                 const double vrx = VX[i] - VX[j], vry = VY[i] - VY[j], vrz = VZ[i] - VZ[j];
@@ -695,21 +708,25 @@ private:
                 const double fel = kn * delta;
                 double fn = fel - gn * vn;
                 if (limit && fn < 0.0) { diss += fel * vn; fn = 0.0; } else diss += gn * vn * vn;
-                double s0 = sh[0], s1 = sh[1], s2v = sh[2];
+                // The history used: in place when advancing, else a copy (the stored one stays).
+                double kept[3];
                 if constexpr (Advance) {
-                    s0 += vtx * h; s1 += vty * h; s2v += vtz * h;
-                    const double rsht = s0 * nx + s1 * ny + s2v * nz;
-                    s0 -= rsht * nx; s1 -= rsht * ny; s2v -= rsht * nz;
+                    sh[0] += vtx * h; sh[1] += vty * h; sh[2] += vtz * h;
+                    const double rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
+                    sh[0] -= rsht * nx; sh[1] -= rsht * ny; sh[2] -= rsht * nz;
+                } else {
+                    kept[0] = sh[0]; kept[1] = sh[1]; kept[2] = sh[2];
+                    sh = kept;
                 }
-                const double s2 = s0 * s0 + s1 * s1 + s2v * s2v;
-                double ftx = -kt * s0, fty = -kt * s1, ftz = -kt * s2v;
+                const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+                double ftx = -kt * sh[0], fty = -kt * sh[1], ftz = -kt * sh[2];
                 const double ffr = mu * std::abs(fn);
                 const double fsh2 = kt * kt * s2;
                 if (fsh2 > ffr * ffr * slide) {
                     if (s2 != 0.0) {
                         const double ratio = ffr / std::sqrt(fsh2);
                         ftx *= ratio; fty *= ratio; ftz *= ratio;
-                        s0 = -ftx / kt; s1 = -fty / kt; s2v = -ftz / kt;
+                        sh[0] = -ftx / kt; sh[1] = -fty / kt; sh[2] = -ftz / kt;
                         diss -= ftx * vtx + fty * vty + ftz * vtz;
                     } else {
                         ftx = fty = ftz = 0.0;
@@ -718,9 +735,8 @@ private:
                     ftx -= gt * vtx; fty -= gt * vty; ftz -= gt * vtz;
                     diss += gt * (vtx * vtx + vty * vty + vtz * vtz);
                 }
-                if constexpr (Advance) { sh[0] = s0; sh[1] = s1; sh[2] = s2v; }
                 eel += 0.4 * kn * delta * delta;
-                etl += 0.5 * kt * (s0 * s0 + s1 * s1 + s2v * s2v);
+                etl += 0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]);
                 const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
                 const double t1 = ny * ftz - nz * fty, t2 = nz * ftx - nx * ftz, t3 = nx * fty - ny * ftx;
                 F0[i] += Fx; F1[i] += Fy; F2[i] += Fz;
