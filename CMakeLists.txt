@@ -63,6 +63,9 @@ if(GRANDIS_BUILD_PROGRAMS)
     if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
         set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
     endif()
+    # Every program of the project (the grandis program, examples, benchmarks, tests)
+    # lands in one folder of the build tree.
+    set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
     # Warnings and sanitizers for grandis' own targets only (not for consumers).
     add_library(grandis_project_options INTERFACE)
     target_compile_options(grandis_project_options INTERFACE -Wall -Wextra -Wpedantic

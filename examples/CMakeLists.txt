@@ -1,7 +1,7 @@
 # The grandis program: every examples/grandis/*.cpp is a subcommand (or main.cpp).
 file(GLOB grandis_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/grandis/*.cpp)
 add_executable(grandis_cli ${grandis_cli_sources})
-set_target_properties(grandis_cli PROPERTIES OUTPUT_NAME grandis RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set_target_properties(grandis_cli PROPERTIES OUTPUT_NAME grandis)
 target_link_libraries(grandis_cli PRIVATE grandis::grandis grandis_project_options)
 if(TARGET grandis::dynamics)
     target_link_libraries(grandis_cli PRIVATE grandis::dynamics)
@@ -12,7 +12,6 @@ install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Example programs (each one file).
 add_executable(scaling_laws scaling_laws.cpp)
 target_link_libraries(scaling_laws PRIVATE grandis::grandis grandis_project_options)
-set_target_properties(scaling_laws PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 # The paper's Fig. 2 from the theory (grandis::dynamics); renders with docs/figures/fig2_theory.gp.
 if(TARGET grandis::dynamics)

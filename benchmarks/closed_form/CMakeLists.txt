@@ -1,3 +1,2 @@
 add_executable(bench_closed_form bench_closed_form.cpp)
 target_link_libraries(bench_closed_form PRIVATE grandis::grandis grandis_project_options)
-set_target_properties(bench_closed_form PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
