@@ -1,5 +1,6 @@
 # Renders docs/figures/fig2_theory.png from fig2_theory.csv (written by the fig2_discharge
-# example). Run from the repository root:  gnuplot docs/figures/fig2_theory.gp
+# example; the first line is the header, skipped). Run from the repository root:
+#   build/release/bin/fig2_discharge --out docs/figures && gnuplot docs/figures/fig2_theory.gp
 set terminal pngcairo size 1300,520 font ",11"
 set output "docs/figures/fig2_theory.png"
 set datafile separator ","
@@ -11,13 +12,13 @@ set ylabel "Q (kg/s)"
 set title "(a) Q(t)"
 set logscale y
 set yrange [1e-3:0.1]
-plot for [i=0:5] "docs/figures/fig2_theory.csv" index i using 1:3 with lines lw 2 lc i+1 title word(masses, i+1), \
-     for [i=6:11] "docs/figures/fig2_theory.csv" index i using 1:3 with lines lw 1.5 dt 2 lc i-5 notitle
+plot for [i=0:5] "docs/figures/fig2_theory.csv" index i using 3:5 with lines lw 2 lc i+1 title word(masses, i+1), \
+     for [i=6:11] "docs/figures/fig2_theory.csv" index i using 3:5 with lines lw 1.5 dt 2 lc i-5 notitle
 set xlabel "M (kg)"
 set ylabel "Q / Q_{free}"
 set title "(b) Q/Q_{free} against the mass in the silo"
 set xrange [0:0.5]
 set yrange [0.1:20]
-plot for [i=0:5] "docs/figures/fig2_theory.csv" index i using 2:4 with lines lw 2 lc i+1 title word(masses, i+1), \
-     for [i=6:11] "docs/figures/fig2_theory.csv" index i using 2:4 with lines lw 1.5 dt 2 lc i-5 notitle
+plot for [i=0:5] "docs/figures/fig2_theory.csv" index i using 4:6 with lines lw 2 lc i+1 title word(masses, i+1), \
+     for [i=6:11] "docs/figures/fig2_theory.csv" index i using 4:6 with lines lw 1.5 dt 2 lc i-5 notitle
 unset multiplot

@@ -1,5 +1,5 @@
 # Renders the theory's scaling plots (paper Figs. 3-6). Run from docs/figures after
-#   build/release/bin/scaling_laws docs/figures
+#   build/release/bin/scaling_laws --out docs/figures   (the first line of each CSV is its header, skipped)
 set terminal pngcairo size 1200,900 font ",11"
 set output "scaling_laws.png"
 set datafile separator ","
