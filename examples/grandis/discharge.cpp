@@ -41,14 +41,12 @@ start parse_start(const std::string& v) {
     throw cli::usage_error("flag --start: '" + v + "' is not one of rest, quasi-static");
 }
 
-void write_csv(const std::string& path, const scene<double>& scene_in, const discharge_options& opt,
-               const discharge_result& r) {
+void write_csv(const std::string& path, const scene<double>& scene_in, double initial_mass,
+               const discharge_options& opt, const discharge_result& r) {
     const scene<double> s = opt.closure ? flow::with_closure(scene_in, *opt.closure) : scene_in;
     std::ofstream out(path);
     if (!out) throw cli::usage_error("flag --csv: cannot write '" + path + "'");
     out.precision(12);
-    out << "# grandis discharge: model " << to_string(r.used) << ", solver " << to_string(r.method) << ", outcome "
-        << to_string(r.end) << "\n";
     out << "t_s,M_kg,Q_kg_per_s,sigma_zz_base_Pa,mean_sigma_rr_Pa,W_g_W,W_p_W,W_out_W,W_d_W,dK_in_dt_W\n";
     const auto w = opt.closure ? stress::make_walters(s, opt.closure->tan_phi, opt.closure->B) : stress::make_walters(s);
     for (std::size_t i = 0; i < r.time.size(); ++i) {
@@ -61,6 +59,21 @@ void write_csv(const std::string& path, const scene<double>& scene_in, const dis
             << stress::mean_sigma_rr(w, z) << "," << b.gravity << "," << b.piston << "," << b.outflow << ","
             << b.dissipation() << "," << b.kinetic_rate << "\n";
     }
+    if (!out.flush()) throw cli::usage_error("flag --csv: cannot write '" + path + "'");
+    // The run's metadata beside the CSV (which starts with its header line): <csv>.json.
+    cli::json_object j;
+    j.add("program", "grandis discharge")
+        .add("csv", path)
+        .add("model", to_string(r.used))
+        .add("solver", to_string(r.method))
+        .add("outcome", to_string(r.end))
+        .add("closure", opt.closure ? "hagen" : "walters")
+        .add("rtol", opt.rtol)
+        .add("initial_mass_kg", initial_mass)
+        .add("discharge_time_s", r.discharge_time)
+        .add("points", static_cast<long long>(r.time.size()));
+    std::ofstream meta(path + ".json");
+    if (!(meta << j.str() << "\n")) throw cli::usage_error("flag --csv: cannot write '" + path + ".json'");
 }
 
 int run_discharge(int argc, char** argv) {
@@ -85,7 +98,9 @@ int run_discharge(int argc, char** argv) {
         o.add("rtol", rtol, "1", "relative tolerance, in [1e-14, 0.1]");
         o.add("start", start_name, "rest|quasi-static", "inertial model's initial flow rate: 0, or its steady rate");
         o.add("t-max", t_max, "s", "time limit (0: none); the outcome is unfinished if reached");
-        o.add("csv", csv_path, "FILE", "write t, M, Q, sigma_zz at the base, mean sigma_rr and the power terms");
+        o.add("csv", csv_path, "FILE",
+              "write t, M, Q, sigma_zz at the base, mean sigma_rr and the power terms (header line first; the "
+              "model, solver and outcome in FILE.json)");
         o.add("points", points, "1", "number of time points in --csv, >= 2");
         o.add_switch("json", json, "print one JSON object instead of the summary");
         if (!o.parse(argc, argv)) return 0;
@@ -122,7 +137,7 @@ int run_discharge(int argc, char** argv) {
             if (model_name == "auto") opt.rtol = std::max(rtol / 10, 1e-14);  // as automatic does
             r = solver.solve(s, initial_mass, opt);
             r.model_error_estimate = estimate;
-            write_csv(csv_path, s, opt, r);
+            write_csv(csv_path, s, initial_mass, opt, r);
         }
         if (json) {
             cli::json_object j;

@@ -108,9 +108,11 @@ TEST_CASE("grandis discharge --csv: the time grid with stresses and power terms"
     std::string line;
     std::vector<std::vector<double>> rows;
     std::string header;
+    // The header is the first line (no comment line before it: csv readers take the first
+    // line as the names), and every row after it is data.
+    REQUIRE(std::getline(in, header));
+    CHECK(header.rfind("t_s,M_kg,Q_kg_per_s,", 0) == 0);
     while (std::getline(in, line)) {
-        if (line.empty() || line[0] == '#') continue;
-        if (header.empty()) { header = line; continue; }
         std::vector<double> v;
         std::stringstream ss(line);
         std::string cell;
@@ -118,6 +120,13 @@ TEST_CASE("grandis discharge --csv: the time grid with stresses and power terms"
         rows.push_back(v);
     }
     std::remove(tmpl);
+    // The metadata that used to be a comment line is in <csv>.json.
+    std::ifstream meta(std::string(tmpl) + ".json");
+    std::stringstream js;
+    js << meta.rdbuf();
+    CHECK(js.str().find("\"model\": \"quasi-static\"") != std::string::npos);
+    CHECK(js.str().find("\"outcome\": \"emptied\"") != std::string::npos);
+    std::remove((std::string(tmpl) + ".json").c_str());
     CHECK(header.find("sigma_zz_base") != std::string::npos);
     CHECK(header.find("mean_sigma_rr") != std::string::npos);
     CHECK(header.find("W_out") != std::string::npos);
