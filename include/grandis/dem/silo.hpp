@@ -535,11 +535,12 @@ private:
         profile_.precision(8);
         log_.precision(12);
         if (!append) {
-            series_ << "t,phase,grains_in_silo,M,discharged_mass,Q,Q_smooth,base_force,base_pressure,"
-                       "wall_force,wall_pressure_mean,piston_z,piston_v,piston_force,K_in,K_rot,E_el,E_el_t,U_g,"
-                       "W_g,W_p,W_out,W_d,dK_dt,dE_el_dt,balance_residual,cum_W_g,cum_W_p,cum_W_out,cum_W_d\n";
-            profile_ << "t,z,wall_pressure\n";
-            log_ << "t,mass,id\n";
+            series_ << "t_s,phase,grains_in_silo_count,M_kg,discharged_mass_kg,Q_kg_per_s,Q_smooth_kg_per_s,"
+                       "base_force_N,base_pressure_Pa,wall_force_N,wall_pressure_mean_Pa,piston_z_m,piston_v_m_per_s,"
+                       "piston_force_N,K_in_J,K_rot_J,E_el_J,E_el_t_J,U_g_J,W_g_W,W_p_W,W_out_W,W_d_W,dK_dt_W,"
+                       "dE_el_dt_W,balance_residual_W,cum_W_g_J,cum_W_p_J,cum_W_out_J,cum_W_d_J\n";
+            profile_ << "t_s,z_m,wall_pressure_Pa\n";
+            log_ << "t_after_unplug_s,mass_kg,id_index\n";
             for (auto* f : {&series_, &profile_, &log_}) f->flush();
         }
     }
