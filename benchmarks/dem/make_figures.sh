@@ -3,8 +3,8 @@
 #   make_figures.sh BUILD_DIR THEORY_DIR POURED_JANSSEN_DIR OUT_DIR [REF_DIR TAG]...
 set -euo pipefail
 BUILD=$1; THEORY=$2; JDIR=$3; OUT=$4; shift 4
-"$BUILD/benchmarks/dem/dem_analyze" "$THEORY" | tee "$THEORY/summary.txt"
-"$BUILD/benchmarks/dem/dem_analyze" "$JDIR" | tee "$JDIR/summary.txt"
+"$BUILD/bin/dem_analyze" --runs "$THEORY" --out "$THEORY" | tee "$THEORY/summary.txt"
+"$BUILD/bin/dem_analyze" --runs "$JDIR" --out "$JDIR" | tee "$JDIR/summary.txt"
 gnuplot -e "dir='$THEORY'; jdir='$JDIR'; out='$OUT'" "$(dirname "$0")/plots.gp" || true
 while [ $# -ge 2 ]; do
   REF=$1; TAG=$2; shift 2

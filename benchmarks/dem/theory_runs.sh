@@ -3,8 +3,7 @@
 # $OUT/results.jsonl; series in $OUT/<run>/). Usage: theory_runs.sh BUILD_DIR OUT [which]
 # which: janssen | beverloo | forced | all (default)
 set -euo pipefail
-BIN=${1:?build dir}/benchmarks/dem/dem_sweep
-[ -x "$BIN" ] || BIN=$1/dem_sweep
+BIN=${1:?build dir}/bin/dem_sweep
 OUT=${2:?output dir}
 WHICH=${3:-all}
 mkdir -p "$OUT"
