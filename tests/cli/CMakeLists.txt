@@ -11,3 +11,23 @@ if(GRANDIS_SANITIZE)
     target_compile_definitions(test_predict_input PRIVATE GRANDIS_PROPERTY_SCENES=200)
 endif()
 add_dependencies(test_predict_input grandis_cli)
+# The example and benchmark programs' contract (--help, --out, flags named in errors) and
+# the CSV files' headers (first line, a unit in every numeric column).
+grandis_add_test(test_examples SOURCES test_examples.cpp LABELS cli TIMEOUT 300)
+target_compile_definitions(test_examples PRIVATE GRANDIS_SCALING_LAWS="$<TARGET_FILE:scaling_laws>"
+    GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_examples scaling_laws grandis_cli)
+if(TARGET grandis::dynamics)
+    target_compile_definitions(test_examples PRIVATE GRANDIS_FIG2_DISCHARGE="$<TARGET_FILE:fig2_discharge>")
+    add_dependencies(test_examples fig2_discharge)
+endif()
+if(GRANDIS_BUILD_BENCHMARKS)
+    target_compile_definitions(test_examples PRIVATE GRANDIS_DEM_SWEEP="$<TARGET_FILE:dem_sweep>"
+        GRANDIS_DEM_COMPARE="$<TARGET_FILE:dem_compare>" GRANDIS_DEM_ANALYZE="$<TARGET_FILE:dem_analyze>")
+    add_dependencies(test_examples dem_sweep dem_compare dem_analyze)
+    if(TARGET grandis::dynamics)
+        target_compile_definitions(test_examples PRIVATE
+            GRANDIS_WORK_PRECISION="$<TARGET_FILE:bench_dynamics_work_precision>")
+        add_dependencies(test_examples bench_dynamics_work_precision)
+    endif()
+endif()
