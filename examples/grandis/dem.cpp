@@ -14,6 +14,7 @@
 #include <grandis/dem/dem.hpp>
 
 #include "cli.hpp"
+#include "../program_support.hpp"
 
 namespace {
 
@@ -93,7 +94,7 @@ int run_dem(int argc, char** argv) {
         c.seed = static_cast<std::uint64_t>(seed);
         c.reinsert = reinsert;
         c.limit_force = limit_force;
-        c.out_dir = out;
+        if (!out.empty()) c.out_dir = cli::prepare_output_folder(out).string();  // an unusable --out is exit 2
         if (reinsert && c.t_max == 0) c.t_max = 2.0; // a steady run needs an end
         dem::silo_result r;
         try {

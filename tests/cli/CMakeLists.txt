@@ -23,8 +23,9 @@ if(TARGET grandis::dynamics)
 endif()
 if(GRANDIS_BUILD_BENCHMARKS)
     target_compile_definitions(test_examples PRIVATE GRANDIS_DEM_SWEEP="$<TARGET_FILE:dem_sweep>"
-        GRANDIS_DEM_COMPARE="$<TARGET_FILE:dem_compare>" GRANDIS_DEM_ANALYZE="$<TARGET_FILE:dem_analyze>")
-    add_dependencies(test_examples dem_sweep dem_compare dem_analyze)
+        GRANDIS_DEM_COMPARE="$<TARGET_FILE:dem_compare>" GRANDIS_DEM_ANALYZE="$<TARGET_FILE:dem_analyze>"
+        GRANDIS_BENCH_CLOSED_FORM="$<TARGET_FILE:bench_closed_form>")
+    add_dependencies(test_examples dem_sweep dem_compare dem_analyze bench_closed_form)
     if(TARGET grandis::dynamics)
         target_compile_definitions(test_examples PRIVATE
             GRANDIS_WORK_PRECISION="$<TARGET_FILE:bench_dynamics_work_precision>")

@@ -1,5 +1,6 @@
 // The contract of the example and benchmark programs that write files (scaling_laws,
-// fig2_discharge, bench_dynamics_work_precision, dem_sweep, dem_compare, dem_analyze) and
+// fig2_discharge, bench_dynamics_work_precision, dem_sweep, dem_compare, dem_analyze; and
+// bench_closed_form's --help and flag errors: it writes no file) and
 // of the CSV files the project writes (`grandis discharge --csv`, `grandis dem --out`):
 //   * --help: the usage on stdout, exit status 0, nothing on stderr;
 //   * an unknown flag, a bad value, an --out that cannot be a folder: exit status 2, one
@@ -223,6 +224,31 @@ TEST_CASE("grandis dem --out: series.csv, wall_profile.csv and discharged.csv na
     CHECK(std::find(series.begin(), series.end(), "Q_kg_per_s") != series.end());
     check_csv(out.path / "wall_profile.csv");
     check_csv(out.path / "discharged.csv");
+    // An --out that cannot be a folder is a usage error naming it (exit 2), not a failure.
+    for (const char* bad : {"/dev/null", "/proc/no-such-folder"}) {
+        const auto b = grandis_test::run_program(GRANDIS_CLI, std::string("dem --grains 80 --out ") + bad);
+        CHECK(b.status == 2);
+        CHECK(b.out.empty());
+        CHECK(b.err.find("--out") != std::string::npos);
+    }
+}
+#endif
+
+#ifdef GRANDIS_BENCH_CLOSED_FORM
+TEST_CASE("bench_closed_form: --help and its one flag (it writes no file)") {
+    temp_folder cwd;
+    const auto help = run_in(cwd.path, GRANDIS_BENCH_CLOSED_FORM, "--help");
+    CHECK(help.status == 0);
+    CHECK(help.out.find("usage: ") == 0);
+    for (const auto& [args, flag] : std::vector<std::pair<std::string, std::string>>{
+             {"--calls 10", "--calls"}, {"--calls x", "--calls"}, {"100", "100"}, {"--out .", "--out"}}) {
+        CAPTURE(args);
+        const auto r = run_in(cwd.path, GRANDIS_BENCH_CLOSED_FORM, args);
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(flag) != std::string::npos);
+    }
+    CHECK(folder_is_empty(cwd.path));
 }
 #endif
 
