@@ -15,7 +15,7 @@ add_dependencies(test_predict_input grandis_cli)
 # the CSV files' headers (first line, a unit in every numeric column).
 grandis_add_test(test_examples SOURCES test_examples.cpp LABELS cli TIMEOUT 300)
 target_compile_definitions(test_examples PRIVATE GRANDIS_SCALING_LAWS="$<TARGET_FILE:scaling_laws>"
-    GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+    GRANDIS_CLI="$<TARGET_FILE:grandis_cli>" GRANDIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_examples scaling_laws grandis_cli)
 if(TARGET grandis::dynamics)
     target_compile_definitions(test_examples PRIVATE GRANDIS_FIG2_DISCHARGE="$<TARGET_FILE:fig2_discharge>")

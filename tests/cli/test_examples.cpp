@@ -11,7 +11,9 @@
 //     cells as the header, and every numeric column names its unit (`t_s`, `M_kg`,
 //     `Q_kg_per_s`, ...; dimensionless ones end in _count, _index, _flag, _relative or
 //     are a ratio `a_over_b`); text columns (model, solver, phase) hold labels. Where
-//     /usr/bin/python3 exists, csv.DictReader reads every row with every field.
+//     /usr/bin/python3 exists, csv.DictReader reads every row with every field (and
+//     numpy.genfromtxt(names=True) the same names and rows, where numpy is installed);
+//   * the CSV files committed in docs/figures pass the same check.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -114,7 +116,10 @@ std::vector<std::string> check_csv(const fs::path& path) {
     if (fs::exists("/usr/bin/python3")) {
         const std::string cmd =
             "/usr/bin/python3 -c \"import csv, sys; rows = list(csv.DictReader(open(sys.argv[1]))); "
-            "assert rows; assert all(None not in r and all(v is not None and v != '' for v in r.values()) for r in rows)\" '" +
+            "assert rows; assert all(None not in r and all(v is not None and v != '' for v in r.values()) for r in rows); "
+            "import importlib.util; np = importlib.util.find_spec('numpy') and __import__('numpy'); "
+            "a = np.atleast_1d(np.genfromtxt(sys.argv[1], names=True, delimiter=',', dtype=None, encoding='utf-8')) "
+            "if np else None; assert a is None or (a.dtype.names == tuple(rows[0]) and len(a) == len(rows))\" '" +
             path.string() + "'";
         CHECK(std::system(cmd.c_str()) == 0);
     }
@@ -212,6 +217,18 @@ TEST_CASE("fig2_discharge: flags, --out, one header line and the JSON beside it"
 }
 #endif
 
+#if defined(GRANDIS_FIG2_DISCHARGE) && defined(GRANDIS_CLI)
+TEST_CASE("grandis discharge --csv: header first, units in the names, metadata in <csv>.json") {
+    temp_folder out;
+    const auto csv = out.path / "discharge.csv";
+    const auto r = grandis_test::run_program(GRANDIS_CLI, "discharge --Mp 2 --points 31 --csv '" + csv.string() + "'");
+    REQUIRE(r.status == 0);
+    const auto header = check_csv(csv);
+    CHECK(header[0] == "t_s");
+    CHECK(fs::exists(out.path / "discharge.csv.json"));
+}
+#endif
+
 #ifdef GRANDIS_CLI
 TEST_CASE("grandis dem --out: series.csv, wall_profile.csv and discharged.csv name their units") {
     temp_folder out;
@@ -270,5 +287,17 @@ TEST_CASE("dem_sweep: flags, --out and the CSV headers") {
 TEST_CASE("dem_compare and dem_analyze: flags") {
     check_flags(GRANDIS_DEM_COMPARE, "--threads 1,x", "--threads");
     check_flags(GRANDIS_DEM_ANALYZE, "--runs /proc/no-such-folder", "--runs");
+}
+#endif
+
+#ifdef GRANDIS_SOURCE_DIR
+TEST_CASE("the CSV files committed in docs/figures: header first, units in the names") {
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(GRANDIS_SOURCE_DIR) / "docs" / "figures"))
+        if (e.path().extension() == ".csv") {
+            check_csv(e.path());
+            ++files;
+        }
+    CHECK(files >= 7);
 }
 #endif
