@@ -63,121 +63,124 @@ struct outcome {
 
 } // namespace
 
+// The program, run by main() under the parser's error contract (exit 2 naming the flag).
+static int run(int argc, char** argv) {
+    namespace cli = grandis::cli;
+    std::string out = ".", threads_text = "1,2";
+    silo_config cfg;
+    cfg.dt = 5e-6;
+    cfg.t_max = 3.5;
+    cfg.progress = false;
+    cfg.pour = false; // LIGGGHTS starts from the same whole inserted lattice
+    std::vector<int> threads;
+    bool no_liggghts = false, no_mpi = false;
+    int grains = static_cast<int>(cfg.grains), seed = static_cast<int>(cfg.seed);
+    cli::options o("dem_compare",
+                   "grandis against LIGGGHTS on the same scene and initial grains: bulk density, static base\n"
+                   "pressure, steady flow rate and speed (docs/dem.md). Writes grandis_t<T>/ and liggghts_np<N>/\n"
+                   "run folders and compare.json into --out.");
+    o.add("out", out, "DIR", "folder for the runs and compare.json (created if missing)");
+    o.add("grains", grains, "count", "number of grains");
+    o.add("Ds", cfg.physics.silo.silo_diameter, "m", "silo diameter D_s");
+    o.add("Do", cfg.physics.silo.orifice_diameter, "m", "orifice diameter D_o");
+    o.add("discharge", cfg.t_max, "s", "simulated discharge time");
+    o.add("seed", seed, "int", "random seed of insertion");
+    o.add("threads", threads_text, "T,T,...", "grandis thread counts, comma-separated");
+    o.add_switch("no-liggghts", no_liggghts, "run grandis only");
+    o.add_switch("no-mpi", no_mpi, "leave out LIGGGHTS under mpirun -np 2");
+    if (!o.parse(argc, argv)) return 0;
+    if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
+    if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
+    if (!(cfg.t_max > 0)) throw cli::usage_error("flag --discharge: " + cli::options::format(cfg.t_max) + " s is not positive");
+    for (double t : cli::parse_number_list("threads", threads_text)) {
+        if (!(t >= 1 && t <= 1024 && t == std::floor(t)))
+            throw cli::usage_error("flag --threads: " + cli::options::format(t) + " is not a thread count in [1, 1024]");
+        threads.push_back(static_cast<int>(t));
+    }
+    cfg.grains = static_cast<std::size_t>(grains);
+    cfg.seed = static_cast<std::uint64_t>(seed);
+    const bool run_liggghts = !no_liggghts, run_mpi = !no_mpi;
+    out = cli::prepare_output_folder(out).string();
+    const double As = grandis::silo_area(cfg.physics);
+    const double M0 = static_cast<double>(cfg.grains) * grandis::grain_mass(cfg.physics);
+    std::vector<outcome> rows;
+    silo_result ref{};
+    double t_unplug = 0;
+    for (int t : threads) {
+        silo_config c = cfg;
+        c.threads = t;
+        c.out_dir = out + "/grandis_t" + std::to_string(t);
+        silo_simulation sim(c);
+        const auto w0 = std::chrono::steady_clock::now();
+        const silo_result r = sim.run();
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+        t_unplug = r.settle_time + c.static_window;
+        const auto series = grandis_series(c.out_dir + "/series.csv", t_unplug);
+        rows.push_back({"grandis", t, r.bulk_density, r.base_pressure_static, flow_rate(series, M0, 0.1, 0.5),
+                        r.particle_steps_per_second, wall});
+        if (t == threads.front()) ref = r;
+        std::printf("grandis %d thread(s): settled %d in %.4f s, outcome %s, %.3g particle-steps/s, %.1f B/grain\n", t,
+                    r.settled, r.settle_time, r.outcome.c_str(), r.particle_steps_per_second, r.memory_per_grain);
+        std::fflush(stdout);
+    }
+    auto liggghts = [&](int np) {
+        const std::string dir = out + "/liggghts_np" + std::to_string(np);
+        std::filesystem::create_directories(dir);
+        silo_config c = cfg;
+        silo_simulation fresh(c); // the same inserted grains as the grandis runs
+        liggghts_case lc;
+        lc.settle_time = ref.settle_time;
+        lc.static_window = c.static_window;
+        lc.discharge_time = c.t_max;
+        lc.slab_lo = ref.slab_lo;
+        lc.slab_hi = ref.slab_hi;
+        write_liggghts_case(dir, fresh, lc);
+        const std::string cmd = "cd " + dir + " && " + (np > 1 ? "mpirun --allow-run-as-root --oversubscribe -np " + std::to_string(np) + " " : std::string()) +
+                                "liggghts -in in.silo -log log.liggghts > stdout.txt 2>&1";
+        const auto w0 = std::chrono::steady_clock::now();
+        const int rc = std::system(cmd.c_str());
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+        if (rc != 0) { std::printf("LIGGGHTS np=%d failed (rc %d), see %s/stdout.txt\n", np, rc, dir.c_str()); return; }
+        const auto st = read_liggghts_rows(dir + "/out_static.txt");
+        const auto dis = read_liggghts_rows(dir + "/out_discharge.txt");
+        const auto loops = read_liggghts_loops(dir + "/log.liggghts");
+        double fb = 0, ms = 0;
+        for (const auto& r : st) { fb += std::abs(r.base_force); ms += r.slab_mass; }
+        fb /= static_cast<double>(std::max<std::size_t>(1, st.size()));
+        ms /= static_cast<double>(std::max<std::size_t>(1, st.size()));
+        std::vector<series_point> s;
+        double psteps = 0;
+        const double t0 = dis.empty() ? 0 : dis.front().t;
+        const long every = std::max<long>(1, std::lround(lc.print_interval / c.dt));
+        for (const auto& r : dis) { s.push_back({r.t - t0, r.mass_in_silo}); psteps += r.atoms * static_cast<double>(every); }
+        const double loop = loops.size() >= 3 ? loops[2].seconds : 0;
+        const double slab_vol = As * (lc.slab_hi - lc.slab_lo);
+        rows.push_back({"LIGGGHTS", np, slab_vol > 0 ? ms / slab_vol : 0.0, fb / As, flow_rate(s, M0, 0.1, 0.5), loop > 0 ? psteps / loop : 0, wall});
+        std::printf("LIGGGHTS np=%d: discharge loop %.1f s, %.3g particle-steps/s\n", np, loop, rows.back().psps);
+        std::fflush(stdout);
+    };
+    if (run_liggghts) {
+        liggghts(1);
+        if (run_mpi) liggghts(2);
+    }
+    std::ofstream js(out + "/compare.json");
+    std::printf("\n%-9s %7s %14s %16s %12s %16s %9s\n", "code", "workers", "rho_b kg/m^3", "p_base static Pa", "Q kg/s",
+                "particle-steps/s", "wall s");
+    js << "[\n";
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        const auto& r = rows[k];
+        std::printf("%-9s %7d %14.2f %16.2f %12.5g %16.4g %9.1f\n", r.code.c_str(), r.workers, r.bulk_density,
+                    r.base_pressure, r.Q, r.psps, r.wall);
+        js << "  {\"code\": \"" << r.code << "\", \"workers\": " << r.workers << ", \"bulk_density\": " << r.bulk_density
+           << ", \"base_pressure_static\": " << r.base_pressure << ", \"Q\": " << r.Q
+           << ", \"particle_steps_per_second\": " << r.psps << ", \"wall_seconds\": " << r.wall << "}"
+           << (k + 1 < rows.size() ? "," : "") << "\n";
+    }
+    js << "]\n";
+    std::printf("grandis memory per grain: %.1f bytes\n", ref.memory_per_grain);
+    return 0;
+}
+
 int main(int argc, char** argv) {
-    return grandis::cli::guarded("dem_compare", [&]() -> int {
-        namespace cli = grandis::cli;
-        std::string out = ".", threads_text = "1,2";
-        silo_config cfg;
-        cfg.dt = 5e-6;
-        cfg.t_max = 3.5;
-        cfg.progress = false;
-        cfg.pour = false; // LIGGGHTS starts from the same whole inserted lattice
-        std::vector<int> threads;
-        bool no_liggghts = false, no_mpi = false;
-        int grains = static_cast<int>(cfg.grains), seed = static_cast<int>(cfg.seed);
-        cli::options o("dem_compare",
-                       "grandis against LIGGGHTS on the same scene and initial grains: bulk density, static base\n"
-                       "pressure, steady flow rate and speed (docs/dem.md). Writes grandis_t<T>/ and liggghts_np<N>/\n"
-                       "run folders and compare.json into --out.");
-        o.add("out", out, "DIR", "folder for the runs and compare.json (created if missing)");
-        o.add("grains", grains, "count", "number of grains");
-        o.add("Ds", cfg.physics.silo.silo_diameter, "m", "silo diameter D_s");
-        o.add("Do", cfg.physics.silo.orifice_diameter, "m", "orifice diameter D_o");
-        o.add("discharge", cfg.t_max, "s", "simulated discharge time");
-        o.add("seed", seed, "int", "random seed of insertion");
-        o.add("threads", threads_text, "T,T,...", "grandis thread counts, comma-separated");
-        o.add_switch("no-liggghts", no_liggghts, "run grandis only");
-        o.add_switch("no-mpi", no_mpi, "leave out LIGGGHTS under mpirun -np 2");
-        if (!o.parse(argc, argv)) return 0;
-        if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
-        if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
-        if (!(cfg.t_max > 0)) throw cli::usage_error("flag --discharge: " + cli::options::format(cfg.t_max) + " s is not positive");
-        for (double t : cli::parse_number_list("threads", threads_text)) {
-            if (!(t >= 1 && t <= 1024 && t == std::floor(t)))
-                throw cli::usage_error("flag --threads: " + cli::options::format(t) + " is not a thread count in [1, 1024]");
-            threads.push_back(static_cast<int>(t));
-        }
-        cfg.grains = static_cast<std::size_t>(grains);
-        cfg.seed = static_cast<std::uint64_t>(seed);
-        const bool run_liggghts = !no_liggghts, run_mpi = !no_mpi;
-        out = cli::prepare_output_folder(out).string();
-        const double As = grandis::silo_area(cfg.physics);
-        const double M0 = static_cast<double>(cfg.grains) * grandis::grain_mass(cfg.physics);
-        std::vector<outcome> rows;
-        silo_result ref{};
-        double t_unplug = 0;
-        for (int t : threads) {
-            silo_config c = cfg;
-            c.threads = t;
-            c.out_dir = out + "/grandis_t" + std::to_string(t);
-            silo_simulation sim(c);
-            const auto w0 = std::chrono::steady_clock::now();
-            const silo_result r = sim.run();
-            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-            t_unplug = r.settle_time + c.static_window;
-            const auto series = grandis_series(c.out_dir + "/series.csv", t_unplug);
-            rows.push_back({"grandis", t, r.bulk_density, r.base_pressure_static, flow_rate(series, M0, 0.1, 0.5),
-                            r.particle_steps_per_second, wall});
-            if (t == threads.front()) ref = r;
-            std::printf("grandis %d thread(s): settled %d in %.4f s, outcome %s, %.3g particle-steps/s, %.1f B/grain\n", t,
-                        r.settled, r.settle_time, r.outcome.c_str(), r.particle_steps_per_second, r.memory_per_grain);
-            std::fflush(stdout);
-        }
-        auto liggghts = [&](int np) {
-            const std::string dir = out + "/liggghts_np" + std::to_string(np);
-            std::filesystem::create_directories(dir);
-            silo_config c = cfg;
-            silo_simulation fresh(c); // the same inserted grains as the grandis runs
-            liggghts_case lc;
-            lc.settle_time = ref.settle_time;
-            lc.static_window = c.static_window;
-            lc.discharge_time = c.t_max;
-            lc.slab_lo = ref.slab_lo;
-            lc.slab_hi = ref.slab_hi;
-            write_liggghts_case(dir, fresh, lc);
-            const std::string cmd = "cd " + dir + " && " + (np > 1 ? "mpirun --allow-run-as-root --oversubscribe -np " + std::to_string(np) + " " : std::string()) +
-                                    "liggghts -in in.silo -log log.liggghts > stdout.txt 2>&1";
-            const auto w0 = std::chrono::steady_clock::now();
-            const int rc = std::system(cmd.c_str());
-            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-            if (rc != 0) { std::printf("LIGGGHTS np=%d failed (rc %d), see %s/stdout.txt\n", np, rc, dir.c_str()); return; }
-            const auto st = read_liggghts_rows(dir + "/out_static.txt");
-            const auto dis = read_liggghts_rows(dir + "/out_discharge.txt");
-            const auto loops = read_liggghts_loops(dir + "/log.liggghts");
-            double fb = 0, ms = 0;
-            for (const auto& r : st) { fb += std::abs(r.base_force); ms += r.slab_mass; }
-            fb /= static_cast<double>(std::max<std::size_t>(1, st.size()));
-            ms /= static_cast<double>(std::max<std::size_t>(1, st.size()));
-            std::vector<series_point> s;
-            double psteps = 0;
-            const double t0 = dis.empty() ? 0 : dis.front().t;
-            const long every = std::max<long>(1, std::lround(lc.print_interval / c.dt));
-            for (const auto& r : dis) { s.push_back({r.t - t0, r.mass_in_silo}); psteps += r.atoms * static_cast<double>(every); }
-            const double loop = loops.size() >= 3 ? loops[2].seconds : 0;
-            const double slab_vol = As * (lc.slab_hi - lc.slab_lo);
-            rows.push_back({"LIGGGHTS", np, slab_vol > 0 ? ms / slab_vol : 0.0, fb / As, flow_rate(s, M0, 0.1, 0.5), loop > 0 ? psteps / loop : 0, wall});
-            std::printf("LIGGGHTS np=%d: discharge loop %.1f s, %.3g particle-steps/s\n", np, loop, rows.back().psps);
-            std::fflush(stdout);
-        };
-        if (run_liggghts) {
-            liggghts(1);
-            if (run_mpi) liggghts(2);
-        }
-        std::ofstream js(out + "/compare.json");
-        std::printf("\n%-9s %7s %14s %16s %12s %16s %9s\n", "code", "workers", "rho_b kg/m^3", "p_base static Pa", "Q kg/s",
-                    "particle-steps/s", "wall s");
-        js << "[\n";
-        for (std::size_t k = 0; k < rows.size(); ++k) {
-            const auto& r = rows[k];
-            std::printf("%-9s %7d %14.2f %16.2f %12.5g %16.4g %9.1f\n", r.code.c_str(), r.workers, r.bulk_density,
-                        r.base_pressure, r.Q, r.psps, r.wall);
-            js << "  {\"code\": \"" << r.code << "\", \"workers\": " << r.workers << ", \"bulk_density\": " << r.bulk_density
-               << ", \"base_pressure_static\": " << r.base_pressure << ", \"Q\": " << r.Q
-               << ", \"particle_steps_per_second\": " << r.psps << ", \"wall_seconds\": " << r.wall << "}"
-               << (k + 1 < rows.size() ? "," : "") << "\n";
-        }
-        js << "]\n";
-        std::printf("grandis memory per grain: %.1f bytes\n", ref.memory_per_grain);
-        return 0;
-    });
+    return grandis::cli::guarded("dem_compare", [&] { return run(argc, argv); });
 }
