@@ -1,5 +1,5 @@
 // Cost of the closed forms, per evaluation, in one run (ratios are what to compare).
-// Usage: bench_closed_form [repetitions]
+// Usage: bench_closed_form [--calls N]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -7,6 +7,8 @@
 #include <boost/multiprecision/cpp_bin_float.hpp>
 
 #include <grandis/grandis.hpp>
+
+#include "program_support.hpp"
 
 using namespace grandis;
 
@@ -31,8 +33,14 @@ double ns_per_call(long n, F&& f) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-    const long n = argc > 1 ? std::atol(argv[1]) : 2000000;
+// The program, run by main() under the parser's error contract (exit 2 naming the flag).
+static int run(int argc, char** argv) {
+    int n = 2000000;
+    cli::options opts("bench_closed_form",
+                      "Cost of the closed forms per evaluation (best of 5 repetitions), printed on stdout; writes no file.");
+    opts.add("calls", n, "count", "evaluations per repetition of the cheapest forms, >= 1000");
+    if (!opts.parse(argc, argv)) return 0;
+    if (n < 1000) throw cli::usage_error("flag --calls: " + std::to_string(n) + " is below 1000");
     scene<double> s;
     const flow::quasi_static_model<double> model(s);
     const double m_max = 0.5;
@@ -61,7 +69,7 @@ int main(int argc, char** argv) {
     const flow::quasi_static_model<mp50> model50(s.cast<mp50>());
     const double t_rate50 = ns_per_call(n / 1000, [&](long i) { return static_cast<double>(model50.rate(mp50(mass(i))).flow_rate); });
 
-    std::printf("closed forms, ns per evaluation (best of 5, %ld calls)\n", n);
+    std::printf("closed forms, ns per evaluation (best of 5, %d calls)\n", n);
     std::printf("  %-52s %10.1f\n", "Q(M), Eq. (diff), quasi_static_model::rate", t_rate);
     std::printf("  %-52s %10.1f\n", "quasi_static_model construction", t_model);
     std::printf("  %-52s %10.1f\n", "<sigma_rr>(z), Eq. (eq-walters3)", t_mean);
@@ -71,4 +79,8 @@ int main(int argc, char** argv) {
     std::printf("  %-52s %10.1f\n", "Q(M) in 50-digit multiprecision", t_rate50);
     std::printf("ratio multiprecision / double for Q(M): %.0f\n", t_rate50 / t_rate);
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return cli::guarded("bench_closed_form", [&] { return run(argc, argv); });
 }

@@ -3,7 +3,7 @@
 // of Fig. 2 (fit of the exponential Q(M): Q_end > Q_ini). Writes the data files the
 // gnuplot script plots and prints a summary.
 //
-//   dem_analyze THEORY_DIR
+//   dem_analyze --runs THEORY_DIR [--out DIR]
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -19,6 +19,8 @@
 #include <grandis/flow/beverloo.hpp>
 #include <grandis/flow/empirical.hpp>
 #include <grandis/stress/janssen.hpp>
+
+#include "program_support.hpp"
 
 namespace {
 
@@ -54,10 +56,20 @@ std::vector<series_row> read_series(const std::string& path) {
 
 } // namespace
 
-int main(int argc, char** argv) {
-    if (argc < 2) { std::cerr << "usage: dem_analyze THEORY_DIR\n"; return 2; }
-    const std::string dir = argv[1];
+// The program, run by main() under the parser's error contract (exit 2 naming the flag).
+static int run(int argc, char** argv) {
+    namespace cli = grandis::cli;
+    std::string dir = ".", out = ".";
+    cli::options opts("dem_analyze",
+                      "Theory checks on the DEM runs of theory_runs.sh (docs/dem.md): Janssen fit of K mu_w,\n"
+                      "Beverloo fit of C and k, exponential fit of the forced discharge. Reads --runs, writes the\n"
+                      "gnuplot data files (janssen.dat, beverloo.dat, forced.dat, ...) into --out, prints a summary.");
+    opts.add("runs", dir, "DIR", "folder of theory_runs.sh: results.jsonl and the runs' series.csv");
+    opts.add("out", out, "DIR", "folder for the .dat files (created if missing)");
+    if (!opts.parse(argc, argv)) return 0;
+    out = cli::prepare_output_folder(out).string();
     std::ifstream in(dir + "/results.jsonl");
+    if (!in) throw cli::usage_error("flag --runs: no readable " + dir + "/results.jsonl (run theory_runs.sh first)");
     std::map<std::string, std::vector<std::string>> runs;
     std::string line;
     std::vector<std::string> janssen, beverloo;
@@ -103,7 +115,7 @@ int main(int argc, char** argv) {
         };
         const auto [Kmu, f] = boost::math::tools::brent_find_minima(sse, 1e-3, 2.0, 50);
         grandis::stress::janssen_parameters<double> jp{rho_b, sc.silo.silo_diameter, Kmu, 1.0, g, 0.0};
-        std::ofstream o(dir + "/janssen.dat");
+        std::ofstream o(out + "/janssen.dat");
         o << "# h(m) p_base(Pa) janssen(Pa) hydrostatic(Pa)\n";
         double worst = 0;
         for (std::size_t i = 0; i < h.size(); ++i) {
@@ -111,7 +123,7 @@ int main(int argc, char** argv) {
             worst = std::max(worst, std::abs(pj - p[i]) / p[i]);
             o << h[i] << ' ' << p[i] << ' ' << pj << ' ' << rho_b * g * h[i] << '\n';
         }
-        std::ofstream c(dir + "/janssen_curve.dat");
+        std::ofstream c(out + "/janssen_curve.dat");
         for (int k = 0; k <= 100; ++k) {
             const double hh = 0.08 * k / 100;
             c << hh << ' ' << grandis::stress::janssen_vertical_stress(jp, hh) << ' ' << rho_b * g * hh << '\n';
@@ -135,7 +147,7 @@ int main(int argc, char** argv) {
         const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), icpt = (sy - slope * sx) / n;
         const double k = -icpt / slope / d;
         const double C = std::pow(slope, 2.5) / (rho_b * std::sqrt(g));
-        std::ofstream o(dir + "/beverloo.dat");
+        std::ofstream o(out + "/beverloo.dat");
         o << "# Do/d Q(kg/s) beverloo_fit(kg/s) beverloo_paper_k1.72_C0.58\n";
         double worst = 0;
         for (const auto& l : beverloo) {
@@ -156,7 +168,7 @@ int main(int argc, char** argv) {
         double Mmax = 0;
         for (const auto& r : s)
             if (r.phase == "discharging") Mmax = std::max(Mmax, r.M);
-        std::ofstream o(dir + "/forced.dat");
+        std::ofstream o(out + "/forced.dat");
         o << "# t(s) M(kg) Q(kg/s) Q_smooth(kg/s) piston_z(m)\n";
         // Q from M(t) by centred differences over 0.1 s (10 samples): the per-interval
         // rate counts ~15 grains and is too noisy to fit.
@@ -195,7 +207,7 @@ int main(int argc, char** argv) {
                     band(Mf, Qf, 0.05 * Mmax, 0.25 * Mmax) / band(Mf, Qf, 0.6 * Mmax, 0.95 * Mmax));
         if (M.size() >= 4) {
             const auto fit = grandis::flow::fit_exponential_rate(M, Q);
-            std::ofstream c(dir + "/forced_fit.dat");
+            std::ofstream c(out + "/forced_fit.dat");
             for (int k = 0; k <= 100; ++k) c << Mmax * k / 100 << ' ' << fit.law(Mmax * k / 100) << '\n';
             std::printf("Forced (D_o = 5 d, M_p = %.3g kg): outcome %s, Q_ini = %.4g kg/s, Q_end = %.4g kg/s "
                         "(Q_end/Q_ini = %.2f), M_decay = %.3g kg, rms %.2g kg/s over %zu samples\n",
@@ -206,8 +218,12 @@ int main(int argc, char** argv) {
         if (!free_run.empty())
             std::printf("Free (D_o = 5 d): outcome %s, Q_mean = %.4g kg/s\n", sfield(free_run, "outcome").c_str(),
                         field(free_run, "Q_mean"));
-        std::ofstream fo(dir + "/free.dat");
+        std::ofstream fo(out + "/free.dat");
         for (std::size_t i = 0; i < Mf.size(); ++i) fo << Mf[i] << ' ' << Qf[i] << '\n';
     }
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return grandis::cli::guarded("dem_analyze", [&] { return run(argc, argv); });
 }

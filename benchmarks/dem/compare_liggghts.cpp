@@ -2,9 +2,10 @@
 // density, static base pressure, steady flow rate, and speed (particle-steps per second
 // of the discharge) for grandis on 1 and 2 threads and LIGGGHTS serial and mpirun -np 2.
 //
-//   dem_compare --out DIR [--grains 3000] [--Ds 0.012] [--Do 0.004] [--discharge 3.5]
+//   dem_compare [--out DIR] [--grains 3000] [--Ds 0.012] [--Do 0.004] [--discharge 3.5]
 //               [--threads 1,2] [--no-liggghts] [--no-mpi] [--seed 1]
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -16,6 +17,8 @@
 
 #include <grandis/dem/dem.hpp>
 #include <grandis/dem/liggghts.hpp>
+
+#include "program_support.hpp"
 
 using namespace grandis::dem;
 
@@ -60,37 +63,44 @@ struct outcome {
 
 } // namespace
 
-int main(int argc, char** argv) {
-    std::string out = "dem_compare_out";
+// The program, run by main() under the parser's error contract (exit 2 naming the flag).
+static int run(int argc, char** argv) {
+    namespace cli = grandis::cli;
+    std::string out = ".", threads_text = "1,2";
     silo_config cfg;
     cfg.dt = 5e-6;
     cfg.t_max = 3.5;
     cfg.progress = false;
     cfg.pour = false; // LIGGGHTS starts from the same whole inserted lattice
-    std::vector<int> threads{1, 2};
-    bool run_liggghts = true, run_mpi = true;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        auto next = [&]() -> std::string {
-            if (i + 1 >= argc) { std::cerr << "missing value after " << a << '\n'; std::exit(2); }
-            return argv[++i];
-        };
-        if (a == "--out") out = next();
-        else if (a == "--grains") cfg.grains = std::stoul(next());
-        else if (a == "--Ds") cfg.physics.silo.silo_diameter = std::stod(next());
-        else if (a == "--Do") cfg.physics.silo.orifice_diameter = std::stod(next());
-        else if (a == "--discharge") cfg.t_max = std::stod(next());
-        else if (a == "--seed") cfg.seed = std::stoull(next());
-        else if (a == "--no-liggghts") run_liggghts = false;
-        else if (a == "--no-mpi") run_mpi = false;
-        else if (a == "--threads") {
-            threads.clear();
-            std::stringstream ss(next());
-            std::string t;
-            while (std::getline(ss, t, ',')) threads.push_back(std::stoi(t));
-        } else { std::cerr << "unknown option " << a << '\n'; return 2; }
+    std::vector<int> threads;
+    bool no_liggghts = false, no_mpi = false;
+    int grains = static_cast<int>(cfg.grains), seed = static_cast<int>(cfg.seed);
+    cli::options o("dem_compare",
+                   "grandis against LIGGGHTS on the same scene and initial grains: bulk density, static base\n"
+                   "pressure, steady flow rate and speed (docs/dem.md). Writes grandis_t<T>/ and liggghts_np<N>/\n"
+                   "run folders and compare.json into --out.");
+    o.add("out", out, "DIR", "folder for the runs and compare.json (created if missing)");
+    o.add("grains", grains, "count", "number of grains");
+    o.add("Ds", cfg.physics.silo.silo_diameter, "m", "silo diameter D_s");
+    o.add("Do", cfg.physics.silo.orifice_diameter, "m", "orifice diameter D_o");
+    o.add("discharge", cfg.t_max, "s", "simulated discharge time");
+    o.add("seed", seed, "int", "random seed of insertion");
+    o.add("threads", threads_text, "T,T,...", "grandis thread counts, comma-separated");
+    o.add_switch("no-liggghts", no_liggghts, "run grandis only");
+    o.add_switch("no-mpi", no_mpi, "leave out LIGGGHTS under mpirun -np 2");
+    if (!o.parse(argc, argv)) return 0;
+    if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
+    if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
+    if (!(cfg.t_max > 0)) throw cli::usage_error("flag --discharge: " + cli::options::format(cfg.t_max) + " s is not positive");
+    for (double t : cli::parse_number_list("threads", threads_text)) {
+        if (!(t >= 1 && t <= 1024 && t == std::floor(t)))
+            throw cli::usage_error("flag --threads: " + cli::options::format(t) + " is not a thread count in [1, 1024]");
+        threads.push_back(static_cast<int>(t));
     }
-    std::filesystem::create_directories(out);
+    cfg.grains = static_cast<std::size_t>(grains);
+    cfg.seed = static_cast<std::uint64_t>(seed);
+    const bool run_liggghts = !no_liggghts, run_mpi = !no_mpi;
+    out = cli::prepare_output_folder(out).string();
     const double As = grandis::silo_area(cfg.physics);
     const double M0 = static_cast<double>(cfg.grains) * grandis::grain_mass(cfg.physics);
     std::vector<outcome> rows;
@@ -169,4 +179,8 @@ int main(int argc, char** argv) {
     js << "]\n";
     std::printf("grandis memory per grain: %.1f bytes\n", ref.memory_per_grain);
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return grandis::cli::guarded("dem_compare", [&] { return run(argc, argv); });
 }

@@ -3,8 +3,8 @@
 #   make_figures.sh BUILD_DIR THEORY_DIR POURED_JANSSEN_DIR OUT_DIR [REF_DIR TAG]...
 set -euo pipefail
 BUILD=$1; THEORY=$2; JDIR=$3; OUT=$4; shift 4
-"$BUILD/benchmarks/dem/dem_analyze" "$THEORY" | tee "$THEORY/summary.txt"
-"$BUILD/benchmarks/dem/dem_analyze" "$JDIR" | tee "$JDIR/summary.txt"
+"$BUILD/bin/dem_analyze" --runs "$THEORY" --out "$THEORY" | tee "$THEORY/summary.txt"
+"$BUILD/bin/dem_analyze" --runs "$JDIR" --out "$JDIR" | tee "$JDIR/summary.txt"
 # the data behind the figures, under the names docs/figures/ commits them with
 cp "$THEORY/janssen.dat" "$OUT/dem_janssen_lattice.dat"
 cp "$JDIR/janssen.dat" "$OUT/dem_janssen_poured.dat"

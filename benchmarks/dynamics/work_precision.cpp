@@ -2,9 +2,10 @@
 // error of the discharge time and of M(t) on a 50-point grid against a reference, and
 // the time per solve (best of 5 repetitions of a batch lasting >= 20 ms, solver re-used).
 // Then the throughput of a quasi-static sweep over a grid of (Ds, Do, Mp) on 1 and 2
-// threads. Writes CSV files; docs/figures/work_precision.gp renders them.
+// threads. Writes work_precision.csv and sweep_throughput.csv (header line first, a unit
+// in every column name) into --out; docs/figures/work_precision.gp renders them.
 //
-//   bench_dynamics_work_precision [output-directory]     (default: docs/figures)
+//   bench_dynamics_work_precision [--out DIR]     (default: the current directory)
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +17,8 @@
 #include <vector>
 
 #include <grandis/dynamics/discharge.hpp>
+
+#include "program_support.hpp"
 
 using namespace grandis;
 using namespace grandis::dynamics;
@@ -93,8 +96,16 @@ volatile double sink = 0;
 
 } // namespace
 
-int main(int argc, char** argv) {
-    const std::string dir = argc > 1 ? argv[1] : "docs/figures";
+// The program, run by main() under the parser's error contract (exit 2 naming the flag).
+static int run(int argc, char** argv) {
+    std::string out = ".";
+    cli::options opts("bench_dynamics_work_precision",
+                      "Work-precision diagram of grandis::dynamics (error against time per solve, each model and\n"
+                      "solver over rtol 1e-3..1e-12) and the throughput of a quasi-static sweep on 1 and 2 threads.\n"
+                      "Writes work_precision.csv and sweep_throughput.csv into --out; takes minutes.");
+    opts.add("out", out, "DIR", "folder for the CSV files (created if missing)");
+    if (!opts.parse(argc, argv)) return 0;
+    const std::string dir = cli::prepare_output_folder(out).string();
     std::vector<case_> cases = {
         {"quasi-static free (Ds=30mm Do=6mm Mp=0 M0=1kg)", make_scene(0.03, 0.006, 0), 1.0, model::quasi_static, start::rest},
         {"quasi-static forced (Ds=30mm Do=6mm Mp=6kg M0=1kg)", make_scene(0.03, 0.006, 6), 1.0, model::quasi_static, start::rest},
@@ -102,7 +113,8 @@ int main(int argc, char** argv) {
         {"inertial free (Ds=30mm Do=6mm Mp=0 M0=0.2kg, rest)", make_scene(0.03, 0.006, 0), 0.2, model::inertial, start::rest},
     };
     std::ofstream csv(dir + "/work_precision.csv");
-    csv << "# case,solver,rtol,us_per_solve_time_only,us_per_solve_with_grid,error_time,error_mass,rhs_evaluations\n";
+    csv << "case_index,solver,rtol_relative,solve_time_only_us,solve_with_grid_us,error_time_relative,"
+           "error_mass_over_M0,rhs_evaluations_count\n";
     std::printf("%-55s %-12s %8s %10s %10s %10s %10s %9s\n", "case", "solver", "rtol", "us(time)", "us(grid)", "err_t", "err_M",
                 "rhs");
     for (std::size_t ci = 0; ci < cases.size(); ++ci) {
@@ -142,7 +154,7 @@ int main(int argc, char** argv) {
                     << std::max(et, 1e-17) << "," << std::max(em, 1e-17) << "," << r.rhs_evaluations << "\n";
             }
         }
-        csv << "\n\n";  // gnuplot index separator
+        if (ci + 1 < cases.size()) csv << "\n\n";  // gnuplot index separator (csv readers skip blank lines)
     }
     // The bare quadrature (no driver): the time only.
     {
@@ -166,7 +178,7 @@ int main(int argc, char** argv) {
             for (int k = 0; k < 10; ++k)
                 sweep.push_back(make_scene(0.02 + 0.004 * i, 0.004 + 0.0006 * j, 2.0 * k));
     std::ofstream tcsv(dir + "/sweep_throughput.csv");
-    tcsv << "# solver,threads,scenes_per_second\n";
+    tcsv << "solver,threads_count,scenes_per_s\n";
     for (auto method : {solver::quadrature, solver::cvode_bdf}) {
         for (unsigned threads : {1u, 2u}) {
             const int rounds = method == solver::quadrature ? 20 : 3;
@@ -192,4 +204,8 @@ int main(int argc, char** argv) {
         }
     }
     return 0;
+}
+
+int main(int argc, char** argv) {
+    return cli::guarded("bench_dynamics_work_precision", [&] { return run(argc, argv); });
 }

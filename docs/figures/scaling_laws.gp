@@ -1,6 +1,7 @@
 # Renders docs/figures/scaling_laws.png, the theory's scaling plots (paper Figs. 3-6), from
-# the CSV files of the scaling_laws example. Run from the repository root:
-#   build/release/bin/scaling_laws docs/figures && gnuplot docs/figures/scaling_laws.gp
+# the CSV files of the scaling_laws example (the first line of each CSV is its header).
+# Run from the repository root:
+#   build/release/bin/scaling_laws --out docs/figures && gnuplot docs/figures/scaling_laws.gp
 set terminal pngcairo size 1200,900 font ",11"
 set output "docs/figures/scaling_laws.png"
 set datafile separator ","
