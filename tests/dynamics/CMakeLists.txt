@@ -15,3 +15,4 @@ grandis_add_test(test_dynamics_cli SOURCES test_cli_discharge.cpp LIBS grandis::
 target_compile_definitions(test_dynamics_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_dynamics_cli grandis_cli)
 grandis_add_test(test_dynamics_multiprecision SOURCES test_multiprecision.cpp LIBS grandis::dynamics LABELS dynamics)
+grandis_add_test(test_dynamics_random_scenes SOURCES test_random_scenes.cpp LIBS grandis::dynamics LABELS dynamics)

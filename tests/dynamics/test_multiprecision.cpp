@@ -38,3 +38,22 @@ TEST_CASE("50-digit quadrature: Torricelli closed form and the long double refer
         CHECK(rel < 1e-16);
     }
 }
+
+TEST_CASE("50-digit quadrature with its default tolerances (root epsilon of the type)") {
+    // The defaults of solve() and mass_on_grid() are sqrt(epsilon) of the scalar, ~1e-25
+    // here: the free-discharge Torricelli time to well below double precision, and M(t)
+    // on the closed form M(t) = (sqrt(M0) - p t / (2 sqrt(a)))^2.
+    scene<mp50> s;
+    s.constants.mu_o = 0;
+    s.piston_mass = 0;
+    quadrature_solver<mp50> q(12);
+    const auto r = q.solve(s, mp50(1), false);
+    const mp50 a = bulk_density(s) * silo_area(s);
+    const mp50 p = outlet_density(s) * orifice_area(s) * sqrt(mp50(2) * s.gravity);
+    const mp50 exact = mp50(2) * sqrt(a) / p;
+    CHECK(static_cast<double>(abs(r.discharge_time / exact - 1)) < 1e-24);
+    const mp50 t = exact / 3;
+    const auto m = q.mass_on_grid({t}, r.discharge_time);
+    const mp50 root = mp50(1) - p * t / (mp50(2) * sqrt(a));
+    CHECK(static_cast<double>(abs(m[0] / (root * root) - 1)) < 1e-24);
+}

@@ -121,6 +121,8 @@ TEST_CASE("a time limit gives the unfinished outcome with the mass left then") {
         CHECK(r.end == outcome::unfinished);
         CHECK(r.discharge_time == rel(t_max));
         CHECK(r.mass_left == rel(m_half).epsilon(1e-6));
+        // Q_end is the rate of the state at t_max, Q(mass_left), not Q at the end of the run.
+        CHECK(r.flow_rate_end == rel(quasi_static_system(s, 1.0, false).flow_rate(r.mass_left)).epsilon(1e-6));
     }
 }
 

@@ -227,6 +227,7 @@ private:
         double mass_scale() const { return m0_; }
         double end_mass() const { return qs_.end_mass(); }
         double stop_level() const { return 0.0; }
+        double flow_stop_level() const { return 0.0; }
         double tail_time(const state2&) const { return 0.0; }
 
     private:
@@ -267,6 +268,13 @@ private:
         st.time_scale = q_scale > 0 ? m0 / q_scale : 1.0;
         st.emptied_mass = sys.end_mass() > 0 ? -1.0 : std::numeric_limits<double>::infinity();
         st.rk4_step = o.rk4_step > 0 ? o.rk4_step : st.time_scale * std::pow(o.rtol, 0.25) / 4;
+        if constexpr (requires { sys.spectral_bound(); }) {
+            // The fixed step must also resolve the fastest mode (near the end, where H''
+            // is largest): h |lambda| <= rtol^(1/4) keeps RK4's local error (h lambda)^5
+            // below rtol there, and far inside its stability limit 2.78.
+            const double lambda = sys.spectral_bound();
+            if (o.rk4_step == 0 && lambda > 0) st.rk4_step = std::min(st.rk4_step, std::pow(o.rtol, 0.25) / lambda);
+        }
         if (o.method == solver::cvode_bdf || o.method == solver::cvode_adams) {
             // CVODE controls the error per step, so its global error grows like
             // rtol^(q/(q+1)) (q <= 5) rather than rtol. Asking it for
@@ -288,7 +296,7 @@ private:
         case solver::rk4: tr = integrate_rk4(sys, st); break;
         case solver::quadrature: break;  // handled by the caller
         }
-        if (tr.event == 1) {
+        if (tr.event == 1 && sys.flow_stop_level() == 0) {
             // The flow can only stop where the bracket H vanishes (quasi-static: s^2 = H) or is
             // negative (inertial: Q' = a^2 (g H - c Q^2)/(M/4 + M_p) <= 0 at Q = 0). A stop
             // where H is clearly positive is an artefact of an unstable step: say so.
@@ -366,10 +374,11 @@ private:
         if (!o.grid.empty()) r.mass = q.mass_on_grid(o.grid, qr.discharge_time);
         r.rhs_evaluations = static_cast<long>(q.evaluations());
         r.steps = 0;
-        if (r.end == outcome::unfinished) {
-            r.mass_left = q.mass_on_grid({o.t_max}, qr.discharge_time)[0];
-        }
         quasi_static_system sys(s, *walters_, m0, orifice_plate);
+        if (r.end == outcome::unfinished) {  // stopped by t_max: the state there
+            r.mass_left = q.mass_on_grid({o.t_max}, qr.discharge_time)[0];
+            r.flow_rate_end = sys.flow_rate(r.mass_left);
+        }
         r.flow_rate.resize(r.mass.size());
         r.flow_rate_rate.resize(r.mass.size());
         for (std::size_t i = 0; i < r.mass.size(); ++i) {

@@ -64,9 +64,9 @@ inline outcome classify_stop(const state2& y, int which, double emptied_mass) {
 }
 
 /// First decreasing zero crossing of y0 or y1 between two states (index, or -1).
-inline int crossing(const state2& a, const state2& b, double level0) {
+inline int crossing(const state2& a, const state2& b, double level0, double level1) {
     const bool c0 = a[0] > level0 && b[0] <= level0;
-    const bool c1 = a[1] > 0 && b[1] <= 0;
+    const bool c1 = a[1] > level1 && b[1] <= level1;
     if (c0 && c1) return 2;  // both: the caller refines each and takes the first
     return c0 ? 0 : (c1 ? 1 : -1);
 }
@@ -141,7 +141,7 @@ struct cvode_thunks {
     }
     static int roots(void* d, double, const double* y, double* g) {
         g[0] = y[0] - static_cast<const System*>(d)->stop_level();
-        g[1] = y[1];
+        g[1] = y[1] - static_cast<const System*>(d)->flow_stop_level();
         return cvode::success;
     }
 };
@@ -161,7 +161,8 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
     cv.set_tolerances(st.rtol, atol.data());
     cv.set_root_directions({-1, -1});
     const bool bounded = std::isfinite(st.t_max);
-    if (bounded) cv.set_stop_time(st.t_max);
+    // Always set: CVodeReInit keeps the stop time of an earlier solve on this integrator.
+    cv.set_stop_time(bounded ? st.t_max : std::numeric_limits<double>::max());
     std::size_t next = 0;
     double horizon = st.time_scale;
     for (;;) {
@@ -225,7 +226,7 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
     stepper.initialize(y, 0.0, 1e-6 * st.time_scale);
     std::size_t next = 0;
     int retries = 0;
-    const double level0 = sys.stop_level();
+    const double level0 = sys.stop_level(), level1 = sys.flow_stop_level();
     auto at = [&](double t, state2& out) { stepper.calc_state(t, out); };
     for (long step = 0;; ++step) {
         if (step >= max_steps)
@@ -249,15 +250,15 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
         const state2 y0 = y;
         const state2 y1 = stepper.current_state();
         double t_end = interval.second;
-        int which = detail::crossing(y0, y1, level0);
+        int which = detail::crossing(y0, y1, level0, level1);
         if (which >= 0) {
             if (which == 2) {
                 const double ta = detail::refine_root(at, interval.first, interval.second, 0, level0);
-                const double tb = detail::refine_root(at, interval.first, interval.second, 1, 0.0);
+                const double tb = detail::refine_root(at, interval.first, interval.second, 1, level1);
                 which = ta <= tb ? 0 : 1;
                 t_end = std::min(ta, tb);
             } else {
-                t_end = detail::refine_root(at, interval.first, interval.second, which, which == 0 ? level0 : 0.0);
+                t_end = detail::refine_root(at, interval.first, interval.second, which, which == 0 ? level0 : level1);
             }
         }
         if (detail::finish_step(at, t_end, interval.second, which >= 0, which, st, next, tr)) break;
@@ -328,8 +329,8 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
                                      "(the problem is stiff; use cvode-bdf or a smaller step)");
         }
         state2 kn{};
-        const double level0 = sys.stop_level();
-        const bool crosses = detail::crossing(y, yn, level0) >= 0;
+        const double level0 = sys.stop_level(), level1 = sys.flow_stop_level();
+        const bool crosses = detail::crossing(y, yn, level0, level1) >= 0;
         // The end state may lie outside the model's domain when the step crosses the end.
         if (!sys.rhs(yn, kn)) kn = k4;
         ++evaluations;
@@ -341,15 +342,15 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
             for (std::size_t i = 0; i < 2; ++i) out[i] = h00 * ya[i] + h10 * h * fa[i] + h01 * yn[i] + h11 * h * kn[i];
         };
         double t_end = t0 + h;
-        int which = detail::crossing(y, yn, level0);
+        int which = detail::crossing(y, yn, level0, level1);
         if (crosses) {
             if (which == 2) {
                 const double ta = detail::refine_root(at, t0, t0 + h, 0, level0);
-                const double tb = detail::refine_root(at, t0, t0 + h, 1, 0.0);
+                const double tb = detail::refine_root(at, t0, t0 + h, 1, level1);
                 which = ta <= tb ? 0 : 1;
                 t_end = std::min(ta, tb);
             } else {
-                t_end = detail::refine_root(at, t0, t0 + h, which, which == 0 ? level0 : 0.0);
+                t_end = detail::refine_root(at, t0, t0 + h, which, which == 0 ? level0 : level1);
             }
         }
         if (detail::finish_step(at, t_end, t0 + h, crosses, which, st, next, tr)) break;

@@ -116,6 +116,11 @@ public:
     [[nodiscard]] T head(const T& mass) const { return (*this)(mass).head; }
     /// rho_b A_s (kg/m).
     [[nodiscard]] const T& mass_per_height() const { return a_; }
+    /// The mass over which the wall-friction exponential e^{-4 B z / D_s} of H decays by
+    /// 1/e, rho_b A_s D_s / (4 B) (kg; +inf for B = 0): H is linear in M far above it.
+    [[nodiscard]] T decay_mass() const {
+        return k4_ > T(0) ? T(a_ / k4_) : T(std::numeric_limits<double>::infinity());
+    }
 
 private:
     stress::walters_model<T> walters_;
@@ -178,6 +183,21 @@ public:
         head_start_ = h0;
         s_ref_ = std::sqrt(std::max({h0, he, std::numeric_limits<double>::min()}));
         arrest_mass_ = h0 > 0 ? arrest_mass(head_, initial_mass) : initial_mass;
+        if (h0 > 0 && arrest_mass_ == 0) {
+            // The column empties, and on the exact solution M = 0 exactly where s^2 = H(0):
+            // either event marks the end. Pose it on the component that crosses its level
+            // faster (scaled), so that a state error delta moves the time by delta/rate.
+            // Without a piston H(0) = 0: M touches 0 tangentially (M ~ tau^2, a double root
+            // that an error delta moves by sqrt(delta)) while s crosses 0 at the finite
+            // rate p H'(0)/2. With a light piston the M rate p sqrt(H(0)) is still small.
+            const auto e = head_(0.0);
+            const double s_end = std::sqrt(std::max(e.head, 0.0));
+            const double rate_mass = s_end / mass_ref_, rate_root = e.slope / (2 * s_ref_);  // times p
+            if (rate_root > rate_mass) {
+                mass_level_ = -1;  // M = -M0 is never reached first: the M event is off
+                flow_level_ = s_end / s_ref_;
+            }
+        }
     }
 
     static constexpr bool second_order = false;
@@ -215,10 +235,19 @@ public:
         return h > 0 ? prefactor_ * std::sqrt(h) : 0.0;
     }
     [[nodiscard]] double mass_scale() const { return mass_ref_; }
+    /// Bound of the Jacobian's spectral radius over the discharge (1/s): the eigenvalues
+    /// are +-p sqrt(-H''(M)/2), and |H''| ~ e^{-4 B z / D_s} is largest at M = 0.
+    [[nodiscard]] double spectral_bound() const {
+        return prefactor_ * std::sqrt(std::abs(head_(0.0).curvature) / 2);
+    }
     /// Where the model stops (kg): 0 if it empties, else the mass of the arrest.
     [[nodiscard]] double end_mass() const { return arrest_mass_; }
-    /// The emptied event is y0 = stop_level(); here M = 0 itself (a simple root).
-    [[nodiscard]] double stop_level() const { return 0.0; }
+    /// The emptied event is y0 = stop_level(): M = 0 itself where M crosses 0 at a finite
+    /// rate (a piston), else off (-1) and the end is posed on s (flow_stop_level()).
+    [[nodiscard]] double stop_level() const { return mass_level_; }
+    /// The event on y1: s = 0 (an arrest), or s = sqrt(H(0)) where that marks the end of
+    /// an emptying discharge better than M = 0 does (a simple root either way).
+    [[nodiscard]] double flow_stop_level() const { return flow_level_; }
     /// Time from the emptied event to M = 0 (s) and the shape of M there; none here.
     [[nodiscard]] double tail_time(const state2&) const { return 0.0; }
     [[nodiscard]] double prefactor() const { return prefactor_; }
@@ -231,6 +260,8 @@ private:
     double head_start_{};
     double s_ref_{};
     double arrest_mass_{};
+    double mass_level_{0};
+    double flow_level_{0};
 };
 
 /// The inertial model, state (M, Q), y = (M/M_ref, Q/Q_ref):
@@ -304,6 +335,8 @@ public:
     /// event is M = 0. Set by the driver from the tolerance (scaled by M0).
     void set_stop_mass_fraction(double fraction) { stop_level_ = mp_ > 0 ? 0.0 : fraction; }
     [[nodiscard]] double stop_level() const { return stop_level_; }
+    /// The event on y1 is Q = 0 (the column stops).
+    [[nodiscard]] double flow_stop_level() const { return 0.0; }
     [[nodiscard]] double tail_time(const state2& y) const {
         if (!(stop_level_ > 0) || !(y[1] > 0)) return 0.0;
         return 2 * y[0] * mass_ref_ / (y[1] * rate_ref_);

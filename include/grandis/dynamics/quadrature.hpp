@@ -19,6 +19,7 @@
 #include <boost/math/quadrature/gauss.hpp>
 #include <boost/math/quadrature/gauss_kronrod.hpp>
 #include <boost/math/quadrature/tanh_sinh.hpp>
+#include <boost/math/tools/precision.hpp>
 #include <boost/math/tools/toms748_solve.hpp>
 
 #include <grandis/core/parameters.hpp>
@@ -48,12 +49,12 @@ public:
     /// The discharge time and outcome. tolerance: tanh-sinh's termination tolerance (the
     /// error achieved is usually far below it: each level doubles the correct digits).
     quadrature_result<T> solve(const scene<T>& s, const T& initial_mass, bool orifice_plate,
-                               T tolerance = std::sqrt(std::numeric_limits<T>::epsilon())) {
+                               T tolerance = boost::math::tools::root_epsilon<T>()) {
         return solve(s, stress::make_walters(s), initial_mass, orifice_plate, tolerance);
     }
     /// With an explicit Walters model (a closure such as Hagen's).
     quadrature_result<T> solve(const scene<T>& s, const stress::walters_model<T>& walters, const T& initial_mass,
-                               bool orifice_plate, T tolerance = std::sqrt(std::numeric_limits<T>::epsilon())) {
+                               bool orifice_plate, T tolerance = boost::math::tools::root_epsilon<T>()) {
         setup(s, walters, initial_mass, orifice_plate);
         quadrature_result<T> r;
         r.flow_rate_start = rate(initial_mass);
@@ -67,7 +68,7 @@ public:
         r.flow_rate_end = r.end == outcome::emptied ? rate(T(0)) : T(0);
         T err = 0;
         met_no_flow_ = false;
-        r.discharge_time = segment(T(0), u_max_, tolerance, &err);
+        r.discharge_time = whole(tolerance, &err);
         if (met_no_flow_ && end_ == outcome::emptied) {
             // The integrand met H <= 0 inside (0, M0) although H(0) >= 0: a dip of H below
             // zero stops the column on the way. Locate it and integrate to it instead.
@@ -75,7 +76,7 @@ public:
             if (end_ == outcome::arrested) {
                 prepare_end();
                 met_no_flow_ = false;
-                r.discharge_time = segment(T(0), u_max_, tolerance, &err);
+                r.discharge_time = whole(tolerance, &err);
             }
             r.end = end_;
             r.mass_left = end_mass_;
@@ -89,7 +90,7 @@ public:
     /// M(t) at the (ascending, >= 0) times, by Newton on t(M) with the integral marched
     /// from grid point to grid point. Call after solve() on the same scene.
     std::vector<T> mass_on_grid(const std::vector<T>& times, const T& discharge_time,
-                                T tolerance = std::sqrt(std::numeric_limits<T>::epsilon())) {
+                                T tolerance = boost::math::tools::root_epsilon<T>()) {
         using std::abs;
         using std::sqrt;
         std::vector<T> masses;
@@ -191,6 +192,29 @@ private:
         }
         if (!(q > T(0))) { met_no_flow_ = true; return T(0); }
         return T(T(2) / (prefactor_ * sqrt(q)));
+    }
+
+    /// t over the whole discharge, u in [0, u_max], in pieces split at the masses
+    /// M_end + 4^j M_x (M_x the decay mass of H): a tall column's H bends only within a
+    /// few M_x of the bottom, a feature at u ~ sqrt(M_x) << u_max that tanh-sinh's
+    /// level-to-level termination test can step over when given the interval whole.
+    T whole(const T& tolerance, T* err) {
+        using std::sqrt;
+        const T range = initial_mass_ - end_mass_;
+        const T mx = head_->decay_mass();
+        T total = 0, e_total = 0, lower = 0;
+        using std::max;
+        for (T m = max(mx, T(range * T(1e-12))); m < range / T(4); m *= T(4)) {
+            const T upper = sqrt(m);
+            T e = 0;
+            total += segment(lower, upper, tolerance, &e);
+            e_total += e;
+            lower = upper;
+        }
+        T e = 0;
+        total += segment(lower, u_max_, tolerance, &e);
+        if (err) *err = e_total + e;
+        return total;
     }
 
     T segment(const T& a, const T& b, const T& tolerance, T* err) {
