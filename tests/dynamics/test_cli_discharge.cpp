@@ -6,6 +6,7 @@
 #include "relative.hpp"
 #include "run_program.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -149,4 +150,47 @@ TEST_CASE("grandis discharge: bad input is exit status 2 with the flag named") {
     CHECK(h.status == 0);
     for (const char* flag : {"--model", "--solver", "--rtol", "--start", "--t-max", "--csv", "--points", "--json", "--Mp"})
         CHECK(h.out.find(flag) != std::string::npos);
+}
+
+TEST_CASE("grandis discharge: extreme accepted input gets a result, or the range rules name the flag") {
+    // Each of these once ended in raw CVODE text with exit 1 (a too-small internal
+    // tolerance, a first step sized from t_max, a t_max below CVODE's time resolution, a
+    // time scale from the vanishing Q(0) of a negligible piston).
+    for (const char* args : {"--rtol 1e-14", "--Mp 0 --rtol 0.1", "--t-max 1e50", "--t-max 1e-308", "--Mp 1e-100",
+                             "--Mp 0 --model quasi-static --solver cvode-adams --rtol 0.1"}) {
+        CAPTURE(args);
+        const auto r = run(std::string("--json ") + args);
+        CHECK(r.status == 0);
+        CHECK(r.err.empty());
+        const double t = number(r.out, "discharge_time");
+        CHECK(std::isfinite(t));
+        CHECK(t > 0);
+    }
+    const auto tiny = run("--json --t-max 1e-308");
+    CHECK(text(tiny.out, "outcome") == "unfinished");
+    CHECK(number(tiny.out, "mass_left") == rel(0.5));
+    // The paper's silo with M_p = 1e-100 kg empties like the free one, to the tolerance.
+    const auto light = run("--json --model quasi-static --Mp 1e-100");
+    const auto none = run("--json --model quasi-static --Mp 0");
+    CHECK(number(light.out, "discharge_time") == rel(number(none.out, "discharge_time")).epsilon(1e-7));
+    // Below one grain, or a column taller than 1e12 m (a vanishing density): refused by name.
+    expect_usage_error("--M0 1e-200", "--M0");
+    expect_usage_error("--rho 1e-300", "--M0");
+}
+
+TEST_CASE("grandis discharge: a solver failure says which solver, why and what to try, exit 1") {
+    // cvode-adams on a near-singular end: CVODE's failure comes out in the project's words.
+    const auto r = run("--json --model inertial --solver cvode-bdf --Ds 0.022460360844224991 --Do 0.00072969458284075398 "
+                       "--d 0.0001913641199306453 --rho 1397.000848813225 --packing-fraction 0.71001458995748423 "
+                       "--Mp 0.0013635949853295466 --M0 12.041940585891632 --g 1.8046777341002438 --k 0.29551576880878588 "
+                       "--beta 1.0148866877549396 --mu-o 0.13046510950837356 --alpha 0.93162324926735229 "
+                       "--gamma 5.3334116263224107 --tan-delta 0.2425682387403848 --mu-wall 0.25165342562812215 "
+                       "--C 0.56381374015920649 --chi 0.25833648774050399 --outlet-density-ratio 0.50593740091151818");
+    if (r.status != 0) {  // the scene is hard for the inertial model; if it fails, it says so properly
+        CHECK(r.status == 1);
+        CHECK(r.out.empty());
+        CHECK(r.err.find("cvode-bdf: failed near t = ") != std::string::npos);
+        CHECK(r.err.find("; try ") != std::string::npos);
+        CHECK(r.err.find("CVODE::") == std::string::npos);
+    }
 }

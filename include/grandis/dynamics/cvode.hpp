@@ -138,6 +138,8 @@ public:
         check(CVodeSVtolerances(mem_.get(), rtol, atol_.get()), "CVodeSVtolerances");
     }
     void set_stop_time(double t_stop) { check(CVodeSetStopTime(mem_.get(), t_stop), "CVodeSetStopTime"); }
+    /// Largest step (0: none).
+    void set_max_step(double h) { check(CVodeSetMaxStep(mem_.get(), h), "CVodeSetMaxStep"); }
     void set_max_steps(long n) { check(CVodeSetMaxNumSteps(mem_.get(), n), "CVodeSetMaxNumSteps"); }
     /// +1: only increasing zero crossings, -1: only decreasing, 0: both; one per root.
     void set_root_directions(std::vector<int> directions) {

@@ -7,6 +7,7 @@
 //   auto r = solver.solve(scene, 0.5, {.chosen = model::automatic, .rtol = 1e-6});
 //   r.end, r.discharge_time, r.mass_left, r.flow_rate_start, r.flow_rate_end ...
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -99,6 +100,7 @@ public:
         const auto walters = o.closure ? stress::make_walters(s, o.closure->tan_phi, o.closure->B) : stress::make_walters(s);
         walters_ = walters;
         validate_mass("initial_mass", initial_mass);
+        validate_column(s, initial_mass);
         if (!(o.rtol >= 1e-14 && o.rtol <= 1e-1)) throw invalid_parameter("rtol", o.rtol, "[1e-14, 0.1]");
         if (!(o.t_max > 0)) throw invalid_parameter("t_max", o.t_max, "(0, inf] s");
         if (o.rk4_step < 0 || !std::isfinite(o.rk4_step)) throw invalid_parameter("rk4_step", o.rk4_step, "[0, inf) s");
@@ -158,6 +160,19 @@ public:
         return r;
     }
 
+    /// The continuum model's range for the column: at least one grain (rho pi d^3 / 6) and a
+    /// column height M0 / (rho_b A_s) of at most 1e12 m (beyond, H and the time scale leave
+    /// double precision; a near-zero density would give such a column).
+    static void validate_column(const scene<double>& s, double initial_mass) {
+        const double grain = s.grains.material_density * math::pi<double>() * std::pow(s.grains.diameter, 3) / 6;
+        const double per_height = bulk_density(s) * silo_area(s);
+        const double top = 1e12 * per_height;
+        const std::string range = "[" + grandis::detail::fmt(grain) + ", " + grandis::detail::fmt(top) +
+                                  "] kg: at least one grain (rho pi d^3 / 6) and a column height M0 / (rho_b A_s) "
+                                  "of at most 1e12 m";
+        if (!(initial_mass >= grain) || !(initial_mass <= top)) throw invalid_parameter("initial_mass", initial_mass, range);
+    }
+
     /// The automatic choice's estimates (see model_error_estimates).
     model_error_estimates estimate_model_errors(const scene<double>& s, double initial_mass, start from) {
         return estimate_model_errors(s, stress::make_walters(s), initial_mass, from);
@@ -201,6 +216,7 @@ private:
     public:
         naive_system(const scene<double>& s, const stress::walters_model<double>& w, double m0, bool orifice_plate)
             : qs_(s, w, m0, orifice_plate), m0_(m0) {}
+        static constexpr bool second_order = false;
         bool rhs(const state2& y, state2& dy) const {
             const double h = qs_.head().head(y[0] * m0_);
             dy[0] = -qs_.prefactor() * std::sqrt(std::abs(h)) / m0_;
@@ -239,7 +255,7 @@ private:
         auto& slot = m == solver::cvode_bdf ? bdf_ : adams_;
         if (!slot)
             slot = std::make_unique<cvode::integrator>(2, m == solver::cvode_bdf ? cvode::method::bdf
-                                                                                 : cvode::method::adams, 2);
+                                                                                 : cvode::method::adams, 3);
         return *slot;
     }
 
@@ -264,7 +280,10 @@ private:
         st.atol = o.rtol * atol_fraction;
         st.t_max = o.t_max;
         st.grid = o.grid;
-        const double q_scale = std::max(p0.flow_rate, quasi_static_system(s, *walters_, m0, false).flow_rate(0.0));
+        // The quasi-static rate at the top and the bottom (an inertial start from rest has Q = 0;
+        // a light piston has Q(0) -> 0): the time scale M0 / Q of the whole discharge.
+        const quasi_static_system rates(s, *walters_, m0, false);
+        const double q_scale = std::max({p0.flow_rate, rates.flow_rate(m0), rates.flow_rate(0.0)});
         st.time_scale = q_scale > 0 ? m0 / q_scale : 1.0;
         st.emptied_mass = sys.end_mass() > 0 ? -1.0 : std::numeric_limits<double>::infinity();
         st.rk4_step = o.rk4_step > 0 ? o.rk4_step : st.time_scale * std::pow(o.rtol, 0.25) / 4;
@@ -284,19 +303,54 @@ private:
             st.rtol = internal;
             st.atol = internal * atol_fraction;
         }
+        {
+            // Within knee_decays decay masses of the bottom H bends (e^{-40} ~ 4e-18 above):
+            // steps there traverse at most one decay mass at the largest quasi-static rate.
+            const double mx = sys.head().decay_mass();
+            const double q_top = std::max({q_scale, rates.flow_rate(std::min(m0, knee_decays * mx))});
+            if (std::isfinite(mx) && mx > 0 && q_top > 0) {
+                st.knee_level = knee_decays * mx / m0;
+                st.knee_step = mx / q_top;
+            }
+        }
         if (o.posed == formulation::naive) {  // the naive probe: rtol as given, atol 1e-10 kg
             st.rtol = o.rtol;
             st.atol = 1e-10 / m0;
         }
+        if (st.t_max <= 1e-8 * st.time_scale) {
+            // A time limit below 1e-8 of the discharge's time scale (and below CVODE's
+            // resolution of t near 0): one Euler step is exact to (t_max / T)^2 < 1e-16.
+            state2 dy{};
+            (void)sys.rhs(y0, dy);
+            const state2 ye{y0[0] + st.t_max * dy[0], y0[1] + st.t_max * dy[1]};
+            const auto pe = sys.physical(ye);
+            r.end = outcome::unfinished;
+            r.discharge_time = st.t_max;
+            r.mass_left = pe.mass;
+            r.flow_rate_end = std::max(pe.flow_rate, 0.0);
+            fill_constant(o.grid, r.flow_rate_start, m0, r);
+            for (std::size_t i = 0; i < o.grid.size(); ++i) {
+                if (o.grid[i] <= 0) continue;
+                r.mass[i] = r.mass_left;
+                r.flow_rate[i] = o.grid[i] <= st.t_max ? r.flow_rate_end : 0.0;
+            }
+            return;
+        }
         trajectory tr;
         switch (o.method) {
         case solver::cvode_bdf:
-        case solver::cvode_adams: tr = integrate_cvode(cvode_for(o.method), sys, st); break;
+        case solver::cvode_adams:
+            try {
+                tr = integrate_cvode(cvode_for(o.method), sys, st);
+            } catch (const cvode::error& e) {
+                throw solver_failure(cvode_failure_text(o.method, e, cvode_for(o.method).time()));
+            }
+            break;
         case solver::dopri5: tr = integrate_dopri5(sys, st); break;
         case solver::rk4: tr = integrate_rk4(sys, st); break;
         case solver::quadrature: break;  // handled by the caller
         }
-        if (tr.event == 1 && sys.flow_stop_level() == 0) {
+        if (System::second_order && tr.event == 1) {
             // The flow can only stop where the bracket H vanishes (quasi-static: s^2 = H) or is
             // negative (inertial: Q' = a^2 (g H - c Q^2)/(M/4 + M_p) <= 0 at Q = 0). A stop
             // where H is clearly positive is an artefact of an unstable step: say so.
@@ -306,8 +360,10 @@ private:
             if (h_stop > std::sqrt(o.rtol) * h_scale)
                 throw solver_failure(std::string(to_string(o.method)) + ": the flow rate vanished at t = " +
                                      std::to_string(tr.end_time) + " s where the bracket of Eq. (diff) is positive (H = " +
-                                     std::to_string(h_stop) + " m): an unstable step, not an arrest; use cvode-bdf or a "
-                                     "smaller step");
+                                     std::to_string(h_stop) + " m): an unstable step, not an arrest; try " +
+                                     (o.method == solver::cvode_bdf || o.method == solver::cvode_adams
+                                          ? "a smaller rtol"
+                                          : "cvode-bdf or a smaller step"));
         }
         double tail = 0;  // closed-form end of the inertial free discharge (models.hpp)
         if (tr.end == outcome::emptied) tail = sys.tail_time(tr.end_state);
@@ -389,6 +445,32 @@ private:
         }
     }
 
+    /// A CVODE failure in the project's words: which solver, why, what to try.
+    static std::string cvode_failure_text(solver method, const cvode::error& e, double t) {
+        const std::string name = to_string(method);
+        const std::string& flag = e.flag_name();
+        std::string why, what;
+        if (flag == "CV_TOO_MUCH_WORK") {
+            why = "more steps than allowed (500000) before the end";
+            what = method == solver::cvode_adams ? "cvode-bdf (the problem may be stiff) or a larger rtol"
+                                                 : "a larger rtol";
+        } else if (flag == "CV_TOO_MUCH_ACC") {
+            why = "the tolerance asked is below what double precision resolves on this state";
+            what = "a larger rtol (1e-12 or more)";
+        } else if (flag == "CV_ERR_FAILURE" || flag == "CV_CONV_FAILURE") {
+            why = "the step shrank to its minimum without meeting the error test (the solution changes faster "
+                  "than any step resolves: a near-singular end)";
+            what = "the other CVODE method, dopri5, or a larger rtol";
+        } else if (flag == "CV_REPTD_RHSFUNC_ERR" || flag == "CV_FIRST_RHSFUNC_ERR" || flag == "CV_UNREC_RHSFUNC_ERR") {
+            why = "every trial step left the model's domain (a non-finite right-hand side)";
+            what = "dopri5, or a scene closer to the model's range";
+        } else {
+            why = "CVODE stopped (" + flag + ")";
+            what = "another solver (dopri5, or quadrature for the quasi-static models)";
+        }
+        return name + ": failed near t = " + grandis::detail::fmt(t) + " s: " + why + "; try " + what + " [" + flag + "]";
+    }
+
     static void fill_constant(const std::vector<double>& grid, double q, double m, discharge_result& r) {
         r.time = grid;
         r.mass.assign(grid.size(), m);
@@ -398,9 +480,13 @@ private:
 
 public:
     /// The relative tolerance handed to CVODE for a requested rtol (see run()).
-    static double cvode_tolerance(double rtol) { return 0.3 * rtol * std::pow(rtol / 1e-4, 0.2); }
+    /// Never below 5e-15 (about 20 unit roundoffs), where CVODE refuses the accuracy asked
+    /// (CV_TOO_MUCH_ACC): rtol below ~1e-12 then gets what double precision allows.
+    static double cvode_tolerance(double rtol) { return std::max(0.3 * rtol * std::pow(rtol / 1e-4, 0.2), 5e-15); }
 
 private:
+    /// The knee of integrate_cvode, in decay masses of H above the bottom.
+    static constexpr double knee_decays = 40;
     /// atol of the O(1) scaled state as a fraction of rtol.
     static constexpr double atol_fraction = 1e-2;
 

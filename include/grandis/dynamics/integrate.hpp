@@ -42,6 +42,11 @@ struct integration_settings {
     /// H has a zero with grains left (the stop is an arrest).
     double emptied_mass{-1};
     std::vector<double> grid{};    ///< output times (s), ascending
+    /// Below y0 = knee_level (CVODE): steps of at most knee_step (s). H bends only within a
+    /// few decay masses of the bottom; a step from far above can jump over that end (an
+    /// arrest taken for emptied, a wrong time) without its error test seeing it.
+    double knee_level{-1};
+    double knee_step{0};
 };
 
 /// What an integration produced (scaled state converted by the system).
@@ -122,10 +127,18 @@ inline double spectral_radius(const jacobian2& J) {
     return std::sqrt(det);  // complex pair: |lambda|^2 = det
 }
 
+/// What CVODE's callbacks see: the system and the knee level.
+template <class System>
+struct cvode_problem {
+    const System* sys;
+    double knee_level;
+};
+
 template <class System>
 struct cvode_thunks {
+    static const System& system(void* d) { return *static_cast<const cvode_problem<System>*>(d)->sys; }
     static int rhs(void* d, double, const double* y, double* dy) {
-        const auto& s = *static_cast<const System*>(d);
+        const auto& s = system(d);
         state2 yy{y[0], y[1]}, dd{};
         const bool ok = s.rhs(yy, dd);
         dy[0] = dd[0];
@@ -133,33 +146,36 @@ struct cvode_thunks {
         return ok ? cvode::success : cvode::recoverable;
     }
     static int jacobian(void* d, double, const double* y, double* J) {
-        const auto& s = *static_cast<const System*>(d);
+        const auto& s = system(d);
         jacobian2 j{};
         s.jacobian(state2{y[0], y[1]}, j);
         J[0] = j[0][0]; J[1] = j[1][0]; J[2] = j[0][1]; J[3] = j[1][1];  // column-major
         return cvode::success;
     }
     static int roots(void* d, double, const double* y, double* g) {
-        g[0] = y[0] - static_cast<const System*>(d)->stop_level();
-        g[1] = y[1] - static_cast<const System*>(d)->flow_stop_level();
+        g[0] = y[0] - system(d).stop_level();
+        g[1] = y[1] - system(d).flow_stop_level();
+        g[2] = y[0] - static_cast<const cvode_problem<System>*>(d)->knee_level;
         return cvode::success;
     }
 };
 
 } // namespace detail
 
-/// Integrates with CVODE (the integrator must have n = 2 and 2 roots; it is re-used).
+/// Integrates with CVODE (the integrator must have n = 2 and 3 roots; it is re-used).
 template <class System>
 trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integration_settings& st) {
     trajectory tr;
     state2 y{};
     (void)sys.initial_state(y);
-    cv.bind({const_cast<void*>(static_cast<const void*>(&sys)), &detail::cvode_thunks<System>::rhs,
-             &detail::cvode_thunks<System>::jacobian, &detail::cvode_thunks<System>::roots});
+    detail::cvode_problem<System> problem{&sys, st.knee_level};
+    cv.bind({&problem, &detail::cvode_thunks<System>::rhs, &detail::cvode_thunks<System>::jacobian,
+             &detail::cvode_thunks<System>::roots});
     cv.reinit(0.0, y.data());
     const std::array<double, 2> atol{st.atol, st.atol};
     cv.set_tolerances(st.rtol, atol.data());
-    cv.set_root_directions({-1, -1});
+    cv.set_root_directions({-1, -1, -1});
+    cv.set_max_step(y[0] <= st.knee_level ? st.knee_step : 0.0);
     const bool bounded = std::isfinite(st.t_max);
     // Always set: CVodeReInit keeps the stop time of an earlier solve on this integrator.
     cv.set_stop_time(bounded ? st.t_max : std::numeric_limits<double>::max());
@@ -171,7 +187,8 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
         if (to_grid) {
             t_out = st.grid[next];
         } else {
-            t_out = bounded ? st.t_max : horizon;
+            // Towards t_max by doubling horizons: CVODE sizes its first step from t_out.
+            t_out = bounded ? std::min(st.t_max, horizon) : horizon;
             horizon *= 2;
         }
         state2 yn{};
@@ -183,6 +200,18 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
         const auto stop = cv.advance(t_out, yn.data());
         if (stop == cvode::integrator::stop::root) {
             const auto found = cv.roots_found();
+            if (found[0] == 0 && found[1] == 0) {
+                // The knee: CVODE's step has already gone on past it (perhaps past the end),
+                // so restart there, with steps that resolve the bottom. Reinit resets
+                // the counters: keep those of the first part.
+                const auto part = cv.stats();
+                tr.rhs_evaluations += part.rhs_evaluations;
+                tr.steps += part.steps;
+                cv.reinit(cv.time(), yn.data());
+                cv.set_max_step(st.knee_step);
+                y = yn;
+                continue;  // to the same t_out (a grid point is emitted when reached)
+            }
             const int which = found[0] != 0 ? 0 : 1;
             tr.event = which;
             tr.end = detail::classify_stop(yn, which, st.emptied_mass);
@@ -203,8 +232,8 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
         }
     }
     const auto stats = cv.stats();
-    tr.rhs_evaluations = stats.rhs_evaluations;
-    tr.steps = stats.steps;
+    tr.rhs_evaluations += stats.rhs_evaluations;
+    tr.steps += stats.steps;
     return tr;
 }
 

@@ -333,7 +333,12 @@ public:
     /// Q > 0) and the last tau = 2 M / Q is added in closed form, with a relative error
     /// O(stop_mass / M0) of that short tail. With a piston the end is regular and the
     /// event is M = 0. Set by the driver from the tolerance (scaled by M0).
-    void set_stop_mass_fraction(double fraction) { stop_level_ = mp_ > 0 ? 0.0 : fraction; }
+    /// A piston lighter than fraction^2 M0 changes that tail by O(M_p / (fraction M0)),
+    /// below the tolerance: it is treated as none (else the factor 1/(M/4 + M_p) makes
+    /// the end as singular as without a piston, and no step size resolves it).
+    void set_stop_mass_fraction(double fraction) {
+        stop_level_ = mp_ > fraction * fraction * mass_ref_ ? 0.0 : fraction;
+    }
     [[nodiscard]] double stop_level() const { return stop_level_; }
     /// The event on y1 is Q = 0 (the column stops).
     [[nodiscard]] double flow_stop_level() const { return 0.0; }
