@@ -305,9 +305,10 @@ private:
         }
         {
             // Within knee_decays decay masses of the bottom H bends (e^{-40} ~ 4e-18 above):
-            // steps there traverse at most one decay mass at the largest quasi-static rate.
+            // steps there traverse at most one decay mass at the quasi-static rate of the knee
+            // or of the bottom, whichever is larger.
             const double mx = sys.head().decay_mass();
-            const double q_top = std::max({q_scale, rates.flow_rate(std::min(m0, knee_decays * mx))});
+            const double q_top = std::max(rates.flow_rate(std::min(m0, knee_decays * mx)), rates.flow_rate(0.0));
             if (std::isfinite(mx) && mx > 0 && q_top > 0) {
                 st.knee_level = knee_decays * mx / m0;
                 st.knee_step = mx / q_top;

@@ -1,0 +1,260 @@
+// A seeded sweep of random scenes through model::automatic, and the scenes it found that
+// once failed, each as a regression test.
+//
+// Scenes (log-uniform unless said): D_s 0.01-1 m; D_o/D_s 0.03-0.9; d 0.1-5 mm;
+// rho 500-1e4 kg/m^3; phi 0.3-0.74 (uniform); M_p = 0 for 20 % of the scenes, else
+// 1e-3-1e3 kg; M0 1e-3-1e3 kg; g 1-30 m/s^2; uniform: k 0.2-3, beta 0.2-1.1,
+// mu_o 0.05-0.5, alpha 0.5-10, gamma 0.2-6, tan_delta 0.1-1.6, mu_wall 0.1-1,
+// C 0.5-0.75, chi 0.2-0.9, rho_o/rho_b 0.3-1; the Hagen closure for 20 % of them.
+// Scenes the range rules refuse (no effective orifice, a closure without a valid
+// gamma) are drawn again. rtol 1e-8 for three scenes in four, 1e-4 for the rest.
+//
+// Checked, against the inertial model solved by CVODE BDF at rtol 1e-11 (the richest
+// model; where that reference itself fails the scene is counted and skipped):
+//  * every scene gets a result with finite numbers, or a solver_failure that says which
+//    solver, why and what to try (the documented outcome), never another exception;
+//  * the outcome (emptied or arrested) is the inertial model's;
+//  * what is not yet met is counted and bounded, a regression guard: solver failures,
+//    outcomes that differ, discharge times more than rtol off (the automatic model's
+//    estimate short of its actual error; docs/dynamics.md, "Random sweep").
+// Release: 2500 scenes; the sanitizer build (GRANDIS_SANITIZE) runs 250.
+#include <doctest/doctest.h>
+
+#include "relative.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <random>
+#include <string>
+
+#include <grandis/dynamics/discharge.hpp>
+
+using namespace grandis;
+using namespace grandis::dynamics;
+
+namespace {
+
+#ifdef GRANDIS_SANITIZE_BUILD
+constexpr int sweep_scenes = 250;
+#else
+constexpr int sweep_scenes = 2500;
+#endif
+
+double log_uniform(std::mt19937_64& rng, double lo, double hi) {
+    return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
+}
+double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+
+struct case_ {
+    scene<double> s;
+    double m0{};
+    std::optional<flow::closure<double>> closure;
+    double rtol{};
+};
+
+bool accepted(const case_& c) {
+    try {
+        validate(c.s);
+        if (c.closure) validate(flow::with_closure(c.s, *c.closure));
+        return true;
+    } catch (const invalid_parameter&) {
+        return false;
+    }
+}
+
+case_ draw(std::mt19937_64& rng) {
+    for (;;) {
+        case_ c;
+        auto& s = c.s;
+        s.silo.silo_diameter = log_uniform(rng, 0.01, 1);
+        s.silo.orifice_diameter = s.silo.silo_diameter * log_uniform(rng, 0.03, 0.9);
+        s.grains.diameter = log_uniform(rng, 1e-4, 5e-3);
+        s.grains.material_density = log_uniform(rng, 500, 1e4);
+        s.grains.packing_fraction = uniform(rng, 0.3, 0.74);
+        s.piston_mass = uniform(rng, 0, 1) < 0.2 ? 0.0 : log_uniform(rng, 1e-3, 1e3);
+        c.m0 = log_uniform(rng, 1e-3, 1e3);
+        s.gravity = log_uniform(rng, 1, 30);
+        auto& k = s.constants;
+        k.k = uniform(rng, 0.2, 3);
+        k.beta = uniform(rng, 0.2, 1.1);
+        k.mu_o = uniform(rng, 0.05, 0.5);
+        k.alpha = uniform(rng, 0.5, 10);
+        k.gamma = uniform(rng, 0.2, 6);
+        k.tan_delta = uniform(rng, 0.1, 1.6);
+        s.grains.wall_friction = uniform(rng, 0.1, 1);
+        k.beverloo_C = uniform(rng, 0.5, 0.75);
+        k.chi = uniform(rng, 0.2, 0.9);
+        k.outlet_density_ratio = uniform(rng, 0.3, 1);
+        if (uniform(rng, 0, 1) < 0.2) c.closure = flow::hagen_closure(k.mu_o, k.beta);
+        c.rtol = uniform(rng, 0, 1) < 0.75 ? 1e-8 : 1e-4;
+        if (accepted(c)) return c;
+    }
+}
+
+std::string describe(const case_& c) {
+    std::string d;
+    auto add = [&d](const char* flag, double v) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, " --%s %.17g", flag, v);
+        d += buf;
+    };
+    const auto& s = c.s;
+    add("Ds", s.silo.silo_diameter); add("Do", s.silo.orifice_diameter); add("d", s.grains.diameter);
+    add("rho", s.grains.material_density); add("packing-fraction", s.grains.packing_fraction);
+    add("Mp", s.piston_mass); add("M0", c.m0); add("g", s.gravity); add("k", s.constants.k);
+    add("beta", s.constants.beta); add("mu-o", s.constants.mu_o); add("alpha", s.constants.alpha);
+    add("gamma", s.constants.gamma); add("tan-delta", s.constants.tan_delta); add("mu-wall", s.grains.wall_friction);
+    add("C", s.constants.beverloo_C); add("chi", s.constants.chi);
+    add("outlet-density-ratio", s.constants.outlet_density_ratio); add("rtol", c.rtol);
+    if (c.closure) d += " --closure hagen";
+    return d;
+}
+
+} // namespace
+
+TEST_CASE("sweep: model::automatic on random scenes, against the inertial model") {
+    std::mt19937_64 rng(7177);
+    discharge_solver solver;
+    int solver_failures = 0, reference_failures = 0, off = 0, estimate_short = 0, outcome_differs = 0;
+    for (int n = 0; n < sweep_scenes; ++n) {
+        const auto c = draw(rng);
+        CAPTURE(n);
+        const std::string flags = describe(c);
+        CAPTURE(flags);
+        discharge_options o;
+        o.chosen = model::automatic;
+        o.rtol = c.rtol;
+        o.closure = c.closure;
+        discharge_result r;
+        try {
+            r = solver.solve(c.s, c.m0, o);
+        } catch (const solver_failure& e) {
+            // The documented outcome of a solver that cannot finish: which solver, why, what to try.
+            const std::string what = e.what();
+            CHECK(what.find("; try ") != std::string::npos);
+            CHECK(what.find("CVODE::") == std::string::npos);
+            ++solver_failures;
+            continue;
+        }
+        CHECK(std::isfinite(r.discharge_time));
+        CHECK(r.discharge_time >= 0);
+        CHECK(r.mass_left >= 0);
+        CHECK(r.mass_left <= c.m0);
+        CHECK(std::isfinite(r.flow_rate_end));
+        discharge_result truth;
+        try {
+            discharge_options t = o;
+            t.chosen = model::inertial;
+            t.rtol = 1e-11;
+            truth = solver.solve(c.s, c.m0, t);
+        } catch (const solver_failure&) {
+            ++reference_failures;
+            continue;
+        }
+        if (r.end != truth.end) {
+            ++outcome_differs;
+            MESSAGE("outcome " << std::string(to_string(r.end)) << " against " << std::string(to_string(truth.end)) << ":" << flags);
+            continue;
+        }
+        const double e = truth.discharge_time > 0 ? std::abs(r.discharge_time / truth.discharge_time - 1) : 0.0;
+        if (e > c.rtol) {
+            ++off;
+            MESSAGE("error " << e << " (" << std::string(to_string(r.used)) << ", estimate " << r.model_error_estimate
+                             << "):" << flags);
+        }
+        if (r.used != model::inertial && e > r.model_error_estimate + c.rtol / 10) ++estimate_short;
+    }
+    MESSAGE(sweep_scenes << " scenes: " << solver_failures << " solver failures (documented), " << reference_failures
+                         << " inertial references failed, " << outcome_differs << " outcomes differ, " << off
+                         << " beyond rtol (" << estimate_short << " with the estimate short)");
+    // What the sweep measured (docs/dynamics.md, "Random sweep"): the residue of scenes where
+    // the automatic choice is not yet within its tolerance. A regression guard, not a claim.
+    CHECK(solver_failures <= sweep_scenes / 100);
+    CHECK(outcome_differs <= sweep_scenes / 300);
+    CHECK(off <= sweep_scenes / 100);
+}
+
+namespace {
+case_ reproducer(double ds, double d0, double d, double rho, double phi, double mp, double m0, double g, double k,
+                 double beta, double mu_o, double alpha, double gamma, double tan_delta, double mu_wall, double C,
+                 double chi, double ratio, double rtol) {
+    case_ c;
+    auto& s = c.s;
+    s.silo.silo_diameter = ds;
+    s.silo.orifice_diameter = d0;
+    s.grains.diameter = d;
+    s.grains.material_density = rho;
+    s.grains.packing_fraction = phi;
+    s.piston_mass = mp;
+    c.m0 = m0;
+    s.gravity = g;
+    s.constants.k = k;
+    s.constants.beta = beta;
+    s.constants.mu_o = mu_o;
+    s.constants.alpha = alpha;
+    s.constants.gamma = gamma;
+    s.constants.tan_delta = tan_delta;
+    s.grains.wall_friction = mu_wall;
+    s.constants.beverloo_C = C;
+    s.constants.chi = chi;
+    s.constants.outlet_density_ratio = ratio;
+    c.rtol = rtol;
+    return c;
+}
+} // namespace
+
+TEST_CASE("sweep reproducer: a 2 g free discharge in a wide silo (was CV_ERR_FAILURE)") {
+    const auto c = reproducer(0.18697375985668752, 0.0071961360909823845, 0.001321327965406918, 1763.6787806662905,
+                              0.67435984330036747, 0, 0.0021913385700500997, 3.5742307456463744, 1.1076565960527711,
+                              0.21619913035811911, 0.051516169270403679, 8.0695199030865776, 0.50647495769654627,
+                              0.91812997046016209, 0.40811276080318526, 0.53173543314580751, 0.84255956566167467,
+                              0.33820601407733419, 1e-8);
+    discharge_solver solver;
+    discharge_options o;
+    o.chosen = model::automatic;
+    o.rtol = c.rtol;
+    const auto r = solver.solve(c.s, c.m0, o);
+    // Against the quasi-static quadrature and the inertial model at rtol 1e-11.
+    o.chosen = model::inertial;
+    o.rtol = 1e-11;
+    const auto truth = solver.solve(c.s, c.m0, o);
+    CHECK(r.end == outcome::emptied);
+    CHECK(truth.end == outcome::emptied);
+    CHECK(r.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
+}
+
+TEST_CASE("sweep reproducer: an arrest near the bottom is not stepped over (was 'emptied')") {
+    // H is linear down to ~1 kg, then drops below zero within ~0.1 kg (decay mass 0.05 kg):
+    // the quasi-static column arrests at 0.1176 kg, the inertial one at 0.1108 kg.
+    const auto c = reproducer(0.10723896510043483, 0.030941754872491376, 0.0040677349296114728, 765.23208163035054,
+                              0.51918021846710771, 2.1884866179522144, 240.95233752095749, 11.430931088848629,
+                              0.63619360537724878, 0.67706538749812251, 0.42328257595709651, 4.2444555027489219,
+                              0.90225378322115724, 1.5183980655478015, 0.61718583425268558, 0.64315237541256032,
+                              0.38186892917608295, 0.8127105550842868, 1e-8);
+    discharge_solver solver;
+    quadrature_solver<long double> q;
+    const auto ref = q.solve(c.s.cast<long double>(), static_cast<long double>(c.m0), false, 1e-9L);
+    REQUIRE(ref.end == outcome::arrested);
+    for (auto method : {solver::cvode_bdf, solver::cvode_adams, solver::dopri5}) {
+        const std::string name = to_string(method);
+        CAPTURE(name);
+        discharge_options o;
+        o.chosen = model::quasi_static;
+        o.method = method;
+        o.rtol = c.rtol;
+        const auto r = solver.solve(c.s, c.m0, o);
+        CHECK(r.end == outcome::arrested);
+        CHECK(r.discharge_time == rel(static_cast<double>(ref.discharge_time)).epsilon(10 * c.rtol));
+        CHECK(r.mass_left == rel(static_cast<double>(ref.mass_left)).epsilon(1e-6));
+        o.chosen = model::automatic;
+        o.method = solver::cvode_bdf;
+        const auto a = solver.solve(c.s, c.m0, o);
+        CHECK(a.end == outcome::arrested);
+        o.chosen = model::inertial;
+        o.rtol = 1e-12;
+        const auto in = solver.solve(c.s, c.m0, o);
+        CHECK(in.end == outcome::arrested);
+        CHECK(a.discharge_time == rel(in.discharge_time).epsilon(c.rtol));
+    }
+}
