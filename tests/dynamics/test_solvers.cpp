@@ -174,4 +174,15 @@ TEST_CASE("bad options are invalid_parameter or a clear error") {
     o.method = solver::quadrature;
     CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, o), doctest::Contains("quadrature"), std::invalid_argument);
     CHECK_THROWS_AS(solver.solve(s, 0.0, discharge_options{}), invalid_parameter);
+    // An enumeration value that names nothing (cast from an integer) is refused by name,
+    // not run to an 'unfinished' result with T = 0.
+    discharge_options bad;
+    bad.method = static_cast<grandis::dynamics::solver>(7);
+    CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, bad), doctest::Contains("solver"), invalid_parameter);
+    bad = {};
+    bad.chosen = static_cast<model>(9);
+    CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, bad), doctest::Contains("model"), invalid_parameter);
+    bad = {};
+    bad.from = static_cast<start>(-1);
+    CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, bad), doctest::Contains("start"), invalid_parameter);
 }

@@ -96,6 +96,17 @@ public:
 
     discharge_result solve(const scene<double>& scene_in, double initial_mass, const discharge_options& o) {
         validate(scene_in);
+        // Enumerations cast from integers (a config file, a binding): refuse what none names.
+        if (static_cast<unsigned>(o.method) > static_cast<unsigned>(solver::rk4))
+            throw invalid_parameter("solver", static_cast<double>(static_cast<int>(o.method)),
+                                    "0-4: quadrature, cvode-bdf, cvode-adams, dopri5, rk4");
+        if (static_cast<unsigned>(o.chosen) > static_cast<unsigned>(model::automatic))
+            throw invalid_parameter("model", static_cast<double>(static_cast<int>(o.chosen)),
+                                    "0-3: quasi-static, orifice-plate, inertial, automatic");
+        if (static_cast<unsigned>(o.from) > static_cast<unsigned>(start::quasi_static))
+            throw invalid_parameter("start", static_cast<double>(static_cast<int>(o.from)), "0-1: rest, quasi-static");
+        if (static_cast<unsigned>(o.posed) > static_cast<unsigned>(formulation::naive))
+            throw invalid_parameter("formulation", static_cast<double>(static_cast<int>(o.posed)), "0-1: regular, naive");
         const scene<double> s = o.closure ? flow::with_closure(scene_in, *o.closure) : scene_in;
         const auto walters = o.closure ? stress::make_walters(s, o.closure->tan_phi, o.closure->B) : stress::make_walters(s);
         walters_ = walters;
