@@ -172,7 +172,7 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
     // the automatic choice is not yet within its tolerance. A regression guard, not a claim.
     CHECK(solver_failures <= sweep_scenes / 100);
     CHECK(outcome_differs <= sweep_scenes / 300);
-    CHECK(off <= sweep_scenes / 100);
+    CHECK(off <= sweep_scenes / 200);
 }
 
 namespace {

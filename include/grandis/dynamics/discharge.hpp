@@ -157,7 +157,11 @@ public:
             inertial_system sys(s, walters, initial_mass, numeric.from);
             // Stop short of the singular end of a free discharge: the closed-form tail's
             // relative error is O(fraction^1.5) of the discharge time (docs/dynamics.md).
-            sys.set_stop_mass_fraction(0.1 * std::pow(numeric.rtol, 2.0 / 3.0));
+            // The tail takes H linear, H'(0) M: the stop mass is also that fraction of the
+            // decay mass of H, below which H bends (a tall column: M_x << M0).
+            const double mx = sys.head().decay_mass();
+            const double depth = std::isfinite(mx) ? std::min(1.0, mx / initial_mass) : 1.0;
+            sys.set_stop_mass_fraction(0.1 * std::pow(numeric.rtol, 2.0 / 3.0) * depth);
             run(sys, s, initial_mass, numeric, r);
         } else if (numeric.method == solver::quadrature) {
             run_quadrature(s, initial_mass, m == model::orifice_plate, numeric, r);
