@@ -304,10 +304,11 @@ private:
         st.rk4_step = o.rk4_step > 0 ? o.rk4_step : st.time_scale * std::pow(o.rtol, 0.25) / 4;
         if constexpr (requires { sys.spectral_bound(); }) {
             // The fixed step must also resolve the fastest mode (near the end, where H''
-            // is largest): h |lambda| <= rtol^(1/4) keeps RK4's local error (h lambda)^5
-            // below rtol there, and far inside its stability limit 2.78.
+            // is largest): h |lambda| <= (120 rtol)^(1/5) keeps RK4's local error in that
+            // mode, (h lambda)^5 / 120, below rtol, and inside its stability limit 2.78.
             const double lambda = sys.spectral_bound();
-            if (o.rk4_step == 0 && lambda > 0) st.rk4_step = std::min(st.rk4_step, std::pow(o.rtol, 0.25) / lambda);
+            if (o.rk4_step == 0 && lambda > 0)
+                st.rk4_step = std::min(st.rk4_step, std::pow(120 * o.rtol, 0.2) / lambda);
         }
         if (o.method == solver::cvode_bdf || o.method == solver::cvode_adams) {
             // CVODE controls the error per step, so its global error grows like
