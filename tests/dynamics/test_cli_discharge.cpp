@@ -179,18 +179,25 @@ TEST_CASE("grandis discharge: extreme accepted input gets a result, or the range
 }
 
 TEST_CASE("grandis discharge: a solver failure says which solver, why and what to try, exit 1") {
-    // cvode-adams on a near-singular end: CVODE's failure comes out in the project's words.
-    const auto r = run("--json --model inertial --solver cvode-bdf --Ds 0.022460360844224991 --Do 0.00072969458284075398 "
-                       "--d 0.0001913641199306453 --rho 1397.000848813225 --packing-fraction 0.71001458995748423 "
-                       "--Mp 0.0013635949853295466 --M0 12.041940585891632 --g 1.8046777341002438 --k 0.29551576880878588 "
-                       "--beta 1.0148866877549396 --mu-o 0.13046510950837356 --alpha 0.93162324926735229 "
-                       "--gamma 5.3334116263224107 --tan-delta 0.2425682387403848 --mu-wall 0.25165342562812215 "
-                       "--C 0.56381374015920649 --chi 0.25833648774050399 --outlet-density-ratio 0.50593740091151818");
-    if (r.status != 0) {  // the scene is hard for the inertial model; if it fails, it says so properly
-        CHECK(r.status == 1);
-        CHECK(r.out.empty());
-        CHECK(r.err.find("cvode-bdf: failed near t = ") != std::string::npos);
-        CHECK(r.err.find("; try ") != std::string::npos);
-        CHECK(r.err.find("CVODE::") == std::string::npos);
-    }
+    // A scene of the random sweep (docs/dynamics.md) on which CVODE BDF gives up in the
+    // inertial model: CVODE's failure comes out in the project's words, not CVODE's text.
+    const auto r = run("--Ds 0.054778945012825951 --Do 0.0085127627875926752 --d 0.0030363172626457417 "
+                       "--rho 2667.4253065829416 --packing-fraction 0.48206285039399638 --Mp 118.53695309849782 "
+                       "--M0 345.4761110699198 --g 1.5459477961342711 --k 0.31446792420820169 "
+                       "--beta 0.60274247973341422 --mu-o 0.19329653427625892 --alpha 0.64034826160069547 "
+                       "--gamma 2.8914307338943739 --tan-delta 1.1731197681377019 --mu-wall 0.25413350517490257 "
+                       "--C 0.66423682823095376 --chi 0.89048779669588263 --outlet-density-ratio 0.52967624759983445");
+    CHECK(r.status == 1);
+    CHECK(r.out.empty());
+    CHECK(r.err.find("cvode-bdf: failed near t = ") != std::string::npos);
+    CHECK(r.err.find("; try ") != std::string::npos);
+    CHECK(r.err.find("CVODE::") == std::string::npos);
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    // RK4 beyond its stability limit (a wide silo, inertial): which solver, why, what to try.
+    const auto k = run("--model inertial --solver rk4 --rtol 1e-6 --Ds 0.06 --Do 0.006 --M0 0.2 --start quasi-static");
+    CHECK(k.status == 1);
+    CHECK(k.out.empty());
+    CHECK(k.err.find("rk4: ") != std::string::npos);
+    CHECK(k.err.find("stability limit") != std::string::npos);
+    CHECK(k.err.find("cvode-bdf") != std::string::npos);
 }

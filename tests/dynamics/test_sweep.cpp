@@ -135,6 +135,7 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
             CHECK(what.find("; try ") != std::string::npos);
             CHECK(what.find("CVODE::") == std::string::npos);
             ++solver_failures;
+            MESSAGE("solver failure: " << what << ":" << flags);
             continue;
         }
         CHECK(std::isfinite(r.discharge_time));
@@ -221,6 +222,27 @@ TEST_CASE("sweep reproducer: a 2 g free discharge in a wide silo (was CV_ERR_FAI
     const auto truth = solver.solve(c.s, c.m0, o);
     CHECK(r.end == outcome::emptied);
     CHECK(truth.end == outcome::emptied);
+    CHECK(r.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
+}
+
+TEST_CASE("sweep reproducer: a light piston in a narrow silo (was 6e-3 off)") {
+    // A 12 kg column over a 0.73 mm orifice: T = 18943.22 s (CVODE BDF at rtol 1e-10 and
+    // 1e-12, Adams, and the quasi-static quadrature agree); it reported 18828.24 s.
+    const auto c = reproducer(0.022460360844224991, 0.00072969458284075398, 0.0001913641199306453, 1397.000848813225,
+                              0.71001458995748423, 0.0013635949853295466, 12.041940585891632, 1.8046777341002438,
+                              0.29551576880878588, 1.0148866877549396, 0.13046510950837356, 0.93162324926735229,
+                              5.3334116263224107, 0.2425682387403848, 0.25165342562812215, 0.56381374015920649,
+                              0.25833648774050399, 0.50593740091151818, 1e-8);
+    discharge_solver solver;
+    discharge_options o;
+    o.chosen = model::automatic;
+    o.rtol = c.rtol;
+    const auto r = solver.solve(c.s, c.m0, o);
+    o.chosen = model::inertial;
+    o.rtol = 1e-11;
+    const auto truth = solver.solve(c.s, c.m0, o);
+    CHECK(r.end == outcome::emptied);
+    CHECK(truth.discharge_time == rel(18943.224).epsilon(1e-6));
     CHECK(r.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
 }
 

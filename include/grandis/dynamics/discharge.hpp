@@ -475,8 +475,8 @@ private:
             why = "the tolerance asked is below what double precision resolves on this state";
             what = "a larger rtol (1e-12 or more)";
         } else if (flag == "CV_ERR_FAILURE" || flag == "CV_CONV_FAILURE") {
-            why = "the step shrank to its minimum without meeting the error test (the solution changes faster "
-                  "than any step resolves: a near-singular end)";
+            why = "the error test failed repeatedly down to the smallest step (the solution changes faster there "
+                  "than any step resolves)";
             what = "the other CVODE method, dopri5, or a larger rtol";
         } else if (flag == "CV_REPTD_RHSFUNC_ERR" || flag == "CV_FIRST_RHSFUNC_ERR" || flag == "CV_UNREC_RHSFUNC_ERR") {
             why = "every trial step left the model's domain (a non-finite right-hand side)";
