@@ -173,7 +173,7 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
     // the automatic choice is not yet within its tolerance. A regression guard, not a claim.
     CHECK(solver_failures <= sweep_scenes / 100);
     CHECK(outcome_differs <= sweep_scenes / 300);
-    CHECK(off <= sweep_scenes / 200);
+    CHECK(off <= sweep_scenes / 200);  // measured: 4 of 2500
 }
 
 namespace {
@@ -279,4 +279,38 @@ TEST_CASE("sweep reproducer: an arrest near the bottom is not stepped over (was 
         CHECK(in.end == outcome::arrested);
         CHECK(a.discharge_time == rel(in.discharge_time).epsilon(c.rtol));
     }
+}
+
+TEST_CASE("sweep reproducer: H(0) = 0 with H'(0) < 0 is an arrest, not an emptied silo") {
+    // Without a piston H(0) = 0, but here H falls below zero just above M = 0 (H'(0) < 0),
+    // so the column arrests at the zero of H at ~0.42 kg, inside the first of arrest_mass's
+    // 32 samples of (0, M0). The quadrature reported 'emptied' at 343.46 s; the inertial
+    // model (rtol 1e-11) arrests at 345.732 s with 0.41679 kg left.
+    const auto c = reproducer(0.27700564708629544, 0.051309693891447322, 0.0049457528727404575, 983.21487446775154,
+                              0.50915762415478327, 0, 623.63072961777766, 12.038960714936229, 2.5810021438648691,
+                              0.82035560888379622, 0.14968898708816175, 4.3369946551657428, 2.8748929597819131,
+                              1.1936957686874208, 0.93501066753722972, 0.68909646572266448, 0.25976651005819662,
+                              0.33221504558210613, 1e-4);
+    const head_function<double> h(c.s);
+    REQUIRE(h.head(0.0) == 0.0);
+    REQUIRE(h(0.0).slope < 0);
+    const double ma = arrest_mass(h, c.m0);
+    CHECK(ma > 0.4);
+    CHECK(ma < 0.43);
+    CHECK(std::abs(h.head(ma)) <= 1e-12 * h.head(c.m0));
+    CHECK(h.head(1.001 * ma) > 0);
+    discharge_solver solver;
+    discharge_options o;
+    o.chosen = model::quasi_static;
+    o.method = solver::quadrature;
+    const auto q = solver.solve(c.s, c.m0, o);
+    CHECK(q.end == outcome::arrested);
+    CHECK(q.mass_left == rel(ma));
+    o.chosen = model::inertial;
+    o.method = solver::cvode_bdf;
+    o.rtol = 1e-11;
+    const auto in = solver.solve(c.s, c.m0, o);
+    CHECK(in.end == outcome::arrested);
+    // The inertial column coasts a little past the quasi-static arrest point.
+    CHECK(in.discharge_time == rel(q.discharge_time).epsilon(1e-4));
 }

@@ -129,7 +129,7 @@ private:
 
 /// Where a quasi-static discharge from M0 stops: the largest zero of H below M0 (an
 /// arrest; H > 0 just above it), or 0 when H stays positive down to M = 0 (H(0) = 0 counts
-/// as emptying: a free discharge). H is sampled on 32 points to find the first sign change
+/// as emptying, a free discharge, where H'(0) >= 0). H is sampled on 32 points to find the first sign change
 /// from the top, then the zero is refined by TOMS 748; a dip narrower than M0/32 that
 /// starts and ends between two samples would be missed.
 template <class T>
@@ -139,6 +139,21 @@ T arrest_mass(const head_function<T>& head, const T& initial_mass) {
     for (int k = n - 1; k >= 0; --k) {
         const T m = initial_mass * T(k) / T(n);
         const T h = head.head(m);
+        // H(0) = 0 (no piston) is the end of an emptying column only if H rises from there:
+        // with H'(0) < 0, H is negative just above M = 0 and the column arrests at a zero
+        // of H inside (0, M0/32), which the samples cannot see.
+        if (k == 0 && h == T(0) && head(m).slope < T(0)) {
+            T lo = upper;
+            for (int halvings = 0; halvings < 2000 && head.head(lo) > T(0); ++halvings) lo /= T(2);
+            if (!(head.head(lo) < T(0))) return T(0);
+            T hi = lo * T(2);
+            while (!(head.head(hi) > T(0)) && hi < upper) hi *= T(2);
+            if (hi > upper) hi = upper;
+            std::uintmax_t iterations = 200;
+            auto tol = boost::math::tools::eps_tolerance<T>(std::numeric_limits<T>::digits - 3);
+            auto f = [&head](const T& mm) { return head.head(mm); };
+            return boost::math::tools::toms748_solve(f, lo, hi, tol, iterations).second;
+        }
         const bool stops = (k > 0) ? (h <= T(0)) : (h < T(0));
         if (stops) {
             if (h == T(0)) return m;
