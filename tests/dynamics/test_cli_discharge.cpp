@@ -6,6 +6,7 @@
 #include "relative.hpp"
 #include "run_program.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -158,4 +159,54 @@ TEST_CASE("grandis discharge: bad input is exit status 2 with the flag named") {
     CHECK(h.status == 0);
     for (const char* flag : {"--model", "--solver", "--rtol", "--start", "--t-max", "--csv", "--points", "--json", "--Mp"})
         CHECK(h.out.find(flag) != std::string::npos);
+}
+
+TEST_CASE("grandis discharge: extreme accepted input gets a result, or the range rules name the flag") {
+    // Each of these once ended in raw CVODE text with exit 1 (a too-small internal
+    // tolerance, a first step sized from t_max, a t_max below CVODE's time resolution, a
+    // time scale from the vanishing Q(0) of a negligible piston).
+    for (const char* args : {"--rtol 1e-14", "--Mp 0 --rtol 0.1", "--t-max 1e50", "--t-max 1e-308", "--Mp 1e-100",
+                             "--Mp 0 --model quasi-static --solver cvode-adams --rtol 0.1"}) {
+        CAPTURE(args);
+        const auto r = run(std::string("--json ") + args);
+        CHECK(r.status == 0);
+        CHECK(r.err.empty());
+        const double t = number(r.out, "discharge_time");
+        CHECK(std::isfinite(t));
+        CHECK(t > 0);
+    }
+    const auto tiny = run("--json --t-max 1e-308");
+    CHECK(text(tiny.out, "outcome") == "unfinished");
+    CHECK(number(tiny.out, "mass_left") == rel(0.5));
+    // The paper's silo with M_p = 1e-100 kg empties like the free one, to the tolerance.
+    const auto light = run("--json --model quasi-static --Mp 1e-100");
+    const auto none = run("--json --model quasi-static --Mp 0");
+    CHECK(number(light.out, "discharge_time") == rel(number(none.out, "discharge_time")).epsilon(1e-7));
+    // Below one grain, or a column taller than 1e12 m (a vanishing density): refused by name.
+    expect_usage_error("--M0 1e-200", "--M0");
+    expect_usage_error("--rho 1e-300", "--M0");
+}
+
+TEST_CASE("grandis discharge: a solver failure says which solver, why and what to try, exit 1") {
+    // A scene of the random sweep (docs/dynamics.md) on which CVODE BDF gives up in the
+    // inertial model: CVODE's failure comes out in the project's words, not CVODE's text.
+    const auto r = run("--Ds 0.054778945012825951 --Do 0.0085127627875926752 --d 0.0030363172626457417 "
+                       "--rho 2667.4253065829416 --packing-fraction 0.48206285039399638 --Mp 118.53695309849782 "
+                       "--M0 345.4761110699198 --g 1.5459477961342711 --k 0.31446792420820169 "
+                       "--beta 0.60274247973341422 --mu-o 0.19329653427625892 --alpha 0.64034826160069547 "
+                       "--gamma 2.8914307338943739 --tan-delta 1.1731197681377019 --mu-wall 0.25413350517490257 "
+                       "--C 0.66423682823095376 --chi 0.89048779669588263 --outlet-density-ratio 0.52967624759983445");
+    CHECK(r.status == 1);
+    CHECK(r.out.empty());
+    CHECK(r.err.find("cvode-bdf: failed near t = ") != std::string::npos);
+    CHECK(r.err.find("; try ") != std::string::npos);
+    CHECK(r.err.find("CVODE::") == std::string::npos);
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    // RK4 beyond its stability limit (a wide silo, inertial): which solver, why, what to try.
+    const auto k = run("--model inertial --solver rk4 --rtol 1e-6 --Ds 0.06 --Do 0.006 --M0 0.2 --start quasi-static");
+    CHECK(k.status == 1);
+    CHECK(k.out.empty());
+    CHECK(k.err.find("rk4: ") != std::string::npos);
+    CHECK(k.err.find("stability limit") != std::string::npos);
+    CHECK(k.err.find("cvode-bdf") != std::string::npos);
 }

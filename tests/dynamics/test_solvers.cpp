@@ -121,6 +121,8 @@ TEST_CASE("a time limit gives the unfinished outcome with the mass left then") {
         CHECK(r.end == outcome::unfinished);
         CHECK(r.discharge_time == rel(t_max));
         CHECK(r.mass_left == rel(m_half).epsilon(1e-6));
+        // Q_end is the rate of the state at t_max, Q(mass_left), not Q at the end of the run.
+        CHECK(r.flow_rate_end == rel(quasi_static_system(s, 1.0, false).flow_rate(r.mass_left)).epsilon(1e-6));
     }
 }
 
@@ -172,4 +174,15 @@ TEST_CASE("bad options are invalid_parameter or a clear error") {
     o.method = solver::quadrature;
     CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, o), doctest::Contains("quadrature"), std::invalid_argument);
     CHECK_THROWS_AS(solver.solve(s, 0.0, discharge_options{}), invalid_parameter);
+    // An enumeration value that names nothing (cast from an integer) is refused by name,
+    // not run to an 'unfinished' result with T = 0.
+    discharge_options bad;
+    bad.method = static_cast<grandis::dynamics::solver>(7);
+    CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, bad), doctest::Contains("solver"), invalid_parameter);
+    bad = {};
+    bad.chosen = static_cast<model>(9);
+    CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, bad), doctest::Contains("model"), invalid_parameter);
+    bad = {};
+    bad.from = static_cast<start>(-1);
+    CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, bad), doctest::Contains("start"), invalid_parameter);
 }
