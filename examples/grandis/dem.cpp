@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
+#include <sstream>
 #include <map>
 #include <string>
 #include <system_error>
@@ -29,7 +31,7 @@ std::string dem_flag(const std::string& parameter) {
         {"t_max", "--t-max"},         {"vtk_every", "--vtk-every"},       {"checkpoint_every", "--checkpoint-every"},
         {"polydispersity", "--polydispersity"}, {"ke_threshold", "--ke-threshold"},
         {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
-        {"piston_mass", "--Mp"},
+        {"piston_mass", "--Mp"},      {"progress_every", "--progress-every"},
     };
     auto it = flags.find(parameter);
     return it != flags.end() ? it->second : cli::flag_for_parameter(parameter);
@@ -74,7 +76,7 @@ int run_dem(int argc, char** argv) {
         auto& s = c.physics;
         int grains = static_cast<int>(c.grains), threads = 1, seed = 1;
         bool json = false, reinsert = false, limit_force = false;
-        std::string out, restart;
+        std::string out, restart, fill = "poured";
         cli::options o("grandis dem",
                        "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, SI units).\n"
                        "Defaults: the reference scene D_s = 12 d, D_o = 4 d, 3000 glass grains d = 1 mm, free discharge.");
@@ -94,6 +96,9 @@ int run_dem(int argc, char** argv) {
         o.add("dt", c.dt, "s", "time step (0: 0.75 of the safe limit from the Rayleigh and Hertz times)");
         o.add("seed", seed, "int", "random seed of insertion and re-insertion");
         o.add("threads", threads, "count", "OpenMP threads (results are deterministic per thread count)");
+        o.add("fill", fill, "poured|lattice",
+              "fill protocol: pour lattice layers one by one (default), or drop the whole lattice at once (as the "
+              "LIGGGHTS comparison)");
         o.add_switch("reinsert", reinsert, "re-insert discharged grains at the top (steady flow rate)");
         o.add_switch("limit-force", limit_force, "clip attractive normal forces (LIGGGHTS limitForce on)");
         o.add("ke-threshold", c.ke_threshold, "J", "settled when the kinetic energy per grain is below this");
@@ -105,9 +110,14 @@ int run_dem(int argc, char** argv) {
         o.add("restart", restart, "FILE",
               "continue the run saved in this checkpoint (same scene flags; --dt may be left out; the CSV files in --out "
               "are cut back to the checkpoint and continued)");
+        o.add("progress-every", c.progress_every, "s",
+              "wall-time interval of the plain progress lines on stderr when it is not a terminal");
         o.add_switch("json", json, "print one JSON object instead of the table");
         if (!o.parse(argc, argv)) return 0;
         if (o.given("restart") && restart.empty()) throw cli::usage_error("flag --restart: no checkpoint file name given");
+        if (fill != "poured" && fill != "lattice")
+            throw cli::usage_error("flag --fill: '" + fill + "' is not one of poured, lattice");
+        c.pour = fill == "poured";
         if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
         if (threads < 1) throw cli::usage_error("flag --threads: " + std::to_string(threads) + " is not a positive count");
         if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
@@ -129,6 +139,9 @@ int run_dem(int argc, char** argv) {
         } catch (const dem::checkpoint_error& e) {
             throw cli::usage_error(std::string("flag --restart: ") + e.what());
         } catch (const dem::scene_mismatch& e) {
+            if (e.parameter() == "pour")
+                throw cli::usage_error("--fill = " + std::string(c.pour ? "poured" : "lattice") +
+                                       " differs from the run given to --restart; give the flags of that run");
             static const std::map<std::string, std::string> switches = {
                 {"seed", "--seed"}, {"reinsert", "--reinsert"}, {"limit_force", "--limit-force"}};
             const auto sw = switches.find(e.parameter());
@@ -147,15 +160,23 @@ int run_dem(int argc, char** argv) {
                       << " and the same flags\n";
             return 128 + r.stop_signal;
         }
+        if (!r.bulk_density_measured)
+            std::cerr << "grandis dem: warning: no bulk density measured: " << r.bulk_density_note << "\n";
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        const double rho_b = r.bulk_density_measured ? r.bulk_density : nan;
+        const double phi = r.bulk_density_measured ? r.packing_fraction : nan;
         if (json) {
             cli::json_object j;
             j.add("grains", static_cast<long long>(r.grains))
-                .add("bulk_density", r.bulk_density)
-                .add("packing_fraction", r.packing_fraction)
+                .add("bulk_density", rho_b) // null when not measurable
+                .add("packing_fraction", phi);
+            if (!r.bulk_density_measured) j.add("bulk_density_note", r.bulk_density_note);
+            j
                 .add("fill_height", r.fill_height)
                 .add("base_pressure_static", r.base_pressure_static)
                 .add("base_pressure_piston", r.base_pressure_piston)
                 .add("Q_mean", r.Q_mean)
+                .add("t_unplug_s", r.t_unplug)
                 .add("discharge_time", r.discharge_time)
                 .add("discharged_mass", r.discharged_mass)
                 .add("discharged_grains", static_cast<long long>(r.discharged_grains))
@@ -168,14 +189,20 @@ int run_dem(int argc, char** argv) {
                 .add("threads", r.threads);
             std::cout << j.str() << "\n";
         } else {
+            std::ostringstream bulk;
+            if (r.bulk_density_measured) bulk << rho_b << " kg/m^3 (phi = " << phi << ")";
+            else bulk << "not measurable (" << r.bulk_density_note << ")";
+            const std::string bulk_text = bulk.str();
             std::cout << "grains                     " << r.grains << "\n"
                       << "settled (KE threshold)     " << (r.settled ? "yes" : "no (settle_max_time reached)") << "\n"
                       << "time step                  " << r.dt << " s\n"
-                      << "bulk density               " << r.bulk_density << " kg/m^3 (phi = " << r.packing_fraction << ")\n"
+                      << "bulk density               "
+                      << bulk_text << "\n"
                       << "fill height                " << r.fill_height << " m\n"
                       << "static base pressure       " << r.base_pressure_static << " Pa\n";
             if (s.piston_mass > 0) std::cout << "base pressure with piston  " << r.base_pressure_piston << " Pa\n";
             std::cout << "steady flow rate Q_mean    " << r.Q_mean << " kg/s\n"
+                      << "unplugged at               " << r.t_unplug << " s (from the start)\n"
                       << "outcome                    " << r.outcome << " after " << r.discharge_time << " s\n"
                       << "discharged                 " << r.discharged_grains << " grains, " << r.discharged_mass << " kg\n"
                       << "speed                      " << r.particle_steps_per_second << " particle-steps/s on "

@@ -46,3 +46,10 @@ grandis_add_test(test_dem_cli SOURCES test_dem_cli.cpp LABELS dem)
 target_compile_definitions(test_dem_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_dem_cli grandis_cli)
 set_tests_properties(test_dem_cli PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# The files other tools read: VTK collections and geometry, one time origin, progress
+# lines in logs, the bulk density of short columns, the fill flag.
+grandis_add_test(test_dem_outputs SOURCES test_outputs.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_outputs PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_outputs grandis_cli)
+set_tests_properties(test_dem_outputs PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

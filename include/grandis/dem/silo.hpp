@@ -29,6 +29,7 @@
 #include <grandis/dem/contact.hpp>
 #include <grandis/dem/io.hpp>
 #include <grandis/dem/system.hpp>
+#include <grandis/dem/vtk_series.hpp>
 
 namespace grandis::dem {
 
@@ -74,7 +75,8 @@ struct silo_config {
     std::string out_dir;           ///< CSV and snapshots go here; empty: no files
     double vtk_every{0};           ///< s between VTK snapshots; 0: none
     double checkpoint_every{0};    ///< s between checkpoints; 0: none
-    bool progress{true};           ///< progress line on stderr when it is a terminal
+    bool progress{true};           ///< progress on stderr: a \r line on a terminal, else plain lines
+    double progress_every{10};     ///< s of wall time between plain progress lines (stderr not a terminal)
 };
 
 /// The time-step limits of a configuration.
@@ -111,6 +113,10 @@ struct silo_result {
     bool settled{false};
     double settle_time{0};            ///< s of the first settling phase
     double bulk_density{0};           ///< rho_b of the settled column (kg/m^3)
+    /// false: the column is shorter than the measuring slab and its margins; bulk_density
+    /// is then the whole column's mass over its volume, not a bulk value (bulk_density_note says why).
+    bool bulk_density_measured{false};
+    std::string bulk_density_note;
     double packing_fraction{0};
     double fill_height{0};            ///< M / (rho_b A_s) (m)
     double slab_lo{0}, slab_hi{0};    ///< the slab where rho_b was measured (m)
@@ -119,6 +125,7 @@ struct silo_result {
     double base_pressure_piston{0};   ///< same after the piston settled (Pa)
     double Q_mean{0};                 ///< steady flow rate (kg/s)
     double discharge_time{0};         ///< s from unplugging to the end
+    double t_unplug{0};               ///< s from the start of the run (the origin of every file's t) to unplugging
     double discharged_mass{0};        ///< kg
     std::size_t discharged_grains{0};
     std::size_t remaining_grains{0};
@@ -451,6 +458,7 @@ private:
     std::uint64_t discharged_n_{0};
     double steps_discharge_{0};
     std::ofstream series_, profile_, log_;
+    pvd_collection pvd_grains_, pvd_walls_; ///< dem.pvd, geometry.pvd
     std::chrono::steady_clock::time_point wall_start_{}, last_progress_{}, discharge_wall_start_{};
     double discharge_wall_{0};
     bool discharge_clock_running_{false};
@@ -479,6 +487,8 @@ private:
         if (!(cfg.sample_interval > 0)) throw invalid_parameter("sample_interval", cfg.sample_interval, "(0, inf) s");
         if (!(cfg.t_max >= 0)) throw invalid_parameter("t_max", cfg.t_max, "[0, inf) s");
         if (!(cfg.vtk_every >= 0)) throw invalid_parameter("vtk_every", cfg.vtk_every, "[0, inf) s");
+        if (!(cfg.progress_every > 0 && std::isfinite(cfg.progress_every)))
+            throw invalid_parameter("progress_every", cfg.progress_every, "(0, inf) s");
         if (!(cfg.checkpoint_every >= 0))
             throw invalid_parameter("checkpoint_every", cfg.checkpoint_every, "[0, inf) s");
         if (cfg.reinsert && cfg.physics.piston_mass > 0)
@@ -606,6 +616,14 @@ private:
         profile_.open(output_path(1), std::ios::out | mode);
         log_.open(output_path(2), std::ios::out | mode);
         if (!series_ || !profile_ || !log_) throw std::runtime_error("cannot write into " + cfg.out_dir);
+        if (cfg.vtk_every > 0) {
+            // A restart keeps the frames before the checkpoint (vtk_count_ of them).
+            pvd_grains_ = pvd_collection(cfg.out_dir + "/dem.pvd");
+            pvd_walls_ = pvd_collection(cfg.out_dir + "/geometry.pvd");
+            const auto keep = resumed_ ? static_cast<std::size_t>(vtk_count_) : 0;
+            pvd_grains_.resume(keep);
+            pvd_walls_.resume(keep);
+        }
         series_.precision(10);
         profile_.precision(8);
         log_.precision(12);
@@ -614,7 +632,7 @@ private:
                        "wall_force,wall_pressure_mean,piston_z,piston_v,piston_force,K_in,K_rot,E_el,E_el_t,U_g,"
                        "W_g,W_p,W_out,W_d,dK_dt,dE_el_dt,balance_residual,cum_W_g,cum_W_p,cum_W_out,cum_W_d\n";
             profile_ << "t,z,wall_pressure\n";
-            log_ << "t,mass,id\n";
+            log_ << "t_s,mass_kg,id\n"; // t from the start of the run, as series.csv
             for (auto* f : {&series_, &profile_, &log_}) f->flush();
         }
     }
@@ -770,7 +788,7 @@ private:
             ++discharged_n_;
             ++fresh;
             last_removal_ = log[k].time;
-            if (log_.is_open()) log_ << log[k].time - t_unplug_ << ',' << log[k].mass << ',' << log[k].id << '\n';
+            if (log_.is_open()) log_ << log[k].time << ',' << log[k].mass << ',' << log[k].id << '\n';
         }
         removed_seen_ = log.size();
         if (cfg.reinsert && fresh > 0) reinsert(fresh);
@@ -892,11 +910,20 @@ private:
         acc_steps_ = 0;
     }
 
+    // The grains and the walls of this instant, each listed in its .pvd collection.
     void snapshot() {
         if (cfg.out_dir.empty()) return;
-        char name[64];
-        std::snprintf(name, sizeof name, "/dem_%06d.vtk", vtk_count_++);
-        write_vtk(sys, cfg.out_dir + name);
+        char grains[64], walls[64];
+        std::snprintf(grains, sizeof grains, "dem_%06d.vtk", vtk_count_);
+        std::snprintf(walls, sizeof walls, "geometry_%06d.vtk", vtk_count_);
+        ++vtk_count_;
+        write_vtk(sys, cfg.out_dir + "/" + grains);
+        const auto& w = sys.walls;
+        write_geometry_vtk({w.silo_radius, top_of_fill_, w.orifice_radius, w.plugged, w.piston, sys.piston_z,
+                            w.piston_radius},
+                           cfg.out_dir + "/" + walls, sys.time);
+        pvd_grains_.add(sys.time, grains);
+        pvd_walls_.add(sys.time, walls);
     }
 
     void transitions() {
@@ -999,16 +1026,18 @@ private:
         discharge_clock_running_ = false;
     }
 
-    // Centres counted in a slab away from base and free surface: rho_b = m / V_slab.
+    // Centres counted in a slab away from base and free surface: rho_b = m / V_slab. A
+    // slab thinner than min_slab_diameters d (a column below 9 d) measures no bulk value.
+    static constexpr double min_slab_diameters = 3;
     void measure_bulk_density() {
         double zmax = 0, mtot = 0;
         for (std::size_t i = 0; i < sys.size(); ++i) { zmax = std::max(zmax, sys.z[i]); mtot += sys.mass[i]; }
         const double d = cfg.physics.grains.diameter, As = silo_area(cfg.physics);
-        const double lo = 3 * d, hi = zmax - 3 * d;
+        const double lo = 3 * d, hi = zmax - 3 * d; // margins of 3 d at the base and the top
         double m = 0;
         res.slab_lo = lo;
         res.slab_hi = hi;
-        if (hi > lo + d) {
+        if (hi - lo >= min_slab_diameters * d) {
             for (std::size_t i = 0; i < sys.size(); ++i)
                 if (sys.z[i] >= lo && sys.z[i] < hi) m += sys.mass[i];
             res.bulk_density = m / (As * (hi - lo));
@@ -1019,10 +1048,16 @@ private:
         res.fill_height = mtot / (res.bulk_density * As);
     }
 
+    // On a terminal a \r line twice a second; else (a log file) a plain line every
+    // progress_every seconds of wall time.
     void progress_line() {
-        if (!cfg.progress || !isatty(2)) return;
+        if (!cfg.progress) return;
+        const bool tty = isatty(2) != 0;
         const auto now = std::chrono::steady_clock::now();
-        if (std::chrono::duration<double>(now - last_progress_).count() < 0.5 && ph != phase::done) return;
+        if (last_progress_ == std::chrono::steady_clock::time_point{}) last_progress_ = wall_start_;
+        const double every = tty ? 0.5 : cfg.progress_every;
+        const double since = std::chrono::duration<double>(now - last_progress_).count();
+        if (since < every && (ph != phase::done || !tty)) return;
         last_progress_ = now;
         const double wall = std::chrono::duration<double>(now - wall_start_).count();
         const double rate = sys.step_count > 0 && wall > 0 ? static_cast<double>(sys.size()) * sys.step_count / wall : 0;
@@ -1033,9 +1068,15 @@ private:
                                                     : (discharged_mass_ > 0 ? td * (cfg.grains * grain_mass(cfg.physics) - discharged_mass_) / discharged_mass_ : -1);
             if (remain_sim > 0) eta = remain_sim / sys.dt * static_cast<double>(sys.size()) / std::max(rate, 1.0);
         }
-        std::fprintf(stderr, "\r t=%.4f s  %-15s grains=%zu  %.3g particle-steps/s  ETA %s   ", sys.time,
-                     phase_name(ph), sys.size(), rate, eta >= 0 ? (std::to_string(static_cast<long>(eta)) + " s").c_str() : "?");
-        if (ph == phase::done) std::fputc('\n', stderr);
+        const std::string eta_text = eta >= 0 ? std::to_string(static_cast<long>(eta)) + " s" : "?";
+        if (tty) {
+            std::fprintf(stderr, "\r t=%.4f s  %-15s grains=%zu  %.3g particle-steps/s  ETA %s   ", sys.time,
+                         phase_name(ph), sys.size(), rate, eta_text.c_str());
+            if (ph == phase::done) std::fputc('\n', stderr);
+        } else {
+            std::fprintf(stderr, "grandis dem: t=%.4f s phase=%s grains=%zu speed=%.3g particle-steps/s ETA=%s\n",
+                         sys.time, phase_name(ph), sys.size(), rate, eta_text.c_str());
+        }
     }
 
     void finish() {
@@ -1046,6 +1087,18 @@ private:
         res.particle_steps_per_second = discharge_wall_ > 0 ? steps_discharge_ / discharge_wall_ : 0;
         res.memory_per_grain = memory_per_grain();
         res.Q_mean = steady_rate();
+        res.t_unplug = ph >= phase::discharging ? t_unplug_ : 0.0;
+        const double d = cfg.physics.grains.diameter;
+        res.bulk_density_measured = res.slab_hi - res.slab_lo >= min_slab_diameters * d;
+        if (!res.bulk_density_measured) {
+            std::ostringstream os;
+            os.precision(3);
+            if (res.slab_hi == 0 && res.slab_lo == 0) os << "the run stopped before the settled column was measured";
+            else
+                os << "the settled column (" << (res.slab_hi + 3 * d) / d << " d) is shorter than the measuring slab ("
+                   << min_slab_diameters << " d) and its margins (3 d at the base and the top)";
+            res.bulk_density_note = os.str();
+        }
         if (series_.is_open()) series_.flush();
     }
 
