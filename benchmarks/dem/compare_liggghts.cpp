@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
         const auto w0 = std::chrono::steady_clock::now();
         const silo_result r = sim.run();
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-        t_unplug = r.settle_time + c.static_window;
+        t_unplug = r.t_unplug;
         const auto series = grandis_series(c.out_dir + "/series.csv", t_unplug);
         rows.push_back({"grandis", t, r.bulk_density, r.base_pressure_static, flow_rate(series, M0, 0.1, 0.5),
                         r.particle_steps_per_second, wall});
