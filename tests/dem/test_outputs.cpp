@@ -292,7 +292,7 @@ TEST_CASE("progress lines on a stderr that is not a terminal") {
 }
 
 TEST_CASE("a column too short for a bulk density says so") {
-    // 300 grains in the 12 d reference silo: a column of about 2.5 d.
+    // 300 grains in the 12 d reference silo: the highest centre at 2.8 d.
     const auto r = run_program(GRANDIS_CLI, "dem --grains 300 --t-max 0.01 --json");
     INFO("stdout: " << r.out << "\nstderr: " << r.err);
     REQUIRE(r.status == 0);
