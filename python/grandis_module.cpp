@@ -836,9 +836,19 @@ PYBIND11_MODULE(grandis, m) {
                                "simulated time of an interruption (s)")
         .def_property_readonly("checkpoint", [](const py_dem_result& r) { return r.summary.checkpoint; },
                                "the checkpoint an interrupted run wrote into out_dir ('' without out_dir)")
+        // A column too short for a bulk value gives None, as the JSON summary's null.
+        .def_property_readonly("bulk_density", [](const py_dem_result& r) -> std::optional<double> {
+            if (!r.summary.bulk_density_measured) return std::nullopt;
+            return r.summary.bulk_density;
+        }, "bulk density of the settled column (kg/m^3); None where bulk_density_note says it cannot be measured")
+        .def_property_readonly("packing_fraction", [](const py_dem_result& r) -> std::optional<double> {
+            if (!r.summary.bulk_density_measured) return std::nullopt;
+            return r.summary.packing_fraction;
+        }, "packing fraction of the settled column; None where bulk_density cannot be measured")
 #define GRANDIS_PY_FIELD(name) .def_property_readonly(#name, [](const py_dem_result& r) { return r.summary.name; })
             GRANDIS_PY_FIELD(grains) GRANDIS_PY_FIELD(dt) GRANDIS_PY_FIELD(threads) GRANDIS_PY_FIELD(settled)
-                GRANDIS_PY_FIELD(settle_time) GRANDIS_PY_FIELD(bulk_density) GRANDIS_PY_FIELD(packing_fraction)
+                GRANDIS_PY_FIELD(settle_time) GRANDIS_PY_FIELD(t_unplug) GRANDIS_PY_FIELD(bulk_density_measured)
+                GRANDIS_PY_FIELD(bulk_density_note)
                     GRANDIS_PY_FIELD(fill_height) GRANDIS_PY_FIELD(base_pressure_static)
                         GRANDIS_PY_FIELD(wall_force_static) GRANDIS_PY_FIELD(base_pressure_piston)
                             GRANDIS_PY_FIELD(Q_mean) GRANDIS_PY_FIELD(discharge_time) GRANDIS_PY_FIELD(discharged_mass)

@@ -328,9 +328,17 @@ class Dem(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             ref = cli_json("dem", "--grains", "100", "--t-max", "0.3", "--seed", "3", "--out", tmp)
             series = read_csv(os.path.join(tmp, "series.csv"))
-        for key in ("bulk_density", "packing_fraction", "fill_height", "base_pressure_static", "Q_mean",
-                    "discharge_time", "discharged_mass", "dt"):
+        for key in ("fill_height", "base_pressure_static", "Q_mean", "discharge_time", "discharged_mass", "dt"):
             self.assertLessEqual(relative(getattr(r, key), ref[key]), 1e-12, key)
+        self.assertLessEqual(relative(r.t_unplug, ref["t_unplug_s"]), 1e-12)
+        # a 100-grain column is too short for a bulk value: None here, null in the JSON
+        for key in ("bulk_density", "packing_fraction"):
+            if ref[key] is None:
+                self.assertIsNone(getattr(r, key), key)
+                self.assertFalse(r.bulk_density_measured)
+                self.assertTrue(r.bulk_density_note)
+            else:
+                self.assertLessEqual(relative(getattr(r, key), ref[key]), 1e-12, key)
         self.assertEqual(r.discharged_grains, ref["discharged_grains"])
         self.assertEqual(r.remaining_grains, ref["remaining_grains"])
         for quantity, mine in (("t", t), ("M", M), ("Q", Q)):
