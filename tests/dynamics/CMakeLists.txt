@@ -15,6 +15,11 @@ grandis_add_test(test_dynamics_cli SOURCES test_cli_discharge.cpp LIBS grandis::
 target_compile_definitions(test_dynamics_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_dynamics_cli grandis_cli)
 grandis_add_test(test_dynamics_multiprecision SOURCES test_multiprecision.cpp LIBS grandis::dynamics LABELS dynamics)
+# Where a column stops, against a brute-force scan of H over random scenes.
+grandis_add_test(test_dynamics_arrest SOURCES test_arrest.cpp LIBS grandis::dynamics LABELS dynamics)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_dynamics_arrest PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()
 grandis_add_test(test_dynamics_random_scenes SOURCES test_random_scenes.cpp LIBS grandis::dynamics LABELS dynamics)
 # The sweep runs 2500 scenes in Release; the sanitizer build runs a tenth of them.
 grandis_add_test(test_dynamics_sweep SOURCES test_sweep.cpp LIBS grandis::dynamics LABELS dynamics)

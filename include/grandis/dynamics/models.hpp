@@ -129,43 +129,35 @@ private:
 
 /// Where a quasi-static discharge from M0 stops: the largest zero of H below M0 (an
 /// arrest; H > 0 just above it), or 0 when H stays positive down to M = 0 (H(0) = 0 counts
-/// as emptying, a free discharge, where H'(0) >= 0). H is sampled on 32 points to find the first sign change
-/// from the top, then the zero is refined by TOMS 748; a dip narrower than M0/32 that
-/// starts and ends between two samples would be missed.
+/// as emptying, a free discharge, where H'(0) >= 0).
+///
+/// H''(M) = -f_f e^{-x} g' (K - alpha' k4) / a^2 (head_function::curvature) has one sign over
+/// the whole column, so H is convex or concave in M: it has at most one interior minimum,
+/// where H' = 0, and at most two zeros. The smallest H on [0, M0] is therefore at M = 0,
+/// at M0 or at that root of H' (TOMS 748 on the monotone H'), and the arrest is the zero of
+/// H between that minimum and M0 (TOMS 748): exact, however narrow the dip.
 template <class T>
 T arrest_mass(const head_function<T>& head, const T& initial_mass) {
-    const int n = 32;
-    T upper = initial_mass;
-    for (int k = n - 1; k >= 0; --k) {
-        const T m = initial_mass * T(k) / T(n);
-        const T h = head.head(m);
-        // H(0) = 0 (no piston) is the end of an emptying column only if H rises from there:
-        // with H'(0) < 0, H is negative just above M = 0 and the column arrests at a zero
-        // of H inside (0, M0/32), which the samples cannot see.
-        if (k == 0 && h == T(0) && head(m).slope < T(0)) {
-            T lo = upper;
-            for (int halvings = 0; halvings < 2000 && head.head(lo) > T(0); ++halvings) lo /= T(2);
-            if (!(head.head(lo) < T(0))) return T(0);
-            T hi = lo * T(2);
-            while (!(head.head(hi) > T(0)) && hi < upper) hi *= T(2);
-            if (hi > upper) hi = upper;
-            std::uintmax_t iterations = 200;
-            auto tol = boost::math::tools::eps_tolerance<T>(std::numeric_limits<T>::digits - 3);
-            auto f = [&head](const T& mm) { return head.head(mm); };
-            return boost::math::tools::toms748_solve(f, lo, hi, tol, iterations).second;
-        }
-        const bool stops = (k > 0) ? (h <= T(0)) : (h < T(0));
-        if (stops) {
-            if (h == T(0)) return m;
-            std::uintmax_t iterations = 200;
-            auto tol = boost::math::tools::eps_tolerance<T>(std::numeric_limits<T>::digits - 3);
-            auto f = [&head](const T& mm) { return head.head(mm); };
-            // The upper end of the bracket: H > 0 above it, so the flow is real there.
-            return boost::math::tools::toms748_solve(f, m, upper, tol, iterations).second;
-        }
-        upper = m;
+    const auto top = head(initial_mass);
+    if (!(top.head > T(0))) return initial_mass;
+    const auto bottom = head(T(0));
+    auto tol = boost::math::tools::eps_tolerance<T>(std::numeric_limits<T>::digits - 3);
+    T m_min = T(0), h_min = bottom.head;
+    if (bottom.slope < T(0) && top.slope > T(0)) {  // convex with its minimum inside
+        std::uintmax_t iterations = 200;
+        auto slope = [&head](const T& mm) { return head(mm).slope; };
+        const auto r = boost::math::tools::toms748_solve(slope, T(0), initial_mass, tol, iterations);
+        m_min = (r.first + r.second) / T(2);
+        h_min = head.head(m_min);
+    } else if (bottom.slope < T(0) && !(top.slope > T(0))) {  // H falls all the way to M0
+        return T(0);  // H(M) > H(M0) > 0 below M0
     }
-    return T(0);
+    if (h_min > T(0)) return T(0);
+    if (h_min == T(0) && m_min == T(0)) return T(0);  // H(0) = 0 and H rises from there
+    std::uintmax_t iterations = 200;
+    auto f = [&head](const T& mm) { return head.head(mm); };
+    // H(m_min) <= 0 < H(M0): the upper end of the bracket is where the flow is real.
+    return boost::math::tools::toms748_solve(f, m_min, initial_mass, tol, iterations).second;
 }
 
 /// Two-component state used by every solver (scaled, dimensionless).
