@@ -188,20 +188,7 @@ TEST_CASE("grandis discharge: extreme accepted input gets a result, or the range
 }
 
 TEST_CASE("grandis discharge: a solver failure says which solver, why and what to try, exit 1") {
-    // A scene of the random sweep (docs/dynamics.md) on which CVODE BDF gives up in the
-    // inertial model: CVODE's failure comes out in the project's words, not CVODE's text.
-    const auto r = run("--Ds 0.054778945012825951 --Do 0.0085127627875926752 --d 0.0030363172626457417 "
-                       "--rho 2667.4253065829416 --packing-fraction 0.48206285039399638 --Mp 118.53695309849782 "
-                       "--M0 345.4761110699198 --g 1.5459477961342711 --k 0.31446792420820169 "
-                       "--beta 0.60274247973341422 --mu-o 0.19329653427625892 --alpha 0.64034826160069547 "
-                       "--gamma 2.8914307338943739 --tan-delta 1.1731197681377019 --mu-wall 0.25413350517490257 "
-                       "--C 0.66423682823095376 --chi 0.89048779669588263 --outlet-density-ratio 0.52967624759983445");
-    CHECK(r.status == 1);
-    CHECK(r.out.empty());
-    CHECK(r.err.find("cvode-bdf: failed near t = ") != std::string::npos);
-    CHECK(r.err.find("; try ") != std::string::npos);
-    CHECK(r.err.find("CVODE::") == std::string::npos);
-    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    // (CVODE's failures in the same words: test_solvers, "CVODE failures in the project's words".)
     // RK4 beyond its stability limit (a wide silo, inertial): which solver, why, what to try.
     const auto k = run("--model inertial --solver rk4 --rtol 1e-6 --Ds 0.06 --Do 0.006 --M0 0.2 --start quasi-static");
     CHECK(k.status == 1);

@@ -186,3 +186,26 @@ TEST_CASE("bad options are invalid_parameter or a clear error") {
     bad.from = static_cast<start>(-1);
     CHECK_THROWS_WITH_AS(solver.solve(s, 1.0, bad), doctest::Contains("start"), invalid_parameter);
 }
+
+TEST_CASE("CVODE failures in the project's words: which solver, why, what to try") {
+    // Every flag CVODE can end a solve with becomes one line naming the solver, the time,
+    // a reason and a remedy; CVODE's own text ("CVODE::...") never reaches the user.
+    const char* flags[] = {"CV_TOO_MUCH_WORK", "CV_TOO_MUCH_ACC", "CV_ERR_FAILURE", "CV_CONV_FAILURE",
+                           "CV_REPTD_RHSFUNC_ERR", "CV_FIRST_RHSFUNC_ERR", "CV_UNREC_RHSFUNC_ERR", "CV_LSETUP_FAIL"};
+    for (const solver m : {solver::cvode_bdf, solver::cvode_adams}) {
+        for (const char* flag : flags) {
+            const cvode::error e("CVode", -1, flag, "CVODE::CVode (-1): raw text of the library");
+            const std::string text = discharge_solver::cvode_failure_text(m, e, 12.5);
+            INFO(text);
+            CHECK(text.rfind(std::string(to_string(m)) + ": failed near t = 12.5 s: ", 0) == 0);
+            CHECK(text.find("; try ") != std::string::npos);
+            CHECK(text.find(std::string("[") + flag + "]") != std::string::npos);
+            CHECK(text.find("CVODE::") == std::string::npos);
+            CHECK(text.find('\n') == std::string::npos);
+        }
+    }
+    // Adams on too much work points to BDF (the problem may be stiff), BDF does not.
+    const cvode::error work("CVode", -1, "CV_TOO_MUCH_WORK", "");
+    CHECK(discharge_solver::cvode_failure_text(solver::cvode_adams, work, 1).find("try cvode-bdf") != std::string::npos);
+    CHECK(discharge_solver::cvode_failure_text(solver::cvode_bdf, work, 1).find("try cvode-bdf") == std::string::npos);
+}

@@ -476,7 +476,9 @@ private:
         }
     }
 
-    /// A CVODE failure in the project's words: which solver, why, what to try.
+public:
+    /// A CVODE failure in the project's words: which solver, why, what to try (the text of
+    /// the solver_failure a solve throws; public for its tests).
     static std::string cvode_failure_text(solver method, const cvode::error& e, double t) {
         const std::string name = to_string(method);
         const std::string& flag = e.flag_name();
@@ -502,6 +504,7 @@ private:
         return name + ": failed near t = " + grandis::detail::fmt(t) + " s: " + why + "; try " + what + " [" + flag + "]";
     }
 
+private:
     static void fill_constant(const std::vector<double>& grid, double q, double m, discharge_result& r) {
         r.time = grid;
         r.mass.assign(grid.size(), m);
