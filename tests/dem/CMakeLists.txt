@@ -46,3 +46,10 @@ grandis_add_test(test_dem_cli SOURCES test_dem_cli.cpp LABELS dem)
 target_compile_definitions(test_dem_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_dem_cli grandis_cli)
 set_tests_properties(test_dem_cli PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# A t_max whose step count the clock cannot count (beyond 2^50 dt) is refused by name.
+add_test(NAME dem_cli_t_max_bound COMMAND $<TARGET_FILE:grandis_cli> dem --t-max 1e50 --reinsert)
+set_tests_properties(dem_cli_t_max_bound PROPERTIES LABELS dem WILL_FAIL TRUE)
+add_test(NAME dem_cli_t_max_bound_message COMMAND $<TARGET_FILE:grandis_cli> dem --t-max 1e50 --reinsert)
+set_tests_properties(dem_cli_t_max_bound_message PROPERTIES LABELS dem
+    PASS_REGULAR_EXPRESSION "--t-max = 1e\\+50 is invalid: valid range is \\[0, [0-9.e+]+\\] s: at most 2\\^50 steps of dt")

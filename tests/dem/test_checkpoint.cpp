@@ -14,12 +14,22 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <csignal>
 #include <random>
 #include <string>
 
 #include <grandis/dem/dem.hpp>
 
 using namespace grandis::dem;
+
+namespace grandis::dem {
+/// The only way past the read-only grain arrays, for this test alone: it builds states
+/// the checkpoint loader must refuse (wrong lengths, neighbours out of range).
+struct raw_access {
+    template <class T>
+    static std::vector<T>& of(const grain_array<T>& a) { return const_cast<grain_array<T>&>(a).v_; }
+};
+} // namespace grandis::dem
 
 namespace {
 
@@ -202,15 +212,15 @@ TEST_CASE("a checksum-valid checkpoint holding an impossible state is refused, n
     };
     for (double dt : {0.0, 1e-3, 1.0, -5e-6, std::nan("")})
         refused_after("dt ", [dt](silo_simulation& s) { s.cfg.dt = s.sys.dt = dt; });
-    refused_after("x[0] is not finite", [](silo_simulation& s) { s.sys.x[0] = std::nan(""); });
-    refused_after("position outside the silo", [](silo_simulation& s) { s.sys.z[3] = 1e6; });
-    refused_after("neighbour", [](silo_simulation& s) { s.sys.nbr[0] = static_cast<std::uint32_t>(s.sys.size() + 5); });
-    refused_after("neighbour", [](silo_simulation& s) { s.sys.nbr.back() = 0; });
-    refused_after("array row_start", [](silo_simulation& s) { s.sys.row_start.push_back(s.sys.row_start.back()); });
-    refused_after("array shear", [](silo_simulation& s) { s.sys.shear.pop_back(); });
-    refused_after("array vz", [](silo_simulation& s) { s.sys.vz.push_back(0); });
-    refused_after("share an id", [](silo_simulation& s) { s.sys.id[1] = s.sys.id[0]; });
-    refused_after("radius", [](silo_simulation& s) { s.sys.radius[2] *= 3; });
+    refused_after("x[0] is not finite", [](silo_simulation& s) { s.sys.edit([](auto& g) { g.x[0] = std::nan(""); }); });
+    refused_after("position outside the silo", [](silo_simulation& s) { s.sys.edit([](auto& g) { g.z[3] = 1e6; }); });
+    refused_after("neighbour", [](silo_simulation& s) { raw_access::of(s.sys.nbr)[0] = static_cast<std::uint32_t>(s.sys.size() + 5); });
+    refused_after("neighbour", [](silo_simulation& s) { raw_access::of(s.sys.nbr).back() = 0; });
+    refused_after("array row_start", [](silo_simulation& s) { raw_access::of(s.sys.row_start).push_back(s.sys.row_start.vec().back()); });
+    refused_after("array shear", [](silo_simulation& s) { raw_access::of(s.sys.shear).pop_back(); });
+    refused_after("array vz", [](silo_simulation& s) { raw_access::of(s.sys.vz).push_back(0); });
+    refused_after("share an id", [](silo_simulation& s) { s.sys.edit([](auto& g) { g.id[1] = g.id[0]; }); });
+    refused_after("radius", [](silo_simulation& s) { s.sys.edit([](auto& g) { g.radius[2] *= 3; }); });
     for (int p : {5, 7, -1})
         refused_after("phase " + std::to_string(p), [p](silo_simulation& s) { s.ph = static_cast<phase>(p); });
     refused_after("plug or piston", [](silo_simulation& s) { s.ph = phase::settling; });
@@ -258,9 +268,22 @@ TEST_CASE("a restart with a scene other than the saved one is refused, naming th
     std::filesystem::remove(path);
 }
 
+// Writes the read-only grain arrays must refuse (each concept is false for particle_system).
+template <class S> concept writes_x = requires(S& s) { s.x[0] = 1.0; };
+template <class S> concept writes_radius = requires(S& s) { s.radius[0] *= 2; };
+template <class S> concept writes_through_vec = requires(S& s) { s.x.vec()[0] = 1.0; };
+template <class S> concept assigns_array = requires(S& s) { s.x = s.y; };
+template <class S> concept writes_nbr = requires(S& s) { s.nbr[0] = 1u; };
+template <class S> concept writes_history = requires(S& s) { s.h_side[0] = 1.0; };
+template <class S> concept writes_through_data = requires(S& s) { *s.vz.data() = 1.0; };
+template <class S> concept writes_through_iterator = requires(S& s) { *s.z.begin() = 1.0; };
+template <class G> concept resizes_in_edit = requires(G& g) { g.x.push_back(1.0); };
+template <class S> concept reads_x = requires(const S& s) { { s.x[0] } -> std::convertible_to<double>; };
+
 TEST_CASE("edits of grain data through the system rebuild the neighbour list") {
     // Two grains 1.5 mm apart (gap 0.5 mm, beyond the 0.1 mm skin): no list entry. Grown
-    // to overlap, they must repel at the next step; a direct write of the radius misses it.
+    // to overlap, they must repel at the next step. A direct write is ill-formed: the
+    // arrays are read-only views, so no caller can change a grain behind the list.
     auto two_grains = [] {
         particle_system s;
         s.gravity[2] = 0;
@@ -274,11 +297,21 @@ TEST_CASE("edits of grain data through the system rebuild the neighbour list") {
         REQUIRE(s.nbr.empty());
         return s;
     };
-    particle_system direct = two_grains(), edited = two_grains();
-    direct.radius[0] = 1.1e-3; // bypasses the rebuild: the list stays empty
-    direct.step();
-    CHECK(direct.fx[direct.index_of(0)] == 0.0);
-    edited.edit([](particle_system& s) { s.radius[s.index_of(0)] = 1.1e-3; });
+    // Compile-time: every way of writing a grain array from outside is ill-formed.
+    static_assert(!writes_x<particle_system> && !writes_radius<particle_system> && !writes_through_vec<particle_system>);
+    static_assert(!assigns_array<particle_system> && !writes_nbr<particle_system> && !writes_history<particle_system>);
+    static_assert(!writes_through_data<particle_system> && !writes_through_iterator<particle_system>);
+    static_assert(!resizes_in_edit<particle_system::grain_arrays>); // edit() cannot change a length
+    static_assert(reads_x<particle_system>);                            // reading stays as it was
+    particle_system edited = two_grains();
+    REQUIRE(!edited.dirty());
+    const std::size_t g0 = edited.index_of(0);
+    edited.edit([g0](particle_system::grain_arrays& g) { g.radius[g0] = 1.1e-3; });
+    CHECK(edited.dirty());
+    const std::uint64_t rebuilds = edited.rebuilds;
+    edited.step();
+    CHECK(edited.rebuilds == rebuilds + 1);
+    CHECK(edited.nbr.size() == 1);
     edited.step();
     const std::size_t a = edited.index_of(0), b = edited.index_of(1);
     CHECK(edited.fx[a] < 0); // pushed away from grain 1 (at +x)
@@ -288,5 +321,50 @@ TEST_CASE("edits of grain data through the system rebuild the neighbour list") {
     moved.set_position(moved.index_of(1), 0.95e-3, 0, 0);
     moved.step();
     CHECK(moved.fx[moved.index_of(1)] > 0);
-    CHECK_THROWS_AS(moved.edit([](particle_system& s) { s.x.push_back(0); }), std::logic_error);
+    CHECK_THROWS_AS(moved.set_position(5, 0, 0, 0), std::out_of_range);
+}
+
+TEST_CASE("a handled stop request is cleared: the next run in the same process completes") {
+    silo_config c = small(40, 0.0);
+    c.t_max = 0.01;
+    c.out_dir = temp_path("stop_dir");
+    std::filesystem::remove_all(c.out_dir);
+    stop_request = SIGINT; // as the handler would set it
+    silo_simulation first(c);
+    const silo_result r1 = first.run();
+    CHECK(r1.outcome == "interrupted");
+    CHECK(r1.stop_signal == SIGINT);
+    CHECK(stop_request == 0);
+    silo_simulation second(c);
+    const silo_result r2 = second.run();
+    CHECK(r2.outcome != "interrupted");
+    CHECK(r2.stop_signal == 0);
+    CHECK(second.ph == phase::done);
+    std::filesystem::remove_all(c.out_dir);
+}
+
+TEST_CASE("a t_max beyond 2^50 steps of dt is refused by name; up to it a run is accepted") {
+    // Over dt 1e-7 to 1e-4 s (log-spaced): 2^50 dt (about 1e8 to 1e11 s) is the bound.
+    for (double dt : {1e-7, 1e-6, 5e-6, 1e-5, 1e-4}) {
+        silo_config c = small(20, 0.0);
+        c.dt = dt;
+        for (double t_max : {1e50, std::nextafter(0x1p50 * dt, 1e300), 0x1p51 * dt}) {
+            c.t_max = t_max;
+            c.reinsert = true;
+            try {
+                silo_simulation s(c);
+                FAIL("accepted t_max = " << t_max << " with dt = " << dt);
+            } catch (const grandis::invalid_parameter& e) {
+                INFO(e.what());
+                CHECK(e.parameter() == "t_max");
+                CHECK(e.valid_range().find("2^50 steps") != std::string::npos);
+            }
+        }
+    }
+    // The bound itself: time still advances there (dt above half an ulp of 4 t_max).
+    const double dt = 5e-6, t_max = 0x1p50 * dt;
+    CHECK(4 * t_max + dt > 4 * t_max);
+    silo_config c = small(20, 0.0);
+    c.t_max = t_max;
+    CHECK_NOTHROW(silo_simulation{c});
 }

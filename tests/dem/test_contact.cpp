@@ -145,7 +145,7 @@ particle_system tilted(double theta, double mu, bool frozen) {
     const double Ys = effective_young(m, m);
     const double delta = std::pow(mass * 9.81 * std::cos(theta) / (4.0 / 3 * Ys * std::sqrt(r)), 2.0 / 3);
     s.add(0, 0, r - delta, r, rho);
-    if (frozen) s.inv_inertia[0] = 0; // no rotation: a block-like slider
+    if (frozen) s.edit([](auto& a) { a.inv_inertia[0] = 0; }); // no rotation: a block-like slider
     s.initialise();
     return s;
 }

@@ -68,7 +68,7 @@ TEST_CASE("a NaN or infinite position stops the run naming the grain, the step a
         const std::size_t i = rng() % s.size();
         const std::uint32_t grain = s.id[i];
         const bool inf = seed % 2 == 0;
-        (seed < 33 ? s.x : s.z)[i] = inf ? std::numeric_limits<double>::infinity() : std::nan("");
+        s.edit([&](auto& a) { (seed < 33 ? a.x : a.z)[i] = inf ? std::numeric_limits<double>::infinity() : std::nan(""); });
         const run_error e = stop_of(s, 1);
         names(e, grain, seed < 33 ? "x" : "z", s.step_count);
     }
@@ -81,7 +81,7 @@ TEST_CASE("a grain far outside the others stops the run before the cell index") 
         const std::size_t i = seed % s.size();
         const std::uint32_t grain = s.id[i];
         const double far = seed % 2 ? 1e30 : 5e3; // 1e33 cells, and 5 km: beyond 2^20 cells of ~1 mm
-        (seed < 43 ? s.z : s.y)[i] = far;
+        s.edit([&](auto& a) { (seed < 43 ? a.z : a.y)[i] = far; });
         const run_error e = stop_of(s, 1);
         names(e, grain, seed < 43 ? "z" : "y", s.step_count);
     }
@@ -94,7 +94,7 @@ TEST_CASE("a grain through the closed plug in one step stops the run") {
     for (std::size_t i = 0; i < s.size(); ++i)
         if (s.z[i] < s.z[low]) low = i;
     // Faster than a radius per step: no contact force can stop it.
-    s.vz[low] = -3 * s.z[low] / s.dt;
+    s.set_velocity(low, 0, 0, -3 * s.z[low] / s.dt);
     const std::uint32_t grain = s.id[low];
     const run_error e = stop_of(s, 1);
     names(e, grain, "z", s.step_count);
@@ -109,8 +109,7 @@ TEST_CASE("an overlap beyond max_overlap_fraction stops the run; below it the ru
         std::size_t low = 0;
         for (std::size_t i = 0; i < s.size(); ++i)
             if (s.z[i] < s.z[low]) low = i;
-        s.z[low] = 0.4 * s.radius[low];
-        s.vz[low] = 0;
+        s.edit([&](auto& a) { a.z[low] = 0.4 * a.radius[low]; a.vz[low] = 0; });
         s.invalidate();
         const run_error e = stop_of(s, 1);
         INFO(std::string(e.what()));
@@ -179,7 +178,7 @@ TEST_CASE("the silo stops on a NaN and leaves the last checkpoint as it was") {
     };
     const std::string before = bytes(ckpt);
     const std::uint32_t grain = s.sys.id[7];
-    s.sys.z[7] = std::nan("");
+    s.sys.edit([](auto& a) { a.z[7] = std::nan(""); });
     try {
         for (int k = 0; k < 100000; ++k) s.advance(); // more than a checkpoint interval
         FAIL("no run_error");

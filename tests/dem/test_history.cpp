@@ -18,7 +18,7 @@ namespace {
 
 // Largest |a - b| over grains (matched by id) of a per-grain array (stride values per
 // grain), over the largest |b|.
-double worst_relative(const particle_system& a, const particle_system& b, const std::vector<double> particle_system::*field,
+double worst_relative(const particle_system& a, const particle_system& b, const grain_array<double> particle_system::*field,
                       std::size_t stride = 1) {
     double worst = 0, scale = 0;
     for (std::size_t i = 0; i < b.size(); ++i) {

@@ -171,7 +171,7 @@ TEST_CASE("contact history survives a rebuild that reorders the grains") {
     CHECK(worst <= 1e-9 * scale);
     // And a wiped history changes them.
     particle_system w = s;
-    std::fill(w.shear.begin(), w.shear.end(), 0.0);
+    w.clear_pair_history();
     w.compute_forces();
     double diff = 0;
     for (std::size_t i = 0; i < w.size(); ++i) diff = std::max(diff, std::abs(w.fx[i] - s.fx[i]));

@@ -303,9 +303,11 @@ private:
 /// two cannot drift apart.
 template <class Archive, class System>
 void system_fields(Archive& a, System& s) {
-    a.fields(s.x, s.y, s.z, s.vx, s.vy, s.vz, s.wx, s.wy, s.wz, s.fx, s.fy, s.fz, s.tx, s.ty, s.tz, s.radius, s.mass,
-             s.inv_mass, s.inv_inertia, s.x0, s.y0, s.z0, s.h_side, s.h_base, s.h_piston, s.shear, s.id, s.row_start,
-             s.nbr, s.time, s.step_count, s.dt, s.gravity, s.skin);
+    // The grain arrays are read-only outside the system; this function is their friend
+    // (the loader writes them, then check_system() and restored() make them consistent).
+    a.fields(s.x.v_, s.y.v_, s.z.v_, s.vx.v_, s.vy.v_, s.vz.v_, s.wx.v_, s.wy.v_, s.wz.v_, s.fx.v_, s.fy.v_, s.fz.v_,
+             s.tx.v_, s.ty.v_, s.tz.v_, s.radius.v_, s.mass.v_, s.inv_mass.v_, s.inv_inertia.v_, s.x0.v_, s.y0.v_,
+             s.z0.v_, s.h_side.v_, s.h_base.v_, s.h_piston.v_, s.shear.v_, s.id.v_, s.row_start.v_, s.nbr.v_, s.time, s.step_count, s.dt, s.gravity, s.skin);
     auto& w = s.walls;
     a.fields(w.side, w.silo_radius, w.base, w.orifice_radius, w.plugged, w.piston, w.piston_mass, w.piston_radius,
              w.removal_z);
@@ -330,10 +332,10 @@ inline void check_system(const archive_in& a, const particle_system& s, std::siz
                    std::to_string(want) + " (" + std::to_string(n) + " grains)");
     };
     const std::pair<const std::vector<double>*, const char*> per_grain[] = {
-        {&s.y, "y"}, {&s.z, "z"}, {&s.vx, "vx"}, {&s.vy, "vy"}, {&s.vz, "vz"}, {&s.wx, "wx"}, {&s.wy, "wy"},
-        {&s.wz, "wz"}, {&s.fx, "fx"}, {&s.fy, "fy"}, {&s.fz, "fz"}, {&s.tx, "tx"}, {&s.ty, "ty"}, {&s.tz, "tz"},
-        {&s.radius, "radius"}, {&s.mass, "mass"}, {&s.inv_mass, "inv_mass"}, {&s.inv_inertia, "inv_inertia"},
-        {&s.x0, "x0"}, {&s.y0, "y0"}, {&s.z0, "z0"}};
+        {&s.y.vec(), "y"}, {&s.z.vec(), "z"}, {&s.vx.vec(), "vx"}, {&s.vy.vec(), "vy"}, {&s.vz.vec(), "vz"}, {&s.wx.vec(), "wx"}, {&s.wy.vec(), "wy"},
+        {&s.wz.vec(), "wz"}, {&s.fx.vec(), "fx"}, {&s.fy.vec(), "fy"}, {&s.fz.vec(), "fz"}, {&s.tx.vec(), "tx"}, {&s.ty.vec(), "ty"}, {&s.tz.vec(), "tz"},
+        {&s.radius.vec(), "radius"}, {&s.mass.vec(), "mass"}, {&s.inv_mass.vec(), "inv_mass"}, {&s.inv_inertia.vec(), "inv_inertia"},
+        {&s.x0.vec(), "x0"}, {&s.y0.vec(), "y0"}, {&s.z0.vec(), "z0"}};
     for (const auto& [v, name] : per_grain) sized(*v, n, name);
     sized(s.h_side, 3 * n, "h_side");
     sized(s.h_base, 3 * n, "h_base");
@@ -357,11 +359,11 @@ inline void check_system(const archive_in& a, const particle_system& s, std::siz
     };
     finite(s.x, "x");
     for (const auto& [v, name] : per_grain) finite(*v, name);
-    for (const auto* v : {&s.h_side, &s.h_base, &s.h_piston, &s.shear, &s.profile_force}) finite(*v, "history or profile");
-    for (const auto* v : {&s.radius, &s.mass, &s.inv_mass, &s.inv_inertia})
+    for (const auto* v : {&s.h_side.vec(), &s.h_base.vec(), &s.h_piston.vec(), &s.shear.vec(), &s.profile_force}) finite(*v, "history or profile");
+    for (const auto* v : {&s.radius.vec(), &s.mass.vec(), &s.inv_mass.vec(), &s.inv_inertia.vec()})
         for (std::size_t i = 0; i < n; ++i)
             if (!((*v)[i] > 0)) a.fail("grain " + std::to_string(i) + ": a radius, mass or inverse is not positive");
-    std::vector<std::uint32_t> ids(s.id);
+    std::vector<std::uint32_t> ids(s.id.vec());
     std::sort(ids.begin(), ids.end());
     if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) a.fail("two grains share an id");
     if (!ids.empty() && ids.back() >= s.next_id)

@@ -131,7 +131,10 @@ struct silo_result {
 };
 
 /// Set (to the signal number) by a SIGINT/SIGTERM handler: run() finishes the current
-/// step, flushes the outputs, writes a checkpoint and returns with outcome "interrupted".
+/// step, flushes the outputs, writes a checkpoint and returns with outcome "interrupted"
+/// (the signal in silo_result::stop_signal). run() clears the flag when it handles it, so
+/// the next run() in the same process starts afresh; a request raised before a run
+/// starts (or between runs) interrupts that run after its first step.
 /// A plain sig_atomic_t: the only thing a signal handler may safely write.
 inline volatile std::sig_atomic_t stop_request = 0;
 
@@ -160,6 +163,7 @@ public:
         check_stiffness(cfg, limits);
         if (cfg.dt == 0) cfg.dt = limits.recommended;
         check_time_step(cfg.dt, limits);
+        check_t_max(cfg);
         sys.dt = cfg.dt;
         res.dt = cfg.dt;
         res.threads = cfg.threads;
@@ -306,6 +310,7 @@ public:
             if (stop_request != 0 && ph != phase::done) {
                 res.outcome = "interrupted";
                 res.stop_signal = static_cast<int>(stop_request);
+                stop_request = 0; // handled: a later run in this process is not interrupted by it
                 res.checkpoint = checkpoint_path();
                 save(res.checkpoint);
                 res.stopped_at = sys.time;
@@ -460,6 +465,21 @@ private:
         check_config();
     }
 
+    static constexpr double max_steps = 0x1p50; ///< the most steps of discharge t_max may ask for
+    /// The clock advances by time += dt: beyond 2^52 steps dt falls below half an ulp of
+    /// the time and the run would never end. At most 2^50 steps of discharge keeps a
+    /// factor 4 for settling and the rounding of the sum (a bad dt is refused by name
+    /// elsewhere; dt = 0, not yet chosen, is checked once it is).
+    static void check_t_max(const silo_config& c) {
+        if (c.dt > 0 && std::isfinite(c.dt) && c.t_max > max_steps * c.dt) {
+            std::ostringstream os;
+            os.precision(4);
+            os << "[0, " << max_steps * c.dt << "] s: at most 2^50 steps of dt = " << c.dt
+               << " s, beyond which the simulated time stops advancing";
+            throw invalid_parameter("t_max", c.t_max, os.str());
+        }
+    }
+
     void check_config() {
         if (cfg.grains < 1 || cfg.grains > 50'000'000)
             throw invalid_parameter("grains", static_cast<double>(cfg.grains), "[1, 5e7]");
@@ -478,6 +498,7 @@ private:
         if (!(cfg.ke_threshold > 0)) throw invalid_parameter("ke_threshold", cfg.ke_threshold, "(0, inf) J");
         if (!(cfg.sample_interval > 0)) throw invalid_parameter("sample_interval", cfg.sample_interval, "(0, inf) s");
         if (!(cfg.t_max >= 0)) throw invalid_parameter("t_max", cfg.t_max, "[0, inf) s");
+        check_t_max(cfg); // again once dt = 0 is resolved
         if (!(cfg.vtk_every >= 0)) throw invalid_parameter("vtk_every", cfg.vtk_every, "[0, inf) s");
         if (!(cfg.checkpoint_every >= 0))
             throw invalid_parameter("checkpoint_every", cfg.checkpoint_every, "[0, inf) s");

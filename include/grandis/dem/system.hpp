@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -100,16 +101,52 @@ struct removal_record {
     std::uint32_t id;
 };
 
+/// A read-only view of one of particle_system's arrays: indexing, iteration, size(),
+/// data() and comparison are const, so a caller cannot write a grain's state past the
+/// system (which would leave the cells and neighbour list stale). The system writes the
+/// storage itself; edit() hands a callback the mutable arrays (particle_system::arrays).
+template <class T>
+class grain_array {
+public:
+    grain_array() = default;
+    grain_array(const grain_array&) = default;
+    grain_array(grain_array&&) noexcept = default;
+    ~grain_array() = default;
+
+    [[nodiscard]] const T& operator[](std::size_t i) const { return v_[i]; }
+    [[nodiscard]] const T& at(std::size_t i) const { return v_.at(i); }
+    [[nodiscard]] const T* data() const noexcept { return v_.data(); }
+    [[nodiscard]] std::size_t size() const noexcept { return v_.size(); }
+    [[nodiscard]] bool empty() const noexcept { return v_.empty(); }
+    [[nodiscard]] auto begin() const noexcept { return v_.cbegin(); }
+    [[nodiscard]] auto end() const noexcept { return v_.cend(); }
+    [[nodiscard]] const std::vector<T>& vec() const noexcept { return v_; }
+    operator const std::vector<T>&() const noexcept { return v_; } // NOLINT: a read-only view
+    operator std::span<const T>() const noexcept { return v_; }    // NOLINT
+    friend bool operator==(const grain_array& a, const grain_array& b) { return a.v_ == b.v_; }
+
+private:
+    friend class particle_system;
+    friend struct raw_access; // not defined by the library: a test that builds an impossible state defines it
+    template <class Archive, class System>
+    friend void system_fields(Archive& a, System& s);
+    explicit grain_array(std::vector<T> v) : v_(std::move(v)) {}
+    grain_array& operator=(const grain_array&) = default;
+    grain_array& operator=(grain_array&&) noexcept = default;
+    std::vector<T> v_;
+};
+
 /// The particle system and its integrator.
 class particle_system {
 public:
-    // ---- particle data (struct of arrays; index order changes at every rebuild; read
-    //      them, write through edit(), set_position(), set_velocity(), add()) ----
-    std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
-    std::vector<double> radius, mass, inv_mass, inv_inertia;
-    std::vector<double> x0, y0, z0;                      ///< positions at the last rebuild
-    std::vector<double> h_side, h_base, h_piston;        ///< wall shear histories, 3 per grain
-    std::vector<std::uint32_t> id;
+    // ---- particle data (struct of arrays; index order changes at every rebuild). Read
+    //      only from outside: write through edit(), set_position(), set_velocity(),
+    //      add(), mark_dead(), so the cells and neighbour list are rebuilt. ----
+    grain_array<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
+    grain_array<double> radius, mass, inv_mass, inv_inertia;
+    grain_array<double> x0, y0, z0;                      ///< positions at the last rebuild
+    grain_array<double> h_side, h_base, h_piston;        ///< wall shear histories, 3 per grain
+    grain_array<std::uint32_t> id;
 
     // ---- global state ----
     double time{0};
@@ -134,8 +171,8 @@ public:
     std::uint64_t rebuilds{0};
 
     // ---- neighbour list (CSR, half: owner index < partner index) ----
-    std::vector<std::uint32_t> row_start{0}, nbr;
-    std::vector<double> shear; ///< 3 per list entry, oriented with n from partner to owner
+    grain_array<std::uint32_t> row_start{std::vector<std::uint32_t>{0}}, nbr;
+    grain_array<double> shear; ///< 3 per list entry, oriented with n from partner to owner
 
     // ---- tallies of the last step ----
     step_tally tally{};
@@ -146,28 +183,28 @@ public:
     double profile_dz{0};
     std::vector<double> profile_force;
 
-    [[nodiscard]] std::size_t size() const { return x.size(); }
+    [[nodiscard]] std::size_t size() const { return x.v_.size(); }
 
     /// Adds a sphere; returns its id. Call rebuild() (or step()) afterwards.
     std::uint32_t add(double px, double py, double pz, double r, double density, double pvx = 0, double pvy = 0,
                       double pvz = 0) {
         const double m = density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
-        x.push_back(px); y.push_back(py); z.push_back(pz);
-        vx.push_back(pvx); vy.push_back(pvy); vz.push_back(pvz);
-        for (auto* a : {&wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz}) a->push_back(0.0);
-        radius.push_back(r); mass.push_back(m); inv_mass.push_back(1.0 / m);
-        inv_inertia.push_back(1.0 / (0.4 * m * r * r));
-        x0.push_back(px); y0.push_back(py); z0.push_back(pz);
-        for (auto* h : {&h_side, &h_base, &h_piston}) h->insert(h->end(), 3, 0.0);
-        id.push_back(next_id);
+        x.v_.push_back(px); y.v_.push_back(py); z.v_.push_back(pz);
+        vx.v_.push_back(pvx); vy.v_.push_back(pvy); vz.v_.push_back(pvz);
+        for (auto* a : {&wx.v_, &wy.v_, &wz.v_, &fx.v_, &fy.v_, &fz.v_, &tx.v_, &ty.v_, &tz.v_}) a->push_back(0.0);
+        radius.v_.push_back(r); mass.v_.push_back(m); inv_mass.v_.push_back(1.0 / m);
+        inv_inertia.v_.push_back(1.0 / (0.4 * m * r * r));
+        x0.v_.push_back(px); y0.v_.push_back(py); z0.v_.push_back(pz);
+        for (auto* h : {&h_side.v_, &h_base.v_, &h_piston.v_}) h->insert(h->end(), 3, 0.0);
+        id.v_.push_back(next_id);
         dirty_ = true;
         return next_id++;
     }
 
     /// Index of the grain with this id, or size() if it is gone.
     [[nodiscard]] std::size_t index_of(std::uint32_t which) const {
-        const auto it = std::find(id.begin(), id.end(), which);
-        return static_cast<std::size_t>(it - id.begin());
+        const auto it = std::find(id.v_.begin(), id.v_.end(), which);
+        return static_cast<std::size_t>(it - id.v_.begin());
     }
 
     /// Removes the grains flagged in `dead` (by index) at the next rebuild.
@@ -199,21 +236,21 @@ public:
                 const auto [lo, hi] = chunk(n);
                 double eo = 0, mo = 0;
                 for (std::size_t i = lo; i < hi; ++i) {
-                    const double a = h * inv_mass[i], b = h * inv_inertia[i];
-                    vx[i] += a * fx[i]; vy[i] += a * fy[i]; vz[i] += a * fz[i];
-                    wx[i] += b * tx[i]; wy[i] += b * ty[i]; wz[i] += b * tz[i];
-                    const double zold = z[i];
-                    x[i] += dt * vx[i]; y[i] += dt * vy[i]; z[i] += dt * vz[i];
-                    if ((zold > 0) != (z[i] > 0)) {
+                    const double a = h * inv_mass.v_[i], b = h * inv_inertia.v_[i];
+                    vx.v_[i] += a * fx.v_[i]; vy.v_[i] += a * fy.v_[i]; vz.v_[i] += a * fz.v_[i];
+                    wx.v_[i] += b * tx.v_[i]; wy.v_[i] += b * ty.v_[i]; wz.v_[i] += b * tz.v_[i];
+                    const double zold = z.v_[i];
+                    x.v_[i] += dt * vx.v_[i]; y.v_[i] += dt * vy.v_[i]; z.v_[i] += dt * vz.v_[i];
+                    if ((zold > 0) != (z.v_[i] > 0)) {
                         const double ke = kinetic(i);
                         const double s = zold > 0 ? 1.0 : -1.0;
                         eo += s * ke;
-                        mo += s * mass[i];
+                        mo += s * mass.v_[i];
                         // Across the base plane or the plug: only the open orifice lets a grain through.
-                        bad = bad || (walls.base && (walls.plugged || x[i] * x[i] + y[i] * y[i] >= ro2));
+                        bad = bad || (walls.base && (walls.plugged || x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i] >= ro2));
                     }
-                    below = below || z[i] < walls.removal_z;
-                    const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
+                    below = below || z.v_[i] < walls.removal_z;
+                    const double ddx = x.v_[i] - x0.v_[i], ddy = y.v_[i] - y0.v_[i], ddz = z.v_[i] - z0.v_[i];
                     const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
                     maxd2 = std::max(maxd2, d2);
                     sumd2 += d2;
@@ -235,8 +272,8 @@ public:
         if (bad || !(sumd2 <= std::numeric_limits<double>::max())) stop_on_position(true);
         if (below)
             for (std::size_t i = 0; i < n; ++i)
-                if (z[i] < walls.removal_z) {
-                    removed_log.push_back({time, mass[i], id[i]});
+                if (z.v_[i] < walls.removal_z) {
+                    removed_log.push_back({time, mass.v_[i], id.v_[i]});
                     mark_dead(i);
                 }
         if (dirty_ || 4.0 * maxd2 > skin * skin) rebuild();
@@ -261,9 +298,9 @@ public:
         const bool piston_redo = redo && walls.piston && !piston_fresh_;
         if (redo)
             for (std::size_t i = 0; i < n; ++i) {
-                const double a = h * inv_mass[i], b = h * inv_inertia[i];
-                vx[i] -= a * fx[i]; vy[i] -= a * fy[i]; vz[i] -= a * fz[i];
-                wx[i] -= b * tx[i]; wy[i] -= b * ty[i]; wz[i] -= b * tz[i];
+                const double a = h * inv_mass.v_[i], b = h * inv_inertia.v_[i];
+                vx.v_[i] -= a * fx.v_[i]; vy.v_[i] -= a * fy.v_[i]; vz.v_[i] -= a * fz.v_[i];
+                wx.v_[i] -= b * tx.v_[i]; wy.v_[i] -= b * ty.v_[i]; wz.v_[i] -= b * tz.v_[i];
             }
         if (piston_redo) piston_v -= h * piston_f / walls.piston_mass;
         evaluate<false>(redo ? h : 0.0);
@@ -274,8 +311,8 @@ public:
 
     /// Translational + rotational kinetic energy of grain i (J).
     [[nodiscard]] double kinetic(std::size_t i) const {
-        return 0.5 * mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) +
-               0.2 * mass[i] * radius[i] * radius[i] * (wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]);
+        return 0.5 * mass.v_[i] * (vx.v_[i] * vx.v_[i] + vy.v_[i] * vy.v_[i] + vz.v_[i] * vz.v_[i]) +
+               0.2 * mass.v_[i] * radius.v_[i] * radius.v_[i] * (wx.v_[i] * wx.v_[i] + wy.v_[i] * wy.v_[i] + wz.v_[i] * wz.v_[i]);
     }
 
     /// Every pair (id_a < id_b) whose surfaces are closer than `cutoff`, from the cells
@@ -284,12 +321,12 @@ public:
         rebuild();
         std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
         for (std::size_t i = 0; i < size(); ++i)
-            for (std::uint32_t k = row_start[i]; k < row_start[i + 1]; ++k) {
-                const std::size_t j = nbr[k];
-                const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-                const double c = radius[i] + radius[j] + cutoff;
+            for (std::uint32_t k = row_start.v_[i]; k < row_start.v_[i + 1]; ++k) {
+                const std::size_t j = nbr.v_[k];
+                const double dx = x.v_[i] - x.v_[j], dy = y.v_[i] - y.v_[j], dz = z.v_[i] - z.v_[j];
+                const double c = radius.v_[i] + radius.v_[j] + cutoff;
                 if (dx * dx + dy * dy + dz * dz < c * c)
-                    out.emplace_back(std::min(id[i], id[j]), std::max(id[i], id[j]));
+                    out.emplace_back(std::min(id.v_[i], id.v_[j]), std::max(id.v_[i], id.v_[j]));
             }
         std::sort(out.begin(), out.end());
         return out;
@@ -307,9 +344,9 @@ public:
         double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300}, rmax = 0;
         for (std::size_t i = 0; i < n_old; ++i) {
             if (!alive[i]) continue;
-            const double p[3] = {x[i], y[i], z[i]};
+            const double p[3] = {x.v_[i], y.v_[i], z.v_[i]};
             for (int a = 0; a < 3; ++a) { lo[a] = std::min(lo[a], p[a]); hi[a] = std::max(hi[a], p[a]); }
-            rmax = std::max(rmax, radius[i]);
+            rmax = std::max(rmax, radius.v_[i]);
         }
         double cell = 2.0 * rmax + skin;
         check_positions(alive, lo, hi, cell);
@@ -324,7 +361,7 @@ public:
             cell *= 1.26; // sparse configuration: coarser cells keep the grid O(N)
         }
         auto cell_of = [&](std::size_t i, int c[3]) {
-            const double p[3] = {x[i], y[i], z[i]};
+            const double p[3] = {x.v_[i], y.v_[i], z.v_[i]};
             for (int a = 0; a < 3; ++a) c[a] = std::min(nc[a] - 1, static_cast<int>((p[a] - lo[a]) / cell));
         };
         std::vector<std::uint32_t> cid(n_old), count(ncell + 1, 0);
@@ -343,12 +380,12 @@ public:
             if (alive[i]) { old_of[fill[cid[i]]] = static_cast<std::uint32_t>(i); new_of[i] = fill[cid[i]]++; }
 
         // Permute the particle arrays.
-        for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius, &mass,
-                        &inv_mass, &inv_inertia})
+        for (auto* a : {&x.v_, &y.v_, &z.v_, &vx.v_, &vy.v_, &vz.v_, &wx.v_, &wy.v_, &wz.v_, &fx.v_, &fy.v_, &fz.v_, &tx.v_, &ty.v_, &tz.v_, &radius.v_, &mass.v_,
+                        &inv_mass.v_, &inv_inertia.v_})
             permute(*a, old_of, 1);
-        for (auto* a : {&h_side, &h_base, &h_piston}) permute(*a, old_of, 3);
-        permute(id, old_of, 1);
-        x0 = x; y0 = y; z0 = z;
+        for (auto* a : {&h_side.v_, &h_base.v_, &h_piston.v_}) permute(*a, old_of, 3);
+        permute(id.v_, old_of, 1);
+        x0.v_ = x.v_; y0.v_ = y.v_; z0.v_ = z.v_;
 
         // New half list: pairs (i < j) within 2 r_max + skin... per pair r_i + r_j + skin.
         std::vector<std::uint32_t> new_start(n + 1, 0);
@@ -378,8 +415,8 @@ public:
                             const std::size_t cc = (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0] + cx;
                             for (std::uint32_t j = std::max<std::uint32_t>(count[cc], static_cast<std::uint32_t>(i + 1));
                                  j < count[cc + 1]; ++j) {
-                                const double ex = x[i] - x[j], ey = y[i] - y[j], ez = z[i] - z[j];
-                                const double cut = radius[i] + radius[j] + skin;
+                                const double ex = x.v_[i] - x.v_[j], ey = y.v_[i] - y.v_[j], ez = z.v_[i] - z.v_[j];
+                                const double cut = radius.v_[i] + radius.v_[j] + skin;
                                 if (ex * ex + ey * ey + ez * ez < cut * cut) mine.push_back(j);
                             }
                         }
@@ -400,23 +437,23 @@ public:
                 std::copy(rows_t[u].begin(), rows_t[u].end(), new_nbr.begin() + new_start[n * u / U]);
             const auto [a0, a1] = chunk(n);
             // History transfer: the old owner of a pair was the smaller old index.
-            if (!nbr.empty())
+            if (!nbr.v_.empty())
                 for (std::size_t a = a0; a < a1; ++a)
                     for (std::uint32_t k = new_start[a]; k < new_start[a + 1]; ++k) {
                         const std::uint32_t oa = old_of[a], ob = old_of[new_nbr[k]];
                         const std::uint32_t own = std::min(oa, ob), oth = std::max(oa, ob);
-                        if (own + 1 >= row_start.size()) continue; // both grains are new
-                        for (std::uint32_t q = row_start[own]; q < row_start[own + 1]; ++q)
-                            if (nbr[q] == oth) {
+                        if (own + 1 >= row_start.v_.size()) continue; // both grains are new
+                        for (std::uint32_t q = row_start.v_[own]; q < row_start.v_[own + 1]; ++q)
+                            if (nbr.v_[q] == oth) {
                                 const double s = (own == oa) ? 1.0 : -1.0;
-                                for (int c = 0; c < 3; ++c) new_shear[3 * k + c] = s * shear[3 * q + c];
+                                for (int c = 0; c < 3; ++c) new_shear[3 * k + c] = s * shear.v_[3 * q + c];
                                 break;
                             }
                     }
         }
-        row_start = std::move(new_start);
-        nbr = std::move(new_nbr);
-        shear = std::move(new_shear);
+        row_start.v_ = std::move(new_start);
+        nbr.v_ = std::move(new_nbr);
+        shear.v_ = std::move(new_shear);
         dirty_ = false;
         split_.clear();
         check_pairs_ = true;
@@ -436,7 +473,7 @@ public:
         piston_z = zp;
         piston_v = 0;
         piston_f = 0;
-        for (auto& h : h_piston) h = 0;
+        for (auto& h : h_piston.v_) h = 0;
         initialised_ = false;
         piston_fresh_ = true;
     }
@@ -447,27 +484,47 @@ public:
     /// Forces must be recomputed (e.g. after a wall change).
     void invalidate() { initialised_ = false; }
 
-    /// Changes grain data from outside the kernel: `f(*this)` may write any particle
-    /// array (not their lengths); the cells and neighbour list are rebuilt and the forces
-    /// recomputed before the next step. The public arrays are for reading: a direct write
-    /// bypasses the rebuild.
+    /// The grain arrays, writable, for edit(): each a span over the system's storage (the
+    /// lengths cannot change; use add() or mark_dead()). Index i is the grain at index i
+    /// of the system (index_of() finds it by id).
+    struct grain_arrays {
+        std::span<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
+        std::span<double> radius, mass, inv_mass, inv_inertia;
+        std::span<double> h_side, h_base, h_piston; ///< 3 per grain
+        std::span<std::uint32_t> id;
+    };
+
+    /// Changes grain data from outside the kernel: `f(arrays)` may write any grain array
+    /// through the grain_arrays it is handed; the cells and neighbour list are rebuilt
+    /// and the forces recomputed before the next step. The public arrays are read-only,
+    /// so this (with add(), mark_dead(), set_position(), set_velocity()) is the only way
+    /// in.
     template <class F>
     void edit(F&& f) {
-        const std::size_t n = size();
-        f(*this);
-        if (size() != n) throw std::logic_error("particle_system::edit changed the number of grains (use add or mark_dead)");
-        dirty_ = true;
+        grain_arrays a{x.v_, y.v_, z.v_, vx.v_, vy.v_, vz.v_, wx.v_, wy.v_, wz.v_, fx.v_, fy.v_, fz.v_,
+                       tx.v_, ty.v_, tz.v_, radius.v_, mass.v_, inv_mass.v_, inv_inertia.v_,
+                       h_side.v_, h_base.v_, h_piston.v_, id.v_};
+        dirty_ = true; // also when f throws half-way
+        initialised_ = false;
+        f(a);
+    }
+    /// Forgets every pair contact's shear history (as if all contacts were new); the
+    /// forces are recomputed before the next step.
+    void clear_pair_history() {
+        std::fill(shear.v_.begin(), shear.v_.end(), 0.0);
         initialised_ = false;
     }
     /// Moves grain i (through edit()).
     void set_position(std::size_t i, double px, double py, double pz) {
-        edit([&](particle_system& s) { s.x.at(i) = px; s.y[i] = py; s.z[i] = pz; });
+        if (i >= size()) throw std::out_of_range("particle_system::set_position: grain index out of range");
+        edit([&](grain_arrays& a) { a.x[i] = px; a.y[i] = py; a.z[i] = pz; });
     }
     /// Sets the velocity and spin of grain i (through edit()).
     void set_velocity(std::size_t i, double pvx, double pvy, double pvz, double pwx = 0, double pwy = 0, double pwz = 0) {
-        edit([&](particle_system& s) {
-            s.vx.at(i) = pvx; s.vy[i] = pvy; s.vz[i] = pvz;
-            s.wx[i] = pwx; s.wy[i] = pwy; s.wz[i] = pwz;
+        if (i >= size()) throw std::out_of_range("particle_system::set_velocity: grain index out of range");
+        edit([&](grain_arrays& a) {
+            a.vx[i] = pvx; a.vy[i] = pvy; a.vz[i] = pvz;
+            a.wx[i] = pwx; a.wy[i] = pwy; a.wz[i] = pwz;
         });
     }
     [[nodiscard]] bool dirty() const { return dirty_; }
@@ -507,7 +564,7 @@ private:
             const int t = thread_id(), team = T; // T is final here: keep it in a register
             double* F[6];
             if (t == 0) {
-                F[0] = fx.data(); F[1] = fy.data(); F[2] = fz.data(); F[3] = tx.data(); F[4] = ty.data(); F[5] = tz.data();
+                F[0] = fx.v_.data(); F[1] = fy.v_.data(); F[2] = fz.v_.data(); F[3] = tx.v_.data(); F[4] = ty.v_.data(); F[5] = tz.v_.data();
             } else {
                 for (int c = 0; c < 6; ++c) F[c] = buf_.data() + (static_cast<std::size_t>(t - 1) * 6 + c) * n;
             }
@@ -522,15 +579,15 @@ private:
             for (std::size_t i = lo; i < hi; ++i) {
                 for (int u = 1; u < team; ++u) {
                     const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
-                    fx[i] += B[i]; fy[i] += B[n + i]; fz[i] += B[2 * n + i];
-                    tx[i] += B[3 * n + i]; ty[i] += B[4 * n + i]; tz[i] += B[5 * n + i];
+                    fx.v_[i] += B[i]; fy.v_[i] += B[n + i]; fz.v_[i] += B[2 * n + i];
+                    tx.v_[i] += B[3 * n + i]; ty.v_[i] += B[4 * n + i]; tz.v_[i] += B[5 * n + i];
                 }
-                fx[i] += mass[i] * gravity[0]; fy[i] += mass[i] * gravity[1]; fz[i] += mass[i] * gravity[2];
+                fx.v_[i] += mass.v_[i] * gravity[0]; fy.v_[i] += mass.v_[i] * gravity[1]; fz.v_[i] += mass.v_[i] * gravity[2];
                 wall_forces(i, acc, pf, nbins, Advance);
                 if (kick > 0) {
-                    const double a = kick * inv_mass[i], b = kick * inv_inertia[i];
-                    vx[i] += a * fx[i]; vy[i] += a * fy[i]; vz[i] += a * fz[i];
-                    wx[i] += b * tx[i]; wy[i] += b * ty[i]; wz[i] += b * tz[i];
+                    const double a = kick * inv_mass.v_[i], b = kick * inv_inertia.v_[i];
+                    vx.v_[i] += a * fx.v_[i]; vy.v_[i] += a * fy.v_[i]; vz.v_[i] += a * fz.v_[i];
+                    wx.v_[i] += b * tx.v_[i]; wy.v_[i] += b * ty.v_[i]; wz.v_[i] += b * tz.v_[i];
                 }
             }
         }
@@ -577,9 +634,9 @@ private:
     // the grains span at most 2^20 cells along each axis (a grain beyond that escaped).
     void check_positions(const std::vector<char>& alive, const double lo[3], const double hi[3], double cell) const {
         for (std::size_t i = 0; i < alive.size(); ++i)
-            if (alive[i] && !(std::isfinite(x[i]) && std::isfinite(y[i]) && std::isfinite(z[i]))) stop_on_position(false);
+            if (alive[i] && !(std::isfinite(x.v_[i]) && std::isfinite(y.v_[i]) && std::isfinite(z.v_[i]))) stop_on_position(false);
         const double max_span = static_cast<double>(1 << 20) * cell;
-        const std::vector<double>* coord[3] = {&x, &y, &z};
+        const std::vector<double>* coord[3] = {&x.v_, &y.v_, &z.v_};
         const char* axis[3] = {"x", "y", "z"};
         for (int a = 0; a < 3; ++a) {
             if (!(hi[a] - lo[a] > max_span)) continue;
@@ -595,9 +652,9 @@ private:
                 if (alive[i] && std::abs((*coord[a])[i] - med) > dist) { dist = std::abs((*coord[a])[i] - med); far = i; }
             std::ostringstream os;
             os.precision(6);
-            os << where() << "grain " << id[far] << " escaped: " << axis[a] << " = " << (*coord[a])[far] << " m, "
+            os << where() << "grain " << id.v_[far] << " escaped: " << axis[a] << " = " << (*coord[a])[far] << " m, "
                << dist << " m from the median of the grains (at most 2^20 cells of " << cell << " m)";
-            throw run_error(os.str(), id[far], step_count, axis[a]);
+            throw run_error(os.str(), id.v_[far], step_count, axis[a]);
         }
     }
 
@@ -614,26 +671,26 @@ private:
     void stop_on_position(bool only_moved) const {
         const char* axis[3] = {"x", "y", "z"};
         for (std::size_t i = 0; i < size(); ++i) {
-            const double p[3] = {x[i], y[i], z[i]};
+            const double p[3] = {x.v_[i], y.v_[i], z.v_[i]};
             for (int a = 0; a < 3; ++a)
                 if (!std::isfinite(p[a])) {
                     std::ostringstream os;
-                    os << where() << "grain " << id[i] << " has position " << axis[a] << " = " << p[a]
+                    os << where() << "grain " << id.v_[i] << " has position " << axis[a] << " = " << p[a]
                        << " m (not finite): the forces on it or its time step blew up (is dt below the safe limit?)";
-                    throw run_error(os.str(), id[i], step_count, axis[a]);
+                    throw run_error(os.str(), id.v_[i], step_count, axis[a]);
                 }
         }
         if (!only_moved || !walls.base) return;
         const double ro2 = walls.orifice_radius * walls.orifice_radius;
         for (std::size_t i = 0; i < size(); ++i) {
-            const double zold = z[i] - dt * vz[i];
-            if ((zold > 0) != (z[i] > 0) && (walls.plugged || x[i] * x[i] + y[i] * y[i] >= ro2)) {
+            const double zold = z.v_[i] - dt * vz.v_[i];
+            if ((zold > 0) != (z.v_[i] > 0) && (walls.plugged || x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i] >= ro2)) {
                 std::ostringstream os;
                 os.precision(6);
-                os << where() << "grain " << id[i] << " went through " << (walls.plugged ? "the closed plug" : "the base")
-                   << ": z from " << zold << " to " << z[i] << " m at r = " << std::hypot(x[i], y[i])
-                   << " m in one step (speed " << std::abs(vz[i]) << " m/s; lower dt or the load)";
-                throw run_error(os.str(), id[i], step_count, "z");
+                os << where() << "grain " << id.v_[i] << " went through " << (walls.plugged ? "the closed plug" : "the base")
+                   << ": z.v_ from " << zold << " to " << z.v_[i] << " m at r = " << std::hypot(x.v_[i], y.v_[i])
+                   << " m in one step (speed " << std::abs(vz.v_[i]) << " m/s; lower dt or the load)";
+                throw run_error(os.str(), id.v_[i], step_count, "z");
             }
         }
     }
@@ -645,14 +702,14 @@ private:
         if (!(w.ratio > 0)) return;
         std::ostringstream os;
         os.precision(4);
-        os << where() << "grain " << id[w.grain] << " overlaps ";
-        if (w.wall < 0) os << "grain " << id[w.partner];
+        os << where() << "grain " << id.v_[w.grain] << " overlaps ";
+        if (w.wall < 0) os << "grain " << id.v_[w.partner];
         else os << wall_name(w.wall);
         os << " by " << w.overlap << " m = " << w.ratio << (w.wall < 0 ? " (r_i + r_j)" : " (2 r_i)") << ", beyond "
            << max_overlap_fraction
            << ": the contact is too soft for the load or the impact (raise the Young modulus, lower the load "
               "or the time step)";
-        throw run_error(os.str(), id[w.grain], step_count, "overlap");
+        throw run_error(os.str(), id.v_[w.grain], step_count, "overlap");
     }
 
     template <class V>
@@ -668,10 +725,10 @@ private:
         const std::size_t n = size(), T = static_cast<std::size_t>(team);
         split_.assign(T + 1, n);
         split_[0] = 0;
-        const std::size_t total = row_start[n] + n; // entries plus one unit per row
+        const std::size_t total = row_start.v_[n] + n; // entries plus one unit per row
         std::size_t t = 1;
         for (std::size_t i = 0; i < n && t < T; ++i)
-            while (t < T && row_start[i] + i >= total * t / T) split_[t++] = i;
+            while (t < T && row_start.v_[i] + i >= total * t / T) split_[t++] = i;
     }
 
     // Advance: add v_t dt to each history (a step's evaluation); else evaluate the stored
@@ -688,12 +745,12 @@ private:
         double diss = 0, eel = 0, etl = 0;
         // Local restrict pointers: the force buffers alias none of the particle arrays,
         // which lets the compiler keep loads in registers across the stores.
-        const double* __restrict X = x.data(); const double* __restrict Yp = y.data(); const double* __restrict Z = z.data();
-        const double* __restrict VX = vx.data(); const double* __restrict VY = vy.data(); const double* __restrict VZ = vz.data();
-        const double* __restrict WX = wx.data(); const double* __restrict WY = wy.data(); const double* __restrict WZ = wz.data();
-        const double* __restrict R = radius.data(); const double* __restrict IM = inv_mass.data();
-        const std::uint32_t* __restrict RS = row_start.data(); const std::uint32_t* __restrict NB = nbr.data();
-        double* __restrict SH = shear.data();
+        const double* __restrict X = x.v_.data(); const double* __restrict Yp = y.v_.data(); const double* __restrict Z = z.v_.data();
+        const double* __restrict VX = vx.v_.data(); const double* __restrict VY = vy.v_.data(); const double* __restrict VZ = vz.v_.data();
+        const double* __restrict WX = wx.v_.data(); const double* __restrict WY = wy.v_.data(); const double* __restrict WZ = wz.v_.data();
+        const double* __restrict R = radius.v_.data(); const double* __restrict IM = inv_mass.v_.data();
+        const std::uint32_t* __restrict RS = row_start.v_.data(); const std::uint32_t* __restrict NB = nbr.v_.data();
+        double* __restrict SH = shear.v_.data();
         double* __restrict F0 = F[0]; double* __restrict F1 = F[1]; double* __restrict F2 = F[2];
         double* __restrict F3 = F[3]; double* __restrict F4 = F[4]; double* __restrict F5 = F[5];
         const double h = dt;
@@ -791,24 +848,24 @@ private:
     // delta, wall velocity vw; returns the normal force magnitude.
     double wall_contact(std::size_t i, int wall, const double n[3], double delta, const double vw[3], double* hist,
                         step_tally& acc, double out_force[3], bool advance) {
-        const double ri = radius[i];
+        const double ri = radius.v_[i];
         if (delta > max_overlap_fraction * 2 * ri) acc.worst_overlap.keep_worse({delta / (2 * ri), delta, i, i, wall});
-        const double vr[3] = {vx[i] - vw[0], vy[i] - vw[1], vz[i] - vw[2]};
+        const double vr[3] = {vx.v_[i] - vw[0], vy.v_[i] - vw[1], vz.v_[i] - vw[2]};
         const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
         const double cr = ri - 0.5 * delta;
-        const double W[3] = {cr * wx[i], cr * wy[i], cr * wz[i]};
+        const double W[3] = {cr * wx.v_[i], cr * wy.v_[i], cr * wz.v_[i]};
         const double vt[3] = {vr[0] - vn * n[0] + (n[1] * W[2] - n[2] * W[1]),
                               vr[1] - vn * n[1] + (n[2] * W[0] - n[0] * W[2]),
                               vr[2] - vn * n[2] + (n[0] * W[1] - n[1] * W[0])};
-        const contact_result res = hertz_history(pw, ri, mass[i], delta, n, vn, vt, hist, dt, advance);
+        const contact_result res = hertz_history(pw, ri, mass.v_[i], delta, n, vn, vt, hist, dt, advance);
         acc.dissipation += res.dissipation;
         acc.elastic_normal += 0.4 * res.kn * delta * delta;
         acc.elastic_tangential += 0.5 * res.kt * (hist[0] * hist[0] + hist[1] * hist[1] + hist[2] * hist[2]);
         for (int a = 0; a < 3; ++a) out_force[a] = res.fn * n[a] + res.ft[a];
-        fx[i] += out_force[0]; fy[i] += out_force[1]; fz[i] += out_force[2];
+        fx.v_[i] += out_force[0]; fy.v_[i] += out_force[1]; fz.v_[i] += out_force[2];
         const double t1 = n[1] * res.ft[2] - n[2] * res.ft[1], t2 = n[2] * res.ft[0] - n[0] * res.ft[2],
                      t3 = n[0] * res.ft[1] - n[1] * res.ft[0];
-        tx[i] -= cr * t1; ty[i] -= cr * t2; tz[i] -= cr * t3;
+        tx.v_[i] -= cr * t1; ty.v_[i] -= cr * t2; tz.v_[i] -= cr * t3;
         return res.fn;
     }
 
@@ -824,54 +881,54 @@ private:
     }
 
     void wall_forces(std::size_t i, step_tally& acc, double* prof, std::size_t nbins, bool advance) {
-        const double ri = radius[i];
+        const double ri = radius.v_[i];
         const double zero[3] = {0, 0, 0};
         double f[3];
         auto clear = [](double* h) {
             if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) h[0] = h[1] = h[2] = 0.0;
         };
-        const double r2xy = x[i] * x[i] + y[i] * y[i];
+        const double r2xy = x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i];
         const double inner = walls.silo_radius - ri;
         if (walls.side && inner > 0 && r2xy < inner * inner) {
-            clear(&h_side[3 * i]); // far from the wall: no square root
+            clear(&h_side.v_[3 * i]); // far from the wall: no square root
         } else if (walls.side) {
             const double rxy = std::sqrt(r2xy);
             const double delta = ri - (walls.silo_radius - rxy);
-            double* h = &h_side[3 * i];
+            double* h = &h_side.v_[3 * i];
             if (delta > 0 && rxy > 0) {
-                const double n[3] = {-x[i] / rxy, -y[i] / rxy, 0};
+                const double n[3] = {-x.v_[i] / rxy, -y.v_[i] / rxy, 0};
                 const double fnm = wall_contact(i, side_wall, n, delta, zero, h, acc, f, advance);
                 acc.side_force += fnm;
-                if (prof && z[i] >= 0) {
-                    const auto b = static_cast<std::size_t>(z[i] / profile_dz);
+                if (prof && z.v_[i] >= 0) {
+                    const auto b = static_cast<std::size_t>(z.v_[i] / profile_dz);
                     if (b < nbins) prof[b] += fnm;
                 }
             } else {
                 h[0] = h[1] = h[2] = 0;
             }
         }
-        if (walls.base && z[i] >= ri) {
-            clear(&h_base[3 * i]); // above the base plane and its rim
+        if (walls.base && z.v_[i] >= ri) {
+            clear(&h_base.v_[3 * i]); // above the base plane and its rim
         } else if (walls.base) {
-            double* h = &h_base[3 * i];
-            const double rxy = std::sqrt(x[i] * x[i] + y[i] * y[i]);
+            double* h = &h_base.v_[3 * i];
+            const double rxy = std::sqrt(x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i]);
             bool touch = false;
             if (walls.plugged || rxy >= walls.orifice_radius) {
                 // Plane (or plug): contact from above (or, outside the orifice, from below).
-                const double dist = std::abs(z[i]);
-                if (dist < ri && (z[i] > 0 || !walls.plugged) && rxy <= walls.silo_radius + ri) {
-                    const double n[3] = {0, 0, z[i] >= 0 ? 1.0 : -1.0};
+                const double dist = std::abs(z.v_[i]);
+                if (dist < ri && (z.v_[i] > 0 || !walls.plugged) && rxy <= walls.silo_radius + ri) {
+                    const double n[3] = {0, 0, z.v_[i] >= 0 ? 1.0 : -1.0};
                     wall_contact(i, base_plane, n, ri - dist, zero, h, acc, f, advance);
                     acc.base_force += f[2];
                     touch = true;
                 }
             } else if (rxy > 0) {
                 // Rim edge: the circle r = R_o, z = 0.
-                const double ex = x[i] - walls.orifice_radius * x[i] / rxy, ey = y[i] - walls.orifice_radius * y[i] / rxy;
-                const double d2 = ex * ex + ey * ey + z[i] * z[i];
+                const double ex = x.v_[i] - walls.orifice_radius * x.v_[i] / rxy, ey = y.v_[i] - walls.orifice_radius * y.v_[i] / rxy;
+                const double d2 = ex * ex + ey * ey + z.v_[i] * z.v_[i];
                 if (d2 < ri * ri) {
                     const double d = std::sqrt(d2);
-                    const double n[3] = {ex / d, ey / d, z[i] / d};
+                    const double n[3] = {ex / d, ey / d, z.v_[i] / d};
                     wall_contact(i, rim_edge, n, ri - d, zero, h, acc, f, advance);
                     acc.base_force += f[2];
                     touch = true;
@@ -880,8 +937,8 @@ private:
             if (!touch) h[0] = h[1] = h[2] = 0;
         }
         if (walls.piston) {
-            double* h = &h_piston[3 * i];
-            const double delta = ri - (piston_z - z[i]);
+            double* h = &h_piston.v_[3 * i];
+            const double delta = ri - (piston_z - z.v_[i]);
             if (delta > 0) {
                 const double n[3] = {0, 0, -1};
                 const double vw[3] = {0, 0, piston_v};
