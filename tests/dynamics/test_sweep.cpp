@@ -14,19 +14,27 @@
 //  * every scene gets a result with finite numbers, or a solver_failure that says which
 //    solver, why and what to try (the documented outcome), never another exception;
 //  * the outcome (emptied or arrested) is the inertial model's;
+//  * on every scene where the automatic choice kept a quasi-static model, the model error
+//    (that model solved to ~1e-11, the median of three solvers, against the reference) is
+//    at most model_error_estimate (+1e-10, the references' own error);
 //  * what is not yet met is counted and bounded, a regression guard: solver failures,
-//    outcomes that differ, discharge times more than rtol off (the automatic model's
-//    estimate short of its actual error; docs/dynamics.md, "Random sweep").
+//    outcomes that differ, discharge times more than rtol off, and scenes beyond the
+//    estimate + rtol/10 (all of them the numerical error of the solve, which gets rtol/10
+//    but is measured up to 64 times that on a quasi-static model, 82 times on the inertial
+//    one; docs/dynamics.md, "Random sweep").
 // Release: 2500 scenes; the sanitizer build (GRANDIS_SANITIZE) runs 250.
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <grandis/dynamics/discharge.hpp>
 
@@ -86,7 +94,13 @@ case_ draw(std::mt19937_64& rng) {
         k.beverloo_C = uniform(rng, 0.5, 0.75);
         k.chi = uniform(rng, 0.2, 0.9);
         k.outlet_density_ratio = uniform(rng, 0.3, 1);
-        if (uniform(rng, 0, 1) < 0.2) c.closure = flow::hagen_closure(k.mu_o, k.beta);
+        if (uniform(rng, 0, 1) < 0.2) {
+            try {
+                c.closure = flow::hagen_closure(k.mu_o, k.beta);  // refuses beta > 1 (gamma < 0)
+            } catch (const invalid_parameter&) {
+                c.closure = flow::closure<double>{k.mu_o, 0.25, k.mu_o, 1 / (2 * k.mu_o), k.beta, (1 - k.beta) / k.mu_o};
+            }
+        }
         c.rtol = uniform(rng, 0, 1) < 0.75 ? 1e-8 : 1e-4;
         if (accepted(c)) return c;
     }
@@ -117,6 +131,9 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
     std::mt19937_64 rng(7177);
     discharge_solver solver;
     int solver_failures = 0, reference_failures = 0, off = 0, estimate_short = 0, outcome_differs = 0;
+    int model_reference_failures = 0;
+    double worst_model = 0, worst_numeric = 0;
+    constexpr double reference_slack = 1e-10;
     for (int n = 0; n < sweep_scenes; ++n) {
         const auto c = draw(rng);
         CAPTURE(n);
@@ -164,16 +181,59 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
             MESSAGE("error " << e << " (" << std::string(to_string(r.used)) << ", estimate " << r.model_error_estimate
                              << "):" << flags);
         }
-        if (r.used != model::inertial && e > r.model_error_estimate + c.rtol / 10) ++estimate_short;
+        // The model error alone: the chosen model solved to ~1e-11 (the median of the
+        // quadrature, dopri5 and CVODE BDF: each of them fails on some scenes nobody chose, a
+        // light piston under a tall column for the quadrature) against the inertial reference.
+        // The automatic choice claims it is at most its estimate; the numerics get rtol/10.
+        if (r.used != model::inertial) {
+            std::vector<double> times;
+            for (auto [method, tol] : {std::pair{solver::quadrature, 1e-12}, std::pair{solver::dopri5, 1e-11},
+                                       std::pair{solver::cvode_bdf, 1e-11}}) {
+                discharge_options m = o;
+                m.chosen = r.used;
+                m.method = method;
+                m.rtol = tol;
+                try {
+                    times.push_back(solver.solve(c.s, c.m0, m).discharge_time);
+                } catch (const solver_failure&) {
+                }
+            }
+            if (times.size() < 3) {
+                ++model_reference_failures;
+            } else {
+                std::sort(times.begin(), times.end());
+                const double model_time = times[1];
+                const double model_error = std::abs(model_time / truth.discharge_time - 1);
+                const double numeric_error = std::abs(r.discharge_time / model_time - 1);
+                // References good to ~1e-10 (10 times their tolerances).
+                CHECK(model_error <= r.model_error_estimate + reference_slack);
+                worst_model = std::max(worst_model, (model_error - reference_slack) / std::max(r.model_error_estimate, 1e-300));
+                worst_numeric = std::max(worst_numeric, numeric_error / (c.rtol / 10));
+                if (e > r.model_error_estimate + c.rtol / 10) {
+                    ++estimate_short;
+                    MESSAGE("beyond estimate + rtol/10: error " << e / c.rtol << " rtol = model " << model_error / c.rtol
+                                                               << " rtol (estimate " << r.model_error_estimate / c.rtol
+                                                               << " rtol) + numerics " << numeric_error / c.rtol
+                                                               << " rtol (" << std::string(to_string(r.used)) << "):" << flags);
+                }
+            }
+        } else if (e > c.rtol / 10) {
+            ++estimate_short;
+            MESSAGE("inertial solve beyond rtol/10: error " << e / c.rtol << " rtol:" << flags);
+        }
     }
+    MESSAGE("model error / estimate <= " << worst_model << "; numerical error / (rtol/10) <= " << worst_numeric << "; "
+            << model_reference_failures << " scenes without a model reference");
     MESSAGE(sweep_scenes << " scenes: " << solver_failures << " solver failures (documented), " << reference_failures
                          << " inertial references failed, " << outcome_differs << " outcomes differ, " << off
-                         << " beyond rtol (" << estimate_short << " with the estimate short)");
+                         << " beyond rtol, " << estimate_short << " beyond estimate + rtol/10");
     // What the sweep measured (docs/dynamics.md, "Random sweep"): the residue of scenes where
     // the automatic choice is not yet within its tolerance. A regression guard, not a claim.
     CHECK(solver_failures <= sweep_scenes / 100);
     CHECK(outcome_differs <= sweep_scenes / 300);
-    CHECK(off <= sweep_scenes / 200);  // measured: 4 of 2500
+    CHECK(off <= sweep_scenes / 200);             // measured: 6 of 2500
+    CHECK(estimate_short <= sweep_scenes / 25);   // measured: 71 of 2500
+    CHECK(worst_numeric <= 100);                  // measured: 64 (CVODE BDF, a free discharge)
 }
 
 namespace {
