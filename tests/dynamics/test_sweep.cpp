@@ -9,8 +9,10 @@
 // Scenes the range rules refuse (no effective orifice, a closure without a valid
 // gamma) are drawn again. rtol 1e-8 for three scenes in four, 1e-4 for the rest.
 //
-// Checked, against the inertial model solved by CVODE BDF at rtol 1e-11 (the richest
-// model; where that reference itself fails the scene is counted and skipped):
+// Checked, against the inertial model solved by CVODE BDF at rtol 1e-11, where that fails
+// (33 very wide silos, stiff at the rate (A_s/A_o)^2 Q/(M/4 + M_p)) at 1e-10 or 1e-9, its
+// error taken as 10 times its tolerance; 4 scenes, discharge times 5e8-5e10 s, have none
+// (BDF fails at all three; Adams and dopri5 at 1e-10 and 1e-11 too) and are counted:
 //  * every scene gets a result with finite numbers, or a solver_failure that says which
 //    solver, why and what to try (the documented outcome), never another exception;
 //  * the outcome (emptied or arrested) is the inertial model's;
@@ -133,7 +135,7 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
     int solver_failures = 0, reference_failures = 0, off = 0, estimate_short = 0, outcome_differs = 0;
     int model_reference_failures = 0;
     double worst_model = 0, worst_numeric = 0;
-    constexpr double reference_slack = 1e-10;
+    int loose_references = 0;
     for (int n = 0; n < sweep_scenes; ++n) {
         const auto c = draw(rng);
         CAPTURE(n);
@@ -160,23 +162,35 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
         CHECK(r.mass_left >= 0);
         CHECK(r.mass_left <= c.m0);
         CHECK(std::isfinite(r.flow_rate_end));
+        // The reference: CVODE BDF on the inertial model at rtol 1e-11, else 1e-10, else 1e-9
+        // (a very wide silo makes it stiff, at the rate (A_s/A_o)^2 Q/(M/4 + M_p)); its error
+        // is taken as 10 times its tolerance.
         discharge_result truth;
-        try {
-            discharge_options t = o;
-            t.chosen = model::inertial;
-            t.rtol = 1e-11;
-            truth = solver.solve(c.s, c.m0, t);
-        } catch (const solver_failure&) {
+        double ref_error = 0;
+        for (double ref_tol : {1e-11, 1e-10, 1e-9}) {
+            try {
+                discharge_options t = o;
+                t.chosen = model::inertial;
+                t.rtol = ref_tol;
+                truth = solver.solve(c.s, c.m0, t);
+                ref_error = 10 * ref_tol;
+                break;
+            } catch (const solver_failure&) {
+            }
+        }
+        if (ref_error == 0) {
             ++reference_failures;
+            MESSAGE("no inertial reference (CVODE BDF fails at rtol 1e-11, 1e-10 and 1e-9):" << flags);
             continue;
         }
+        if (ref_error > 1e-10) ++loose_references;
         if (r.end != truth.end) {
             ++outcome_differs;
             MESSAGE("outcome " << std::string(to_string(r.end)) << " against " << std::string(to_string(truth.end)) << ":" << flags);
             continue;
         }
         const double e = truth.discharge_time > 0 ? std::abs(r.discharge_time / truth.discharge_time - 1) : 0.0;
-        if (e > c.rtol) {
+        if (e > c.rtol + ref_error) {
             ++off;
             MESSAGE("error " << e << " (" << std::string(to_string(r.used)) << ", estimate " << r.model_error_estimate
                              << "):" << flags);
@@ -205,11 +219,12 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
                 const double model_time = times[1];
                 const double model_error = std::abs(model_time / truth.discharge_time - 1);
                 const double numeric_error = std::abs(r.discharge_time / model_time - 1);
-                // References good to ~1e-10 (10 times their tolerances).
-                CHECK(model_error <= r.model_error_estimate + reference_slack);
-                worst_model = std::max(worst_model, (model_error - reference_slack) / std::max(r.model_error_estimate, 1e-300));
+                // The model references are good to ~1e-10 (10 times their tolerances).
+                const double slack = ref_error + 1e-10;
+                CHECK(model_error <= r.model_error_estimate + slack);
+                worst_model = std::max(worst_model, (model_error - slack) / std::max(r.model_error_estimate, 1e-300));
                 worst_numeric = std::max(worst_numeric, numeric_error / (c.rtol / 10));
-                if (e > r.model_error_estimate + c.rtol / 10) {
+                if (e > r.model_error_estimate + c.rtol / 10 + ref_error) {
                     ++estimate_short;
                     MESSAGE("beyond estimate + rtol/10: error " << e / c.rtol << " rtol = model " << model_error / c.rtol
                                                                << " rtol (estimate " << r.model_error_estimate / c.rtol
@@ -217,7 +232,7 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
                                                                << " rtol (" << std::string(to_string(r.used)) << "):" << flags);
                 }
             }
-        } else if (e > c.rtol / 10) {
+        } else if (e > c.rtol / 10 + ref_error) {
             ++estimate_short;
             MESSAGE("inertial solve beyond rtol/10: error " << e / c.rtol << " rtol:" << flags);
         }
@@ -225,14 +240,15 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
     MESSAGE("model error / estimate <= " << worst_model << "; numerical error / (rtol/10) <= " << worst_numeric << "; "
             << model_reference_failures << " scenes without a model reference");
     MESSAGE(sweep_scenes << " scenes: " << solver_failures << " solver failures (documented), " << reference_failures
-                         << " inertial references failed, " << outcome_differs << " outcomes differ, " << off
+                         << " without an inertial reference (" << loose_references << " with a looser one), " << outcome_differs << " outcomes differ, " << off
                          << " beyond rtol, " << estimate_short << " beyond estimate + rtol/10");
     // What the sweep measured (docs/dynamics.md, "Random sweep"): the residue of scenes where
     // the automatic choice is not yet within its tolerance. A regression guard, not a claim.
     CHECK(solver_failures <= sweep_scenes / 100);
     CHECK(outcome_differs <= sweep_scenes / 300);
+    CHECK(reference_failures <= std::max(2, sweep_scenes / 500));  // measured: 4 of 2500
     CHECK(off <= sweep_scenes / 200);             // measured: 6 of 2500
-    CHECK(estimate_short <= sweep_scenes / 25);   // measured: 71 of 2500
+    CHECK(estimate_short <= sweep_scenes / 25);   // measured: 67 of 2500
     CHECK(worst_numeric <= 100);                  // measured: 64 (CVODE BDF, a free discharge)
 }
 
