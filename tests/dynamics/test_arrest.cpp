@@ -144,3 +144,45 @@ TEST_CASE("a dip of H below zero narrower than M0/32 is an arrest (the 32-sample
     CHECK(c.mass_left == rel(ma).epsilon(1e-6));
     CHECK(c.discharge_time == rel(q.discharge_time).epsilon(1e-6));
 }
+
+TEST_CASE("a light piston's narrow dip near M = 0: quadrature and the ODE solvers agree on the arrest") {
+    // A sweep scene with M_p = 32 g: H(0) > 0 but H < 0 on a band below 0.263 kg. With the
+    // 32-sample scan every solver called it emptied, and the quadrature (integrating
+    // 1/sqrt(H) through the dip's neighbourhood) was 2.9 % off the others.
+    scene<double> s;
+    s.silo.silo_diameter = 0.17511349113538827;
+    s.silo.orifice_diameter = 0.027466006224049367;
+    s.grains.diameter = 0.0034716496136079802;
+    s.grains.material_density = 3393.9421228437568;
+    s.grains.packing_fraction = 0.47092010268214934;
+    s.piston_mass = 0.0316251;
+    s.gravity = 11.959322280484352;
+    s.constants.k = 1.0717239178836062;
+    s.constants.beta = 0.43088992267724469;
+    s.constants.mu_o = 0.085692005111335734;
+    s.constants.alpha = 7.4633588514461708;
+    s.constants.gamma = 5.5545560012662705;
+    s.constants.tan_delta = 0.96200987051677378;
+    s.grains.wall_friction = 0.62376010302910434;
+    s.constants.beverloo_C = 0.5573990631416087;
+    s.constants.chi = 0.85614096590859212;
+    s.constants.outlet_density_ratio = 0.9515927728966751;
+    const double m0 = 78.213870650593066;
+    discharge_options o;
+    o.chosen = model::orifice_plate;
+    o.method = solver::quadrature;
+    const auto q = solve_discharge(s, m0, o);
+    CHECK(q.end == outcome::arrested);
+    // The ODE solvers' error on this arrest is not proportional to rtol: measured against
+    // the quadrature, 4.5-82 rtol at rtol 1e-6, 155-265 at 1e-8, 100-260 at 1e-10, 43-390 at
+    // 1e-12 (CVODE BDF, Adams, dopri5; docs/dynamics.md); at 1e-12 that is <= 4e-10.
+    o.rtol = 1e-12;
+    for (const solver m : {solver::cvode_bdf, solver::cvode_adams, solver::dopri5}) {
+        o.method = m;
+        const auto r = solve_discharge(s, m0, o);
+        INFO(to_string(m));
+        CHECK(r.end == outcome::arrested);
+        CHECK(r.discharge_time == rel(q.discharge_time).epsilon(1e-9));
+        CHECK(r.mass_left == rel(q.mass_left).epsilon(1e-6));
+    }
+}
