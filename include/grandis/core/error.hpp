@@ -47,9 +47,11 @@ public:
 /// budget of terms; the message names the function, its argument and the budget.
 class series_not_converged : public std::runtime_error {
 public:
+    /// The function whose series did not converge, its argument and the budget of terms.
     series_not_converged(std::string_view function, double argument, unsigned long long max_terms)
         : std::runtime_error(compose(function, argument, max_terms)), function_(function) {}
 
+    /// The name of the function.
     [[nodiscard]] const std::string& function() const noexcept { return function_; }
 
 private:

@@ -25,8 +25,8 @@ struct line_fit {
     double mean_dx;                  ///< mean of x_i - x_0
     double mean_y;                   ///< the fit's value at the centre (the mean of y)
     double residual_sum_of_squares;  ///< sum (y_i - fit(x_i))^2
-    std::size_t samples;
-    bool slope_determined;
+    std::size_t samples;             ///< how many points were fitted
+    bool slope_determined;           ///< false where every x is the same
 
     /// The centre of the abscissae (rounded to double).
     [[nodiscard]] double mean_x() const { return x_origin + mean_dx; }

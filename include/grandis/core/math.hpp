@@ -55,9 +55,9 @@ inline constexpr std::uintmax_t series_max_terms = 1000;
 /// The term generator boost::math::tools::sum_series expects (it reads result_type).
 template <class T, class Next>
 struct series_terms {
-    using result_type = T;
-    Next* next;
-    T operator()() { return T((*next)()); }
+    using result_type = T;                    ///< the scalar of the terms
+    Next* next;                               ///< the generator of the next term
+    T operator()() { return T((*next)()); }   ///< the next term
 };
 
 /// Sums the series whose terms next() returns, starting from init, with

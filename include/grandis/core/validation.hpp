@@ -205,8 +205,8 @@ using finiteness_check = std::function<std::string(const scene<double>&, double 
 /// The inputs require_finite_results can name: every positive parameter of a scene and M0.
 struct scene_input {
     std::string_view name;  ///< as spelled in the API (invalid_parameter)
-    std::string_view unit;
-    double& (*field)(scene<double>&, double& initial_mass);
+    std::string_view unit;  ///< its SI unit, for the message
+    double& (*field)(scene<double>&, double& initial_mass);  ///< the input in a scene (or M0)
 };
 
 inline const std::vector<scene_input>& scene_inputs() {

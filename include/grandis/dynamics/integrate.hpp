@@ -48,7 +48,7 @@ struct integration_settings {
     /// few decay masses of the bottom; a step from far above can jump over that end (an
     /// arrest taken for emptied, a wrong time) without its error test seeing it.
     double knee_level{-1};
-    double knee_step{0};
+    double knee_step{0};  ///< the largest step below knee_level (s; 0: none)
 };
 
 /// What an integration produced (scaled state converted by the system).
