@@ -113,8 +113,10 @@ if(GRANDIS_BUILD_PROGRAMS)
     target_compile_options(grandis_project_options INTERFACE -Wall -Wextra -Wpedantic
         $<$<BOOL:${GRANDIS_WARNINGS_AS_ERRORS}>:-Werror>)
     if(GRANDIS_SANITIZE)
+        # GCC 12's -Wmaybe-uninitialized reports false positives inside libstdc++ (std::regex,
+        # std::function) once the sanitizers' instrumentation is inlined: off for this build only.
         target_compile_options(grandis_project_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-            -fno-sanitize-recover=undefined)
+            -fno-sanitize-recover=undefined $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
         target_link_options(grandis_project_options INTERFACE -fsanitize=address,undefined)
     endif()
     find_package(doctest REQUIRED)
