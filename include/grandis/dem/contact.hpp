@@ -48,6 +48,8 @@ struct contact_constants {
     /// (with it, e = 0.5 becomes 0.550, see docs/dem.md).
     bool limit_force{false};
 
+    /// The constants of a contact between materials a and b: Y* and G* from both,
+    /// beta from the restitution coefficient e in (0, 1], Coulomb friction mu >= 0.
     static contact_constants make(const material& a, const material& b, double restitution, double friction,
                                   bool limit_force = false) {
         return {effective_young(a, b), effective_shear(a, b), damping_beta(restitution), friction, limit_force};
@@ -58,6 +60,14 @@ struct contact_constants {
 /// S_n = 2 Y* sqrt(R* delta), S_t = 8 G* sqrt(R* delta), k_n = 4/3 Y* sqrt(R* delta),
 /// k_t = S_t, gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), gamma_t = -2 sqrt(5/6) beta sqrt(S_t m*).
 struct hertz_coefficients {
+    /// \var kn
+    /// k_n: normal stiffness, F_n = k_n delta (N/m)
+    /// \var kt
+    /// k_t: tangential stiffness, F_t = -k_t xi for the history xi (N/m)
+    /// \var gamman
+    /// gamma_n: normal damping coefficient (kg/s, >= 0; 0 for e = 1)
+    /// \var gammat
+    /// gamma_t: tangential damping coefficient (kg/s, >= 0; 0 for e = 1)
     double kn, kt, gamman, gammat;
 };
 
@@ -93,6 +103,8 @@ struct contact_result {
     double fn;          ///< normal force along n (< 0: attractive, only without limit_force)
     double ft[3];       ///< tangential force on i
     double dissipation; ///< power dissipated (normal damping + tangential damping or slip)
+    /// \var kn
+    /// k_n of hertz() at this overlap (N/m)
     double kn, kt;      ///< the stiffnesses used
 };
 

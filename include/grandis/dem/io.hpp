@@ -71,9 +71,13 @@ inline std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h = 
 /// size), the payload (fields in archive order, native byte order, no padding bytes),
 /// and the FNV-1a 64 checksum of header and payload.
 struct checkpoint_format {
+    /// The first 8 bytes of every checkpoint file ("GRDEMCK" and a newline).
     static constexpr char magic[8] = {'G', 'R', 'D', 'E', 'M', 'C', 'K', '\n'};
+    /// Format version this build writes and reads; a file of another version is refused.
     static constexpr std::uint32_t version = 2;
+    /// Header size (bytes): magic, version (uint32), layout fingerprint and payload size (uint64).
     static constexpr std::size_t header_bytes = 8 + 4 + 8 + 8;
+    /// Trailer size (bytes): the uint64 FNV-1a checksum of header and payload.
     static constexpr std::size_t trailer_bytes = 8;
     /// Byte order and scalar sizes of this build: a file of another machine or build
     /// differs here and is refused.
@@ -92,6 +96,8 @@ struct checkpoint_format {
 class archive_out {
 public:
     archive_out() = default;
+    /// Appends one value: a bool as one byte 0/1, a number or enum in native byte order,
+    /// a C array element by element, a struct through its static archive_fields().
     template <class T>
     void put(const T& v) {
         if constexpr (std::is_same_v<T, bool>) {
@@ -105,10 +111,12 @@ public:
             T::archive_fields(*this, v); // a struct listing its fields
         }
     }
+    /// Appends the N elements of a std::array (no count: N is part of the format).
     template <class T, std::size_t N>
     void put(const std::array<T, N>& v) {
         for (const auto& e : v) put(e);
     }
+    /// Appends a vector: its element count (uint64), then the elements.
     template <class T>
     void put(const std::vector<T>& v) {
         put(static_cast<std::uint64_t>(v.size()));
@@ -116,6 +124,7 @@ public:
         else
             for (const auto& e : v) put(e);
     }
+    /// Appends a string: its length in bytes (uint64), then the bytes.
     void put(const std::string& s) {
         put(static_cast<std::uint64_t>(s.size()));
         raw(s.data(), s.size());
@@ -183,6 +192,8 @@ private:
 /// before anything is allocated. Any failure is a checkpoint_error naming the file.
 class archive_in {
 public:
+    /// Opens and checks the checkpoint at `path` (see the class comment); throws a
+    /// checkpoint_error if it cannot be used.
     explicit archive_in(std::string path) : path_(std::move(path)) {
         if (path_.empty()) fail("no file name given");
         std::error_code ec;
@@ -225,6 +236,8 @@ public:
         if (sum != fnv1a64(buf_.data(), buf_.size(), fnv1a64(head, sizeof head))) fail("checksum mismatch (corrupt file)");
     }
 
+    /// Reads one value written by archive_out::put(); a bool byte other than 0 or 1
+    /// is a checkpoint_error.
     template <class T>
     void get(T& v) {
         if constexpr (std::is_same_v<T, bool>) {
@@ -240,10 +253,13 @@ public:
             T::archive_fields(*this, v);
         }
     }
+    /// Reads the N elements of a std::array.
     template <class T, std::size_t N>
     void get(std::array<T, N>& v) {
         for (auto& e : v) get(e);
     }
+    /// Reads a vector (count, then elements); a count larger than the bytes left is a
+    /// checkpoint_error, raised before anything is allocated.
     template <class T>
     void get(std::vector<T>& v) {
         const std::size_t n = count(std::is_arithmetic_v<T> ? sizeof(T) : 1);
@@ -252,6 +268,7 @@ public:
         else
             for (auto& e : v) get(e);
     }
+    /// Reads a string (length, then bytes), the length checked like a vector's count.
     void get(std::string& s) {
         s.resize(count(1));
         raw(s.data(), s.size());
@@ -275,7 +292,9 @@ public:
             fail(std::to_string(buf_.size() - pos_) + " bytes after the last field (written by another build?)");
     }
 
+    /// Throws a checkpoint_error "checkpoint PATH: what".
     [[noreturn]] void fail(const std::string& what) const { throw checkpoint_error("checkpoint " + path_ + ": " + what); }
+    /// The file being read.
     [[nodiscard]] const std::string& path() const { return path_; }
 
 private:

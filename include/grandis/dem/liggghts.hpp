@@ -31,12 +31,18 @@
 
 namespace grandis::dem {
 
+/// The protocol of a LIGGGHTS deck written by write_liggghts_case(): phase durations,
+/// output interval and the bulk-density slab (the scene itself comes from the
+/// silo_simulation). Times are simulated seconds, each > 0 and rounded to whole steps.
 struct liggghts_case {
     double settle_time{0.15};      ///< s before the static window (grandis' settle time)
     double static_window{0.01};    ///< s
     double discharge_time{1.0};    ///< s after unplugging
     double print_interval{0.01};   ///< s between rows of out.txt
+    /// \var slab_lo
+    /// lower end z of the bulk-density slab (m, >= 0), silo_result::slab_lo of the grandis run
     double slab_lo{0}, slab_hi{0}; ///< bulk-density slab (m), as grandis measured it
+    /// Sides of the polygons approximating the base disc and the orifice in the STL meshes (>= 3)
     int mesh_segments{96};
 };
 
@@ -147,9 +153,23 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
 
 /// One row of LIGGGHTS' `fix print` output.
 struct liggghts_row {
+    /// \var t
+    /// simulated time (s)
+    /// \var atoms
+    /// grains still in the LIGGGHTS domain (including those below the base not yet lost)
+    /// \var grains_in_silo
+    /// grains with centres inside the silo cylinder above the base
+    /// \var mass_in_silo
+    /// mass of those grains (kg)
+    /// \var base_force
+    /// z component of the grains' force on the base mesh (N; negative: pressing down)
+    /// \var slab_mass
+    /// mass of the grains with centres in the bulk-density slab (kg)
     double t, atoms, grains_in_silo, mass_in_silo, base_force, slab_mass;
 };
 
+/// Reads the rows of a `fix print` file (out_settle.txt, out_static.txt,
+/// out_discharge.txt); lines that are empty, comments or incomplete are skipped.
 inline std::vector<liggghts_row> read_liggghts_rows(const std::string& path) {
     std::ifstream f(path);
     if (!f) throw std::runtime_error("cannot read " + path);
@@ -166,12 +186,17 @@ inline std::vector<liggghts_row> read_liggghts_rows(const std::string& path) {
 
 /// "Loop time of X on P procs for N steps with M atoms" lines of log.liggghts, in order.
 struct liggghts_loop {
+    /// wall-clock time of the run's loop (s)
     double seconds;
+    /// MPI processes
     int procs;
+    /// time steps of the run
     long steps;
+    /// atoms at the end of the run
     long atoms;
 };
 
+/// Reads every "Loop time" line of a LIGGGHTS log (one per `run` command, in order).
 inline std::vector<liggghts_loop> read_liggghts_loops(const std::string& log_path) {
     std::ifstream f(log_path);
     if (!f) throw std::runtime_error("cannot read " + log_path);

@@ -37,11 +37,14 @@ namespace grandis::dem {
 /// scene (D_s = 12 d, D_o = 4 d, 3000 grains, free discharge).
 struct silo_config {
     grandis::scene<double> physics{{0.012, 0.004}, {}, 0.0}; ///< silo, grains, piston mass, g
+    /// Number of grains inserted, [1, 5e7]
     std::size_t grains{3000};
     double polydispersity{0.05};   ///< radii uniform in r (1 +- p)
     double dt{0};                  ///< s; 0: computed from the Rayleigh and Hertz times
     double skin{0};                ///< Verlet skin (m); 0: 0.1 d
+    /// Seed of the random generator (insertion positions, radii, re-insertion); any value
     std::uint64_t seed{1};
+    /// OpenMP threads of the kernel, [1, 1024]; a run is bit-identical for a fixed count
     int threads{1};
     bool reinsert{false};          ///< re-insert discharged grains at the top
     bool limit_force{false};       ///< LIGGGHTS limitForce: no attractive normal force
@@ -60,7 +63,9 @@ struct silo_config {
     double stall_time{0.5};        ///< s without a discharged grain ending the discharge
     double removal_depth{3e-3};    ///< grains are removed this far below the base (m)
     double max_impact_speed{0};    ///< m/s for the dt check; 0: free fall from the top of the fill
+    /// f_R: dt may be at most f_R times the smallest grain's Rayleigh time (time_step_limits::safe)
     double safe_rayleigh_fraction{0.4};
+    /// f_V: dt may be at most f_V times the Verlet stability bound 2/omega (time_step_limits::safe)
     double safe_verlet_fraction{0.5};
     double min_dt_fraction{1e-3};  ///< dt below this fraction of the safe limit is refused (runs without end)
     /// A contact overlapping beyond this fraction of the grain diameter stops the run;
@@ -70,12 +75,15 @@ struct silo_config {
     /// base, p d^2 per contact) must stay below this fraction of d: the force network's
     /// tail (contact forces 3-5 times the mean) then stays below max_overlap_fraction.
     double load_overlap_fraction{0.02};
+    /// \var steady_from
+    /// Q_mean is fitted where the discharged fraction of the initial mass lies in
+    /// [steady_from, steady_to] (fractions in [0, 1]; without re-insertion)
     double steady_from{0.1}, steady_to{0.5}; ///< discharged-mass fractions of the Q_mean fit
     double steady_skip{0.3};       ///< s skipped before the Q_mean fit with re-insertion
     std::string out_dir;           ///< CSV and snapshots go here; empty: no files
     double vtk_every{0};           ///< s between VTK snapshots; 0: none
     double checkpoint_every{0};    ///< s between checkpoints; 0: none
-    bool progress{true};           ///< progress on stderr: a \r line on a terminal, else plain lines
+    bool progress{true};           ///< progress on stderr: one line redrawn on a terminal, else plain lines
     double progress_every{10};     ///< s of wall time between plain progress lines (stderr not a terminal)
 };
 
@@ -93,8 +101,21 @@ struct time_step_limits {
     double load_overlap;    ///< static pair overlap / d under the contact force load_pressure d^2
 };
 
+/// The stages of the protocol, in order (piston_settling only with a piston).
+/// \var phase::settling
+/// filling and settling with the orifice plugged
+/// \var phase::static_measure
+/// averaging the static base pressure over static_window
+/// \var phase::piston_settling
+/// the piston placed on the column, settling again
+/// \var phase::discharging
+/// the orifice open, grains leaving
+/// \var phase::done
+/// the run has ended
 enum class phase : int { settling = 0, static_measure, piston_settling, discharging, done };
 
+/// The phase's name in series.csv and the progress lines ("settling", "static",
+/// "piston_settling", "discharging", "done").
 inline const char* phase_name(phase p) {
     switch (p) {
         case phase::settling: return "settling";
@@ -107,18 +128,26 @@ inline const char* phase_name(phase p) {
 
 /// The summary of a run (what `grandis dem --json` prints).
 struct silo_result {
+    /// Grains inserted (silo_config::grains)
     std::size_t grains{0};
+    /// Time step used (s): silo_config::dt, or the recommended one when that was 0
     double dt{0};
+    /// OpenMP threads requested (silo_config::threads)
     int threads{1};
+    /// true if every settling phase reached ke_threshold before settle_max_time
     bool settled{false};
     double settle_time{0};            ///< s of the first settling phase
     double bulk_density{0};           ///< rho_b of the settled column (kg/m^3)
     /// false: the column is shorter than the measuring slab and its margins; bulk_density
     /// is then the whole column's mass over its volume, not a bulk value (bulk_density_note says why).
     bool bulk_density_measured{false};
+    /// Empty when bulk_density_measured; else why the column gave no bulk value
     std::string bulk_density_note;
+    /// bulk_density / material density, in (0, 1)
     double packing_fraction{0};
     double fill_height{0};            ///< M / (rho_b A_s) (m)
+    /// \var slab_lo
+    /// lower end z of the slab where rho_b was measured (m; 3 d above the base)
     double slab_lo{0}, slab_hi{0};    ///< the slab where rho_b was measured (m)
     double base_pressure_static{0};   ///< base + plug force / A_s after filling (Pa)
     double wall_force_static{0};      ///< radial force on the side wall after filling (N)
@@ -127,7 +156,9 @@ struct silo_result {
     double discharge_time{0};         ///< s from unplugging to the end
     double t_unplug{0};               ///< s from the start of the run (the origin of every file's t) to unplugging
     double discharged_mass{0};        ///< kg
+    /// Grains that left through the orifice during the discharge
     std::size_t discharged_grains{0};
+    /// Grains in the system at the end (with re-insertion: including the re-inserted ones)
     std::size_t remaining_grains{0};
     std::string outcome;              ///< "emptied", "clogged", "t_max", "interrupted"
     int stop_signal{0};               ///< the signal that interrupted the run (outcome "interrupted")
@@ -152,15 +183,28 @@ public:
     using invalid_parameter::invalid_parameter;
 };
 
+/// A silo run: the scene built from a silo_config, and the protocol (fill, settle,
+/// static measurement, piston, discharge) driven by run() or step by step by advance(),
+/// writing the files of docs/dem.md into silo_config::out_dir.
 class silo_simulation {
 public:
+    /// The configuration, with dt = 0 and skin = 0 resolved to the values used
     silo_config cfg;
+    /// The grains, walls and piston (the DEM kernel)
     particle_system sys;
+    /// The random generator of insertion and re-insertion, seeded with cfg.seed
     std::mt19937_64 rng;
+    /// The current phase of the protocol
     phase ph{phase::settling};
+    /// The summary so far (complete after run())
     silo_result res{};
+    /// The time-step limits of the scene (dt is checked against them)
     time_step_limits limits{};
 
+    /// Builds the scene: checks the configuration (invalid_parameter naming the field and
+    /// its range), draws the grains (inserted as a lattice at once, or with pour kept to be
+    /// poured layer by layer by advance()) and chooses or checks dt.
+    /// Writes no file until run().
     explicit silo_simulation(const silo_config& c) : cfg(c), rng(c.seed) {
         validate(cfg.physics);
         check_config();
@@ -370,6 +414,7 @@ public:
         return {k, m};
     }
 
+    /// Translational + rotational kinetic energy of all grains (J; the piston not included).
     [[nodiscard]] double kinetic_energy() const {
         double k = 0;
         for (std::size_t i = 0; i < sys.size(); ++i) k += sys.kinetic(i);

@@ -52,6 +52,8 @@ struct wall_setup {
 /// the problem was found (nothing is written after it).
 class run_error : public std::runtime_error {
 public:
+    /// `what`: the message; `grain`: the grain's id; `step`: the step count when it was
+    /// found; `quantity`: what went wrong (e.g. "x", "overlap", "grains_lost").
     run_error(const std::string& what, std::uint32_t grain, std::uint64_t step, std::string quantity)
         : std::runtime_error(what), grain_(grain), step_(step), quantity_(std::move(quantity)) {}
     [[nodiscard]] std::uint32_t grain() const noexcept { return grain_; }       ///< the grain's id
@@ -69,8 +71,14 @@ private:
 struct overlap_record {
     double ratio{0};          ///< overlap / (r_i + r_j), or / (2 r_i) for a wall
     double overlap{0};        ///< m
+    /// \var grain
+    /// index of the overlapping grain
+    /// \var partner
+    /// index of the other grain of a pair (unused for a wall)
     std::size_t grain{0}, partner{0};
+    /// -1: a pair; a wall: 0 side wall, 1 base plane, 2 orifice rim edge, 3 piston
     int wall{-1};
+    /// Keeps `o` instead if its ratio is larger.
     void keep_worse(const overlap_record& o) {
         if (o.ratio > ratio) *this = o;
     }
@@ -86,6 +94,7 @@ struct step_tally {
     double elastic_normal{0};  ///< sum 8/15 Y* sqrt(R*) delta^(5/2) (J)
     double elastic_tangential{0}; ///< sum |F_t|^2 / (2 k_t) (J)
     overlap_record worst_overlap{}; ///< the worst contact beyond max_overlap_fraction (ratio 0: none)
+    /// Adds another thread's tally: sums the forces, powers and energies, keeps the worse overlap.
     void add(const step_tally& o) {
         dissipation += o.dissipation; base_force += o.base_force; side_force += o.side_force;
         piston_force += o.piston_force; piston_power += o.piston_power;
@@ -96,8 +105,11 @@ struct step_tally {
 
 /// A grain that left through z = removal_z.
 struct removal_record {
+    /// simulated time of the step that removed it (s)
     double time;
+    /// its mass (kg, > 0)
     double mass;
+    /// its id (particle_system::add())
     std::uint32_t id;
 };
 
@@ -109,19 +121,31 @@ template <class T>
 class grain_array {
 public:
     grain_array() = default;
+    /// Copies the values (a snapshot of the array, detached from the system).
     grain_array(const grain_array&) = default;
+    /// Moves the values.
     grain_array(grain_array&&) noexcept = default;
     ~grain_array() = default;
 
+    /// Element i, unchecked (i < size()).
     [[nodiscard]] const T& operator[](std::size_t i) const { return v_[i]; }
+    /// Element i; std::out_of_range if i >= size().
     [[nodiscard]] const T& at(std::size_t i) const { return v_.at(i); }
+    /// The contiguous storage, read-only.
     [[nodiscard]] const T* data() const noexcept { return v_.data(); }
+    /// Number of elements (grains; 3 per grain for the wall histories).
     [[nodiscard]] std::size_t size() const noexcept { return v_.size(); }
+    /// Whether the array has no element.
     [[nodiscard]] bool empty() const noexcept { return v_.empty(); }
+    /// Const iterator to the first element.
     [[nodiscard]] auto begin() const noexcept { return v_.cbegin(); }
+    /// Const iterator past the last element.
     [[nodiscard]] auto end() const noexcept { return v_.cend(); }
+    /// The underlying vector, read-only.
     [[nodiscard]] const std::vector<T>& vec() const noexcept { return v_; }
+    /// The underlying vector, read-only (for functions taking a const std::vector&).
     operator const std::vector<T>&() const noexcept { return v_; } // NOLINT: a read-only view
+    /// A read-only span over the elements.
     operator std::span<const T>() const noexcept { return v_; }    // NOLINT
     friend bool operator==(const grain_array& a, const grain_array& b) { return a.v_ == b.v_; }
 
@@ -142,18 +166,71 @@ public:
     // ---- particle data (struct of arrays; index order changes at every rebuild). Read
     //      only from outside: write through edit(), set_position(), set_velocity(),
     //      add(), mark_dead(), so the cells and neighbour list are rebuilt. ----
+    /// \var x
+    /// centre x (m); the silo axis is x = y = 0
+    /// \var y
+    /// centre y (m)
+    /// \var z
+    /// centre z (m), height above the base plane
+    /// \var vx
+    /// velocity x (m/s); after a step, v(t) (the full step's velocity)
+    /// \var vy
+    /// velocity y (m/s)
+    /// \var vz
+    /// velocity z (m/s)
+    /// \var wx
+    /// angular velocity x (rad/s)
+    /// \var wy
+    /// angular velocity y (rad/s)
+    /// \var wz
+    /// angular velocity z (rad/s)
+    /// \var fx
+    /// total force x on the grain, contacts and gravity (N)
+    /// \var fy
+    /// total force y (N)
+    /// \var fz
+    /// total force z (N)
+    /// \var tx
+    /// torque x on the grain about its centre (N m)
+    /// \var ty
+    /// torque y (N m)
+    /// \var tz
+    /// torque z (N m)
     grain_array<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
+    /// \var radius
+    /// grain radius r (m, > 0)
+    /// \var mass
+    /// grain mass m = rho 4/3 pi r^3 (kg)
+    /// \var inv_mass
+    /// 1/m (1/kg)
+    /// \var inv_inertia
+    /// 1/I of a solid sphere, I = 2/5 m r^2 (1/(kg m^2))
     grain_array<double> radius, mass, inv_mass, inv_inertia;
+    /// \var x0
+    /// centre x at the last rebuild (m; the skin test compares with it)
+    /// \var y0
+    /// centre y at the last rebuild (m)
     grain_array<double> x0, y0, z0;                      ///< positions at the last rebuild
+    /// \var h_side
+    /// tangential history xi of the side-wall contact, 3 per grain (m; 0 without contact)
+    /// \var h_base
+    /// tangential history xi of the base (or rim) contact, 3 per grain (m)
     grain_array<double> h_side, h_base, h_piston;        ///< wall shear histories, 3 per grain
+    /// Grain ids (from add(); unique, stable across re-sorting, < next_id)
     grain_array<std::uint32_t> id;
 
     // ---- global state ----
+    /// Simulated time (s), advanced by dt each step
     double time{0};
+    /// Steps taken
     std::uint64_t step_count{0};
+    /// Time step (s, > 0); silo_simulation checks it against the Rayleigh and Verlet limits
     double dt{5e-6};
+    /// Gravitational acceleration vector (m/s^2)
     double gravity[3]{0, 0, -9.81};
+    /// Verlet skin (m, > 0): pairs closer than r_i + r_j + skin are listed
     double skin{1e-4};
+    /// OpenMP threads requested, >= 1 (the team started may be smaller, see the file comment)
     int threads{1};
     /// A contact whose overlap exceeds this fraction of r_i + r_j (a wall: of 2 r_i) stops
     /// the run with a run_error: Hertz' law no longer describes it, and a grain that
@@ -164,25 +241,43 @@ public:
     /// for the bare kernel (a stability study drives contacts far in on purpose); the
     /// silo sets silo_config::max_overlap_fraction (0.1).
     double max_overlap_fraction{std::numeric_limits<double>::infinity()};
+    /// The walls and the piston's mass and radius
     wall_setup walls{};
+    /// \var pp
+    /// constants of grain-grain contacts
     contact_constants pp{}, pw{};   ///< particle-particle and particle-wall constants
+    /// \var piston_z
+    /// height z_p of the piston disc (m)
+    /// \var piston_v
+    /// piston velocity along z (m/s, negative: moving down)
     double piston_z{0}, piston_v{0}, piston_f{0}; ///< piston state; piston_f: last total force
+    /// The id the next add() gives
     std::uint32_t next_id{0};
+    /// Neighbour-list rebuilds so far
     std::uint64_t rebuilds{0};
 
     // ---- neighbour list (CSR, half: owner index < partner index) ----
+    /// \var row_start
+    /// CSR row starts: the partners of grain i are nbr[row_start[i]] .. nbr[row_start[i+1]-1] (size() + 1 entries)
+    /// \var nbr
+    /// partner indices of the half list (each > its owner's index)
     grain_array<std::uint32_t> row_start{std::vector<std::uint32_t>{0}}, nbr;
     grain_array<double> shear; ///< 3 per list entry, oriented with n from partner to owner
 
     // ---- tallies of the last step ----
+    /// Forces on the walls, powers and energies of the last force evaluation
     step_tally tally{};
     std::vector<removal_record> removed_log; ///< appended by step()
     double out_energy{0};     ///< kinetic energy carried across z = 0 during the last step (J)
     double out_mass{0};       ///< mass carried across z = 0 downwards, net, last step (kg)
     // Side-wall force profile: bins of height profile_dz from z = 0, accumulated by step().
+    /// Bin height of the side-wall force profile (m); 0: no profile
     double profile_dz{0};
+    /// Radial force on the side wall per bin [b dz, (b+1) dz), summed over the steps since
+    /// the caller last cleared it (N times steps; grains above the last bin are not counted)
     std::vector<double> profile_force;
 
+    /// Number of grains
     [[nodiscard]] std::size_t size() const { return x.v_.size(); }
 
     /// Adds a sphere; returns its id. Call rebuild() (or step()) afterwards.
@@ -488,9 +583,52 @@ public:
     /// lengths cannot change; use add() or mark_dead()). Index i is the grain at index i
     /// of the system (index_of() finds it by id).
     struct grain_arrays {
+        /// \var x
+        /// particle_system::x, writable
+        /// \var y
+        /// particle_system::y, writable
+        /// \var z
+        /// particle_system::z, writable
+        /// \var vx
+        /// particle_system::vx, writable
+        /// \var vy
+        /// particle_system::vy, writable
+        /// \var vz
+        /// particle_system::vz, writable
+        /// \var wx
+        /// particle_system::wx, writable
+        /// \var wy
+        /// particle_system::wy, writable
+        /// \var wz
+        /// particle_system::wz, writable
+        /// \var fx
+        /// particle_system::fx, writable (recomputed before the next step)
+        /// \var fy
+        /// particle_system::fy, writable (recomputed before the next step)
+        /// \var fz
+        /// particle_system::fz, writable (recomputed before the next step)
+        /// \var tx
+        /// particle_system::tx, writable (recomputed before the next step)
+        /// \var ty
+        /// particle_system::ty, writable (recomputed before the next step)
+        /// \var tz
+        /// particle_system::tz, writable (recomputed before the next step)
         std::span<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz;
+        /// \var radius
+        /// particle_system::radius, writable (keep mass, inv_mass and inv_inertia consistent)
+        /// \var mass
+        /// particle_system::mass, writable
+        /// \var inv_mass
+        /// particle_system::inv_mass, writable
+        /// \var inv_inertia
+        /// particle_system::inv_inertia, writable
         std::span<double> radius, mass, inv_mass, inv_inertia;
+        /// \var h_side
+        /// particle_system::h_side, writable
+        /// \var h_base
+        /// particle_system::h_base, writable
         std::span<double> h_side, h_base, h_piston; ///< 3 per grain
+        /// particle_system::id, writable (ids must stay unique and below next_id)
         std::span<std::uint32_t> id;
     };
 
@@ -527,6 +665,8 @@ public:
             a.wx[i] = pwx; a.wy[i] = pwy; a.wz[i] = pwz;
         });
     }
+    /// Whether the cells and neighbour list are stale (grains added, removed or edited):
+    /// the next step or refresh_forces() rebuilds them first.
     [[nodiscard]] bool dirty() const { return dirty_; }
     /// Whether the stored forces belong to the current state (else the next step, or
     /// refresh_forces(), evaluates them).

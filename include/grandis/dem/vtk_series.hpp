@@ -25,6 +25,8 @@ namespace grandis::dem {
 class pvd_collection {
 public:
     pvd_collection() = default;
+    /// A collection to be written at `path` (nothing is read or written until add(),
+    /// resume() or write()).
     explicit pvd_collection(std::string path) : path_(std::move(path)) {}
 
     /// The frames of an existing collection (none if the file is missing).
@@ -55,6 +57,7 @@ public:
         write();
     }
 
+    /// The frames so far: (simulation time in s, file name), in the order added.
     [[nodiscard]] const std::vector<std::pair<double, std::string>>& frames() const { return frames_; }
 
     /// Writes PATH.tmp and renames it over PATH.
@@ -82,12 +85,18 @@ private:
 
 /// The silo's walls at one instant (m).
 struct silo_geometry {
+    /// R_s (m, > 0)
     double silo_radius{0};
     double height{0};          ///< of the drawn side wall
+    /// R_o (m, in [0, R_s))
     double orifice_radius{0};
+    /// the plug closes the orifice (drawn as part 2)
     bool plugged{false};
+    /// a piston is present (drawn as part 3)
     bool piston{false};
+    /// height z_p of the piston disc above the base (m)
     double piston_z{0};
+    /// radius of the piston disc (m, < R_s)
     double piston_radius{0};
 };
 
