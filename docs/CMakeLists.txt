@@ -6,7 +6,8 @@ if(NOT DOXYGEN_FOUND)
 endif()
 # Folders or headers of include/grandis (relative paths) whose undocumented public API is
 # reported but does not fail the target yet; each leaves this list once its warnings are fixed.
-set(GRANDIS_DOCS_UNCHECKED dem dynamics/models.hpp dynamics/cvode.hpp)
+# Empty: every header is checked.
+set(GRANDIS_DOCS_UNCHECKED)
 
 set(include_root ${PROJECT_SOURCE_DIR}/include/grandis)
 file(GLOB_RECURSE headers RELATIVE ${include_root} ${include_root}/*.hpp)
@@ -34,8 +35,13 @@ set(GRANDIS_DOXYGEN_WARN_AS_ERROR NO)
 set(GRANDIS_DOCS_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/api)
 configure_file(Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile @ONLY)
 
+if(GRANDIS_DOCS_UNCHECKED)
+    set(docs_scope "undocumented public API fails, except in (reported only): ${GRANDIS_DOCS_UNCHECKED}")
+else()
+    set(docs_scope "undocumented public API anywhere in include/grandis fails")
+endif()
 add_custom_target(docs
-    COMMAND ${CMAKE_COMMAND} -E echo "docs: undocumented public API fails, except in (reported only): ${GRANDIS_DOCS_UNCHECKED}"
+    COMMAND ${CMAKE_COMMAND} -E echo "docs: ${docs_scope}"
     COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile-check
     COMMAND Doxygen::doxygen ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile
     COMMAND ${CMAKE_COMMAND} -E echo "docs: ${CMAKE_CURRENT_BINARY_DIR}/api/html/index.html"

@@ -102,6 +102,7 @@ struct time_step_limits {
 };
 
 /// The stages of the protocol, in order (piston_settling only with a piston).
+enum class phase : int { settling = 0, static_measure, piston_settling, discharging, done };
 /// \var phase::settling
 /// filling and settling with the orifice plugged
 /// \var phase::static_measure
@@ -112,7 +113,6 @@ struct time_step_limits {
 /// the orifice open, grains leaving
 /// \var phase::done
 /// the run has ended
-enum class phase : int { settling = 0, static_measure, piston_settling, discharging, done };
 
 /// The phase's name in series.csv and the progress lines ("settling", "static",
 /// "piston_settling", "discharging", "done").

@@ -34,12 +34,17 @@ enum class method { adams, bdf };
 /// A CVODE call failed. flag_name() is CVODE's name for the flag, function() the call.
 class error : public std::runtime_error {
 public:
+    /// `function`: the CVODE call; `flag`: its negative return flag; `flag_name`: CVODE's
+    /// name of it; `message`: what CVODE's error handler received (may be empty).
     error(std::string function, int flag, std::string flag_name, const std::string& message)
         : std::runtime_error(function + " failed with " + flag_name +
                              (message.empty() ? std::string() : ": " + message)),
           function_(std::move(function)), flag_(flag), flag_name_(std::move(flag_name)) {}
+    /// The CVODE function that failed (e.g. "CVode")
     [[nodiscard]] const std::string& function() const noexcept { return function_; }
+    /// CVODE's return flag (< 0)
     [[nodiscard]] int flag() const noexcept { return flag_; }
+    /// CVODE's name of the flag (e.g. "CV_TOO_MUCH_WORK")
     [[nodiscard]] const std::string& flag_name() const noexcept { return flag_name_; }
 
 private:
@@ -56,26 +61,39 @@ inline std::string flag_name(int flag) {
 
 /// What the callbacks return: 0 success, > 0 recoverable (retry with a smaller step).
 inline constexpr int success = 0;
+/// A callback's recoverable failure: CVODE retries with a smaller step.
 inline constexpr int recoverable = 1;
 
 /// The problem an integrator solves, as plain function pointers on an opaque object so
 /// that the hot path has no virtual call and no allocation. J is column-major n x n.
 struct problem {
+    /// The object handed to every callback (not owned)
     void* data{nullptr};
+    /// Required: writes dy/dt at (t, y) into dydt (n values)
     int (*rhs)(void* data, double t, const double* y, double* dydt){nullptr};
+    /// Optional: writes dF_i/dy_j into J[i + n j]; nullptr: CVODE's difference quotients
     int (*jacobian)(void* data, double t, const double* y, double* J){nullptr};
+    /// Required when n_roots > 0: writes the n_roots root functions at (t, y) into g
     int (*roots)(void* data, double t, const double* y, double* g){nullptr};
 };
 
 /// Counters of the last solve (since the last reinit).
 struct statistics {
+    /// right-hand-side calls (CVodeGetNumRhsEvals; excludes those of difference-quotient Jacobians)
     long rhs_evaluations{0};
+    /// internal steps taken
     long steps{0};
+    /// Jacobian evaluations (analytic or by difference quotients)
     long jacobian_evaluations{0};
+    /// root-function calls
     long root_evaluations{0};
+    /// steps rejected by the local error test
     long error_test_failures{0};
 };
 
+/// A CVODE solver of n ODEs with dense linear algebra, owning every SUNDIALS object
+/// (see the file comment); built once, bound to a problem, re-initialised per solve.
+/// Not copyable or movable (CVODE holds its address).
 class integrator {
 public:
     /// n equations, n_roots root functions (0 for none).
@@ -137,16 +155,25 @@ public:
         for (int i = 0; i < n_; ++i) N_VGetArrayPointer(atol_.get())[i] = atol[i];
         check(CVodeSVtolerances(mem_.get(), rtol, atol_.get()), "CVodeSVtolerances");
     }
+    /// The integration does not step past t_stop (advance() then returns stop::stop_time).
     void set_stop_time(double t_stop) { check(CVodeSetStopTime(mem_.get(), t_stop), "CVodeSetStopTime"); }
     /// Largest step (0: none).
     void set_max_step(double h) { check(CVodeSetMaxStep(mem_.get(), h), "CVodeSetMaxStep"); }
+    /// Most internal steps per advance() call (500000 unless set); more: a cvode::error CV_TOO_MUCH_WORK.
     void set_max_steps(long n) { check(CVodeSetMaxNumSteps(mem_.get(), n), "CVodeSetMaxNumSteps"); }
     /// +1: only increasing zero crossings, -1: only decreasing, 0: both; one per root.
     void set_root_directions(std::vector<int> directions) {
         check(CVodeSetRootDirection(mem_.get(), directions.data()), "CVodeSetRootDirection");
     }
 
+    /// Why advance() returned.
     enum class stop { reached, root, stop_time };
+    /// \var stop::reached
+    /// t_out was reached
+    /// \var stop::root
+    /// a root function vanished (roots_found() says which)
+    /// \var stop::stop_time
+    /// the stop time of set_stop_time() was reached
 
     /// Integrates towards t_out (CV_NORMAL); the state at the returned time goes in y.
     stop advance(double t_out, double* y) {
@@ -176,9 +203,12 @@ public:
         for (int i = 0; i < n_; ++i) y[i] = N_VGetArrayPointer(tmp)[i];
     }
 
+    /// The time the last advance() returned at (or the reinit() time)
     [[nodiscard]] double time() const { return t_; }
+    /// Number of equations n
     [[nodiscard]] int size() const { return n_; }
 
+    /// The counters since the last reinit() (CVODE's getters).
     [[nodiscard]] statistics stats() const {
         statistics s;
         void* mem = mem_.get();

@@ -35,11 +35,32 @@ namespace grandis::dynamics {
 
 /// Which model of the hierarchy.
 enum class model { quasi_static, orifice_plate, inertial, automatic };
+/// \var model::quasi_static
+/// Eq. (diff): dM/dt = -p sqrt(H(M))
+/// \var model::orifice_plate
+/// Eq. (diff) with p times orifice_plate_factor() (the 1/2 Mdot^3 part of K_in kept)
+/// \var model::inertial
+/// the full energy balance, second order in M (inertial_system)
+/// \var model::automatic
+/// the solver picks the cheapest model within its rtol (dynamics/discharge.hpp)
+
 /// How the inertial model starts: from rest (Q = 0) or on its own steady rate.
 enum class start { rest, quasi_static };
+/// \var start::rest
+/// Q(0) = 0
+/// \var start::quasi_static
+/// Q(0) = the steady (orifice-plate) rate at M0, inertial_system::steady_rate()
+
 /// How a discharge ended.
 enum class outcome { emptied, arrested, unfinished };
+/// \var outcome::emptied
+/// M reached 0
+/// \var outcome::arrested
+/// the flow stopped with grains left (H = 0 at M > 0)
+/// \var outcome::unfinished
+/// still flowing at t_max
 
+/// The model's name as the CLI and the JSON output spell it ("quasi-static", "auto", ...).
 inline const char* to_string(model m) {
     switch (m) {
     case model::quasi_static: return "quasi-static";
@@ -49,6 +70,7 @@ inline const char* to_string(model m) {
     }
     return "?";
 }
+/// The outcome's name ("emptied", "arrested", "unfinished").
 inline const char* to_string(outcome o) {
     switch (o) {
     case outcome::emptied: return "emptied";
@@ -77,6 +99,7 @@ struct head_value {
 template <class T = double>
 class head_function {
 public:
+    /// For a scene, with its Walters closure stress::make_walters(s).
     explicit head_function(const scene<T>& s) : head_function(s, stress::make_walters(s)) {}
     /// With an explicit Walters model (a closure: tan(phi) and B given, e.g. Hagen's).
     head_function(const scene<T>& s, const stress::walters_model<T>& walters) : walters_(walters) {
@@ -94,6 +117,7 @@ public:
         g_ = grb_ - k4_ * bp_;
     }
 
+    /// H, dH/dM and d2H/dM2 at the mass M (kg, >= 0) in the silo.
     [[nodiscard]] head_value<T> operator()(const T& mass) const {
         using std::exp;
         const T z = mass / a_;
@@ -113,6 +137,7 @@ public:
         h.curvature = -ff_ / (a_ * a_) * ex * g_ * (K - cone_ * k4_);
         return h;
     }
+    /// H(M) (m) alone; <= 0 where the column does not flow.
     [[nodiscard]] T head(const T& mass) const { return (*this)(mass).head; }
     /// rho_b A_s (kg/m).
     [[nodiscard]] const T& mass_per_height() const { return a_; }
@@ -162,6 +187,7 @@ T arrest_mass(const head_function<T>& head, const T& initial_mass) {
 
 /// Two-component state used by every solver (scaled, dimensionless).
 using state2 = std::array<double, 2>;
+/// The Jacobian of a two-component system, J[i][j] = d(dy_i/dt)/dy_j (scaled, 1/s).
 using jacobian2 = std::array<std::array<double, 2>, 2>;
 
 /// Physical quantities at one state, for output.
@@ -177,8 +203,11 @@ struct physical_state {
 /// when M = 0 there too, as in a free discharge where H(0) = 0).
 class quasi_static_system {
 public:
+    /// The discharge of `s` from initial_mass M0 (kg, > 0); orifice_plate: the
+    /// orifice-plate model instead of Eq. (diff). invalid_parameter on a bad scene or M0.
     quasi_static_system(const scene<double>& s, double initial_mass, bool orifice_plate)
         : quasi_static_system(s, stress::make_walters(s), initial_mass, orifice_plate) {}
+    /// The same with an explicit Walters closure (e.g. Hagen's tan(phi) and B).
     quasi_static_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
                         bool orifice_plate)
         : head_(s, walters), mass_ref_(initial_mass) {
@@ -207,6 +236,7 @@ public:
         }
     }
 
+    /// First order in M: the state is (M, sqrt(H)), not (M, Q).
     static constexpr bool second_order = false;
 
     /// Right-hand side in scaled variables; returns false where it is undefined.
@@ -217,6 +247,7 @@ public:
         dy[1] = -prefactor_ * h.slope / (2 * s_ref_);
         return std::isfinite(dy[1]);
     }
+    /// The exact Jacobian of rhs() at y (scaled, 1/s).
     void jacobian(const state2& y, jacobian2& J) const {
         const auto h = head_(y[0] * mass_ref_);
         J[0][0] = 0;
@@ -229,6 +260,7 @@ public:
         y = {1.0, head_start_ > 0 ? std::sqrt(head_start_) / s_ref_ : 0.0};
         return head_start_ > 0;
     }
+    /// M, Q = p s and dQ/dt = -p^2 H'(M)/2 at the scaled state y.
     [[nodiscard]] physical_state physical(const state2& y) const {
         const double m = y[0] * mass_ref_;
         const double s = y[1] * s_ref_;
@@ -241,6 +273,7 @@ public:
         const double h = head_.head(mass);
         return h > 0 ? prefactor_ * std::sqrt(h) : 0.0;
     }
+    /// M_ref = M0 (kg): y0 = M / M_ref.
     [[nodiscard]] double mass_scale() const { return mass_ref_; }
     /// Bound of the Jacobian's spectral radius over the discharge (1/s): the eigenvalues
     /// are +-p sqrt(-H''(M)/2), and |H''| ~ e^{-4 B z / D_s} is largest at M = 0.
@@ -257,7 +290,9 @@ public:
     [[nodiscard]] double flow_stop_level() const { return flow_level_; }
     /// Time from the emptied event to M = 0 (s) and the shape of M there; none here.
     [[nodiscard]] double tail_time(const state2&) const { return 0.0; }
+    /// p = rho_o A_o sqrt(2 g) (kg m^-1/2 s^-1), times orifice_plate_factor() for the orifice-plate model.
     [[nodiscard]] double prefactor() const { return prefactor_; }
+    /// The scene's H(M).
     [[nodiscard]] const head_function<double>& head() const { return head_; }
 
 private:
@@ -282,8 +317,11 @@ private:
 /// if M = 0 there, the end of a free discharge, where M ~ t^2 and Q ~ t).
 class inertial_system {
 public:
+    /// The discharge of `s` from initial_mass M0 (kg, > 0), starting as `from` says.
+    /// invalid_parameter on a bad scene or M0.
     inertial_system(const scene<double>& s, double initial_mass, start from)
         : inertial_system(s, stress::make_walters(s), initial_mass, from) {}
+    /// The same with an explicit Walters closure (e.g. Hagen's tan(phi) and B).
     inertial_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
                     start from)
         : head_(s, walters), mass_ref_(initial_mass), from_(from) {
@@ -300,8 +338,11 @@ public:
         arrest_mass_ = head_start_ > 0 ? arrest_mass(head_, initial_mass) : initial_mass;
     }
 
+    /// Second order in M: the state is (M, Q).
     static constexpr bool second_order = true;
 
+    /// Right-hand side in scaled variables; false where it is undefined (M/4 + M_p <= 0,
+    /// past the empty silo without a piston).
     bool rhs(const state2& y, state2& dy) const {
         const double m = y[0] * mass_ref_;
         const double q = y[1] * rate_ref_;
@@ -312,6 +353,7 @@ public:
         dy[1] = a_ * a_ * (g_ * h - c_ * q * q) / (d * rate_ref_);
         return std::isfinite(dy[1]);
     }
+    /// The exact Jacobian of rhs() at y (scaled, 1/s).
     void jacobian(const state2& y, jacobian2& J) const {
         const double m = y[0] * mass_ref_;
         const double q = y[1] * rate_ref_;
@@ -323,11 +365,13 @@ public:
         J[1][0] = a_ * a_ * (g_ * h.slope * d - n / 4) / (d * d) * mass_ref_ / rate_ref_;
         J[1][1] = -2 * a_ * a_ * c_ * q / d;
     }
+    /// Initial scaled state (M0, Q(0) of start); false when H(M0) <= 0 (no flow at all).
     [[nodiscard]] bool initial_state(state2& y) const {
         const double q = from_ == start::rest ? 0.0 : steady_rate(mass_ref_);
         y = {1.0, q / rate_ref_};
         return head_start_ > 0;
     }
+    /// M, Q and dQ/dt (0 where rhs() is undefined) at the scaled state y.
     [[nodiscard]] physical_state physical(const state2& y) const {
         state2 dy{};
         const bool ok = rhs(y, dy);
@@ -346,9 +390,11 @@ public:
     void set_stop_mass_fraction(double fraction) {
         stop_level_ = mp_ > fraction * fraction * mass_ref_ ? 0.0 : fraction;
     }
+    /// The emptied event is y0 = stop_level(): 0 with a piston, else the stop-mass fraction.
     [[nodiscard]] double stop_level() const { return stop_level_; }
     /// The event on y1 is Q = 0 (the column stops).
     [[nodiscard]] double flow_stop_level() const { return 0.0; }
+    /// The closed-form time 2 M / Q (s) from the emptied event at y to M = 0 (0 with a piston).
     [[nodiscard]] double tail_time(const state2& y) const {
         if (!(stop_level_ > 0) || !(y[1] > 0)) return 0.0;
         return 2 * y[0] * mass_ref_ / (y[1] * rate_ref_);
@@ -363,12 +409,17 @@ public:
     [[nodiscard]] double relaxation_rate(double mass, double rate) const {
         return 2 * a_ * a_ * c_ * rate / (mass / 4 + mp_);
     }
+    /// M_ref = M0 (kg): y0 = M / M_ref.
     [[nodiscard]] double mass_scale() const { return mass_ref_; }
     /// 0 if H > 0 down to M = 0 (the column can empty), else the largest zero of H (kg).
     [[nodiscard]] double end_mass() const { return arrest_mass_; }
+    /// Q_ref (kg/s): y1 = Q / Q_ref, the larger steady rate at M0 or at M = 0.
     [[nodiscard]] double rate_scale() const { return rate_ref_; }
+    /// c = 1/(2 (rho_o A_o)^2) - 1/(8 (rho_b A_s)^2) (m^2/kg^2; > 0 while rho_o A_o < 2 rho_b A_s).
     [[nodiscard]] double c() const { return c_; }
+    /// a = rho_b A_s (kg/m).
     [[nodiscard]] double mass_per_height() const { return a_; }
+    /// The scene's H(M).
     [[nodiscard]] const head_function<double>& head() const { return head_; }
 
 private:
