@@ -14,6 +14,7 @@ if(TARGET grandis::dynamics)
     grandis_add_snippet(choose_model grandis::dynamics)
     grandis_add_snippet(solver_reuse grandis::dynamics)
 endif()
+grandis_add_snippet(dem_silo grandis::dem)
 
 # The documents show exactly these files (```cpp blocks tagged with the file's path).
 add_test(NAME doc_snippets COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
