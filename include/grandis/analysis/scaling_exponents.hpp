@@ -13,8 +13,11 @@
 #include <grandis/core/error.hpp>
 #include <grandis/core/parameters.hpp>
 
+/// \namespace grandis::analysis
+/// Scaling exponents d ln f / d ln x of the theory's results (automatic differentiation).
 namespace grandis::analysis {
 
+/// A first-order forward-mode autodiff number (value and one derivative).
 using dual = boost::math::differentiation::autodiff_fvar<double, 1>;
 
 /// d ln f / d ln x at x for a scalar function f templated on its argument.
@@ -38,6 +41,7 @@ enum class scene_parameter {
     piston_pressure,                  ///< P = g M_p / A_s at fixed D_s (same as M_p)
 };
 
+/// The parameter's short name ("Ds", "Do", "rho_b", ...), as in the JSON and CSV output.
 inline std::string_view name(scene_parameter p) {
     switch (p) {
         case scene_parameter::silo_diameter: return "Ds";

@@ -14,6 +14,8 @@
 
 #include <grandis/core/error.hpp>
 
+/// \namespace grandis::math
+/// Scalar helpers for double, Boost.Multiprecision and autodiff alike, and least squares.
 namespace grandis::math {
 
 /// Converts to double for messages and flags; works for any scalar grandis supports.

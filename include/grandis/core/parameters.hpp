@@ -8,6 +8,9 @@
 
 #include <grandis/core/math.hpp>
 
+/// \namespace grandis
+/// The closed-form theory of forced silo discharge (arXiv:2509.04368): the scene
+/// (silo, grains, piston, constants; SI units), its validation and the closed forms.
 namespace grandis {
 
 /// Standard gravity used by the paper (m/s^2).

@@ -209,6 +209,7 @@ struct scene_input {
     double& (*field)(scene<double>&, double& initial_mass);  ///< the input in a scene (or M0)
 };
 
+/// Every input require_finite_results can name, with its unit and where it sits in a scene.
 inline const std::vector<scene_input>& scene_inputs() {
     using S = scene<double>;
     static const std::vector<scene_input> inputs = {

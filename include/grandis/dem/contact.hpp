@@ -71,8 +71,11 @@ struct hertz_coefficients {
     double kn, kt, gamman, gammat;
 };
 
+/// sqrt(5/6), the factor of LIGGGHTS' damping coefficients gamma_n, gamma_t.
 inline constexpr double sqrt_five_sixths = 0.91287092917527685576161630466800355658790782499663875;
 
+/// k_n, k_t, gamma_n, gamma_t of a contact at overlap delta (m, > 0) with effective
+/// radius r_eff = R* (m) and mass m_eff = m* (kg).
 inline hertz_coefficients hertz(const contact_constants& c, double r_eff, double m_eff, double delta) {
     const double s = std::sqrt(r_eff * delta);
     const double Sn = 2.0 * c.Y_eff * s;

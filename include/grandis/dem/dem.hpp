@@ -4,3 +4,7 @@
 #include <grandis/dem/io.hpp>
 #include <grandis/dem/silo.hpp>
 #include <grandis/dem/system.hpp>
+
+/// \namespace grandis::dem
+/// The embedded DEM kernel (LIGGGHTS' hertz/tangential-history law), the silo scene and
+/// protocol, its files (CSV, VTK, checkpoints) and the LIGGGHTS deck (docs/dem.md).

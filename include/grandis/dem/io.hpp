@@ -336,6 +336,8 @@ void system_fields(Archive& a, System& s) {
     a.fields(s.profile_dz, s.profile_force);
 }
 
+/// Appends the whole particle_system (grains, neighbour list with histories, walls, piston,
+/// tallies, removal log) to a checkpoint.
 inline void save_system(archive_out& a, const particle_system& s) { system_fields(a, s); }
 
 /// Checks that a loaded system is one the kernel can continue: array sizes agree with the
@@ -399,6 +401,8 @@ inline void check_system(const archive_in& a, const particle_system& s, std::siz
     if (!(s.time >= 0)) a.fail("time is negative");
 }
 
+/// Reads a particle_system saved by save_system() and checks it (array lengths, indices,
+/// ids, finite values, at most max_grains grains); a defect is a checkpoint_error.
 inline void load_system(archive_in& a, particle_system& s, std::size_t max_grains) {
     system_fields(a, s);
     check_system(a, s, max_grains);

@@ -26,6 +26,8 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+/// \namespace grandis::dynamics::cvode
+/// An RAII wrapper over SUNDIALS CVODE (see the file comment).
 namespace grandis::dynamics::cvode {
 
 /// Linear multistep family: Adams-Moulton (non-stiff) or BDF (stiff).

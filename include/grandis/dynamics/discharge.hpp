@@ -26,8 +26,20 @@
 
 namespace grandis::dynamics {
 
+/// The integration method.
 enum class solver { quadrature, cvode_bdf, cvode_adams, dopri5, rk4 };
+/// \var solver::quadrature
+/// t(M) as the integral of dM/Q(M) (quasi-static models only)
+/// \var solver::cvode_bdf
+/// CVODE, BDF (stiff)
+/// \var solver::cvode_adams
+/// CVODE, Adams-Moulton (non-stiff)
+/// \var solver::dopri5
+/// Boost.Odeint's adaptive Dormand-Prince 5(4)
+/// \var solver::rk4
+/// classical Runge-Kutta 4 with a fixed step
 
+/// The solver's name ("quadrature", "cvode-bdf", "cvode-adams", "dopri5", "rk4").
 inline const char* to_string(solver s) {
     switch (s) {
     case solver::quadrature: return "quadrature";

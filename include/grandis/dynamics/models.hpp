@@ -31,6 +31,9 @@
 #include <grandis/flow/quasi_static.hpp>
 #include <grandis/stress/walters.hpp>
 
+/// \namespace grandis::dynamics
+/// M(t) and Q(t) of a discharge: the models as ODE systems, their solvers and the
+/// driver that picks a model (docs/dynamics.md).
 namespace grandis::dynamics {
 
 /// Which model of the hierarchy.

@@ -4,6 +4,8 @@
 #include <grandis/energy/power_terms.hpp>
 #include <grandis/rheology/dissipation.hpp>
 
+/// \namespace grandis::energy
+/// The terms of Eq. (energy-balance) at one state and its residual.
 namespace grandis::energy {
 
 /// Every term of dK_in/dt = W_g + W_p - W_out - W_el - W_d at one state (W). The model

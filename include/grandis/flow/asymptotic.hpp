@@ -33,6 +33,8 @@ struct closure {
     T gamma;
 };
 
+/// The closure a scene implies: tan(phi) and B of stress::make_walters(s), the
+/// dissipation constants of s.constants.
 template <class T>
 closure<T> closure_from_scene(const scene<T>& s) {
     const auto w = stress::make_walters(s);
@@ -63,6 +65,7 @@ scene<T> with_closure(scene<T> s, const closure<T>& c) {
     return s;
 }
 
+/// Eq. (diff) for scene s under closure c.
 template <class T>
 quasi_static_model<T> make_quasi_static_model(const scene<T>& s, const closure<T>& c) {
     const scene<T> sc = with_closure(s, c);
@@ -83,6 +86,8 @@ void require_tall_column_closure(const closure<T>& c) {
 }
 }  // namespace detail
 
+/// Q_ini of Eq. (eq-q-asint-inf) (the formula above) at mass M >= 0 (kg) under closure c
+/// (tan(phi) > 0, B > 0).
 template <class T>
 rate_result<T> initial_rate(const scene<T>& s, const T& mass, const closure<T>& c) {
     using std::sqrt;
@@ -99,6 +104,7 @@ rate_result<T> initial_rate(const scene<T>& s, const T& mass, const closure<T>& 
     return {q, head, true};
 }
 
+/// Q_ini under the scene's own closure (closure_from_scene()).
 template <class T>
 rate_result<T> initial_rate(const scene<T>& s, const T& mass) {
     return initial_rate(s, mass, closure_from_scene(s));
@@ -120,6 +126,7 @@ rate_result<T> final_rate(const scene<T>& s, const closure<T>& c) {
     return {q, head, true};
 }
 
+/// Q_end under the scene's own closure (closure_from_scene()).
 template <class T>
 rate_result<T> final_rate(const scene<T>& s) {
     return final_rate(s, closure_from_scene(s));
@@ -136,6 +143,7 @@ T final_rate_reduced(const T& bulk_density, const T& piston_pressure, const T& e
              sqrt(beta * de / silo_diameter));
 }
 
+/// Eq. (eq-q-0) with the scene's rho_b, P, D_e, D_s and beta (kg/s).
 template <class T>
 T final_rate_reduced(const scene<T>& s) {
     return final_rate_reduced(bulk_density(s), piston_pressure(s), effective_orifice_diameter(s), s.silo.silo_diameter,

@@ -36,6 +36,7 @@ T hagen_rate(const T& outlet_density, const T& gravity, const T& effective_orifi
     return T(math::pi<T>() * sqrt(T(2)) / T(4) * outlet_density * sqrt(gravity) * de * de * sqrt(de));
 }
 
+/// Hagen's rate with the scene's rho_o, g and D_e (kg/s).
 template <class T>
 T hagen_rate(const scene<T>& s) {
     return hagen_rate(outlet_density(s), s.gravity, effective_orifice_diameter(s));

@@ -16,6 +16,9 @@
 #include <grandis/core/parameters.hpp>
 #include <grandis/stress/walters.hpp>
 
+/// \namespace grandis::flow
+/// Flow rates: Eq. (diff), its asymptotic limits, Beverloo's and Hagen's laws and the
+/// empirical rate laws fitted to discharges.
 namespace grandis::flow {
 
 /// Q and the head under the square root of Eq. (diff).

@@ -15,10 +15,12 @@
 #include <grandis/energy/power_terms.hpp>
 #include <grandis/stress/walters.hpp>
 
+/// \namespace grandis::rheology
+/// mu(I) rheology and the dissipation terms of the energy balance.
 namespace grandis::rheology {
 
-/// Side wall, Eq. (eq:wd1): mu_o <sigma_rr> (pi D_s 2 z_cm) (2 v_cm)
-///   = -mu_o <sigma_rr> 2 pi R_s (M / rho_b A_s) (dM/dt / rho_b A_s).
+/// Side wall, Eq. (eq:wd1): mu_o \<sigma_rr\> (pi D_s 2 z_cm) (2 v_cm)
+///   = -mu_o \<sigma_rr\> 2 pi R_s (M / rho_b A_s) (dM/dt / rho_b A_s).
 template <class T>
 T side_wall_dissipation(const scene<T>& s, const stress::walters_model<T>& w, const discharge_state<T>& x) {
     const T rb_as = bulk_density(s) * silo_area(s);

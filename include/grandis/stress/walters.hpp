@@ -12,6 +12,8 @@
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 
+/// \namespace grandis::stress
+/// Stresses in the silo column: Janssen's and Walters' models.
 namespace grandis::stress {
 
 namespace detail {
@@ -221,6 +223,7 @@ struct column_stress {
     T mean_sigma_rr;
 };
 
+/// base_sigma_zz and mean_sigma_rr at column height z >= 0 (m) with one exponential.
 template <class T>
 column_stress<T> column_stresses(const walters_model<T>& w, const T& column_height) {
     using std::abs;
@@ -271,6 +274,8 @@ T base_sigma_zz_tall(const walters_model<T>& w) {
         throw invalid_parameter("B", math::to_double(w.B), "(0, inf): without wall friction the stress never saturates");
     return T(w.gravity * w.bulk_density * w.silo_diameter / (T(4) * w.B));
 }
+/// The column mean of sigma_rr for a tall column of height z > 0 (m): the saturated
+/// form g D_s/(4 tan phi) [rho_b + (beta P/g - rho_b D_s/(4B))/z] (Pa; B > 0).
 template <class T>
 T mean_sigma_rr_tall(const walters_model<T>& w, const T& column_height) {
     if (!(math::to_double(w.B) > 0))
@@ -287,6 +292,7 @@ template <class T>
 T base_sigma_zz_empty(const walters_model<T>& w) {
     return T(w.beta * w.piston_pressure);
 }
+/// The column mean of sigma_rr as z -> 0: (B/tan phi) beta P (Pa).
 template <class T>
 T mean_sigma_rr_empty(const walters_model<T>& w) {
     return T(w.stress_ratio * w.beta * w.piston_pressure);
