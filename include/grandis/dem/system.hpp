@@ -74,7 +74,7 @@ struct overlap_record {
     /// \var grain
     /// index of the overlapping grain
     /// \var partner
-    /// index of the other grain of a pair (unused for a wall)
+    /// index of the other grain of a pair (a wall: the grain itself)
     std::size_t grain{0}, partner{0};
     /// -1: a pair; a wall: 0 side wall, 1 base plane, 2 orifice rim edge, 3 piston
     int wall{-1};
