@@ -33,7 +33,7 @@ namespace grandis::dem {
 
 /// The protocol of a LIGGGHTS deck written by write_liggghts_case(): phase durations,
 /// output interval and the bulk-density slab (the scene itself comes from the
-/// silo_simulation). Times are simulated seconds, each > 0 and rounded to whole steps.
+/// silo_simulation). Times are simulated seconds, rounded to whole steps of the scene's dt.
 struct liggghts_case {
     double settle_time{0.15};      ///< s before the static window (grandis' settle time)
     double static_window{0.01};    ///< s
