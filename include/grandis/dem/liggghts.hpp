@@ -2,21 +2,29 @@
 // LIGGGHTS 3.8 input for the same silo scene as a grandis run, and a reader of its
 // output, so that the two codes can be compared on identical initial conditions.
 //
-// The deck (documented in docs/dem.md):
+// The deck (documented in docs/dem.md, Sec. 5):
 //   * the grains: read_data with grandis' inserted positions, radii, densities and
 //     velocities (same initial condition, no LIGGGHTS insertion);
 //   * contact: pair_style gran model hertz tangential history (limitForce as grandis);
-//     two atom types (1 grains, 2 walls) so that wall friction can differ;
+//     atom types 1 grains, 2 walls (so that wall friction can differ) and, with a
+//     piston, 3 the piston (frictionless against the grains);
 //   * side wall: primitive zcylinder; base: an STL mesh, a full disc while plugged and
 //     an annulus (orifice as a 96-gon) after unplugging, both fix mesh/surface/stress,
 //     whose force is the base force; grains leave through the box floor at
 //     z = -removal_depth (boundary f, lost atoms ignored), as grandis removes them;
-//   * protocol: settle for the time grandis needed, then the static window, unplug,
-//     discharge for a fixed time; `fix print` writes t, atoms, grains and mass in the
-//     silo, base force, slab mass.
-//   * heavy piston (forced discharge): a disc mesh moved by `fix move/mesh linear/variable`
-//     at the velocity of a dummy point mass M_p integrated by hand from gravity plus the
-//     disc's `mesh/surface/stress` force (serial only), see write_liggghts_case().
+//   * protocol: settle for the time grandis needed, then the static window, (piston:
+//     place it on the settled column and settle again), unplug, discharge for a fixed
+//     time; `fix print` writes t, grains in the simulation, grains and mass in the silo,
+//     base force, slab mass and, with a piston, its z, v_z and the grains' force on it.
+//   * heavy piston (M_p > 0, grandis' inertial frictionless disc of radius R_s - d_min/4):
+//     LIGGGHTS has no heavy-wall primitive. A dummy atom of mass M_p (type 3, outside
+//     the silo, touching nothing) is integrated by nve/sphere under gravity plus the
+//     force of the grains on the piston mesh (fix addforce of f_pist[3]); the mesh
+//     (fix mesh/surface/stress) is moved by `fix move/mesh linear/variable` at the
+//     dummy's velocity, so it follows the dummy's trajectory exactly. The mesh force a
+//     variable can read during a step is the previous step's; the deck applies the
+//     linear extrapolation 2 F_n - F_(n-1) (from `fix ave/time ... ave window 2`), without
+//     which the one-step lag pumps energy into the piston's bounce (docs/dem.md).
 
 #include <cmath>
 #include <cstdio>
@@ -35,7 +43,8 @@ struct liggghts_case {
     double settle_time{0.15};      ///< s before the static window (grandis' settle time)
     double static_window{0.01};    ///< s
     double discharge_time{1.0};    ///< s after unplugging
-    double print_interval{0.01};   ///< s between rows of out.txt
+    double piston_settle_time{0.1}; ///< s with the piston on the plugged column (grandis' piston settling time)
+    double print_interval{0.01};   ///< s between rows of the out_*.txt files
     double slab_lo{0}, slab_hi{0}; ///< bulk-density slab (m), as grandis measured it
     int mesh_segments{96};
 };
@@ -71,13 +80,48 @@ inline void write_stl_annulus(const std::string& path, double r_in, double r_out
     f << "endsolid grandis\n";
 }
 
-/// Writes data.grains, base_full.stl, base_orifice.stl and in.silo into `dir` for the
-/// state of `sim` (call before sim.run(): the inserted, not yet settled grains).
+/// The piston as the deck builds it: a disc of radius R_s - d_min/4 (grandis' piston),
+/// and the dummy atom that carries its mass M_p.
+struct liggghts_piston {
+    double mass;           ///< M_p (kg)
+    double radius;         ///< disc radius (m)
+    double dummy_diameter; ///< the dummy atom's diameter (m)
+    double dummy_density;  ///< chosen so that its mass is M_p (kg/m^3)
+    double dummy_x;        ///< dummy position (x = y, outside the silo) (m)
+    long dummy_id;         ///< its atom id in data.grains
+    /// The piston's own pressure M_p g / A_s (Pa).
+    [[nodiscard]] double pressure(const silo_config& c) const { return mass * c.physics.gravity / silo_area(c.physics); }
+};
+
+/// The piston of the deck for the scene of `sim` (mass 0: free discharge, no piston).
+inline liggghts_piston liggghts_piston_of(const silo_simulation& sim) {
+    const auto& c = sim.cfg;
+    const double d = c.physics.grains.diameter, Rs = sim.sys.walls.silo_radius;
+    const double dmin = d * (1 - c.polydispersity);
+    liggghts_piston p{};
+    p.mass = c.physics.piston_mass;
+    p.radius = Rs - 0.25 * dmin; // as silo_simulation::transitions() places it
+    p.dummy_diameter = 0.5 * d;
+    p.dummy_density = p.mass / (std::numbers::pi / 6 * p.dummy_diameter * p.dummy_diameter * p.dummy_diameter);
+    // x = y = R_s + d/2: r = 1.41 (R_s + d/2), beyond the side wall, the base meshes
+    // (r <= R_s + d) and every grain, inside the box (|x| + d/4 < R_s + d).
+    p.dummy_x = Rs + 0.5 * d;
+    long id = 0;
+    for (std::size_t i = 0; i < sim.sys.size(); ++i) id = std::max<long>(id, static_cast<long>(sim.sys.id[i]) + 1);
+    p.dummy_id = id + 1;
+    return p;
+}
+
+/// Writes data.grains, base_full.stl, base_orifice.stl and in.silo (with a piston also
+/// piston.stl) into `dir` for the state of `sim` (call before sim.run(): the inserted,
+/// not yet settled grains). The piston mass is the scene's, sim.cfg.physics.piston_mass.
 inline void write_liggghts_case(const std::string& dir, const silo_simulation& sim, const liggghts_case& lc) {
     const auto& s = sim.sys;
     const auto& c = sim.cfg;
     const auto& g = c.physics.grains;
     const double Rs = s.walls.silo_radius, Ro = s.walls.orifice_radius, d = g.diameter;
+    const liggghts_piston pp = liggghts_piston_of(sim);
+    const bool piston = pp.mass > 0;
     double ztop = 0;
     for (std::size_t i = 0; i < s.size(); ++i) ztop = std::max(ztop, s.z[i] + s.radius[i]);
     const double zhi = ztop + 4 * d, zlo = -c.removal_depth;
@@ -85,19 +129,26 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
         std::ofstream f(dir + "/data.grains");
         if (!f) throw std::runtime_error("cannot write " + dir + "/data.grains");
         f.precision(17);
-        f << "LIGGGHTS data file written by grandis\n\n" << s.size() << " atoms\n2 atom types\n\n";
+        f << "LIGGGHTS data file written by grandis\n\n" << s.size() + (piston ? 1 : 0) << " atoms\n"
+          << (piston ? 3 : 2) << " atom types\n\n";
         f << -Rs - d << ' ' << Rs + d << " xlo xhi\n" << -Rs - d << ' ' << Rs + d << " ylo yhi\n"
           << zlo << ' ' << zhi << " zlo zhi\n\nAtoms\n\n";
         for (std::size_t i = 0; i < s.size(); ++i)
             f << s.id[i] + 1 << " 1 " << 2 * s.radius[i] << ' ' << g.material_density << ' ' << s.x[i] << ' ' << s.y[i]
               << ' ' << s.z[i] << '\n';
+        // The piston's dummy atom waits (not integrated) just below the box top.
+        if (piston)
+            f << pp.dummy_id << " 3 " << pp.dummy_diameter << ' ' << pp.dummy_density << ' ' << pp.dummy_x << ' '
+              << pp.dummy_x << ' ' << zhi - d << '\n';
         f << "\nVelocities\n\n";
         for (std::size_t i = 0; i < s.size(); ++i)
             f << s.id[i] + 1 << ' ' << s.vx[i] << ' ' << s.vy[i] << ' ' << s.vz[i] << ' ' << s.wx[i] << ' ' << s.wy[i]
               << ' ' << s.wz[i] << '\n';
+        if (piston) f << pp.dummy_id << " 0 0 0 0 0 0\n";
     }
     write_stl_annulus(dir + "/base_full.stl", 0, Rs + d, 0, lc.mesh_segments);
     write_stl_annulus(dir + "/base_orifice.stl", Ro, Rs + d, 0, lc.mesh_segments);
+    if (piston) write_stl_annulus(dir + "/piston.stl", 0, pp.radius, 0, lc.mesh_segments);
     const double dt = s.dt;
     auto steps = [&](double t) { return static_cast<long>(std::llround(t / dt)); };
     const long every = std::max<long>(1, steps(lc.print_interval));
@@ -105,30 +156,51 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
     if (!f) throw std::runtime_error("cannot write " + dir + "/in.silo");
     f.precision(12);
     const std::string model = std::string("model hertz tangential history") + (s.pp.limit_force ? " limitForce on" : "");
-    f << "# grandis: free discharge of the scene D_s = " << 2 * Rs << " m, D_o = " << 2 * Ro << " m, "
-      << s.size() << " grains\n"
-      << "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\n"
+    // Walls and integration act on the grains only where a dummy atom exists.
+    const std::string grains = piston ? "grains" : "all";
+    if (piston)
+        f << "# grandis: forced discharge (piston M_p = " << pp.mass << " kg, radius " << pp.radius
+          << " m, M_p g / A_s = " << pp.pressure(c) << " Pa) of the scene D_s = " << 2 * Rs << " m, D_o = " << 2 * Ro
+          << " m, " << s.size() << " grains\n";
+    else
+        f << "# grandis: free discharge of the scene D_s = " << 2 * Rs << " m, D_o = " << 2 * Ro << " m, " << s.size()
+          << " grains\n";
+    f << "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\n"
       << "communicate single vel yes\nunits si\n"
       << "read_data data.grains\n"
-      << "neighbor " << s.skin << " bin\nneigh_modify delay 0\n"
-      << "fix m1 all property/global youngsModulus peratomtype " << g.young_modulus << ' ' << g.young_modulus << '\n'
-      << "fix m2 all property/global poissonsRatio peratomtype " << g.poisson_ratio << ' ' << g.poisson_ratio << '\n'
-      << "fix m3 all property/global coefficientRestitution peratomtypepair 2 " << g.restitution << ' '
-      << g.restitution << ' ' << g.restitution << ' ' << g.restitution << '\n'
-      << "fix m4 all property/global coefficientFriction peratomtypepair 2 " << g.friction << ' ' << g.wall_friction
-      << ' ' << g.wall_friction << ' ' << g.wall_friction << '\n'
-      << "pair_style gran " << model << "\npair_coeff * *\n"
+      << "neighbor " << s.skin << " bin\nneigh_modify delay 0\n";
+    if (piston) {
+        // Type 3 (piston) has the grains' elastic constants and no friction.
+        const double Y = g.young_modulus, nu = g.poisson_ratio, e = g.restitution, mu = g.friction, mw = g.wall_friction;
+        f << "group grains type 1\ngroup piston type 3\n"
+          << "fix m1 all property/global youngsModulus peratomtype " << Y << ' ' << Y << ' ' << Y << '\n'
+          << "fix m2 all property/global poissonsRatio peratomtype " << nu << ' ' << nu << ' ' << nu << '\n'
+          << "fix m3 all property/global coefficientRestitution peratomtypepair 3";
+        for (int k = 0; k < 9; ++k) f << ' ' << e;
+        f << "\nfix m4 all property/global coefficientFriction peratomtypepair 3 " << mu << ' ' << mw << " 0 " << mw
+          << ' ' << mw << " 0 0 0 0\n";
+    } else {
+        f << "fix m1 all property/global youngsModulus peratomtype " << g.young_modulus << ' ' << g.young_modulus << '\n'
+          << "fix m2 all property/global poissonsRatio peratomtype " << g.poisson_ratio << ' ' << g.poisson_ratio << '\n'
+          << "fix m3 all property/global coefficientRestitution peratomtypepair 2 " << g.restitution << ' '
+          << g.restitution << ' ' << g.restitution << ' ' << g.restitution << '\n'
+          << "fix m4 all property/global coefficientFriction peratomtypepair 2 " << g.friction << ' ' << g.wall_friction
+          << ' ' << g.wall_friction << ' ' << g.wall_friction << '\n';
+    }
+    f << "pair_style gran " << model << "\npair_coeff * *\n"
       << "timestep " << dt << '\n'
       << "fix gravi all gravity " << c.physics.gravity << " vector 0.0 0.0 -1.0\n"
       << "fix basefull all mesh/surface/stress file base_full.stl type 2\n"
-      << "fix wbase all wall/gran " << model << " mesh n_meshes 1 meshes basefull\n"
-      << "fix wcyl all wall/gran " << model << " primitive type 2 zcylinder " << Rs << " 0.0 0.0\n"
-      << "fix integr all nve/sphere\n"
+      << "fix wbase " << grains << " wall/gran " << model << " mesh n_meshes 1 meshes basefull\n"
+      << "fix wcyl " << grains << " wall/gran " << model << " primitive type 2 zcylinder " << Rs << " 0.0 0.0\n"
+      << "fix integr " << grains << " nve/sphere\n"
       << "region silo cylinder z 0 0 " << Rs << " 0 " << zhi << " units box\n"
       << "region slab cylinder z 0 0 " << Rs << ' ' << lc.slab_lo << ' ' << std::max(lc.slab_hi, lc.slab_lo + d)
       << " units box\n"
-      << "variable t equal time\nvariable na equal atoms\nvariable n equal count(all,silo)\n"
-      << "variable m equal mass(all,silo)\nvariable ms equal mass(all,slab)\n"
+      << "variable t equal time\n"
+      << (piston ? "variable na equal count(grains)\n" : "variable na equal atoms\n")
+      << "variable n equal count(" << grains << ",silo)\n"
+      << "variable m equal mass(" << grains << ",silo)\nvariable ms equal mass(" << grains << ",slab)\n"
       << "variable fb equal f_basefull[3]\n"
       << "compute rke all erotate/sphere\n"
       << "thermo_style custom step atoms ke c_rke cpu\nthermo " << 10 * every << "\nthermo_modify lost ignore norm no\n"
@@ -137,19 +209,57 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
       << "unfix out\n"
       << "fix out all print 1 \"${t} ${na} ${n} ${m} ${fb} ${ms}\" file out_static.txt screen no title none\n"
       << "run " << steps(lc.static_window) << '\n'
-      << "unfix out\nunfix wbase\nunfix basefull\n"
+      << "unfix out\n";
+    std::string cols = "${t} ${na} ${n} ${m} ${fo} ${ms}";
+    std::string base_meshes = "n_meshes 1 meshes baseor";
+    if (piston) {
+        // grandis places the piston 1e-3 d_min above the highest grain surface; bound()
+        // gives the highest centre, + r_max (exact for monodisperse grains).
+        const double dmin = d * (1 - c.polydispersity), rmax = 0.5 * d * (1 + c.polydispersity);
+        f << "# the piston: placed on the settled column, then the column settles under it\n"
+          << "variable zp0 equal bound(grains,zmax)+" << rmax + 1e-3 * dmin << '\n'
+          << "set atom " << pp.dummy_id << " z ${zp0}\n"
+          << "fix pist all mesh/surface/stress file piston.stl type 3 move 0.0 0.0 ${zp0}\n"
+          << "unfix wbase\n"
+          << "fix wbase grains wall/gran " << model << " mesh n_meshes 2 meshes basefull pist\n"
+          << "variable zpist equal z[" << pp.dummy_id << "]\n"
+          << "variable vpist equal vz[" << pp.dummy_id << "]\n"
+          << "variable fpist equal f_pist[3]\n"
+          << "variable zero equal 0.0\n"
+          // f_pist[3] read during a step is the previous step's force F_(n-1); the
+          // window average W = (F_(n-1) + F_(n-2))/2 gives 2 F_(n-1) - F_(n-2) = 3 F_(n-1) - 2 W.
+          << "fix fpavg all ave/time 1 1 1 f_pist[3] ave window 2\n"
+          << "variable fpext equal 3.0*f_pist[3]-2.0*f_fpavg\n"
+          << "fix pforce piston addforce 0.0 0.0 v_fpext\n"
+          // nve before move/mesh: the mesh moves by dt v_(n+1/2) right after the dummy does.
+          << "fix pint piston nve/sphere\n"
+          << "fix pmove all move/mesh mesh pist linear/variable v_zero v_zero v_vpist\n"
+          << "fix out all print " << every
+          << " \"${t} ${na} ${n} ${m} ${fb} ${ms} ${zpist} ${vpist} ${fpist}\" file out_piston.txt screen no title none\n"
+          << "run " << steps(lc.piston_settle_time) << '\n'
+          << "unfix out\n";
+        cols += " ${zpist} ${vpist} ${fpist}";
+        base_meshes = "n_meshes 2 meshes baseor pist";
+    }
+    f << "unfix wbase\nunfix basefull\n"
       << "fix baseor all mesh/surface/stress file base_orifice.stl type 2\n"
-      << "fix wbase all wall/gran " << model << " mesh n_meshes 1 meshes baseor\n"
+      << "fix wbase " << grains << " wall/gran " << model << " mesh " << base_meshes << '\n'
       << "variable fo equal f_baseor[3]\n"
-      << "fix out all print " << every << " \"${t} ${na} ${n} ${m} ${fo} ${ms}\" file out_discharge.txt screen no title none\n"
+      << "fix out all print " << every << " \"" << cols << "\" file out_discharge.txt screen no title none\n"
       << "run " << steps(lc.discharge_time) << '\n';
 }
 
-/// One row of LIGGGHTS' `fix print` output.
+/// One row of LIGGGHTS' `fix print` output. The piston columns follow the six of free
+/// discharge in out_piston.txt and out_discharge.txt of a deck with a piston.
 struct liggghts_row {
     double t, atoms, grains_in_silo, mass_in_silo, base_force, slab_mass;
+    bool has_piston{false};  ///< the row has the three piston columns
+    double piston_z{0};      ///< the piston's height (m)
+    double piston_v{0};      ///< its velocity along z (m/s)
+    double piston_force{0};  ///< upward force of the grains on it (N)
 };
 
+/// Rows of an out_*.txt file (six columns, or nine with the piston's).
 inline std::vector<liggghts_row> read_liggghts_rows(const std::string& path) {
     std::ifstream f(path);
     if (!f) throw std::runtime_error("cannot read " + path);
@@ -159,7 +269,9 @@ inline std::vector<liggghts_row> read_liggghts_rows(const std::string& path) {
         if (line.empty() || line[0] == '#') continue;
         std::istringstream is(line);
         liggghts_row r{};
-        if (is >> r.t >> r.atoms >> r.grains_in_silo >> r.mass_in_silo >> r.base_force >> r.slab_mass) rows.push_back(r);
+        if (!(is >> r.t >> r.atoms >> r.grains_in_silo >> r.mass_in_silo >> r.base_force >> r.slab_mass)) continue;
+        if (is >> r.piston_z >> r.piston_v >> r.piston_force) r.has_piston = true;
+        rows.push_back(r);
     }
     return rows;
 }
