@@ -1,7 +1,8 @@
 // The LIGGGHTS deck writer (liggghts.hpp) with the heavy piston:
 // - the decks of M_p = 0 and M_p > 0 differ, and the piston deck carries the scene's
 //   piston: the dummy atom's mass is M_p, the disc's radius R_s - d_min/4, the header's
-//   pressure M_p g / A_s (random scenes: D_s 6-16 mm, D_o 0.3-0.6 D_s, d 0.8-1.2 mm,
+//   pressure M_p g / A_s, the grain-piston friction grandis' (the wall friction) or the
+//   one asked for (random scenes: D_s 6-16 mm, D_o 0.3-0.6 D_s, d 0.8-1.2 mm,
 //   polydispersity 0-10 %, M_p 1-50 g; no LIGGGHTS needed);
 // - in Debian's LIGGGHTS 3.8 (skipped with a message when `liggghts` is not on PATH):
 //   * a piston dropped on one grain resting on the base bounces to the peak force of the
@@ -165,6 +166,20 @@ TEST_CASE("liggghts deck: the piston of the scene, absent at M_p = 0") {
         const double p_header = std::stod(forced_deck.substr(at + 14));
         CHECK(p_header == rel(Mp * c.physics.gravity / (std::numbers::pi * Rs * Rs)).epsilon(1e-9));
         CHECK(forced_deck.find("piston M_p = ") != std::string::npos);
+        // Friction pairs 1-1, 1-2, 1-3: grains, wall, piston (grandis: the wall friction).
+        auto friction_13 = [](const std::string& deck) {
+            const auto f = deck.find("coefficientFriction peratomtypepair 3 ");
+            REQUIRE(f != std::string::npos);
+            std::istringstream is(deck.substr(f + 38));
+            double a = 0, b = 0, p = -1;
+            is >> a >> b >> p;
+            return p;
+        };
+        CHECK(friction_13(forced_deck) == c.physics.grains.wall_friction);
+        liggghts_case smooth = lc;
+        smooth.piston_friction = 0;
+        write_liggghts_case(forced_dir.string(), sim, smooth);
+        CHECK(friction_13(slurp(forced_dir / "in.silo")) == 0.0);
     }
 }
 

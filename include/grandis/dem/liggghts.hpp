@@ -7,7 +7,8 @@
 //     velocities (same initial condition, no LIGGGHTS insertion);
 //   * contact: pair_style gran model hertz tangential history (limitForce as grandis);
 //     atom types 1 grains, 2 walls (so that wall friction can differ) and, with a
-//     piston, 3 the piston (frictionless against the grains);
+//     piston, 3 the piston (grain-piston friction: the wall friction, as grandis'
+//     piston, or liggghts_case::piston_friction);
 //   * side wall: primitive zcylinder; base: an STL mesh, a full disc while plugged and
 //     an annulus (orifice as a 96-gon) after unplugging, both fix mesh/surface/stress,
 //     whose force is the base force; grains leave through the box floor at
@@ -16,7 +17,8 @@
 //     place it on the settled column and settle again), unplug, discharge for a fixed
 //     time; `fix print` writes t, grains in the simulation, grains and mass in the silo,
 //     base force, slab mass and, with a piston, its z, v_z and the grains' force on it.
-//   * heavy piston (M_p > 0, grandis' inertial frictionless disc of radius R_s - d_min/4):
+//   * heavy piston (M_p > 0, grandis' inertial disc of radius R_s - d_min/4, which slides
+//     along z without friction against the side wall):
 //     LIGGGHTS has no heavy-wall primitive. A dummy atom of mass M_p (type 3, outside
 //     the silo, touching nothing) is integrated by nve/sphere under gravity plus the
 //     force of the grains on the piston mesh (fix addforce of f_pist[3]); the mesh
@@ -44,6 +46,9 @@ struct liggghts_case {
     double static_window{0.01};    ///< s
     double discharge_time{1.0};    ///< s after unplugging
     double piston_settle_time{0.1}; ///< s with the piston on the plugged column (grandis' piston settling time)
+    /// Grain-piston friction coefficient; < 0: the scene's wall friction, as grandis'
+    /// piston contact (a grain-wall contact); 0: a frictionless piston face.
+    double piston_friction{-1};
     double print_interval{0.01};   ///< s between rows of the out_*.txt files
     double slab_lo{0}, slab_hi{0}; ///< bulk-density slab (m), as grandis measured it
     int mesh_segments{96};
@@ -160,7 +165,8 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
     const std::string grains = piston ? "grains" : "all";
     if (piston)
         f << "# grandis: forced discharge (piston M_p = " << pp.mass << " kg, radius " << pp.radius
-          << " m, M_p g / A_s = " << pp.pressure(c) << " Pa) of the scene D_s = " << 2 * Rs << " m, D_o = " << 2 * Ro
+          << " m, M_p g / A_s = " << pp.pressure(c) << " Pa, grain-piston friction "
+          << (lc.piston_friction < 0 ? g.wall_friction : lc.piston_friction) << ") of the scene D_s = " << 2 * Rs << " m, D_o = " << 2 * Ro
           << " m, " << s.size() << " grains\n";
     else
         f << "# grandis: free discharge of the scene D_s = " << 2 * Rs << " m, D_o = " << 2 * Ro << " m, " << s.size()
@@ -170,15 +176,17 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
       << "read_data data.grains\n"
       << "neighbor " << s.skin << " bin\nneigh_modify delay 0\n";
     if (piston) {
-        // Type 3 (piston) has the grains' elastic constants and no friction.
+        // Type 3 (piston) has the grains' elastic constants and friction mp with them.
         const double Y = g.young_modulus, nu = g.poisson_ratio, e = g.restitution, mu = g.friction, mw = g.wall_friction;
+        const double mp = lc.piston_friction < 0 ? mw : lc.piston_friction;
         f << "group grains type 1\ngroup piston type 3\n"
           << "fix m1 all property/global youngsModulus peratomtype " << Y << ' ' << Y << ' ' << Y << '\n'
           << "fix m2 all property/global poissonsRatio peratomtype " << nu << ' ' << nu << ' ' << nu << '\n'
           << "fix m3 all property/global coefficientRestitution peratomtypepair 3";
         for (int k = 0; k < 9; ++k) f << ' ' << e;
-        f << "\nfix m4 all property/global coefficientFriction peratomtypepair 3 " << mu << ' ' << mw << " 0 " << mw
-          << ' ' << mw << " 0 0 0 0\n";
+        // Pairs 1-1, 1-2, 1-3, 2-1, ..., 3-3 (wall and piston never touch each other).
+        f << "\nfix m4 all property/global coefficientFriction peratomtypepair 3 " << mu << ' ' << mw << ' ' << mp << ' '
+          << mw << ' ' << mw << ' ' << mw << ' ' << mp << ' ' << mw << ' ' << mw << '\n';
     } else {
         f << "fix m1 all property/global youngsModulus peratomtype " << g.young_modulus << ' ' << g.young_modulus << '\n'
           << "fix m2 all property/global poissonsRatio peratomtype " << g.poisson_ratio << ' ' << g.poisson_ratio << '\n'
