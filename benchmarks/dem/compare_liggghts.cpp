@@ -1,8 +1,10 @@
 // grandis against LIGGGHTS 3.8 on the same scene and the same initial grains: bulk
-// density, static base pressure, steady flow rate, and speed (particle-steps per second
-// of the discharge) for grandis on 1 and 2 threads and LIGGGHTS serial and mpirun -np 2.
+// density, static base pressure, flow rate, and speed (particle-steps per second of the
+// discharge) for grandis on 1 and 2 threads and LIGGGHTS serial and mpirun -np 2. With
+// --Mp, a forced discharge: both codes place the piston on their settled column, settle
+// for grandis' piston settling time and unplug.
 //
-//   dem_compare [--out DIR] [--grains 3000] [--Ds 0.012] [--Do 0.004] [--discharge 3.5]
+//   dem_compare [--out DIR] [--grains 3000] [--Ds 0.012] [--Do 0.004] [--Mp 0] [--discharge 3.5]
 //               [--threads 1,2] [--no-liggghts] [--no-mpi] [--seed 1]
 #include <chrono>
 #include <cmath>
@@ -58,7 +60,7 @@ double flow_rate(const std::vector<series_point>& s, double M0, double lo, doubl
 struct outcome {
     std::string code;
     int workers;
-    double bulk_density, base_pressure, Q, psps, wall;
+    double bulk_density, base_pressure, Q, Q_late, psps, wall;
 };
 
 } // namespace
@@ -77,12 +79,14 @@ static int run(int argc, char** argv) {
     int grains = static_cast<int>(cfg.grains), seed = static_cast<int>(cfg.seed);
     cli::options o("dem_compare",
                    "grandis against LIGGGHTS on the same scene and initial grains: bulk density, static base\n"
-                   "pressure, steady flow rate and speed (docs/dem.md). Writes grandis_t<T>/ and liggghts_np<N>/\n"
+                   "pressure, flow rate (Q: slope of the discharged mass between 10 and 50 % of the initial mass\n"
+                   "discharged, Q_late: 50-90 %) and speed (docs/dem.md). Writes grandis_t<T>/ and liggghts_np<N>/\n"
                    "run folders and compare.json into --out.");
     o.add("out", out, "DIR", "folder for the runs and compare.json (created if missing)");
     o.add("grains", grains, "count", "number of grains");
     o.add("Ds", cfg.physics.silo.silo_diameter, "m", "silo diameter D_s");
     o.add("Do", cfg.physics.silo.orifice_diameter, "m", "orifice diameter D_o");
+    o.add("Mp", cfg.physics.piston_mass, "kg", "piston mass M_p (0: free discharge)");
     o.add("discharge", cfg.t_max, "s", "simulated discharge time");
     o.add("seed", seed, "int", "random seed of insertion");
     o.add("threads", threads_text, "T,T,...", "grandis thread counts, comma-separated");
@@ -117,7 +121,7 @@ static int run(int argc, char** argv) {
         t_unplug = r.t_unplug;
         const auto series = grandis_series(c.out_dir + "/series.csv", t_unplug);
         rows.push_back({"grandis", t, r.bulk_density, r.base_pressure_static, flow_rate(series, M0, 0.1, 0.5),
-                        r.particle_steps_per_second, wall});
+                        flow_rate(series, M0, 0.5, 0.9), r.particle_steps_per_second, wall});
         if (t == threads.front()) ref = r;
         std::printf("grandis %d thread(s): settled %d in %.4f s, outcome %s, %.3g particle-steps/s, %.1f B/grain\n", t,
                     r.settled, r.settle_time, r.outcome.c_str(), r.particle_steps_per_second, r.memory_per_grain);
@@ -132,6 +136,8 @@ static int run(int argc, char** argv) {
         lc.settle_time = ref.settle_time;
         lc.static_window = c.static_window;
         lc.discharge_time = c.t_max;
+        // grandis' piston settling: from the end of the static window to unplugging.
+        lc.piston_settle_time = std::max(0.0, ref.t_unplug - ref.settle_time - c.static_window);
         lc.slab_lo = ref.slab_lo;
         lc.slab_hi = ref.slab_hi;
         write_liggghts_case(dir, fresh, lc);
@@ -155,7 +161,8 @@ static int run(int argc, char** argv) {
         for (const auto& r : dis) { s.push_back({r.t - t0, r.mass_in_silo}); psteps += r.atoms * static_cast<double>(every); }
         const double loop = loops.size() >= 3 ? loops[2].seconds : 0;
         const double slab_vol = As * (lc.slab_hi - lc.slab_lo);
-        rows.push_back({"LIGGGHTS", np, slab_vol > 0 ? ms / slab_vol : 0.0, fb / As, flow_rate(s, M0, 0.1, 0.5), loop > 0 ? psteps / loop : 0, wall});
+        rows.push_back({"LIGGGHTS", np, slab_vol > 0 ? ms / slab_vol : 0.0, fb / As, flow_rate(s, M0, 0.1, 0.5),
+                        flow_rate(s, M0, 0.5, 0.9), loop > 0 ? psteps / loop : 0, wall});
         std::printf("LIGGGHTS np=%d: discharge loop %.1f s, %.3g particle-steps/s\n", np, loop, rows.back().psps);
         std::fflush(stdout);
     };
@@ -164,15 +171,15 @@ static int run(int argc, char** argv) {
         if (run_mpi) liggghts(2);
     }
     std::ofstream js(out + "/compare.json");
-    std::printf("\n%-9s %7s %14s %16s %12s %16s %9s\n", "code", "workers", "rho_b kg/m^3", "p_base static Pa", "Q kg/s",
-                "particle-steps/s", "wall s");
+    std::printf("\n%-9s %7s %14s %16s %12s %12s %16s %9s\n", "code", "workers", "rho_b kg/m^3", "p_base static Pa",
+                "Q kg/s", "Q_late kg/s", "particle-steps/s", "wall s");
     js << "[\n";
     for (std::size_t k = 0; k < rows.size(); ++k) {
         const auto& r = rows[k];
-        std::printf("%-9s %7d %14.2f %16.2f %12.5g %16.4g %9.1f\n", r.code.c_str(), r.workers, r.bulk_density,
-                    r.base_pressure, r.Q, r.psps, r.wall);
+        std::printf("%-9s %7d %14.2f %16.2f %12.5g %12.5g %16.4g %9.1f\n", r.code.c_str(), r.workers, r.bulk_density,
+                    r.base_pressure, r.Q, r.Q_late, r.psps, r.wall);
         js << "  {\"code\": \"" << r.code << "\", \"workers\": " << r.workers << ", \"bulk_density\": " << r.bulk_density
-           << ", \"base_pressure_static\": " << r.base_pressure << ", \"Q\": " << r.Q
+           << ", \"base_pressure_static\": " << r.base_pressure << ", \"Q\": " << r.Q << ", \"Q_late\": " << r.Q_late
            << ", \"particle_steps_per_second\": " << r.psps << ", \"wall_seconds\": " << r.wall << "}"
            << (k + 1 < rows.size() ? "," : "") << "\n";
     }

@@ -19,24 +19,14 @@
 #include <grandis/dem/dem.hpp>
 
 #include "cli.hpp"
+#include "dem_scene.hpp"
 #include "../program_support.hpp"
 
 namespace {
 
 using namespace grandis;
 
-// The kernel's parameter names -> this subcommand's flags.
-std::string dem_flag(const std::string& parameter) {
-    static const std::map<std::string, std::string> flags = {
-        {"grains", "--grains"},       {"threads", "--threads"},           {"dt", "--dt"},
-        {"t_max", "--t-max"},         {"vtk_every", "--vtk-every"},       {"checkpoint_every", "--checkpoint-every"},
-        {"polydispersity", "--polydispersity"}, {"ke_threshold", "--ke-threshold"},
-        {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
-        {"piston_mass", "--Mp"},      {"progress_every", "--progress-every"},
-    };
-    auto it = flags.find(parameter);
-    return it != flags.end() ? it->second : cli::flag_for_parameter(parameter);
-}
+using cli::dem_flag;
 
 extern "C" void request_stop(int signo) { dem::stop_request = signo; }
 
@@ -73,38 +63,22 @@ void check_out_dir(const std::string& out) {
 
 int run_dem(int argc, char** argv) {
     return cli::guarded("grandis dem", [&]() -> int {
-        dem::silo_config c;
+        cli::dem_scene scene;
+        dem::silo_config& c = scene.config;
         auto& s = c.physics;
-        int grains = static_cast<int>(c.grains), threads = 1, seed = 1;
-        bool json = false, reinsert = false, limit_force = false;
+        int threads = 1;
+        bool json = false, reinsert = false;
         std::string out, restart, fill = "poured";
         cli::options o("grandis dem",
                        "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, SI units).\n"
                        "Defaults: the reference scene D_s = 12 d, D_o = 4 d, 3000 glass grains d = 1 mm, free discharge.");
-        o.add("Ds", s.silo.silo_diameter, "m", "silo diameter D_s");
-        o.add("Do", s.silo.orifice_diameter, "m", "orifice diameter D_o");
-        o.add("d", s.grains.diameter, "m", "mean grain diameter d");
-        o.add("rho", s.grains.material_density, "kg/m^3", "grain material density rho");
-        o.add("Mp", s.piston_mass, "kg", "piston mass M_p (0: free discharge)");
-        o.add("g", s.gravity, "m/s^2", "gravity");
-        o.add("Y", s.grains.young_modulus, "Pa", "Young modulus Y");
-        o.add("nu", s.grains.poisson_ratio, "1", "Poisson ratio nu");
-        o.add("e", s.grains.restitution, "1", "restitution coefficient e");
-        o.add("mu", s.grains.friction, "1", "particle-particle friction mu");
-        o.add("mu-wall", s.grains.wall_friction, "1", "particle-wall friction (side wall, base, piston)");
-        o.add("grains", grains, "count", "number of grains");
-        o.add("polydispersity", c.polydispersity, "1", "radii uniform in r (1 +- p)");
-        o.add("dt", c.dt, "s", "time step (0: 0.75 of the safe limit from the Rayleigh and Hertz times)");
-        o.add("seed", seed, "int", "random seed of insertion and re-insertion");
+        scene.add_flags(o);
         o.add("threads", threads, "count", "OpenMP threads (results are deterministic per thread count)");
         o.add("fill", fill, "poured|lattice",
               "fill protocol: pour lattice layers one by one (default), or drop the whole lattice at once (as the "
               "LIGGGHTS comparison)");
         o.add_switch("reinsert", reinsert, "re-insert discharged grains at the top (steady flow rate)");
-        o.add_switch("limit-force", limit_force, "clip attractive normal forces (LIGGGHTS limitForce on)");
         o.add("ke-threshold", c.ke_threshold, "J", "settled when the kinetic energy per grain is below this");
-        o.add("t-max", c.t_max, "s", "discharge time limit (0: until emptied or clogged, at most 600 s)");
-        o.add("sample-interval", c.sample_interval, "s", "interval of the CSV time series");
         o.add("out", out, "DIR", "write series.csv, wall_profile.csv, discharged.csv, snapshots, checkpoints here");
         o.add("vtk-every", c.vtk_every, "s", "VTK snapshot interval (0: none; needs --out)");
         o.add("checkpoint-every", c.checkpoint_every, "s", "checkpoint interval (0: none)");
@@ -119,16 +93,12 @@ int run_dem(int argc, char** argv) {
         if (fill != "poured" && fill != "lattice")
             throw cli::usage_error("flag --fill: '" + fill + "' is not one of poured, lattice");
         c.pour = fill == "poured";
-        if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
+        scene.finish();
         if (threads < 1) throw cli::usage_error("flag --threads: " + std::to_string(threads) + " is not a positive count");
-        if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
         if (c.vtk_every > 0 && out.empty()) throw cli::usage_error("flag --vtk-every needs --out DIR");
         if (!out.empty()) check_out_dir(out);
-        c.grains = static_cast<std::size_t>(grains);
         c.threads = threads;
-        c.seed = static_cast<std::uint64_t>(seed);
         c.reinsert = reinsert;
-        c.limit_force = limit_force;
         if (!out.empty()) c.out_dir = cli::prepare_output_folder(out).string();  // an unusable --out is exit 2
         if (reinsert && c.t_max == 0) c.t_max = 2.0; // a steady run needs an end
         dem::silo_result r;

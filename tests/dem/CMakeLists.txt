@@ -63,3 +63,13 @@ set_tests_properties(dem_cli_t_max_bound_message PROPERTIES LABELS dem
 # The LIGGGHTS deck with the heavy piston: what it writes, and (when `liggghts` is on
 # PATH) that Debian's LIGGGHTS 3.8 runs it with the piston's dynamics right.
 grandis_add_test(test_dem_liggghts SOURCES test_liggghts.cpp LIBS grandis::dem LABELS dem TIMEOUT 120)
+# `grandis liggghts` writes the deck of a scene given with `grandis dem`'s flags and says
+# how to run it; a bad scene flag exits 2 naming it.
+add_test(NAME dem_cli_liggghts COMMAND $<TARGET_FILE:grandis_cli> liggghts --grains 80 --Ds 0.006 --Do 0.004 --Mp 0.01
+         --t-max 0.05 --out ${CMAKE_CURRENT_BINARY_DIR}/liggghts_deck)
+set_tests_properties(dem_cli_liggghts PROPERTIES LABELS dem
+    PASS_REGULAR_EXPRESSION "wrote the LIGGGHTS deck .*/in.silo \\(80 grains, piston M_p = 0.01 kg, M_p g / A_s = 3469.5[0-9]* Pa.*mpirun -np N liggghts -in in.silo")
+add_test(NAME dem_cli_liggghts_bad_mp COMMAND $<TARGET_FILE:grandis_cli> liggghts --Mp -1 --out ${CMAKE_CURRENT_BINARY_DIR}/liggghts_bad)
+set_tests_properties(dem_cli_liggghts_bad_mp PROPERTIES LABELS dem WILL_FAIL TRUE)
+add_test(NAME dem_cli_liggghts_bad_mp_message COMMAND $<TARGET_FILE:grandis_cli> liggghts --Mp -1 --out ${CMAKE_CURRENT_BINARY_DIR}/liggghts_bad)
+set_tests_properties(dem_cli_liggghts_bad_mp_message PROPERTIES LABELS dem PASS_REGULAR_EXPRESSION "--Mp = -1 is invalid")

@@ -1,0 +1,75 @@
+#pragma once
+// The DEM scene flags shared by `grandis dem` and `grandis liggghts`: geometry, material,
+// piston, grain count, time step, seed, discharge time and sample interval, bound to a
+// dem::silo_config, and the map from the kernel's parameter names to these flags.
+#include <map>
+#include <string>
+
+#include <grandis/dem/dem.hpp>
+
+#include "cli.hpp"
+
+namespace grandis::cli {
+
+/// The kernel's parameter names (grandis::invalid_parameter) -> the DEM subcommands' flags.
+inline std::string dem_flag(const std::string& parameter) {
+    static const std::map<std::string, std::string> flags = {
+        {"grains", "--grains"},       {"threads", "--threads"},           {"dt", "--dt"},
+        {"t_max", "--t-max"},         {"vtk_every", "--vtk-every"},       {"checkpoint_every", "--checkpoint-every"},
+        {"polydispersity", "--polydispersity"}, {"ke_threshold", "--ke-threshold"},
+        {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
+        {"piston_mass", "--Mp"},      {"progress_every", "--progress-every"},
+    };
+    auto it = flags.find(parameter);
+    return it != flags.end() ? it->second : flag_for_parameter(parameter);
+}
+
+/// A DEM scene read from the command line. Register with add_flags(), parse, then
+/// finish() checks the counts and copies them into `config`. Not copyable: the parser
+/// holds pointers into it.
+struct dem_scene {
+    dem::silo_config config; ///< the scene (and run settings the flags do not touch)
+    int grains{static_cast<int>(config.grains)};
+    int seed{1};
+    bool limit_force{false};
+
+    dem_scene() = default;
+    dem_scene(const dem_scene&) = delete;
+    dem_scene& operator=(const dem_scene&) = delete;
+
+    /// Registers the scene flags; their defaults are the current values of `config`.
+    /// fixed_discharge: --t-max is a fixed discharge time (a LIGGGHTS deck), not a limit.
+    void add_flags(options& o, bool fixed_discharge = false) {
+        auto& s = config.physics;
+        o.add("Ds", s.silo.silo_diameter, "m", "silo diameter D_s");
+        o.add("Do", s.silo.orifice_diameter, "m", "orifice diameter D_o");
+        o.add("d", s.grains.diameter, "m", "mean grain diameter d");
+        o.add("rho", s.grains.material_density, "kg/m^3", "grain material density rho");
+        o.add("Mp", s.piston_mass, "kg", "piston mass M_p (0: free discharge)");
+        o.add("g", s.gravity, "m/s^2", "gravity");
+        o.add("Y", s.grains.young_modulus, "Pa", "Young modulus Y");
+        o.add("nu", s.grains.poisson_ratio, "1", "Poisson ratio nu");
+        o.add("e", s.grains.restitution, "1", "restitution coefficient e");
+        o.add("mu", s.grains.friction, "1", "particle-particle friction mu");
+        o.add("mu-wall", s.grains.wall_friction, "1", "particle-wall friction (side wall, base, piston)");
+        o.add("grains", grains, "count", "number of grains");
+        o.add("polydispersity", config.polydispersity, "1", "radii uniform in r (1 +- p)");
+        o.add("dt", config.dt, "s", "time step (0: 0.75 of the safe limit from the Rayleigh and Hertz times)");
+        o.add("seed", seed, "int", "random seed of insertion and re-insertion");
+        o.add_switch("limit-force", limit_force, "clip attractive normal forces (LIGGGHTS limitForce on)");
+        o.add("t-max", config.t_max, "s",
+              fixed_discharge ? "discharge time (> 0)" : "discharge time limit (0: until emptied or clogged, at most 600 s)");
+        o.add("sample-interval", config.sample_interval, "s", "interval of the time series");
+    }
+
+    /// After parsing: the counts checked (usage_error naming the flag) and copied.
+    void finish() {
+        if (grains < 1) throw usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
+        if (seed < 0) throw usage_error("flag --seed: " + std::to_string(seed) + " is negative");
+        config.grains = static_cast<std::size_t>(grains);
+        config.seed = static_cast<std::uint64_t>(seed);
+        config.limit_force = limit_force;
+    }
+};
+
+} // namespace grandis::cli

@@ -1,0 +1,97 @@
+// `grandis liggghts`: writes the LIGGGHTS 3.8 deck (liggghts.hpp, docs/dem.md Sec. 5) for
+// the scene given with `grandis dem`'s scene flags into --out, heavy piston included
+// when --Mp > 0, and prints how to run it. The grains start from grandis' whole inserted
+// lattice (as `grandis dem --fill lattice`); the phases run for fixed times.
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include <grandis/dem/dem.hpp>
+#include <grandis/dem/liggghts.hpp>
+
+#include "cli.hpp"
+#include "dem_scene.hpp"
+#include "../program_support.hpp"
+
+namespace {
+
+using namespace grandis;
+
+int run_liggghts(int argc, char** argv) {
+    return cli::guarded("grandis liggghts", [&]() -> int {
+        cli::dem_scene scene;
+        dem::silo_config& c = scene.config;
+        c.t_max = 1.0; // the deck runs a fixed discharge time
+        c.pour = false;
+        c.progress = false;
+        dem::liggghts_case lc;
+        double settle = 0;
+        std::string out;
+        cli::options o("grandis liggghts",
+                       "Writes the LIGGGHTS 3.8 input deck (in.silo, data.grains, STL meshes) of a silo scene, with\n"
+                       "the heavy piston when --Mp > 0 (docs/dem.md). Scene flags as `grandis dem`; the grains start\n"
+                       "from its inserted lattice (--fill lattice). Phases: settle, static window, piston settling\n"
+                       "(--Mp > 0), discharge for --t-max; out_settle/static/piston/discharge.txt rows: t_s,\n"
+                       "grains, grains in silo, M_kg, base force F_z N, slab mass kg, and with a piston z_m, v_m_per_s,\n"
+                       "force of the grains on it N.");
+        scene.add_flags(o, true);
+        o.add("out", out, "DIR", "folder for the deck (created if missing; required)");
+        o.add("settle-time", settle, "s", "settling time before the static window (0: fall time of the lattice top + 0.2 s)");
+        o.add("static-window", lc.static_window, "s", "static window with the plug in");
+        o.add("piston-settle-time", lc.piston_settle_time, "s", "settling time with the piston before unplugging");
+        o.add("piston-mu", lc.piston_friction, "1", "grain-piston friction (< 0: --mu-wall, as grandis' piston)");
+        if (!o.parse(argc, argv)) return 0;
+        scene.finish();
+        if (out.empty()) throw cli::usage_error("flag --out: a folder for the deck is required");
+        if (!(c.t_max > 0)) throw cli::usage_error("flag --t-max: " + cli::options::format(c.t_max) +
+                                                   " s; the deck runs a fixed discharge time, give one > 0");
+        for (auto [flag, v] : {std::pair{"settle-time", settle}, {"static-window", lc.static_window},
+                               {"piston-settle-time", lc.piston_settle_time}})
+            if (!(v >= 0)) throw cli::usage_error(std::string("flag --") + flag + ": " + cli::options::format(v) + " s is negative");
+        if (!(c.sample_interval > 0))
+            throw cli::usage_error("flag --sample-interval: " + cli::options::format(c.sample_interval) + " s is not positive");
+        std::string dir;
+        double dt = 0;
+        dem::liggghts_piston p{};
+        try {
+            validate(c.physics);
+            dem::silo_simulation sim(c); // the inserted, not yet settled lattice
+            const auto& g = c.physics.grains;
+            double ztop = 0;
+            for (std::size_t i = 0; i < sim.sys.size(); ++i) ztop = std::max(ztop, sim.sys.z[i] + sim.sys.radius[i]);
+            lc.settle_time = settle > 0 ? settle : std::sqrt(2 * ztop / c.physics.gravity) + 0.2;
+            lc.discharge_time = c.t_max;
+            lc.print_interval = c.sample_interval;
+            // Bulk-density slab as grandis measures it: 3 d above the base to 3 d below the
+            // settled top, the top estimated at packing fraction 0.6.
+            const double fill = static_cast<double>(c.grains) * grain_mass(c.physics) /
+                                (0.6 * g.material_density * silo_area(c.physics));
+            lc.slab_lo = 3 * g.diameter;
+            lc.slab_hi = std::max(lc.slab_lo + g.diameter, fill - 3 * g.diameter);
+            dir = cli::prepare_output_folder(out).string();
+            dem::write_liggghts_case(dir, sim, lc);
+            dt = sim.sys.dt;
+            p = dem::liggghts_piston_of(sim);
+        } catch (const invalid_parameter& e) {
+            throw cli::usage_error(cli::dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
+                                   " is invalid: valid range is " + e.valid_range());
+        }
+        std::cout << "wrote the LIGGGHTS deck " << dir << "/in.silo (" << c.grains << " grains, "
+                  << (p.mass > 0 ? "piston M_p = " + cli::options::format(p.mass) + " kg, M_p g / A_s = " +
+                                       cli::options::format(p.pressure(c)) + " Pa"
+                                 : std::string("free discharge"))
+                  << "; settle " << lc.settle_time << " s, static " << lc.static_window << " s"
+                  << (p.mass > 0 ? ", piston settle " + cli::options::format(lc.piston_settle_time) + " s" : std::string())
+                  << ", discharge " << lc.discharge_time << " s, dt " << dt << " s)\n"
+                  << "run it:\n"
+                  << "  cd " << dir << " && liggghts -in in.silo -log log.liggghts > stdout.txt\n"
+                  << "  cd " << dir << " && mpirun -np N liggghts -in in.silo -log log.liggghts > stdout.txt\n"
+                  << "(redirect stdout: `-screen none` crashes Debian's LIGGGHTS 3.8 when it reads the STL meshes)\n";
+        return 0;
+    });
+}
+
+grandis::cli::registrar reg{{"liggghts", "write the LIGGGHTS input deck of a DEM scene (heavy piston included)", &run_liggghts}};
+
+} // namespace
