@@ -8,7 +8,7 @@
 //   * a piston dropped on one grain resting on the base bounces to the peak force of the
 //     undamped Hertz contacts in series, M_p g (h + 2 delta) = 2 (8/15) Y* sqrt(r)
 //     delta^(5/2), within 2 %, and its bounces do not grow (a one-step lag in the force
-//     that drives the dummy atom would grow them by about 5 % in 0.1 s);
+//     that drives the dummy atom grows them by 3.4 % in 0.1 s);
 //   * a forced deck of 200 grains (D_s = 6 mm, D_o = 4 mm, 10 g piston) runs: placed
 //     above the column, the piston falls freely (v = -g t) until it touches; its momentum
 //     balance holds (sum of F dt - M_p g T = M_p dv: the printed force is the one that
