@@ -9,7 +9,7 @@
 //     undamped Hertz contacts in series, M_p g (h + 2 delta) = 2 (8/15) Y* sqrt(r)
 //     delta^(5/2), within 2 %, and its bounces do not grow (a one-step lag in the force
 //     that drives the dummy atom grows them by 3.4 % in 0.1 s);
-//   * a forced deck of 200 grains (D_s = 6 mm, D_o = 4 mm, 10 g piston) runs: placed
+//   * a forced deck of 300 grains (D_s = 10 mm, D_o = 5 mm, 10 g piston) runs: placed
 //     above the column, the piston falls freely (v = -g t) until it touches; its momentum
 //     balance holds (sum of F dt - M_p g T = M_p dv: the printed force is the one that
 //     moves a body of mass M_p); during the first 30 % of the discharge it descends by
@@ -236,15 +236,15 @@ TEST_CASE("liggghts forced deck: momentum balance, the weight carried, descent w
         return;
     }
     const double Mp = 0.01;
-    silo_config c = forced_scene(400, Mp);
+    silo_config c = forced_scene(300, Mp);
     const fs::path dir = fs::temp_directory_path() / "grandis_liggghts_forced";
     fs::remove_all(dir);
     fs::create_directories(dir);
     silo_simulation sim(c);
     liggghts_case lc;
-    lc.settle_time = 0.1;
+    lc.settle_time = 0.08;
     lc.static_window = 1e-3;
-    lc.piston_settle_time = 0.06;
+    lc.piston_settle_time = 0.05;
     lc.discharge_time = 0.1;
     lc.print_interval = c.dt;
     write_liggghts_case(dir.string(), sim, lc);
