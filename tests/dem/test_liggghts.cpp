@@ -230,7 +230,7 @@ TEST_CASE("liggghts piston on one grain: the undamped Hertz peak, no growth") {
     CHECK(last > 0.95 * first);
 }
 
-TEST_CASE("liggghts forced deck: momentum balance, the weight carried, descent with the discharge") {
+TEST_CASE("liggghts forced deck: free fall, momentum balance, descent with the discharge") {
     if (!liggghts_on_path()) {
         MESSAGE("skipped: liggghts is not on PATH");
         return;
