@@ -1,1 +1,7 @@
 grandis_add_test(test_analysis SOURCES test_exponents.cpp)
+# The study's fits (analysis/fits.hpp): interval coverage over seeded trials, exact
+# recovery, degenerate data; fewer trials under the sanitizers (the band in the source).
+grandis_add_test(test_analysis_fits SOURCES test_fits.cpp)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_analysis_fits PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()

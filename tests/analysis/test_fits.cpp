@@ -1,0 +1,447 @@
+// The fits of analysis/fits.hpp on synthetic data with known parameters and seeded noise:
+// the 95 % intervals cover the truth in 95 % of trials (within the binomial band below),
+// exact data give the parameters back to rounding, degenerate data the documented outcome.
+//
+// Random trials (each draws its own scene):
+//   exponential Q(M): M_max log-uniform 0.05-50 kg, n = 30-80 masses evenly in [0, M_max],
+//     Q_ini log-uniform 1e-4-1 kg/s, Q_end/Q_ini uniform 1.3-3 (rising, forced) or 0.2-0.7
+//     (falling) with equal odds, M_decay/M_max uniform 0.08-0.3, Gaussian noise of sd
+//     uniform 0.5-2 % of Q_ini;
+//   power law: b uniform -3..3, A log-uniform 1e-6-1e3, x log-uniform over [x0, x0 10^s],
+//     x0 log-uniform 1e-3-1e3, s uniform 0.5-3, n = 5-30, Gaussian scatter of ln y with
+//     sd uniform 0.01-0.3 (weighted: each point's sd that times 10^U(-0.5, 0.5), passed);
+//   Beverloo: d log-uniform 0.1-5 mm, k uniform 1-2, C uniform 0.5-0.7, rho_b uniform
+//     1000-3000 kg/m^3, g uniform 1-20 m/s^2, n = 4-10 orifices D_o/d = k + U(2, 30),
+//     Gaussian scatter of ln W with sd uniform 0.01-0.05;
+//   chi: scenes as in tests/cli's predict ranges (D_s 0.02-0.5 m, D_o/D_s 0.05-0.5, d
+//     0.5-3 mm, rho 1000-8000 kg/m^3, M_p 0.1-100 kg), chi uniform 0.1-1, n = 3-20, sd of
+//     ln Q_end uniform 0.02-0.3.
+//
+// Coverage band. With N trials and a true coverage of 0.95 the observed fraction has the
+// binomial sd sqrt(0.95 0.05 / N): 0.0069 for N = 1000, so 93-97 % is +-2.9 sd (a
+// correct interval falls outside with probability 0.4 %); under the sanitizers N = 200,
+// sd 0.0154, and the band +-2.9 sd is 90.5-99.5 %.
+#include <doctest/doctest.h>
+
+#include "relative.hpp"
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <grandis/analysis/fits.hpp>
+#include <grandis/flow/beverloo.hpp>
+#include <grandis/flow/empirical.hpp>
+
+namespace an = grandis::analysis;
+namespace fl = grandis::flow;
+
+namespace {
+
+#ifdef GRANDIS_SANITIZE_BUILD
+constexpr int trials = 200;
+constexpr double band_lo = 0.905, band_hi = 0.995;
+#else
+constexpr int trials = 1000;
+constexpr double band_lo = 0.93, band_hi = 0.97;
+#endif
+
+double uniform(std::mt19937_64& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
+double log_uniform(std::mt19937_64& rng, double a, double b) { return std::exp(uniform(rng, std::log(a), std::log(b))); }
+int integer(std::mt19937_64& rng, int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); }
+double normal(std::mt19937_64& rng) { return std::normal_distribution<double>(0, 1)(rng); }
+
+struct exponential_case {
+    fl::exponential_rate<double> law;
+    std::vector<double> mass, rate;
+    double sd;
+};
+
+exponential_case draw_exponential(std::mt19937_64& rng, bool noisy) {
+    exponential_case c;
+    const double m_max = log_uniform(rng, 0.05, 50);
+    const int n = integer(rng, 30, 80);
+    const double q_ini = log_uniform(rng, 1e-4, 1);
+    const double ratio = integer(rng, 0, 1) ? uniform(rng, 1.3, 3) : uniform(rng, 0.2, 0.7);
+    c.law = {q_ini, ratio * q_ini, uniform(rng, 0.08, 0.3) * m_max};
+    c.sd = uniform(rng, 0.005, 0.02) * q_ini;
+    for (int i = 0; i < n; ++i) {
+        const double m = m_max * i / (n - 1);
+        c.mass.push_back(m);
+        c.rate.push_back(c.law(m) + (noisy ? c.sd * normal(rng) : 0.0));
+    }
+    return c;
+}
+
+struct coverage {
+    int hits = 0, n = 0;
+    void add(bool covered) {
+        hits += covered;
+        ++n;
+    }
+    [[nodiscard]] double fraction() const { return static_cast<double>(hits) / n; }
+};
+
+}  // namespace
+
+TEST_CASE("exponential Q(M): 95 % intervals cover the truth in 95 % of seeded trials") {
+    std::mt19937_64 rng(20260101);
+    coverage ini, end, decay;
+    int converged = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+        const auto c = draw_exponential(rng, true);
+        const auto f = an::fit_exponential_rate_lm(c.mass, c.rate);
+        converged += f.converged();
+        ini.add(f.estimates && f.estimates->initial_rate.covers(c.law.initial_rate));
+        end.add(f.estimates && f.estimates->final_rate.covers(c.law.final_rate));
+        decay.add(f.estimates && f.estimates->decay_mass.covers(c.law.decay_mass));
+    }
+    CAPTURE(converged);
+    CHECK(converged >= trials * 99 / 100);
+    for (const auto* cv : {&ini, &end, &decay}) {
+        CAPTURE(cv->fraction());
+        CHECK(cv->fraction() >= band_lo);
+        CHECK(cv->fraction() <= band_hi);
+    }
+}
+
+TEST_CASE("exponential Q(M): exact data give the parameters to rounding; agrees with the variable-projection fit") {
+    std::mt19937_64 rng(7);
+    double worst = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+        const auto c = draw_exponential(rng, false);
+        const auto f = an::fit_exponential_rate_lm(c.mass, c.rate);
+        REQUIRE(f.converged());
+        const auto& e = *f.estimates;
+        worst = std::max({worst, std::abs(e.initial_rate.value / c.law.initial_rate - 1), std::abs(e.final_rate.value / c.law.final_rate - 1),
+                          std::abs(e.decay_mass.value / c.law.decay_mass - 1)});
+        // a perfect fit: the standard errors vanish with the residuals
+        CHECK(e.decay_mass.standard_error < 1e-6 * c.law.decay_mass);
+    }
+    CAPTURE(worst);
+    CHECK(worst < 1e-10);
+    // noisy data: the same least-squares optimum as flow::fit_exponential_rate (a 1-D
+    // Brent search over M_decay with the linear part solved exactly: an independent method)
+    std::mt19937_64 rng2(11);
+    for (int trial = 0; trial < 50; ++trial) {
+        const auto c = draw_exponential(rng2, true);
+        const auto f = an::fit_exponential_rate_lm(c.mass, c.rate);
+        const auto g = fl::fit_exponential_rate(c.mass, c.rate);
+        REQUIRE(f.converged());
+        CHECK(f.estimates->decay_mass.value == rel(g.law.decay_mass).epsilon(1e-5));
+        CHECK(f.estimates->initial_rate.value == rel(g.law.initial_rate).epsilon(1e-5));
+        CHECK(f.estimates->final_rate.value == rel(g.law.final_rate).epsilon(1e-5));
+        // RSS/n of the LM optimum is not above the Brent one's (both minimise the same sum)
+        CHECK(f.residual_standard_deviation * std::sqrt(static_cast<double>(c.mass.size() - 3) / static_cast<double>(c.mass.size())) <=
+              g.rms_residual * (1 + 1e-9));
+    }
+}
+
+TEST_CASE("exponential Q(M): degenerate data give the documented outcome, no estimates") {
+    std::vector<double> mass, flat, flat_noisy, line, negative;
+    std::mt19937_64 rng(3);
+    const fl::exponential_rate<double> neg{-0.5e-3, 2e-3, 0.2};
+    for (int i = 0; i < 40; ++i) {
+        const double m = i / 39.0;
+        mass.push_back(m);
+        flat.push_back(1e-3);
+        flat_noisy.push_back(1e-3 + 1e-5 * normal(rng));
+        line.push_back(2e-3 - 1e-3 * m + 1e-6 * normal(rng));
+        negative.push_back(neg(m));
+    }
+    SUBCASE("a flat line: M_decay unidentifiable") {
+        const auto f = an::fit_exponential_rate_lm(mass, flat);
+        CAPTURE(f.reason);
+        CHECK(f.outcome == an::fit_outcome::not_identifiable);
+        CHECK_FALSE(f.estimates.has_value());
+        CHECK(f.reason.find("singular") != std::string::npos);
+        // with white noise of 1 % the least squares still find some "decay" in the noise;
+        // the rules refuse it in 96.9 % of 1000 seeded sets (measured); asserted: >= 92 %
+        // of 200 (binomial sd 1.2 %)
+        int refused = 0;
+        for (int rep = 0; rep < 200; ++rep) {
+            for (auto& q : flat_noisy) q = 1e-3 + 1e-5 * normal(rng);
+            const auto g = an::fit_exponential_rate_lm(mass, flat_noisy);
+            refused += g.outcome == an::fit_outcome::not_identifiable && !g.estimates && !g.reason.empty();
+        }
+        CHECK(refused >= 184);
+    }
+    SUBCASE("a straight line: M_decay runs off beyond the mass range") {
+        const auto f = an::fit_exponential_rate_lm(mass, line);
+        CAPTURE(f.reason);
+        CHECK(f.outcome == an::fit_outcome::not_identifiable);
+        CHECK(f.reason.find("M_decay = ") != std::string::npos);
+        CHECK(f.last_iterate.decay_mass > 1.0);
+    }
+    SUBCASE("a plateau below zero: Q_ini < 0 is refused") {
+        const auto f = an::fit_exponential_rate_lm(mass, negative);
+        CAPTURE(f.reason);
+        CHECK(f.outcome == an::fit_outcome::not_identifiable);
+        CHECK(f.reason.find("Q_ini = ") != std::string::npos);
+        CHECK(f.last_iterate.initial_rate == rel(-0.5e-3).epsilon(1e-8));  // the optimum is found, and refused
+    }
+    SUBCASE("too few points") {
+        const auto f = an::fit_exponential_rate_lm(std::span(mass).first(3), std::span(negative).first(3));
+        CHECK(f.outcome == an::fit_outcome::too_few_points);
+        CHECK_FALSE(f.estimates.has_value());
+    }
+    SUBCASE("bad input names the parameter") {
+        std::vector<double> bad = negative;
+        bad[3] = std::nan("");
+        CHECK_THROWS_WITH_AS(an::fit_exponential_rate_lm(mass, bad), doctest::Contains("rate[i]"), grandis::invalid_parameter);
+        CHECK_THROWS_WITH_AS(an::fit_exponential_rate_lm(mass, std::span(negative).first(10)), doctest::Contains("rate.size()"),
+                             grandis::invalid_parameter);
+        std::vector<double> neg_mass = mass;
+        neg_mass[0] = -1;
+        CHECK_THROWS_WITH_AS(an::fit_exponential_rate_lm(neg_mass, negative), doctest::Contains("mass[i]"), grandis::invalid_parameter);
+    }
+}
+
+TEST_CASE("power law: intervals cover b and A in 95 % of seeded trials, unweighted and weighted") {
+    std::mt19937_64 rng(424242);
+    for (bool weighted : {false, true}) {
+        coverage b_cov, a_cov;
+        for (int trial = 0; trial < trials; ++trial) {
+            const double b = uniform(rng, -3, 3), a = log_uniform(rng, 1e-6, 1e3);
+            const double x0 = log_uniform(rng, 1e-3, 1e3), span = uniform(rng, 0.5, 3);
+            const int n = integer(rng, 5, 30);
+            const double sd = uniform(rng, 0.01, 0.3);
+            std::vector<double> x, y, y_sd;
+            for (int i = 0; i < n; ++i) {
+                const double xi = x0 * std::pow(10.0, uniform(rng, 0, span));
+                const double sdi = weighted ? sd * std::pow(10.0, uniform(rng, -0.5, 0.5)) : sd;
+                const double yi = a * std::pow(xi, b) * std::exp(sdi * normal(rng));
+                x.push_back(xi);
+                y.push_back(yi);
+                y_sd.push_back(sdi * yi);
+            }
+            const auto f = weighted ? an::fit_power_law(x, y, y_sd) : an::fit_power_law(x, y);
+            REQUIRE(f.converged());
+            b_cov.add(f.estimates->exponent.covers(b));
+            a_cov.add(f.estimates->prefactor.covers(a));
+        }
+        CAPTURE(weighted);
+        for (const auto* cv : {&b_cov, &a_cov}) {
+            CAPTURE(cv->fraction());
+            CHECK(cv->fraction() >= band_lo);
+            CHECK(cv->fraction() <= band_hi);
+        }
+    }
+}
+
+TEST_CASE("power law: exact data, replicate groups, degenerate and bad input") {
+    std::mt19937_64 rng(5);
+    for (int trial = 0; trial < 100; ++trial) {
+        const double b = uniform(rng, -3, 3), a = log_uniform(rng, 1e-6, 1e3);
+        std::vector<double> x, y;
+        for (int i = 0; i < 8; ++i) {
+            x.push_back(log_uniform(rng, 1e-2, 1e2));
+            y.push_back(a * std::pow(x.back(), b));
+        }
+        const auto f = an::fit_power_law(x, y);
+        REQUIRE(f.converged());
+        CHECK(std::abs(f.estimates->exponent.value - b) < 1e-12 * std::max(1.0, std::abs(b)));
+        CHECK(f.estimates->prefactor.value == rel(a).epsilon(1e-11));
+    }
+    // replicates with the same scatter pattern in every group: equal weights, so the fit
+    // of the group means equals the unweighted fit of all points (a balanced design)
+    std::vector<double> x, y;
+    const double offsets[3] = {-0.1, 0.02, 0.08};
+    for (double xi : {1.0, 2.0, 5.0, 10.0, 30.0}) {
+        const double shift = 0.05 * normal(rng);
+        for (double o : offsets) {
+            x.push_back(xi);
+            y.push_back(3.0 * std::pow(xi, 1.5) * std::exp(shift + o));
+        }
+    }
+    const auto rep = an::fit_power_law_replicates(x, y);
+    const auto all = an::fit_power_law(x, y);
+    REQUIRE(rep.converged());
+    CHECK(rep.samples == 5);
+    CHECK(rep.estimates->exponent.value == rel(all.estimates->exponent.value).epsilon(1e-12));
+    CHECK(rep.estimates->prefactor.value == rel(all.estimates->prefactor.value).epsilon(1e-12));
+    CHECK_THROWS_WITH_AS(an::fit_power_law_replicates(std::span(x).first(4), std::span(y).first(4)), doctest::Contains("replicates"),
+                         grandis::invalid_parameter);
+
+    const std::vector<double> same_x{2, 2, 2, 2}, some_y{1, 2, 3, 4};
+    CHECK(an::fit_power_law(same_x, some_y).outcome == an::fit_outcome::not_identifiable);
+    CHECK(an::fit_power_law(std::span(some_y).first(2), std::span(some_y).first(2)).outcome == an::fit_outcome::too_few_points);
+    const std::vector<double> with_zero{1, 0, 3, 4};
+    CHECK_THROWS_WITH_AS(an::fit_power_law(with_zero, some_y), doctest::Contains("x[i]"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::fit_power_law(some_y, with_zero), doctest::Contains("y[i]"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::fit_power_law(some_y, std::span(some_y).first(3)), doctest::Contains("y.size()"), grandis::invalid_parameter);
+}
+
+namespace {
+struct beverloo_case {
+    double C, k, rho_b, g, d, sd;
+    std::vector<double> orifice, rate;
+};
+
+beverloo_case draw_beverloo(std::mt19937_64& rng, bool noisy) {
+    beverloo_case c{uniform(rng, 0.5, 0.7), uniform(rng, 1, 2), uniform(rng, 1000, 3000), uniform(rng, 1, 20),
+                    log_uniform(rng, 1e-4, 5e-3), uniform(rng, 0.01, 0.05), {}, {}};
+    const int n = integer(rng, 4, 10);
+    for (int i = 0; i < n; ++i) {
+        const double d_o = (c.k + uniform(rng, 2, 30)) * c.d;
+        c.orifice.push_back(d_o);
+        c.rate.push_back(fl::beverloo_rate(c.C, c.rho_b, c.g, d_o, c.k, c.d) * (noisy ? std::exp(c.sd * normal(rng)) : 1.0));
+    }
+    return c;
+}
+}  // namespace
+
+TEST_CASE("Beverloo: C and k fitted together, intervals cover them in 95 % of seeded trials") {
+    std::mt19937_64 rng(99);
+    coverage c_cov, k_cov;
+    for (int trial = 0; trial < trials; ++trial) {
+        const auto c = draw_beverloo(rng, true);
+        const auto f = an::fit_beverloo(c.orifice, c.rate, c.rho_b, c.g, c.d);
+        c_cov.add(f.estimates && f.estimates->C.covers(c.C));
+        k_cov.add(f.estimates && f.estimates->k.covers(c.k));
+    }
+    for (const auto* cv : {&c_cov, &k_cov}) {
+        CAPTURE(cv->fraction());
+        CHECK(cv->fraction() >= band_lo);
+        CHECK(cv->fraction() <= band_hi);
+    }
+}
+
+TEST_CASE("Beverloo: exact data give C and k to rounding; degenerate and bad input") {
+    std::mt19937_64 rng(123);
+    double worst = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+        const auto c = draw_beverloo(rng, false);
+        const auto f = an::fit_beverloo(c.orifice, c.rate, c.rho_b, c.g, c.d);
+        REQUIRE(f.converged());
+        worst = std::max({worst, std::abs(f.estimates->C.value / c.C - 1), std::abs(f.estimates->k.value / c.k - 1)});
+    }
+    CAPTURE(worst);
+    CHECK(worst < 1e-10);
+    const std::vector<double> same{0.006, 0.006, 0.006}, w{1e-3, 1.1e-3, 0.9e-3};
+    CHECK(an::fit_beverloo(same, w, 1500, 9.81, 1e-3).outcome == an::fit_outcome::not_identifiable);
+    CHECK(an::fit_beverloo(std::span(same).first(2), std::span(w).first(2), 1500, 9.81, 1e-3).outcome == an::fit_outcome::too_few_points);
+    CHECK_THROWS_WITH_AS(an::fit_beverloo(same, w, 1500, 9.81, -1e-3), doctest::Contains("grain_diameter"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::fit_beverloo(same, w, 0, 9.81, 1e-3), doctest::Contains("bulk_density"), grandis::invalid_parameter);
+}
+
+TEST_CASE("chi of Eq. (eq:scaling): exact data, coverage, validity count, too few scenes") {
+    std::mt19937_64 rng(2718);
+    auto draw_scene = [&] {
+        grandis::scene<double> s;
+        s.silo.silo_diameter = log_uniform(rng, 0.02, 0.5);
+        s.silo.orifice_diameter = uniform(rng, 0.05, 0.5) * s.silo.silo_diameter;
+        s.grains.diameter = std::min(log_uniform(rng, 5e-4, 3e-3), 0.3 * s.silo.orifice_diameter);
+        s.grains.material_density = uniform(rng, 1000, 8000);
+        s.piston_mass = log_uniform(rng, 0.1, 100);
+        return s;
+    };
+    auto law = [](grandis::scene<double> s) {
+        s.constants.chi = 1;
+        return fl::final_rate_empirical(s).flow_rate;
+    };
+    coverage cov;
+    for (int trial = 0; trial < trials; ++trial) {
+        const double chi = uniform(rng, 0.1, 1), sd = uniform(rng, 0.02, 0.3);
+        const int n = integer(rng, 3, 20);
+        std::vector<grandis::scene<double>> scenes;
+        std::vector<double> exact, noisy;
+        std::size_t outside = 0;
+        for (int i = 0; i < n; ++i) {
+            scenes.push_back(draw_scene());
+            exact.push_back(chi * law(scenes.back()));
+            noisy.push_back(exact.back() * std::exp(sd * normal(rng)));
+            const auto& s = scenes.back();
+            outside += !(s.silo.silo_diameter < 10 * s.silo.orifice_diameter &&
+                         grandis::piston_pressure(s) > 10 * s.gravity * grandis::bulk_density(s) * s.silo.silo_diameter);
+        }
+        if (trial < 50) {
+            const auto f = an::fit_chi(scenes, exact);
+            REQUIRE(f.converged());
+            CHECK(f.chi->value == rel(chi).epsilon(1e-13));
+            CHECK(f.outside_validity == outside);
+        }
+        cov.add(an::fit_chi(scenes, noisy).chi->covers(chi));
+    }
+    CAPTURE(cov.fraction());
+    CHECK(cov.fraction() >= band_lo);
+    CHECK(cov.fraction() <= band_hi);
+    const std::vector<grandis::scene<double>> one(1);
+    const std::vector<double> q{0.01};
+    CHECK(an::fit_chi(one, q).outcome == an::fit_outcome::too_few_points);
+}
+
+TEST_CASE("windowed flow rate: a quadratic discharge gives the rate at the window's mean time exactly") {
+    std::vector<double> t, m, M;
+    const double q0 = 2e-3, dq = 4e-4, total = 1.0;  // Q(t) = q0 + dq t
+    for (int i = 0; i < 500; ++i) {
+        t.push_back(0.3 + 0.01 * i);
+        m.push_back(q0 * t.back() + 0.5 * dq * t.back() * t.back());
+        M.push_back(total - m.back());
+    }
+    for (double window : {0.05, 0.2, 1.0}) {
+        const auto rates = an::windowed_flow_rate(t, m, M, window);
+        REQUIRE(!rates.empty());
+        for (const auto& r : rates) {
+            CHECK(r.flow_rate == rel(q0 + dq * r.time).epsilon(1e-9));
+            CHECK(r.samples == static_cast<std::size_t>(std::lround(window / 0.01)));
+        }
+        // disjoint windows tile the log: consecutive mean times one window apart
+        CHECK(rates[1].time - rates[0].time == rel(window).epsilon(1e-9));
+    }
+    // overlapping windows (stride one sample)
+    CHECK(an::windowed_flow_rate(t, m, M, 0.1, 0.01).size() == 500 - 10 + 1);
+}
+
+TEST_CASE("windowed flow rate: the slope's standard error for white mass noise, ~ window^-3/2") {
+    const double dt = 0.01, sigma = 1e-5, q = 3e-3;
+    std::mt19937_64 rng(31);
+#ifdef GRANDIS_SANITIZE_BUILD
+    const int n = 20000;
+#else
+    const int n = 100000;
+#endif
+    std::vector<double> t(n), m(n), M(n);
+    for (int i = 0; i < n; ++i) {
+        t[i] = dt * i;
+        m[i] = q * t[i] + sigma * normal(rng);
+        M[i] = 10 - m[i];
+    }
+    double previous_rms = 0;
+    for (int samples : {10, 20, 40, 80}) {
+        const auto rates = an::windowed_flow_rate(t, m, M, samples * dt);
+        double mean_se2 = 0, mean_q = 0, var_q = 0;
+        for (const auto& r : rates) {
+            REQUIRE(r.samples == static_cast<std::size_t>(samples));
+            mean_se2 += r.standard_error * r.standard_error;
+            mean_q += r.flow_rate;
+        }
+        mean_se2 /= static_cast<double>(rates.size());
+        mean_q /= static_cast<double>(rates.size());
+        for (const auto& r : rates) var_q += (r.flow_rate - mean_q) * (r.flow_rate - mean_q);
+        var_q /= static_cast<double>(rates.size() - 1);
+        // the closed form for least squares on evenly spaced samples
+        const double expected2 = sigma * sigma * 12.0 / (samples * (samples * samples - 1.0)) / (dt * dt);
+        CAPTURE(samples);
+        CHECK(mean_se2 == rel(expected2).epsilon(0.06));  // reported s.e. (from residuals)
+        CHECK(var_q == rel(expected2).epsilon(0.25));     // actual scatter of the slopes
+        const double rms = std::sqrt(mean_se2);
+        if (previous_rms > 0 && samples >= 40) CHECK(rms / previous_rms == rel(std::pow(2.0, -1.5)).epsilon(0.06));
+        previous_rms = rms;
+    }
+}
+
+TEST_CASE("windowed flow rate: bad input names the parameter and its range") {
+    std::vector<double> t{0, 0.01, 0.02, 0.03, 0.04}, m{0, 1, 2, 3, 4}, M{4, 3, 2, 1, 0};
+    CHECK_THROWS_WITH_AS(an::windowed_flow_rate(t, m, M, 0.015), doctest::Contains("window"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::windowed_flow_rate(t, m, M, 0.06), doctest::Contains("window"), grandis::invalid_parameter);
+    CHECK(an::windowed_flow_rate(t, m, M, 0.05).size() == 1);  // the whole log, 5 samples
+    CHECK_THROWS_WITH_AS(an::windowed_flow_rate(t, m, M, 0.03, -1), doctest::Contains("stride"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::windowed_flow_rate(t, std::span(m).first(4), M, 0.03), doctest::Contains("discharged_mass.size()"),
+                         grandis::invalid_parameter);
+    std::vector<double> back = t;
+    back[2] = 0.005;
+    CHECK_THROWS_WITH_AS(an::windowed_flow_rate(back, m, M, 0.03), doctest::Contains("time[i] - time[i-1]"), grandis::invalid_parameter);
+    CHECK(an::windowed_flow_rate(t, m, M, 0.03).size() == 1);
+}
