@@ -26,6 +26,8 @@
 #include "relative.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
@@ -83,6 +85,11 @@ struct coverage {
     [[nodiscard]] double fraction() const { return static_cast<double>(hits) / n; }
 };
 
+// GRANDIS_PRINT_COVERAGE=1 prints each measured coverage (the numbers in docs/validation.md).
+void report(const char* what, const coverage& c) {
+    if (std::getenv("GRANDIS_PRINT_COVERAGE")) std::printf("coverage %-28s %d / %d = %.3f\n", what, c.hits, c.n, c.fraction());
+}
+
 }  // namespace
 
 TEST_CASE("exponential Q(M): 95 % intervals cover the truth in 95 % of seeded trials") {
@@ -99,6 +106,9 @@ TEST_CASE("exponential Q(M): 95 % intervals cover the truth in 95 % of seeded tr
     }
     CAPTURE(converged);
     CHECK(converged >= trials * 99 / 100);
+    report("exponential Q_ini", ini);
+    report("exponential Q_end", end);
+    report("exponential M_decay", decay);
     for (const auto* cv : {&ini, &end, &decay}) {
         CAPTURE(cv->fraction());
         CHECK(cv->fraction() >= band_lo);
@@ -181,6 +191,15 @@ TEST_CASE("exponential Q(M): degenerate data give the documented outcome, no est
         CHECK(f.reason.find("Q_ini = ") != std::string::npos);
         CHECK(f.last_iterate.initial_rate == rel(-0.5e-3).epsilon(1e-8));  // the optimum is found, and refused
     }
+    SUBCASE("a final rate below zero (a flow that stops) is refused") {
+        std::vector<double> stop;
+        const fl::exponential_rate<double> law{2e-3, -1e-3, 0.15};
+        for (double m : mass) stop.push_back(law(m));
+        const auto f = an::fit_exponential_rate_lm(mass, stop);
+        CAPTURE(f.reason);
+        CHECK(f.outcome == an::fit_outcome::not_identifiable);
+        CHECK(f.reason.find("Q_end = ") != std::string::npos);
+    }
     SUBCASE("too few points") {
         const auto f = an::fit_exponential_rate_lm(std::span(mass).first(3), std::span(negative).first(3));
         CHECK(f.outcome == an::fit_outcome::too_few_points);
@@ -222,6 +241,8 @@ TEST_CASE("power law: intervals cover b and A in 95 % of seeded trials, unweight
             a_cov.add(f.estimates->prefactor.covers(a));
         }
         CAPTURE(weighted);
+        report(weighted ? "power law b (weighted)" : "power law b", b_cov);
+        report(weighted ? "power law A (weighted)" : "power law A", a_cov);
         for (const auto* cv : {&b_cov, &a_cov}) {
             CAPTURE(cv->fraction());
             CHECK(cv->fraction() >= band_lo);
@@ -301,6 +322,8 @@ TEST_CASE("Beverloo: C and k fitted together, intervals cover them in 95 % of se
         c_cov.add(f.estimates && f.estimates->C.covers(c.C));
         k_cov.add(f.estimates && f.estimates->k.covers(c.k));
     }
+    report("Beverloo C", c_cov);
+    report("Beverloo k", k_cov);
     for (const auto* cv : {&c_cov, &k_cov}) {
         CAPTURE(cv->fraction());
         CHECK(cv->fraction() >= band_lo);
@@ -364,6 +387,7 @@ TEST_CASE("chi of Eq. (eq:scaling): exact data, coverage, validity count, too fe
         }
         cov.add(an::fit_chi(scenes, noisy).chi->covers(chi));
     }
+    report("chi", cov);
     CAPTURE(cov.fraction());
     CHECK(cov.fraction() >= band_lo);
     CHECK(cov.fraction() <= band_hi);

@@ -32,3 +32,7 @@ if(GRANDIS_BUILD_BENCHMARKS)
         add_dependencies(test_examples bench_dynamics_work_precision)
     endif()
 endif()
+# grandis fit on synthetic discharge logs (series.csv, the LIGGGHTS fix-print file).
+grandis_add_test(test_fit_cli SOURCES test_fit.cpp LABELS cli)
+target_compile_definitions(test_fit_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_fit_cli grandis_cli)

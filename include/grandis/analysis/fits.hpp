@@ -322,7 +322,7 @@ struct exponential_rate_fit : fit_status {
 /// J^T J singular (e.g. a flat Q: M_decay has no effect); M_decay > the fitted mass
 /// range M_max - M_min (the decay runs off to the range's edge or beyond: the plateau
 /// Q_ini is an extrapolation); M_decay < the mean spacing of the masses (the decay is
-/// not resolved); Q_ini < 0; a relative standard error above 1 for any of the three; an
+/// not resolved); Q_ini < 0 or Q_end < 0; a relative standard error above 1 for any of the three; an
 /// amplitude Q_end - Q_ini within its own 95 % interval of 0 (no decay resolved).
 /// too_few_points below 4 points. Bad input (sizes differ, a non-finite value, M < 0, a
 /// non-positive sd) throws invalid_parameter.
@@ -440,6 +440,7 @@ inline exponential_rate_fit fit_exponential_rate_lm(std::span<const double> mass
     if (p(2) < spacing)
         detail::add_reason(why, "M_decay = " + detail::format(p(2)) + " kg is below the mean mass spacing " + detail::format(spacing) + " kg");
     if (p(0) < 0) detail::add_reason(why, "Q_ini = " + detail::format(p(0)) + " kg/s < 0");
+    if (p(1) < 0) detail::add_reason(why, "Q_end = " + detail::format(p(1)) + " kg/s < 0 (e.g. a flow that stops: a clog)");
     if (cov) {
         const char* names[3] = {"Q_ini", "Q_end", "M_decay"};
         for (int j = 0; j < 3; ++j) {

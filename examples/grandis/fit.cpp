@@ -1,0 +1,338 @@
+// `grandis fit`: the paper's exponential Q(M) fitted to a discharge log (grandis dem's
+// series.csv, or the fix-print file of the LIGGGHTS deck), next to the theory's values for
+// the same scene. Q(M) comes from least-squares slopes of the discharged mass over windows
+// (grandis::analysis::windowed_flow_rate), the fit from
+// grandis::analysis::fit_exponential_rate_lm (docs/validation.md, "Fits").
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <grandis/analysis/fits.hpp>
+#include <grandis/dem/liggghts.hpp>
+#include <grandis/dem/silo.hpp>
+#include <grandis/grandis.hpp>
+
+#include "cli.hpp"
+
+namespace {
+
+using namespace grandis;
+namespace fs = std::filesystem;
+
+/// The discharge phase of a log: time, discharged mass and mass in the silo.
+struct discharge_log {
+    std::string path, format;  ///< the file read; "grandis" or "liggghts"
+    std::vector<double> t, discharged, mass;
+};
+
+std::vector<std::string> split_csv(const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    std::string item;
+    while (std::getline(ss, item, ',')) out.push_back(item);
+    return out;
+}
+
+double parse_number(const std::string& text, const std::string& what) {
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+        throw cli::usage_error("flag --log: " + what + ": '" + text + "' is not a finite number");
+    return v;
+}
+
+// grandis dem's series.csv (docs/dem.md): the rows of the phase "discharging".
+discharge_log read_series(const std::string& path) {
+    std::ifstream f(path);
+    if (!f) throw cli::usage_error("flag --log: cannot read '" + path + "'");
+    std::string line;
+    if (!std::getline(f, line)) throw cli::usage_error("flag --log: '" + path + "' is empty");
+    const auto header = split_csv(line);
+    auto column = [&](const std::string& name) {
+        const auto it = std::find(header.begin(), header.end(), name);
+        if (it == header.end()) throw cli::usage_error("flag --log: '" + path + "' has no column " + name + " (a grandis dem series.csv has)");
+        return static_cast<std::size_t>(it - header.begin());
+    };
+    const std::size_t ct = column("t_s"), cp = column("phase"), cm = column("M_kg"), cd = column("discharged_mass_kg");
+    discharge_log log{path, "grandis", {}, {}, {}};
+    std::size_t row = 1;
+    while (std::getline(f, line)) {
+        ++row;
+        if (line.empty()) continue;
+        const auto cells = split_csv(line);
+        if (cells.size() != header.size())
+            throw cli::usage_error("flag --log: '" + path + "' line " + std::to_string(row) + " has " + std::to_string(cells.size()) +
+                                   " columns, the header " + std::to_string(header.size()));
+        if (cells[cp] != "discharging") continue;
+        const std::string where = "line " + std::to_string(row);
+        log.t.push_back(parse_number(cells[ct], where + " t_s"));
+        log.mass.push_back(parse_number(cells[cm], where + " M_kg"));
+        log.discharged.push_back(parse_number(cells[cd], where + " discharged_mass_kg"));
+    }
+    return log;
+}
+
+// The LIGGGHTS deck's out_discharge.txt (dem/liggghts.hpp): t, atoms, grains and mass in
+// the silo, ...; the discharged mass is the mass in the silo at the first row minus now.
+discharge_log read_liggghts(const std::string& path) {
+    std::vector<dem::liggghts_row> rows;
+    try {
+        rows = dem::read_liggghts_rows(path);
+    } catch (const std::runtime_error& e) {
+        throw cli::usage_error(std::string("flag --log: ") + e.what());
+    }
+    discharge_log log{path, "liggghts", {}, {}, {}};
+    for (const auto& r : rows) {
+        log.t.push_back(r.t);
+        log.mass.push_back(r.mass_in_silo);
+        log.discharged.push_back(rows.front().mass_in_silo - r.mass_in_silo);
+    }
+    return log;
+}
+
+// --log: a folder with series.csv (grandis) or out_discharge.txt (LIGGGHTS), or a file
+// (a header starting with t_s: series.csv; otherwise LIGGGHTS fix-print rows).
+discharge_log read_log(const std::string& given) {
+    if (given.empty()) throw cli::usage_error("flag --log: a discharge log is required (a grandis dem --out folder, series.csv, or out_discharge.txt)");
+    std::error_code ec;
+    const fs::path p(given);
+    if (fs::is_directory(p, ec)) {
+        if (fs::exists(p / "series.csv", ec)) return read_series((p / "series.csv").string());
+        if (fs::exists(p / "out_discharge.txt", ec)) return read_liggghts((p / "out_discharge.txt").string());
+        throw cli::usage_error("flag --log: the folder '" + given + "' has neither series.csv nor out_discharge.txt");
+    }
+    std::ifstream f(given);
+    if (!f) throw cli::usage_error("flag --log: cannot read '" + given + "'");
+    std::string first;
+    std::getline(f, first);
+    return first.rfind("t_s,", 0) == 0 ? read_series(given) : read_liggghts(given);
+}
+
+// Keys of a flat JSON object holding numbers (grandis dem --json's summary); null and
+// non-numbers are skipped.
+std::map<std::string, double> read_summary(const std::string& path) {
+    std::ifstream f(path);
+    if (!f) throw cli::usage_error("flag --summary: cannot read '" + path + "'");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    const std::string text = ss.str();
+    std::map<std::string, double> out;
+    for (std::size_t pos = text.find('"'); pos != std::string::npos; pos = text.find('"', pos)) {
+        const std::size_t close = text.find('"', pos + 1);
+        if (close == std::string::npos) break;
+        const std::string key = text.substr(pos + 1, close - pos - 1);
+        std::size_t q = close + 1;
+        while (q < text.size() && (text[q] == ' ' || text[q] == '\t')) ++q;
+        if (q < text.size() && text[q] == ':') {
+            ++q;
+            while (q < text.size() && (text[q] == ' ' || text[q] == '\t' || text[q] == '\n')) ++q;
+            char* end = nullptr;
+            const double v = std::strtod(text.c_str() + q, &end);
+            if (end != text.c_str() + q && std::isfinite(v)) out[key] = v;
+            if (q < text.size() && text[q] == '"') {  // a string value: skip it whole
+                const std::size_t vclose = text.find('"', q + 1);
+                pos = vclose == std::string::npos ? text.size() : vclose + 1;
+                continue;
+            }
+        }
+        pos = close + 1;
+    }
+    return out;
+}
+
+int run_fit(int argc, char** argv) {
+    return cli::guarded("grandis fit", [&]() -> int {
+        scene<double> s = dem::silo_config{}.physics;  // grandis dem's reference scene
+        double initial_mass = 0, window = 0.1, stride = 0, skip = 0, mass_min = 0;
+        bool json = false;
+        std::string log_path, summary_path, csv_path, closure_name = "walters";
+        cli::options o("grandis fit",
+                       "Fits Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini (arXiv:2509.04368, Fig. 2) to a discharge log and\n"
+                       "prints Q_ini, Q_end, M_decay with standard errors and 95 % intervals next to the theory for the same\n"
+                       "scene. Q(M): least-squares slopes of the discharged mass over windows of the discharge phase.\n"
+                       "The scene: grandis dem's defaults (D_s = 12 d, D_o = 4 d, d = 1 mm, glass, free discharge), then the\n"
+                       "numbers of --summary (Ds, Do, d, rho, Mp, g, packing_fraction), then the flags; M0: the mass in the silo\n"
+                       "at the first discharge sample unless --M0 is given.");
+        o.add("log", log_path, "PATH", "a grandis dem --out folder or its series.csv, or the LIGGGHTS out_discharge.txt (or its folder)");
+        o.add("summary", summary_path, "FILE", "JSON summary of the run (default: summary.json beside series.csv, if there)");
+        o.add("window", window, "s", "window of each least-squares slope");
+        o.add("stride", stride, "s", "start-to-start distance of the windows (0: the window, disjoint windows)");
+        o.add("skip", skip, "s", "leave out the first seconds of the discharge (the start-up)");
+        o.add("M-min", mass_min, "kg", "fit only windows whose mean mass in the silo is at least this (leave out the final drop)");
+        cli::add_scene_flags(o, s, initial_mass);
+        cli::add_closure_flag(o, closure_name);
+        o.add("csv", csv_path, "FILE", "write the windowed Q(M) and the fitted curve here, the fit in FILE.json");
+        o.add_switch("json", json, "print one JSON object instead of the table");
+        if (!o.parse(argc, argv)) return 0;
+        const bool hagen = cli::hagen_closure_selected(o, closure_name);
+        discharge_log log = read_log(log_path);
+
+        // the scene: defaults, then the summary's numbers, then the flags given
+        if (summary_path.empty() && log.format == "grandis") {
+            const fs::path beside = fs::path(log.path).parent_path() / "summary.json";
+            std::error_code ec;
+            if (fs::exists(beside, ec)) summary_path = beside.string();
+        }
+        if (!summary_path.empty()) {
+            const scene<double> from_flags = s;
+            const auto summary = read_summary(summary_path);
+            auto take = [&](const char* key, const char* flag, double& target, double flag_value) {
+                if (o.given(flag)) target = flag_value;
+                else if (auto it = summary.find(key); it != summary.end()) target = it->second;
+            };
+            take("Ds", "Ds", s.silo.silo_diameter, from_flags.silo.silo_diameter);
+            take("Do", "Do", s.silo.orifice_diameter, from_flags.silo.orifice_diameter);
+            take("d", "d", s.grains.diameter, from_flags.grains.diameter);
+            take("rho", "rho", s.grains.material_density, from_flags.grains.material_density);
+            take("Mp", "Mp", s.piston_mass, from_flags.piston_mass);
+            take("g", "g", s.gravity, from_flags.gravity);
+            take("packing_fraction", "packing-fraction", s.grains.packing_fraction, from_flags.grains.packing_fraction);
+        }
+        validate(s);
+
+        // the discharge phase, from --skip on and up to the last sample whose discharged
+        // mass grew (the rows after the flow stopped carry no rate)
+        std::size_t last = 0;
+        for (std::size_t i = 1; i < log.t.size(); ++i)
+            if (log.discharged[i] > log.discharged[i - 1]) last = i;
+        if (!(std::isfinite(skip) && skip >= 0)) throw cli::usage_error("flag --skip: " + cli::options::format(skip) + " is not in [0, inf) s");
+        std::vector<double> t, m, M;
+        for (std::size_t i = 0; i <= last && i < log.t.size(); ++i)
+            if (log.t[i] >= log.t.front() + skip) {
+                t.push_back(log.t[i]);
+                m.push_back(log.discharged[i]);
+                M.push_back(log.mass[i]);
+            }
+        if (t.size() < 3)
+            throw cli::usage_error("flag --log: '" + log.path + "' has " + std::to_string(t.size()) +
+                                   " discharge samples with flow after --skip; at least 3 are needed");
+        if (!o.given("M0")) initial_mass = log.mass.front();
+        validate_mass("initial_mass", initial_mass);
+
+        std::vector<analysis::windowed_rate> rates;
+        try {
+            rates = analysis::windowed_flow_rate(t, m, M, window, stride);
+        } catch (const invalid_parameter& e) {
+            if (e.parameter() == "window" || e.parameter() == "stride")
+                throw cli::usage_error("--" + e.parameter() + " = " + cli::options::format(e.value()) + " is invalid: valid range is " + e.valid_range());
+            throw cli::usage_error("flag --log: '" + log.path + "': " + e.what());
+        }
+        std::vector<double> fm, fq;
+        for (const auto& r : rates)
+            if (r.mass >= mass_min) {
+                fm.push_back(r.mass);
+                fq.push_back(r.flow_rate);
+            }
+        const auto fit = analysis::fit_exponential_rate_lm(fm, fq);
+
+        // the theory for the same scene, as grandis predict evaluates it
+        const auto closure = hagen ? flow::hagen_closure(s.constants.mu_o, s.constants.beta) : flow::closure_from_scene(s);
+        if (hagen) s = flow::with_closure(s, closure);
+        const auto q_ini = flow::initial_rate(s, initial_mass, closure);  // Eq. (eq-q-asint-inf)
+        const auto q_end = flow::final_rate(s, closure);                  // Eq. (eq-q-inf)
+        const auto q_emp = flow::final_rate_empirical(s);                 // Eq. (eq:scaling)
+        const double q_bev = flow::beverloo_rate(s);
+        // the quasi-static Q(M) of Eq. (diff) at the same masses, fitted by the same form
+        const auto qs = flow::make_quasi_static_model(s, closure);
+        std::vector<double> theory_q;
+        for (double mass : fm) theory_q.push_back(qs.rate(mass).flow_rate);
+        const auto theory_fit = analysis::fit_exponential_rate_lm(fm, theory_q);
+
+        double mean_se = 0;
+        for (const auto& r : rates) mean_se += r.standard_error / static_cast<double>(rates.size());
+
+        auto fit_json = [](const analysis::exponential_rate_fit& f) {
+            cli::json_object j;
+            j.add("outcome", std::string(analysis::name(f.outcome))).add("reason", f.reason).add("samples", static_cast<long long>(f.samples));
+            if (f.estimates) {
+                auto param = [](const analysis::fitted_parameter& p) {
+                    cli::json_object q;
+                    q.add("value", p.value).add("standard_error", p.standard_error).add("lower_95", p.lower).add("upper_95", p.upper);
+                    return q;
+                };
+                j.add("Q_ini_kg_per_s", param(f.estimates->initial_rate))
+                    .add("Q_end_kg_per_s", param(f.estimates->final_rate))
+                    .add("M_decay_kg", param(f.estimates->decay_mass))
+                    .add("residual_sd_kg_per_s", f.residual_standard_deviation);
+            }
+            return j;
+        };
+        cli::json_object theory;
+        theory.add("Q_ini_kg_per_s", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing)
+            .add("Q_end_kg_per_s", q_end.flow_rate).add("Q_end_flowing", q_end.flowing)
+            .add("Q_end_empirical_kg_per_s", q_emp.flow_rate).add("Q_end_empirical_valid", q_emp.within_validity)
+            .add("Q_beverloo_kg_per_s", q_bev).add("quasi_static_fit", fit_json(theory_fit));
+        cli::json_object result;
+        result.add("log", log.path).add("format", log.format).add("summary", summary_path)
+            .add("Ds", s.silo.silo_diameter).add("Do", s.silo.orifice_diameter).add("d", s.grains.diameter)
+            .add("rho", s.grains.material_density).add("packing_fraction", s.grains.packing_fraction).add("Mp", s.piston_mass)
+            .add("g", s.gravity).add("M0", initial_mass).add("closure", closure_name)
+            .add("window_s", window).add("stride_s", stride == 0 ? window : stride).add("skip_s", skip).add("M_min_kg", mass_min)
+            .add("windows", static_cast<long long>(rates.size())).add("mean_rate_standard_error_kg_per_s", mean_se)
+            .add("fit", fit_json(fit)).add("theory", theory);
+
+        if (!csv_path.empty()) {
+            std::ofstream out(csv_path);
+            if (!out) throw cli::usage_error("flag --csv: cannot write '" + csv_path + "'");
+            out.precision(12);
+            out << "t_s,M_kg,Q_kg_per_s,Q_standard_error_kg_per_s,samples_count,fitted,Q_fit_kg_per_s,Q_quasi_static_kg_per_s\n";
+            for (const auto& r : rates) {
+                out << r.time << ',' << r.mass << ',' << r.flow_rate << ',' << r.standard_error << ',' << r.samples << ','
+                    << (r.mass >= mass_min ? 1 : 0) << ',';
+                if (fit.estimates) out << fit.estimates->law()(r.mass);
+                out << ',' << qs.rate(std::max(r.mass, 0.0)).flow_rate << '\n';
+            }
+            if (!out.flush()) throw cli::usage_error("flag --csv: cannot write '" + csv_path + "'");
+            std::ofstream meta(csv_path + ".json");
+            if (!(meta << result.str() << "\n")) throw cli::usage_error("flag --csv: cannot write '" + csv_path + ".json'");
+        }
+        if (json) {
+            std::cout << result.str() << "\n";
+            return 0;
+        }
+        std::printf("grandis fit: %s (%s log, discharge phase)\n", log.path.c_str(), log.format.c_str());
+        std::printf("scene: D_s = %g m, D_o = %g m, d = %g m, rho = %g kg/m^3, phi = %g, M_p = %g kg, M0 = %g kg%s%s\n",
+                    s.silo.silo_diameter, s.silo.orifice_diameter, s.grains.diameter, s.grains.material_density,
+                    s.grains.packing_fraction, s.piston_mass, initial_mass, summary_path.empty() ? "" : "; summary ",
+                    summary_path.c_str());
+        std::printf("Q(M): %zu windows of %g s (stride %g s) over t = %g..%g s; mean standard error of a window's Q %.3g kg/s\n",
+                    rates.size(), window, stride == 0 ? window : stride, t.front(), t.back(), mean_se);
+        std::printf("fitted: %zu windows with M >= %g kg, M = %g..%g kg\n\n", fm.size(), mass_min,
+                    fm.empty() ? 0.0 : *std::min_element(fm.begin(), fm.end()), fm.empty() ? 0.0 : *std::max_element(fm.begin(), fm.end()));
+        auto print_fit = [](const char* title, const analysis::exponential_rate_fit& f) {
+            std::printf("%s: %s\n", title, std::string(analysis::name(f.outcome)).c_str());
+            if (!f.estimates) {
+                std::printf("  no estimates: %s\n", f.reason.c_str());
+                return;
+            }
+            auto row = [](const char* name, const analysis::fitted_parameter& p, const char* unit) {
+                std::printf("  %-8s %12.5g +- %-10.3g 95 %% [%.5g, %.5g] %s\n", name, p.value, p.standard_error, p.lower, p.upper, unit);
+            };
+            row("Q_ini", f.estimates->initial_rate, "kg/s");
+            row("Q_end", f.estimates->final_rate, "kg/s");
+            row("M_decay", f.estimates->decay_mass, "kg");
+        };
+        print_fit("exponential fit to the log", fit);
+        print_fit("the same fit to the theory's quasi-static Q(M), Eq. (diff), at the same masses", theory_fit);
+        std::printf("\ntheory (closure: %s)\n", hagen ? "Hagen" : "Jenike's rule and Eq. (eq-B)");
+        auto row = [](const char* name, double v, const char* note) { std::printf("  %-40s %12.5g kg/s %s\n", name, v, note); };
+        row("Q_ini at M0  (eq-q-asint-inf)", q_ini.flow_rate, q_ini.flowing ? "" : "arrested: no real rate");
+        row("Q_end  (eq-q-inf)", q_end.flow_rate, q_end.flowing ? "" : "no real rate (M_p = 0 or the bracket <= 0)");
+        row("Q_end empirical  (eq:scaling)", q_emp.flow_rate, q_emp.within_validity ? "" : "outside its stated validity");
+        row("Q Beverloo", q_bev, "");
+        return 0;
+    });
+}
+
+cli::registrar reg{{"fit", "fit the paper's exponential Q(M) to a discharge log, next to the theory", &run_fit}};
+
+}  // namespace

@@ -1,0 +1,182 @@
+// `grandis fit` on synthetic discharge logs: a series.csv whose discharge follows a known
+// exponential Q(M) (integrated by RK4 from M0, sampled every 10 ms, with settling rows
+// before and rows after the flow stopped), the same discharge as the LIGGGHTS deck's
+// fix-print file, and a flat one. The theory's numbers are checked against grandis
+// predict for the same scene flags (an independent program path).
+#include <doctest/doctest.h>
+
+#include "relative.hpp"
+#include "run_program.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <grandis/flow/empirical.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+using grandis_test::json_number;
+
+grandis_test::program_result run(const std::string& args) { return grandis_test::run_program(GRANDIS_CLI, args); }
+
+struct sampled {
+    std::vector<double> t, M;
+};
+
+// dM/dt = -Q(M) from M0 by RK4 (1e-4 s steps), sampled every 10 ms until t_end.
+sampled integrate(const grandis::flow::exponential_rate<double>& law, double m0, double t_end) {
+    sampled s;
+    double M = m0;
+    const double h = 1e-4;
+    const int per_sample = 100;
+    for (int step = 0; step * h <= t_end + 1e-12; ++step) {
+        if (step % per_sample == 0) {
+            s.t.push_back(step * h);
+            s.M.push_back(M);
+        }
+        auto f = [&](double x) { return x > 0 ? -law(x) : 0.0; };
+        const double k1 = f(M), k2 = f(M + 0.5 * h * k1), k3 = f(M + 0.5 * h * k2), k4 = f(M + h * k3);
+        M = std::max(0.0, M + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4));
+    }
+    return s;
+}
+
+// A grandis dem --out folder: settling rows, the discharge, then 20 rows without flow.
+fs::path write_series(const std::string& name, const sampled& s, double t_unplug) {
+    const fs::path dir = fs::temp_directory_path() / name;
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::ofstream f(dir / "series.csv");
+    f.precision(17);
+    f << "t_s,phase,grains_in_silo_count,M_kg,discharged_mass_kg,Q_kg_per_s\n";
+    const double m0 = s.M.front();
+    for (int i = 0; i < 5; ++i) f << 0.01 * i << ",settling,100," << m0 << ",0,0\n";
+    for (std::size_t i = 0; i < s.t.size(); ++i) f << t_unplug + s.t[i] << ",discharging,100," << s.M[i] << ',' << m0 - s.M[i] << ",0\n";
+    for (int i = 1; i <= 20; ++i)
+        f << t_unplug + s.t.back() + 0.01 * i << ",discharging,0," << s.M.back() << ',' << m0 - s.M.back() << ",0\n";
+    return dir;
+}
+
+double field(const std::string& json, const std::string& object, const std::string& key) {
+    const auto pos = json.find("\"" + object + "\": {");
+    REQUIRE(pos != std::string::npos);
+    return json_number(json.substr(pos), key);
+}
+
+}  // namespace
+
+TEST_CASE("fit: a log following a known exponential Q(M) gives its parameters back") {
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto s = integrate(law, 0.3, 100);
+    const auto dir = write_series("grandis-fit-known", s, 0.5);
+    const std::string scene = " --Ds 0.02 --Do 0.006 --d 0.001 --Mp 1 --M0 0.3";
+    const auto r = run("fit --log " + dir.string() + " --window 0.2 --M-min 0.002 --json" + scene);
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.err.empty());
+    CHECK(r.out.find("\"outcome\": \"converged\"") != std::string::npos);
+    const auto fit = r.out.substr(r.out.find("\"fit\": {"));
+    // windowed slopes of an exact discharge: the rate averaged over 0.2 s (about 1 g of
+    // mass), so within a few 1e-3 of the law
+    CHECK(field(fit, "Q_ini_kg_per_s", "value") == rel(law.initial_rate).epsilon(5e-3));
+    CHECK(field(fit, "Q_end_kg_per_s", "value") == rel(law.final_rate).epsilon(5e-3));
+    CHECK(field(fit, "M_decay_kg", "value") == rel(law.decay_mass).epsilon(1e-2));
+    CHECK(field(fit, "M_decay_kg", "lower_95") < field(fit, "M_decay_kg", "upper_95"));
+    // the theory is grandis predict's for the same scene flags
+    const auto p = run("predict --json" + scene);
+    REQUIRE(p.status == 0);
+    const auto theory = r.out.substr(r.out.find("\"theory\": {"));
+    CHECK(json_number(theory, "Q_beverloo_kg_per_s") == rel(json_number(p.out, "Q_beverloo")).epsilon(1e-14));
+    CHECK(json_number(theory, "Q_ini_kg_per_s") == rel(json_number(p.out, "Q_ini")).epsilon(1e-14));
+    CHECK(json_number(theory, "Q_end_kg_per_s") == rel(json_number(p.out, "Q_end")).epsilon(1e-14));
+    CHECK(json_number(theory, "Q_end_empirical_kg_per_s") == rel(json_number(p.out, "Q_end_empirical")).epsilon(1e-14));
+    CHECK(json_number(r.out, "M0") == rel(0.3).epsilon(1e-15));
+
+    SUBCASE("the same discharge as the LIGGGHTS fix-print file gives the same fit") {
+        const fs::path ldir = fs::temp_directory_path() / "grandis-fit-liggghts";
+        fs::remove_all(ldir);
+        fs::create_directories(ldir);
+        {
+            std::ofstream f(ldir / "out_discharge.txt");
+            f.precision(17);
+            for (std::size_t i = 0; i < s.t.size(); ++i) f << 0.5 + s.t[i] << " 100 100 " << s.M[i] << " 0.1 0.01\n";
+        }
+        const auto l = run("fit --log " + ldir.string() + " --window 0.2 --M-min 0.002 --json" + scene);
+        REQUIRE(l.status == 0);
+        CHECK(l.out.find("\"format\": \"liggghts\"") != std::string::npos);
+        const auto lfit = l.out.substr(l.out.find("\"fit\": {"));
+        CHECK(field(lfit, "M_decay_kg", "value") == rel(field(fit, "M_decay_kg", "value")).epsilon(1e-9));
+        CHECK(field(lfit, "Q_end_kg_per_s", "value") == rel(field(fit, "Q_end_kg_per_s", "value")).epsilon(1e-9));
+    }
+    SUBCASE("the summary beside series.csv sets the scene; flags win over it") {
+        {
+            std::ofstream j(dir / "summary.json");
+            j << "{\"grains\": 100, \"bulk_density\": 1500, \"packing_fraction\": 0.6, \"outcome\": \"emptied\", \"Ds\": 0.03}\n";
+        }
+        const auto a = run("fit --log " + dir.string() + " --window 0.2 --json --Do 0.006 --Mp 1");
+        REQUIRE(a.status == 0);
+        CHECK(json_number(a.out, "packing_fraction") == rel(0.6).epsilon(1e-15));
+        CHECK(json_number(a.out, "Ds") == rel(0.03).epsilon(1e-15));
+        const auto b = run("fit --log " + dir.string() + " --window 0.2 --json --Do 0.006 --Mp 1 --Ds 0.025");
+        REQUIRE(b.status == 0);
+        CHECK(json_number(b.out, "Ds") == rel(0.025).epsilon(1e-15));
+        fs::remove(dir / "summary.json");
+    }
+    SUBCASE("--csv writes the windowed Q(M), header first, and the fit in FILE.json") {
+        const auto csv = dir / "q.csv";
+        const auto c = run("fit --log " + dir.string() + " --window 0.2 --csv " + csv.string() + scene);
+        REQUIRE(c.status == 0);
+        std::ifstream f(csv);
+        std::string header, line;
+        std::getline(f, header);
+        CHECK(header.rfind("t_s,M_kg,Q_kg_per_s,Q_standard_error_kg_per_s", 0) == 0);
+        int rows = 0;
+        while (std::getline(f, line)) rows += !line.empty();
+        CHECK(rows > 100);
+        CHECK(fs::exists(csv.string() + ".json"));
+        CHECK(c.out.find("M_decay") != std::string::npos);  // the table on stdout
+    }
+}
+
+TEST_CASE("fit: a flat discharge is reported not identifiable, without numbers") {
+    const grandis::flow::exponential_rate<double> flat{3e-3, 3e-3, 0.05};
+    const auto dir = write_series("grandis-fit-flat", integrate(flat, 0.2, 100), 0.5);
+    const auto r = run("fit --log " + dir.string() + " --window 0.2 --json");
+    REQUIRE(r.status == 0);
+    const auto fit = r.out.substr(r.out.find("\"fit\": {"), r.out.find("\"theory\": {") - r.out.find("\"fit\": {"));
+    CHECK(fit.find("\"outcome\": \"not_identifiable\"") != std::string::npos);
+    CHECK(fit.find("Q_ini_kg_per_s") == std::string::npos);
+    const auto table = run("fit --log " + dir.string() + " --window 0.2");
+    CHECK(table.out.find("no estimates:") != std::string::npos);
+}
+
+TEST_CASE("fit: bad input is exit 2 with one line on stderr naming the flag, nothing on stdout") {
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto dir = write_series("grandis-fit-bad", integrate(law, 0.05, 30), 0.5);
+    const std::pair<std::string, std::string> cases[] = {
+        {"fit", "--log"},
+        {"fit --log /nonexistent/grandis-fit", "--log"},
+        {"fit --log " + dir.string() + " --window 0.001", "--window"},
+        {"fit --log " + dir.string() + " --stride -1", "--stride"},
+        {"fit --log " + dir.string() + " --skip -1", "--skip"},
+        {"fit --log " + dir.string() + " --Do -1", "--Do"},
+        {"fit --log " + dir.string() + " --summary /nonexistent/s.json", "--summary"},
+    };
+    for (const auto& [args, flag] : cases) {
+        CAPTURE(args);
+        const auto r = run(args);
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(flag) != std::string::npos);
+        CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    }
+    const auto h = run("fit --help");
+    CHECK(h.status == 0);
+    for (const char* flag : {"--log", "--window", "--stride", "--skip", "--M-min", "--summary", "--csv", "--json", "--closure"})
+        CHECK(h.out.find(flag) != std::string::npos);
+}
