@@ -284,12 +284,14 @@ int run_fit(int argc, char** argv) {
             std::ofstream out(csv_path);
             if (!out) throw cli::usage_error("flag --csv: cannot write '" + csv_path + "'");
             out.precision(12);
-            out << "t_s,M_kg,Q_kg_per_s,Q_standard_error_kg_per_s,samples_count,fitted,Q_fit_kg_per_s,Q_quasi_static_kg_per_s\n";
+            // Q_fit_kg_per_s only where the fit converged (no empty cells)
+            out << "t_s,M_kg,Q_kg_per_s,Q_standard_error_kg_per_s,samples_count,fitted_flag,Q_quasi_static_kg_per_s"
+                << (fit.estimates ? ",Q_fit_kg_per_s\n" : "\n");
             for (const auto& r : rates) {
                 out << r.time << ',' << r.mass << ',' << r.flow_rate << ',' << r.standard_error << ',' << r.samples << ','
-                    << (r.mass >= mass_min ? 1 : 0) << ',';
-                if (fit.estimates) out << fit.estimates->law()(r.mass);
-                out << ',' << qs.rate(std::max(r.mass, 0.0)).flow_rate << '\n';
+                    << (r.mass >= mass_min ? 1 : 0) << ',' << qs.rate(std::max(r.mass, 0.0)).flow_rate;
+                if (fit.estimates) out << ',' << fit.estimates->law()(r.mass);
+                out << '\n';
             }
             if (!out.flush()) throw cli::usage_error("flag --csv: cannot write '" + csv_path + "'");
             std::ofstream meta(csv_path + ".json");

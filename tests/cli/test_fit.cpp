@@ -8,6 +8,7 @@
 #include "relative.hpp"
 #include "run_program.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -134,9 +135,15 @@ TEST_CASE("fit: a log following a known exponential Q(M) gives its parameters ba
         std::ifstream f(csv);
         std::string header, line;
         std::getline(f, header);
-        CHECK(header.rfind("t_s,M_kg,Q_kg_per_s,Q_standard_error_kg_per_s", 0) == 0);
+        CHECK(header == "t_s,M_kg,Q_kg_per_s,Q_standard_error_kg_per_s,samples_count,fitted_flag,Q_quasi_static_kg_per_s,Q_fit_kg_per_s");
         int rows = 0;
-        while (std::getline(f, line)) rows += !line.empty();
+        while (std::getline(f, line)) {
+            if (line.empty()) continue;
+            ++rows;
+            CHECK(std::count(line.begin(), line.end(), ',') == 7);  // every cell filled
+            CHECK(line.find(",,") == std::string::npos);
+            CHECK(line.back() != ',');
+        }
         CHECK(rows > 100);
         CHECK(fs::exists(csv.string() + ".json"));
         CHECK(c.out.find("M_decay") != std::string::npos);  // the table on stdout
