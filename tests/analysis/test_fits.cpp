@@ -41,12 +41,17 @@ namespace fl = grandis::flow;
 
 namespace {
 
+// light: the exact-data and degenerate-data loops (smaller under the sanitizers, which
+// slow every loop); flat_refused: the accepted count of flat noisy sets refused
+// (measured rate 0.969; the threshold 4 binomial sd below it)
 #ifdef GRANDIS_SANITIZE_BUILD
 constexpr int trials = 200;
 constexpr double band_lo = 0.905, band_hi = 0.995;
+constexpr int light = 40, flat_sets = 100, flat_refused = 90;
 #else
 constexpr int trials = 1000;
 constexpr double band_lo = 0.93, band_hi = 0.97;
+constexpr int light = 200, flat_sets = 200, flat_refused = 184;
 #endif
 
 double uniform(std::mt19937_64& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
@@ -119,7 +124,7 @@ TEST_CASE("exponential Q(M): 95 % intervals cover the truth in 95 % of seeded tr
 TEST_CASE("exponential Q(M): exact data give the parameters to rounding; agrees with the variable-projection fit") {
     std::mt19937_64 rng(7);
     double worst = 0;
-    for (int trial = 0; trial < 200; ++trial) {
+    for (int trial = 0; trial < light; ++trial) {
         const auto c = draw_exponential(rng, false);
         const auto f = an::fit_exponential_rate_lm(c.mass, c.rate);
         REQUIRE(f.converged());
@@ -134,7 +139,7 @@ TEST_CASE("exponential Q(M): exact data give the parameters to rounding; agrees 
     // noisy data: the same least-squares optimum as flow::fit_exponential_rate (a 1-D
     // Brent search over M_decay with the linear part solved exactly: an independent method)
     std::mt19937_64 rng2(11);
-    for (int trial = 0; trial < 50; ++trial) {
+    for (int trial = 0; trial < light / 4; ++trial) {
         const auto c = draw_exponential(rng2, true);
         const auto f = an::fit_exponential_rate_lm(c.mass, c.rate);
         const auto g = fl::fit_exponential_rate(c.mass, c.rate);
@@ -170,12 +175,12 @@ TEST_CASE("exponential Q(M): degenerate data give the documented outcome, no est
         // the rules refuse it in 96.9 % of 1000 seeded sets (measured); asserted: >= 92 %
         // of 200 (binomial sd 1.2 %)
         int refused = 0;
-        for (int rep = 0; rep < 200; ++rep) {
+        for (int rep = 0; rep < flat_sets; ++rep) {
             for (auto& q : flat_noisy) q = 1e-3 + 1e-5 * normal(rng);
             const auto g = an::fit_exponential_rate_lm(mass, flat_noisy);
             refused += g.outcome == an::fit_outcome::not_identifiable && !g.estimates && !g.reason.empty();
         }
-        CHECK(refused >= 184);
+        CHECK(refused >= flat_refused);
     }
     SUBCASE("a straight line: M_decay runs off beyond the mass range") {
         const auto f = an::fit_exponential_rate_lm(mass, line);
@@ -253,7 +258,7 @@ TEST_CASE("power law: intervals cover b and A in 95 % of seeded trials, unweight
 
 TEST_CASE("power law: exact data, replicate groups, degenerate and bad input") {
     std::mt19937_64 rng(5);
-    for (int trial = 0; trial < 100; ++trial) {
+    for (int trial = 0; trial < light / 2; ++trial) {
         const double b = uniform(rng, -3, 3), a = log_uniform(rng, 1e-6, 1e3);
         std::vector<double> x, y;
         for (int i = 0; i < 8; ++i) {
@@ -334,7 +339,7 @@ TEST_CASE("Beverloo: C and k fitted together, intervals cover them in 95 % of se
 TEST_CASE("Beverloo: exact data give C and k to rounding; degenerate and bad input") {
     std::mt19937_64 rng(123);
     double worst = 0;
-    for (int trial = 0; trial < 200; ++trial) {
+    for (int trial = 0; trial < light; ++trial) {
         const auto c = draw_beverloo(rng, false);
         const auto f = an::fit_beverloo(c.orifice, c.rate, c.rho_b, c.g, c.d);
         REQUIRE(f.converged());
@@ -379,7 +384,7 @@ TEST_CASE("chi of Eq. (eq:scaling): exact data, coverage, validity count, too fe
             outside += !(s.silo.silo_diameter < 10 * s.silo.orifice_diameter &&
                          grandis::piston_pressure(s) > 10 * s.gravity * grandis::bulk_density(s) * s.silo.silo_diameter);
         }
-        if (trial < 50) {
+        if (trial < light / 4) {
             const auto f = an::fit_chi(scenes, exact);
             REQUIRE(f.converged());
             CHECK(f.chi->value == rel(chi).epsilon(1e-13));
