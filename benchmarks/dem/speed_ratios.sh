@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Speed ratios of two builds of the DEM kernel in one run (docs/performance.md):
+# dem_kernel_speed of a baseline build and of the current build, run alternately on the
+# same saved discharge state, on 1 and 2 threads; medians of RUNS runs each.
+#
+#   benchmarks/dem/speed_ratios.sh BASE_BIN NEW_BIN [RUNS=5] [STEPS=4000] [STATE=/tmp/dem_speed_state.bin] [GRAINS=3000]
+#
+# BASE_BIN: dem_kernel_speed built from the baseline's headers, e.g.
+#   git worktree add --detach /tmp/grandis-base main
+#   g++ -std=c++20 -O3 -DNDEBUG -fopenmp -I/usr/include/eigen3 -I/tmp/grandis-base/include \
+#       -I/tmp/grandis-base/examples benchmarks/dem/kernel_speed.cpp -o /tmp/kernel_base
+# NEW_BIN: build/release/bin/dem_kernel_speed. The state is prepared by NEW_BIN once
+# (the checkpoint format is shared by both builds). Prints the load (uptime) before and
+# after, each run's particle-steps/s, the medians and the ratios.
+set -euo pipefail
+base=$1 new=$2 runs=${3:-5} steps=${4:-4000} state=${5:-/tmp/dem_speed_state.bin} grains=${6:-3000}
+[[ -f $state ]] || "$new" --prepare "$state" --grains "$grains" > /dev/null
+echo "load before: $(uptime)"
+declare -A wall cpu m
+for ((k = 0; k < runs; ++k)); do
+    for t in 1 2; do
+        for which in base new; do
+            bin=$base; [[ $which == new ]] && bin=$new
+            line=$(OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive} "$bin" --state "$state" --steps "$steps" --threads "$t" --grains "$grains")
+            w=$(sed -n 's/.*"particle_steps_per_second": \([0-9.e+]*\).*/\1/p' <<< "$line")
+            c=$(sed -n 's/.*"particle_steps_per_cpu_second": \([0-9.e+]*\).*/\1/p' <<< "$line")
+            wall[$which$t]="${wall[$which$t]:-} $w"
+            cpu[$which$t]="${cpu[$which$t]:-} $c"
+            echo "run $k threads $t $which: $w particle-steps/s (wall), $c per CPU second"
+        done
+    done
+done
+echo "load after: $(uptime)"
+median() { tr ' ' '\n' | grep -v '^$' | sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : 0.5*(a[NR/2]+a[NR/2+1])}'; }
+for key in base1 new1 base2 new2; do
+    m[w$key]=$(echo "${wall[$key]}" | median)
+    m[c$key]=$(echo "${cpu[$key]}" | median)
+    echo "median $key: ${m[w$key]} particle-steps/s (wall), ${m[c$key]} per CPU second"
+done
+# 1 thread: per CPU second is the honest measure on a shared machine; 2 threads: only
+# wall time means anything, and only on a quiet machine.
+awk -v b1="${m[cbase1]}" -v n1="${m[cnew1]}" -v wb1="${m[wbase1]}" -v wn1="${m[wnew1]}" \
+    -v b2="${m[wbase2]}" -v n2="${m[wnew2]}" 'BEGIN {
+    printf "new/base, 1 thread, per CPU second: %.3f (wall: %.3f)\n", n1/b1, wn1/wb1
+    printf "new/base, 2 threads, wall: %.3f\n", n2/b2
+    printf "2 threads/1 thread, wall: base %.3f, new %.3f\n", b2/wb1, n2/wn1 }'
