@@ -4,11 +4,14 @@
 
 #include "relative.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
 
 #include <grandis/dem/dem.hpp>
+
+#include "scenes.hpp"
 
 using namespace grandis::dem;
 
@@ -191,4 +194,40 @@ TEST_CASE("deterministic for a fixed thread count; 1 and 2 threads agree closely
     double worst = 0;
     for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - c[i]));
     CHECK(worst < 1e-6); // chaotic divergence from summation order stays small over 8 ms
+}
+
+TEST_CASE("teams of 2 to 4 threads give one thread's forces to rounding (seeded boxes)") {
+    // Each extra thread clears and adds only the grains its rows' pairs reach: a grain
+    // left out would miss a whole contact force, far above the rounding of the order of
+    // summation checked here. Scenes: tests/dem/scenes.hpp, 1500 steps (most grains resting in contact).
+    for (std::uint64_t seed = 21; seed <= 26; ++seed) {
+        particle_system one = grandis_test::random_box(seed, 1);
+        for (int k = 0; k < 1500; ++k) one.step();
+        for (int threads = 2; threads <= 4; ++threads) {
+            particle_system many = one;
+            many.threads = threads;
+            many.invalidate();
+            many.refresh_forces();
+            particle_system ref = one;
+            ref.invalidate();
+            ref.refresh_forces();
+            double worst = 0, scale = 0;
+            using field = const grain_array<double> particle_system::*;
+            const field forces[3] = {&particle_system::fx, &particle_system::fy, &particle_system::fz};
+            const field torques[3] = {&particle_system::tx, &particle_system::ty, &particle_system::tz};
+            for (std::size_t i = 0; i < ref.size(); ++i) {
+                const double weight = std::abs(ref.mass[i] * ref.gravity[2]); // each grain's own scale
+                for (int c = 0; c < 3; ++c) {
+                    const double f = (ref.*forces[c])[i], t = (ref.*torques[c])[i];
+                    worst = std::max(worst, std::abs((many.*forces[c])[i] - f) / (std::abs(f) + weight));
+                    worst = std::max(worst, std::abs((many.*torques[c])[i] - t) / (std::abs(t) + weight * ref.radius[i]));
+                    scale = std::max(scale, std::abs(f));
+                }
+            }
+            INFO("seed " << seed << ", " << threads << " threads, " << ref.size() << " grains, " << ref.nbr.size()
+                         << " list entries");
+            REQUIRE(scale > 0);
+            CHECK(worst < 1e-9);
+        }
+    }
 }

@@ -568,20 +568,26 @@ private:
             } else {
                 for (int c = 0; c < 6; ++c) F[c] = buf_.data() + (static_cast<std::size_t>(t - 1) * 6 + c) * n;
             }
-            for (int c = 0; c < 6; ++c) std::fill(F[c], F[c] + n, 0.0);
-            step_tally& acc = part[static_cast<std::size_t>(t)];
             const std::size_t r0 = split_[static_cast<std::size_t>(t)], r1 = split_[static_cast<std::size_t>(t) + 1];
+            // Only the range this thread's pairs reach is cleared (and summed below).
+            const std::size_t z0 = t == 0 ? 0 : r0, z1 = t == 0 ? n : reach_[static_cast<std::size_t>(t)];
+            for (int c = 0; c < 6; ++c) std::fill(F[c] + z0, F[c] + z1, 0.0);
+            step_tally& acc = part[static_cast<std::size_t>(t)];
             if (check_pairs) pair_forces<Advance, true>(r0, r1, F, acc);
             else pair_forces<Advance, false>(r0, r1, F, acc);
 #pragma omp barrier
             const auto [lo, hi] = chunk(n);
             double* pf = profiling ? prof.data() + static_cast<std::size_t>(t) * nbins : nullptr;
-            for (std::size_t i = lo; i < hi; ++i) {
-                for (int u = 1; u < team; ++u) {
-                    const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
+            for (int u = 1; u < team; ++u) { // in thread order: the sums do not depend on timing
+                const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
+                const std::size_t b0 = std::max(lo, split_[static_cast<std::size_t>(u)]);
+                const std::size_t b1 = std::min(hi, reach_[static_cast<std::size_t>(u)]);
+                for (std::size_t i = b0; i < b1; ++i) {
                     fx.v_[i] += B[i]; fy.v_[i] += B[n + i]; fz.v_[i] += B[2 * n + i];
                     tx.v_[i] += B[3 * n + i]; ty.v_[i] += B[4 * n + i]; tz.v_[i] += B[5 * n + i];
                 }
+            }
+            for (std::size_t i = lo; i < hi; ++i) {
                 fx.v_[i] += mass.v_[i] * gravity[0]; fy.v_[i] += mass.v_[i] * gravity[1]; fz.v_[i] += mass.v_[i] * gravity[2];
                 wall_forces(i, acc, pf, nbins, Advance);
                 if (kick > 0) {
@@ -605,6 +611,7 @@ private:
     bool initialised_{false};
     std::vector<double> buf_;
     std::vector<std::size_t> split_;
+    std::vector<std::size_t> reach_; ///< reach_[u]: one past the last grain thread u's pairs write
     int team_{1 << 30}; ///< the team of the last force evaluation (capped by `threads`)
     bool piston_fresh_{false}; ///< placed since the last step: at rest, never kicked
     bool check_pairs_{true};   ///< the next evaluation checks pair overlaps (set by rebuild())
@@ -729,6 +736,15 @@ private:
         std::size_t t = 1;
         for (std::size_t i = 0; i < n && t < T; ++i)
             while (t < T && row_start.v_[i] + i >= total * t / T) split_[t++] = i;
+        // Thread u writes forces to grains [split_[u], reach_[u]) only: its rows and their
+        // partners (a half list's partners follow the owner).
+        reach_.assign(T, 0);
+        for (std::size_t u = 0; u < T; ++u) {
+            std::size_t top = split_[u + 1];
+            for (std::uint32_t k = row_start.v_[split_[u]]; k < row_start.v_[split_[u + 1]]; ++k)
+                top = std::max<std::size_t>(top, nbr.v_[k] + 1);
+            reach_[u] = top;
+        }
     }
 
     // Advance: add v_t dt to each history (a step's evaluation); else evaluate the stored
