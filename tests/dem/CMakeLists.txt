@@ -59,3 +59,8 @@ set_tests_properties(dem_cli_t_max_bound PROPERTIES LABELS dem WILL_FAIL TRUE)
 add_test(NAME dem_cli_t_max_bound_message COMMAND $<TARGET_FILE:grandis_cli> dem --t-max 1e50 --reinsert)
 set_tests_properties(dem_cli_t_max_bound_message PROPERTIES LABELS dem
     PASS_REGULAR_EXPRESSION "--t-max = 1e\\+50 is invalid: valid range is \\[0, [0-9.e+]+\\] s: at most 2\\^50 steps of dt")
+
+# A settled column held before the piston and continued with one equals the run of that
+# piston from the start (the study runner shares one column per geometry and seed).
+grandis_add_test(test_dem_settled SOURCES test_settled.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
+set_tests_properties(test_dem_settled PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

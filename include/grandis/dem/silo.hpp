@@ -75,6 +75,14 @@ struct silo_config {
     std::string out_dir;           ///< CSV and snapshots go here; empty: no files
     double vtk_every{0};           ///< s between VTK snapshots; 0: none
     double checkpoint_every{0};    ///< s between checkpoints; 0: none
+    /// s of wall time between checkpoints (0: none), besides checkpoint_every: a long run
+    /// loses at most this much work when killed. Does not change the run (a checkpoint
+    /// only flushes the files and saves the state).
+    double checkpoint_wall_every{0};
+    /// Stop once the settled column is measured, before the piston is placed and the plug
+    /// removed: run() saves the state to checkpoint.bin (outcome "settled"), which
+    /// from_settled() continues with any piston mass. Not part of the scene.
+    bool hold_settled{false};
     bool progress{true};           ///< progress on stderr: a \r line on a terminal, else plain lines
     double progress_every{10};     ///< s of wall time between plain progress lines (stderr not a terminal)
 };
@@ -129,7 +137,7 @@ struct silo_result {
     double discharged_mass{0};        ///< kg
     std::size_t discharged_grains{0};
     std::size_t remaining_grains{0};
-    std::string outcome;              ///< "emptied", "clogged", "t_max", "interrupted"
+    std::string outcome;              ///< "emptied", "clogged", "t_max", "interrupted", "settled" (hold_settled)
     int stop_signal{0};               ///< the signal that interrupted the run (outcome "interrupted")
     std::string checkpoint;           ///< the checkpoint written when the run was interrupted
     double stopped_at{0};             ///< simulated time of the interruption (s)
@@ -187,6 +195,31 @@ public:
         silo_simulation fresh(c); // every check of a fresh run, and the scene's derived state
         silo_simulation s(c, nullptr);
         s.load(path, fresh, c.dt);
+        return s;
+    }
+
+    /// Continues a settled column held by a run with hold_settled and no piston (its
+    /// checkpoint.bin) with the piston of `c`: the piston is placed and the protocol goes
+    /// on exactly as the run of `c` from the start would at that step (the same files in
+    /// out_dir when the column's series.csv, wall_profile.csv and discharged.csv are copied
+    /// there first). `c` is the column's scene but for piston_mass; its checks are a fresh
+    /// run's with that piston (stiffness, time step: dt = 0 takes the column's step, which
+    /// must be valid for the piston; the run of `c` from the start equals this one only
+    /// with that same dt, as the default dt shrinks with the piston's load). A checkpoint
+    /// that is not a held, measured column is a checkpoint_error.
+    static silo_simulation from_settled(const std::string& path, const silo_config& c) {
+        silo_simulation fresh(c); // the checks of a fresh run with this piston
+        silo_config column = c;
+        column.physics.piston_mass = 0;
+        silo_simulation s(column, nullptr);
+        s.load(path, fresh, c.dt);
+        if (s.ph != phase::static_measure || !(s.sys.time - s.phase_start_ >= s.cfg.static_window))
+            throw checkpoint_error("checkpoint " + path + ": not a settled column held before the piston (phase " +
+                                   phase_name(s.ph) + "; write it with hold_settled)");
+        s.cfg.physics.piston_mass = c.physics.piston_mass;
+        s.cfg.hold_settled = c.hold_settled;
+        s.held_ = false;
+        s.leave_static_measure(s.sys.time);
         return s;
     }
 
@@ -312,7 +345,19 @@ public:
     silo_result run() {
         open_outputs();
         wall_start_ = std::chrono::steady_clock::now();
+        last_wall_checkpoint_ = wall_start_;
         while (ph != phase::done) {
+            if (held_ && cfg.hold_settled) { // the measured column, before the piston
+                res.outcome = "settled";
+                res.checkpoint = checkpoint_path();
+                save(res.checkpoint);
+                res.stopped_at = sys.time;
+                break;
+            }
+            if (held_) { // a held column restarted without hold_settled: go on
+                held_ = false;
+                leave_static_measure(sys.time);
+            }
             advance();
             if (stop_request != 0 && ph != phase::done) {
                 res.outcome = "interrupted";
@@ -351,12 +396,20 @@ public:
         if (t + 0.5 * sys.dt >= next_sample_) { sample(); next_sample_ += cfg.sample_interval; }
         if (cfg.vtk_every > 0 && t + 0.5 * sys.dt >= next_vtk_) { snapshot(); next_vtk_ += cfg.vtk_every; }
         transitions();
-        if (cfg.checkpoint_every > 0 && t + 0.5 * sys.dt >= next_checkpoint_ && ph != phase::done) {
+        const bool sim_due = cfg.checkpoint_every > 0 && t + 0.5 * sys.dt >= next_checkpoint_;
+        bool wall_due = false;
+        if (cfg.checkpoint_wall_every > 0) {
+            const auto now = std::chrono::steady_clock::now();
+            if (last_wall_checkpoint_ == std::chrono::steady_clock::time_point{}) last_wall_checkpoint_ = now;
+            wall_due = std::chrono::duration<double>(now - last_wall_checkpoint_).count() >= cfg.checkpoint_wall_every;
+        }
+        if ((sim_due || wall_due) && ph != phase::done) {
             // A wall change of this step (unplug, piston) is evaluated now, as the next
             // step would: the saved state is the one a restart continues from.
             if (!sys.forces_current()) sys.refresh_forces();
             save(checkpoint_path());
-            next_checkpoint_ += cfg.checkpoint_every;
+            if (sim_due) next_checkpoint_ += cfg.checkpoint_every;
+            if (wall_due) last_wall_checkpoint_ = std::chrono::steady_clock::now();
         }
         progress_line();
     }
@@ -439,6 +492,8 @@ private:
     std::array<std::uint64_t, 3> output_bytes_{no_output, no_output, no_output};
     bool resumed_{false};
     std::string loaded_from_;
+    bool held_{false}; ///< hold_settled: the column is measured, the piston not yet placed
+    std::chrono::steady_clock::time_point last_wall_checkpoint_{};
 
     double top_of_fill_{0};
     struct pending_grain { double x, y, z, r, vx, vy; };
@@ -703,6 +758,9 @@ private:
         protocol_fields(a, *this);
         a.finish();
         check_loaded(a, fresh, dt_given);
+        // Only a held run saves a measured column still in the static phase (the others
+        // leave it in the step that measures it).
+        held_ = ph == phase::static_measure && sys.time - phase_start_ >= cfg.static_window;
         sys.threads = cfg.threads;
         resumed_ = true;
         if (ph == phase::discharging) {
@@ -987,16 +1045,8 @@ private:
                     res.base_pressure_static = static_acc_.base_force / std::max(1.0, static_steps_) / As;
                     res.wall_force_static = static_acc_.side_force / std::max(1.0, static_steps_);
                     measure_bulk_density();
-                    if (cfg.physics.piston_mass > 0) {
-                        double zmax = 0;
-                        for (std::size_t i = 0; i < sys.size(); ++i) zmax = std::max(zmax, sys.z[i] + sys.radius[i]);
-                        const double dmin = cfg.physics.grains.diameter * (1 - cfg.polydispersity);
-                        sys.place_piston(zmax + 1e-3 * dmin, cfg.physics.piston_mass, sys.walls.silo_radius - 0.25 * dmin);
-                        ph = phase::piston_settling;
-                    } else {
-                        unplug();
-                    }
-                    phase_start_ = t;
+                    if (cfg.hold_settled) { held_ = true; break; } // from_settled() goes on from here
+                    leave_static_measure(t);
                 }
                 break;
             case phase::discharging: {
@@ -1026,6 +1076,21 @@ private:
             }
             default: break;
         }
+    }
+
+    // The end of the static measurement: the piston is placed on the column (or, with
+    // none, the plug removed) at time t.
+    void leave_static_measure(double t) {
+        if (cfg.physics.piston_mass > 0) {
+            double zmax = 0;
+            for (std::size_t i = 0; i < sys.size(); ++i) zmax = std::max(zmax, sys.z[i] + sys.radius[i]);
+            const double dmin = cfg.physics.grains.diameter * (1 - cfg.polydispersity);
+            sys.place_piston(zmax + 1e-3 * dmin, cfg.physics.piston_mass, sys.walls.silo_radius - 0.25 * dmin);
+            ph = phase::piston_settling;
+        } else {
+            unplug();
+        }
+        phase_start_ = t;
     }
 
     double tally_base_pressure_now() const { return sys.tally.base_force / silo_area(cfg.physics); }
