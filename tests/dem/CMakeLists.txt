@@ -64,3 +64,10 @@ set_tests_properties(dem_cli_t_max_bound_message PROPERTIES LABELS dem
 # piston from the start (the study runner shares one column per geometry and seed).
 grandis_add_test(test_dem_settled SOURCES test_settled.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
 set_tests_properties(test_dem_settled PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# `grandis study`: resumed after SIGKILL and SIGTERM to the uninterrupted results,
+# finished points skipped, damaged ones run again, bad study files refused by line.
+grandis_add_test(test_dem_study SOURCES test_study.cpp LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_study PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_study grandis_cli)
+set_tests_properties(test_dem_study PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

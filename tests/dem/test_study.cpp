@@ -1,0 +1,230 @@
+// `grandis study` runs a study file's points, resumes after a kill or a signal to the
+// results of an uninterrupted run (byte for byte, whatever the worker count), skips what
+// is finished, runs again a point whose files are damaged, and refuses a bad study file
+// naming its line, field, value and valid range (exit 2, nothing on stdout).
+//
+// Scene: one geometry (D_s = 8 mm, D_o = 5 mm, d = 1 mm, 40 grains; 30 under the
+// sanitizers), 3 seeds, pistons 0 and 5 g, discharges of 0.05 s (0.03 s); checkpoints
+// every 0.02 s of wall time. The kill comes once a point has written a checkpoint.
+#include <doctest/doctest.h>
+
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "run_program.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using grandis_test::run_program;
+
+#ifdef GRANDIS_SANITIZE_BUILD
+const std::string grains = "30", t_max = "0.03";
+#else
+const std::string grains = "40", t_max = "0.05";
+#endif
+
+std::string read_bytes(const fs::path& path) {
+    std::ifstream f(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+void write_bytes(const fs::path& path, const std::string& s) { std::ofstream(path, std::ios::binary) << s; }
+
+fs::path write_study(const fs::path& root) {
+    const fs::path f = root / "tiny.study";
+    write_bytes(f, "# a tiny study\n"
+                   "defaults d=0.001 rho=2500 grains=" + grains + " dt=5e-6 t_max=" + t_max +
+                       " sample_interval=0.002 ke_threshold=1e-9 stall_time=0.05 seeds=1,2,3\n"
+                       "geometry a Ds=0.008 Do=0.005   # 8 mm silo\n"
+                       "masses 0 0.005\n");
+    return f;
+}
+
+// The points' files without what depends on the wall clock (times, whether resumed, the
+// seal over them).
+std::map<std::string, std::string> results(const fs::path& out) {
+    std::map<std::string, std::string> r;
+    for (const auto& e : fs::directory_iterator(out / "points")) {
+        std::string s = read_bytes(e.path());
+        if (e.path().extension() == ".json")
+            for (const char* key : {"\"wall_time_s\"", "\"resumed\"", "\"column_wall_time_s\"", "\"check\""}) {
+                const auto p = s.find(key);
+                if (p != std::string::npos) s.erase(p, s.find_first_of(",}", p) - p);
+            }
+        r[e.path().filename().string()] = s;
+    }
+    return r;
+}
+
+pid_t spawn(const std::string& args, const fs::path& log) {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    const pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        const std::string cmd = std::string("exec ") + GRANDIS_CLI + " " + args + " >" + log.string() + ".out 2>" + log.string() + ".err";
+        execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        _exit(98);
+    }
+    return pid;
+}
+
+int wait_for(pid_t pid) {
+    int st = 0;
+    REQUIRE(waitpid(pid, &st, 0) == pid);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : (WIFSIGNALED(st) ? -WTERMSIG(st) : -1000);
+}
+
+// The points' (not the columns') checkpoints in work/ and their inodes (each atomic
+// write renames a new file over the last).
+std::map<std::string, ino_t> point_checkpoints(const fs::path& out) {
+    std::map<std::string, ino_t> r;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out / "work", ec)) {
+        struct stat st {};
+        if (stat((e.path() / "checkpoint.bin").c_str(), &st) == 0) r[e.path().string()] = st.st_ino;
+    }
+    return r;
+}
+
+// Runs the study in `out` and sends `signo` once a point has written a new checkpoint;
+// the exit status (negative: killed by that signal).
+int run_and_stop(const std::string& args, const fs::path& out, const fs::path& log, int signo) {
+    const auto before = point_checkpoints(out);
+    const pid_t pid = spawn(args, log);
+    const auto start = std::chrono::steady_clock::now();
+    for (;;) {
+        bool fresh = false;
+        for (const auto& [path, inode] : point_checkpoints(out))
+            if (!before.count(path) || before.at(path) != inode) fresh = true;
+        if (fresh) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        int st = 0;
+        if (waitpid(pid, &st, WNOHANG) == pid) FAIL("the study ended before a point wrote a checkpoint");
+        if (std::chrono::steady_clock::now() - start > std::chrono::seconds(120)) {
+            kill(pid, SIGKILL);
+            FAIL("no point checkpoint within 120 s");
+        }
+    }
+    kill(pid, signo);
+    return wait_for(pid);
+}
+
+} // namespace
+
+TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study's results; finished points are skipped") {
+    const fs::path root = fs::temp_directory_path() / ("grandis_study_" + std::to_string(getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const fs::path study = write_study(root), ref = root / "ref", cut = root / "cut";
+    const std::string common = "study --file " + study.string() + " --json --checkpoint-wall 0.02 --out ";
+    const auto r0 = run_program(GRANDIS_CLI, common + ref.string() + " --jobs 1");
+    INFO("stderr: " << r0.err);
+    REQUIRE(r0.status == 0);
+    CHECK(r0.out.find("\"points\": 6, \"ran\": 6, \"skipped\": 0") != std::string::npos);
+    const auto want = results(ref);
+    REQUIRE(want.size() == 12);
+
+    // SIGKILL, then SIGTERM, then to the end; two workers this time.
+    CHECK(run_and_stop(common + cut.string() + " --jobs 2", cut, root / "kill", SIGKILL) == -SIGKILL);
+    const int st = run_and_stop(common + cut.string() + " --jobs 2", cut, root / "term", SIGTERM);
+    CHECK(st == 128 + SIGTERM);
+    CHECK(read_bytes(root / "term.out").empty());
+    CHECK(read_bytes(root / "term.err").find("rerun the same command to go on") != std::string::npos);
+    CHECK(!point_checkpoints(cut).empty()); // the stopped point is saved
+    const auto r1 = run_program(GRANDIS_CLI, common + cut.string() + " --jobs 2");
+    INFO("resume stderr: " << r1.err);
+    REQUIRE(r1.status == 0);
+    const auto got = results(cut);
+    CHECK(got.size() == want.size());
+    for (const auto& [name, text] : want) {
+        INFO(name);
+        CHECK(got.count(name) == 1);
+        if (got.count(name)) CHECK(got.at(name) == text);
+    }
+    bool resumed = false;
+    for (const auto& e : fs::directory_iterator(cut / "points"))
+        resumed = resumed || read_bytes(e.path()).find("\"resumed\": true") != std::string::npos;
+    CHECK(resumed); // at least one point went on from its checkpoint
+
+    // A rerun skips every finished point.
+    const auto r2 = run_program(GRANDIS_CLI, common + cut.string());
+    CHECK(r2.status == 0);
+    CHECK(r2.out.find("\"points\": 6, \"ran\": 0, \"skipped\": 6, \"rerun_damaged\": 0") != std::string::npos);
+
+    // Damaged files: a flipped byte in a CSV, a truncated JSON, an edited value in a JSON.
+    const fs::path pts = cut / "points";
+    std::string csv = read_bytes(pts / "a_Mp0.005_s2.csv");
+    csv[csv.size() / 2] ^= 0x01;
+    write_bytes(pts / "a_Mp0.005_s2.csv", csv);
+    const std::string js = read_bytes(pts / "a_Mp0_s1.json");
+    write_bytes(pts / "a_Mp0_s1.json", js.substr(0, js.size() / 2));
+    std::string edited = read_bytes(pts / "a_Mp0_s3.json");
+    const auto p = edited.find("\"discharged_grains\": ") + 21;
+    edited[p] = edited[p] == '9' ? '8' : '9';
+    write_bytes(pts / "a_Mp0_s3.json", edited);
+    const auto r3 = run_program(GRANDIS_CLI, common + cut.string());
+    INFO("damage stderr: " << r3.err);
+    CHECK(r3.status == 0);
+    CHECK(r3.out.find("\"points\": 6, \"ran\": 3, \"skipped\": 3, \"rerun_damaged\": 3") != std::string::npos);
+    CHECK(r3.err.find("a_Mp0.005_s2: its CSV is missing or damaged; running it again") != std::string::npos);
+    CHECK(r3.err.find("a_Mp0_s1: its JSON is incomplete; running it again") != std::string::npos);
+    CHECK(r3.err.find("a_Mp0_s3: its JSON does not match its check (damaged); running it again") != std::string::npos);
+    CHECK(results(cut) == want);
+
+    // A study whose scene changed runs the changed points again (stale results are not trusted).
+    write_bytes(study, read_bytes(study) + "geometry b Ds=0.008 Do=0.005 seeds=1\nmasses 0\n");
+    const auto r4 = run_program(GRANDIS_CLI, common + cut.string());
+    CHECK(r4.out.find("\"points\": 7, \"ran\": 1, \"skipped\": 6") != std::string::npos);
+    fs::remove_all(root);
+}
+
+TEST_CASE("a bad study file is refused naming the line, the field, the value and the valid range") {
+    const fs::path root = fs::temp_directory_path() / ("grandis_study_bad_" + std::to_string(getpid()));
+    fs::create_directories(root);
+    const fs::path f = root / "bad.study";
+    const std::string head = "defaults grains=40 t_max=0.01\n";
+    auto refused = [&](const std::string& body, const std::string& message) {
+        write_bytes(f, head + body);
+        const auto r = run_program(GRANDIS_CLI, "study --file " + f.string() + " --out " + (root / "out").string());
+        INFO(body << "-> " << r.err);
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(message) != std::string::npos);
+    };
+    const std::string at2 = "grandis study: " + f.string() + ":2: ", at3 = "grandis study: " + f.string() + ":3: ";
+    refused("geometry a Ds=-0.01\nmasses 0\n", at2 + "field Ds = -0.01 is invalid: valid range is (0, inf) m");
+    refused("geometry a Ds=abc\nmasses 0\n", at2 + "field Ds = 'abc' is not a finite number");
+    refused("geometry a grains=2.5\nmasses 0\n", at2 + "field grains = 2.5 is invalid: valid range is integers in [1, 5e7]");
+    refused("geometry a Ds=0.008 Do=0.005\nmasses 0 -1\n", at3 + "field masses = -1 is invalid: valid range is [0, inf) kg");
+    refused("geometry a Ds=0.008 Do=0.005\npressures 1e3 1000\n", at3 + "pressures 1000: the piston mass 0.0051239 kg of geometry 'a' is already listed on line 3");
+    refused("geometry a Ds=0.008 Do=0.005 seeds=1,x\nmasses 0\n", at2 + "field seeds: 'x' in '1,x' is not a non-negative integer");
+    refused("geometry a Ds=0.008 Do=0.005 colour=red\nmasses 0\n", at2 + "unknown field 'colour'");
+    refused("masses 0\n", at2 + "'masses' before the first 'geometry' line");
+    refused("geometry a Ds=0.008 Do=0.005\nmasses 0\ngeometry a\n", "grandis study: " + f.string() + ":4: geometry name 'a' is already used on line 2");
+    refused("geometry a Ds=0.008 Do=0.005\n", at2 + "geometry 'a' has no 'pressures' or 'masses' line");
+    refused("piston 1\n", at2 + "unknown keyword 'piston'");
+    // Checked by the kernel, placed on the study file's line: a restitution beyond 1, a
+    // piston the grains cannot carry (on its masses line).
+    refused("geometry a Ds=0.008 Do=0.005 e=1.5\nmasses 0\n", at2 + "geometry 'a', piston mass 0 kg: e = 1.5 is invalid: valid range is");
+    refused("geometry a Ds=0.008 Do=0.005\nmasses 0\nmasses 50\n",
+            "grandis study: " + f.string() + ":4: geometry 'a', piston mass 50 kg: piston mass (from pressures/masses) = 50 is invalid: valid range is [0, ");
+    const auto r = run_program(GRANDIS_CLI, "study --file " + (root / "none.study").string() + " --out " + (root / "out").string());
+    CHECK(r.status == 2);
+    CHECK(r.out.empty());
+    CHECK(r.err.find("cannot read the study file") != std::string::npos);
+    fs::remove_all(root);
+}
