@@ -192,11 +192,12 @@ private:
         }
         static const char* const known[] = {"Ds", "Do", "d", "rho", "grains", "Y", "nu", "e", "mu", "mu_wall",
                                             "polydispersity", "dt", "t_max", "sample_interval", "ke_threshold",
-                                            "stall_time", "settle_max_time", "load_overlap_fraction"};
+                                            "stall_time", "settle_max_time", "load_overlap_fraction",
+                                            "piston_end_height"};
         if (std::find(std::begin(known), std::end(known), key) == std::end(known))
             fail("unknown field '" + key +
                  "' (Ds, Do, d, rho, grains, seeds, Y, nu, e, mu, mu_wall, polydispersity, dt, t_max, sample_interval, "
-                 "ke_threshold, stall_time, settle_max_time, load_overlap_fraction)");
+                 "ke_threshold, stall_time, settle_max_time, load_overlap_fraction, piston_end_height)");
         const double v = number(key, text);
         auto positive = [&](double& target, const char* unit) {
             if (!(v > 0)) range(key, v, std::string("(0, inf) ") + unit);
@@ -223,6 +224,7 @@ private:
         else if (key == "stall_time") positive(c.stall_time, "s");
         else if (key == "settle_max_time") positive(c.settle_max_time, "s");
         else if (key == "load_overlap_fraction") positive(c.load_overlap_fraction, "(fraction of d)");
+        else if (key == "piston_end_height") non_negative(c.piston_end_height, "m", " (0: off)");
         else if (key == "grains") {
             if (!(v >= 1 && v <= 5e7 && v == std::floor(v))) range(key, v, "integers in [1, 5e7]");
             c.grains = static_cast<std::size_t>(v);
@@ -268,7 +270,7 @@ std::string scene_key(dem::silo_config c) {
         else os << v;
         os << ';';
     });
-    os << "dt=" << shortest(c.dt) << ";t_max=" << shortest(c.t_max);
+    os << "dt=" << shortest(c.dt) << ";t_max=" << shortest(c.t_max) << ";piston_end_height=" << shortest(c.piston_end_height);
     return os.str();
 }
 
@@ -626,6 +628,7 @@ private:
             .add("seed", static_cast<long long>(t.seed))
             .add("dt_s", t.cfg.dt)
             .add("t_max_s", t.cfg.t_max)
+            .add("piston_end_height_m", t.cfg.piston_end_height)
             .add("Y_Pa", ph.grains.young_modulus)
             .add("nu", ph.grains.poisson_ratio)
             .add("e", ph.grains.restitution)

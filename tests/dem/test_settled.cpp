@@ -176,3 +176,52 @@ TEST_CASE("from_settled refuses what is not a held column, and a piston the grai
     }
     fs::remove_all(root);
 }
+
+TEST_CASE("piston_end_height ends a forced discharge once the piston is that close to the base, and changes nothing before") {
+    const fs::path root = fs::temp_directory_path() / ("grandis_piston_down_" + std::to_string(::getpid()));
+    std::mt19937_64 rng(11);
+    for (int k = 0; k < 2; ++k) {
+        silo_config c = random_scene(rng);
+        c.grains = 150 + 50 * static_cast<std::size_t>(k);
+        c.physics.piston_mass = 0.005 + 0.01 * k;
+        c.t_max = 0.4;
+        INFO("scene " << k << ": " << c.grains << " grains, D_s " << c.physics.silo.silo_diameter << ", D_o "
+                      << c.physics.silo.orifice_diameter << ", M_p " << c.physics.piston_mass);
+        silo_config a = c, b = c;
+        a.out_dir = (root / ("full" + std::to_string(k))).string();
+        double h = 0, z_start = 0;
+        {
+            silo_simulation full(a);
+            REQUIRE(full.run().outcome != "piston_down");
+            // The height the piston passes half way through its descent.
+            z_start = full.res.fill_height;
+            h = 0.5 * (z_start + full.sys.piston_z);
+            REQUIRE(full.sys.piston_z < h);
+        }
+        b.out_dir = (root / ("cut" + std::to_string(k))).string();
+        b.piston_end_height = h;
+        std::string cut_series;
+        {
+            silo_simulation cut(b);
+            const silo_result r = cut.run();
+            CHECK(r.outcome == "piston_down");
+            CHECK(cut.sys.piston_z < h);
+            CHECK(cut.sys.piston_z > h - 0.01); // within a check interval's descent
+            CHECK(r.remaining_grains > 0);
+        }
+        const std::string full_series = read_bytes(fs::path(a.out_dir) / "series.csv");
+        cut_series = read_bytes(fs::path(b.out_dir) / "series.csv");
+        CHECK(cut_series.size() > 100);
+        CHECK(cut_series.size() < full_series.size());
+        CHECK(full_series.compare(0, cut_series.size(), cut_series) == 0); // the same run up to the end
+    }
+    fs::remove_all(root);
+    silo_config bad = random_scene(rng);
+    bad.piston_end_height = -1e-3;
+    try {
+        silo_simulation s(bad);
+        FAIL("a negative piston_end_height was accepted");
+    } catch (const grandis::invalid_parameter& e) {
+        CHECK(e.parameter() == "piston_end_height");
+    }
+}

@@ -58,6 +58,10 @@ struct silo_config {
     int smooth_samples{10};        ///< trailing window of the smoothed Q (samples)
     double t_max{0};               ///< s of discharge; 0: until empty or clogged (at most 600 s)
     double stall_time{0.5};        ///< s without a discharged grain ending the discharge
+    /// m; > 0: the discharge ends (outcome "piston_down") once the piston's face is this
+    /// close to the base: the last layers, which a heavy piston crushes, are left out (the
+    /// paper's Q_end is the rate just before the final drop). Like t_max, not part of the scene.
+    double piston_end_height{0};
     double removal_depth{3e-3};    ///< grains are removed this far below the base (m)
     double max_impact_speed{0};    ///< m/s for the dt check; 0: free fall from the top of the fill
     double safe_rayleigh_fraction{0.4};
@@ -137,7 +141,7 @@ struct silo_result {
     double discharged_mass{0};        ///< kg
     std::size_t discharged_grains{0};
     std::size_t remaining_grains{0};
-    std::string outcome;              ///< "emptied", "clogged", "t_max", "interrupted", "settled" (hold_settled)
+    std::string outcome;              ///< "emptied", "clogged", "t_max", "piston_down", "interrupted", "settled" (hold_settled)
     int stop_signal{0};               ///< the signal that interrupted the run (outcome "interrupted")
     std::string checkpoint;           ///< the checkpoint written when the run was interrupted
     double stopped_at{0};             ///< simulated time of the interruption (s)
@@ -213,7 +217,7 @@ public:
         column.physics.piston_mass = 0;
         silo_simulation s(column, nullptr);
         s.load(path, fresh, c.dt);
-        if (s.ph != phase::static_measure || !(s.sys.time - s.phase_start_ >= s.cfg.static_window))
+        if (!s.held_) // load() recognises a held column
             throw checkpoint_error("checkpoint " + path + ": not a settled column held before the piston (phase " +
                                    phase_name(s.ph) + "; write it with hold_settled)");
         s.cfg.physics.piston_mass = c.physics.piston_mass;
@@ -561,6 +565,8 @@ private:
         if (!(cfg.ke_threshold > 0)) throw invalid_parameter("ke_threshold", cfg.ke_threshold, "(0, inf) J");
         if (!(cfg.sample_interval > 0)) throw invalid_parameter("sample_interval", cfg.sample_interval, "(0, inf) s");
         if (!(cfg.t_max >= 0)) throw invalid_parameter("t_max", cfg.t_max, "[0, inf) s");
+        if (!(cfg.piston_end_height >= 0 && std::isfinite(cfg.piston_end_height)))
+            throw invalid_parameter("piston_end_height", cfg.piston_end_height, "[0, inf) m (0: off)");
         check_t_max(cfg); // again once dt = 0 is resolved
         if (!(cfg.vtk_every >= 0)) throw invalid_parameter("vtk_every", cfg.vtk_every, "[0, inf) s");
         if (!(cfg.progress_every > 0 && std::isfinite(cfg.progress_every)))
@@ -1056,6 +1062,8 @@ private:
                 if (sys.size() == 0 || (check_now && k_in == 0 && !cfg.reinsert)) outcome = "emptied";
                 else if (cfg.t_max > 0 && td >= cfg.t_max) outcome = "t_max";
                 else if (cfg.t_max == 0 && td >= 600) outcome = "t_max";
+                else if (check_now && cfg.piston_end_height > 0 && sys.walls.piston && sys.piston_z < cfg.piston_end_height)
+                    outcome = "piston_down";
                 else if (check_now && t - std::max(last_removal_, t_unplug_) > cfg.stall_time) {
                     // An arch sits over the orifice if grains rest there; else the silo
                     // emptied down to the dead zone around it.
