@@ -5,7 +5,7 @@
 // restarted from its checkpoint is held again unchanged; a checkpoint that is not a
 // held column, or a piston the grains cannot carry, is refused.
 //
-// Ranges (seeded random scenes): 40-110 grains, D_s 6-9 mm, D_o 3-5 mm, d = 1 mm, rho
+// Ranges (seeded random scenes): 40-110 grains (150-200 for piston_end_height), D_s 6-9 mm, D_o 3-5 mm, d = 1 mm, rho
 // 1000-8000 kg/m^3, polydispersity 0-8 %, fill seed 1-1000, piston 0 (free) or 1e-3 to
 // 5e-2 kg, discharge limited to 0.1-0.2 s, 1 thread (2 in one scene); dt 5e-6 s.
 #include <doctest/doctest.h>
@@ -180,7 +180,12 @@ TEST_CASE("from_settled refuses what is not a held column, and a piston the grai
 TEST_CASE("piston_end_height ends a forced discharge once the piston is that close to the base, and changes nothing before") {
     const fs::path root = fs::temp_directory_path() / ("grandis_piston_down_" + std::to_string(::getpid()));
     std::mt19937_64 rng(11);
-    for (int k = 0; k < 2; ++k) {
+#ifdef GRANDIS_SANITIZE_BUILD
+    const int scenes = 1;
+#else
+    const int scenes = 2;
+#endif
+    for (int k = 0; k < scenes; ++k) {
         silo_config c = random_scene(rng);
         c.grains = 150 + 50 * static_cast<std::size_t>(k);
         c.physics.piston_mass = 0.005 + 0.01 * k;

@@ -135,6 +135,11 @@ TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study
     INFO("stderr: " << r0.err);
     REQUIRE(r0.status == 0);
     CHECK(r0.out.find("\"points\": 6, \"ran\": 6, \"skipped\": 0") != std::string::npos);
+    // Plain progress lines (stderr is not a terminal): one per finished point, and the last
+    // with every point counted and nothing left.
+    CHECK(r0.err.find("grandis study: finished a_Mp0.005_s3 (") != std::string::npos);
+    CHECK(r0.err.find("grandis study: 6/6 points finished (0 earlier), 0 running, 0 failed; elapsed ") != std::string::npos);
+    CHECK(r0.err.find(", ETA 0:00:00\n") != std::string::npos);
     const auto want = results(ref);
     REQUIRE(want.size() == 12);
 
