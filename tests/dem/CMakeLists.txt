@@ -73,3 +73,15 @@ add_test(NAME dem_cli_liggghts_bad_mp COMMAND $<TARGET_FILE:grandis_cli> liggght
 set_tests_properties(dem_cli_liggghts_bad_mp PROPERTIES LABELS dem WILL_FAIL TRUE)
 add_test(NAME dem_cli_liggghts_bad_mp_message COMMAND $<TARGET_FILE:grandis_cli> liggghts --Mp -1 --out ${CMAKE_CURRENT_BINARY_DIR}/liggghts_bad)
 set_tests_properties(dem_cli_liggghts_bad_mp_message PROPERTIES LABELS dem PASS_REGULAR_EXPRESSION "--Mp = -1 is invalid")
+
+# A settled column held before the piston and continued with one equals the run of that
+# piston from the start (the study runner shares one column per geometry and seed).
+grandis_add_test(test_dem_settled SOURCES test_settled.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
+set_tests_properties(test_dem_settled PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# `grandis study`: resumed after SIGKILL and SIGTERM to the uninterrupted results,
+# finished points skipped, damaged ones run again, bad study files refused by line.
+grandis_add_test(test_dem_study SOURCES test_study.cpp LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_study PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_study grandis_cli)
+set_tests_properties(test_dem_study PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
