@@ -2,9 +2,13 @@
 // balance of each model checked against the independent power terms of energy/.
 #include <doctest/doctest.h>
 
+#include "random_scenes.hpp"
 #include "relative.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include <grandis/dynamics/models.hpp>
 #include <grandis/energy/balance.hpp>
@@ -169,7 +173,43 @@ TEST_CASE("under the Hagen closure a tall column discharges at Hagen's rate for 
         const auto sc = flow::with_closure(s, c);
         const head_function<double> h(sc, stress::make_walters(sc, c.tan_phi, c.B));
         const quasi_static_system qs(sc, stress::make_walters(sc, c.tan_phi, c.B), 3.0, false);
-        CHECK(h.head(3.0) == rel(effective_orifice_diameter(s)).epsilon(1e-12));  // H = D_e
-        CHECK(qs.flow_rate(3.0) == rel(flow::hagen_rate(s)).epsilon(1e-12));
+        // H = D_e. With a heavy piston H is a small difference of large heads (M_p/(rho_b A_s)
+        // ~ 20 m against D_e ~ 4 mm): the attainable relative error is the condition number
+        // sum |h_i| / H times a few unit roundoffs.
+        const double cond = h.balance().head_magnitude(3.0) / effective_orifice_diameter(s);
+        const double tol = std::max(1e-14, 16 * std::numeric_limits<double>::epsilon() * cond);
+        CHECK(h.head(3.0) == rel(effective_orifice_diameter(s)).epsilon(tol));
+        CHECK(qs.flow_rate(3.0) == rel(flow::hagen_rate(s)).epsilon(tol));
+        CHECK(tol < 1e-10);  // the bound itself stays meaningful (cond ~ 1e4 at M_p = 20 kg)
     }
+}
+
+TEST_CASE("random scenes: the inertial right-hand side closes the work-energy balance of the power terms") {
+    // ranges: tests/support/random_scenes.hpp
+    std::mt19937_64 rng(7331);
+    int checked = 0;
+    for (int i = 0; i < 300; ++i) {
+        const auto [s, m] = grandis_test::random_balance_scene(rng);
+        CAPTURE(i);
+        const auto w = stress::make_walters(s);
+        const inertial_system sys(s, w, m, start::rest);
+        const double q0 = sys.steady_rate(m);
+        if (!(q0 > 0)) continue;
+        ++checked;
+        for (double fraction : {0.0, 0.3, 1.0, 1.7}) {
+            const double q = fraction * q0;
+            const state2 y{1.0, q / sys.rate_scale()};
+            state2 dy{};
+            REQUIRE(sys.rhs(y, dy));
+            const double qdot = dy[1] * sys.rate_scale();
+            // the paper-grouped powers (gravity, piston, outflow, dissipation, dK_in/dt) at
+            // (M, -Q, -dQ/dt): W_g + W_p - W_out - W_d - dK/dt = 0
+            const discharge_state<double> x{m, -q, -qdot};
+            const auto b = energy::evaluate_balance(s, w, x);
+            const double big = std::max({std::abs(b.gravity), std::abs(b.piston), std::abs(b.outflow),
+                                         std::abs(b.dissipation()), std::abs(b.kinetic_rate), 1e-300});
+            CHECK(std::abs(b.residual()) <= 1e-12 * big);
+        }
+    }
+    CHECK(checked > 150);
 }

@@ -28,6 +28,7 @@
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/core/validation.hpp>
+#include <grandis/energy/balance.hpp>
 #include <grandis/flow/quasi_static.hpp>
 #include <grandis/stress/walters.hpp>
 
@@ -70,61 +71,36 @@ struct head_value {
     T curvature;    ///< d2H/dM2 (m/kg^2)
 };
 
-/// The bracket H(M) of Eq. (diff) and its derivatives, precomputed per scene. The value
-/// is the same function as flow::quasi_static_model::head (tests check the identity);
-/// the derivatives use d(z <sigma_rr>)/dz = sigma_rr(z) (the column mean times z is the
-/// integral of sigma_rr) and d sigma_zz/dz = e^{-x} (g rho_b - 4 B beta P / D_s).
+/// The bracket H(M) of Eq. (diff) and its derivatives, precomputed per scene: the head of
+/// the quasi-static balance (energy::quasi_static_balance), the sum of its terms' heads,
+/// whose derivatives follow from the stress model's (for Walters' model:
+/// d(z <sigma_rr>)/dz = sigma_rr(z), d sigma_zz/dz = e^{-x} (g rho_b - 4 B beta P / D_s)).
 template <class T = double>
 class head_function {
 public:
+    /// From a scene (Walters' model by Jenike's rule).
     explicit head_function(const scene<T>& s) : head_function(s, stress::make_walters(s)) {}
     /// With an explicit Walters model (a closure: tan(phi) and B given, e.g. Hagen's).
-    head_function(const scene<T>& s, const stress::walters_model<T>& walters) : walters_(walters) {
-        const T rs = s.silo.silo_diameter / T(2);
-        const T ro = effective_orifice_diameter(s) / T(2);
-        a_ = bulk_density(s) * silo_area(s);
-        mp_ = s.piston_mass;
-        const T two_pi_rs = T(2) * math::pi<T>() * rs;
-        ff_ = s.constants.mu_o * two_pi_rs / (s.gravity * a_);
-        cone_ = s.constants.alpha * (rs - ro);
-        pt_ = s.constants.gamma * s.gravity * s.piston_mass / two_pi_rs;
-        k4_ = T(4) * walters_.B / walters_.silo_diameter;
-        grb_ = walters_.gravity * walters_.bulk_density;
-        bp_ = walters_.beta * walters_.piston_pressure;
-        g_ = grb_ - k4_ * bp_;
-    }
+    head_function(const scene<T>& s, const stress::walters_model<T>& walters)
+        : balance_(energy::make_quasi_static_balance(s, walters)) {}
 
+    /// H, dH/dM and d2H/dM2 at M (kg).
     [[nodiscard]] head_value<T> operator()(const T& mass) const {
-        using std::exp;
-        const T z = mass / a_;
-        const T x = k4_ * z;
-        const T ex = exp(-x);
-        // For x >= 1 the direct forms of (1 - e^-x)/x and (x - 1 + e^-x)/x^2 lose at most a
-        // factor e in precision and reuse e^-x; below, the cancellation-free helpers.
-        const bool direct = x >= T(1);
-        const T e1 = direct ? T((T(1) - ex) / x) : math::one_minus_exp_over_x(x);
-        const T r2 = direct ? T((x - T(1) + ex) / (x * x)) : math::exp_remainder2_over_x2(x);
-        const T K = walters_.stress_ratio;
-        const T szz = grb_ * z * e1 + bp_ * ex;                 // Eq. (eq-walters2), h = z
-        const T msrr_z = K * (grb_ * z * r2 + bp_ * e1) * z;     // Eq. (eq-walters3) times z
-        head_value<T> h;
-        h.head = (mass + mp_) / a_ - ff_ * (msrr_z + cone_ * szz + pt_);  // Eq. (diff)
-        h.slope = (T(1) - ff_ * (K * szz + cone_ * ex * g_)) / a_;
-        h.curvature = -ff_ / (a_ * a_) * ex * g_ * (K - cone_ * k4_);
-        return h;
+        const auto j = balance_.head(mass);
+        return {j.value, j.slope, j.curvature};
     }
-    [[nodiscard]] T head(const T& mass) const { return (*this)(mass).head; }
+    /// H(M) (m).
+    [[nodiscard]] T head(const T& mass) const { return balance_.head(mass).value; }
     /// rho_b A_s (kg/m).
-    [[nodiscard]] const T& mass_per_height() const { return a_; }
+    [[nodiscard]] const T& mass_per_height() const { return balance_.mass_per_height(); }
     /// The mass over which the wall-friction exponential e^{-4 B z / D_s} of H decays by
     /// 1/e, rho_b A_s D_s / (4 B) (kg; +inf for B = 0): H is linear in M far above it.
-    [[nodiscard]] T decay_mass() const {
-        return k4_ > T(0) ? T(a_ / k4_) : T(std::numeric_limits<double>::infinity());
-    }
+    [[nodiscard]] T decay_mass() const { return balance_.decay_mass(); }
+    /// The balance whose head this is.
+    [[nodiscard]] const energy::quasi_static_balance<T>& balance() const { return balance_; }
 
 private:
-    stress::walters_model<T> walters_;
-    T a_{}, mp_{}, ff_{}, cone_{}, pt_{}, k4_{}, grb_{}, bp_{}, g_{};
+    energy::quasi_static_balance<T> balance_;
 };
 
 /// Where a quasi-static discharge from M0 stops: the largest zero of H below M0 (an
@@ -184,8 +160,9 @@ public:
         : head_(s, walters), mass_ref_(initial_mass) {
         validate(s);
         validate_mass("initial_mass", initial_mass);
-        prefactor_ = outlet_density(s) * orifice_area(s) * std::sqrt(2 * s.gravity);  // Eq. (diff)
-        if (orifice_plate) prefactor_ *= orifice_plate_factor(s);
+        // Eq. (diff): sqrt(g / c) of the quasi-static or the orifice-plate balance
+        prefactor_ = orifice_plate ? energy::make_orifice_plate_balance(s, walters).prefactor()
+                                   : head_.balance().prefactor();
         const double h0 = head_.head(initial_mass), he = head_.head(0.0);
         head_start_ = h0;
         s_ref_ = std::sqrt(std::max({h0, he, std::numeric_limits<double>::min()}));
@@ -286,13 +263,12 @@ public:
         : inertial_system(s, stress::make_walters(s), initial_mass, from) {}
     inertial_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
                     start from)
-        : head_(s, walters), mass_ref_(initial_mass), from_(from) {
+        : head_(s, walters), balance_(energy::make_inertial_balance(s, walters)), mass_ref_(initial_mass), from_(from) {
         validate(s);
         validate_mass("initial_mass", initial_mass);
-        a_ = bulk_density(s) * silo_area(s);
-        const double b = outlet_density(s) * orifice_area(s);
-        c_ = 1 / (2 * b * b) - 1 / (8 * a_ * a_);
-        g_ = s.gravity;
+        a_ = balance_.mass_per_height();
+        c_ = balance_.rate_cubed();  // 1/(2 (rho_o A_o)^2) - 1/(8 a^2)
+        g_ = balance_.gravity();
         mp_ = s.piston_mass;
         const double q0 = steady_rate(initial_mass), qe = steady_rate(0.0);
         rate_ref_ = std::max({q0, qe, std::numeric_limits<double>::min()});
@@ -305,23 +281,26 @@ public:
     bool rhs(const state2& y, state2& dy) const {
         const double m = y[0] * mass_ref_;
         const double q = y[1] * rate_ref_;
-        const double d = m / 4 + mp_;
         dy[0] = -rate_ref_ * y[1] / mass_ref_;
-        if (!(d > 0)) { dy[1] = 0; return false; }  // past the empty silo without a piston
-        const double h = head_.head(m);
-        dy[1] = a_ * a_ * (g_ * h - c_ * q * q) / (d * rate_ref_);
+        const auto c = balance_.point(m);
+        const double mu = balance_.inertia(c).value;  // (M/4 + M_p) / a^2
+        if (!(mu > 0)) { dy[1] = 0; return false; }  // past the empty silo without a piston
+        const double h = balance_.head_at(c).value;
+        dy[1] = (g_ * h - c_ * q * q) / (mu * rate_ref_);
         return std::isfinite(dy[1]);
     }
     void jacobian(const state2& y, jacobian2& J) const {
         const double m = y[0] * mass_ref_;
         const double q = y[1] * rate_ref_;
-        const double d = m / 4 + mp_;
-        const auto h = head_(m);
-        const double n = g_ * h.head - c_ * q * q;
+        const auto c = balance_.point(m);
+        const auto h = balance_.head_at(c);
+        const auto mu = balance_.inertia(c);
+        const double n = g_ * h.value - c_ * q * q;
         J[0][0] = 0;
         J[0][1] = -rate_ref_ / mass_ref_;
-        J[1][0] = a_ * a_ * (g_ * h.slope * d - n / 4) / (d * d) * mass_ref_ / rate_ref_;
-        J[1][1] = -2 * a_ * a_ * c_ * q / d;
+        // d/dM of (g H - c Q^2) / mu
+        J[1][0] = (g_ * h.slope * mu.value - n * mu.slope) / (mu.value * mu.value) * mass_ref_ / rate_ref_;
+        J[1][1] = -2 * c_ * q / mu.value;
     }
     [[nodiscard]] bool initial_state(state2& y) const {
         const double q = from_ == start::rest ? 0.0 : steady_rate(mass_ref_);
@@ -361,7 +340,7 @@ public:
     }
     /// Relaxation rate 2 a^2 c Q / (M/4 + M_p) (1/s) of Q towards the steady rate.
     [[nodiscard]] double relaxation_rate(double mass, double rate) const {
-        return 2 * a_ * a_ * c_ * rate / (mass / 4 + mp_);
+        return 2 * c_ * rate / balance_.inertia(balance_.point(mass)).value;
     }
     [[nodiscard]] double mass_scale() const { return mass_ref_; }
     /// 0 if H > 0 down to M = 0 (the column can empty), else the largest zero of H (kg).
@@ -373,6 +352,7 @@ public:
 
 private:
     head_function<double> head_;
+    energy::inertial_balance<double> balance_;
     double mass_ref_;
     start from_;
     double a_{}, c_{}, g_{}, mp_{}, rate_ref_{}, head_start_{}, arrest_mass_{};

@@ -11,6 +11,7 @@
 #include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
+#include <grandis/core/state.hpp>
 
 namespace grandis::stress {
 
@@ -219,20 +220,25 @@ struct column_stress {
     T base_sigma_zz;
     /// The column mean of sigma_rr (Pa), Eq. (eq-walters3).
     T mean_sigma_rr;
+    /// e^{-4 B z / D_s}, the decay factor both share (1 at z = 0).
+    T decay{1};
 };
 
+namespace detail {
+/// column_stresses without the check of the height: for z slightly below 0 the analytic
+/// continuation of the same formulas (a solver's trial step just past the empty silo).
 template <class T>
-column_stress<T> column_stresses(const walters_model<T>& w, const T& column_height) {
+column_stress<T> column_stresses_continued(const walters_model<T>& w, const T& column_height) {
     using std::abs;
     const T& z = column_height;
-    if (!(z >= T(0))) throw invalid_parameter("column_height", math::to_double(z), "[0, inf) m");
     const T x = T(4) * w.B * z / w.silo_diameter;
     const T weight = w.gravity * w.bulk_density;
     const T bp = w.beta * w.piston_pressure;
     if (x > T(detail::saturated_x)) {
         using std::exp;
         const T zs = detail::saturation_depth(w);
-        return {T(weight * zs + bp * exp(-x)), T(w.stress_ratio * (weight * (zs * (T(1) - T(1) / x)) + bp / x))};
+        const T e = exp(-x);
+        return {T(weight * zs + bp * e), T(w.stress_ratio * (weight * (zs * (T(1) - T(1) / x)) + bp / x)), e};
     }
     // one transcendental call: expm1 where e^-x ~ 1 (1 + expm1 is then exact enough),
     // exp where e^-x is small (e - 1 has no cancellation there, 1 + expm1 would)
@@ -250,8 +256,62 @@ column_stress<T> column_stresses(const walters_model<T>& w, const T& column_heig
     const T g2 = abs(x) < T(0.25) ? math::exp_remainder2_over_x2(x) : T((em1 + x) / x / x);
     // z f and z g2 are bounded by D_s/(4B) (saturation): formed before the weight g rho_b,
     // whose product with z alone may overflow
-    return {T(weight * (z * f) + bp * e), T(w.stress_ratio * (weight * (z * g2) + bp * f))};
+    return {T(weight * (z * f) + bp * e), T(w.stress_ratio * (weight * (z * g2) + bp * f)), e};
 }
+}  // namespace detail
+
+/// Both stresses Eq. (diff) needs at one column height z >= 0 (m), sharing one exponential.
+template <class T>
+column_stress<T> column_stresses(const walters_model<T>& w, const T& column_height) {
+    if (!(column_height >= T(0))) throw invalid_parameter("column_height", math::to_double(column_height), "[0, inf) m");
+    return detail::column_stresses_continued(w, column_height);
+}
+
+/// Walters' model as a stress model (core/components.hpp) of the work-energy balance:
+/// Eqs. (eq-walters2) and (eq-walters3) with their derivatives in the column height z,
+///   d sigma^0_zz/dz = e^{-x} (g rho_b - 4 B beta P / D_s),  d^2/dz^2 = -(4B/D_s) times that,
+///   sigma_rr(base) = (B/tan phi) sigma^0_zz   (Eq. eq-waltersrr),
+/// x = 4 B z / D_s; the column mean times z is the integral of sigma_rr, so its
+/// derivatives are sigma_rr at the base and (B/tan phi) d sigma^0_zz/dz.
+template <class T = double>
+class walters_stress {
+public:
+    /// The scalar type.
+    using value_type = T;
+    /// From a Walters model (stress::make_walters, with Jenike's rule or a closure).
+    explicit walters_stress(const walters_model<T>& w)
+        : model_(w),
+          k4_(T(T(4) * w.B / w.silo_diameter)),
+          slope0_(T(w.gravity * w.bulk_density - T(T(4) * w.B / w.silo_diameter) * (w.beta * w.piston_pressure))) {}
+
+    /// The stresses of a column of height z (m): Eqs. (eq-walters2), (eq-walters3) for z >= 0,
+    /// their analytic continuation just below (a solver's trial step past the empty silo);
+    /// a NaN height throws invalid_parameter.
+    [[nodiscard]] column_stress_state<T> column(const T& height) const {
+        if (height != height) throw invalid_parameter("column_height", math::to_double(height), "a number (m)");
+        const auto cs = detail::column_stresses_continued(model_, height);
+        column_stress_state<T> c;
+        c.height = height;
+        c.base_sigma_zz = cs.base_sigma_zz;
+        c.base_sigma_zz_dz = T(cs.decay * slope0_);
+        c.base_sigma_zz_dz2 = T(-k4_ * c.base_sigma_zz_dz);
+        c.mean_sigma_rr = cs.mean_sigma_rr;
+        c.base_sigma_rr = T(model_.stress_ratio * cs.base_sigma_zz);
+        c.base_sigma_rr_dz = T(model_.stress_ratio * c.base_sigma_zz_dz);
+        return c;
+    }
+    /// D_s / (4 B) (m): the height over which the stresses saturate; +inf for B = 0.
+    [[nodiscard]] T decay_height() const {
+        return k4_ > T(0) ? T(T(1) / k4_) : T(std::numeric_limits<double>::infinity());
+    }
+    /// The Walters model behind it.
+    [[nodiscard]] const walters_model<T>& model() const { return model_; }
+
+private:
+    walters_model<T> model_;
+    T k4_;
+    T slope0_;
+};
 
 /// Eq. (eq-walters3) exactly as printed, kept only to show in tests where it fails
 /// (0/0 at z = 0, cancellation for small z).
