@@ -35,9 +35,9 @@ struct mass_jet {
 };
 
 /// What a stress model gives at one column height z (m): the base stress sigma^0_zz(z) of
-/// Eq. (diff) with its first two derivatives in z, the column mean <sigma_rr>(z), and the
+/// Eq. (diff) with its first two derivatives in z, the column mean \<sigma_rr\>(z), and the
 /// wall stress sigma_rr at the base with its derivative in z. The last two are the first
-/// and second derivatives of the integral of sigma_rr over the column, z <sigma_rr>.
+/// and second derivatives of the integral of sigma_rr over the column, z \<sigma_rr\>.
 /// All in Pa, Pa/m, Pa/m^2.
 template <class T = double>
 struct column_stress_state {
@@ -45,8 +45,8 @@ struct column_stress_state {
     T base_sigma_zz{0};           ///< sigma^0_zz(z) (Pa): vertical stress on the base
     T base_sigma_zz_dz{0};        ///< d sigma^0_zz / dz (Pa/m)
     T base_sigma_zz_dz2{0};       ///< d^2 sigma^0_zz / dz^2 (Pa/m^2)
-    T mean_sigma_rr{0};           ///< <sigma_rr>(z) (Pa): the wall stress averaged over the column
-    T base_sigma_rr{0};           ///< sigma_rr at the base (Pa) = d(z <sigma_rr>)/dz
+    T mean_sigma_rr{0};           ///< \<sigma_rr\>(z) (Pa): the wall stress averaged over the column
+    T base_sigma_rr{0};           ///< sigma_rr at the base (Pa) = d(z \<sigma_rr\>)/dz
     T base_sigma_rr_dz{0};        ///< d sigma_rr(base) / dz (Pa/m)
 };
 

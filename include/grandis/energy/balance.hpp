@@ -26,6 +26,8 @@
 #include <grandis/rheology/dissipation.hpp>
 #include <grandis/stress/walters.hpp>
 
+/// \namespace grandis::energy
+/// The terms of Eq. (energy-balance) at one state and its residual.
 namespace grandis::energy {
 
 /// The balance of a stress model and terms: sum_i P_i = 0 with

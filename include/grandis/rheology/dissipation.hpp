@@ -17,25 +17,27 @@
 #include <grandis/core/state.hpp>
 #include <grandis/stress/walters.hpp>
 
+/// \namespace grandis::rheology
+/// mu(I) rheology and the dissipation terms of the energy balance.
 namespace grandis::rheology {
 
 /// Shear along the side wall, Eq. (eq:wd1), as a balance term:
-///   W_d,wall = mu_o <sigma_rr> (pi D_s 2 z_cm) (2 v_cm) = mu_o <sigma_rr> 2 pi R_s z Q / (rho_b A_s),
-/// a head -f <sigma_rr> z with f = mu_o 2 pi R_s / (g rho_b A_s) (the side-wall term of
-/// Eq. diff). z <sigma_rr> is the integral of sigma_rr over the column, so the head's slope
+///   W_d,wall = mu_o \<sigma_rr\> (pi D_s 2 z_cm) (2 v_cm) = mu_o \<sigma_rr\> 2 pi R_s z Q / (rho_b A_s),
+/// a head -f \<sigma_rr\> z with f = mu_o 2 pi R_s / (g rho_b A_s) (the side-wall term of
+/// Eq. diff). z \<sigma_rr\> is the integral of sigma_rr over the column, so the head's slope
 /// and curvature come from sigma_rr at the base and its derivative.
 template <class T = double>
 struct side_wall_friction_term {
     /// The term's name in tables and CSV columns.
     static constexpr std::string_view name = "side_wall_dissipation";
-    /// f = mu_o 2 pi R_s / (g rho_b A_s) (1/Pa): head per unit of z <sigma_rr> (Pa m).
+    /// f = mu_o 2 pi R_s / (g rho_b A_s) (1/Pa): head per unit of z \<sigma_rr\> (Pa m).
     T friction_factor{0};
     /// From a scene: mu_o, R_s, g and rho_b A_s.
     explicit side_wall_friction_term(const scene<T>& s)
         : friction_factor(T(s.constants.mu_o * T(2) * math::pi<T>() * (s.silo.silo_diameter / T(2)) /
                             (s.gravity * bulk_density(s) * silo_area(s)))) {}
-    /// -f z <sigma_rr> (m), formed as (f <sigma_rr>) z so that a frictionless wall stays 0 on
-    /// a column too tall for z <sigma_rr> (which then overflows to an arrest, rightly).
+    /// -f z \<sigma_rr\> (m), formed as (f \<sigma_rr\>) z so that a frictionless wall stays 0 on
+    /// a column too tall for z \<sigma_rr\> (which then overflows to an arrest, rightly).
     [[nodiscard]] mass_jet<T> head(const column_point<T>& c) const {
         const T& a = c.mass_per_height;
         return {T(-T(friction_factor * c.stress.mean_sigma_rr) * c.stress.height),
