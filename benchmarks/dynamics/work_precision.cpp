@@ -104,6 +104,8 @@ static int run(int argc, char** argv) {
                       "solver over rtol 1e-3..1e-12) and the throughput of a quasi-static sweep on 1 and 2 threads.\n"
                       "Writes work_precision.csv and sweep_throughput.csv into --out; takes minutes.");
     opts.add("out", out, "DIR", "folder for the CSV files (created if missing)");
+    bool sweep_only = false;
+    opts.add_switch("sweep-only", sweep_only, "only the sweep throughput (quadrature and CVODE, 1 and 2 threads; seconds)");
     if (!opts.parse(argc, argv)) return 0;
     const std::string dir = cli::prepare_output_folder(out).string();
     std::vector<case_> cases = {
@@ -112,6 +114,7 @@ static int run(int argc, char** argv) {
         {"inertial forced (Ds=30mm Do=6mm Mp=6kg M0=1kg, rest)", make_scene(0.03, 0.006, 6), 1.0, model::inertial, start::rest},
         {"inertial free (Ds=30mm Do=6mm Mp=0 M0=0.2kg, rest)", make_scene(0.03, 0.006, 0), 0.2, model::inertial, start::rest},
     };
+    if (!sweep_only) {
     std::ofstream csv(dir + "/work_precision.csv");
     csv << "case_index,solver,rtol_relative,solve_time_only_us,solve_with_grid_us,error_time_relative,"
            "error_mass_over_M0,rhs_evaluations_count\n";
@@ -171,6 +174,7 @@ static int run(int argc, char** argv) {
         std::printf("bare quadrature_solver<double>::solve (free):   %.2f us, relative error %.2e\n", usf,
                     std::abs(q.solve(f, 1.0, false).discharge_time / reff - 1));
     }
+    }  // !sweep_only
     // Sweep throughput: 10 x 10 x 10 scenes of (Ds, Do, Mp), quasi-static discharge time.
     std::vector<scene<double>> sweep;
     for (int i = 0; i < 10; ++i)

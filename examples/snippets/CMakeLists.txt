@@ -9,6 +9,7 @@ endfunction()
 
 grandis_add_snippet(closed_forms grandis::grandis)
 grandis_add_snippet(invalid_input grandis::grandis)
+grandis_add_snippet(custom_term grandis::grandis)
 if(TARGET grandis::dynamics)
     grandis_add_snippet(discharge grandis::dynamics)
     grandis_add_snippet(choose_model grandis::dynamics)

@@ -9,7 +9,9 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 
+#include <grandis/dynamics/discharge.hpp>
 #include <grandis/dynamics/models.hpp>
 #include <grandis/energy/balance.hpp>
 #include <grandis/flow/asymptotic.hpp>
@@ -212,4 +214,36 @@ TEST_CASE("random scenes: the inertial right-hand side closes the work-energy ba
         }
     }
     CHECK(checked > 150);
+}
+
+TEST_CASE("run() integrates a hand-built model through the generic path; one solver, interleaved scenes, no state carried") {
+    const auto a = forced(6.0);
+    auto b = forced(0.0);
+    b.silo.silo_diameter = 0.02;
+    discharge_options o;
+    o.method = solver::cvode_bdf;
+    o.rtol = 1e-8;
+    o.chosen = model::orifice_plate;
+    discharge_solver shared;
+    // a model built by hand, run through the public generic driver, equals solve()'s
+    const auto w = stress::make_walters(a);
+    const quasi_static_system op(a, w, 1.0, true);
+    discharge_result by_hand;
+    shared.run(op, a, w, 1.0, o, by_hand);
+    const auto solved = discharge_solver().solve(a, 1.0, o);
+    CHECK(by_hand.discharge_time == rel(solved.discharge_time).epsilon(1e-12));
+    CHECK(by_hand.flow_rate_end == rel(solved.flow_rate_end).epsilon(1e-12));
+    CHECK(by_hand.end == solved.end);
+    // the quadrature solver integrates no ODE: run() refuses it
+    discharge_options quad = o;
+    quad.method = solver::quadrature;
+    CHECK_THROWS_AS(shared.run(op, a, w, 1.0, quad, by_hand), std::invalid_argument);
+    // interleaving scenes and models on one solver gives what fresh solvers give
+    for (model m : {model::quasi_static, model::inertial, model::orifice_plate}) {
+        o.chosen = m;
+        const auto ra = shared.solve(a, 1.0, o);
+        const auto rb = shared.solve(b, 0.3, o);
+        CHECK(ra.discharge_time == discharge_solver().solve(a, 1.0, o).discharge_time);
+        CHECK(rb.discharge_time == discharge_solver().solve(b, 0.3, o).discharge_time);
+    }
 }

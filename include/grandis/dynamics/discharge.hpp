@@ -134,7 +134,6 @@ public:
             throw invalid_parameter("formulation", static_cast<double>(static_cast<int>(o.posed)), "0-1: regular, naive");
         const scene<double> s = o.closure ? flow::with_closure(scene_in, *o.closure) : scene_in;
         const auto walters = o.closure ? stress::make_walters(s, o.closure->tan_phi, o.closure->B) : stress::make_walters(s);
-        walters_ = walters;
         validate_mass("initial_mass", initial_mass);
         validate_column(s, initial_mass);
         if (!(o.rtol >= 1e-14 && o.rtol <= 1e-1)) throw invalid_parameter("rtol", o.rtol, "[1e-14, 0.1]");
@@ -187,15 +186,15 @@ public:
             const double mx = sys.head().decay_mass();
             const double depth = std::isfinite(mx) ? std::min(1.0, mx / initial_mass) : 1.0;
             sys.set_stop_mass_fraction(0.1 * std::pow(numeric.rtol, 2.0 / 3.0) * depth);
-            run(sys, s, initial_mass, numeric, r);
+            run(sys, s, walters, initial_mass, numeric, r);
         } else if (numeric.method == solver::quadrature) {
-            run_quadrature(s, initial_mass, m == model::orifice_plate, numeric, r);
+            run_quadrature(s, walters, initial_mass, m == model::orifice_plate, numeric, r);
         } else if (numeric.posed == formulation::naive) {
             naive_system sys(s, walters, initial_mass, m == model::orifice_plate);
-            run(sys, s, initial_mass, numeric, r);
+            run(sys, s, walters, initial_mass, numeric, r);
         } else {
             quasi_static_system sys(s, walters, initial_mass, m == model::orifice_plate);
-            run(sys, s, initial_mass, numeric, r);
+            run(sys, s, walters, initial_mass, numeric, r);
         }
         return r;
     }
@@ -300,9 +299,16 @@ private:
         return *slot;
     }
 
-    template <class System>
-    void run(const System& sys, const scene<double>& s, double m0, const discharge_options& o,
-             discharge_result& r) {
+public:
+    /// Integrates any discharge model (discharge_system) of a scene from M0 = m0 (kg) with the
+    /// options' solver (not quadrature: a separable model's reference is solve()) into r. The
+    /// Walters model gives the quasi-static rates that set the time scale and the steps near
+    /// the knee of H. Inputs are not validated again here: solve() is the checked entry.
+    template <discharge_system System>
+    void run(const System& sys, const scene<double>& s, const stress::walters_model<double>& walters, double m0,
+             const discharge_options& o, discharge_result& r) {
+        if (o.method == solver::quadrature)
+            throw std::invalid_argument("run: the quadrature solver integrates no ODE; use solve()");
         state2 y0{};
         const bool flowing = sys.initial_state(y0);
         const auto p0 = sys.physical(y0);
@@ -323,7 +329,7 @@ private:
         st.grid = o.grid;
         // The quasi-static rate at the top and the bottom (an inertial start from rest has Q = 0;
         // a light piston has Q(0) -> 0): the time scale M0 / Q of the whole discharge.
-        const quasi_static_system rates(s, *walters_, m0, false);
+        const quasi_static_system rates(s, walters, m0, false);
         const double q_scale = std::max({p0.flow_rate, rates.flow_rate(m0), rates.flow_rate(0.0)});
         st.time_scale = q_scale > 0 ? m0 / q_scale : 1.0;
         st.emptied_mass = sys.end_mass() > 0 ? -1.0 : std::numeric_limits<double>::infinity();
@@ -456,10 +462,11 @@ private:
         }
     }
 
-    void run_quadrature(const scene<double>& s, double m0, bool orifice_plate, const discharge_options& o,
-                        discharge_result& r) {
+private:
+    void run_quadrature(const scene<double>& s, const stress::walters_model<double>& walters, double m0,
+                        bool orifice_plate, const discharge_options& o, discharge_result& r) {
         auto& q = quadrature();
-        const auto qr = q.solve(s, *walters_, m0, orifice_plate, std::min(1e-6, std::sqrt(o.rtol)));
+        const auto qr = q.solve(s, walters, m0, orifice_plate, std::min(1e-6, std::sqrt(o.rtol)));
         r.end = qr.end;
         r.discharge_time = qr.discharge_time;
         r.mass_left = qr.mass_left;
@@ -473,7 +480,7 @@ private:
         if (!o.grid.empty()) r.mass = q.mass_on_grid(o.grid, qr.discharge_time);
         r.rhs_evaluations = static_cast<long>(q.evaluations());
         r.steps = 0;
-        quasi_static_system sys(s, *walters_, m0, orifice_plate);
+        quasi_static_system sys(s, walters, m0, orifice_plate);
         if (r.end == outcome::unfinished) {  // stopped by t_max: the state there
             r.mass_left = q.mass_on_grid({o.t_max}, qr.discharge_time)[0];
             r.flow_rate_end = sys.flow_rate(r.mass_left);
@@ -539,7 +546,6 @@ private:
     std::unique_ptr<cvode::integrator> bdf_;
     std::unique_ptr<cvode::integrator> adams_;
     std::unique_ptr<quadrature_solver<double>> quadrature_;
-    std::optional<stress::walters_model<double>> walters_;  // of the solve in progress
 };
 
 /// One-off solve (builds the integrators; use discharge_solver in loops).

@@ -20,6 +20,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <concepts>
 #include <limits>
 
 #include <boost/math/tools/toms748_solve.hpp>
@@ -171,6 +172,26 @@ struct physical_state {
     double mass;        ///< M (kg)
     double flow_rate;   ///< Q = -dM/dt (kg/s)
     double flow_rate_rate; ///< dQ/dt (kg/s^2) = -d2M/dt2
+};
+
+/// What every solver of grandis::dynamics needs of a discharge model: a first- or
+/// second-order ODE in a scaled two-component state y, its Jacobian, the start, the
+/// physical quantities of a state, and where it ends. quasi_static_system and
+/// inertial_system satisfy it; discharge_solver::run integrates any type that does.
+template <class S>
+concept discharge_system = requires(const S& sys, const state2& y, state2& dy, jacobian2& J, state2& y0) {
+    { S::second_order } -> std::convertible_to<bool>;             // y1 is Q (true) or sqrt(H) (false)
+    { sys.rhs(y, dy) } -> std::convertible_to<bool>;              // dy/dt; false where undefined
+    sys.jacobian(y, J);                                           // d(dy/dt)/dy
+    { sys.initial_state(y0) } -> std::convertible_to<bool>;       // false: no flow at M0
+    { sys.physical(y) } -> std::same_as<physical_state>;          // M, Q, dQ/dt of a state
+    { sys.mass_scale() } -> std::convertible_to<double>;          // M0 (kg): y0 = M / M0
+    { sys.end_mass() } -> std::convertible_to<double>;            // 0, or the mass of the arrest (kg)
+    { sys.stop_level() } -> std::convertible_to<double>;          // the emptied event on y0
+    { sys.flow_stop_level() } -> std::convertible_to<double>;     // the event on y1
+    { sys.tail_time(y) } -> std::convertible_to<double>;          // closed-form time after the event (s)
+    { sys.head().head(0.0) } -> std::convertible_to<double>;      // H(M) of Eq. (diff) (m)
+    { sys.head().decay_mass() } -> std::convertible_to<double>;   // where H bends (kg)
 };
 
 /// Quasi-static (or orifice-plate) discharge as the regular system (M, s), s = sqrt(H):
@@ -409,5 +430,8 @@ private:
     double a_{}, c_{}, g_{}, mp_{}, rate_ref_{}, head_start_{}, arrest_mass_{};
     double stop_level_{0};
 };
+
+static_assert(discharge_system<quasi_static_system>);
+static_assert(discharge_system<inertial_system>);
 
 } // namespace grandis::dynamics

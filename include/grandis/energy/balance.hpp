@@ -38,6 +38,7 @@ class work_energy_balance {
 public:
     /// The scalar type.
     using value_type = typename Stress::value_type;
+    /// Shorthand for value_type.
     using T = value_type;
     /// The number of terms.
     static constexpr std::size_t term_count = sizeof...(Terms);
