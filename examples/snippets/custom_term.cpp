@@ -16,7 +16,7 @@ struct base_friction {
 int main() {
     grandis::scene<double> s;   // the paper's silo: D_s = 30 mm, D_o = 6 mm, M_p = 6 kg
     const auto paper = grandis::energy::make_quasi_static_balance(s);
-    const auto extended = paper.plus(base_friction<double>{2e-9});
+    const auto extended = paper.plus(base_friction<double>{1e-7});
     for (double mass : {0.5, 0.1, 0.0})
         std::printf("M = %.2f kg: Q = %.4g kg/s (paper), %.4g kg/s (with base friction)\n", mass,
                     paper.flow_rate(mass), extended.flow_rate(mass));
