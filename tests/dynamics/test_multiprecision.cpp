@@ -1,12 +1,17 @@
 // The quadrature reference is templated on the scalar: in 50-digit arithmetic it reaches
 // the Torricelli closed form to ~1e-45 and confirms the long double reference used by
-// the other tests to its own precision.
+// the other tests to its own precision (its unit roundoff times H's condition number).
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 #include <boost/multiprecision/cpp_bin_float.hpp>
 
+#include <grandis/dynamics/models.hpp>
 #include <grandis/dynamics/quadrature.hpp>
 
 using namespace grandis;
@@ -34,8 +39,17 @@ TEST_CASE("50-digit quadrature: Torricelli closed form and the long double refer
         const auto r50 = q.solve(sd.cast<mp50>(), mp50(1), false, mp50(1e-20));
         const auto rl = ql.solve(sd.cast<long double>(), 1.0L, false, 1e-9L);
         const double rel = std::abs(static_cast<double>(rl.discharge_time / static_cast<long double>(r50.discharge_time) - 1));
+        // long double carries H to its unit roundoff times H's condition number sum |h_i| / H
+        // (a heavy piston: its weight M_p/(rho_b A_s) ~ 6 m nearly cancels its friction where
+        // H ~ 1 mm); the time, an integral of H^-1/2, to the same order.
+        double cond = 1;
+        const head_function<double> h(sd);
+        for (double m : {0.0, 0.25, 0.5, 0.75, 1.0}) cond = std::max(cond, h.balance().head_magnitude(m) / h.head(m));
+        const double bound = 4 * std::numeric_limits<long double>::epsilon() * cond;
         CAPTURE(piston);
-        CHECK(rel < 1e-16);
+        CAPTURE(cond);
+        CHECK(rel < bound);
+        CHECK(bound < 5e-15);  // cond 500 (free) and 9300 (6 kg piston) for this silo
     }
 }
 

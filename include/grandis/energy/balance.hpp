@@ -57,10 +57,23 @@ public:
 
     /// H(M) of Eq. (diff) (m) with its slope and curvature in M: the sum of the terms' heads.
     [[nodiscard]] mass_jet<T> head(const T& mass) const { return head_at(point(mass)); }
-    /// H at a column point.
+    /// H at a column point. The heads nearly cancel where the column is about to arrest or a
+    /// heavy piston's weight meets its friction (H << M_p / (rho_b A_s)): their values are
+    /// summed with Neumaier's compensation, so that H carries the terms' own rounding only.
     [[nodiscard]] mass_jet<T> head_at(const column_point<T>& c) const {
+        using std::abs;
         mass_jet<T> h{};
-        std::apply([&](const auto&... t) { ((h = h + head_of(t, c)), ...); }, terms_);
+        T carry = T(0);
+        auto add = [&](const mass_jet<T>& j) {
+            const T sum = T(h.value + j.value);
+            carry = abs(h.value) >= abs(j.value) ? T(carry + ((h.value - sum) + j.value))
+                                                 : T(carry + ((j.value - sum) + h.value));
+            h.value = sum;
+            h.slope = T(h.slope + j.slope);
+            h.curvature = T(h.curvature + j.curvature);
+        };
+        std::apply([&](const auto&... t) { (add(head_of(t, c)), ...); }, terms_);
+        h.value = T(h.value + carry);
         return h;
     }
     /// The sum of the magnitudes of the terms' heads at M (m): H's condition number is this

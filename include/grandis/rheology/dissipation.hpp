@@ -74,11 +74,11 @@ struct piston_friction_term {
     static constexpr std::string_view name = "piston_dissipation";
     /// mu_o gamma M_p / (rho_b A_s) (m).
     T head_loss{0};
-    /// From a scene: f gamma g M_p / (2 pi R_s) with f of the side wall, i.e.
-    /// mu_o gamma M_p / (rho_b A_s).
+    /// From a scene: f gamma g M_p / (2 pi R_s) with f of the side wall, which is
+    /// mu_o gamma M_p / (rho_b A_s) (formed so, with the fewest roundings: it nearly cancels
+    /// the piston's weight M_p / (rho_b A_s) in H).
     explicit piston_friction_term(const scene<T>& s)
-        : head_loss(T(side_wall_friction_term<T>(s).friction_factor *
-                      (s.constants.gamma * s.gravity * s.piston_mass / (T(2) * math::pi<T>() * (s.silo.silo_diameter / T(2)))))) {}
+        : head_loss(T(s.constants.mu_o * s.constants.gamma * s.piston_mass / (bulk_density(s) * silo_area(s)))) {}
     /// -mu_o gamma M_p / (rho_b A_s) (m).
     [[nodiscard]] mass_jet<T> head(const column_point<T>&) const { return {T(-head_loss), T(0), T(0)}; }
 };

@@ -287,10 +287,11 @@ public:
           slope0_(T(w.gravity * w.bulk_density - T(T(4) * w.B / w.silo_diameter) * (w.beta * w.piston_pressure))) {}
 
     /// The stresses of a column of height z (m): Eqs. (eq-walters2), (eq-walters3) for z >= 0,
-    /// their analytic continuation just below (a solver's trial step past the empty silo);
-    /// a NaN height throws invalid_parameter.
+    /// their analytic continuation just below (a solver's trial step past the empty silo). A
+    /// NaN height gives NaN stresses (a solver's failed trial step: its right-hand side then
+    /// reports the state undefined); the checked entries are column_stresses and
+    /// flow::quasi_static_model::head.
     [[nodiscard]] column_stress_state<T> column(const T& height) const {
-        if (height != height) throw invalid_parameter("column_height", math::to_double(height), "a number (m)");
         const auto cs = detail::column_stresses_continued(model_, height);
         column_stress_state<T> c;
         c.height = height;
