@@ -2,10 +2,16 @@
 // balance of each model checked against the independent power terms of energy/.
 #include <doctest/doctest.h>
 
+#include "random_scenes.hpp"
 #include "relative.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
 
+#include <grandis/dynamics/discharge.hpp>
 #include <grandis/dynamics/models.hpp>
 #include <grandis/energy/balance.hpp>
 #include <grandis/flow/asymptotic.hpp>
@@ -169,7 +175,75 @@ TEST_CASE("under the Hagen closure a tall column discharges at Hagen's rate for 
         const auto sc = flow::with_closure(s, c);
         const head_function<double> h(sc, stress::make_walters(sc, c.tan_phi, c.B));
         const quasi_static_system qs(sc, stress::make_walters(sc, c.tan_phi, c.B), 3.0, false);
-        CHECK(h.head(3.0) == rel(effective_orifice_diameter(s)).epsilon(1e-12));  // H = D_e
-        CHECK(qs.flow_rate(3.0) == rel(flow::hagen_rate(s)).epsilon(1e-12));
+        // H = D_e. With a heavy piston H is a small difference of large heads (M_p/(rho_b A_s)
+        // ~ 20 m against D_e ~ 4 mm): the attainable relative error is the condition number
+        // sum |h_i| / H times a few unit roundoffs.
+        const double cond = h.balance().head_magnitude(3.0) / effective_orifice_diameter(s);
+        const double tol = std::max(1e-14, 16 * std::numeric_limits<double>::epsilon() * cond);
+        CHECK(h.head(3.0) == rel(effective_orifice_diameter(s)).epsilon(tol));
+        CHECK(qs.flow_rate(3.0) == rel(flow::hagen_rate(s)).epsilon(tol));
+        CHECK(tol < 1e-10);  // the bound itself stays meaningful (cond ~ 1e4 at M_p = 20 kg)
+    }
+}
+
+TEST_CASE("random scenes: the inertial right-hand side closes the work-energy balance of the power terms") {
+    // ranges: tests/support/random_scenes.hpp
+    std::mt19937_64 rng(7331);
+    int checked = 0;
+    for (int i = 0; i < 300; ++i) {
+        const auto [s, m] = grandis_test::random_balance_scene(rng);
+        CAPTURE(i);
+        const auto w = stress::make_walters(s);
+        const inertial_system sys(s, w, m, start::rest);
+        const double q0 = sys.steady_rate(m);
+        if (!(q0 > 0)) continue;
+        ++checked;
+        for (double fraction : {0.0, 0.3, 1.0, 1.7}) {
+            const double q = fraction * q0;
+            const state2 y{1.0, q / sys.rate_scale()};
+            state2 dy{};
+            REQUIRE(sys.rhs(y, dy));
+            const double qdot = dy[1] * sys.rate_scale();
+            // the paper-grouped powers (gravity, piston, outflow, dissipation, dK_in/dt) at
+            // (M, -Q, -dQ/dt): W_g + W_p - W_out - W_d - dK/dt = 0
+            const discharge_state<double> x{m, -q, -qdot};
+            const auto b = energy::evaluate_balance(s, w, x);
+            const double big = std::max({std::abs(b.gravity), std::abs(b.piston), std::abs(b.outflow),
+                                         std::abs(b.dissipation()), std::abs(b.kinetic_rate), 1e-300});
+            CHECK(std::abs(b.residual()) <= 1e-12 * big);
+        }
+    }
+    CHECK(checked > 150);
+}
+
+TEST_CASE("run() integrates a hand-built model through the generic path; one solver, interleaved scenes, no state carried") {
+    const auto a = forced(6.0);
+    auto b = forced(0.0);
+    b.silo.silo_diameter = 0.02;
+    discharge_options o;
+    o.method = solver::cvode_bdf;
+    o.rtol = 1e-8;
+    o.chosen = model::orifice_plate;
+    discharge_solver shared;
+    // a model built by hand, run through the public generic driver, equals solve()'s
+    const auto w = stress::make_walters(a);
+    const quasi_static_system op(a, w, 1.0, true);
+    discharge_result by_hand;
+    shared.run(op, a, w, 1.0, o, by_hand);
+    const auto solved = discharge_solver().solve(a, 1.0, o);
+    CHECK(by_hand.discharge_time == rel(solved.discharge_time).epsilon(1e-12));
+    CHECK(by_hand.flow_rate_end == rel(solved.flow_rate_end).epsilon(1e-12));
+    CHECK(by_hand.end == solved.end);
+    // the quadrature solver integrates no ODE: run() refuses it
+    discharge_options quad = o;
+    quad.method = solver::quadrature;
+    CHECK_THROWS_AS(shared.run(op, a, w, 1.0, quad, by_hand), std::invalid_argument);
+    // interleaving scenes and models on one solver gives what fresh solvers give
+    for (model m : {model::quasi_static, model::inertial, model::orifice_plate}) {
+        o.chosen = m;
+        const auto ra = shared.solve(a, 1.0, o);
+        const auto rb = shared.solve(b, 0.3, o);
+        CHECK(ra.discharge_time == discharge_solver().solve(a, 1.0, o).discharge_time);
+        CHECK(rb.discharge_time == discharge_solver().solve(b, 0.3, o).discharge_time);
     }
 }
