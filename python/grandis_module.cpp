@@ -31,6 +31,7 @@
 #include <grandis/dem/silo.hpp>
 #include <grandis/dynamics/discharge.hpp>
 #include <grandis/grandis.hpp>
+#include <grandis/analysis/fits.hpp>
 
 namespace py = pybind11;
 using namespace grandis;
@@ -887,6 +888,39 @@ PYBIND11_MODULE(grandis, m) {
         },
         py::arg("mass"), py::arg("rate"),
         "Least-squares fit of Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini to samples (M_i, Q_i).");
+
+    py::class_<analysis::fitted_parameter>(m, "FittedParameter", "An estimate with its standard error and 95 % interval.")
+        .def_readonly("value", &analysis::fitted_parameter::value)
+        .def_readonly("standard_error", &analysis::fitted_parameter::standard_error)
+        .def_readonly("lower", &analysis::fitted_parameter::lower, "2.5 % end of the 95 % interval")
+        .def_readonly("upper", &analysis::fitted_parameter::upper, "97.5 % end of the 95 % interval")
+        .def("covers", &analysis::fitted_parameter::covers, py::arg("x"));
+    py::class_<analysis::exponential_rate_fit>(m, "ExponentialRateFit",
+                                               "Levenberg-Marquardt fit of Q(M) with intervals; estimates only when converged.")
+        .def_property_readonly("outcome", [](const analysis::exponential_rate_fit& f) { return std::string(analysis::name(f.outcome)); },
+                               "'converged', 'not_identifiable' or 'too_few_points'")
+        .def_readonly("reason", &analysis::exponential_rate_fit::reason, "every identifiability rule that failed, with numbers")
+        .def_readonly("samples", &analysis::exponential_rate_fit::samples)
+        .def_readonly("degrees_of_freedom", &analysis::exponential_rate_fit::degrees_of_freedom)
+        .def_property_readonly("initial_rate", [](const analysis::exponential_rate_fit& f) -> py::object {
+            return f.estimates ? py::cast(f.estimates->initial_rate) : py::none(); }, "Q_ini (kg/s), None unless converged")
+        .def_property_readonly("final_rate", [](const analysis::exponential_rate_fit& f) -> py::object {
+            return f.estimates ? py::cast(f.estimates->final_rate) : py::none(); }, "Q_end (kg/s), None unless converged")
+        .def_property_readonly("decay_mass", [](const analysis::exponential_rate_fit& f) -> py::object {
+            return f.estimates ? py::cast(f.estimates->decay_mass) : py::none(); }, "M_decay (kg), None unless converged");
+    m.def(
+        "fit_exponential_rate_intervals",
+        [](py::array_t<double, py::array::c_style | py::array::forcecast> mass,
+           py::array_t<double, py::array::c_style | py::array::forcecast> rate) {
+            if (mass.ndim() != 1 || rate.ndim() != 1)
+                raise_invalid("invalid parameter mass, rate: valid range is one-dimensional arrays", "mass",
+                              py::int_(mass.ndim()), "one-dimensional arrays");
+            return analysis::fit_exponential_rate_lm(std::span<const double>(mass.data(), static_cast<std::size_t>(mass.size())),
+                                                     std::span<const double>(rate.data(), static_cast<std::size_t>(rate.size())));
+        },
+        py::arg("mass"), py::arg("rate"),
+        "Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini by Levenberg-Marquardt, with standard errors and 95 % intervals\n"
+        "(Student t) and an outcome: 'not_identifiable' (with the reason) where the data do not determine the parameters.");
 
     m.attr("standard_gravity") = standard_gravity;
 }

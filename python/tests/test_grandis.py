@@ -408,6 +408,27 @@ class Fit(unittest.TestCase):
         self.assertLessEqual(relative(fit.law.final_rate, grandis.final_rate(s).flow_rate), 0.08)
 
 
+    def test_fit_with_intervals_covers_the_truth_and_says_when_it_cannot(self):
+        """The Levenberg-Marquardt fit with 95 % intervals (analysis/fits.hpp): on noisy
+        samples of a known exponential the intervals cover the true parameters in about
+        95 % of 200 seeded trials (binomial band 88-99.5 %); a flat Q(M) has no decay to
+        find and is reported not identifiable, with no estimates."""
+        law = grandis.ExponentialRate(initial_rate=3e-3, final_rate=9e-3, decay_mass=2e-3)
+        m = np.linspace(0, 0.01, 60)
+        rng = np.random.default_rng(2026)
+        covered = 0
+        for _ in range(200):
+            fit = grandis.fit_exponential_rate_intervals(m, law(m) + rng.normal(0, 2e-4, m.size))
+            self.assertEqual(fit.outcome, "converged", fit.reason)
+            covered += fit.final_rate.covers(law.final_rate)
+        self.assertGreaterEqual(covered, 176)
+        self.assertLessEqual(covered, 199)
+        flat = grandis.fit_exponential_rate_intervals(m, 3e-3 + rng.normal(0, 2e-5, m.size))
+        self.assertEqual(flat.outcome, "not_identifiable")
+        self.assertTrue(flat.reason)
+        self.assertIsNone(flat.final_rate)
+
+
 class Example(unittest.TestCase):
     """The examples of docs/python.md run: its code blocks and the figure's script."""
 
