@@ -257,7 +257,7 @@ struct task {
     std::string scene_key;             ///< every scene value, to detect a changed study file
     enum class state { pending, running, done, failed, skipped } st{state::pending};
     double weight{0};                  ///< for the ETA: grains
-    double wall{0};                    ///< s of this session
+    double wall{0};                    ///< s of wall time in this run of the program
     std::string message;
 };
 
@@ -675,7 +675,7 @@ private:
     }
 
     // One line: points finished / to run, running, failed, elapsed, ETA. The ETA scales the
-    // wall time of the tasks finished in this session (per grain, columns and points apart)
+    // wall time of the tasks finished in this run of the program (per grain, columns and points apart)
     // to the tasks left, over the workers.
     void progress(bool tty, bool final) {
         std::size_t points = 0, done = 0, skipped = 0, failed = 0, running = 0;
