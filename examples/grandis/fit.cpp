@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -59,10 +60,13 @@ discharge_log read_series(const std::string& path) {
     const auto header = split_csv(line);
     auto column = [&](const std::string& name) {
         const auto it = std::find(header.begin(), header.end(), name);
-        if (it == header.end()) throw cli::usage_error("flag --log: '" + path + "' has no column " + name + " (a grandis dem series.csv has)");
+        if (it == header.end()) throw cli::usage_error("flag --log: '" + path + "' has no column " + name + " (a grandis dem series.csv and a study point's CSV have)");
         return static_cast<std::size_t>(it - header.begin());
     };
-    const std::size_t ct = column("t_s"), cp = column("phase"), cm = column("M_kg"), cd = column("discharged_mass_kg");
+    // a study point's CSV (grandis study, points/ID.csv) holds the discharge phase only
+    // and has no phase column
+    const bool phased = std::find(header.begin(), header.end(), "phase") != header.end();
+    const std::size_t ct = column("t_s"), cp = phased ? column("phase") : 0, cm = column("M_kg"), cd = column("discharged_mass_kg");
     discharge_log log{path, "grandis", {}, {}, {}};
     std::size_t row = 1;
     while (std::getline(f, line)) {
@@ -72,7 +76,7 @@ discharge_log read_series(const std::string& path) {
         if (cells.size() != header.size())
             throw cli::usage_error("flag --log: '" + path + "' line " + std::to_string(row) + " has " + std::to_string(cells.size()) +
                                    " columns, the header " + std::to_string(header.size()));
-        if (cells[cp] != "discharging") continue;
+        if (phased && cells[cp] != "discharging") continue;
         const std::string where = "line " + std::to_string(row);
         log.t.push_back(parse_number(cells[ct], where + " t_s"));
         log.mass.push_back(parse_number(cells[cm], where + " M_kg"));
@@ -162,7 +166,7 @@ int run_fit(int argc, char** argv) {
                        "The scene: grandis dem's defaults (D_s = 12 d, D_o = 4 d, d = 1 mm, glass, free discharge), then the\n"
                        "numbers of --summary (Ds, Do, d, rho, Mp, g, packing_fraction), then the flags; M0: the mass in the silo\n"
                        "at the first discharge sample unless --M0 is given.");
-        o.add("log", log_path, "PATH", "a grandis dem --out folder or its series.csv, or the LIGGGHTS out_discharge.txt (or its folder)");
+        o.add("log", log_path, "PATH", "a grandis dem --out folder or its series.csv, a study point's CSV, or the LIGGGHTS out_discharge.txt (or its folder)");
         o.add("summary", summary_path, "FILE", "JSON summary of the run (default: summary.json beside series.csv, if there)");
         o.add("window", window, "s", "window of each least-squares slope");
         o.add("stride", stride, "s", "start-to-start distance of the windows (0: the window, disjoint windows)");
@@ -181,21 +185,38 @@ int run_fit(int argc, char** argv) {
             const fs::path beside = fs::path(log.path).parent_path() / "summary.json";
             std::error_code ec;
             if (fs::exists(beside, ec)) summary_path = beside.string();
+            // a study point: points/ID.csv with its points/ID.json
+            fs::path point_json = fs::path(log.path);
+            point_json.replace_extension(".json");
+            if (summary_path.empty() && fs::path(log.path).extension() == ".csv" && fs::exists(point_json, ec))
+                summary_path = point_json.string();
         }
         if (!summary_path.empty()) {
             const scene<double> from_flags = s;
             const auto summary = read_summary(summary_path);
-            auto take = [&](const char* key, const char* flag, double& target, double flag_value) {
-                if (o.given(flag)) target = flag_value;
-                else if (auto it = summary.find(key); it != summary.end()) target = it->second;
+            // grandis dem --json's keys, or a study point's (grandis study, points/ID.json)
+            auto take = [&](std::initializer_list<const char*> keys, const char* flag, double& target, double flag_value) {
+                if (o.given(flag)) {
+                    target = flag_value;
+                    return;
+                }
+                for (const char* key : keys)
+                    if (auto it = summary.find(key); it != summary.end()) {
+                        target = it->second;
+                        return;
+                    }
             };
-            take("Ds", "Ds", s.silo.silo_diameter, from_flags.silo.silo_diameter);
-            take("Do", "Do", s.silo.orifice_diameter, from_flags.silo.orifice_diameter);
-            take("d", "d", s.grains.diameter, from_flags.grains.diameter);
-            take("rho", "rho", s.grains.material_density, from_flags.grains.material_density);
-            take("Mp", "Mp", s.piston_mass, from_flags.piston_mass);
-            take("g", "g", s.gravity, from_flags.gravity);
-            take("packing_fraction", "packing-fraction", s.grains.packing_fraction, from_flags.grains.packing_fraction);
+            take({"Ds", "Ds_m"}, "Ds", s.silo.silo_diameter, from_flags.silo.silo_diameter);
+            take({"Do", "Do_m"}, "Do", s.silo.orifice_diameter, from_flags.silo.orifice_diameter);
+            take({"d", "d_m"}, "d", s.grains.diameter, from_flags.grains.diameter);
+            take({"rho", "rho_kg_per_m3"}, "rho", s.grains.material_density, from_flags.grains.material_density);
+            take({"Mp", "Mp_kg"}, "Mp", s.piston_mass, from_flags.piston_mass);
+            take({"g", "g_m_per_s2"}, "g", s.gravity, from_flags.gravity);
+            take({"packing_fraction"}, "packing-fraction", s.grains.packing_fraction, from_flags.grains.packing_fraction);
+            // a study point gives the measured bulk density instead of the packing fraction
+            if (auto it = summary.find("bulk_density_kg_per_m3"); it != summary.end() && !o.given("packing-fraction") &&
+                                                                  summary.find("packing_fraction") == summary.end())
+                s.grains.packing_fraction = it->second / s.grains.material_density;
         }
         validate(s);
 
