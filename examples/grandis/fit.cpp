@@ -23,6 +23,7 @@
 #include <grandis/grandis.hpp>
 
 #include "cli.hpp"
+#include "point_files.hpp"
 
 namespace {
 
@@ -121,36 +122,13 @@ discharge_log read_log(const std::string& given) {
     return first.rfind("t_s,", 0) == 0 ? read_series(given) : read_liggghts(given);
 }
 
-// Keys of a flat JSON object holding numbers (grandis dem --json's summary); null and
-// non-numbers are skipped.
+// The numbers of a JSON summary (grandis dem --json, or a study point's JSON).
 std::map<std::string, double> read_summary(const std::string& path) {
     std::ifstream f(path);
     if (!f) throw cli::usage_error("flag --summary: cannot read '" + path + "'");
     std::stringstream ss;
     ss << f.rdbuf();
-    const std::string text = ss.str();
-    std::map<std::string, double> out;
-    for (std::size_t pos = text.find('"'); pos != std::string::npos; pos = text.find('"', pos)) {
-        const std::size_t close = text.find('"', pos + 1);
-        if (close == std::string::npos) break;
-        const std::string key = text.substr(pos + 1, close - pos - 1);
-        std::size_t q = close + 1;
-        while (q < text.size() && (text[q] == ' ' || text[q] == '\t')) ++q;
-        if (q < text.size() && text[q] == ':') {
-            ++q;
-            while (q < text.size() && (text[q] == ' ' || text[q] == '\t' || text[q] == '\n')) ++q;
-            char* end = nullptr;
-            const double v = std::strtod(text.c_str() + q, &end);
-            if (end != text.c_str() + q && std::isfinite(v)) out[key] = v;
-            if (q < text.size() && text[q] == '"') {  // a string value: skip it whole
-                const std::size_t vclose = text.find('"', q + 1);
-                pos = vclose == std::string::npos ? text.size() : vclose + 1;
-                continue;
-            }
-        }
-        pos = close + 1;
-    }
-    return out;
+    return cli::json_numbers(ss.str());
 }
 
 int run_fit(int argc, char** argv) {

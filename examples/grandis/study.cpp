@@ -41,11 +41,18 @@
 #include <grandis/dem/dem.hpp>
 
 #include "cli.hpp"
+#include "point_files.hpp"
 #include "../program_support.hpp"
 
 namespace {
 
 using namespace grandis;
+using cli::csv_matches;
+using cli::hex64;
+using cli::json_string;
+using cli::read_file;
+using cli::seal;
+using cli::sealed_body;
 namespace fs = std::filesystem;
 
 // ---------------------------------------------------------------------------------------
@@ -274,17 +281,7 @@ std::string scene_key(dem::silo_config c) {
     return os.str();
 }
 
-std::string hex64(std::uint64_t h) {
-    char buf[20];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-    return buf;
-}
 
-std::string read_file(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    if (!f) return {};
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
 
 // Writes `text` to `path` atomically: a temporary file, fsync, rename, fsync of the folder.
 void write_atomic(const fs::path& path, const std::string& text) {
@@ -310,21 +307,7 @@ void write_atomic(const fs::path& path, const std::string& text) {
     if (dfd >= 0) { ::fsync(dfd); ::close(dfd); }
 }
 
-// The quoted string value of "key" in a flat JSON text written by this program.
-std::optional<std::string> json_string(const std::string& json, const std::string& key) {
-    const std::string pat = "\"" + key + "\": \"";
-    const auto p = json.find(pat);
-    if (p == std::string::npos) return std::nullopt;
-    const auto b = p + pat.size(), e = json.find('"', b);
-    if (e == std::string::npos) return std::nullopt;
-    return json.substr(b, e - b);
-}
 
-// A JSON object sealed by the FNV-1a hash of its text: {..., "check": "<hash of the text before ', "check"'>"}.
-std::string seal(const std::string& object) {
-    const std::string body = object.substr(0, object.size() - 1);
-    return body + ", \"check\": \"" + hex64(dem::fnv1a64(body.data(), body.size())) + "\"}\n";
-}
 
 // Whether a finished point's files are intact and of this scene; why not in `why`.
 bool point_intact(const fs::path& json_path, const fs::path& csv_path, const task& t, std::string& why) {
@@ -333,15 +316,12 @@ bool point_intact(const fs::path& json_path, const fs::path& csv_path, const tas
     const std::string json = read_file(json_path);
     const auto cp = json.rfind(", \"check\": \"");
     if (cp == std::string::npos || json.size() < cp + 30) { why = "its JSON is incomplete"; return false; }
-    const std::string body = json.substr(0, cp);
-    if (json.substr(cp) != ", \"check\": \"" + hex64(dem::fnv1a64(body.data(), body.size())) + "\"}\n") {
-        why = "its JSON does not match its check (damaged)";
-        return false;
-    }
+    const auto sealed = sealed_body(json);
+    if (!sealed) { why = "its JSON does not match its check (damaged)"; return false; }
+    const std::string& body = *sealed;
     if (json_string(body, "id") != t.id) { why = "its JSON names another point"; return false; }
     if (json_string(body, "scene_key") != t.scene_key) { why = "the study file changed its scene"; return false; }
-    const std::string csv = read_file(csv_path);
-    if (json_string(body, "csv_fnv1a64") != hex64(dem::fnv1a64(csv.data(), csv.size())) || csv.empty()) {
+    if (!csv_matches(body, read_file(csv_path))) {
         why = "its CSV is missing or damaged";
         return false;
     }

@@ -36,3 +36,8 @@ endif()
 grandis_add_test(test_fit_cli SOURCES test_fit.cpp LABELS cli)
 target_compile_definitions(test_fit_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_fit_cli grandis_cli)
+# grandis report on a synthetic study whose points follow known laws; grandis fit on a
+# study point.
+grandis_add_test(test_report_cli SOURCES test_report.cpp LABELS cli)
+target_compile_definitions(test_report_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_report_cli grandis_cli)

@@ -7,6 +7,7 @@
 
 #include "relative.hpp"
 #include "run_program.hpp"
+#include "synthetic_discharge.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -25,26 +26,10 @@ using grandis_test::json_number;
 
 grandis_test::program_result run(const std::string& args) { return grandis_test::run_program(GRANDIS_CLI, args); }
 
-struct sampled {
-    std::vector<double> t, M;
-};
+using sampled = grandis_test::sampled_discharge;
 
-// dM/dt = -Q(M) from M0 by RK4 (1e-4 s steps), sampled every 10 ms until t_end.
 sampled integrate(const grandis::flow::exponential_rate<double>& law, double m0, double t_end) {
-    sampled s;
-    double M = m0;
-    const double h = 1e-4;
-    const int per_sample = 100;
-    for (int step = 0; step * h <= t_end + 1e-12; ++step) {
-        if (step % per_sample == 0) {
-            s.t.push_back(step * h);
-            s.M.push_back(M);
-        }
-        auto f = [&](double x) { return x > 0 ? -law(x) : 0.0; };
-        const double k1 = f(M), k2 = f(M + 0.5 * h * k1), k3 = f(M + 0.5 * h * k2), k4 = f(M + h * k3);
-        M = std::max(0.0, M + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4));
-    }
-    return s;
+    return grandis_test::integrate_discharge(law, m0, t_end);
 }
 
 // A grandis dem --out folder: settling rows, the discharge, then 20 rows without flow.

@@ -1,0 +1,521 @@
+// `grandis report`: the validation study's figures from its finished points
+// (docs/validation.md, "The study's results"). Every point's Q(M) comes from
+// least-squares slopes of its discharged mass over disjoint windows
+// (analysis::windowed_flow_rate) and is fitted by the paper's exponential form
+// (analysis::fit_exponential_rate_lm, Fig. 2 of arXiv:2509.04368); the sweeps of
+// Figs. 3-7 are power laws in log-log (analysis::fit_power_law) and chi of
+// Eq. (eq:scaling) (analysis::fit_chi); the theory's curves are the library's closed
+// forms and its dynamics for the same scenes. Writes CSV files, fits.json and nothing
+// else; docs/figures/study/study.gp draws them (benchmarks/study/make_figures.sh runs both).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <grandis/analysis/fits.hpp>
+#include <grandis/dem/silo.hpp>
+#include <grandis/dynamics/discharge.hpp>
+#include <grandis/grandis.hpp>
+
+#include "cli.hpp"
+#include "point_files.hpp"
+
+namespace {
+
+using namespace grandis;
+namespace fs = std::filesystem;
+
+/// A value with its 95 % interval.
+struct interval {
+    double value{0}, lower{0}, upper{0};
+};
+
+/// One finished study point, read, windowed and fitted, with the theory for its scene.
+struct point {
+    std::string id, geometry, outcome;
+    scene<double> s;            // the theory's scene: the DEM's geometry, material and measured bulk density
+    double pressure{0};         // P (Pa)
+    double seed{0};
+    double initial_mass{0};     // M0 (kg): the mass in the silo at the unplug
+    std::vector<double> t, M, m;
+    std::vector<analysis::windowed_rate> rates;
+    analysis::exponential_rate_fit fit;
+    interval mean_rate;         // mean of the window rates with M >= plateau_fraction M0, Student t
+    interval q_ini, q_end;      // from the exponential fit, or the mean rate (source says which)
+    std::string source;         // "exponential" or "mean"
+    double theory_ini{0}, theory_end{0}, theory_empirical{0}, theory_beverloo{0};
+    bool theory_end_flowing{false}, empirical_valid{false};
+};
+
+std::vector<std::string> split(const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    std::string item;
+    while (std::getline(ss, item, ',')) out.push_back(item);
+    return out;
+}
+
+double number(const std::map<std::string, double>& j, const std::string& key, const fs::path& file) {
+    const auto it = j.find(key);
+    if (it == j.end()) throw cli::usage_error("flag --study: '" + file.string() + "' has no number \"" + key + "\" (not a study point)");
+    return it->second;
+}
+
+/// Reads points/ID.json and points/ID.csv; a damaged file is an error naming it.
+point read_point(const fs::path& json_path) {
+    const std::string text = cli::read_file(json_path);
+    const auto body = cli::sealed_body(text);
+    if (!body)
+        throw cli::usage_error("flag --study: '" + json_path.string() +
+                               "' is incomplete or does not match its check (damaged): grandis study recomputes it");
+    fs::path csv_path = json_path;
+    csv_path.replace_extension(".csv");
+    const std::string csv = cli::read_file(csv_path);
+    if (!cli::csv_matches(*body, csv))
+        throw cli::usage_error("flag --study: '" + csv_path.string() + "' is missing or does not match its point's JSON (damaged)");
+    point p;
+    p.id = cli::json_string(*body, "id").value_or("");
+    p.geometry = cli::json_string(*body, "geometry").value_or("");
+    p.outcome = cli::json_string(*body, "outcome").value_or("");
+    const auto j = cli::json_numbers(*body);
+    p.s = dem::silo_config{}.physics;
+    p.s.silo.silo_diameter = number(j, "Ds_m", json_path);
+    p.s.silo.orifice_diameter = number(j, "Do_m", json_path);
+    p.s.grains.diameter = number(j, "d_m", json_path);
+    p.s.grains.material_density = number(j, "rho_kg_per_m3", json_path);
+    p.s.grains.packing_fraction = number(j, "bulk_density_kg_per_m3", json_path) / p.s.grains.material_density;
+    p.s.grains.friction = number(j, "mu", json_path);
+    p.s.grains.wall_friction = number(j, "mu_wall", json_path);
+    p.s.piston_mass = number(j, "Mp_kg", json_path);
+    p.s.gravity = number(j, "g_m_per_s2", json_path);
+    p.pressure = number(j, "P_Pa", json_path);
+    p.seed = number(j, "seed", json_path);
+    validate(p.s);
+
+    std::istringstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    const auto header = split(line);
+    auto column = [&](const std::string& name) {
+        const auto it = std::find(header.begin(), header.end(), name);
+        if (it == header.end()) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has no column " + name);
+        return static_cast<std::size_t>(it - header.begin());
+    };
+    const std::size_t ct = column("t_s"), cm = column("M_kg"), cd = column("discharged_mass_kg");
+    while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        const auto cells = split(line);
+        if (cells.size() != header.size()) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has a short row");
+        p.t.push_back(std::stod(cells[ct]));
+        p.M.push_back(std::stod(cells[cm]));
+        p.m.push_back(std::stod(cells[cd]));
+    }
+    if (p.t.size() < 10) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has fewer than 10 rows");
+    p.initial_mass = p.M.front();
+    return p;
+}
+
+struct settings {
+    double window{0.05}, skip{0.1}, plateau_fraction{0.25};
+};
+
+/// Q(M), the exponential fit and the mean rate of one point.
+void analyse(point& p, const settings& o) {
+    std::size_t last = 0;  // the last sample whose discharged mass grew: no rate after it
+    for (std::size_t i = 1; i < p.t.size(); ++i)
+        if (p.m[i] > p.m[i - 1]) last = i;
+    std::vector<double> t, m, M;
+    for (std::size_t i = 0; i <= last; ++i)
+        if (p.t[i] >= p.t.front() + o.skip) {
+            t.push_back(p.t[i]);
+            m.push_back(p.m[i]);
+            M.push_back(p.M[i]);
+        }
+    if (t.size() < 10) throw cli::usage_error("flag --study: point " + p.id + " has fewer than 10 samples with flow after --skip");
+    p.rates = analysis::windowed_flow_rate(t, m, M, o.window);
+    std::vector<double> fm, fq, plateau;
+    for (const auto& r : p.rates) {
+        fm.push_back(r.mass);
+        fq.push_back(r.flow_rate);
+        if (r.mass >= o.plateau_fraction * p.initial_mass) plateau.push_back(r.flow_rate);
+    }
+    p.fit = analysis::fit_exponential_rate_lm(fm, fq);
+    if (plateau.size() < 2) throw cli::usage_error("flag --plateau-fraction: point " + p.id + " has fewer than 2 windows above it");
+    double mean = 0, ss = 0;
+    for (double q : plateau) mean += q / static_cast<double>(plateau.size());
+    for (double q : plateau) ss += (q - mean) * (q - mean);
+    const double se = std::sqrt(ss / static_cast<double>(plateau.size() - 1) / static_cast<double>(plateau.size()));
+    const double tq = analysis::student_t_95(plateau.size() - 1);
+    p.mean_rate = {mean, mean - tq * se, mean + tq * se};
+    if (p.pressure > 0 && p.fit.estimates) {
+        const auto& e = *p.fit.estimates;
+        p.q_ini = {e.initial_rate.value, e.initial_rate.lower, e.initial_rate.upper};
+        p.q_end = {e.final_rate.value, e.final_rate.lower, e.final_rate.upper};
+        p.source = "exponential";
+    } else {  // a free discharge (Beverloo: no rise), or a forced one whose rise the fit does not resolve
+        p.q_ini = p.q_end = p.mean_rate;
+        p.source = "mean";
+    }
+    // the theory for the same scene: Eq. (eq-q-asint-inf), Eq. (eq-q-inf), Eq. (eq:scaling)
+    const auto c = flow::closure_from_scene(p.s);
+    const auto qi = flow::initial_rate(p.s, p.initial_mass, c);
+    p.theory_ini = qi.flow_rate;
+    if (p.pressure > 0) {
+        const auto qe = flow::final_rate(p.s, c);
+        p.theory_end = qe.flow_rate;
+        p.theory_end_flowing = qe.flowing;
+        const auto emp = flow::final_rate_empirical(p.s);
+        p.theory_empirical = emp.flow_rate;
+        p.empirical_valid = emp.within_validity;
+    }
+    p.theory_beverloo = flow::beverloo_rate(p.s);
+}
+
+bool same(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
+
+std::ofstream open_out(const fs::path& path) {
+    std::ofstream f(path);
+    if (!f) throw cli::usage_error("flag --out: cannot write '" + path.string() + "'");
+    f.precision(10);
+    return f;
+}
+
+cli::json_object param_json(const analysis::fitted_parameter& p) {
+    cli::json_object j;
+    j.add("value", p.value).add("standard_error", p.standard_error).add("lower_95", p.lower).add("upper_95", p.upper);
+    return j;
+}
+
+/// A power law y = A x^b over a sweep's points, as JSON (outcome, exponent, prefactor).
+cli::json_object power_json(const std::vector<double>& x, const std::vector<double>& y, double paper_dem, double theory,
+                            std::optional<analysis::power_law_fit>* keep = nullptr) {
+    cli::json_object j;
+    const auto f = analysis::fit_power_law(x, y);
+    j.add("outcome", std::string(analysis::name(f.outcome))).add("reason", f.reason).add("points", static_cast<long long>(x.size()));
+    if (f.estimates) j.add("exponent", param_json(f.estimates->exponent)).add("prefactor", param_json(f.estimates->prefactor));
+    j.add("paper_dem_exponent", paper_dem).add("theory_exponent", theory);
+    if (keep) *keep = f;
+    return j;
+}
+
+/// The theory's local exponent d ln y / d ln x between x_lo and x_hi.
+double theory_exponent(const std::function<double(double)>& y, double x_lo, double x_hi) {
+    return std::log(y(x_hi) / y(x_lo)) / std::log(x_hi / x_lo);
+}
+
+int run_report(int argc, char** argv) {
+    return cli::guarded("grandis report", [&]() -> int {
+        std::string study_dir, out_dir, reference = "g12";
+        settings o;
+        double sweep_pressure = 4e4, high_pressure = 1e4, low_pressure = 7e3;
+        cli::options opt("grandis report",
+                         "The validation study's results (docs/validation.md): every finished point of a grandis study folder\n"
+                         "fitted by the paper's exponential Q(M) (arXiv:2509.04368, Fig. 2), the sweeps of Figs. 3-6 as power\n"
+                         "laws with 95 % intervals, chi of Eq. (eq:scaling) (Fig. 7), and the theory for the same scenes. Writes\n"
+                         "CSV files and fits.json into --out; docs/figures/study/study.gp draws them.");
+        opt.add("study", study_dir, "DIR", "the study's folder (grandis study --out): its points/ are read");
+        opt.add("out", out_dir, "DIR", "where the CSV files and fits.json go (created if missing)");
+        opt.add("reference", reference, "NAME", "the geometry whose free discharge gives Q_free and whose pressures form Fig. 3");
+        opt.add("window", o.window, "s", "window of each least-squares slope of the discharged mass");
+        opt.add("skip", o.skip, "s", "leave out the first seconds after the unplug (the start-up)");
+        opt.add("plateau-fraction", o.plateau_fraction, "1", "the mean rate uses the windows with M >= this fraction of M0");
+        opt.add("sweep-pressure", sweep_pressure, "Pa", "the pressure of the density, orifice and silo sweeps (Figs. 4-6)");
+        opt.add("high-pressure", high_pressure, "Pa", "Fig. 3's high-pressure power law uses P >= this");
+        opt.add("low-pressure", low_pressure, "Pa", "Peng et al.'s linear law is fitted on 0 < P <= this");
+        if (!opt.parse(argc, argv)) return 0;
+        if (study_dir.empty()) throw cli::usage_error("flag --study: a study folder is required");
+        if (out_dir.empty()) throw cli::usage_error("flag --out: an output folder is required");
+        if (!(o.window > 0 && std::isfinite(o.window))) throw cli::usage_error("flag --window: " + cli::options::format(o.window) + " is not in (0, inf) s");
+        if (!(o.skip >= 0 && std::isfinite(o.skip))) throw cli::usage_error("flag --skip: " + cli::options::format(o.skip) + " is not in [0, inf) s");
+        if (!(o.plateau_fraction >= 0 && o.plateau_fraction < 1))
+            throw cli::usage_error("flag --plateau-fraction: " + cli::options::format(o.plateau_fraction) + " is not in [0, 1)");
+        for (auto [name, v] : {std::pair{"sweep-pressure", sweep_pressure}, {"high-pressure", high_pressure}, {"low-pressure", low_pressure}})
+            if (!(v > 0 && std::isfinite(v))) throw cli::usage_error(std::string("flag --") + name + ": " + cli::options::format(v) + " is not in (0, inf) Pa");
+        const fs::path points_dir = fs::path(study_dir) / "points";
+        std::error_code ec;
+        if (!fs::is_directory(points_dir, ec)) throw cli::usage_error("flag --study: '" + points_dir.string() + "' is not a folder");
+        std::vector<fs::path> files;
+        for (const auto& e : fs::directory_iterator(points_dir))
+            if (e.path().extension() == ".json") files.push_back(e.path());
+        std::sort(files.begin(), files.end());
+        std::vector<point> pts;
+        for (const auto& f : files) {
+            pts.push_back(read_point(f));
+            try {
+                analyse(pts.back(), o);
+            } catch (const invalid_parameter& e) {
+                if (e.parameter() == "window") throw cli::usage_error("flag --window: " + cli::options::format(o.window) + " is invalid for point " +
+                                                                      pts.back().id + ": valid range is " + e.valid_range());
+                throw;
+            }
+        }
+        if (pts.empty()) throw cli::usage_error("flag --study: '" + points_dir.string() + "' has no finished point");
+        fs::create_directories(out_dir, ec);
+        if (!fs::is_directory(out_dir, ec)) throw cli::usage_error("flag --out: cannot create the folder '" + out_dir + "'");
+        const fs::path out(out_dir);
+
+        // Q_free: the reference geometry's free discharges (the mean over seeds)
+        const point* ref = nullptr;
+        std::vector<const point*> free_ref;
+        for (const auto& p : pts)
+            if (p.geometry == reference) {
+                if (!ref) ref = &p;
+                if (p.pressure == 0) free_ref.push_back(&p);
+            }
+        if (!ref) throw cli::usage_error("flag --reference: no finished point of the geometry '" + reference + "'");
+        if (free_ref.empty()) throw cli::usage_error("flag --reference: the geometry '" + reference + "' has no finished free discharge (P = 0): Q_free is needed");
+        double q_free = 0;
+        for (const auto* p : free_ref) q_free += p->mean_rate.value / static_cast<double>(free_ref.size());
+        // its 95 % interval: over the seeds where there are several, else the point's own
+        interval q_free_i{q_free, free_ref[0]->mean_rate.lower, free_ref[0]->mean_rate.upper};
+        if (free_ref.size() >= 2) {
+            double ss = 0;
+            for (const auto* p : free_ref) ss += (p->mean_rate.value - q_free) * (p->mean_rate.value - q_free);
+            const double se = std::sqrt(ss / static_cast<double>(free_ref.size() - 1) / static_cast<double>(free_ref.size()));
+            const double tq = analysis::student_t_95(free_ref.size() - 1);
+            q_free_i = {q_free, q_free - tq * se, q_free + tq * se};
+        }
+        const scene<double> rs = ref->s;
+        // the reference column's height at the unplug: the theory's M0 for other geometries
+        double h0 = 0;
+        for (const auto& p : pts)
+            if (p.geometry == reference) h0 += column_height(p.s, p.initial_mass);
+        h0 /= static_cast<double>(std::count_if(pts.begin(), pts.end(), [&](const point& p) { return p.geometry == reference; }));
+        auto theory_scene = [&](scene<double> s, double pressure) { return with_piston_pressure(s, pressure); };
+        auto m0_of = [&](const scene<double>& s) { return h0 * bulk_density(s) * silo_area(s); };
+        auto th_ini = [&](const scene<double>& s) { return flow::initial_rate(s, m0_of(s), flow::closure_from_scene(s)).flow_rate; };
+        auto th_end = [&](const scene<double>& s) { return flow::final_rate(s, flow::closure_from_scene(s)).flow_rate; };
+        auto th_emp = [&](const scene<double>& s) { return flow::final_rate_empirical(s).flow_rate; };
+
+        // ---- every point
+        {
+            auto f = open_out(out / "points.csv");
+            f << "id,geometry,seed_index,outcome,Ds_m,Do_m,De_m,rho_kg_per_m3,bulk_density_kg_per_m3,P_Pa,M0_kg,windows_count,"
+                 "fit_outcome,source,Q_ini_kg_per_s,Q_ini_lower_kg_per_s,Q_ini_upper_kg_per_s,Q_end_kg_per_s,Q_end_lower_kg_per_s,"
+                 "Q_end_upper_kg_per_s,M_decay_kg,Q_mean_kg_per_s,Q_ini_over_Q_free,Q_end_over_Q_free,theory_Q_ini_kg_per_s,"
+                 "theory_Q_end_kg_per_s,empirical_Q_end_kg_per_s,empirical_valid_flag,beverloo_Q_kg_per_s\n";
+            for (const auto& p : pts) {
+                f << p.id << ',' << p.geometry << ',' << p.seed << ',' << p.outcome << ',' << p.s.silo.silo_diameter << ','
+                  << p.s.silo.orifice_diameter << ',' << effective_orifice_diameter(p.s) << ',' << p.s.grains.material_density << ','
+                  << bulk_density(p.s) << ',' << p.pressure << ',' << p.initial_mass << ',' << p.rates.size() << ','
+                  << analysis::name(p.fit.outcome) << ',' << p.source << ',' << p.q_ini.value << ',' << p.q_ini.lower << ','
+                  << p.q_ini.upper << ',' << p.q_end.value << ',' << p.q_end.lower << ',' << p.q_end.upper << ','
+                  << (p.fit.estimates ? p.fit.estimates->decay_mass.value : 0.0) << ',' << p.mean_rate.value << ','
+                  << p.q_ini.value / q_free << ',' << p.q_end.value / q_free << ',' << p.theory_ini << ',' << p.theory_end << ','
+                  << p.theory_empirical << ',' << (p.empirical_valid ? 1 : 0) << ',' << p.theory_beverloo << '\n';
+            }
+        }
+
+        cli::json_object fits;
+        fits.add("format", "grandis-study-report 1").add("study", study_dir).add("points", static_cast<long long>(pts.size()))
+            .add("reference", reference).add("window_s", o.window).add("skip_s", o.skip).add("plateau_fraction", o.plateau_fraction)
+            .add("Q_free_kg_per_s", cli::json_object{}.add("value", q_free_i.value).add("lower_95", q_free_i.lower).add("upper_95", q_free_i.upper)
+                                         .add("seeds", static_cast<long long>(free_ref.size())))
+            .add("Q_beverloo_kg_per_s", ref->theory_beverloo);
+
+        // ---- Fig. 2: Q(t) and Q/Q_free against M for the reference geometry, seed of the first point of each P
+        {
+            auto f = open_out(out / "fig2_dem.csv");
+            auto g = open_out(out / "fig2_theory.csv");
+            f << "P_Pa,t_s,M_kg,Q_kg_per_s,Q_over_Q_free,Q_fit_kg_per_s\n";
+            g << "P_Pa,t_s,M_kg,Q_quasi_static_kg_per_s,Q_inertial_kg_per_s\n";
+            std::map<double, const point*> by_p;
+            for (const auto& p : pts)
+                if (p.geometry == reference && (!by_p.count(p.pressure) || p.seed < by_p[p.pressure]->seed)) by_p[p.pressure] = &p;
+            bool first = true;
+            dynamics::discharge_solver solver;
+            for (const auto& [P, p] : by_p) {
+                if (!first) {
+                    f << "\n\n";
+                    g << "\n\n";
+                }
+                first = false;
+                for (const auto& r : p->rates) {
+                    f << P << ',' << r.time << ',' << r.mass << ',' << r.flow_rate << ',' << r.flow_rate / q_free << ','
+                      << (p->fit.estimates && P > 0 ? p->fit.estimates->law()(r.mass) : p->mean_rate.value) << '\n';
+                }
+                // the theory's M(t) from the same M0: quasi-static Eq. (diff), and the inertial balance from rest
+                const double t_end = 1.5 * (p->t.back() - p->t.front());
+                std::vector<double> grid;
+                for (double t = 0; t <= t_end; t += 0.01) grid.push_back(t);
+                dynamics::discharge_options qs, in;
+                qs.chosen = dynamics::model::quasi_static;
+                in.chosen = dynamics::model::inertial;
+                qs.grid = in.grid = grid;
+                qs.rtol = in.rtol = 1e-6;
+                const auto a = solver.solve(p->s, p->initial_mass, qs);
+                const auto b = solver.solve(p->s, p->initial_mass, in);
+                for (std::size_t i = 0; i < grid.size(); ++i)
+                    g << P << ',' << grid[i] << ',' << a.mass[i] << ',' << a.flow_rate[i] << ',' << b.flow_rate[i] << '\n';
+            }
+        }
+
+        // ---- Fig. 3: against P (reference geometry)
+        {
+            auto f = open_out(out / "fig3_pressure.csv");
+            f << "P_Pa,seed_index,Q_ini_over_Q_free,Q_ini_lower_over_Q_free,Q_ini_upper_over_Q_free,Q_end_over_Q_free,"
+                 "Q_end_lower_over_Q_free,Q_end_upper_over_Q_free,fitted_flag\n";
+            std::vector<double> hx, hy, hi, lx, ly;
+            for (const auto& p : pts) {
+                if (p.geometry != reference || p.pressure == 0) continue;
+                f << p.pressure << ',' << p.seed << ',' << p.q_ini.value / q_free << ',' << p.q_ini.lower / q_free << ','
+                  << p.q_ini.upper / q_free << ',' << p.q_end.value / q_free << ',' << p.q_end.lower / q_free << ','
+                  << p.q_end.upper / q_free << ',' << (p.source == "exponential" ? 1 : 0) << '\n';
+                if (p.pressure >= high_pressure && p.source == "exponential") {
+                    hx.push_back(p.pressure);
+                    hy.push_back(p.q_end.value);
+                    hi.push_back(p.q_ini.value);
+                }
+                if (p.pressure <= low_pressure) {
+                    lx.push_back(p.pressure);
+                    ly.push_back(p.q_end.value);
+                }
+            }
+            std::optional<analysis::power_law_fit> high;
+            const double ex_end = theory_exponent([&](double P) { return th_end(theory_scene(rs, P)); }, high_pressure, 1e5);
+            cli::json_object j;
+            j.add("high_pressure_Pa", high_pressure).add("Q_end_high_pressure", power_json(hx, hy, 0.5, ex_end, &high))
+                .add("Q_ini_high_pressure", power_json(hx, hi, 0.0, 0.0));
+            // Peng et al.: Q = Q_free + a P, a by least squares on the low pressures
+            double sxy = 0, sxx = 0;
+            for (std::size_t i = 0; i < lx.size(); ++i) {
+                sxy += lx[i] * (ly[i] - q_free);
+                sxx += lx[i] * lx[i];
+            }
+            const double peng_a = sxx > 0 ? sxy / sxx : 0;
+            j.add("low_pressure_Pa", low_pressure).add("peng_coefficient_kg_per_s_Pa", peng_a).add("peng_points", static_cast<long long>(lx.size()));
+            fits.add("fig3_pressure", j);
+            auto g = open_out(out / "fig3_theory.csv");
+            g << "P_Pa,theory_Q_ini_over_Q_free,theory_Q_end_over_Q_free,empirical_Q_end_over_Q_free,peng_over_Q_free,"
+                 "high_pressure_fit_over_Q_free\n";
+            for (int i = 0; i <= 60; ++i) {
+                const double P = 300 * std::pow(2e5 / 300, i / 60.0);
+                const auto s = theory_scene(rs, P);
+                const double fitted = high && high->estimates ? high->estimates->prefactor.value * std::pow(P, high->estimates->exponent.value) : 0.0;
+                g << P << ',' << th_ini(s) / q_free << ',' << th_end(s) / q_free << ',' << th_emp(s) / q_free << ','
+                  << flow::peng_linear_rate(q_free, peng_a, P) / q_free << ',' << fitted / q_free << '\n';
+            }
+        }
+
+        // ---- Figs. 4-6: sweeps at the sweep pressure, one quantity varying
+        struct sweep {
+            const char* name;
+            const char* x_column;
+            std::function<double(const scene<double>&)> x;          // the swept quantity
+            std::function<bool(const scene<double>&)> others_fixed;  // the other two as the reference
+            std::function<scene<double>(double)> at;                 // the reference scene with x set
+            double x_lo, x_hi;                                        // the theory curve's range
+            double paper_end, paper_ini;                              // the paper's DEM exponents
+        };
+        const double kd = rs.constants.k * rs.grains.diameter;
+        const std::vector<sweep> sweeps{
+            {"fig4_density", "rho_kg_per_m3", [](const scene<double>& s) { return s.grains.material_density; },
+             [&](const scene<double>& s) { return same(s.silo.silo_diameter, rs.silo.silo_diameter) && same(s.silo.orifice_diameter, rs.silo.orifice_diameter); },
+             [&](double rho) { auto s = rs; s.grains.material_density = rho; return theory_scene(s, sweep_pressure); }, 1000, 12000, 0.5, 1.0},
+            {"fig5_orifice", "De_m", [](const scene<double>& s) { return effective_orifice_diameter(s); },
+             [&](const scene<double>& s) { return same(s.silo.silo_diameter, rs.silo.silo_diameter) && same(s.grains.material_density, rs.grains.material_density); },
+             [&](double de) { auto s = rs; s.silo.orifice_diameter = de + kd; return theory_scene(s, sweep_pressure); }, 2.5e-3, 8.5e-3, 3.0, 2.5},
+            {"fig6_silo", "Ds_m", [](const scene<double>& s) { return s.silo.silo_diameter; },
+             [&](const scene<double>& s) { return same(s.silo.orifice_diameter, rs.silo.orifice_diameter) && same(s.grains.material_density, rs.grains.material_density); },
+             [&](double ds) { auto s = rs; s.silo.silo_diameter = ds; return theory_scene(s, sweep_pressure); }, 7e-3, 22e-3, -1.0, 0.0},
+        };
+        for (const auto& sw : sweeps) {
+            auto f = open_out(out / (std::string(sw.name) + ".csv"));
+            f << sw.x_column << ",seed_index,Q_ini_over_Q_free,Q_ini_lower_over_Q_free,Q_ini_upper_over_Q_free,Q_end_over_Q_free,"
+                 "Q_end_lower_over_Q_free,Q_end_upper_over_Q_free,fitted_flag\n";
+            std::vector<double> x, ye, yi;
+            double x_min = 1e300, x_max = 0;
+            for (const auto& p : pts) {
+                if (!same(p.pressure, sweep_pressure) || !sw.others_fixed(p.s)) continue;
+                const double xv = sw.x(p.s);
+                f << xv << ',' << p.seed << ',' << p.q_ini.value / q_free << ',' << p.q_ini.lower / q_free << ',' << p.q_ini.upper / q_free
+                  << ',' << p.q_end.value / q_free << ',' << p.q_end.lower / q_free << ',' << p.q_end.upper / q_free << ','
+                  << (p.source == "exponential" ? 1 : 0) << '\n';
+                if (p.source != "exponential") continue;
+                x.push_back(xv);
+                ye.push_back(p.q_end.value);
+                yi.push_back(p.q_ini.value);
+                x_min = std::min(x_min, xv);
+                x_max = std::max(x_max, xv);
+            }
+            const bool spread = x_max > x_min;
+            const double lo = spread ? x_min : sw.x_lo, hi = spread ? x_max : sw.x_hi;
+            std::optional<analysis::power_law_fit> fe, fi;
+            cli::json_object j;
+            j.add("pressure_Pa", sweep_pressure)
+                .add("Q_end", power_json(x, ye, sw.paper_end, theory_exponent([&](double v) { return th_end(sw.at(v)); }, lo, hi), &fe))
+                .add("Q_ini", power_json(x, yi, sw.paper_ini, theory_exponent([&](double v) { return th_ini(sw.at(v)); }, lo, hi), &fi));
+            fits.add(sw.name, j);
+            auto g = open_out(out / (std::string(sw.name) + "_theory.csv"));
+            g << sw.x_column << ",theory_Q_ini_over_Q_free,theory_Q_end_over_Q_free,empirical_Q_end_over_Q_free,"
+                                "fit_Q_end_over_Q_free,fit_Q_ini_over_Q_free\n";
+            for (int i = 0; i <= 40; ++i) {
+                const double v = sw.x_lo * std::pow(sw.x_hi / sw.x_lo, i / 40.0);
+                const auto s = sw.at(v);
+                auto law = [&](const std::optional<analysis::power_law_fit>& fl) {
+                    return fl && fl->estimates ? fl->estimates->prefactor.value * std::pow(v, fl->estimates->exponent.value) / q_free : 0.0;
+                };
+                g << v << ',' << th_ini(s) / q_free << ',' << th_end(s) / q_free << ',' << th_emp(s) / q_free << ',' << law(fe) << ','
+                  << law(fi) << '\n';
+            }
+        }
+
+        // ---- Fig. 7: every fitted Q_end against Eq. (eq:scaling) with chi = 1
+        {
+            std::vector<scene<double>> scenes, valid_scenes;
+            std::vector<double> q, qv;
+            auto f = open_out(out / "fig7_scaling.csv");
+            f << "id,scaling_chi1_kg_per_s,Q_end_kg_per_s,Q_end_lower_kg_per_s,Q_end_upper_kg_per_s,theory_Q_end_kg_per_s,valid_flag\n";
+            for (const auto& p : pts) {
+                if (p.pressure == 0 || p.source != "exponential") continue;
+                auto s1 = p.s;
+                s1.constants.chi = 1;
+                const auto e = flow::final_rate_empirical(s1);
+                f << p.id << ',' << e.flow_rate << ',' << p.q_end.value << ',' << p.q_end.lower << ',' << p.q_end.upper << ','
+                  << p.theory_end << ',' << (e.within_validity ? 1 : 0) << '\n';
+                scenes.push_back(p.s);
+                q.push_back(p.q_end.value);
+                if (e.within_validity) {
+                    valid_scenes.push_back(p.s);
+                    qv.push_back(p.q_end.value);
+                }
+            }
+            auto chi_json = [](const analysis::chi_fit& c) {
+                cli::json_object j;
+                j.add("outcome", std::string(analysis::name(c.outcome))).add("reason", c.reason).add("points", static_cast<long long>(c.samples))
+                    .add("outside_validity", static_cast<long long>(c.outside_validity));
+                if (c.chi) j.add("chi", param_json(*c.chi));
+                return j;
+            };
+            cli::json_object j;
+            j.add("all", chi_json(analysis::fit_chi(scenes, q))).add("within_validity", chi_json(analysis::fit_chi(valid_scenes, qv)))
+                .add("paper_chi", 0.25);
+            fits.add("fig7_scaling", j);
+        }
+
+        {
+            auto f = open_out(out / "fits.json");
+            f << fits.str() << '\n';
+            if (!f.flush()) throw cli::usage_error("flag --out: cannot write fits.json");
+        }
+        std::printf("grandis report: %zu points of %s; Q_free = %.5g kg/s (95 %% [%.5g, %.5g], %zu seeds); files in %s\n", pts.size(),
+                    study_dir.c_str(), q_free_i.value, q_free_i.lower, q_free_i.upper, free_ref.size(), out_dir.c_str());
+        std::printf("%-24s %9s %-11s %12s %12s %12s %12s\n", "point", "P (Pa)", "source", "Q_ini/Qfree", "Q_end/Qfree", "theory ini", "theory end");
+        for (const auto& p : pts)
+            std::printf("%-24s %9.3g %-11s %12.4g %12.4g %12.4g %12.4g\n", p.id.c_str(), p.pressure, p.source.c_str(), p.q_ini.value / q_free,
+                        p.q_end.value / q_free, p.theory_ini / q_free, p.theory_end / q_free);
+        return 0;
+    });
+}
+
+cli::registrar reg{{"report", "the validation study's figures and fits from a grandis study folder", &run_report}};
+
+}  // namespace

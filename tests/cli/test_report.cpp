@@ -1,0 +1,214 @@
+// `grandis report` on a synthetic study folder whose points follow known laws: the free
+// discharges a constant Q_free, the forced ones the paper's exponential Q(M) with
+// Q_ini = Q_free (rho / 2500 kg/m^3) and Q_end = chi sqrt(rho_b P) (D_o - k d)^3 / D_s
+// (Eq. eq:scaling, chi = 0.3), integrated by RK4 and written as grandis study writes its
+// points (sealed JSON, CSV named by its FNV-1a hash), with seeded white noise on M. The
+// report must give back Q_free, the exponents 1/2 in P and in rho, 1 for Q_ini in rho, and
+// chi, within its 95 % intervals; a damaged point is refused naming its file; and
+// grandis fit reads a point's CSV with its JSON as the summary.
+#include <doctest/doctest.h>
+
+#include "relative.hpp"
+#include "run_program.hpp"
+#include "synthetic_discharge.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <grandis/flow/empirical.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+using grandis_test::json_number;
+
+grandis_test::program_result run(const std::string& args) { return grandis_test::run_program(GRANDIS_CLI, args); }
+
+constexpr double silo_diameter = 0.012, orifice_diameter = 0.006, grain_diameter = 0.001, k_beverloo = 1.72;
+constexpr double free_rate_glass = 3.5e-3, chi_true = 0.3, decay_mass = 2e-3, g = 9.81, phi = 0.6;
+constexpr double column_height = 0.054;  // m: M0 = 9.2 g of glass at phi = 0.6
+
+// FNV-1a, 64 bits (the hash grandis study seals its files with), written here anew.
+std::uint64_t fnv1a64(const std::string& text) {
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (unsigned char c : text) {
+        h ^= c;
+        h *= 0x100000001b3ULL;
+    }
+    return h;
+}
+
+std::string hex64(std::uint64_t h) {
+    char buf[20];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+}
+
+// One point as grandis study writes it: points/ID.csv and the sealed points/ID.json.
+void write_point(const fs::path& points, const std::string& geometry, double rho, double pressure, int seed, double free_rate,
+                 std::mt19937_64& rng) {
+    const double area = M_PI * silo_diameter * silo_diameter / 4, rho_b = phi * rho;
+    const double m0 = column_height * rho_b * area, mp = pressure * area / g;
+    const double de = orifice_diameter - k_beverloo * grain_diameter;
+    const double q_ini = free_rate * rho / 2500;
+    const double q_end = pressure > 0 ? chi_true * std::sqrt(rho_b * pressure) * de * de * de / silo_diameter : q_ini;
+    const grandis::flow::exponential_rate<double> law{q_ini, q_end, decay_mass * rho / 2500};
+    const auto s = grandis_test::integrate_discharge(law, m0, 30, 0.08 * m0);
+    std::normal_distribution<double> noise(0, 2e-6 * rho / 2500);
+    std::ostringstream csv;
+    csv.precision(12);
+    csv << "t_s,M_kg,discharged_mass_kg,Q_kg_per_s\n";
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+        const double M = s.M[i] + (i ? noise(rng) : 0.0);
+        csv << s.t[i] << ',' << M << ',' << m0 - M << ",0\n";
+    }
+    const std::string text = csv.str();
+    std::ostringstream idos;
+    idos << geometry << "_Mp" << mp << "_s" << seed;
+    const std::string id = idos.str();
+    std::ostringstream j;
+    j.precision(17);
+    j << "{\"format\": \"grandis-study-point 1\", \"id\": \"" << id << "\", \"geometry\": \"" << geometry << "\", \"scene\": {\"Ds_m\": "
+      << silo_diameter << ", \"Do_m\": " << orifice_diameter << ", \"d_m\": " << grain_diameter << ", \"rho_kg_per_m3\": " << rho
+      << ", \"Mp_kg\": " << mp << ", \"P_Pa\": " << pressure << ", \"grains\": 7000, \"seed\": " << seed
+      << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (pressure > 0 ? "piston_down" : "emptied")
+      << "\", \"bulk_density_kg_per_m3\": " << rho_b << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
+      << hex64(fnv1a64(text)) << "\"";
+    const std::string body = j.str();
+    std::ofstream(points / (id + ".csv")) << text;
+    std::ofstream(points / (id + ".json")) << body << ", \"check\": \"" << hex64(fnv1a64(body)) << "\"}\n";
+}
+
+struct study_folder {
+    fs::path dir = fs::temp_directory_path() / "grandis-report-study";
+    study_folder() {
+        fs::remove_all(dir);
+        fs::create_directories(dir / "points");
+        std::mt19937_64 rng(20261218);
+        write_point(dir / "points", "g12", 2500, 0, 1, free_rate_glass * 0.98, rng);
+        write_point(dir / "points", "g12", 2500, 0, 2, free_rate_glass * 1.02, rng);
+        for (double P : {1e4, 2e4, 4e4, 8e4}) write_point(dir / "points", "g12", 2500, P, 1, free_rate_glass, rng);
+        write_point(dir / "points", "g12_rho1250", 1250, 4e4, 1, free_rate_glass, rng);
+        write_point(dir / "points", "g12_rho5000", 5000, 4e4, 1, free_rate_glass, rng);
+    }
+    ~study_folder() {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+    }
+};
+
+std::string read(const fs::path& p) {
+    std::ifstream f(p);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+// The object after "key": { in a JSON text.
+std::string object(const std::string& json, const std::string& key) {
+    const auto pos = json.find("\"" + key + "\": {");
+    REQUIRE(pos != std::string::npos);
+    return json.substr(pos);
+}
+
+}  // namespace
+
+TEST_CASE("report: a synthetic study's laws come back with their intervals") {
+    study_folder study;
+    const fs::path out = study.dir / "figures";
+    const auto r = run("report --study " + study.dir.string() + " --out " + out.string());
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.err.empty());
+    const std::string fits = read(out / "fits.json");
+    // Q_free: the mean of the two free discharges' mean rates
+    CHECK(json_number(object(fits, "Q_free_kg_per_s"), "value") == rel(free_rate_glass).epsilon(5e-3));
+    // width: three points leave one degree of freedom (t = 12.7), four two (t = 4.3)
+    auto check_exponent = [&](const std::string& figure, const std::string& quantity, double truth, double width) {
+        CAPTURE(figure);
+        CAPTURE(quantity);
+        const std::string e = object(object(object(fits, figure), quantity), "exponent");
+        const double b = json_number(e, "value"), lo = json_number(e, "lower_95"), hi = json_number(e, "upper_95");
+        CHECK(lo <= truth);
+        CHECK(truth <= hi);
+        CHECK(std::abs(b - truth) < 0.05);
+        CHECK(hi - lo < width);
+    };
+    check_exponent("fig3_pressure", "Q_end_high_pressure", 0.5, 0.2);
+    check_exponent("fig4_density", "Q_end", 0.5, 0.6);
+    check_exponent("fig4_density", "Q_ini", 1.0, 0.6);
+    // chi of Eq. (eq:scaling) over every forced point
+    const std::string chi = object(object(object(fits, "fig7_scaling"), "all"), "chi");
+    CHECK(json_number(chi, "lower_95") <= chi_true);
+    CHECK(chi_true <= json_number(chi, "upper_95"));
+    CHECK(json_number(chi, "value") == rel(chi_true).epsilon(0.03));
+    // every point has its row; Fig. 3's table the four forced pressures
+    std::ifstream pts(out / "points.csv");
+    std::string line;
+    int rows = -1;
+    while (std::getline(pts, line)) ++rows;
+    CHECK(rows == 8);
+    for (const char* f : {"fig2_dem.csv", "fig2_theory.csv", "fig3_pressure.csv", "fig3_theory.csv", "fig4_density.csv",
+                          "fig4_density_theory.csv", "fig5_orifice.csv", "fig6_silo.csv", "fig7_scaling.csv"})
+        CHECK(fs::exists(out / f));
+}
+
+TEST_CASE("report: bad input exits 2 naming it, with nothing on stdout") {
+    study_folder study;
+    const fs::path out = study.dir / "figures";
+    SUBCASE("a damaged CSV") {
+        fs::path csv;
+        for (const auto& e : fs::directory_iterator(study.dir / "points"))
+            if (e.path().extension() == ".csv") csv = e.path();
+        std::ofstream(csv, std::ios::app) << "1,2,3,4\n";
+        const auto r = run("report --study " + study.dir.string() + " --out " + out.string());
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(csv.filename().string()) != std::string::npos);
+        CHECK(r.err.find("damaged") != std::string::npos);
+    }
+    SUBCASE("no free discharge for Q_free") {
+        for (const auto& e : fs::directory_iterator(study.dir / "points"))
+            if (e.path().filename().string().find("_Mp0_") != std::string::npos) fs::remove(e.path());
+        const auto r = run("report --study " + study.dir.string() + " --out " + out.string());
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find("Q_free") != std::string::npos);
+    }
+    SUBCASE("flags") {
+        for (const std::string& args : std::vector<std::string>{"--study /nonexistent --out " + out.string(), "--study " + study.dir.string(),
+                                       "--study " + study.dir.string() + " --out " + out.string() + " --window -1",
+                                       "--study " + study.dir.string() + " --out " + out.string() + " --plateau-fraction 1"}) {
+            CAPTURE(args);
+            const auto r = run("report " + args);
+            CHECK(r.status == 2);
+            CHECK(r.out.empty());
+            CHECK(r.err.find("flag --") != std::string::npos);
+        }
+    }
+}
+
+TEST_CASE("fit: a study point's CSV is read with its JSON as the summary") {
+    study_folder study;
+    fs::path csv;
+    for (const auto& e : fs::directory_iterator(study.dir / "points"))
+        if (e.path().filename().string().rfind("g12_Mp0.46", 0) == 0 && e.path().extension() == ".csv") csv = e.path();
+    REQUIRE(!csv.empty());
+    const auto r = run("fit --log " + csv.string() + " --window 0.05 --json");
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(json_number(r.out, "Ds") == rel(silo_diameter).epsilon(1e-15));
+    CHECK(json_number(r.out, "packing_fraction") == rel(phi).epsilon(1e-12));
+    CHECK(json_number(r.out, "Mp") == rel(4e4 * M_PI * silo_diameter * silo_diameter / 4 / g).epsilon(1e-5));
+    const double de = orifice_diameter - k_beverloo * grain_diameter;
+    const double q_end = chi_true * std::sqrt(phi * 2500 * 4e4) * de * de * de / silo_diameter;
+    const auto fit = object(r.out, "fit");
+    CHECK(json_number(object(fit, "Q_end_kg_per_s"), "value") == rel(q_end).epsilon(0.05));
+}
