@@ -109,6 +109,20 @@ double stl_radius(const fs::path& stl) {
 
 } // namespace
 
+TEST_CASE("liggghts deck: a poured fill, with no grains inserted yet, is refused") {
+    silo_config c = forced_scene(200, 0.01);
+    c.pour = true;
+    silo_simulation sim(c);
+    REQUIRE(sim.sys.size() == 0);
+    const fs::path dir = fs::temp_directory_path() / "grandis_liggghts_deck_poured";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    liggghts_case lc;
+    CHECK_THROWS_AS(write_liggghts_case(dir.string(), sim, lc), grandis::invalid_parameter);
+    CHECK(!fs::exists(dir / "in.silo"));
+    fs::remove_all(dir);
+}
+
 TEST_CASE("liggghts deck: the piston of the scene, absent at M_p = 0") {
     std::mt19937_64 rng(20261218);
     std::uniform_real_distribution<double> u(0, 1);

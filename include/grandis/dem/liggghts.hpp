@@ -126,8 +126,14 @@ inline liggghts_piston liggghts_piston_of(const silo_simulation& sim) {
 /// Writes data.grains, base_full.stl, base_orifice.stl and in.silo (with a piston also
 /// piston.stl) into `dir` for the state of `sim` (call before sim.run(): the inserted,
 /// not yet settled grains). The piston mass is the scene's, sim.cfg.physics.piston_mass.
+/// A simulation with no grains yet (a poured fill, `pour = true`, inserts them during its
+/// run) throws invalid_parameter: such a deck would have no grains.
 inline void write_liggghts_case(const std::string& dir, const silo_simulation& sim, const liggghts_case& lc) {
     const auto& s = sim.sys;
+    if (s.size() == 0)
+        throw invalid_parameter("grains in the simulation", 0.0,
+                                "[1, inf): a poured fill (pour = true) inserts its grains during the run; write the deck for "
+                                "pour = false (grandis dem --fill lattice)");
     const auto& c = sim.cfg;
     const auto& g = c.physics.grains;
     const double Rs = s.walls.silo_radius, Ro = s.walls.orifice_radius, d = g.diameter;
