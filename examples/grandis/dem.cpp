@@ -24,6 +24,8 @@
 
 namespace {
 
+namespace fs = std::filesystem;
+
 using namespace grandis;
 
 using cli::dem_flag;
@@ -43,7 +45,6 @@ void install_stop_handlers() {
 // --out must name a folder this program can write into (created if missing): checked
 // before the run, so a long run cannot end without its files.
 void check_out_dir(const std::string& out) {
-    namespace fs = std::filesystem;
     std::error_code ec;
     const fs::path dir(out);
     if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
@@ -136,8 +137,12 @@ int run_dem(int argc, char** argv) {
         const double nan = std::numeric_limits<double>::quiet_NaN();
         const double rho_b = r.bulk_density_measured ? r.bulk_density : nan;
         const double phi = r.bulk_density_measured ? r.packing_fraction : nan;
-        if (json) {
+        // the summary: printed with --json, and written as summary.json beside series.csv
+        // (grandis fit reads its scene from there)
+        {
             cli::json_object j;
+            j.add("Ds", s.silo.silo_diameter).add("Do", s.silo.orifice_diameter).add("d", s.grains.diameter)
+                .add("rho", s.grains.material_density).add("Mp", s.piston_mass).add("g", s.gravity);
             j.add("grains", static_cast<long long>(r.grains))
                 .add("bulk_density", rho_b) // null when not measurable
                 .add("packing_fraction", phi);
@@ -158,8 +163,19 @@ int run_dem(int argc, char** argv) {
                 .add("particle_steps_per_second", r.particle_steps_per_second)
                 .add("memory_per_grain", r.memory_per_grain)
                 .add("threads", r.threads);
-            std::cout << j.str() << "\n";
-        } else {
+            if (!out.empty()) {
+                const fs::path summary = fs::path(out) / "summary.json", tmp = fs::path(out) / "summary.json.tmp";
+                {
+                    std::ofstream f(tmp);
+                    if (!(f << j.str() << "\n") || !f.flush()) throw cli::usage_error("flag --out: cannot write '" + tmp.string() + "'");
+                }
+                std::error_code ec;
+                fs::rename(tmp, summary, ec);
+                if (ec) throw cli::usage_error("flag --out: cannot write '" + summary.string() + "' (" + ec.message() + ")");
+            }
+            if (json) std::cout << j.str() << "\n";
+        }
+        if (!json) {
             std::ostringstream bulk;
             if (r.bulk_density_measured) bulk << rho_b << " kg/m^3 (phi = " << phi << ")";
             else bulk << "not measurable (" << r.bulk_density_note << ")";

@@ -241,6 +241,14 @@ TEST_CASE("grandis dem --out: series.csv, wall_profile.csv and discharged.csv na
     CHECK(std::find(series.begin(), series.end(), "Q_kg_per_s") != series.end());
     check_csv(out.path / "wall_profile.csv");
     check_csv(out.path / "discharged.csv");
+    // summary.json beside them: the printed summary plus the scene, which grandis fit reads
+    std::ifstream summary(out.path / "summary.json");
+    REQUIRE(summary.good());
+    std::stringstream ss;
+    ss << summary.rdbuf();
+    CHECK(ss.str() == r.out);
+    CHECK(grandis_test::json_number(r.out, "Ds") == rel(0.006).epsilon(1e-15));
+    CHECK(grandis_test::json_number(r.out, "Do") == rel(0.004).epsilon(1e-15));
     // An --out that cannot be a folder is a usage error naming it (exit 2), not a failure.
     for (const char* bad : {"/dev/null", "/proc/no-such-folder"}) {
         const auto b = grandis_test::run_program(GRANDIS_CLI, std::string("dem --grains 80 --out ") + bad);
