@@ -364,8 +364,12 @@ int run_fields(int argc, char** argv) {
         {
             const fs::path path = out / (id + "_powers.csv");
             auto f = open_out(path);
-            f << "t_s,M_kg,M_fit_kg,Q_fit_kg_per_s,dQ_dt_fit_kg_per_s2,window_full_flag";
-            for (const char* name : dem_terms) f << ",dem_" << name << ",dem_" << name << "_window_mean";
+            f << "t_s,M_kg,M_fit_kg,Q_fit_kg_per_s,dQ_dt_fit_kg_per_s_per_s,window_full_flag";
+            // dem_W_g_W and its window mean dem_W_g_window_mean_W, ... (the unit last)
+            for (const char* name : dem_terms) {
+                const std::string term(name);
+                f << ",dem_" << term << ",dem_" << term.substr(0, term.size() - 2) << "_window_mean_W";
+            }
             f << ",dem_residual_W,dem_residual_window_mean_W,theory_W_g_W,theory_W_p_W,theory_W_out_W,theory_W_d_W,"
                  "theory_W_d_side_wall_W,theory_W_d_cone_W,theory_W_d_piston_W,theory_dK_dt_W,theory_dE_el_dt_W,"
                  "theory_residual_W,theory_K_cm_J\n";
@@ -514,7 +518,7 @@ int run_fields(int argc, char** argv) {
               << "set datafile separator \",\"\n"
               << "set multiplot layout 1,2 title \"" << title << "\"\n"
               << "set xlabel \"M (kg), mass in the silo\"\nset logscale y\nset format y \"10^{%T}\"\nset grid\n"
-              << "set key top left spacing 1.1 font \",10\"\n"
+              << "set key bottom left spacing 1.1 font \",10\"\n"
               << "set title \"(a) base: DEM base force / A_s; Walters sigma^0_{zz}, Eq. (eq-walters2)\"\n"
               << "set ylabel \"pressure (Pa)\"\n"
               << "plot \"" << stresses << "\" skip 1 using 2:5 with points pt 7 ps 0.4 lc rgb \"#aaaaaa\" title \"DEM, every 10 ms\", \\\n"
@@ -568,7 +572,7 @@ int run_fields(int argc, char** argv) {
               << "plot f skip 1 using 1:19 with points pt 7 ps 0.3 lc rgb \"#aaaaaa\" notitle, \\\n"
               << "     f skip 1 using 1:20 with lines lw 2 lc rgb \"black\" title \"DEM\", \\\n"
               << "     f skip 1 using 1:30 with lines lw 2 lc rgb \"#d62728\" title \"theory\"\n"
-              << "set title \"(h) W_d: DEM; the theory's side wall (eq:wd1), cone (wd), piston (eq:wd3)\"\n"
+              << "set title \"(h) W_d: DEM; theory's terms (eq:wd1), (wd), (eq:wd3)\"\n"
               << "plot f skip 1 using 1:14 with lines lw 2 lc rgb \"black\" title \"DEM W_d\", \\\n"
               << "     f skip 1 using 1:25 with lines lw 2 lc rgb \"#1f77b4\" title \"side wall\", \\\n"
               << "     f skip 1 using 1:26 with lines lw 2 lc rgb \"#2ca02c\" title \"cone\", \\\n"
