@@ -291,9 +291,9 @@ TEST_CASE("dem_compare and dem_analyze: flags") {
 #endif
 
 #ifdef GRANDIS_SOURCE_DIR
-TEST_CASE("the CSV files committed in docs/figures: header first, units in the names") {
+TEST_CASE("the CSV files committed in docs/figures (and its folders): header first, units in the names") {
     int files = 0;
-    for (const auto& e : fs::directory_iterator(fs::path(GRANDIS_SOURCE_DIR) / "docs" / "figures"))
+    for (const auto& e : fs::recursive_directory_iterator(fs::path(GRANDIS_SOURCE_DIR) / "docs" / "figures"))
         if (e.path().extension() == ".csv") {
             check_csv(e.path());
             ++files;
