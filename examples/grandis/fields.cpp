@@ -24,6 +24,7 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <grandis/core/validation.hpp>
@@ -172,11 +173,20 @@ struct local_fit {
     bool full;  ///< the window lies inside the data (symmetric about t_i)
 };
 
+/// The rows j with |t_j - t_i| <= w (t ascending), as [first, last).
+std::pair<std::size_t, std::size_t> window_rows(const std::vector<double>& t, std::size_t i, double w) {
+    const double reach = w * (1 + 1e-8);
+    const auto first = std::lower_bound(t.begin(), t.end(), t[i] - reach);
+    const auto last = std::upper_bound(t.begin(), t.end(), t[i] + reach);
+    return {static_cast<std::size_t>(first - t.begin()), static_cast<std::size_t>(last - t.begin())};
+}
+
 local_fit local_quadratic(const std::vector<double>& t, const std::vector<double>& y, std::size_t i, double w) {
     // normal equations in the scaled abscissa s = u / w (conditioned for any w)
     double S[5] = {0, 0, 0, 0, 0}, b[3] = {0, 0, 0};
     std::size_t n = 0;
-    for (std::size_t j = 0; j < t.size(); ++j) {
+    const auto [first, last] = window_rows(t, i, w);
+    for (std::size_t j = first; j < last; ++j) {
         const double s = (t[j] - t[i]) / w;
         if (std::abs(s) > 1 + 1e-9) continue;
         double pw = 1;
@@ -203,7 +213,8 @@ local_fit local_quadratic(const std::vector<double>& t, const std::vector<double
 double window_mean(const std::vector<double>& t, const std::vector<double>& y, std::size_t i, double w) {
     double sum = 0;
     std::size_t n = 0;
-    for (std::size_t j = 0; j < t.size(); ++j)
+    const auto [first, last] = window_rows(t, i, w);
+    for (std::size_t j = first; j < last; ++j)
         if (std::abs(t[j] - t[i]) <= w * (1 + 1e-9)) {
             sum += y[j];
             ++n;
