@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <optional>
@@ -300,6 +301,11 @@ int run_fields(int argc, char** argv) {
         }();
         const auto walters_fit = stress::make_walters(s);
         const auto walters_one = stress::make_walters(s1);
+        const auto walters_zero = stress::make_walters([&] {
+            auto c = s;
+            c.constants.beta = 0;  // the column's own weight only
+            return c;
+        }());
         const double P = piston_pressure(s);
         // a static Janssen column under the piston: Jaky's K = 1 - sin(delta) for the internal
         // friction of the Walters model and the wall friction tan(phi) of Jenike's rule,
@@ -461,6 +467,32 @@ int run_fields(int argc, char** argv) {
             .add("janssen_base_sigma_zz_Pa", zz_janssen[mid])
             .add("dem_wall_pressure_mean_window_mean_Pa", wall_mean[mid])
             .add("walters_mean_sigma_rr_beta1_Pa", rr_one[mid]).add("walters_mean_sigma_rr_betafit_Pa", rr_fit[mid]);
+        // beta enters Eqs. (eq-walters2) and (eq-walters3) linearly, sigma = sigma_0 + beta
+        // (sigma_1 - sigma_0) (sigma_b the stress for that beta): the least-squares beta of the
+        // DEM's samples on the full-window rows, each weighted by 1/sigma_1^2 (relative misfits)
+        auto least_squares_beta = [&](const std::vector<double>& dem, bool base_stress) {
+            double num = 0, den = 0;
+            for (std::size_t i = 0; i < n; ++i) {
+                if (!full[i]) continue;
+                const double z = column_height(s, M[i]);
+                const auto c0 = stress::column_stresses(walters_zero, z);
+                const double s0 = base_stress ? c0.base_sigma_zz : c0.mean_sigma_rr;
+                const double s1v = base_stress ? zz_one[i] : rr_one[i];
+                const double c = s1v - s0, weight = 1 / (s1v * s1v);
+                num += weight * c * (dem[i] - s0);
+                den += weight * c * c;
+            }
+            return den > 0 ? num / den : std::numeric_limits<double>::quiet_NaN();
+        };
+        const double beta_base = least_squares_beta(base, true), beta_wall = least_squares_beta(wall, false);
+        const double beta_annulus = least_squares_beta([&] {
+            auto a = base;
+            for (double& v : a) v *= annulus_factor;
+            return a;
+        }(), true);
+        cli::json_object betas_json;
+        betas_json.add("beta_base_pressure", beta_base).add("beta_base_pressure_annulus", beta_annulus).add("beta_wall_pressure_mean", beta_wall)
+            .add("method", "least squares of sigma_0 + beta (sigma_1 - sigma_0) to the DEM's samples on the full-window rows, weights 1/sigma_1^2; null without a piston");
         cli::json_object ratios;
         ratios.add("dem_base_over_walters_beta1", full_ratio(base, zz_one)).add("dem_base_over_walters_betafit", full_ratio(base, zz_fit))
             .add("dem_wall_over_walters_beta1", full_ratio(wall, rr_one)).add("dem_wall_over_walters_betafit", full_ratio(wall, rr_fit));
@@ -492,11 +524,12 @@ int run_fields(int argc, char** argv) {
             .add("full_window_rows", static_cast<long long>(full_rows)).add("smooth_half_width_s", smooth)
             .add("smoothing", "M(t): least-squares quadratic in t over |t - t_i| <= smooth_half_width_s at each sample (value, "
                               "slope -Q, curvature -dQ/dt); DEM columns: the mean over the same window")
-            .add("base_pressure", "DEM: base force / A_s (the orifice carries none; the annulus mean is annulus_factor times it)")
+            .add("base_pressure_definition", "DEM: base force / A_s (the orifice carries none; the annulus mean is annulus_factor times it)")
             .add("annulus_factor", annulus_factor)
-            .add("wall_pressure", "DEM: side-wall force / (2 pi R_s z), z = M / (rho_b A_s); theory: the column mean of sigma_rr, Eq. (eq-walters3)")
-            .add("residual", "W_g + W_p - W_out - W_el - W_d - dK/dt (W_el = dE_el/dt in the DEM, 0 in the theory)")
+            .add("wall_pressure_definition", "DEM: side-wall force / (2 pi R_s z), z = M / (rho_b A_s); theory: the column mean of sigma_rr, Eq. (eq-walters3)")
+            .add("residual_definition", "W_g + W_p - W_out - W_el - W_d - dK/dt (W_el = dE_el/dt in the DEM, 0 in the theory)")
             .add("scene", scene_json).add("constants", constants).add("mid_discharge", stresses_mid).add("mean_ratios", ratios)
+            .add("walters_beta_least_squares", betas_json)
             .add("dem_power_means", dem_powers).add("theory_power_means", theory_powers);
         {
             const fs::path path = out / (id + "_fields.json");
@@ -611,6 +644,10 @@ int run_fields(int argc, char** argv) {
                     M[mid], base_mean[mid], base_mean[mid] * annulus_factor, zz_one[mid], beta, zz_fit[mid], zz_janssen[mid]);
         std::printf("                          wall: DEM %.4g Pa, Walters beta = 1 %.4g, beta = %g %.4g\n", wall_mean[mid], rr_one[mid],
                     beta, rr_fit[mid]);
+        if (std::isfinite(beta_base))
+            std::printf("least-squares beta of Walters' model: base %.3g (annulus %.3g), wall %.3g\n", beta_base, beta_annulus, beta_wall);
+        else
+            std::printf("least-squares beta of Walters' model: none (no piston: beta does not enter)\n");
         std::printf("mean powers (W) over %zu full-window rows:  ", full_rows);
         for (std::size_t k = 0; k < 6; ++k) std::printf("%s DEM %.3g theory %.3g;  ", theory_names[k], full_mean(p.column.at(dem_terms[k])), full_mean(theory[k]));
         std::printf("\nresidual rms / largest term rms: DEM %.3g, theory %.3g\n", full_rms(dem_residual) / full_rms(dem_scale),

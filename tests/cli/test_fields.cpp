@@ -8,7 +8,8 @@
 // next to the largest term (an identity of the ODE and the term sum), and the smoothed
 // terms are the solver's exact ones (a different method: the ODE's own Q, dQ/dt against
 // local quadratic fits of M(t)); (2) the stresses at M = 0 and M = M0 are the closed-form
-// limits of Eqs. (eq-asint-0) and (eq-asint-inf); (3) bad input exits 2, nothing on stdout.
+// limits of Eqs. (eq-asint-0) and (eq-asint-inf), and the least-squares beta of stresses
+// made with a beta is that beta; (3) bad input exits 2, nothing on stdout.
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
@@ -241,6 +242,14 @@ TEST_CASE("fields: the stresses at M = 0 and M = M0 are the closed-form limits, 
         CHECK(th.at("walters_base_sigma_zz_beta1_Pa").back() == rel(stress::base_sigma_zz_tall(w1)).epsilon(2e-7));
         CHECK(th.at("walters_mean_sigma_rr_betafit_Pa").back() == rel(stress::mean_sigma_rr_tall(wf, p.z0)).epsilon(2e-7));
         CHECK(th.at("walters_mean_sigma_rr_beta1_Pa").back() == rel(stress::mean_sigma_rr_tall(w1, p.z0)).epsilon(2e-7));
+        // the "DEM" stresses are Walters' for the scene's beta: the least-squares beta is it
+        {
+            std::ifstream jf(out / ("fields-limits-" + std::to_string(k) + "_fields.json"));
+            std::stringstream js;
+            js << jf.rdbuf();
+            CHECK(grandis_test::json_number(js.str(), "beta_base_pressure") == rel(p.s.constants.beta).epsilon(1e-8));
+            CHECK(grandis_test::json_number(js.str(), "beta_wall_pressure_mean") == rel(p.s.constants.beta).epsilon(1e-8));
+        }
         // the "DEM" columns are Walters' at the solver's z: the program's z = M / (rho_b A_s)
         // from the measured bulk density is the same
         const auto st = read_csv(out / ("fields-limits-" + std::to_string(k) + "_stresses.csv"));
