@@ -34,6 +34,7 @@
 #include <grandis/stress/walters.hpp>
 
 #include "cli.hpp"
+#include "point_files.hpp"
 
 namespace {
 
@@ -50,30 +51,11 @@ struct study_point {
     [[nodiscard]] std::size_t rows() const { return column.at("t_s").size(); }
 };
 
-// The text after `"key":` in a JSON file (a study point's keys are unique), or none.
-std::optional<std::size_t> json_value_at(const std::string& text, std::string_view key) {
-    const std::string pattern = "\"" + std::string(key) + "\":";
-    const auto pos = text.find(pattern);
-    if (pos == std::string::npos) return std::nullopt;
-    std::size_t q = pos + pattern.size();
-    while (q < text.size() && (text[q] == ' ' || text[q] == '\t' || text[q] == '\n' || text[q] == '\r')) ++q;
-    return q;
-}
-
-std::optional<double> json_number(const std::string& text, std::string_view key) {
-    const auto q = json_value_at(text, key);
-    if (!q) return std::nullopt;
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str() + *q, &end);
-    if (end == text.c_str() + *q || !std::isfinite(v)) return std::nullopt;  // null, a string, inf
-    return v;
-}
-
-std::string json_string(const std::string& text, std::string_view key) {
-    const auto q = json_value_at(text, key);
-    if (!q || *q >= text.size() || text[*q] != '"') return "";
-    const auto close = text.find('"', *q + 1);
-    return close == std::string::npos ? "" : text.substr(*q + 1, close - *q - 1);
+// A number of the point's JSON (cli::json_numbers), or none.
+std::optional<double> json_number(const std::map<std::string, double>& numbers, const std::string& key) {
+    const auto it = numbers.find(key);
+    if (it == numbers.end()) return std::nullopt;
+    return it->second;
 }
 
 std::string read_text(const std::string& path) {
@@ -95,8 +77,9 @@ study_point read_point(const std::string& given) {
     p.id = stem.filename().string();
 
     const std::string json = read_text(p.json_path);
+    const auto numbers = cli::json_numbers(json);
     auto need = [&](const char* key, const char* what) {
-        const auto v = json_number(json, key);
+        const auto v = json_number(numbers, key);
         if (!v) throw cli::usage_error("flag --point: '" + p.json_path + "' has no number " + key + " (" + what + ")");
         return *v;
     };
@@ -106,13 +89,13 @@ study_point read_point(const std::string& given) {
     p.s.grains.material_density = need("rho_kg_per_m3", "the grain material density");
     p.s.piston_mass = need("Mp_kg", "the piston mass");
     p.bulk_density = need("bulk_density_kg_per_m3", "the bulk density measured after the fill");
-    if (const auto g = json_number(json, "g_m_per_s2")) p.s.gravity = *g;
-    if (const auto mw = json_number(json, "mu_wall")) p.s.grains.wall_friction = *mw;
-    if (const auto mu = json_number(json, "mu")) p.s.grains.friction = *mu;
+    if (const auto g = json_number(numbers, "g_m_per_s2")) p.s.gravity = *g;
+    if (const auto mw = json_number(numbers, "mu_wall")) p.s.grains.wall_friction = *mw;
+    if (const auto mu = json_number(numbers, "mu")) p.s.grains.friction = *mu;
     p.s.grains.packing_fraction = p.bulk_density / p.s.grains.material_density;
-    p.outcome = json_string(json, "outcome");
+    p.outcome = cli::json_string(json, "outcome").value_or("");
     // the id names the output files: taken from the JSON only if it is a plain file name
-    if (const auto id = json_string(json, "id");
+    if (const auto id = cli::json_string(json, "id").value_or("");
         !id.empty() && id.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._-") == std::string::npos)
         p.id = id;
 

@@ -383,7 +383,8 @@ int run_report(int argc, char** argv) {
             const double ex_end = theory_exponent([&](double P) { return th_end(theory_scene(rs, P)); }, high_pressure, 1e5);
             cli::json_object j;
             j.add("high_pressure_Pa", high_pressure).add("Q_end_high_pressure", power_json(hx, hy, 0.5, ex_end, &high))
-                .add("Q_ini_high_pressure", power_json(hx, hi, 0.0, 0.0));
+                .add("Q_ini_high_pressure",
+                     power_json(hx, hi, 0.0, theory_exponent([&](double P) { return th_ini(theory_scene(rs, P)); }, high_pressure, 1e5)));
             // Peng et al.: Q = Q_free + a P, a by least squares on the low pressures
             double sxy = 0, sxx = 0;
             for (std::size_t i = 0; i < lx.size(); ++i) {
@@ -399,9 +400,13 @@ int run_report(int argc, char** argv) {
             for (int i = 0; i <= 60; ++i) {
                 const double P = 300 * std::pow(2e5 / 300, i / 60.0);
                 const auto s = theory_scene(rs, P);
-                const double fitted = high && high->estimates ? high->estimates->prefactor.value * std::pow(P, high->estimates->exponent.value) : 0.0;
-                g << P << ',' << th_ini(s) / q_free << ',' << th_end(s) / q_free << ',' << th_emp(s) / q_free << ','
-                  << flow::peng_linear_rate(q_free, peng_a, P) / q_free << ',' << fitted / q_free << '\n';
+                // the fitted laws over their own range only (0 elsewhere: not drawn)
+                const double fitted = high && high->estimates && P >= high_pressure
+                                          ? high->estimates->prefactor.value * std::pow(P, high->estimates->exponent.value)
+                                          : 0.0;
+                const double peng = lx.empty() ? 0.0 : flow::peng_linear_rate(q_free, peng_a, P);
+                g << P << ',' << th_ini(s) / q_free << ',' << th_end(s) / q_free << ',' << th_emp(s) / q_free << ',' << peng / q_free << ','
+                  << fitted / q_free << '\n';
             }
         }
 
@@ -472,22 +477,22 @@ int run_report(int argc, char** argv) {
         {
             std::vector<scene<double>> scenes, valid_scenes;
             std::vector<double> q, qv;
-            auto f = open_out(out / "fig7_scaling.csv");
-            f << "id,scaling_chi1_kg_per_s,Q_end_kg_per_s,Q_end_lower_kg_per_s,Q_end_upper_kg_per_s,theory_Q_end_kg_per_s,valid_flag\n";
+            std::vector<const point*> used;
+            std::vector<flow::empirical_result<double>> law;
             for (const auto& p : pts) {
                 if (p.pressure == 0 || p.source != "exponential") continue;
                 auto s1 = p.s;
                 s1.constants.chi = 1;
-                const auto e = flow::final_rate_empirical(s1);
-                f << p.id << ',' << e.flow_rate << ',' << p.q_end.value << ',' << p.q_end.lower << ',' << p.q_end.upper << ','
-                  << p.theory_end << ',' << (e.within_validity ? 1 : 0) << '\n';
+                law.push_back(flow::final_rate_empirical(s1));
+                used.push_back(&p);
                 scenes.push_back(p.s);
                 q.push_back(p.q_end.value);
-                if (e.within_validity) {
+                if (law.back().within_validity) {
                     valid_scenes.push_back(p.s);
                     qv.push_back(p.q_end.value);
                 }
             }
+            const auto all = analysis::fit_chi(scenes, q);
             auto chi_json = [](const analysis::chi_fit& c) {
                 cli::json_object j;
                 j.add("outcome", std::string(analysis::name(c.outcome))).add("reason", c.reason).add("points", static_cast<long long>(c.samples))
@@ -495,9 +500,15 @@ int run_report(int argc, char** argv) {
                 if (c.chi) j.add("chi", param_json(*c.chi));
                 return j;
             };
+            auto f = open_out(out / "fig7_scaling.csv");
+            f << "id,scaling_chi1_kg_per_s,Q_end_kg_per_s,Q_end_lower_kg_per_s,Q_end_upper_kg_per_s,theory_Q_end_kg_per_s,valid_flag,"
+                 "chi_fitted_law_kg_per_s\n";
+            for (std::size_t i = 0; i < used.size(); ++i)
+                f << used[i]->id << ',' << law[i].flow_rate << ',' << used[i]->q_end.value << ',' << used[i]->q_end.lower << ','
+                  << used[i]->q_end.upper << ',' << used[i]->theory_end << ',' << (law[i].within_validity ? 1 : 0) << ','
+                  << (all.chi ? all.chi->value * law[i].flow_rate : 0.0) << '\n';
             cli::json_object j;
-            j.add("all", chi_json(analysis::fit_chi(scenes, q))).add("within_validity", chi_json(analysis::fit_chi(valid_scenes, qv)))
-                .add("paper_chi", 0.25);
+            j.add("all", chi_json(all)).add("within_validity", chi_json(analysis::fit_chi(valid_scenes, qv))).add("paper_chi", 0.25);
             fits.add("fig7_scaling", j);
         }
 
