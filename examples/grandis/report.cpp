@@ -194,11 +194,27 @@ cli::json_object param_json(const analysis::fitted_parameter& p) {
     return j;
 }
 
-/// A power law y = A x^b over a sweep's points, as JSON (outcome, exponent, prefactor).
+/// One fitted exponent, for results.md.
+struct exponent_row {
+    std::string figure, quantity;
+    analysis::power_law_fit fit;
+    double paper_dem, theory;
+};
+
+std::string fmt(double v, int digits = 3) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    return buf;
+}
+
+/// A power law y = A x^b over a sweep's points, as JSON (outcome, exponent, prefactor);
+/// the row goes to `rows` for results.md.
 cli::json_object power_json(const std::vector<double>& x, const std::vector<double>& y, double paper_dem, double theory,
+                            std::vector<exponent_row>& rows, const std::string& figure, const std::string& quantity,
                             std::optional<analysis::power_law_fit>* keep = nullptr) {
     cli::json_object j;
     const auto f = analysis::fit_power_law(x, y);
+    rows.push_back({figure, quantity, f, paper_dem, theory});
     j.add("outcome", std::string(analysis::name(f.outcome))).add("reason", f.reason).add("points", static_cast<long long>(x.size()));
     if (f.estimates) j.add("exponent", param_json(f.estimates->exponent)).add("prefactor", param_json(f.estimates->prefactor));
     j.add("paper_dem_exponent", paper_dem).add("theory_exponent", theory);
@@ -314,6 +330,7 @@ int run_report(int argc, char** argv) {
             }
         }
 
+        std::vector<exponent_row> exponents;
         cli::json_object fits;
         fits.add("format", "grandis-study-report 1").add("study", study_dir).add("points", static_cast<long long>(pts.size()))
             .add("reference", reference).add("window_s", o.window).add("skip_s", o.skip).add("plateau_fraction", o.plateau_fraction)
@@ -382,9 +399,10 @@ int run_report(int argc, char** argv) {
             std::optional<analysis::power_law_fit> high;
             const double ex_end = theory_exponent([&](double P) { return th_end(theory_scene(rs, P)); }, high_pressure, 1e5);
             cli::json_object j;
-            j.add("high_pressure_Pa", high_pressure).add("Q_end_high_pressure", power_json(hx, hy, 0.5, ex_end, &high))
+            j.add("high_pressure_Pa", high_pressure).add("Q_end_high_pressure", power_json(hx, hy, 0.5, ex_end, exponents, "Fig. 3, P >= " + fmt(high_pressure) + " Pa", "Q_end vs P", &high))
                 .add("Q_ini_high_pressure",
-                     power_json(hx, hi, 0.0, theory_exponent([&](double P) { return th_ini(theory_scene(rs, P)); }, high_pressure, 1e5)));
+                     power_json(hx, hi, 0.0, theory_exponent([&](double P) { return th_ini(theory_scene(rs, P)); }, high_pressure, 1e5),
+                                exponents, "Fig. 3, P >= " + fmt(high_pressure) + " Pa", "Q_ini vs P"));
             // Peng et al.: Q = Q_free + a P, a by least squares on the low pressures
             double sxy = 0, sxx = 0;
             for (std::size_t i = 0; i < lx.size(); ++i) {
@@ -413,6 +431,8 @@ int run_report(int argc, char** argv) {
         // ---- Figs. 4-6: sweeps at the sweep pressure, one quantity varying
         struct sweep {
             const char* name;
+            const char* label;   // for results.md
+            const char* symbol;  // the swept quantity's symbol
             const char* x_column;
             std::function<double(const scene<double>&)> x;          // the swept quantity
             std::function<bool(const scene<double>&)> others_fixed;  // the other two as the reference
@@ -422,13 +442,13 @@ int run_report(int argc, char** argv) {
         };
         const double kd = rs.constants.k * rs.grains.diameter;
         const std::vector<sweep> sweeps{
-            {"fig4_density", "rho_kg_per_m3", [](const scene<double>& s) { return s.grains.material_density; },
+            {"fig4_density", "Fig. 4, P = 40 kPa", "rho", "rho_kg_per_m3", [](const scene<double>& s) { return s.grains.material_density; },
              [&](const scene<double>& s) { return same(s.silo.silo_diameter, rs.silo.silo_diameter) && same(s.silo.orifice_diameter, rs.silo.orifice_diameter); },
              [&](double rho) { auto s = rs; s.grains.material_density = rho; return theory_scene(s, sweep_pressure); }, 1000, 12000, 0.5, 1.0},
-            {"fig5_orifice", "De_m", [](const scene<double>& s) { return effective_orifice_diameter(s); },
+            {"fig5_orifice", "Fig. 5, P = 40 kPa", "D_o - k d", "De_m", [](const scene<double>& s) { return effective_orifice_diameter(s); },
              [&](const scene<double>& s) { return same(s.silo.silo_diameter, rs.silo.silo_diameter) && same(s.grains.material_density, rs.grains.material_density); },
              [&](double de) { auto s = rs; s.silo.orifice_diameter = de + kd; return theory_scene(s, sweep_pressure); }, 2.5e-3, 8.5e-3, 3.0, 2.5},
-            {"fig6_silo", "Ds_m", [](const scene<double>& s) { return s.silo.silo_diameter; },
+            {"fig6_silo", "Fig. 6, P = 40 kPa", "D_s", "Ds_m", [](const scene<double>& s) { return s.silo.silo_diameter; },
              [&](const scene<double>& s) { return same(s.silo.orifice_diameter, rs.silo.orifice_diameter) && same(s.grains.material_density, rs.grains.material_density); },
              [&](double ds) { auto s = rs; s.silo.silo_diameter = ds; return theory_scene(s, sweep_pressure); }, 7e-3, 22e-3, -1.0, 0.0},
         };
@@ -456,8 +476,10 @@ int run_report(int argc, char** argv) {
             std::optional<analysis::power_law_fit> fe, fi;
             cli::json_object j;
             j.add("pressure_Pa", sweep_pressure)
-                .add("Q_end", power_json(x, ye, sw.paper_end, theory_exponent([&](double v) { return th_end(sw.at(v)); }, lo, hi), &fe))
-                .add("Q_ini", power_json(x, yi, sw.paper_ini, theory_exponent([&](double v) { return th_ini(sw.at(v)); }, lo, hi), &fi));
+                .add("Q_end", power_json(x, ye, sw.paper_end, theory_exponent([&](double v) { return th_end(sw.at(v)); }, lo, hi), exponents,
+                                         sw.label, std::string("Q_end vs ") + sw.symbol, &fe))
+                .add("Q_ini", power_json(x, yi, sw.paper_ini, theory_exponent([&](double v) { return th_ini(sw.at(v)); }, lo, hi), exponents,
+                                         sw.label, std::string("Q_ini vs ") + sw.symbol, &fi));
             fits.add(sw.name, j);
             auto g = open_out(out / (std::string(sw.name) + "_theory.csv"));
             g << sw.x_column << ",theory_Q_ini_over_Q_free,theory_Q_end_over_Q_free,empirical_Q_end_over_Q_free,"
@@ -473,6 +495,7 @@ int run_report(int argc, char** argv) {
             }
         }
 
+        analysis::chi_fit chi_all;
         // ---- Fig. 7: every fitted Q_end against Eq. (eq:scaling) with chi = 1
         {
             std::vector<scene<double>> scenes, valid_scenes;
@@ -493,6 +516,7 @@ int run_report(int argc, char** argv) {
                 }
             }
             const auto all = analysis::fit_chi(scenes, q);
+            chi_all = all;
             auto chi_json = [](const analysis::chi_fit& c) {
                 cli::json_object j;
                 j.add("outcome", std::string(analysis::name(c.outcome))).add("reason", c.reason).add("points", static_cast<long long>(c.samples))
@@ -510,6 +534,52 @@ int run_report(int argc, char** argv) {
             cli::json_object j;
             j.add("all", chi_json(all)).add("within_validity", chi_json(analysis::fit_chi(valid_scenes, qv))).add("paper_chi", 0.25);
             fits.add("fig7_scaling", j);
+        }
+
+        // ---- results.md: the tables of docs/validation.md, "The study's results"
+        {
+            auto f = open_out(out / "results.md");
+            f << "# The validation study's results\n\n"
+              << "Written by `grandis report` (regenerate: `bash benchmarks/study/make_figures.sh`) from the " << pts.size()
+              << " finished points in `benchmarks/study/results/points/`; described in [validation.md](../../validation.md). "
+              << "Q_free = " << fmt(q_free_i.value * 1e3, 4) << " g/s (95 % [" << fmt(q_free_i.lower * 1e3, 4) << ", "
+              << fmt(q_free_i.upper * 1e3, 4) << "], " << free_ref.size() << " seed(s) of the free discharge of " << reference
+              << "); Beverloo (C = " << fmt(rs.constants.beverloo_C) << ", k = " << fmt(rs.constants.k) << ") gives "
+              << fmt(ref->theory_beverloo * 1e3, 4) << " g/s.\n\n"
+              << "## Exponents (power laws in log-log, every seed a point; 95 % intervals, Student t)\n\n"
+              << "| sweep | quantity | DEM exponent | 95 % interval | points | paper's DEM | theory |\n|---|---|---|---|---|---|---|\n";
+            for (const auto& e : exponents) {
+                f << "| " << e.figure << " | " << e.quantity << " | ";
+                if (e.fit.estimates)
+                    f << fmt(e.fit.estimates->exponent.value) << " | [" << fmt(e.fit.estimates->exponent.lower) << ", "
+                      << fmt(e.fit.estimates->exponent.upper) << "]";
+                else
+                    f << analysis::name(e.fit.outcome) << " | -";
+                f << " | " << e.fit.samples << " | " << fmt(e.paper_dem) << " | " << fmt(e.theory) << " |\n";
+            }
+            f << "\nchi of Eq. (eq:scaling) over every forced point with a fitted Q_end: ";
+            if (chi_all.chi)
+                f << fmt(chi_all.chi->value) << " (95 % [" << fmt(chi_all.chi->lower) << ", " << fmt(chi_all.chi->upper) << "], "
+                  << chi_all.samples << " points, " << chi_all.outside_validity << " outside the stated validity); the paper: 0.25.\n\n";
+            else
+                f << analysis::name(chi_all.outcome) << " (" << chi_all.reason << ").\n\n";
+            f << "## Points\n\n"
+              << "Q_ini, Q_end: the exponential fit's (source `exponential`), or the mean rate over M >= "
+              << fmt(o.plateau_fraction) << " M0 (source `mean`: a free discharge, or a forced one whose rise the fit does not resolve). "
+                 "Theory: Eq. (eq-q-asint-inf) at M0 and Eq. (eq-q-inf) for the same scene with the measured bulk density.\n\n"
+              << "| point | P (kPa) | rho (kg/m^3) | D_o (mm) | D_s (mm) | outcome | source | Q_ini (g/s) | Q_end (g/s) | M_decay (g) | theory Q_ini | theory Q_end | Eq. (eq:scaling) |\n"
+              << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+            auto with_interval = [](const interval& v) {
+                return fmt(v.value * 1e3) + " [" + fmt(v.lower * 1e3) + ", " + fmt(v.upper * 1e3) + "]";
+            };
+            for (const auto& p : pts) {
+                f << "| " << p.id << " | " << fmt(p.pressure / 1e3) << " | " << fmt(p.s.grains.material_density) << " | "
+                  << fmt(p.s.silo.orifice_diameter * 1e3) << " | " << fmt(p.s.silo.silo_diameter * 1e3) << " | " << p.outcome << " | "
+                  << p.source << " | " << with_interval(p.q_ini) << " | " << with_interval(p.q_end) << " | "
+                  << (p.fit.estimates && p.source == "exponential" ? fmt(p.fit.estimates->decay_mass.value * 1e3) : std::string("-"))
+                  << " | " << fmt(p.theory_ini * 1e3) << " | " << (p.pressure > 0 ? fmt(p.theory_end * 1e3) : std::string("-")) << " | "
+                  << (p.pressure > 0 ? fmt(p.theory_empirical * 1e3) : std::string("-")) << " |\n";
+            }
         }
 
         {
