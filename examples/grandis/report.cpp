@@ -45,6 +45,7 @@ struct point {
     double pressure{0};         // P (Pa)
     double seed{0};
     double initial_mass{0};     // M0 (kg): the mass in the silo at the unplug
+    double wall_time{0};        // s: the point's own run and its column's (grandis study's record)
     std::vector<double> t, M, m;
     std::vector<analysis::windowed_rate> rates;
     analysis::exponential_rate_fit fit;
@@ -98,6 +99,7 @@ point read_point(const fs::path& json_path) {
     p.s.gravity = number(j, "g_m_per_s2", json_path);
     p.pressure = number(j, "P_Pa", json_path);
     p.seed = number(j, "seed", json_path);
+    p.wall_time = number(j, "wall_time_s", json_path) + (j.count("column_wall_time_s") ? j.at("column_wall_time_s") : 0.0);
     validate(p.s);
 
     std::istringstream in(csv);
@@ -563,6 +565,33 @@ int run_report(int argc, char** argv) {
                   << chi_all.samples << " points, " << chi_all.outside_validity << " outside the stated validity); the paper: 0.25.\n\n";
             else
                 f << analysis::name(chi_all.outcome) << " (" << chi_all.reason << ").\n\n";
+            // what each figure cost: the wall time of its points (one core each), a shared point in every figure it is in
+            f << "## Cost\n\nWall time of one core per point (grandis study's record: the point's run and the load or fill of its "
+                 "column), summed over the points each figure uses (a shared point counts in each):\n\n"
+              << "| figure | points | CPU h |\n|---|---|---|\n";
+            auto cost_row = [&](const std::string& name, const std::function<bool(const point&)>& in) {
+                double h = 0;
+                int n = 0;
+                for (const auto& p : pts)
+                    if (in(p)) {
+                        h += p.wall_time / 3600;
+                        ++n;
+                    }
+                f << "| " << name << " | " << n << " | " << fmt(h, 2) << " |\n";
+            };
+            auto at_sweep = [&](const point& p) { return same(p.pressure, sweep_pressure); };
+            cost_row("Figs. 2-3 (" + reference + ", every P)", [&](const point& p) { return p.geometry == reference; });
+            cost_row("Fig. 4 (rho)", [&](const point& p) {
+                return at_sweep(p) && same(p.s.silo.silo_diameter, rs.silo.silo_diameter) && same(p.s.silo.orifice_diameter, rs.silo.orifice_diameter);
+            });
+            cost_row("Fig. 5 (D_o)", [&](const point& p) {
+                return at_sweep(p) && same(p.s.silo.silo_diameter, rs.silo.silo_diameter) && same(p.s.grains.material_density, rs.grains.material_density);
+            });
+            cost_row("Fig. 6 (D_s)", [&](const point& p) {
+                return at_sweep(p) && same(p.s.silo.orifice_diameter, rs.silo.orifice_diameter) && same(p.s.grains.material_density, rs.grains.material_density);
+            });
+            cost_row("all points", [](const point&) { return true; });
+            f << "\n";
             f << "## Points\n\n"
               << "Q_ini, Q_end: the exponential fit's (source `exponential`), or the mean rate over M >= "
               << fmt(o.plateau_fraction) << " M0 (source `mean`: a free discharge, or a forced one whose rise the fit does not resolve). "

@@ -79,7 +79,7 @@ void write_point(const fs::path& points, const std::string& geometry, double rho
       << silo_diameter << ", \"Do_m\": " << orifice_diameter << ", \"d_m\": " << grain_diameter << ", \"rho_kg_per_m3\": " << rho
       << ", \"Mp_kg\": " << mp << ", \"P_Pa\": " << pressure << ", \"grains\": 7000, \"seed\": " << seed
       << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (pressure > 0 ? "piston_down" : "emptied")
-      << "\", \"bulk_density_kg_per_m3\": " << rho_b << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
+      << "\", \"wall_time_s\": 600, \"column_wall_time_s\": 0.05, \"bulk_density_kg_per_m3\": " << rho_b << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
       << hex64(fnv1a64(text)) << "\"";
     const std::string body = j.str();
     std::ofstream(points / (id + ".csv")) << text;
@@ -155,7 +155,10 @@ TEST_CASE("report: a synthetic study's laws come back with their intervals") {
     int rows = -1;
     while (std::getline(pts, line)) ++rows;
     CHECK(rows == 8);
-    for (const char* f : {"fig2_dem.csv", "fig2_theory.csv", "fig3_pressure.csv", "fig3_theory.csv", "fig4_density.csv",
+    // results.md: the cost of the 8 points of 600.05 s each
+    const std::string md = read(out / "results.md");
+    CHECK(md.find("| all points | 8 | 1.3 |") != std::string::npos);
+    for (const char* f : {"results.md", "fig2_dem.csv", "fig2_theory.csv", "fig3_pressure.csv", "fig3_theory.csv", "fig4_density.csv",
                           "fig4_density_theory.csv", "fig5_orifice.csv", "fig6_silo.csv", "fig7_scaling.csv"})
         CHECK(fs::exists(out / f));
 }
