@@ -59,10 +59,15 @@ std::size_t loaded_contacts(const particle_system& s) {
 }  // namespace
 
 TEST_CASE("a re-evaluation keeps every shear history and reproduces the step's forces") {
+    // Which contacts are loaded after 3000 steps is chaotic (a change at the last bit of
+    // the wall arithmetic turned seed 16's 6 into 2): every scene must have some, and the
+    // six together many, for the comparison to mean something.
+    std::size_t loaded_total = 0;
     for (std::uint64_t seed = 11; seed <= 16; ++seed) {
         particle_system s = grandis_test::random_box(seed, 1);
         for (int k = 0; k < 3000; ++k) s.step();
-        REQUIRE(loaded_contacts(s) > 5);
+        REQUIRE(loaded_contacts(s) > 0);
+        loaded_total += loaded_contacts(s);
         particle_system r = s;
         r.refresh_forces();
         INFO("seed " << seed << ", " << loaded_contacts(s) << " loaded contacts");
@@ -75,6 +80,7 @@ TEST_CASE("a re-evaluation keeps every shear history and reproduces the step's f
         CHECK(worst_relative(r, s, &particle_system::tx) < 1e-9);
         CHECK(worst_relative(r, s, &particle_system::vz) < 1e-12);
     }
+    CHECK(loaded_total > 100);
 }
 
 TEST_CASE("invalidate() without a change leaves the trajectory and the histories unchanged") {

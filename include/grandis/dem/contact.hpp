@@ -74,14 +74,32 @@ struct hertz_coefficients {
 /// sqrt(5/6), the factor of LIGGGHTS' damping coefficients gamma_n, gamma_t.
 inline constexpr double sqrt_five_sixths = 0.91287092917527685576161630466800355658790782499663875;
 
+/// The hertz/history law's factors for one pair of materials: with s = sqrt(R* delta),
+/// k_n = kn_f s, k_t = kt_f s, gamma_n = gn_f sqrt(s m*), gamma_t = gt_f sqrt(s m*)
+/// (LIGGGHTS normal_model_hertz.h: S_n = 2 Y* s, S_t = 8 G* s, k_n = 4/3 Y* s, k_t = S_t,
+/// gamma = -2 sqrt(5/6) beta sqrt(S m*)). Computed once per loop, not per contact.
+struct hertz_factors {
+    double kn_f;        ///< 4/3 Y* (Pa)
+    double kt_f;        ///< 8 G* (Pa)
+    double gn_f;        ///< -2 sqrt(5/6) beta sqrt(2 Y*) (sqrt(Pa))
+    double gt_f;        ///< -2 sqrt(5/6) beta sqrt(8 G*) (sqrt(Pa))
+    double friction;    ///< mu (Coulomb)
+    bool limit_force;   ///< LIGGGHTS' limitForce (contact_constants::limit_force)
+
+    /// The factors of the constants c.
+    static hertz_factors of(const contact_constants& c) {
+        const double g = -2.0 * sqrt_five_sixths * c.beta;
+        return {4.0 / 3.0 * c.Y_eff, 8.0 * c.G_eff, g * std::sqrt(2.0 * c.Y_eff), g * std::sqrt(8.0 * c.G_eff), c.friction,
+                c.limit_force};
+    }
+};
+
 /// k_n, k_t, gamma_n, gamma_t of a contact at overlap delta (m, > 0) with effective
 /// radius r_eff = R* (m) and mass m_eff = m* (kg).
 inline hertz_coefficients hertz(const contact_constants& c, double r_eff, double m_eff, double delta) {
-    const double s = std::sqrt(r_eff * delta);
-    const double Sn = 2.0 * c.Y_eff * s;
-    const double St = 8.0 * c.G_eff * s;
-    const double g = -2.0 * sqrt_five_sixths * c.beta;
-    return {4.0 / 3.0 * c.Y_eff * s, St, g * std::sqrt(Sn * m_eff), g * std::sqrt(St * m_eff)};
+    const hertz_factors f = hertz_factors::of(c);
+    const double s = std::sqrt(r_eff * delta), sm = std::sqrt(s * m_eff);
+    return {f.kn_f * s, f.kt_f * s, f.gn_f * sm, f.gt_f * sm};
 }
 
 /// Elastic (Hertz) energy of a normal contact: 8/15 Y* sqrt(R*) delta^(5/2) (J).
@@ -118,73 +136,108 @@ struct contact_result {
 /// into a sticking one (which would add the tangential damping force).
 inline constexpr double coulomb_recheck_margin = 1.0 - 1e-9;
 
-/// Evaluates the hertz/history law. n: unit normal pointing from the partner to i;
-/// delta: overlap (> 0); vn: relative normal velocity (v_i - v_j).n (negative when
-/// approaching); vt[3]: relative tangential velocity at the contact point, including
-/// rotation; shear[3]: the contact's history, updated in place (LIGGGHTS
-/// tangential_model_history.h: add vt dt, project on the tangent plane, Coulomb
-/// rescale with history reset). advance_history = false: the force of the stored
-/// history, which is left untouched (a re-evaluation within the same step).
-inline contact_result hertz_history(const contact_constants& c, double r_eff, double m_eff, double delta,
-                                    const double n[3], double vn, const double vt[3], double shear[3],
-                                    double dt, bool advance_history = true) {
-    const hertz_coefficients k = hertz(c, r_eff, m_eff, delta);
-    const double fn_elastic = k.kn * delta;
-    double fn = fn_elastic - k.gamman * vn;
-    // Power taken from the relative motion beyond the elastic energy change: gamma_n vn^2,
-    // or, when the force is clipped (limitForce), the elastic energy k_n delta vn lost.
-    double diss;
-    if (c.limit_force && fn < 0.0) {
+/// The forces of one contact from hertz_history_law.
+struct contact_forces {
+    double fn;        ///< normal force along n (N; < 0: attractive, only without limit_force)
+    double ft[3];     ///< tangential force on i (N)
+    double kn;        ///< k_n at this overlap (N/m)
+    double kt;        ///< k_t at this overlap (N/m)
+    double history2;  ///< |xi|^2 of the history after the evaluation (m^2)
+};
+
+/// The hertz/history law, the one evaluator of the kernel's pair loop and wall loop
+/// (HOOMD's evaluator pattern). f: the factors of the two materials; r_eff = R*, m_eff = m*
+/// (a wall: R* = the grain's radius, m* = its mass); delta: overlap (> 0); n = (nx, ny, nz):
+/// unit normal pointing from the partner to i; vn: relative normal velocity (v_i - v_j).n
+/// (negative when approaching); vt: relative tangential velocity at the contact point,
+/// including rotation; shear: the contact's history xi (LIGGGHTS
+/// tangential_model_history.h). Advance: add vt dt, project on the tangent plane, Coulomb
+/// rescale with history reset, all in place; otherwise the force of the stored history,
+/// left untouched (a re-evaluation within the same step, counting a history within
+/// coulomb_recheck_margin of the Coulomb limit as sliding). `dissipation` (W) accumulates
+/// the power taken from the relative motion beyond the elastic energy change: gamma_n vn^2
+/// (or k_n delta vn lost to limitForce's clip), the energy the spring gains when k_t
+/// changes with delta (booked with the losses), gamma_t |vt|^2 and the projected spring
+/// energy when sticking, the Coulomb force's power on the slip less the spring's change
+/// when sliding.
+template <bool Advance>
+inline contact_forces hertz_history_law(const hertz_factors& f, double r_eff, double m_eff, double delta, double nx, double ny,
+                                        double nz, double vn, double vtx, double vty, double vtz, double* shear, double dt,
+                                        double& dissipation) {
+    const double s = std::sqrt(r_eff * delta);
+    const double sm = std::sqrt(s * m_eff);
+    const double kn = f.kn_f * s, kt = f.kt_f * s, gn = f.gn_f * sm, gt = f.gt_f * sm;
+    const double fel = kn * delta;
+    double fn = fel - gn * vn;
+    if (f.limit_force && fn < 0.0) {
+        dissipation += fel * vn;
         fn = 0.0;
-        diss = fn_elastic * vn;
     } else {
-        diss = k.gamman * vn * vn;
+        dissipation += gn * vn * vn;
     }
-
-    // The spring's energy k_t |xi|^2/2 also changes when k_t = 8 G* sqrt(R* delta) does
-    // (last step's overlap: delta + v_n dt): the history law does no work for that change,
-    // so it is booked with the losses (negative while the overlap grows).
-    diss -= history_stiffening_energy(k.kt, delta, vn, dt, shear) / dt;
-    const double xi2_old = shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2];
-    double s[3] = {shear[0], shear[1], shear[2]};
+    dissipation -= history_stiffening_energy(kt, delta, vn, dt, shear) / dt;
+    double* sh = shear;
+    const double s2_old = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    // The history used: in place when advancing, else a copy (the stored one stays).
+    double kept[3];
     double rsht = 0.0;  // the part of the history the projection removes
-    if (advance_history) {
-        s[0] += vt[0] * dt;
-        s[1] += vt[1] * dt;
-        s[2] += vt[2] * dt;
-        rsht = s[0] * n[0] + s[1] * n[1] + s[2] * n[2];
-        s[0] -= rsht * n[0];
-        s[1] -= rsht * n[1];
-        s[2] -= rsht * n[2];
+    if constexpr (Advance) {
+        sh[0] += vtx * dt;
+        sh[1] += vty * dt;
+        sh[2] += vtz * dt;
+        rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
+        sh[0] -= rsht * nx;
+        sh[1] -= rsht * ny;
+        sh[2] -= rsht * nz;
+    } else {
+        kept[0] = sh[0];
+        kept[1] = sh[1];
+        kept[2] = sh[2];
+        sh = kept;
     }
-
-    const double shrmag = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    contact_result r{fn, {-k.kt * s[0], -k.kt * s[1], -k.kt * s[2]}, diss, k.kn, k.kt};
-    const double ft_shear = k.kt * shrmag;
-    const double ft_friction = c.friction * std::abs(fn);
-    if (ft_shear > ft_friction * (advance_history ? 1.0 : coulomb_recheck_margin)) {
-        if (shrmag != 0.0) {
-            const double ratio = ft_friction / ft_shear;
-            for (int a = 0; a < 3; ++a) {
-                r.ft[a] *= ratio;
-                s[a] = -r.ft[a] / k.kt;
-            }
+    const double slide = Advance ? 1.0 : coulomb_recheck_margin * coulomb_recheck_margin;
+    const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    contact_forces r{fn, {-kt * sh[0], -kt * sh[1], -kt * sh[2]}, kn, kt, 0.0};
+    const double ffr = f.friction * std::abs(fn);
+    const double fsh2 = kt * kt * s2;
+    if (fsh2 > ffr * ffr * slide) {
+        if (s2 != 0.0) {
+            const double ratio = ffr / std::sqrt(fsh2);
+            r.ft[0] *= ratio;
+            r.ft[1] *= ratio;
+            r.ft[2] *= ratio;
+            sh[0] = -r.ft[0] / kt;
+            sh[1] = -r.ft[1] / kt;
+            sh[2] = -r.ft[2] / kt;
             // Sliding: the Coulomb force's power on the slip velocity less what went into
             // (or came out of) the spring: -F_t . v_t alone counts the onset of sliding
             // twice and is negative when the cap bites on an unloading spring.
-            r.dissipation -= r.ft[0] * vt[0] + r.ft[1] * vt[1] + r.ft[2] * vt[2] +
-                             0.5 * k.kt * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] - xi2_old) / dt;
+            dissipation -= r.ft[0] * vtx + r.ft[1] * vty + r.ft[2] * vtz +
+                           0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2] - s2_old) / dt;
         } else {
             r.ft[0] = r.ft[1] = r.ft[2] = 0.0;
         }
     } else {
-        for (int a = 0; a < 3; ++a) r.ft[a] -= k.gammat * vt[a];
-        r.dissipation += k.gammat * (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]) +
-                         0.5 * k.kt * rsht * rsht / dt; // and the spring energy the projection removed
+        r.ft[0] -= gt * vtx;
+        r.ft[1] -= gt * vty;
+        r.ft[2] -= gt * vtz;
+        dissipation += gt * (vtx * vtx + vty * vty + vtz * vtz) + 0.5 * kt * rsht * rsht / dt;  // and the spring energy the projection removed
     }
-    if (advance_history)
-        for (int a = 0; a < 3; ++a) shear[a] = s[a];
+    r.history2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
     return r;
+}
+
+/// Evaluates the hertz/history law (hertz_history_law) for the constants c: n, vt and
+/// shear as arrays; advance_history = false leaves the history untouched.
+inline contact_result hertz_history(const contact_constants& c, double r_eff, double m_eff, double delta,
+                                    const double n[3], double vn, const double vt[3], double shear[3],
+                                    double dt, bool advance_history = true) {
+    const hertz_factors f = hertz_factors::of(c);
+    double diss = 0.0;
+    const contact_forces k = advance_history
+                                 ? hertz_history_law<true>(f, r_eff, m_eff, delta, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2], shear, dt, diss)
+                                 : hertz_history_law<false>(f, r_eff, m_eff, delta, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2], shear, dt, diss);
+    return {k.fn, {k.ft[0], k.ft[1], k.ft[2]}, diss, k.kn, k.kt};
 }
 
 // ---- closed forms ------------------------------------------------------------------------

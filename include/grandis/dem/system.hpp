@@ -694,6 +694,7 @@ private:
             prof.assign(profiling ? static_cast<std::size_t>(T) * nbins : 0, 0.0);
         };
         prepare(T);
+        const hertz_factors wall_law = hertz_factors::of(pw);
 #pragma omp parallel num_threads(threads)
         {
             if (team_size() != T) { // the same for the whole team
@@ -729,7 +730,7 @@ private:
             }
             for (std::size_t i = lo; i < hi; ++i) {
                 fx.v_[i] += mass.v_[i] * gravity[0]; fy.v_[i] += mass.v_[i] * gravity[1]; fz.v_[i] += mass.v_[i] * gravity[2];
-                wall_forces(i, acc, pf, nbins, Advance);
+                wall_forces(wall_law, i, acc, pf, nbins, Advance);
                 if (kick > 0) {
                     const double a = kick * inv_mass.v_[i], b = kick * inv_inertia.v_[i];
                     vx.v_[i] += a * fx.v_[i]; vy.v_[i] += a * fy.v_[i]; vz.v_[i] += a * fz.v_[i];
@@ -893,11 +894,8 @@ private:
     // rebuild: the check costs the hot loop ~3 %, so it runs every ~35 steps, not every step).
     template <bool Advance, bool Check>
     void pair_forces(std::size_t lo, std::size_t hi, double* const F[6], step_tally& acc) {
-        const contact_constants& c = pp;
-        const double gn_f = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(2.0 * c.Y_eff);
-        const double gt_f = -2.0 * sqrt_five_sixths * c.beta * std::sqrt(8.0 * c.G_eff);
-        const double kn_f = 4.0 / 3.0 * c.Y_eff, kt_f = 8.0 * c.G_eff, mu = c.friction;
-        const bool limit = c.limit_force;
+        const hertz_factors law = hertz_factors::of(pp);
+        const double kt_f = law.kt_f;
         double diss = 0, eel = 0, etl = 0;
         // Local restrict pointers: the force buffers alias none of the particle arrays,
         // which lets the compiler keep loads in registers across the stores.
@@ -911,7 +909,6 @@ private:
         double* __restrict F3 = F[3]; double* __restrict F4 = F[4]; double* __restrict F5 = F[5];
         const double h = dt;
         const double olim = max_overlap_fraction;
-        const double slide = Advance ? 1.0 : coulomb_recheck_margin * coulomb_recheck_margin;
         for (std::size_t i = lo; i < hi; ++i) {
             const double xi = X[i], yi = Yp[i], zi = Z[i], ri = R[i];
             for (std::uint32_t k = RS[i]; k < RS[i + 1]; ++k) {
@@ -948,45 +945,10 @@ private:
                 const double vtx = vrx - vn * nx + (ny * Wz - nz * Wy);
                 const double vty = vry - vn * ny + (nz * Wx - nx * Wz);
                 const double vtz = vrz - vn * nz + (nx * Wy - ny * Wx);
-                const double s = std::sqrt(reff * delta);
-                const double sm = std::sqrt(s * meff);
-                const double kn = kn_f * s, kt = kt_f * s, gn = gn_f * sm, gt = gt_f * sm;
-                const double fel = kn * delta;
-                double fn = fel - gn * vn;
-                if (limit && fn < 0.0) { diss += fel * vn; fn = 0.0; } else diss += gn * vn * vn;
-                diss -= history_stiffening_energy(kt, delta, vn, h, sh) / h; // as in hertz_history
-                const double s2_old = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
-                // The history used: in place when advancing, else a copy (the stored one stays).
-                double kept[3];
-                double rsht = 0.0;
-                if constexpr (Advance) {
-                    sh[0] += vtx * h; sh[1] += vty * h; sh[2] += vtz * h;
-                    rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
-                    sh[0] -= rsht * nx; sh[1] -= rsht * ny; sh[2] -= rsht * nz;
-                } else {
-                    kept[0] = sh[0]; kept[1] = sh[1]; kept[2] = sh[2];
-                    sh = kept;
-                }
-                const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
-                double ftx = -kt * sh[0], fty = -kt * sh[1], ftz = -kt * sh[2];
-                const double ffr = mu * std::abs(fn);
-                const double fsh2 = kt * kt * s2;
-                if (fsh2 > ffr * ffr * slide) {
-                    if (s2 != 0.0) {
-                        const double ratio = ffr / std::sqrt(fsh2);
-                        ftx *= ratio; fty *= ratio; ftz *= ratio;
-                        sh[0] = -ftx / kt; sh[1] = -fty / kt; sh[2] = -ftz / kt;
-                        diss -= ftx * vtx + fty * vty + ftz * vtz +
-                                0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2] - s2_old) / h; // as in hertz_history
-                    } else {
-                        ftx = fty = ftz = 0.0;
-                    }
-                } else {
-                    ftx -= gt * vtx; fty -= gt * vty; ftz -= gt * vtz;
-                    diss += gt * (vtx * vtx + vty * vty + vtz * vtz) + 0.5 * kt * rsht * rsht / h;
-                }
-                eel += 0.4 * kn * delta * delta;
-                etl += 0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]);
+                const contact_forces cf = hertz_history_law<Advance>(law, reff, meff, delta, nx, ny, nz, vn, vtx, vty, vtz, sh, h, diss);
+                const double fn = cf.fn, ftx = cf.ft[0], fty = cf.ft[1], ftz = cf.ft[2];
+                eel += 0.4 * cf.kn * delta * delta;
+                etl += 0.5 * cf.kt * cf.history2;
                 const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
                 const double t1 = ny * ftz - nz * fty, t2 = nz * ftx - nx * ftz, t3 = nx * fty - ny * ftx;
                 F0[i] += Fx; F1[i] += Fy; F2[i] += Fz;
@@ -1002,8 +964,8 @@ private:
 
     // One wall contact of grain i with normal n (from the wall to the grain), overlap
     // delta, wall velocity vw; returns the normal force magnitude.
-    double wall_contact(std::size_t i, int wall, const double n[3], double delta, const double vw[3], double* hist,
-                        step_tally& acc, double out_force[3], bool advance) {
+    double wall_contact(const hertz_factors& wall_law, std::size_t i, int wall, const double n[3], double delta, const double vw[3],
+                        double* hist, step_tally& acc, double out_force[3], bool advance) {
         const double ri = radius.v_[i];
         if (delta > max_overlap_fraction * 2 * ri) acc.worst_overlap.keep_worse({delta / (2 * ri), delta, i, i, wall});
         const double vr[3] = {vx.v_[i] - vw[0], vy.v_[i] - vw[1], vz.v_[i] - vw[2]};
@@ -1013,10 +975,12 @@ private:
         const double vt[3] = {vr[0] - vn * n[0] + (n[1] * W[2] - n[2] * W[1]),
                               vr[1] - vn * n[1] + (n[2] * W[0] - n[0] * W[2]),
                               vr[2] - vn * n[2] + (n[0] * W[1] - n[1] * W[0])};
-        const contact_result res = hertz_history(pw, ri, mass.v_[i], delta, n, vn, vt, hist, dt, advance);
-        acc.dissipation += res.dissipation;
+        const contact_forces res = advance ? hertz_history_law<true>(wall_law, ri, mass.v_[i], delta, n[0], n[1], n[2], vn, vt[0], vt[1],
+                                                                       vt[2], hist, dt, acc.dissipation)
+                                           : hertz_history_law<false>(wall_law, ri, mass.v_[i], delta, n[0], n[1], n[2], vn, vt[0], vt[1],
+                                                                        vt[2], hist, dt, acc.dissipation);
         acc.elastic_normal += 0.4 * res.kn * delta * delta;
-        acc.elastic_tangential += 0.5 * res.kt * (hist[0] * hist[0] + hist[1] * hist[1] + hist[2] * hist[2]);
+        acc.elastic_tangential += 0.5 * res.kt * res.history2;
         for (int a = 0; a < 3; ++a) out_force[a] = res.fn * n[a] + res.ft[a];
         fx.v_[i] += out_force[0]; fy.v_[i] += out_force[1]; fz.v_[i] += out_force[2];
         const double t1 = n[1] * res.ft[2] - n[2] * res.ft[1], t2 = n[2] * res.ft[0] - n[0] * res.ft[2],
@@ -1036,7 +1000,7 @@ private:
         }
     }
 
-    void wall_forces(std::size_t i, step_tally& acc, double* prof, std::size_t nbins, bool advance) {
+    void wall_forces(const hertz_factors& wall_law, std::size_t i, step_tally& acc, double* prof, std::size_t nbins, bool advance) {
         const double ri = radius.v_[i];
         const double zero[3] = {0, 0, 0};
         double f[3];
@@ -1053,7 +1017,7 @@ private:
             double* h = &h_side.v_[3 * i];
             if (delta > 0 && rxy > 0) {
                 const double n[3] = {-x.v_[i] / rxy, -y.v_[i] / rxy, 0};
-                const double fnm = wall_contact(i, side_wall, n, delta, zero, h, acc, f, advance);
+                const double fnm = wall_contact(wall_law, i, side_wall, n, delta, zero, h, acc, f, advance);
                 acc.side_force += fnm;
                 if (prof && z.v_[i] >= 0) {
                     const auto b = static_cast<std::size_t>(z.v_[i] / profile_dz);
@@ -1074,7 +1038,7 @@ private:
                 const double dist = std::abs(z.v_[i]);
                 if (dist < ri && (z.v_[i] > 0 || !walls.plugged) && rxy <= walls.silo_radius + ri) {
                     const double n[3] = {0, 0, z.v_[i] >= 0 ? 1.0 : -1.0};
-                    wall_contact(i, base_plane, n, ri - dist, zero, h, acc, f, advance);
+                    wall_contact(wall_law, i, base_plane, n, ri - dist, zero, h, acc, f, advance);
                     acc.base_force += f[2];
                     touch = true;
                 }
@@ -1085,7 +1049,7 @@ private:
                 if (d2 < ri * ri) {
                     const double d = std::sqrt(d2);
                     const double n[3] = {ex / d, ey / d, z.v_[i] / d};
-                    wall_contact(i, rim_edge, n, ri - d, zero, h, acc, f, advance);
+                    wall_contact(wall_law, i, rim_edge, n, ri - d, zero, h, acc, f, advance);
                     acc.base_force += f[2];
                     touch = true;
                 }
@@ -1098,7 +1062,7 @@ private:
             if (delta > 0) {
                 const double n[3] = {0, 0, -1};
                 const double vw[3] = {0, 0, piston_v};
-                wall_contact(i, piston_disc, n, delta, vw, h, acc, f, advance);
+                wall_contact(wall_law, i, piston_disc, n, delta, vw, h, acc, f, advance);
                 acc.piston_force -= f[2];
                 acc.piston_power += f[2] * piston_v;
             } else {
