@@ -99,6 +99,10 @@ study_point read_point(const std::string& given) {
         !id.empty() && id.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._-") == std::string::npos)
         p.id = id;
 
+    if (const auto why = cli::point_damage(json, cli::read_file(p.csv_path)))
+        throw cli::usage_error("flag --point: '" + p.id + "': " + *why);
+    if (!(p.s.piston_mass > 0))
+        throw cli::usage_error("flag --point: '" + p.json_path + "' is a free discharge (Mp_kg = 0): grandis fields compares a forced one");
     std::ifstream f(p.csv_path);
     if (!f) throw cli::usage_error("flag --point: cannot read '" + p.csv_path + "'");
     std::string line;

@@ -106,10 +106,27 @@ discharge_log read_liggghts(const std::string& path) {
 
 // --log: a folder with series.csv (grandis) or out_discharge.txt (LIGGGHTS), or a file
 // (a header starting with t_s: series.csv; otherwise LIGGGHTS fix-print rows).
-discharge_log read_log(const std::string& given) {
-    if (given.empty()) throw cli::usage_error("flag --log: a discharge log is required (a grandis dem --out folder, series.csv, or out_discharge.txt)");
+discharge_log read_log(const std::string& given_path) {
+    if (given_path.empty()) throw cli::usage_error("flag --log: a discharge log is required (a grandis dem --out folder, series.csv, or out_discharge.txt)");
     std::error_code ec;
-    const fs::path p(given);
+    // a study point: points/ID, points/ID.json or points/ID.csv are its CSV, checked
+    // against its JSON
+    std::string given = given_path;
+    fs::path p(given);
+    if (p.extension() == ".json" || (!fs::exists(p, ec) && fs::exists(given + ".csv", ec))) {
+        fs::path csv = p;
+        if (p.extension() == ".json") csv.replace_extension(".csv");
+        else csv = given + ".csv";
+        given = csv.string();
+        p = csv;
+    }
+    if (p.extension() == ".csv") {
+        fs::path json = p;
+        json.replace_extension(".json");
+        if (fs::exists(json, ec))
+            if (const auto why = cli::point_damage(cli::read_file(json), cli::read_file(p)))
+                throw cli::usage_error("flag --log: '" + given + "': " + *why);
+    }
     if (fs::is_directory(p, ec)) {
         if (fs::exists(p / "series.csv", ec)) return read_series((p / "series.csv").string());
         if (fs::exists(p / "out_discharge.txt", ec)) return read_liggghts((p / "out_discharge.txt").string());

@@ -90,4 +90,15 @@ inline bool csv_matches(const std::string& body, const std::string& csv) {
     return !csv.empty() && json_string(body, "csv_fnv1a64") == hex64(dem::fnv1a64(csv.data(), csv.size()));
 }
 
+/// Why a study point's files are damaged, or nothing: a JSON that carries a check must
+/// match it, and a CSV whose hash the JSON names must have that hash. (Files without a
+/// check or a hash, written by hand or by other programs, are taken as they are.)
+inline std::optional<std::string> point_damage(const std::string& json, const std::string& csv) {
+    if (json.find(", \"check\": \"") != std::string::npos && !sealed_body(json))
+        return std::string("its JSON does not match its check (damaged)");
+    if (json_string(json, "csv_fnv1a64") && !csv_matches(json, csv))
+        return std::string("its CSV does not match the hash its JSON names (damaged)");
+    return std::nullopt;
+}
+
 }  // namespace grandis::cli

@@ -141,7 +141,9 @@ void analyse(point& p, const settings& o) {
             m.push_back(p.m[i]);
             M.push_back(p.M[i]);
         }
-    if (t.size() < 10) throw cli::usage_error("flag --study: point " + p.id + " has fewer than 10 samples with flow after --skip");
+    if (t.size() < 10)
+        throw cli::usage_error("flag --skip: " + cli::options::format(o.skip) + " s leaves point " + p.id +
+                               " fewer than 10 samples with flow");
     p.rates = analysis::windowed_flow_rate(t, m, M, o.window);
     std::vector<double> fm, fq, plateau;
     for (const auto& r : p.rates) {
@@ -238,7 +240,7 @@ int run_report(int argc, char** argv) {
                          "The validation study's results (docs/validation.md): every finished point of a grandis study folder\n"
                          "fitted by the paper's exponential Q(M) (arXiv:2509.04368, Fig. 2), the sweeps of Figs. 3-6 as power\n"
                          "laws with 95 % intervals, chi of Eq. (eq:scaling) (Fig. 7), and the theory for the same scenes. Writes\n"
-                         "CSV files and fits.json into --out; docs/figures/study/study.gp draws them.");
+                         "CSV files, fits.json and results.md into --out; docs/figures/study/study.gp draws them.");
         opt.add("study", study_dir, "DIR", "the study's folder (grandis study --out): its points/ are read");
         opt.add("out", out_dir, "DIR", "where the CSV files and fits.json go (created if missing)");
         opt.add("reference", reference, "NAME", "the geometry whose free discharge gives Q_free and whose pressures form Fig. 3");
@@ -566,9 +568,10 @@ int run_report(int argc, char** argv) {
             else
                 f << analysis::name(chi_all.outcome) << " (" << chi_all.reason << ").\n\n";
             // what each figure cost: the wall time of its points (one core each), a shared point in every figure it is in
-            f << "## Cost\n\nWall time of one core per point (grandis study's record: the point's run and the load or fill of its "
-                 "column), summed over the points each figure uses (a shared point counts in each):\n\n"
-              << "| figure | points | CPU h |\n|---|---|---|\n";
+            f << "## Cost\n\nWall time of one core per point (grandis study's record: the point's run and the load of its settled "
+                 "column; the fill and settling of each column, a few minutes once per geometry and seed, are not in the points' "
+                 "records), summed over the points each figure uses (a shared point counts in each), in core-hours:\n\n"
+              << "| figure | points | core-hours |\n|---|---|---|\n";
             auto cost_row = [&](const std::string& name, const std::function<bool(const point&)>& in) {
                 double h = 0;
                 int n = 0;
@@ -620,8 +623,8 @@ int run_report(int argc, char** argv) {
                     study_dir.c_str(), q_free_i.value, q_free_i.lower, q_free_i.upper, free_ref.size(), out_dir.c_str());
         std::printf("%-24s %9s %-11s %12s %12s %12s %12s\n", "point", "P (Pa)", "source", "Q_ini/Qfree", "Q_end/Qfree", "theory ini", "theory end");
         for (const auto& p : pts)
-            std::printf("%-24s %9.3g %-11s %12.4g %12.4g %12.4g %12.4g\n", p.id.c_str(), p.pressure, p.source.c_str(), p.q_ini.value / q_free,
-                        p.q_end.value / q_free, p.theory_ini / q_free, p.theory_end / q_free);
+            std::printf("%-24s %9.3g %-11s %12.4g %12.4g %12.4g %12s\n", p.id.c_str(), p.pressure, p.source.c_str(), p.q_ini.value / q_free,
+                        p.q_end.value / q_free, p.theory_ini / q_free, p.pressure > 0 ? fmt(p.theory_end / q_free, 4).c_str() : "-");
         return 0;
     });
 }

@@ -19,12 +19,23 @@ do for [i = 1:nblocks] {
 }
 label(p) = p == 0 ? "free" : sprintf("%.3g kPa", p / 1000)
 set output "study_fig2.png"
-set multiplot layout 1,2 title "grandis DEM (points) and the theory (lines: quasi-static Eq. (diff) solid, inertial dashed), D_s = 12 d, D_o = 6 d"
+# darker colours than gnuplot's default cycle (its yellow is faint on white)
+set linetype 1 lc rgb "#6a3d9a"
+set linetype 2 lc rgb "#1b9e77"
+set linetype 3 lc rgb "#1f78b4"
+set linetype 4 lc rgb "#d95f02"
+set linetype 5 lc rgb "#e7298a"
+set linetype 6 lc rgb "#66a61e"
+set linetype 7 lc rgb "#a6761d"
+set linetype 8 lc rgb "#333333"
+set multiplot layout 1,2 title "grandis DEM, D_s = 12 d, D_o = 6 d, one seed per pressure"
 set xlabel "t (s)"
 set ylabel "Q (g/s)"
-set xrange [0:3]
+set xrange [0:4]
 set yrange [0:16]
+set title "Q(t): DEM (points); theory: quasi-static Eq. (diff) (solid), inertial from rest (dashed)"
 plot for [i = 1:nblocks] "fig2_dem.csv" skip 1 index (i - 1) using 2:($4 * 1000) with points pt 7 ps 0.5 lc i title label(pressure[i]), \
+     NaN with lines lw 1.5 lc rgb "black" title "theory, quasi-static", NaN with lines lw 1.5 dt 2 lc rgb "black" title "theory, inertial", \
      for [i = 1:nblocks] "fig2_theory.csv" skip 1 index (i - 1) using 2:($4 > 0 ? $4 * 1000 : 1/0) with lines lw 1.5 lc i notitle, \
      for [i = 1:nblocks] "fig2_theory.csv" skip 1 index (i - 1) using 2:($5 > 0 ? $5 * 1000 : 1/0) with lines lw 1.5 dt 2 lc i notitle
 set xrange [0:*]
@@ -32,9 +43,11 @@ set yrange [0:*]
 set xlabel "M (g)"
 set ylabel "Q / Q_{free}"
 set key top right
+set title "Q/Q_{free} against M: DEM (points) and its exponential fits (lines)"
 plot for [i = 1:nblocks] "fig2_dem.csv" skip 1 index (i - 1) using ($3 * 1000):5 with points pt 7 ps 0.5 lc i title label(pressure[i]), \
      for [i = 1:nblocks] "fig2_dem.csv" skip 1 index (i - 1) using ($3 * 1000):($6 / ($4 / $5)) with lines lw 2 lc i notitle
 unset multiplot
+unset title
 set xrange [*:*]
 set yrange [*:*]
 
@@ -65,14 +78,18 @@ set multiplot layout 1,3 title "Q_{ini} and Q_{end} at P = 40 kPa: grandis DEM (
 set key top left font ",8"
 set xrange [800:15000]
 set xlabel "{/Symbol r} (kg/m^3)"
+set xtics (1000, 2000, 3000, 5000, 10000)
 plot "fig4_density.csv" skip 1 using 1:6:7:8 with yerrorbars ls 2 title "Q_{end}", \
      "fig4_density.csv" skip 1 using 1:3:4:5 with yerrorbars ls 1 title "Q_{ini}", \
+     NaN with lines lw 2 lc rgb "#d95f02" title "theory Q_{end}", NaN with lines lw 2 lc rgb "#1b9e77" title "theory Q_{ini}", \
+     NaN with lines lw 1.5 dt 2 lc rgb "#7570b3" title "Eq. (eq:scaling)", NaN with lines lw 3 lc rgb "#666666" title "fitted power laws", \
      "fig4_density_theory.csv" skip 1 using 1:3 with lines lw 2 lc rgb "#d95f02" notitle, \
      "fig4_density_theory.csv" skip 1 using 1:2 with lines lw 2 lc rgb "#1b9e77" notitle, \
      "fig4_density_theory.csv" skip 1 using 1:4 with lines lw 1.5 dt 2 lc rgb "#7570b3" notitle, \
      "fig4_density_theory.csv" skip 1 using 1:($5 > 0 ? $5 : 1/0) with lines lw 3 lc rgb "#666666" notitle, \
      "fig4_density_theory.csv" skip 1 using 1:($6 > 0 ? $6 : 1/0) with lines lw 3 lc rgb "#aaaaaa" notitle
 set xrange [2:10]
+set xtics (2, 3, 4, 5, 6, 8, 10)
 set xlabel "D_o - k d (mm)"
 plot "fig5_orifice.csv" skip 1 using ($1 * 1000):6:7:8 with yerrorbars ls 2 title "Q_{end}", \
      "fig5_orifice.csv" skip 1 using ($1 * 1000):3:4:5 with yerrorbars ls 1 title "Q_{ini}", \
@@ -82,6 +99,7 @@ plot "fig5_orifice.csv" skip 1 using ($1 * 1000):6:7:8 with yerrorbars ls 2 titl
      "fig5_orifice_theory.csv" skip 1 using ($1 * 1000):($5 > 0 ? $5 : 1/0) with lines lw 3 lc rgb "#666666" notitle, \
      "fig5_orifice_theory.csv" skip 1 using ($1 * 1000):($6 > 0 ? $6 : 1/0) with lines lw 3 lc rgb "#aaaaaa" notitle
 set xrange [6:25]
+set xtics (6, 8, 10, 12, 16, 20, 25)
 set xlabel "D_s (mm)"
 plot "fig6_silo.csv" skip 1 using ($1 * 1000):6:7:8 with yerrorbars ls 2 title "Q_{end}", \
      "fig6_silo.csv" skip 1 using ($1 * 1000):3:4:5 with yerrorbars ls 1 title "Q_{ini}", \
@@ -93,6 +111,7 @@ plot "fig6_silo.csv" skip 1 using ($1 * 1000):6:7:8 with yerrorbars ls 2 title "
 unset multiplot
 
 set xrange [*:*]
+set xtics autofreq
 
 # ---- Fig. 7: every Q_end against Eq. (eq:scaling)
 set output "study_fig7.png"
@@ -101,6 +120,14 @@ set key top left
 set xlabel "{/Symbol r}_b^{1/2} P^{1/2} (D_o - k d)^3 / D_s (kg/s)"
 set ylabel "Q_{end} (kg/s)"
 set title "Q_{end} of every forced point against Eq. (eq:scaling) with {/Symbol c} = 1"
+stats "fig7_scaling.csv" skip 1 using 2:3 nooutput
+set xrange [STATS_min_x / 1.5 : STATS_max_x * 1.5]
+stats "fig7_scaling.csv" skip 1 using 4 nooutput
+y_lo = STATS_min
+stats "fig7_scaling.csv" skip 1 using 6 nooutput
+set yrange [y_lo / 1.5 : STATS_max * 1.5]
+set xtics (0.005, 0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.2, 0.3)
+set ytics (0.002, 0.005, 0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.2)
 plot "fig7_scaling.csv" skip 1 using 2:3:4:5 with yerrorbars ls 2 title "grandis DEM Q_{end} (95 %)", \
      "fig7_scaling.csv" skip 1 using 2:6 with points pt 6 ps 1 lc rgb "#666666" title "theory Q_{end}, Eq. (eq-q-inf)", \
      "fig7_scaling.csv" skip 1 using 2:($8 > 0 ? $8 : 1/0) smooth unique with lines lw 3 lc rgb "#666666" title "{/Symbol c} fitted (fits.json)", \
