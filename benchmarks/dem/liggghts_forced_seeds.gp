@@ -9,7 +9,8 @@ if (!exists("window")) window = 0.02
 set terminal pngcairo size 900,600 font ",11"
 set output png
 set datafile separator ","
-set key top right
+set key top left
+set yrange [0:*]
 set xlabel "mass in the silo M (g)"
 set ylabel "flow rate Q (g/s)"
 set title sprintf("Forced discharge, D_s = 10 mm, D_o = %g d, 3000 grains, P = 30 kPa: Q(M) in windows of %g s\n(filled: the windows fitted; open: below M_{min}; lines: the fitted exponential Q(M))", Do_d, window)

@@ -135,7 +135,7 @@ for code in ["grandis", "liggghts"]:
         series = discharge_rows(code, s)
         # discharge time: from unplugging until the mass in the silo first falls below M_min
         t_dis = next((t for t, m in series if m < m_min), float("nan"))
-        row = {"code": code, "seed": int(s), "outcome": fit["fit"]["outcome"],
+        row = {"code": code, "seed_index": int(s), "outcome": fit["fit"]["outcome"],
                "M0_kg": series[0][1], "discharged_kg": series[0][1] - series[-1][1], "windows_count": fit["windows"],
                "discharge_time_to_M_min_s": t_dis,
                "wall_s": float(open(os.path.join(d, "wall_s.txt")).read())}
@@ -145,7 +145,7 @@ for code in ["grandis", "liggghts"]:
             row[q.replace("_kg", "_lower95_kg")] = p["lower_95"] if p else float("nan")
             row[q.replace("_kg", "_upper95_kg")] = p["upper_95"] if p else float("nan")
         if code == "grandis":
-            row["run_end"] = open(os.path.join(d, "outcome.txt")).read().strip()
+            row["run_end"] = open(os.path.join(d, "outcome.txt")).read().strip().replace(",", ";")  # one CSV cell
         else:
             # a flow that stops: no grain out in the last half of the fixed discharge time
             stopped = all(m == series[-1][1] for t, m in series if t >= series[-1][0] / 2)
@@ -172,7 +172,7 @@ summary = {"scene": {"Ds_m": 0.01, "Do_m": orifice, "d_m": 0.001, "grains": 3000
            "fit": {"window_s": window, "skip_s": skip, "M_min_kg": m_min},
            "interval": "95 % Student-t from the seed scatter of the runs whose fit converged; "
                        "difference: Welch (unpaired) and paired by seed",
-           "runs": [{k: r[k] for k in ("code", "seed", "outcome", "run_end")} for r in rows],
+           "runs": [{k: r[k] for k in ("code", "seed_index", "outcome", "run_end")} for r in rows],
            "quantities": {}}
 for q in QTY + ["discharge_time_to_M_min_s", "wall_s"]:
     per = {c: [r[q] for r in rows if r["code"] == c] for c in ["grandis", "liggghts"]}
@@ -194,7 +194,7 @@ for q in QTY + ["discharge_time_to_M_min_s", "wall_s"]:
 with open(os.path.join(results, "summary.json"), "w") as f:
     json.dump(summary, f, indent=1); f.write("\n")
 for r in rows:
-    print(f"{r['code']:9s} seed {r['seed']}: fit {r['outcome']}, {r['run_end']}, wall {r['wall_s']:.0f} s")
+    print(f"{r['code']:9s} seed {r['seed_index']}: fit {r['outcome']}, {r['run_end']}, wall {r['wall_s']:.0f} s")
 for q, v in summary["quantities"].items():
     g, l, d = v["grandis"], v["liggghts"], v["difference"]
     if d is None:
