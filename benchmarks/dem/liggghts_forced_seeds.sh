@@ -104,10 +104,17 @@ m_min, window, skip, orifice = map(float, sys.argv[4:8])
 T975 = [12.706205, 4.302653, 3.182446, 2.776445, 2.570582, 2.446912, 2.364624, 2.306004, 2.262157, 2.228139,
         2.200985, 2.178813, 2.160369, 2.144787, 2.131450, 2.119905, 2.109816, 2.100922, 2.093024, 2.085963,
         2.079614, 2.073873, 2.068658, 2.063899, 2.059539, 2.055529, 2.051831, 2.048407, 2.045230, 2.042272]
-def t975(nu):  # nu may be fractional (Welch): linear between the integers
+try:
+    from scipy.stats import t as student_t  # exact for a fractional (Welch) nu
+except ImportError:
+    student_t = None
+def t975(nu):  # without scipy: linear in 1/nu between the integers (0.3 % high at nu = 3.3, 18 % at 1.5)
+    if student_t is not None: return float(student_t.ppf(0.975, nu))
     if nu >= 30: return 1.959964 + 2.4 / nu
-    lo = max(1, int(math.floor(nu))); f = nu - lo
-    return T975[lo - 1] if f == 0 or lo >= 30 else (1 - f) * T975[lo - 1] + f * T975[lo]
+    lo = max(1, int(math.floor(nu)))
+    if nu == lo: return T975[lo - 1]
+    f = (1 / lo - 1 / nu) / (1 / lo - 1 / (lo + 1))
+    return (1 - f) * T975[lo - 1] + f * T975[lo]
 
 def discharge_rows(code, s):
     """(t after unplugging, M in the silo) of a run's discharge."""
