@@ -1,1 +1,5 @@
 grandis_add_test(test_energy SOURCES test_balance.cpp test_components.cpp)
+grandis_add_test(test_energy_final_stage SOURCES test_final_stage.cpp)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_energy_final_stage PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()

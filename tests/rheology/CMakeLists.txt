@@ -1,1 +1,5 @@
 grandis_add_test(test_rheology SOURCES test_rheology.cpp)
+grandis_add_test(test_rheology_flat_base SOURCES test_flat_base.cpp)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_rheology_flat_base PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()
