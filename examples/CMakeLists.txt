@@ -23,3 +23,7 @@ endif()
 
 # The code shown in README.md and docs/guide.md (built and run by CTest).
 add_subdirectory(snippets)
+
+# The final-stage variants against DEM points (docs/figures/final_stage.sh runs it).
+add_executable(final_stage_dem final_stage_dem.cpp)
+target_link_libraries(final_stage_dem PRIVATE grandis::grandis grandis_project_options)
