@@ -30,7 +30,7 @@ namespace {
 struct point {
     std::string id;
     scene<double> s;
-    double q_end, q_lo, q_hi, q_ini, q_ini_lo, q_ini_hi, mass0, eps_dem, dissipated, elastic, kinetic;
+    double q_end, q_lo, q_hi, q_ini, q_ini_lo, q_ini_hi, mass0, eps_dem, dissipated, elastic, kinetic, base_pressure, wall_pressure;
     bool fit_half = false;
     double x() const { return effective_orifice_diameter(s) / s.silo.silo_diameter; }
 };
@@ -47,7 +47,7 @@ std::vector<point> read_points(const std::string& path) {
         std::string cell;
         std::vector<std::string> c;
         while (std::getline(ss, cell, ',')) c.push_back(cell);
-        if (c.size() != 20) throw invalid_parameter("points", static_cast<double>(c.size()), "20 columns a row");
+        if (c.size() != 22) throw invalid_parameter("points", static_cast<double>(c.size()), "22 columns a row");
         auto num = [&](int i) { return std::stod(c[static_cast<std::size_t>(i)]); };
         point p;
         p.id = c[0];
@@ -69,7 +69,9 @@ std::vector<point> read_points(const std::string& path) {
         p.dissipated = num(16);
         p.elastic = num(17);
         p.kinetic = num(18);
-        (void)num(19);  // P (Pa), as the study states it; P = g M_p / A_s is recomputed
+        p.base_pressure = num(19);
+        p.wall_pressure = num(20);
+        (void)num(21);  // P (Pa), as the study states it; P = g M_p / A_s is recomputed
         out.push_back(p);
     }
     return out;
@@ -122,7 +124,11 @@ int main(int argc, char** argv) try {
         std::cerr << "usage: final_stage_dem POINTS.csv OUT_DIR\n";
         return 2;
     }
-    auto pts = read_points(argv[1]);
+    // Eq. (eq:scaling)'s range, P > 10 g rho_b D_s: below it the final rate levels off at the free
+    // discharge's (the paper's Fig. 3), which no variant here describes.
+    std::vector<point> pts, excluded;
+    for (auto& p : read_points(argv[1]))
+        (piston_pressure(p.s) > 10 * p.s.gravity * bulk_density(p.s) * p.s.silo.silo_diameter ? pts : excluded).push_back(p);
     if (pts.size() < 2) throw invalid_parameter("points", static_cast<double>(pts.size()), "at least 2 rows");
     std::sort(pts.begin(), pts.end(), [](const point& a, const point& b) {
         const auto ka = std::make_tuple(a.s.silo.silo_diameter, a.s.silo.orifice_diameter, piston_pressure(a.s), a.id);
@@ -183,10 +189,10 @@ int main(int argc, char** argv) try {
     std::vector<std::vector<double>> de_sweep_y(6), ds_sweep_y(6), p_y(6);
     std::vector<double> de_sd, ds_sd, p_sd;
     std::ostringstream rows, shares;
-    shares << "| point | W_out/W_p | W_d/W_p | dE_el/dt / W_p | dK/dt / W_p | DEM Q_ini (g/s), 95 % | paper | A | B | C |\n"
-              "|---|---|---|---|---|---|---|---|---|---|\n";
-    rows << "| point | half | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | eps DEM | paper | A | B | C | eq:scaling |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    shares << "| point | W_out/W_p | W_d/W_p | dE_el/dt / W_p | dK/dt / W_p | base / P | wall / P | DEM Q_ini (g/s), 95 % | paper | A | B | C |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    rows << "| point | half | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | paper | A | B | C | eq:scaling |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& p : pts) {
         const auto w = stress::make_walters(p.s);
         const double q[5] = {model::paper(p, 0), model::plug(p, 0), fitted.temperature(p, 0), fitted.flat(p, 0),
@@ -204,13 +210,14 @@ int main(int argc, char** argv) try {
         csv << ',' << p.eps_dem << ',' << eps_paper << ',' << eps_flat << ',' << bulk_density(p.s) << '\n';
         const auto qi = tall_column_rates(p, fitted);
         shares << "| " << p.id << " | " << fmt(p.eps_dem, 2) << " | " << fmt(p.dissipated) << " | " << fmt(p.elastic, 2) << " | "
-               << fmt(p.kinetic, 2) << " | " << fmt(1000 * p.q_ini) << " [" << fmt(1000 * p.q_ini_lo) << ", "
+               << fmt(p.kinetic, 2) << " | " << fmt(p.base_pressure / piston_pressure(p.s), 2) << " | "
+               << fmt(p.wall_pressure / piston_pressure(p.s), 2) << " | " << fmt(1000 * p.q_ini) << " [" << fmt(1000 * p.q_ini_lo) << ", "
                << fmt(1000 * p.q_ini_hi) << "] |";
         for (double v : qi) shares << ' ' << fmt(1000 * v) << " |";
         shares << '\n';
         rows << "| " << p.id << " | " << (p.fit_half ? "fit" : "test") << " | " << fmt(p.x()) << " | "
              << fmt(piston_pressure(p.s) / 1000) << " | " << fmt(1000 * p.q_end) << " [" << fmt(1000 * p.q_lo) << ", "
-             << fmt(1000 * p.q_hi) << "] | " << fmt(p.eps_dem, 2) << " |";
+             << fmt(1000 * p.q_hi) << "] |";
         for (double v : q) rows << ' ' << fmt(1000 * v) << ((v >= p.q_lo && v <= p.q_hi) ? " ✓" : "") << " |";
         rows << '\n';
         const double sd = (p.q_hi - p.q_lo) / (2 * 1.96);
@@ -228,7 +235,13 @@ int main(int argc, char** argv) try {
     }
     std::cout << "Fitted on the fit half: theta (B) = " << fmt(fitted.theta) << ", lambda (C) = " << fmt(fitted.lambda)
               << "; A and the paper have no free constant, Eq. (eq:scaling) uses chi = 0.25.\n\n"
-              << rows.str() << "\nPoints inside the DEM's 95 % interval (fit half / test half):\n\n| model | fit | test |\n|---|---|---|\n";
+              << rows.str();
+    if (!excluded.empty()) {
+        std::cout << "\nLeft out (P <= 10 g rho_b D_s, outside Eq. (eq:scaling)'s range):";
+        for (const auto& p : excluded) std::cout << ' ' << p.id;
+        std::cout << '\n';
+    }
+    std::cout << "\nPoints inside the DEM's 95 % interval (fit half / test half):\n\n| model | fit | test |\n|---|---|---|\n";
     for (int k = 0; k < 5; ++k)
         std::cout << "| " << names[k] << " | " << inside[k][0] << " of " << count[0] << " | " << inside[k][1] << " of " << count[1]
                   << " |\n";
