@@ -18,6 +18,7 @@
 
 #include <grandis/energy/balance.hpp>
 #include <grandis/energy/power_terms.hpp>
+#include <grandis/energy/final_stage.hpp>
 
 #include <grandis/flow/asymptotic.hpp>
 #include <grandis/flow/beverloo.hpp>
