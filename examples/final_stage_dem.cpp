@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -30,7 +31,7 @@ namespace {
 struct point {
     std::string id;
     scene<double> s;
-    double q_end, q_lo, q_hi, q_ini, q_ini_lo, q_ini_hi, mass0, eps_dem, dissipated, elastic, kinetic, base_pressure, wall_pressure;
+    double q_end, q_lo, q_hi, q_ini, q_ini_lo, q_ini_hi, mass0, eps_dem, dissipated, elastic, kinetic, base_pressure, wall_pressure, wout_end, q3_end, wout_start, q3_start;
     bool fit_half = false;
     double x() const { return effective_orifice_diameter(s) / s.silo.silo_diameter; }
 };
@@ -47,7 +48,7 @@ std::vector<point> read_points(const std::string& path) {
         std::string cell;
         std::vector<std::string> c;
         while (std::getline(ss, cell, ',')) c.push_back(cell);
-        if (c.size() != 22) throw invalid_parameter("points", static_cast<double>(c.size()), "22 columns a row");
+        if (c.size() != 26) throw invalid_parameter("points", static_cast<double>(c.size()), "26 columns a row");
         auto num = [&](int i) { return std::stod(c[static_cast<std::size_t>(i)]); };
         point p;
         p.id = c[0];
@@ -71,7 +72,11 @@ std::vector<point> read_points(const std::string& path) {
         p.kinetic = num(18);
         p.base_pressure = num(19);
         p.wall_pressure = num(20);
-        (void)num(21);  // P (Pa), as the study states it; P = g M_p / A_s is recomputed
+        p.wout_end = num(21);
+        p.q3_end = num(22);
+        p.wout_start = num(23);
+        p.q3_start = num(24);
+        (void)num(25);  // P (Pa), as the study states it; P = g M_p / A_s is recomputed
         out.push_back(p);
     }
     return out;
@@ -189,8 +194,8 @@ int main(int argc, char** argv) try {
     std::vector<std::vector<double>> de_sweep_y(6), ds_sweep_y(6), p_y(6);
     std::vector<double> de_sd, ds_sd, p_sd;
     std::ostringstream rows, shares;
-    shares << "| point | W_out/W_p | W_d/W_p | dE_el/dt / W_p | dK/dt / W_p | base / P | wall / P | DEM Q_ini (g/s), 95 % | paper | A | B | C |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    shares << "| point | W_out/W_p | W_d/W_p | dE_el/dt / W_p | dK/dt / W_p | base / P | wall / P | kappa start | kappa end | DEM Q_ini (g/s), 95 % | paper | A | B | C |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     rows << "| point | half | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | paper | A | B | C | eq:scaling |\n"
             "|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& p : pts) {
@@ -209,9 +214,13 @@ int main(int argc, char** argv) try {
         for (double v : q) csv << ',' << v;
         csv << ',' << p.eps_dem << ',' << eps_paper << ',' << eps_flat << ',' << bulk_density(p.s) << '\n';
         const auto qi = tall_column_rates(p, fitted);
+        // the DEM's W_out over the model's c_out Q^3, Eq. (wout), summed over a stage's rows
+        const double c_out = energy::make_quasi_static_balance(p.s).term<energy::outflow_term<double>>().rate_cubed();
+        auto kappa = [&](double wout, double q3) { return wout / (c_out * q3); };
         shares << "| " << p.id << " | " << fmt(p.eps_dem, 2) << " | " << fmt(p.dissipated) << " | " << fmt(p.elastic, 2) << " | "
                << fmt(p.kinetic, 2) << " | " << fmt(p.base_pressure / piston_pressure(p.s), 2) << " | "
-               << fmt(p.wall_pressure / piston_pressure(p.s), 2) << " | " << fmt(1000 * p.q_ini) << " [" << fmt(1000 * p.q_ini_lo) << ", "
+               << fmt(p.wall_pressure / piston_pressure(p.s), 2) << " | " << fmt(kappa(p.wout_start, p.q3_start), 2) << " | "
+               << fmt(kappa(p.wout_end, p.q3_end), 2) << " | " << fmt(1000 * p.q_ini) << " [" << fmt(1000 * p.q_ini_lo) << ", "
                << fmt(1000 * p.q_ini_hi) << "] |";
         for (double v : qi) shares << ' ' << fmt(1000 * v) << " |";
         shares << '\n';
@@ -245,14 +254,15 @@ int main(int argc, char** argv) try {
     for (int k = 0; k < 5; ++k)
         std::cout << "| " << names[k] << " | " << inside[k][0] << " of " << count[0] << " | " << inside[k][1] << " of " << count[1]
                   << " |\n";
-    std::cout << "\nThe final stage (M < 0.2 M0) in the DEM's power terms, and Q_ini: the DEM's from the fit, the models' "
+    std::cout << "\nThe final stage (M < 0.2 M0) in the DEM's power terms, kappa = W_out / (c_out Q^3) of the DEM's outflow over Eq. (wout)'s (c_out = 1/(2 rho_o^2 A_o^2), rho_o = rho_b/2, D_e) at the start (0.5-0.9 M0) and at the end, and Q_ini: the DEM's from the fit, the models' "
                  "that of a tall column (z = 40 max(D_s, ell)) under the Hagen closure (the paper's is then Hagen's rate):\n\n"
               << shares.str();
     std::cout << "\nExponents fitted over the sweeps (power law, 95 % interval for the DEM; the models' over their own "
-                 "values at the same points):\n\n| sweep | points | DEM | paper | A | B | C | eq:scaling |\n|---|---|---|---|---|---|---|---|\n";
+                 "values at the same points; ✓: inside the DEM's interval):\n\n| sweep | points | DEM | paper | A | B | C | eq:scaling |\n|---|---|---|---|---|---|---|---|\n";
     auto exponents = [&](const char* label, const std::vector<double>& xs, const std::vector<std::vector<double>>& ys,
                          const std::vector<double>& sds) {
         std::cout << "| " << label << " | " << xs.size() << " |";
+        std::optional<analysis::fitted_parameter> dem;
         for (std::size_t k = 0; k < 6; ++k) {
             const auto f = analysis::fit_power_law(xs, ys[k], k == 0 ? std::span<const double>(sds) : std::span<const double>{});
             if (!f.converged()) {
@@ -261,7 +271,12 @@ int main(int argc, char** argv) try {
             }
             const auto& e = f.estimates->exponent;
             std::cout << ' ' << fmt(e.value);
-            if (k == 0) std::cout << " [" << fmt(e.lower) << ", " << fmt(e.upper) << "]";
+            if (k == 0) {
+                dem = e;
+                std::cout << " [" << fmt(e.lower) << ", " << fmt(e.upper) << "]";
+            } else if (dem && dem->covers(e.value)) {
+                std::cout << " ✓";
+            }
             std::cout << " |";
         }
         std::cout << '\n';

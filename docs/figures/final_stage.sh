@@ -7,22 +7,24 @@
 # with their 95 % intervals (the exponential fit of Fig. 2); the DEM's own power terms give
 # over the rows with M < 0.2 M0 (the final stage) the shares of the piston's power
 # sum W_out / sum W_p, sum W_d / sum W_p, sum dE_el/dt / sum W_p and sum dK/dt / sum W_p, and
-# the mean base and side-wall pressures.
+# the mean base and side-wall pressures; sum W_out and sum Q_smooth^3 there and over
+# 0.5 M0 <= M < 0.9 M0 (the start), for the outflow's kinetic coefficient.
 set -e
 points=${POINTS:-benchmarks/study/results/points}
 bin=build/release/bin
 fig=docs/figures
 out=$fig/final_stage_points.csv
-echo "id,Ds_m,Do_m,d_m,rho_kg_per_m3,packing_fraction,Mp_kg,g_m_per_s2,M0_kg,Q_end_kg_per_s,Q_end_lower_95_kg_per_s,Q_end_upper_95_kg_per_s,Q_ini_kg_per_s,Q_ini_lower_95_kg_per_s,Q_ini_upper_95_kg_per_s,W_out_over_W_p_end,W_d_over_W_p_end,dEel_dt_over_W_p_end,dK_dt_over_W_p_end,base_pressure_end_Pa,wall_pressure_end_Pa,P_Pa" > $out
+echo "id,Ds_m,Do_m,d_m,rho_kg_per_m3,packing_fraction,Mp_kg,g_m_per_s2,M0_kg,Q_end_kg_per_s,Q_end_lower_95_kg_per_s,Q_end_upper_95_kg_per_s,Q_ini_kg_per_s,Q_ini_lower_95_kg_per_s,Q_ini_upper_95_kg_per_s,W_out_over_W_p_end,W_d_over_W_p_end,dEel_dt_over_W_p_end,dK_dt_over_W_p_end,base_pressure_end_Pa,wall_pressure_end_Pa,W_out_end_J,Q3_end_kg3_per_s3,W_out_start_J,Q3_start_kg3_per_s3,P_Pa" > $out
 for j in "$points"/*.json; do
     id=$(basename "$j" .json)
     [ -f "$points/$id.csv" ] || continue
     shares=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
                    { m[NR] = $col["M_kg"]; wo[NR] = $col["W_out_W"]; wp[NR] = $col["W_p_W"]; wd[NR] = $col["W_d_W"]
                      el[NR] = $col["dE_el_dt_W"]; k[NR] = $col["dK_dt_W"]
-                     pb[NR] = $col["base_pressure_Pa"]; pw[NR] = $col["wall_pressure_mean_Pa"]; if ($col["M_kg"] > m0) m0 = $col["M_kg"] }
-                   END { for (r in m) if (m[r] < 0.2 * m0) { so += wo[r]; sp += wp[r]; sd += wd[r]; se += el[r]; sk += k[r]; b += pb[r]; w += pw[r]; ++n }
-                         printf "%.4g,%.4g,%.4g,%.4g,%.6g,%.6g", so / sp, sd / sp, se / sp, sk / sp, b / n, w / n }' "$points/$id.csv")
+                     pb[NR] = $col["base_pressure_Pa"]; pw[NR] = $col["wall_pressure_mean_Pa"]; q[NR] = $col["Q_smooth_kg_per_s"]; if ($col["M_kg"] > m0) m0 = $col["M_kg"] }
+                   END { for (r in m) if (m[r] < 0.2 * m0) { so += wo[r]; sp += wp[r]; sd += wd[r]; se += el[r]; sk += k[r]; b += pb[r]; w += pw[r]; ++n; q3 += q[r]^3 }
+                         for (r in m) if (m[r] >= 0.5 * m0 && m[r] < 0.9 * m0 && q[r] > 0) { so0 += wo[r]; q30 += q[r]^3 }
+                         printf "%.4g,%.4g,%.4g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g", so / sp, sd / sp, se / sp, sk / sp, b / n, w / n, so, q3, so0, q30 }' "$points/$id.csv")
     P=$(jq -r '.scene.P_Pa' "$j")
     "$bin/grandis" fit --log "$points/$id.csv" --window 0.05 --skip 0.1 --json |
         jq -r --arg id "$id" --arg shares "$shares" --arg P "$P" \
