@@ -36,3 +36,7 @@ endif()
 grandis_add_test(test_fit_cli SOURCES test_fit.cpp LABELS cli)
 target_compile_definitions(test_fit_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_fit_cli grandis_cli)
+# final_stage_dem on synthetic points (its fits recover the constants that made them).
+grandis_add_test(test_final_stage_dem SOURCES test_final_stage_dem.cpp LABELS cli)
+target_compile_definitions(test_final_stage_dem PRIVATE GRANDIS_FINAL_STAGE_DEM="$<TARGET_FILE:final_stage_dem>")
+add_dependencies(test_final_stage_dem final_stage_dem)
