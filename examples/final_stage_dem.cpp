@@ -190,9 +190,9 @@ int main(int argc, char** argv) try {
     const std::string names[5] = {"paper (eq-q-inf)", "A: plug-flow K_in", "B: temperature", "C: flat base", "Eq. (eq:scaling)"};
     int inside[5][2] = {};
     int count[2] = {};
-    std::vector<double> de_sweep_x, ds_sweep_x, p_x;
-    std::vector<std::vector<double>> de_sweep_y(6), ds_sweep_y(6), p_y(6);
-    std::vector<double> de_sd, ds_sd, p_sd;
+    std::vector<double> de_sweep_x, ds_sweep_x, p_x, rho_x;
+    std::vector<std::vector<double>> de_sweep_y(6), ds_sweep_y(6), p_y(6), rho_y(6);
+    std::vector<double> de_sd, ds_sd, p_sd, rho_sd;
     std::ostringstream rows, shares;
     shares << "| point | W_out/W_p | W_d/W_p | dE_el/dt / W_p | dK/dt / W_p | base / P | wall / P | kappa start | kappa end | DEM Q_ini (g/s), 95 % | paper | A | B | C |\n"
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -237,10 +237,14 @@ int main(int argc, char** argv) try {
             ys[0].push_back(p.q_end);
             for (int k = 0; k < 5; ++k) ys[static_cast<std::size_t>(k + 1)].push_back(q[k]);
         };
-        if (at40 && std::abs(p.s.silo.silo_diameter - 0.012) < 1e-9) add(de_sweep_x, de_sweep_y, de_sd, effective_orifice_diameter(p.s));
-        if (at40 && std::abs(p.s.silo.orifice_diameter - 0.006) < 1e-9) add(ds_sweep_x, ds_sweep_y, ds_sd, p.s.silo.silo_diameter);
-        if (std::abs(p.s.silo.silo_diameter - 0.012) < 1e-9 && std::abs(p.s.silo.orifice_diameter - 0.006) < 1e-9)
-            add(p_x, p_y, p_sd, piston_pressure(p.s));
+        // the study's sweeps around its reference point (D_s = 12 mm, D_o = 6 mm, rho = 2500 kg/m^3, 40 kPa)
+        const bool ref_ds = std::abs(p.s.silo.silo_diameter - 0.012) < 1e-9;
+        const bool ref_do = std::abs(p.s.silo.orifice_diameter - 0.006) < 1e-9;
+        const bool ref_rho = std::abs(p.s.grains.material_density - 2500) < 1e-6;
+        if (at40 && ref_ds && ref_rho) add(de_sweep_x, de_sweep_y, de_sd, effective_orifice_diameter(p.s));
+        if (at40 && ref_do && ref_rho) add(ds_sweep_x, ds_sweep_y, ds_sd, p.s.silo.silo_diameter);
+        if (ref_ds && ref_do && ref_rho) add(p_x, p_y, p_sd, piston_pressure(p.s));
+        if (at40 && ref_ds && ref_do) add(rho_x, rho_y, rho_sd, bulk_density(p.s));
     }
     std::cout << "Fitted on the fit half: theta (B) = " << fmt(fitted.theta) << ", lambda (C) = " << fmt(fitted.lambda)
               << "; A and the paper have no free constant, Eq. (eq:scaling) uses chi = 0.25.\n\n"
@@ -284,6 +288,7 @@ int main(int argc, char** argv) try {
     exponents("D_e (D_s = 12 mm, 40 kPa)", de_sweep_x, de_sweep_y, de_sd);
     exponents("D_s (D_o = 6 mm, 40 kPa)", ds_sweep_x, ds_sweep_y, ds_sd);
     exponents("P (D_s = 12 mm, D_o = 6 mm)", p_x, p_y, p_sd);
+    exponents("rho_b (D_s = 12 mm, D_o = 6 mm, 40 kPa)", rho_x, rho_y, rho_sd);
     // The collapse: at fixed rho_b and P, Q_end / (sqrt(rho_b P) D_e^2) is a function of
     // x = D_e/D_s alone (for every model here and for Eq. eq:scaling, chi x); D_o varied on
     // the reference point's scene (the 40 kPa point with D_s = 12 mm, D_o = 6 mm, or the first).
