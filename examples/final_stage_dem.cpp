@@ -49,7 +49,14 @@ std::vector<point> read_points(const std::string& path) {
         std::vector<std::string> c;
         while (std::getline(ss, cell, ',')) c.push_back(cell);
         if (c.size() != 26) throw invalid_parameter("points", static_cast<double>(c.size()), "26 columns a row");
-        auto num = [&](int i) { return std::stod(c[static_cast<std::size_t>(i)]); };
+        // a cell that is not a number (`null` where the DEM fit did not converge) reads as NaN
+        auto num = [&](int i) {
+            try {
+                return std::stod(c[static_cast<std::size_t>(i)]);
+            } catch (const std::exception&) {
+                return std::nan("");
+            }
+        };
         point p;
         p.id = c[0];
         p.s.silo.silo_diameter = num(1);
@@ -131,9 +138,11 @@ int main(int argc, char** argv) try {
     }
     // Eq. (eq:scaling)'s range, P > 10 g rho_b D_s: below it the final rate levels off at the free
     // discharge's (the paper's Fig. 3), which no variant here describes.
-    std::vector<point> pts, excluded;
-    for (auto& p : read_points(argv[1]))
-        (piston_pressure(p.s) > 10 * p.s.gravity * bulk_density(p.s) * p.s.silo.silo_diameter ? pts : excluded).push_back(p);
+    std::vector<point> pts, excluded, unfitted;
+    for (auto& p : read_points(argv[1])) {
+        if (!(std::isfinite(p.q_end) && std::isfinite(p.q_lo) && std::isfinite(p.q_hi) && p.q_end > 0)) unfitted.push_back(p);
+        else (piston_pressure(p.s) > 10 * p.s.gravity * bulk_density(p.s) * p.s.silo.silo_diameter ? pts : excluded).push_back(p);
+    }
     if (pts.size() < 2) throw invalid_parameter("points", static_cast<double>(pts.size()), "at least 2 rows");
     std::sort(pts.begin(), pts.end(), [](const point& a, const point& b) {
         const auto ka = std::make_tuple(a.s.silo.silo_diameter, a.s.silo.orifice_diameter, piston_pressure(a.s), a.id);
@@ -252,6 +261,11 @@ int main(int argc, char** argv) try {
     if (!excluded.empty()) {
         std::cout << "\nLeft out (P <= 10 g rho_b D_s, outside Eq. (eq:scaling)'s range):";
         for (const auto& p : excluded) std::cout << ' ' << p.id;
+        std::cout << '\n';
+    }
+    if (!unfitted.empty()) {
+        std::cout << "\nLeft out (the DEM fit gave no Q_end):";
+        for (const auto& p : unfitted) std::cout << ' ' << p.id;
         std::cout << '\n';
     }
     std::cout << "\nPoints inside the DEM's 95 % interval (fit half / test half):\n\n| model | fit | test |\n|---|---|---|\n";

@@ -4,7 +4,7 @@
 //
 // Synthetic scenes (seeded): D_s 8-16 mm, D_o/D_s 0.4-0.75, d = 1 mm, rho 2500 kg/m^3,
 // packing 0.6, P 16-100 kPa (all above 10 g rho_b D_s), 95 % intervals +-10 %; lambda 0.2-0.9,
-// theta 0.5-5. 8 points a run.
+// theta 0.5-5. 8 points a run, and one whose fit gave no Q_end.
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
@@ -51,6 +51,8 @@ std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of) 
           << ',' << s.gravity << ",0.01," << q << ',' << 0.9 * q << ',' << 1.1 * q << ",0.003,0.0027,0.0033,0.008,1,0,0,"
           << 0.7 * p << ',' << 0.5 * p << ",1e-3,1,1e-4,1," << p << '\n';
     }
+    // a point whose DEM fit did not converge (`grandis fit` writes null): left out, named
+    f << "pnull,0.012,0.006,0.001,2500,0.6,0,9.81,0.01,null,null,null,null,null,null,inf,inf,-inf,-inf,29,12,0.004,2e-6,0.008,5e-6,0\n";
     return path;
 }
 
@@ -97,6 +99,7 @@ TEST_CASE("final_stage_dem recovers a variant's constant from points it generate
             const auto r = grandis_test::run_program(program, points + " " + out);
             REQUIRE(r.status == 0);
             CHECK(r.out.find("| C: flat base |") != std::string::npos);
+            CHECK(r.out.find("Left out (the DEM fit gave no Q_end): pnull") != std::string::npos);
             const auto rows = read_csv(out + "/final_stage.csv");
             REQUIRE(rows.size() == 9);  // header + 8 points
             const int dem = column(rows[0], "Q_end_dem_kg_per_s");
