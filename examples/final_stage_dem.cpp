@@ -194,26 +194,30 @@ int main(int argc, char** argv) try {
     std::ofstream csv(out_dir + "/final_stage.csv");
     if (!csv) throw invalid_parameter("OUT_DIR", 0, "a writable folder (" + out_dir + ")");
     csv << "id,half,Ds_m,De_m,P_Pa,De_over_Ds,Q_end_dem_kg_per_s,Q_end_dem_lower_95_kg_per_s,Q_end_dem_upper_95_kg_per_s,"
-           "Q_end_paper_kg_per_s,Q_end_plug_kg_per_s,Q_end_temperature_kg_per_s,Q_end_flat_base_kg_per_s,"
+           "Q_end_paper_kg_per_s,Q_end_plug_kg_per_s,Q_end_temperature_kg_per_s,Q_end_flat_base_kg_per_s,Q_end_flat_base_full_kg_per_s,"
            "Q_end_empirical_kg_per_s,eps_dem,eps_paper,eps_flat_base,rho_b_kg_per_m3\n";
-    const std::string names[5] = {"paper (eq-q-inf)", "A: plug-flow K_in", "B: temperature", "C: flat base", "Eq. (eq:scaling)"};
-    int inside[5][2] = {};
+    constexpr int models = 6;
+    const std::string names[models] = {"paper (eq-q-inf)", "A: plug-flow K_in", "B: temperature", "C: flat base",
+                                       "C, lambda = 1", "Eq. (eq:scaling)"};
+    int inside[models][2] = {};
     int count[2] = {};
     std::vector<double> de_sweep_x, ds_sweep_x, p_x, rho_x;
-    std::vector<std::vector<double>> de_sweep_y(6), ds_sweep_y(6), p_y(6), rho_y(6);
+    std::vector<std::vector<double>> de_sweep_y(models + 1), ds_sweep_y(models + 1), p_y(models + 1), rho_y(models + 1);
     std::vector<double> de_sd, ds_sd, p_sd, rho_sd;
     std::ostringstream rows, shares;
     shares << "| point | W_out/W_p | W_d/W_p | dE_el/dt / W_p | dK/dt / W_p | base / P | wall / P | kappa start | kappa end | DEM Q_ini (g/s), 95 % | paper | A | B | C |\n"
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    rows << "| point | half | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | paper | A | B | C | eq:scaling |\n"
-            "|---|---|---|---|---|---|---|---|---|---|\n";
+    rows << "| point | half | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | paper | A | B | C | C, lambda = 1 | eq:scaling |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& p : pts) {
         const auto w = stress::make_walters(p.s);
-        const double q[5] = {model::paper(p, 0), model::plug(p, 0), fitted.temperature(p, 0), fitted.flat(p, 0),
+        model full;
+        full.lambda = 1;
+        const double q[models] = {model::paper(p, 0), model::plug(p, 0), fitted.temperature(p, 0), fitted.flat(p, 0), full.flat(p, 0),
                              flow::final_rate_empirical(p.s).flow_rate};
         const int h = p.fit_half ? 0 : 1;
         ++count[h];
-        for (int k = 0; k < 5; ++k) inside[k][h] += (q[k] >= p.q_lo && q[k] <= p.q_hi);
+        for (int k = 0; k < models; ++k) inside[k][h] += (q[k] >= p.q_lo && q[k] <= p.q_hi);
         const double eps_paper = end_share(energy::make_quasi_static_balance(p.s, w), p);
         const double eps_flat =
             end_share(energy::make_flat_base_balance(p.s, w, fitted.lambda, rheology::stagnant_cone_height(p.s, w)), p);
@@ -244,7 +248,7 @@ int main(int argc, char** argv) try {
             xs.push_back(xv);
             sds.push_back(sd);
             ys[0].push_back(p.q_end);
-            for (int k = 0; k < 5; ++k) ys[static_cast<std::size_t>(k + 1)].push_back(q[k]);
+            for (int k = 0; k < models; ++k) ys[static_cast<std::size_t>(k + 1)].push_back(q[k]);
         };
         // the study's sweeps around its reference point (D_s = 12 mm, D_o = 6 mm, rho = 2500 kg/m^3, 40 kPa)
         const bool ref_ds = std::abs(p.s.silo.silo_diameter - 0.012) < 1e-9;
@@ -269,19 +273,19 @@ int main(int argc, char** argv) try {
         std::cout << '\n';
     }
     std::cout << "\nPoints inside the DEM's 95 % interval (fit half / test half):\n\n| model | fit | test |\n|---|---|---|\n";
-    for (int k = 0; k < 5; ++k)
+    for (int k = 0; k < models; ++k)
         std::cout << "| " << names[k] << " | " << inside[k][0] << " of " << count[0] << " | " << inside[k][1] << " of " << count[1]
                   << " |\n";
     std::cout << "\nThe final stage (M < 0.2 M0) in the DEM's power terms, kappa = W_out / (c_out Q^3) of the DEM's outflow over Eq. (wout)'s (c_out = 1/(2 rho_o^2 A_o^2), rho_o = rho_b/2, D_e) at the start (0.5-0.9 M0) and at the end, and Q_ini: the DEM's from the fit, the models' "
                  "that of a tall column (z = 40 max(D_s, ell)) under the Hagen closure (the paper's is then Hagen's rate):\n\n"
               << shares.str();
     std::cout << "\nExponents fitted over the sweeps (power law, 95 % interval for the DEM; the models' over their own "
-                 "values at the same points; ✓: inside the DEM's interval):\n\n| sweep | points | DEM | paper | A | B | C | eq:scaling |\n|---|---|---|---|---|---|---|---|\n";
+                 "values at the same points; ✓: inside the DEM's interval):\n\n| sweep | points | DEM | paper | A | B | C | C, lambda = 1 | eq:scaling |\n|---|---|---|---|---|---|---|---|---|\n";
     auto exponents = [&](const char* label, const std::vector<double>& xs, const std::vector<std::vector<double>>& ys,
                          const std::vector<double>& sds) {
         std::cout << "| " << label << " | " << xs.size() << " |";
         std::optional<analysis::fitted_parameter> dem;
-        for (std::size_t k = 0; k < 6; ++k) {
+        for (std::size_t k = 0; k <= models; ++k) {
             const auto f = analysis::fit_power_law(xs, ys[k], k == 0 ? std::span<const double>(sds) : std::span<const double>{});
             if (!f.converged()) {
                 std::cout << " " << std::string(analysis::name(f.outcome)) << " |";
@@ -312,14 +316,16 @@ int main(int argc, char** argv) try {
             std::abs(p.s.silo.orifice_diameter - 0.006) < 1e-9)
             ref = p;
     std::ofstream curves(out_dir + "/final_stage_curves.csv");
-    curves << "De_over_Ds,F_paper,F_plug,F_temperature,F_flat_base,F_empirical\n";
+    model full;
+    full.lambda = 1;
+    curves << "De_over_Ds,F_paper,F_plug,F_temperature,F_flat_base,F_flat_base_full,F_empirical\n";
     for (int i = 0; i <= 60; ++i) {
         const double x = 0.15 * std::pow(0.75 / 0.15, i / 60.0);
         point p = ref;
         p.s.silo.orifice_diameter = x * p.s.silo.silo_diameter + p.s.constants.k * p.s.grains.diameter;
         const double norm = std::sqrt(bulk_density(p.s) * piston_pressure(p.s)) * std::pow(effective_orifice_diameter(p.s), 2);
         curves << x << ',' << model::paper(p, 0) / norm << ',' << model::plug(p, 0) / norm << ',' << fitted.temperature(p, 0) / norm
-               << ',' << fitted.flat(p, 0) / norm << ',' << flow::final_rate_empirical(p.s).flow_rate / norm << '\n';
+               << ',' << fitted.flat(p, 0) / norm << ',' << full.flat(p, 0) / norm << ',' << flow::final_rate_empirical(p.s).flow_rate / norm << '\n';
     }
     return 0;
 } catch (const std::exception& e) {
