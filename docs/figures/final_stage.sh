@@ -25,12 +25,17 @@ for j in "$points"/*.json; do
                    END { for (r in m) if (m[r] < 0.2 * m0) { so += wo[r]; sp += wp[r]; sd += wd[r]; se += el[r]; sk += k[r]; b += pb[r]; w += pw[r]; ++n; q3 += q[r]^3 }
                          for (r in m) if (m[r] >= 0.5 * m0 && m[r] < 0.9 * m0 && q[r] > 0) { so0 += wo[r]; q30 += q[r]^3 }
                          printf "%.4g,%.4g,%.4g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g", so / sp, sd / sp, se / sp, sk / sp, b / n, w / n, so, q3, so0, q30 }' "$points/$id.csv")
-    P=$(jq -r '.scene.P_Pa' "$j")
     "$bin/grandis" fit --log "$points/$id.csv" --window 0.05 --skip 0.1 --json |
-        jq -r --arg id "$id" --arg shares "$shares" --arg P "$P" \
-           '[$id, .Ds, .Do, .d, .rho, .packing_fraction, .Mp, .g, .M0,
-             .fit.Q_end_kg_per_s.value, .fit.Q_end_kg_per_s.lower_95, .fit.Q_end_kg_per_s.upper_95,
-             .fit.Q_ini_kg_per_s.value, .fit.Q_ini_kg_per_s.lower_95, .fit.Q_ini_kg_per_s.upper_95, $shares, $P] | map(tostring) | join(",")' >> $out
+        python3 -c '
+import json, sys
+r = json.load(sys.stdin)
+point = json.load(open(sys.argv[1]))
+f = r["fit"]
+def v(x, k):
+    return "null" if x is None or x.get(k) is None else repr(x[k])
+cells = [sys.argv[2]] + [repr(r[k]) for k in ("Ds", "Do", "d", "rho", "packing_fraction", "Mp", "g", "M0")]
+cells += [v(f.get(q), k) for q in ("Q_end_kg_per_s", "Q_ini_kg_per_s") for k in ("value", "lower_95", "upper_95")]
+print(",".join(cells + [sys.argv[3], repr(point["scene"]["P_Pa"])]))' "$j" "$id" "$shares" >> $out
 done
 "$bin/final_stage_dem" $out $fig > $fig/final_stage.md
 gnuplot $fig/final_stage.gp
