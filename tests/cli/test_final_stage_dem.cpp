@@ -27,8 +27,12 @@ namespace {
 const std::string program = GRANDIS_FINAL_STAGE_DEM;
 
 // Writes the points file: Q_end given by q_of(scene), the power columns plausible constants.
+struct geometry {
+    double silo_diameter, orifice_diameter, pressure;
+};
+
 template <class Q>
-std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of) {
+std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of, const std::vector<geometry>& fixed = {}) {
     std::uniform_real_distribution<double> u(0, 1);
     const std::string path = "/tmp/grandis-final-stage-" + name + ".csv";
     std::ofstream f(path);
@@ -37,14 +41,20 @@ std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of) 
          "W_d_over_W_p_end,dEel_dt_over_W_p_end,dK_dt_over_W_p_end,base_pressure_end_Pa,wall_pressure_end_Pa,W_out_end_J,"
          "Q3_end_kg3_per_s3,W_out_start_J,Q3_start_kg3_per_s3,P_Pa\n";
     f.precision(17);
-    for (int i = 0; i < 8; ++i) {
+    const int n = fixed.empty() ? 8 : static_cast<int>(fixed.size());
+    for (int i = 0; i < n; ++i) {
         scene<double> s;
         s.silo.silo_diameter = 0.008 + 0.008 * u(rng);
         s.silo.orifice_diameter = s.silo.silo_diameter * (0.4 + 0.35 * u(rng));
+        double p = 16000 + 84000 * u(rng);
+        if (!fixed.empty()) {
+            s.silo.silo_diameter = fixed[static_cast<std::size_t>(i)].silo_diameter;
+            s.silo.orifice_diameter = fixed[static_cast<std::size_t>(i)].orifice_diameter;
+            p = fixed[static_cast<std::size_t>(i)].pressure;
+        }
         s.grains.diameter = 0.001;
         s.grains.material_density = 2500;
         s.grains.packing_fraction = 0.6;
-        const double p = 16000 + 84000 * u(rng);
         s.piston_mass = p * silo_area(s) / s.gravity;
         const double q = q_of(s);
         f << "p" << i << ',' << s.silo.silo_diameter << ',' << s.silo.orifice_diameter << ",0.001,2500,0.6," << s.piston_mass
@@ -119,6 +129,26 @@ TEST_CASE("final_stage_dem recovers a variant's constant from points it generate
             CHECK(std::stod(r.out.substr(at + key.size())) == rel(which == 0 ? lambda : theta).epsilon(6e-3));  // 3 digits
         }
     }
+}
+
+TEST_CASE("final_stage_dem: the study's D_o sweep gives the exponent of the points, 3 for a flat base at full strength") {
+    // D_s = 12 mm, 40 kPa, D_o = 5, 6, 7.5, 9 mm (the study's sweep); Q_end of variant C at
+    // lambda = 1, which under the library's constants (the Hagen relations) is exactly ~ D_e^3
+    std::mt19937_64 rng(5);
+    auto full = [](const scene<double>& s) {
+        const auto w = stress::make_walters(s);
+        return energy::make_flat_base_balance(s, w, 1.0, rheology::stagnant_cone_height(s, w)).flow_rate(0.0);
+    };
+    const std::vector<geometry> sweep{{0.012, 0.005, 40000}, {0.012, 0.006, 40000}, {0.012, 0.0075, 40000}, {0.012, 0.009, 40000}};
+    const std::string points = write_points("sweep", rng, full, sweep);
+    const auto r = grandis_test::run_program(program, points + " /tmp");
+    REQUIRE(r.status == 0);
+    const auto at = r.out.find("| D_e (D_s = 12 mm, 40 kPa) | 4 | ");
+    REQUIRE(at != std::string::npos);
+    const std::string row = r.out.substr(at, r.out.find('\n', at) - at);
+    // DEM column: 3 [3, 3]; the paper's 2.5 outside, C at lambda = 1 inside (its own values)
+    CHECK(row.find("| 4 | 3 [3, 3] | 2.5 |") != std::string::npos);
+    CHECK(row.find("| 3 ✓ |") != std::string::npos);
 }
 
 TEST_CASE("final_stage_dem: bad input exits 2 with nothing on stdout") {
