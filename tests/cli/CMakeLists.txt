@@ -50,3 +50,7 @@ if(TARGET grandis::dynamics)
     endif()
     add_dependencies(test_fields_cli grandis_cli)
 endif()
+# final_stage_dem on synthetic points (its fits recover the constants that made them).
+grandis_add_test(test_final_stage_dem SOURCES test_final_stage_dem.cpp LABELS cli)
+target_compile_definitions(test_final_stage_dem PRIVATE GRANDIS_FINAL_STAGE_DEM="$<TARGET_FILE:final_stage_dem>")
+add_dependencies(test_final_stage_dem final_stage_dem)
