@@ -195,7 +195,7 @@ int main(int argc, char** argv) try {
     if (!csv) throw invalid_parameter("OUT_DIR", 0, "a writable folder (" + out_dir + ")");
     csv << "id,half,Ds_m,De_m,P_Pa,De_over_Ds,Q_end_dem_kg_per_s,Q_end_dem_lower_95_kg_per_s,Q_end_dem_upper_95_kg_per_s,"
            "Q_end_paper_kg_per_s,Q_end_plug_kg_per_s,Q_end_temperature_kg_per_s,Q_end_flat_base_kg_per_s,Q_end_flat_base_full_kg_per_s,"
-           "Q_end_empirical_kg_per_s,eps_dem,eps_paper,eps_flat_base,rho_b_kg_per_m3\n";
+           "Q_end_empirical_kg_per_s,eps_dem_relative,eps_paper_relative,eps_flat_base_relative,rho_b_kg_per_m3\n";
     constexpr int models = 6;
     const std::string names[models] = {"paper (eq-q-inf)", "A: plug-flow K_in", "B: temperature", "C: flat base",
                                        "C, lambda = 1", "Eq. (eq:scaling)"};
@@ -318,7 +318,7 @@ int main(int argc, char** argv) try {
     std::ofstream curves(out_dir + "/final_stage_curves.csv");
     model full;
     full.lambda = 1;
-    curves << "De_over_Ds,F_paper,F_plug,F_temperature,F_flat_base,F_flat_base_full,F_empirical\n";
+    curves << "De_over_Ds,F_paper_relative,F_plug_relative,F_temperature_relative,F_flat_base_relative,F_flat_base_full_relative,F_empirical_relative\n";
     for (int i = 0; i <= 60; ++i) {
         const double x = 0.15 * std::pow(0.75 / 0.15, i / 60.0);
         point p = ref;

@@ -78,7 +78,8 @@ bool ends_with(const std::string& s, const std::string& tail) {
 // says it is dimensionless.
 bool names_unit(const std::string& column) {
     static const std::vector<std::string> units = {
-        "_s", "_us", "_kg", "_m", "_N", "_Pa", "_J", "_W", "_kg_per_s", "_m_per_s", "_kg_per_m3", "_per_s",
+        "_s", "_us", "_kg", "_m", "_N", "_Pa", "_J", "_W", "_kg_per_s", "_m_per_s", "_m_per_s2", "_kg_per_m3", "_per_s",
+        "_kg3_per_s3",
         "_count", "_index", "_flag", "_relative"};
     if (column.find("_over_") != std::string::npos) return true;
     return std::any_of(units.begin(), units.end(), [&](const std::string& u) { return ends_with(column, u); });

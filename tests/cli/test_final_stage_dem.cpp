@@ -36,7 +36,7 @@ std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of, 
     std::uniform_real_distribution<double> u(0, 1);
     const std::string path = "/tmp/grandis-final-stage-" + name + ".csv";
     std::ofstream f(path);
-    f << "id,Ds_m,Do_m,d_m,rho_kg_per_m3,packing_fraction,Mp_kg,g_m_per_s2,M0_kg,Q_end_kg_per_s,Q_end_lower_95_kg_per_s,"
+    f << "id,Ds_m,Do_m,d_m,rho_kg_per_m3,packing_fraction_relative,Mp_kg,g_m_per_s2,M0_kg,Q_end_kg_per_s,Q_end_lower_95_kg_per_s,"
          "Q_end_upper_95_kg_per_s,Q_ini_kg_per_s,Q_ini_lower_95_kg_per_s,Q_ini_upper_95_kg_per_s,W_out_over_W_p_end,"
          "W_d_over_W_p_end,dEel_dt_over_W_p_end,dK_dt_over_W_p_end,base_pressure_end_Pa,wall_pressure_end_Pa,W_out_end_J,"
          "Q3_end_kg3_per_s3,W_out_start_J,Q3_start_kg3_per_s3,P_Pa\n";
