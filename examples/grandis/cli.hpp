@@ -157,7 +157,7 @@ inline std::string flag_for_parameter(const std::string& parameter) {
         {"friction", "--mu"},             {"beverloo_C", "--C"},           {"chi", "--chi"},
         {"young_modulus", "--Y"},         {"poisson_ratio", "--nu"},       {"restitution", "--e"},
         {"gravity", "--g"},               {"outlet_density_ratio", "--outlet-density-ratio"},
-        {"tan_phi", "--mu-wall"},
+        {"tan_phi", "--mu-wall"},         {"piston_end_height", "--piston-end-height"},
     };
     auto it = flags.find(parameter);
     return it == flags.end() ? parameter : it->second;

@@ -60,6 +60,10 @@ struct dem_scene {
         o.add("t-max", config.t_max, "s",
               fixed_discharge ? "discharge time (> 0)" : "discharge time limit (0: until emptied or clogged, at most 600 s)");
         o.add("sample-interval", config.sample_interval, "s", "interval of the time series");
+        if (!fixed_discharge)
+            o.add("piston-end-height", config.piston_end_height, "m",
+                  "end a forced discharge (outcome piston_down) once the piston's face is this close to the base: the "
+                  "last layers, which a heavy piston crushes, are left out (0: off)");
     }
 
     /// After parsing: the counts checked (usage_error naming the flag) and copied.

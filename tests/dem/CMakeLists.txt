@@ -60,6 +60,11 @@ add_test(NAME dem_cli_t_max_bound_message COMMAND $<TARGET_FILE:grandis_cli> dem
 set_tests_properties(dem_cli_t_max_bound_message PROPERTIES LABELS dem
     PASS_REGULAR_EXPRESSION "--t-max = 1e\\+50 is invalid: valid range is \\[0, [0-9.e+]+\\] s: at most 2\\^50 steps of dt")
 
+# --piston-end-height: a negative height is refused naming the flag.
+add_test(NAME dem_cli_piston_end_height_message COMMAND $<TARGET_FILE:grandis_cli> dem --Mp 0.01 --piston-end-height -0.001)
+set_tests_properties(dem_cli_piston_end_height_message PROPERTIES LABELS dem
+    PASS_REGULAR_EXPRESSION "--piston-end-height = -0.001 is invalid: valid range is \\[0, inf\\) m")
+
 # The LIGGGHTS deck with the heavy piston: what it writes, and (when `liggghts` is on
 # PATH) that Debian's LIGGGHTS 3.8 runs it with the piston's dynamics right.
 grandis_add_test(test_dem_liggghts SOURCES test_liggghts.cpp LIBS grandis::dem LABELS dem TIMEOUT 120)
