@@ -394,9 +394,12 @@ std::string compact_series(const fs::path& series, double t_unplug, std::size_t 
 // ---------------------------------------------------------------------------------------
 // The runner.
 
-volatile std::sig_atomic_t study_stop = 0;
+// Set by the signal handler, read by the worker threads: a lock-free atomic (safe in a
+// handler, and no data race between the threads).
+std::atomic<int> study_stop{0};
+static_assert(std::atomic<int>::is_always_lock_free);
 extern "C" void study_signal(int signo) {
-    study_stop = signo;
+    study_stop.store(signo);
     dem::stop_request = signo;
 }
 
@@ -427,7 +430,7 @@ public:
             {
                 std::unique_lock lk(mu_);
                 cv_main_.wait_for(lk, std::chrono::milliseconds(tty ? 500 : 200));
-                if (study_stop != 0 && running_ > 0) dem::stop_request = study_stop; // a run clears it when it stops
+                if (study_stop.load() != 0 && running_ > 0) dem::stop_request = study_stop.load(); // a run clears it when it stops
                 if (finished_workers_ == jobs_) break;
             }
             const auto now = std::chrono::steady_clock::now();
@@ -462,7 +465,7 @@ private:
             {
                 std::unique_lock lk(mu_);
                 for (;;) {
-                    if (study_stop != 0) break;
+                    if (study_stop.load() != 0) break;
                     bool waiting = false;
                     for (std::size_t k = 0; k < tasks_.size() && pick == tasks_.size(); ++k) {
                         auto& t = tasks_[k];
@@ -843,10 +846,10 @@ int run_study(int argc, char** argv) {
             else if (t.st != task::state::skipped) ++left;
         }
         ::close(lock);
-        if (study_stop != 0) {
-            std::cerr << "grandis study: stopped by signal " << study_stop << "; " << ran << " points finished in this run, "
+        if (study_stop.load() != 0) {
+            std::cerr << "grandis study: stopped by signal " << study_stop.load() << "; " << ran << " points finished in this run, "
                       << left << " left (saved); rerun the same command to go on\n";
-            return 128 + study_stop;
+            return 128 + study_stop.load();
         }
         if (json) {
             cli::json_object j;

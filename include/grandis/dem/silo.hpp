@@ -7,6 +7,7 @@
 // energy terms of Eq. (energy-balance)), wall-stress profiles, VTK snapshots, checkpoints.
 
 #include <algorithm>
+#include <atomic>
 #include <array>
 #include <charconv>
 #include <chrono>
@@ -185,8 +186,10 @@ struct silo_result {
 /// (the signal in silo_result::stop_signal). run() clears the flag when it handles it, so
 /// the next run() in the same process starts afresh; a request raised before a run
 /// starts (or between runs) interrupts that run after its first step.
-/// A plain sig_atomic_t: the only thing a signal handler may safely write.
-inline volatile std::sig_atomic_t stop_request = 0;
+/// A lock-free atomic: safe to write in a signal handler, and read by the threads that run
+/// simulations without a data race.
+inline std::atomic<int> stop_request{0};
+static_assert(std::atomic<int>::is_always_lock_free);
 
 /// A restart whose configuration differs from the scene saved in the checkpoint: names
 /// the parameter, the value given and (in valid_range) the saved one.
@@ -409,7 +412,7 @@ public:
             advance();
             if (stop_request != 0 && ph != phase::done) {
                 res.outcome = "interrupted";
-                res.stop_signal = static_cast<int>(stop_request);
+                res.stop_signal = stop_request.load();
                 stop_request = 0; // handled: a later run in this process is not interrupted by it
                 res.checkpoint = checkpoint_path();
                 save(res.checkpoint);
