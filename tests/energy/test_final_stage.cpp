@@ -19,22 +19,15 @@
 
 #include <grandis/core/error.hpp>
 #include <grandis/energy/final_stage.hpp>
+#include <grandis/flow/asymptotic.hpp>
 
 using namespace grandis;
 
 namespace {
-#ifdef GRANDIS_SANITIZE_BUILD
-constexpr int scenes = 40;
-#else
-constexpr int scenes = 300;
-#endif
+constexpr int scenes = grandis_test::balance_property_scenes;
 
 // The Hagen relations between the dissipation constants (paper, after Eq. eq-q-asint-inf).
-scene<double> hagen(scene<double> s) {
-    s.constants.alpha = 1 / (2 * s.constants.mu_o);
-    s.constants.gamma = (1 - s.constants.beta) / s.constants.mu_o;
-    return s;
-}
+scene<double> hagen(const scene<double>& s) { return flow::with_closure(s, flow::hagen_closure(s.constants.mu_o, s.constants.beta)); }
 // The scene with D_e = D_o - k d multiplied by f (d and D_s kept).
 scene<double> scale_effective_orifice(scene<double> s, double f) {
     const double de = effective_orifice_diameter(s) * f;

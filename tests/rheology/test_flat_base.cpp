@@ -21,11 +21,7 @@
 using namespace grandis;
 
 namespace {
-#ifdef GRANDIS_SANITIZE_BUILD
-constexpr int scenes = 40;
-#else
-constexpr int scenes = 300;
-#endif
+constexpr int scenes = grandis_test::balance_property_scenes;
 }  // namespace
 
 TEST_CASE("flat base: the head's slope and curvature are the derivatives of its value") {

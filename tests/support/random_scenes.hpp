@@ -10,6 +10,13 @@
 
 namespace grandis_test {
 
+/// Scenes per property test drawn from random_balance_scene (fewer under the sanitizers).
+#ifdef GRANDIS_SANITIZE_BUILD
+inline constexpr int balance_property_scenes = 40;
+#else
+inline constexpr int balance_property_scenes = 300;
+#endif
+
 /// A scene and a column mass (kg) drawn from the ranges above.
 struct scene_draw {
     grandis::scene<double> s;
