@@ -20,6 +20,12 @@ grandis_add_test(test_dynamics_arrest SOURCES test_arrest.cpp LIBS grandis::dyna
 if(GRANDIS_SANITIZE)
     target_compile_definitions(test_dynamics_arrest PRIVATE GRANDIS_SANITIZE_BUILD=1)
 endif()
+# Models of one and three components through the same solvers (the state size is a
+# template parameter).
+grandis_add_test(test_dynamics_state_size SOURCES test_state_size.cpp LIBS grandis::dynamics LABELS dynamics)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_dynamics_state_size PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()
 grandis_add_test(test_dynamics_random_scenes SOURCES test_random_scenes.cpp LIBS grandis::dynamics LABELS dynamics)
 # The sweep runs 2500 scenes in Release; the sanitizer build runs a tenth of them.
 grandis_add_test(test_dynamics_sweep SOURCES test_sweep.cpp LIBS grandis::dynamics LABELS dynamics)

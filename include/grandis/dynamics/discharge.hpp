@@ -10,7 +10,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -250,31 +252,30 @@ public:
     }
 
 private:
-    /// dM/dt = -Q(M) alone (y1 is a constant dummy), Q continued through M = 0 by
+    /// dM/dt = -Q(M) alone (a one-component state), Q continued through M = 0 by
     /// p sqrt(|H|) so that the root on M is crossed. Only to show why it fails.
     class naive_system {
     public:
         naive_system(const scene<double>& s, const stress::walters_model<double>& w, double m0, bool orifice_plate)
             : qs_(s, w, m0, orifice_plate), m0_(m0) {}
+        static constexpr std::size_t state_size = 1;
         static constexpr bool second_order = false;
-        bool rhs(const state2& y, state2& dy) const {
+        bool rhs(const state<1>& y, state<1>& dy) const {
             const double h = qs_.head().head(y[0] * m0_);
             dy[0] = -qs_.prefactor() * std::sqrt(std::abs(h)) / m0_;
-            dy[1] = 0;
             return true;
         }
-        void jacobian(const state2& y, jacobian2& J) const {
+        void jacobian(const state<1>& y, jacobian<1>& J) const {
             const auto h = qs_.head()(y[0] * m0_);
             const double sq = std::sqrt(std::abs(h.head));
             J[0][0] = sq > 0 ? -qs_.prefactor() * h.slope * (h.head >= 0 ? 1 : -1) / (2 * sq) : 0;
-            J[0][1] = J[1][0] = J[1][1] = 0;
         }
-        bool initial_state(state2& y) const {
-            y = {1.0, 1.0};
+        bool initial_state(state<1>& y) const {
+            y = {1.0};
             return qs_.head().head(m0_) > 0;
         }
         const head_function<double>& head() const { return qs_.head(); }
-        physical_state physical(const state2& y) const {
+        physical_state physical(const state<1>& y) const {
             const double m = y[0] * m0_;
             const auto h = qs_.head()(m);
             const double q = qs_.prefactor() * std::sqrt(std::max(h.head, 0.0));
@@ -283,33 +284,38 @@ private:
         double mass_scale() const { return m0_; }
         double end_mass() const { return qs_.end_mass(); }
         double stop_level() const { return 0.0; }
-        double flow_stop_level() const { return 0.0; }
-        double tail_time(const state2&) const { return 0.0; }
+        double tail_time(const state<1>&) const { return 0.0; }
 
     private:
         quasi_static_system qs_;
         double m0_;
     };
 
+    /// The CVODE integrator of a method for N-component systems, built on first use and
+    /// kept (one per method and state size).
+    template <std::size_t N>
     cvode::integrator& cvode_for(solver m) {
-        auto& slot = m == solver::cvode_bdf ? bdf_ : adams_;
+        auto& slot = cvode_[{m == solver::cvode_bdf ? 0 : 1, N}];
         if (!slot)
-            slot = std::make_unique<cvode::integrator>(2, m == solver::cvode_bdf ? cvode::method::bdf
-                                                                                 : cvode::method::adams, 3);
+            slot = std::make_unique<cvode::integrator>(static_cast<int>(N), m == solver::cvode_bdf ? cvode::method::bdf
+                                                                                                   : cvode::method::adams,
+                                                       detail::cvode_roots<N>);
         return *slot;
     }
 
 public:
-    /// Integrates any discharge model (discharge_system) of a scene from M0 = m0 (kg) with the
-    /// options' solver (not quadrature: a separable model's reference is solve()) into r. The
-    /// Walters model gives the quasi-static rates that set the time scale and the steps near
-    /// the knee of H. Inputs are not validated again here: solve() is the checked entry.
+    /// Integrates any discharge model (discharge_system, of any state size) of a scene from
+    /// M0 = m0 (kg) with the options' solver (not quadrature: a separable model's reference
+    /// is solve()) into r. The Walters model gives the quasi-static rates that set the time
+    /// scale and the steps near the knee of H. Inputs are not validated again here: solve()
+    /// is the checked entry.
     template <discharge_system System>
     void run(const System& sys, const scene<double>& s, const stress::walters_model<double>& walters, double m0,
              const discharge_options& o, discharge_result& r) {
+        constexpr std::size_t N = System::state_size;
         if (o.method == solver::quadrature)
             throw std::invalid_argument("run: the quadrature solver integrates no ODE; use solve()");
-        state2 y0{};
+        state<N> y0{};
         const bool flowing = sys.initial_state(y0);
         const auto p0 = sys.physical(y0);
         r.flow_rate_start = p0.flow_rate;
@@ -369,9 +375,9 @@ public:
         if (st.t_max <= 1e-8 * st.time_scale) {
             // A time limit below 1e-8 of the discharge's time scale (and below CVODE's
             // resolution of t near 0): one Euler step is exact to (t_max / T)^2 < 1e-16.
-            state2 dy{};
+            state<N> dy{}, ye{};
             (void)sys.rhs(y0, dy);
-            const state2 ye{y0[0] + st.t_max * dy[0], y0[1] + st.t_max * dy[1]};
+            for (std::size_t i = 0; i < N; ++i) ye[i] = y0[i] + st.t_max * dy[i];
             const auto pe = sys.physical(ye);
             r.end = outcome::unfinished;
             r.discharge_time = st.t_max;
@@ -385,21 +391,21 @@ public:
             }
             return;
         }
-        trajectory tr;
+        trajectory<N> tr;
         switch (o.method) {
         case solver::cvode_bdf:
         case solver::cvode_adams:
             try {
-                tr = integrate_cvode(cvode_for(o.method), sys, st);
+                tr = integrate_cvode(cvode_for<N>(o.method), sys, st);
             } catch (const cvode::error& e) {
-                throw solver_failure(cvode_failure_text(o.method, e, cvode_for(o.method).time()));
+                throw solver_failure(cvode_failure_text(o.method, e, cvode_for<N>(o.method).time()));
             }
             break;
         case solver::dopri5: tr = integrate_dopri5(sys, st); break;
         case solver::rk4: tr = integrate_rk4(sys, st); break;
         case solver::quadrature: break;  // handled by the caller
         }
-        if (System::second_order && tr.event == 1) {
+        if (N >= 2 && System::second_order && tr.event == 1) {
             // The flow can only stop where the bracket H vanishes (quasi-static: s^2 = H) or is
             // negative (inertial: Q' = a^2 (g H - c Q^2)/(M/4 + M_p) <= 0 at Q = 0). A stop
             // where H is clearly positive is an artefact of an unstable step: say so.
@@ -543,8 +549,8 @@ private:
     /// atol of the O(1) scaled state as a fraction of rtol.
     static constexpr double atol_fraction = 1e-2;
 
-    std::unique_ptr<cvode::integrator> bdf_;
-    std::unique_ptr<cvode::integrator> adams_;
+    /// The CVODE integrators, by (0: BDF, 1: Adams; the state size).
+    std::map<std::pair<int, std::size_t>, std::unique_ptr<cvode::integrator>> cvode_;
     std::unique_ptr<quadrature_solver<double>> quadrature_;
 };
 

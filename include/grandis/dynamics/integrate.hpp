@@ -1,11 +1,15 @@
 #pragma once
 // Time integration of the systems of models.hpp by CVODE (Adams, BDF), Boost.Odeint's
 // dopri5 (adaptive, dense output) and a fixed-step classical RK4, all with the same
-// events: the first zero of y0 (the silo empties) or of y1 (the column stops, or, with
-// M = 0 there, a free discharge ends), located on each solver's own interpolant, never by
-// stepping past it. A solver that cannot finish says why (solver_failure).
+// events: the first zero of y0 (the silo empties) or, for a state of two components or
+// more, of y1 (the column stops, or, with M = 0 there, a free discharge ends), located on
+// each solver's own interpolant, never by stepping past it. Every driver is generic over
+// the state size N = System::state_size. A solver that cannot finish says why
+// (solver_failure).
 
+#include <algorithm>
 #include <array>
+#include <cstddef>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -15,6 +19,8 @@
 #include <boost/numeric/odeint/integrate/integrate_adaptive.hpp>
 #include <boost/numeric/odeint/stepper/generation.hpp>
 #include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
+
+#include <Eigen/Eigenvalues>
 
 #include <grandis/dynamics/cvode.hpp>
 #include <grandis/dynamics/models.hpp>
@@ -51,7 +57,8 @@ struct integration_settings {
     double knee_step{0};  ///< the largest step below knee_level (s; 0: none)
 };
 
-/// What an integration produced (scaled state converted by the system).
+/// What an integration of an N-component system produced (scaled states).
+template <std::size_t N = 2>
 struct trajectory {
     /// How the integration ended.
     outcome end{outcome::unfinished};
@@ -59,34 +66,47 @@ struct trajectory {
     /// Time of the end (s).
     double end_time{0};
     /// The state at the end.
-    state2 end_state{};
+    state<N> end_state{};
     /// Right-hand-side evaluations.
     long rhs_evaluations{0};
     /// Integrator steps.
     long steps{0};
-    std::vector<state2> grid_states{};  ///< at settings.grid times up to end_time
+    std::vector<state<N>> grid_states{};  ///< at settings.grid times up to end_time
 };
+
+/// The level of the event on y1 (System::flow_stop_level()), or -inf for a one-component
+/// system, which has no y1 and no such event.
+template <discharge_system System>
+double flow_stop_level(const System& sys) {
+    if constexpr (System::state_size >= 2) return sys.flow_stop_level();
+    else return -std::numeric_limits<double>::infinity();
+}
 
 namespace detail {
 
 /// Classifies a stop on y1 = 0: emptied if there is (next to) no mass left.
-inline outcome classify_stop(const state2& y, int which, double emptied_mass) {
+template <std::size_t N>
+outcome classify_stop(const state<N>& y, int which, double emptied_mass) {
     if (which == 0) return outcome::emptied;
     return y[0] <= emptied_mass ? outcome::emptied : outcome::arrested;
 }
 
-/// First decreasing zero crossing of y0 or y1 between two states (index, or -1).
-inline int crossing(const state2& a, const state2& b, double level0, double level1) {
+/// First decreasing crossing of y0's level, or of y1's where N >= 2, between two states
+/// (the index, 2 for both, or -1).
+template <std::size_t N>
+int crossing(const state<N>& a, const state<N>& b, double level0, double level1) {
     const bool c0 = a[0] > level0 && b[0] <= level0;
-    const bool c1 = a[1] > level1 && b[1] <= level1;
+    bool c1 = false;
+    if constexpr (N >= 2) c1 = a[1] > level1 && b[1] <= level1;
+    else (void)level1;
     if (c0 && c1) return 2;  // both: the caller refines each and takes the first
     return c0 ? 0 : (c1 ? 1 : -1);
 }
 
 /// Bisection for the zero of component i of an interpolant on [t0, t1].
-template <class Interp>
+template <std::size_t N, class Interp>
 double refine_root(Interp&& at, double t0, double t1, int i, double level) {
-    state2 y{};
+    state<N> y{};
     for (int it = 0; it < 200 && t1 - t0 > 4 * std::numeric_limits<double>::epsilon() * std::abs(t1); ++it) {
         const double tm = 0.5 * (t0 + t1);
         at(tm, y);
@@ -95,25 +115,24 @@ double refine_root(Interp&& at, double t0, double t1, int i, double level) {
     return t1;
 }
 
-/// Largest modulus of the eigenvalues of a 2 x 2 matrix.
 /// End of one accepted step of an explicit driver, on its interpolant `at`: emits the grid
 /// points up to min(t_end, t_max), then stops at an event inside the step (crossed, at
 /// t_end) or at the time limit (step_end >= t_max). Returns true when the run is over.
-template <class Interp>
+template <std::size_t N, class Interp>
 bool finish_step(Interp&& at, double t_end, double step_end, bool crossed, int which, const integration_settings& st,
-                 std::size_t& next, trajectory& tr) {
+                 std::size_t& next, trajectory<N>& tr) {
     const double limit = std::min(t_end, st.t_max);
     while (next < st.grid.size() && st.grid[next] <= limit) {
-        state2 g{};
+        state<N> g{};
         at(st.grid[next], g);
         tr.grid_states.push_back(g);
         ++next;
     }
     if (crossed && t_end <= st.t_max) {
-        state2 ye{};
+        state<N> ye{};
         at(t_end, ye);
         tr.event = which;
-        tr.end = classify_stop(ye, which, st.emptied_mass);
+        tr.end = classify_stop<N>(ye, which, st.emptied_mass);
         tr.end_time = t_end;
         tr.end_state = ye;
         return true;
@@ -127,12 +146,31 @@ bool finish_step(Interp&& at, double t_end, double step_end, bool crossed, int w
     return false;
 }
 
-inline double spectral_radius(const jacobian2& J) {
-    const double tr = J[0][0] + J[1][1], det = J[0][0] * J[1][1] - J[0][1] * J[1][0];
-    const double disc = tr * tr / 4 - det;
-    if (disc >= 0) return std::max(std::abs(tr / 2 + std::sqrt(disc)), std::abs(tr / 2 - std::sqrt(disc)));
-    return std::sqrt(det);  // complex pair: |lambda|^2 = det
+/// Largest modulus of the eigenvalues of an N x N matrix (closed forms for N <= 2, Eigen's
+/// real Schur decomposition beyond).
+template <std::size_t N>
+double spectral_radius(const jacobian<N>& J) {
+    if constexpr (N == 1) {
+        return std::abs(J[0][0]);
+    } else if constexpr (N == 2) {
+        const double tr = J[0][0] + J[1][1], det = J[0][0] * J[1][1] - J[0][1] * J[1][0];
+        const double disc = tr * tr / 4 - det;
+        if (disc >= 0) return std::max(std::abs(tr / 2 + std::sqrt(disc)), std::abs(tr / 2 - std::sqrt(disc)));
+        return std::sqrt(det);  // complex pair: |lambda|^2 = det
+    } else {
+        constexpr int n = static_cast<int>(N);
+        Eigen::Matrix<double, n, n> m;
+        for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j) m(i, j) = J[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+        if (!m.allFinite()) return std::numeric_limits<double>::infinity();
+        return Eigen::EigenSolver<Eigen::Matrix<double, n, n>>(m, false).eigenvalues().cwiseAbs().maxCoeff();
+    }
 }
+
+/// The root functions CVODE watches for an N-component system: y0's stop level, y1's
+/// where N >= 2, and the knee (always last).
+template <std::size_t N>
+inline constexpr int cvode_roots = N >= 2 ? 3 : 2;
 
 /// What CVODE's callbacks see: the system and the knee level.
 template <class System>
@@ -143,45 +181,52 @@ struct cvode_problem {
 
 template <class System>
 struct cvode_thunks {
+    static constexpr std::size_t N = System::state_size;
     static const System& system(void* d) { return *static_cast<const cvode_problem<System>*>(d)->sys; }
+    static state<N> load(const double* y) {
+        state<N> yy{};
+        std::copy(y, y + N, yy.begin());
+        return yy;
+    }
     static int rhs(void* d, double, const double* y, double* dy) {
-        const auto& s = system(d);
-        state2 yy{y[0], y[1]}, dd{};
-        const bool ok = s.rhs(yy, dd);
-        dy[0] = dd[0];
-        dy[1] = dd[1];
+        state<N> dd{};
+        const bool ok = system(d).rhs(load(y), dd);
+        std::copy(dd.begin(), dd.end(), dy);
         return ok ? cvode::success : cvode::recoverable;
     }
     static int jacobian(void* d, double, const double* y, double* J) {
-        const auto& s = system(d);
-        jacobian2 j{};
-        s.jacobian(state2{y[0], y[1]}, j);
-        J[0] = j[0][0]; J[1] = j[1][0]; J[2] = j[0][1]; J[3] = j[1][1];  // column-major
+        dynamics::jacobian<N> j{};
+        system(d).jacobian(load(y), j);
+        for (std::size_t c = 0; c < N; ++c)
+            for (std::size_t r = 0; r < N; ++r) J[r + N * c] = j[r][c];  // column-major
         return cvode::success;
     }
     static int roots(void* d, double, const double* y, double* g) {
         g[0] = y[0] - system(d).stop_level();
-        g[1] = y[1] - system(d).flow_stop_level();
-        g[2] = y[0] - static_cast<const cvode_problem<System>*>(d)->knee_level;
+        if constexpr (N >= 2) g[1] = y[1] - system(d).flow_stop_level();
+        g[cvode_roots<N> - 1] = y[0] - static_cast<const cvode_problem<System>*>(d)->knee_level;
         return cvode::success;
     }
 };
 
 } // namespace detail
 
-/// Integrates with CVODE (the integrator must have n = 2 and 3 roots; it is re-used).
-template <class System>
-trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integration_settings& st) {
-    trajectory tr;
-    state2 y{};
+/// Integrates with CVODE (the integrator must have n = System::state_size equations and
+/// detail::cvode_roots<n> roots; it is re-used).
+template <discharge_system System>
+trajectory<System::state_size> integrate_cvode(cvode::integrator& cv, const System& sys, const integration_settings& st) {
+    constexpr std::size_t N = System::state_size;
+    trajectory<N> tr;
+    state<N> y{};
     (void)sys.initial_state(y);
     detail::cvode_problem<System> problem{&sys, st.knee_level};
     cv.bind({&problem, &detail::cvode_thunks<System>::rhs, &detail::cvode_thunks<System>::jacobian,
              &detail::cvode_thunks<System>::roots});
     cv.reinit(0.0, y.data());
-    const std::array<double, 2> atol{st.atol, st.atol};
+    state<N> atol{};
+    atol.fill(st.atol);
     cv.set_tolerances(st.rtol, atol.data());
-    cv.set_root_directions({-1, -1, -1});
+    cv.set_root_directions(std::vector<int>(detail::cvode_roots<N>, -1));
     cv.set_max_step(y[0] <= st.knee_level ? st.knee_step : 0.0);
     const bool bounded = std::isfinite(st.t_max);
     // Always set: CVodeReInit keeps the stop time of an earlier solve on this integrator.
@@ -198,7 +243,7 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
             t_out = bounded ? std::min(st.t_max, horizon) : horizon;
             horizon *= 2;
         }
-        state2 yn{};
+        state<N> yn{};
         if (t_out <= cv.time()) {  // a grid time at the start
             tr.grid_states.push_back(y);
             ++next;
@@ -207,7 +252,8 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
         const auto stop = cv.advance(t_out, yn.data());
         if (stop == cvode::integrator::stop::root) {
             const auto found = cv.roots_found();
-            if (found[0] == 0 && found[1] == 0) {
+            const bool on_y1 = N >= 2 && found[1] != 0;
+            if (found[0] == 0 && !on_y1) {
                 // The knee: CVODE's step has already gone on past it (perhaps past the end),
                 // so restart there, with steps that resolve the bottom. Reinit resets
                 // the counters: keep those of the first part.
@@ -221,7 +267,7 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
             }
             const int which = found[0] != 0 ? 0 : 1;
             tr.event = which;
-            tr.end = detail::classify_stop(yn, which, st.emptied_mass);
+            tr.end = detail::classify_stop<N>(yn, which, st.emptied_mass);
             tr.end_time = cv.time();
             tr.end_state = yn;
             break;
@@ -246,24 +292,26 @@ trajectory integrate_cvode(cvode::integrator& cv, const System& sys, const integ
 
 /// Integrates with Boost.Odeint's dopri5 (error per component: atol + rtol |y|) and its
 /// dense output; events are located on the dense output.
-template <class System>
-trajectory integrate_dopri5(const System& sys, const integration_settings& st, long max_steps = 20'000'000) {
+template <discharge_system System>
+trajectory<System::state_size> integrate_dopri5(const System& sys, const integration_settings& st,
+                                                long max_steps = 20'000'000) {
     namespace odeint = boost::numeric::odeint;
-    trajectory tr;
+    constexpr std::size_t N = System::state_size;
+    trajectory<N> tr;
     long evaluations = 0;
     struct outside_domain { double t; };
-    auto f = [&](const state2& y, state2& dy, double t) {
+    auto f = [&](const state<N>& y, state<N>& dy, double t) {
         ++evaluations;
         if (!sys.rhs(y, dy)) throw outside_domain{t};  // caught below: retry with a smaller step
     };
-    auto stepper = odeint::make_dense_output(st.atol, st.rtol, odeint::runge_kutta_dopri5<state2>());
-    state2 y{};
+    auto stepper = odeint::make_dense_output(st.atol, st.rtol, odeint::runge_kutta_dopri5<state<N>>());
+    state<N> y{};
     (void)sys.initial_state(y);
     stepper.initialize(y, 0.0, 1e-6 * st.time_scale);
     std::size_t next = 0;
     int retries = 0;
-    const double level0 = sys.stop_level(), level1 = sys.flow_stop_level();
-    auto at = [&](double t, state2& out) { stepper.calc_state(t, out); };
+    const double level0 = sys.stop_level(), level1 = flow_stop_level(sys);
+    auto at = [&](double t, state<N>& out) { stepper.calc_state(t, out); };
     for (long step = 0;; ++step) {
         if (step >= max_steps)
             throw solver_failure("dopri5: more than " + std::to_string(max_steps) +
@@ -283,18 +331,19 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
             continue;
         }
         ++tr.steps;
-        const state2 y0 = y;
-        const state2 y1 = stepper.current_state();
+        const state<N> y0 = y;
+        const state<N> y1 = stepper.current_state();
         double t_end = interval.second;
-        int which = detail::crossing(y0, y1, level0, level1);
+        int which = detail::crossing<N>(y0, y1, level0, level1);
         if (which >= 0) {
             if (which == 2) {
-                const double ta = detail::refine_root(at, interval.first, interval.second, 0, level0);
-                const double tb = detail::refine_root(at, interval.first, interval.second, 1, level1);
+                const double ta = detail::refine_root<N>(at, interval.first, interval.second, 0, level0);
+                const double tb = detail::refine_root<N>(at, interval.first, interval.second, 1, level1);
                 which = ta <= tb ? 0 : 1;
                 t_end = std::min(ta, tb);
             } else {
-                t_end = detail::refine_root(at, interval.first, interval.second, which, which == 0 ? level0 : level1);
+                t_end = detail::refine_root<N>(at, interval.first, interval.second, which,
+                                               which == 0 ? level0 : level1);
             }
         }
         if (detail::finish_step(at, t_end, interval.second, which >= 0, which, st, next, tr)) break;
@@ -307,22 +356,28 @@ trajectory integrate_dopri5(const System& sys, const integration_settings& st, l
 /// Classical RK4 with a fixed step h; events and grid values from the cubic Hermite
 /// interpolant (4th order, like the method). Fails (solver_failure) if the step is
 /// beyond the method's stability limit and the state blows up.
-template <class System>
-trajectory integrate_rk4(const System& sys, const integration_settings& st, long max_steps = 50'000'000) {
-    trajectory tr;
+template <discharge_system System>
+trajectory<System::state_size> integrate_rk4(const System& sys, const integration_settings& st,
+                                             long max_steps = 50'000'000) {
+    constexpr std::size_t N = System::state_size;
+    trajectory<N> tr;
     const double h = st.rk4_step;
     if (!(h > 0)) throw solver_failure("rk4: the step must be positive");
     long evaluations = 0;
-    auto f = [&](const state2& y, state2& dy) {
+    auto f = [&](const state<N>& y, state<N>& dy) {
         ++evaluations;
         if (!sys.rhs(y, dy))
             throw solver_failure("rk4: a stage left the model's domain (M < 0 without a piston): the end point of "
                                  "the inertial free discharge is singular");
     };
-    auto axpy = [](const state2& a, double s, const state2& b) { return state2{a[0] + s * b[0], a[1] + s * b[1]}; };
-    state2 y{};
+    auto axpy = [](const state<N>& a, double s, const state<N>& b) {
+        state<N> out{};
+        for (std::size_t i = 0; i < N; ++i) out[i] = a[i] + s * b[i];
+        return out;
+    };
+    state<N> y{};
     (void)sys.initial_state(y);
-    state2 k1{};
+    state<N> k1{};
     f(y, k1);
     double t = 0;
     std::size_t next = 0;
@@ -331,23 +386,25 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
         {
             // Beyond |h lambda| ~ 2.8 an RK4 step is not an approximation at all (it may even
             // jump across the end and report a wrong time): refuse it.
-            jacobian2 J{};
+            jacobian<N> J{};
             sys.jacobian(y, J);
-            const double hl = h * detail::spectral_radius(J);
+            const double hl = h * detail::spectral_radius<N>(J);
             if (hl > 2.78)
                 throw solver_failure("rk4: h |lambda| = " + std::to_string(hl) + " at t = " + std::to_string(t) +
                                      " s with h = " + std::to_string(h) + " s is beyond RK4's stability limit 2.78 "
                                      "(the problem is stiff; use cvode-bdf or a step below " +
-                                     std::to_string(2.78 / detail::spectral_radius(J)) + " s)");
+                                     std::to_string(2.78 / detail::spectral_radius<N>(J)) + " s)");
         }
-        state2 k2{}, k3{}, k4{};
+        state<N> k2{}, k3{}, k4{};
         f(axpy(y, h / 2, k1), k2);
         f(axpy(y, h / 2, k2), k3);
         f(axpy(y, h, k3), k4);
-        state2 yn{};
-        for (std::size_t i = 0; i < 2; ++i) yn[i] = y[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        state<N> yn{};
+        for (std::size_t i = 0; i < N; ++i) yn[i] = y[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
         ++tr.steps;
-        if (!std::isfinite(yn[0]) || !std::isfinite(yn[1]) || std::abs(yn[0]) > 10 || std::abs(yn[1]) > 1e3)
+        bool blown = std::abs(yn[0]) > 10;  // the scaled state is O(1); > 10 (or 1e3 for y1, y2...) is a blow-up
+        for (std::size_t i = 0; i < N; ++i) blown = blown || !std::isfinite(yn[i]) || (i > 0 && std::abs(yn[i]) > 1e3);
+        if (blown)
             throw solver_failure("rk4: the solution blew up at t = " + std::to_string(t) + " s with h = " +
                                  std::to_string(h) + " s: the step is beyond RK4's stability limit |h lambda| < 2.8 "
                                  "(the problem is stiff)");
@@ -356,37 +413,37 @@ trajectory integrate_rk4(const System& sys, const integration_settings& st, long
             // the end of the step too, so that a wild step is refused, not reported. Near
             // the singular end of an inertial free discharge this refuses the last steps:
             // RK4 cannot end that problem at any fixed step, and says so.
-            jacobian2 J{};
+            jacobian<N> J{};
             sys.jacobian(yn, J);
-            const double hl = h * detail::spectral_radius(J);
+            const double hl = h * detail::spectral_radius<N>(J);
             if (!(hl <= 2.78))
                 throw solver_failure("rk4: h |lambda| = " + std::to_string(hl) + " at t = " + std::to_string(t + h) +
                                      " s with h = " + std::to_string(h) + " s is beyond RK4's stability limit 2.78 "
                                      "(the problem is stiff; use cvode-bdf or a smaller step)");
         }
-        state2 kn{};
-        const double level0 = sys.stop_level(), level1 = sys.flow_stop_level();
-        const bool crosses = detail::crossing(y, yn, level0, level1) >= 0;
+        state<N> kn{};
+        const double level0 = sys.stop_level(), level1 = flow_stop_level(sys);
+        const bool crosses = detail::crossing<N>(y, yn, level0, level1) >= 0;
         // The end state may lie outside the model's domain when the step crosses the end.
         if (!sys.rhs(yn, kn)) kn = k4;
         ++evaluations;
         const double t0 = t;
-        const state2 ya = y, fa = k1;
-        auto at = [&](double tt, state2& out) {  // cubic Hermite on [t0, t0 + h]
+        const state<N> ya = y, fa = k1;
+        auto at = [&](double tt, state<N>& out) {  // cubic Hermite on [t0, t0 + h]
             const double s = (tt - t0) / h, s2 = s * s, s3 = s2 * s;
             const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
-            for (std::size_t i = 0; i < 2; ++i) out[i] = h00 * ya[i] + h10 * h * fa[i] + h01 * yn[i] + h11 * h * kn[i];
+            for (std::size_t i = 0; i < N; ++i) out[i] = h00 * ya[i] + h10 * h * fa[i] + h01 * yn[i] + h11 * h * kn[i];
         };
         double t_end = t0 + h;
-        int which = detail::crossing(y, yn, level0, level1);
+        int which = detail::crossing<N>(y, yn, level0, level1);
         if (crosses) {
             if (which == 2) {
-                const double ta = detail::refine_root(at, t0, t0 + h, 0, level0);
-                const double tb = detail::refine_root(at, t0, t0 + h, 1, level1);
+                const double ta = detail::refine_root<N>(at, t0, t0 + h, 0, level0);
+                const double tb = detail::refine_root<N>(at, t0, t0 + h, 1, level1);
                 which = ta <= tb ? 0 : 1;
                 t_end = std::min(ta, tb);
             } else {
-                t_end = detail::refine_root(at, t0, t0 + h, which, which == 0 ? level0 : level1);
+                t_end = detail::refine_root<N>(at, t0, t0 + h, which, which == 0 ? level0 : level1);
             }
         }
         if (detail::finish_step(at, t_end, t0 + h, crosses, which, st, next, tr)) break;

@@ -15,12 +15,16 @@
 // whose right-hand side is smooth, and whose end (M = 0 or s = 0) is a simple root.
 // Both states are scaled to O(1) (y = x / scale) so that one relative tolerance means the
 // same thing for every component and for every solver.
+// The state size N is a template parameter of every solver (discharge_system below): these
+// models have N = 2; a model of one component, or one that carries extra fields, plugs into
+// the same drivers.
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <concepts>
+#include <cstddef>
 #include <limits>
 
 #include <boost/math/tools/toms748_solve.hpp>
@@ -162,10 +166,17 @@ T arrest_mass(const head_function<T>& head, const T& initial_mass) {
     return boost::math::tools::toms748_solve(f, m_min, initial_mass, tol, iterations).second;
 }
 
-/// Two-component state used by every solver (scaled, dimensionless).
-using state2 = std::array<double, 2>;
-/// The Jacobian of a two-component system, J[i][j] = d(dy_i/dt)/dy_j (scaled, 1/s).
-using jacobian2 = std::array<std::array<double, 2>, 2>;
+/// A scaled (dimensionless) state of N components: y0 = M / mass_scale() always; y1, where
+/// N >= 2, carries the second event (the flow stops); further components ride along.
+template <std::size_t N>
+using state = std::array<double, N>;
+/// The Jacobian of an N-component system, J[i][j] = d(dy_i/dt)/dy_j (scaled, 1/s).
+template <std::size_t N>
+using jacobian = std::array<std::array<double, N>, N>;
+/// The two-component state of the library's own models.
+using state2 = state<2>;
+/// The Jacobian of a two-component system.
+using jacobian2 = jacobian<2>;
 
 /// Physical quantities at one state, for output.
 struct physical_state {
@@ -174,25 +185,33 @@ struct physical_state {
     double flow_rate_rate; ///< dQ/dt (kg/s^2) = -d2M/dt2
 };
 
-/// What every solver of grandis::dynamics needs of a discharge model: a first- or
-/// second-order ODE in a scaled two-component state y, its Jacobian, the start, the
-/// physical quantities of a state, and where it ends. quasi_static_system and
-/// inertial_system satisfy it; discharge_solver::run integrates any type that does.
+/// What every solver of grandis::dynamics needs of a discharge model: an ODE in a scaled
+/// state y of S::state_size components (a template parameter of every solver: 1 for a
+/// first-order model in M alone, 2 for the library's models, more for a model that carries
+/// extra fields), its Jacobian, the start, the physical quantities of a state, and where it
+/// ends. The events are y0 = stop_level() (the silo empties) and, for N >= 2,
+/// y1 = flow_stop_level() (the column stops). quasi_static_system and inertial_system
+/// satisfy it; discharge_solver::run integrates any type that does.
 template <class S>
-concept discharge_system = requires(const S& sys, const state2& y, state2& dy, jacobian2& J, state2& y0) {
-    { S::second_order } -> std::convertible_to<bool>;             // y1 is Q (true) or sqrt(H) (false)
-    { sys.rhs(y, dy) } -> std::convertible_to<bool>;              // dy/dt; false where undefined
-    sys.jacobian(y, J);                                           // d(dy/dt)/dy
-    { sys.initial_state(y0) } -> std::convertible_to<bool>;       // false: no flow at M0
-    { sys.physical(y) } -> std::same_as<physical_state>;          // M, Q, dQ/dt of a state
-    { sys.mass_scale() } -> std::convertible_to<double>;          // M0 (kg): y0 = M / M0
-    { sys.end_mass() } -> std::convertible_to<double>;            // 0, or the mass of the arrest (kg)
-    { sys.stop_level() } -> std::convertible_to<double>;          // the emptied event on y0
-    { sys.flow_stop_level() } -> std::convertible_to<double>;     // the event on y1
-    { sys.tail_time(y) } -> std::convertible_to<double>;          // closed-form time after the event (s)
-    { sys.head().head(0.0) } -> std::convertible_to<double>;      // H(M) of Eq. (diff) (m)
-    { sys.head().decay_mass() } -> std::convertible_to<double>;   // where H bends (kg)
-};
+concept discharge_system =
+    requires { { S::state_size } -> std::convertible_to<std::size_t>; } && (S::state_size >= 1) &&
+    requires(const S& sys, const state<S::state_size>& y, state<S::state_size>& dy, jacobian<S::state_size>& J,
+             state<S::state_size>& y0) {
+        { S::second_order } -> std::convertible_to<bool>;             // y1 is Q (true) or another field
+        { sys.rhs(y, dy) } -> std::convertible_to<bool>;              // dy/dt; false where undefined
+        sys.jacobian(y, J);                                           // d(dy/dt)/dy
+        { sys.initial_state(y0) } -> std::convertible_to<bool>;       // false: no flow at M0
+        { sys.physical(y) } -> std::same_as<physical_state>;          // M, Q, dQ/dt of a state
+        { sys.mass_scale() } -> std::convertible_to<double>;          // M0 (kg): y0 = M / M0
+        { sys.end_mass() } -> std::convertible_to<double>;            // 0, or the mass of the arrest (kg)
+        { sys.stop_level() } -> std::convertible_to<double>;          // the emptied event on y0
+        { sys.tail_time(y) } -> std::convertible_to<double>;          // closed-form time after the event (s)
+        { sys.head().head(0.0) } -> std::convertible_to<double>;      // H(M) of Eq. (diff) (m)
+        { sys.head().decay_mass() } -> std::convertible_to<double>;   // where H bends (kg)
+    } &&
+    (S::state_size == 1 || requires(const S& sys) {
+        { sys.flow_stop_level() } -> std::convertible_to<double>;     // the event on y1
+    });
 
 /// Quasi-static (or orifice-plate) discharge as the regular system (M, s), s = sqrt(H):
 ///   dM/dt = -p s,  ds/dt = -p H'(M)/2,   y = (M/M_ref, s/s_ref).
@@ -234,6 +253,8 @@ public:
         }
     }
 
+    /// Two components, (M, sqrt(H)).
+    static constexpr std::size_t state_size = 2;
     /// First order in M: the state is (M, sqrt(H)), not (M, Q).
     static constexpr bool second_order = false;
 
@@ -335,6 +356,8 @@ public:
         arrest_mass_ = head_start_ > 0 ? arrest_mass(head_, initial_mass) : initial_mass;
     }
 
+    /// Two components, (M, Q).
+    static constexpr std::size_t state_size = 2;
     /// Second order in M: the state is (M, Q).
     static constexpr bool second_order = true;
 
