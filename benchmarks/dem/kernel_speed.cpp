@@ -9,7 +9,8 @@
 //       the kernel, removals, sampling); prints one JSON line: particle-steps per second,
 //       and per second of process CPU time (all threads: on a loaded machine the CPU
 //       time of one thread is the steadier measure), steps, rebuilds, grains, threads,
-//       half-list entries and contacts per grain.
+//       half-list entries and contacts per grain, bytes per grain
+//       (particle_system::memory_per_grain) and a hash of the final state.
 //
 // benchmarks/dem/speed_ratios.sh runs two builds of it alternately and reports the ratios.
 #include <algorithm>
@@ -109,9 +110,9 @@ static int run(int argc, char** argv) {
         }
     std::printf("{\"threads\": %d, \"grains\": %zu, \"steps\": %d, \"rebuilds\": %llu, \"wall_s\": %.4f, \"cpu_s\": %.4f, "
                 "\"list_entries_per_grain\": %.3f, \"contacts_per_grain\": %.3f, \"particle_steps_per_second\": %.6g, "
-                "\"particle_steps_per_cpu_second\": %.6g, \"state_hash\": \"%016llx\"}\n",
+                "\"particle_steps_per_cpu_second\": %.6g, \"bytes_per_grain\": %.1f, \"state_hash\": \"%016llx\"}\n",
                 threads, sim.sys.size(), steps, static_cast<unsigned long long>(sim.sys.rebuilds - rebuilds0), wall, cpu,
-                static_cast<double>(s.nbr.size()) / n, static_cast<double>(touching) / n, psteps / wall, psteps / cpu,
+                static_cast<double>(s.nbr.size()) / n, static_cast<double>(touching) / n, psteps / wall, psteps / cpu, s.memory_per_grain(),
                 static_cast<unsigned long long>(hash));
     return 0;
 }

@@ -105,6 +105,60 @@ TEST_CASE("a checkpoint restores the identical state, and loading it again gives
     std::filesystem::remove(again);
 }
 
+TEST_CASE("a checkpoint of format version 2 (dense wall histories) restarts the same trajectory") {
+    // Version 2 stored 9 wall-history values per grain; version 3 stores rows for the
+    // grains that have one. The same state saved both ways must load to the same
+    // histories and continue bit for bit, and the two restarts written in version 2 are
+    // the same file. Scenes: 60 grains (D_s = 6 mm, D_o = 4 mm) with a 10 g piston, saved while
+    // settling under the piston and while discharging (side wall, base, rim and piston
+    // contacts), 1 and 2 threads.
+    for (const auto& [when, threads] : {std::pair{phase::piston_settling, 1}, std::pair{phase::discharging, 2}}) {
+        silo_config c = small(60, 0.01);
+        c.physics.silo.silo_diameter = 6e-3;
+        c.physics.silo.orifice_diameter = 4e-3;
+        c.threads = threads;
+        const std::string v3 = temp_path("v3.bin"), v2 = temp_path("v2.bin"), v2again = temp_path("v2again.bin");
+        silo_simulation a(c);
+        while (a.ph != when) a.advance();
+        for (int k = 0; k < 300; ++k) a.advance();
+        a.save(v3);
+        a.save(v2, 2);
+        CHECK(read_bytes(v2).substr(8, 4) == std::string("\x02\0\0\0", 4));
+        silo_simulation from3 = silo_simulation::restart(v3, c), from2 = silo_simulation::restart(v2, c);
+        // Both restarts written in version 2: the same bytes (a restart while discharging
+        // resets the speed's step count, so the files of `a` itself differ there).
+        from2.save(v2again, 2);
+        from3.save(v2, 2);
+        CHECK(read_bytes(v2again) == read_bytes(v2));
+        std::size_t loaded[3] = {0, 0, 0};
+        for (int kind = 0; kind < 3; ++kind) {
+            const std::vector<double> h = a.sys.wall_histories(kind);
+            CHECK(from2.sys.wall_histories(kind) == h);
+            CHECK(from3.sys.wall_histories(kind) == h);
+            for (double v : h) loaded[kind] += v != 0.0;
+        }
+        INFO("step " << a.sys.step_count << ", phase " << static_cast<int>(a.ph));
+        REQUIRE(loaded[0] > 0); // the side wall's and the base's histories are in use
+        REQUIRE(loaded[1] > 0);
+        for (int k = 0; k < 3000 && a.ph != phase::done; ++k) {
+            a.advance();
+            from2.advance();
+            from3.advance();
+        }
+        for (const silo_simulation* s : {&from2, &from3}) {
+            CHECK(s->sys.x == a.sys.x);
+            CHECK(s->sys.vz == a.sys.vz);
+            CHECK(s->sys.wy == a.sys.wy);
+            CHECK(s->sys.shear == a.sys.shear);
+            CHECK(s->sys.piston_z == a.sys.piston_z);
+            for (int kind = 0; kind < 3; ++kind) CHECK(s->sys.wall_histories(kind) == a.sys.wall_histories(kind));
+        }
+        for (const auto& p : {v3, v2, v2again}) std::filesystem::remove(p);
+    }
+    CHECK_THROWS_AS(archive_out(1), std::invalid_argument);
+    CHECK_THROWS_AS(archive_out(checkpoint_format::version + 1), std::invalid_argument);
+}
+
 TEST_CASE("every single-bit flip and every truncation of a checkpoint is refused") {
     std::mt19937_64 rng(20260413);
     for (const auto& [piston, steps] : {std::pair{0.0, 6000ULL}, std::pair{0.01, 40000ULL}}) {
@@ -219,6 +273,16 @@ TEST_CASE("a checksum-valid checkpoint holding an impossible state is refused, n
     refused_after("array row_start", [](silo_simulation& s) { raw_access::of(s.sys.row_start).push_back(s.sys.row_start.vec().back()); });
     refused_after("array shear", [](silo_simulation& s) { raw_access::of(s.sys.shear).pop_back(); });
     refused_after("array vz", [](silo_simulation& s) { raw_access::of(s.sys.vz).push_back(0); });
+    refused_after("array wall_slot", [](silo_simulation& s) { raw_access::of(s.sys.wall_slot).pop_back(); });
+    refused_after("not a multiple of 9", [](silo_simulation& s) { raw_access::of(s.sys.wall_shear).push_back(0); });
+    refused_after("outside the", [](silo_simulation& s) {
+        raw_access::of(s.sys.wall_slot)[0] = static_cast<std::uint32_t>(s.sys.wall_shear.size() / particle_system::wall_row);
+    });
+    refused_after("share wall history row", [](silo_simulation& s) {
+        REQUIRE(s.sys.wall_shear.size() >= particle_system::wall_row);
+        auto& slot = raw_access::of(s.sys.wall_slot);
+        slot[0] = slot[1] = 0;
+    });
     refused_after("share an id", [](silo_simulation& s) { s.sys.edit([](auto& g) { g.id[1] = g.id[0]; }); });
     refused_after("radius", [](silo_simulation& s) { s.sys.edit([](auto& g) { g.radius[2] *= 3; }); });
     for (int p : {5, 7, -1})
@@ -274,7 +338,7 @@ template <class S> concept writes_radius = requires(S& s) { s.radius[0] *= 2; };
 template <class S> concept writes_through_vec = requires(S& s) { s.x.vec()[0] = 1.0; };
 template <class S> concept assigns_array = requires(S& s) { s.x = s.y; };
 template <class S> concept writes_nbr = requires(S& s) { s.nbr[0] = 1u; };
-template <class S> concept writes_history = requires(S& s) { s.h_side[0] = 1.0; };
+template <class S> concept writes_history = requires(S& s) { s.wall_shear[0] = 1.0; };
 template <class S> concept writes_through_data = requires(S& s) { *s.vz.data() = 1.0; };
 template <class S> concept writes_through_iterator = requires(S& s) { *s.z.begin() = 1.0; };
 template <class G> concept resizes_in_edit = requires(G& g) { g.x.push_back(1.0); };

@@ -32,6 +32,21 @@ double worst_relative(const particle_system& a, const particle_system& b, const 
     return scale > 0 ? worst / scale : worst;
 }
 
+// The same for the histories of one wall kind (particle_system::wall_history).
+double worst_wall_relative(const particle_system& a, const particle_system& b, int kind) {
+    double worst = 0, scale = 0;
+    for (std::size_t i = 0; i < b.size(); ++i) {
+        const std::size_t j = a.index_of(b.id[i]);
+        REQUIRE(j < a.size());
+        const auto ha = a.wall_history(j, kind), hb = b.wall_history(i, kind);
+        for (std::size_t c = 0; c < 3; ++c) {
+            worst = std::max(worst, std::abs(ha[c] - hb[c]));
+            scale = std::max(scale, std::abs(hb[c]));
+        }
+    }
+    return scale > 0 ? worst / scale : worst;
+}
+
 // Every list entry's shear history of `a` against the same pair's in `b` (by ids).
 double worst_shear(const particle_system& a, const particle_system& b) {
     double worst = 0, scale = 0;
@@ -72,8 +87,8 @@ TEST_CASE("a re-evaluation keeps every shear history and reproduces the step's f
         r.refresh_forces();
         INFO("seed " << seed << ", " << loaded_contacts(s) << " loaded contacts");
         CHECK(r.shear == s.shear);   // untouched, bit for bit
-        CHECK(r.h_side == s.h_side);
-        CHECK(r.h_base == s.h_base);
+        CHECK(r.wall_shear == s.wall_shear);
+        CHECK(r.wall_slot == s.wall_slot);
         // The forces of the same state (the half kick taken back and applied again).
         CHECK(worst_relative(r, s, &particle_system::fz) < 1e-9);
         CHECK(worst_relative(r, s, &particle_system::fx) < 1e-9);
@@ -96,8 +111,8 @@ TEST_CASE("invalidate() without a change leaves the trajectory and the histories
             for (int k = 0; k < 20; ++k) { b.step(); c.step(); }
             INFO("seed " << seed << ", step " << c.step_count << ", " << loaded_contacts(c) << " loaded contacts");
             CHECK(worst_shear(b, c) < 1e-9);
-            CHECK(worst_relative(b, c, &particle_system::h_base, 3) < 1e-9);
-            CHECK(worst_relative(b, c, &particle_system::h_side, 3) < 1e-9);
+            CHECK(worst_wall_relative(b, c, particle_system::base_history) < 1e-9);
+            CHECK(worst_wall_relative(b, c, particle_system::side_history) < 1e-9);
             CHECK(worst_relative(b, c, &particle_system::z) < 1e-12);
             CHECK(worst_relative(b, c, &particle_system::vz) < 1e-9);
             CHECK(worst_relative(b, c, &particle_system::wx) < 1e-9);

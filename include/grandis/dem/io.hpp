@@ -73,8 +73,11 @@ inline std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h = 
 struct checkpoint_format {
     /// The first 8 bytes of every checkpoint file ("GRDEMCK" and a newline).
     static constexpr char magic[8] = {'G', 'R', 'D', 'E', 'M', 'C', 'K', '\n'};
-    /// Format version this build writes and reads; a file of another version is refused.
-    static constexpr std::uint32_t version = 2;
+    /// Format version this build writes (3: wall histories in rows, particle_system::wall_slot).
+    static constexpr std::uint32_t version = 3;
+    /// The oldest version this build reads (2: a dense wall history of 9 values per grain);
+    /// a file of a version outside [oldest_version, version] is refused.
+    static constexpr std::uint32_t oldest_version = 2;
     /// Header size (bytes): magic, version (uint32), layout fingerprint and payload size (uint64).
     static constexpr std::size_t header_bytes = 8 + 4 + 8 + 8;
     /// Trailer size (bytes): the uint64 FNV-1a checksum of header and payload.
@@ -95,7 +98,16 @@ struct checkpoint_format {
 /// `archive_fields(Archive&, Self&)`.
 class archive_out {
 public:
-    archive_out() = default;
+    /// An empty checkpoint of format `version` (checkpoint_format::oldest_version to
+    /// checkpoint_format::version; an older one is for a build that reads no newer).
+    explicit archive_out(std::uint32_t version = checkpoint_format::version) : version_(version) {
+        if (version < checkpoint_format::oldest_version || version > checkpoint_format::version)
+            throw std::invalid_argument("archive_out: format version " + std::to_string(version) + " is not in [" +
+                                        std::to_string(checkpoint_format::oldest_version) + ", " +
+                                        std::to_string(checkpoint_format::version) + "]");
+    }
+    /// The format version being written.
+    [[nodiscard]] std::uint32_t version() const noexcept { return version_; }
     /// Appends one value: a bool as one byte 0/1, a number or enum in native byte order,
     /// a C array element by element, a struct through its static archive_fields().
     template <class T>
@@ -145,7 +157,7 @@ public:
     void commit(const std::string& path) const {
         std::string head(checkpoint_format::magic, 8);
         auto append = [&head](const auto& v) { head.append(reinterpret_cast<const char*>(&v), sizeof v); };
-        append(checkpoint_format::version);
+        append(version_);
         append(checkpoint_format::layout());
         append(static_cast<std::uint64_t>(buf_.size()));
         const std::uint64_t sum = fnv1a64(buf_.data(), buf_.size(), fnv1a64(head.data(), head.size()));
@@ -184,6 +196,7 @@ public:
 
 private:
     void raw(const void* p, std::size_t n) { buf_.append(static_cast<const char*>(p), n); }
+    std::uint32_t version_;
     std::string buf_;
 };
 
@@ -220,9 +233,10 @@ public:
         std::memcpy(&version, head + 8, 4);
         std::memcpy(&layout, head + 12, 8);
         std::memcpy(&payload, head + 20, 8);
-        if (version != checkpoint_format::version)
-            fail("format version " + std::to_string(version) + ", this build reads version " +
-                 std::to_string(checkpoint_format::version));
+        if (version < checkpoint_format::oldest_version || version > checkpoint_format::version)
+            fail("format version " + std::to_string(version) + ", this build reads versions " +
+                 std::to_string(checkpoint_format::oldest_version) + " to " + std::to_string(checkpoint_format::version));
+        version_ = version;
         if (layout != checkpoint_format::layout())
             fail("written by a build with another byte order or scalar sizes (layout fingerprint differs)");
         if (payload != size - frame)
@@ -296,6 +310,8 @@ public:
     [[noreturn]] void fail(const std::string& what) const { throw checkpoint_error("checkpoint " + path_ + ": " + what); }
     /// The file being read.
     [[nodiscard]] const std::string& path() const { return path_; }
+    /// The file's format version (checkpoint_format::oldest_version to checkpoint_format::version).
+    [[nodiscard]] std::uint32_t version() const noexcept { return version_; }
 
 private:
     // An element count, checked against the bytes left (each element takes at least
@@ -315,7 +331,44 @@ private:
     std::string path_;
     std::string buf_;
     std::size_t pos_{0};
+    std::uint32_t version_{0};
 };
+
+/// The wall histories in the archive: from version 3 the rows (particle_system::wall_slot,
+/// wall_shear); version 2 held three dense arrays of 3 values per grain (side wall, base
+/// or rim, piston), converted to rows on reading (a row for each grain with a non-zero
+/// value) and from rows on writing.
+template <class Archive, class System>
+void wall_history_fields(Archive& a, System& s) {
+    if (a.version() >= 3) {
+        a.fields(s.wall_slot.v_, s.wall_shear.v_);
+        return;
+    }
+    constexpr std::size_t row = particle_system::wall_row;
+    if constexpr (std::is_const_v<System>) {
+        for (int kind = 0; kind < 3; ++kind) a.put(s.wall_histories(kind));
+    } else {
+        const std::size_t n = s.x.v_.size();
+        const char* names[3] = {"h_side", "h_base", "h_piston"};
+        std::vector<double> dense[3];
+        for (int kind = 0; kind < 3; ++kind) {
+            a.get(dense[kind]);
+            if (dense[kind].size() != 3 * n)
+                a.fail(std::string("array ") + names[kind] + " has " + std::to_string(dense[kind].size()) + " entries, expected " +
+                       std::to_string(3 * n) + " (" + std::to_string(n) + " grains)");
+        }
+        s.wall_slot.v_.assign(n, particle_system::no_wall_slot);
+        s.wall_shear.v_.clear();
+        for (std::size_t i = 0; i < n; ++i) {
+            bool any = false;
+            for (const auto& d : dense) any = any || d[3 * i] != 0.0 || d[3 * i + 1] != 0.0 || d[3 * i + 2] != 0.0;
+            if (!any) continue;
+            s.wall_slot.v_[i] = static_cast<std::uint32_t>(s.wall_shear.v_.size() / row);
+            for (const auto& d : dense) s.wall_shear.v_.insert(s.wall_shear.v_.end(), d.begin() + static_cast<std::ptrdiff_t>(3 * i),
+                                                                  d.begin() + static_cast<std::ptrdiff_t>(3 * i + 3));
+        }
+    }
+}
 
 /// The complete state of a system in archive order (the thread count is not part of it):
 /// one list serves saving (archive_out, const system) and loading (archive_in), so the
@@ -326,7 +379,9 @@ void system_fields(Archive& a, System& s) {
     // (the loader writes them, then check_system() and restored() make them consistent).
     a.fields(s.x.v_, s.y.v_, s.z.v_, s.vx.v_, s.vy.v_, s.vz.v_, s.wx.v_, s.wy.v_, s.wz.v_, s.fx.v_, s.fy.v_, s.fz.v_,
              s.tx.v_, s.ty.v_, s.tz.v_, s.radius.v_, s.mass.v_, s.inv_mass.v_, s.inv_inertia.v_, s.x0.v_, s.y0.v_,
-             s.z0.v_, s.h_side.v_, s.h_base.v_, s.h_piston.v_, s.shear.v_, s.id.v_, s.row_start.v_, s.nbr.v_, s.time, s.step_count, s.dt, s.gravity, s.skin);
+             s.z0.v_);
+    wall_history_fields(a, s);
+    a.fields(s.shear.v_, s.id.v_, s.row_start.v_, s.nbr.v_, s.time, s.step_count, s.dt, s.gravity, s.skin);
     auto& w = s.walls;
     a.fields(w.side, w.silo_radius, w.base, w.orifice_radius, w.plugged, w.piston, w.piston_mass, w.piston_radius,
              w.removal_z);
@@ -358,9 +413,23 @@ inline void check_system(const archive_in& a, const particle_system& s, std::siz
         {&s.radius.vec(), "radius"}, {&s.mass.vec(), "mass"}, {&s.inv_mass.vec(), "inv_mass"}, {&s.inv_inertia.vec(), "inv_inertia"},
         {&s.x0.vec(), "x0"}, {&s.y0.vec(), "y0"}, {&s.z0.vec(), "z0"}};
     for (const auto& [v, name] : per_grain) sized(*v, n, name);
-    sized(s.h_side, 3 * n, "h_side");
-    sized(s.h_base, 3 * n, "h_base");
-    sized(s.h_piston, 3 * n, "h_piston");
+    sized(s.wall_slot, n, "wall_slot");
+    constexpr std::size_t row = particle_system::wall_row;
+    if (s.wall_shear.size() % row != 0)
+        a.fail("array wall_shear has " + std::to_string(s.wall_shear.size()) + " entries, not a multiple of " + std::to_string(row));
+    {
+        const std::size_t rows = s.wall_shear.size() / row;
+        std::vector<char> used(rows, 0);
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint32_t r = s.wall_slot[i];
+            if (r == particle_system::no_wall_slot) continue;
+            if (r >= rows)
+                a.fail("wall_slot " + std::to_string(r) + " of grain " + std::to_string(i) + " is outside the " +
+                       std::to_string(rows) + " wall history rows");
+            if (used[r]) a.fail("two grains share wall history row " + std::to_string(r));
+            used[r] = 1;
+        }
+    }
     sized(s.id, n, "id");
     sized(s.row_start, n + 1, "row_start");
     if (s.row_start[0] != 0) a.fail("row_start[0] = " + std::to_string(s.row_start[0]) + ", not 0");
@@ -380,7 +449,7 @@ inline void check_system(const archive_in& a, const particle_system& s, std::siz
     };
     finite(s.x, "x");
     for (const auto& [v, name] : per_grain) finite(*v, name);
-    for (const auto* v : {&s.h_side.vec(), &s.h_base.vec(), &s.h_piston.vec(), &s.shear.vec(), &s.profile_force}) finite(*v, "history or profile");
+    for (const auto* v : {&s.wall_shear.vec(), &s.shear.vec(), &s.profile_force}) finite(*v, "history or profile");
     for (const auto* v : {&s.radius.vec(), &s.mass.vec(), &s.inv_mass.vec(), &s.inv_inertia.vec()})
         for (std::size_t i = 0; i < n; ++i)
             if (!((*v)[i] > 0)) a.fail("grain " + std::to_string(i) + ": a radius, mass or inverse is not positive");

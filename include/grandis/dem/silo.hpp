@@ -499,7 +499,9 @@ public:
 
     /// Writes the whole state to `path` atomically (archive_out::commit). The outputs are
     /// flushed first and their lengths saved, so a restart cuts them back to this step.
-    void save(const std::string& path) {
+    /// `format_version`: checkpoint_format::version, or an older one that earlier builds
+    /// read (2: dense wall histories; the same state).
+    void save(const std::string& path, std::uint32_t format_version = checkpoint_format::version) {
         output_bytes_.fill(no_output);
         if (series_.is_open()) {
             std::ofstream* files[3] = {&series_, &profile_, &log_};
@@ -509,7 +511,7 @@ public:
                 output_bytes_[k] = static_cast<std::uint64_t>(std::filesystem::file_size(output_path(k)));
             }
         }
-        archive_out a;
+        archive_out a(format_version);
         scene_fields(cfg, [&a](const char*, const auto& v) { a.put(v); });
         save_system(a, sys);
         std::ostringstream r;
@@ -1245,13 +1247,7 @@ private:
         if (series_.is_open()) series_.flush();
     }
 
-    [[nodiscard]] double memory_per_grain() const {
-        const double n = std::max<double>(1, static_cast<double>(sys.size()));
-        const double per_grain_arrays = (22 + 9) * sizeof(double) + sizeof(std::uint32_t);
-        const double list = static_cast<double>(sys.nbr.size()) * (sizeof(std::uint32_t) + 3 * sizeof(double)) +
-                            static_cast<double>(sys.row_start.size()) * sizeof(std::uint32_t);
-        return per_grain_arrays + list / n;
-    }
+    [[nodiscard]] double memory_per_grain() const { return sys.memory_per_grain(); }
 
     // Least-squares slope of the cumulative discharged mass against time over the
     // steady window (math::fit_line: QR on centred data; the times are absolute, offset

@@ -154,6 +154,8 @@ private:
     friend struct raw_access; // not defined by the library: a test that builds an impossible state defines it
     template <class Archive, class System>
     friend void system_fields(Archive& a, System& s);
+    template <class Archive, class System>
+    friend void wall_history_fields(Archive& a, System& s);
     explicit grain_array(std::vector<T> v) : v_(std::move(v)) {}
     grain_array& operator=(const grain_array&) = default;
     grain_array& operator=(grain_array&&) noexcept = default;
@@ -211,11 +213,16 @@ public:
     /// \var y0
     /// centre y at the last rebuild (m)
     grain_array<double> x0, y0, z0;                      ///< positions at the last rebuild
-    /// \var h_side
-    /// tangential history xi of the side-wall contact, 3 per grain (m; 0 without contact)
-    /// \var h_base
-    /// tangential history xi of the base (or rim) contact, 3 per grain (m)
-    grain_array<double> h_side, h_base, h_piston;        ///< wall shear histories, 3 per grain
+    /// Row of grain i's wall-contact histories in `wall_shear`, or no_wall_slot: a grain
+    /// gets a row when it first loads a wall's tangential spring; at every rebuild the
+    /// rows left all zero are dropped and the others renumbered in grain order (most
+    /// grains touch no wall, so the histories cost 4 bytes per grain and 72 per row
+    /// instead of 72 per grain).
+    grain_array<std::uint32_t> wall_slot;
+    /// The wall contacts' tangential histories xi (m), 9 per row: the side wall's, the
+    /// base's (or the orifice rim's) and the piston's, 3 components each (0: no contact).
+    /// Read one with wall_history().
+    grain_array<double> wall_shear;
     /// Grain ids (from add(); unique, stable across re-sorting, < next_id)
     grain_array<std::uint32_t> id;
 
@@ -280,6 +287,43 @@ public:
     /// Number of grains
     [[nodiscard]] std::size_t size() const { return x.v_.size(); }
 
+    /// wall_slot of a grain without a wall history row
+    static constexpr std::uint32_t no_wall_slot = std::numeric_limits<std::uint32_t>::max();
+    /// Doubles per row of wall_shear: 3 wall kinds (side, base or rim, piston) times 3 components
+    static constexpr std::size_t wall_row = 9;
+    /// Which wall history: the side wall, the base plane or its orifice rim, the piston.
+    enum wall_history_kind : int { side_history = 0, base_history = 1, piston_history = 2 };
+
+    /// The tangential history xi (m) of grain i's contact with wall `kind` (0 side,
+    /// 1 base or rim, 2 piston): zeros when the grain has none.
+    [[nodiscard]] std::array<double, 3> wall_history(std::size_t i, int kind) const {
+        const std::uint32_t r = wall_slot.v_.at(i);
+        if (kind < 0 || kind > 2) throw std::out_of_range("particle_system::wall_history: kind is not 0, 1 or 2");
+        if (r == no_wall_slot) return {0.0, 0.0, 0.0};
+        const double* h = &wall_shear.v_[wall_row * r + 3 * static_cast<std::size_t>(kind)];
+        return {h[0], h[1], h[2]};
+    }
+    /// Every grain's history with wall `kind` (as wall_history()), 3 per grain in index order.
+    [[nodiscard]] std::vector<double> wall_histories(int kind) const {
+        std::vector<double> out(3 * size());
+        for (std::size_t i = 0; i < size(); ++i) {
+            const auto h = wall_history(i, kind);
+            std::copy(h.begin(), h.end(), out.begin() + static_cast<std::ptrdiff_t>(3 * i));
+        }
+        return out;
+    }
+    /// Bytes of grain state per grain: the per-grain arrays, the wall history rows, the
+    /// neighbour list with its shear histories (the force buffers of extra threads, 48
+    /// bytes per grain each, are not counted).
+    [[nodiscard]] double memory_per_grain() const {
+        const double n = std::max<double>(1, static_cast<double>(size()));
+        const double per_grain = 22 * sizeof(double) + 2 * sizeof(std::uint32_t); // 22 doubles, id, wall_slot
+        const double rows = static_cast<double>(wall_shear.size()) * sizeof(double);
+        const double list = static_cast<double>(nbr.size()) * (sizeof(std::uint32_t) + 3 * sizeof(double)) +
+                            static_cast<double>(row_start.size()) * sizeof(std::uint32_t);
+        return per_grain + (rows + list) / n;
+    }
+
     /// Adds a sphere; returns its id. Call rebuild() (or step()) afterwards.
     std::uint32_t add(double px, double py, double pz, double r, double density, double pvx = 0, double pvy = 0,
                       double pvz = 0) {
@@ -290,7 +334,7 @@ public:
         radius.v_.push_back(r); mass.v_.push_back(m); inv_mass.v_.push_back(1.0 / m);
         inv_inertia.v_.push_back(1.0 / (0.4 * m * r * r));
         x0.v_.push_back(px); y0.v_.push_back(py); z0.v_.push_back(pz);
-        for (auto* h : {&h_side.v_, &h_base.v_, &h_piston.v_}) h->insert(h->end(), 3, 0.0);
+        wall_slot.v_.push_back(no_wall_slot);
         id.v_.push_back(next_id);
         dirty_ = true;
         return next_id++;
@@ -478,8 +522,9 @@ public:
         for (auto* a : {&x.v_, &y.v_, &z.v_, &vx.v_, &vy.v_, &vz.v_, &wx.v_, &wy.v_, &wz.v_, &fx.v_, &fy.v_, &fz.v_, &tx.v_, &ty.v_, &tz.v_, &radius.v_, &mass.v_,
                         &inv_mass.v_, &inv_inertia.v_})
             permute(*a, old_of, 1);
-        for (auto* a : {&h_side.v_, &h_base.v_, &h_piston.v_}) permute(*a, old_of, 3);
         permute(id.v_, old_of, 1);
+        permute(wall_slot.v_, old_of, 1);
+        compact_wall_rows();
         x0.v_ = x.v_; y0.v_ = y.v_; z0.v_ = z.v_;
 
         // New half list: pairs (i < j) within 2 r_max + skin... per pair r_i + r_j + skin.
@@ -568,7 +613,8 @@ public:
         piston_z = zp;
         piston_v = 0;
         piston_f = 0;
-        for (auto& h : h_piston.v_) h = 0;
+        for (std::size_t r = 0; r < wall_shear.v_.size(); r += wall_row)
+            for (std::size_t c = 0; c < 3; ++c) wall_shear.v_[r + 3 * piston_history + c] = 0.0;
         initialised_ = false;
         piston_fresh_ = true;
     }
@@ -623,11 +669,6 @@ public:
         /// \var inv_inertia
         /// particle_system::inv_inertia, writable
         std::span<double> radius, mass, inv_mass, inv_inertia;
-        /// \var h_side
-        /// particle_system::h_side, writable
-        /// \var h_base
-        /// particle_system::h_base, writable
-        std::span<double> h_side, h_base, h_piston; ///< 3 per grain
         /// particle_system::id, writable (ids must stay unique and below next_id)
         std::span<std::uint32_t> id;
     };
@@ -641,7 +682,7 @@ public:
     void edit(F&& f) {
         grain_arrays a{x.v_, y.v_, z.v_, vx.v_, vy.v_, vz.v_, wx.v_, wy.v_, wz.v_, fx.v_, fy.v_, fz.v_,
                        tx.v_, ty.v_, tz.v_, radius.v_, mass.v_, inv_mass.v_, inv_inertia.v_,
-                       h_side.v_, h_base.v_, h_piston.v_, id.v_};
+                       id.v_};
         dirty_ = true; // also when f throws half-way
         initialised_ = false;
         f(a);
@@ -691,6 +732,7 @@ private:
             if (split_.size() != static_cast<std::size_t>(T) + 1) make_split(T);
             buf_.resize(static_cast<std::size_t>(T - 1) * 6 * n);
             part.assign(static_cast<std::size_t>(T), step_tally{});
+            wall_new_.resize(static_cast<std::size_t>(T));
             prof.assign(profiling ? static_cast<std::size_t>(T) * nbins : 0, 0.0);
         };
         prepare(T);
@@ -719,6 +761,7 @@ private:
 #pragma omp barrier
             const auto [lo, hi] = chunk(n);
             double* pf = profiling ? prof.data() + static_cast<std::size_t>(t) * nbins : nullptr;
+            auto& fresh = wall_new_[static_cast<std::size_t>(t)];
             for (int u = 1; u < team; ++u) { // in thread order: the sums do not depend on timing
                 const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
                 const std::size_t b0 = std::max(lo, split_[static_cast<std::size_t>(u)]);
@@ -730,7 +773,7 @@ private:
             }
             for (std::size_t i = lo; i < hi; ++i) {
                 fx.v_[i] += mass.v_[i] * gravity[0]; fy.v_[i] += mass.v_[i] * gravity[1]; fz.v_[i] += mass.v_[i] * gravity[2];
-                wall_forces(wall_law, i, acc, pf, nbins, Advance);
+                wall_forces(wall_law, i, acc, pf, nbins, Advance, fresh);
                 if (kick > 0) {
                     const double a = kick * inv_mass.v_[i], b = kick * inv_inertia.v_[i];
                     vx.v_[i] += a * fx.v_[i]; vy.v_[i] += a * fy.v_[i]; vz.v_[i] += a * fz.v_[i];
@@ -739,6 +782,7 @@ private:
             }
         }
         team_ = T;
+        store_new_wall_histories();
         tally = {};
         for (const auto& p : part) tally.add(p);
         if (profiling)
@@ -747,12 +791,20 @@ private:
         if (walls.piston) piston_f = tally.piston_force + walls.piston_mass * gravity[2];
     }
 
+    // A wall history that grain `grain` (without a row) loaded in this evaluation: stored
+    // after the parallel region, in thread order (wall_slot rows are only appended there).
+    struct new_wall_history {
+        std::uint32_t grain;
+        int kind;
+        double h[3];
+    };
     std::vector<std::uint32_t> dead_;
     bool dirty_{true};
     bool initialised_{false};
     std::vector<double> buf_;
     std::vector<std::size_t> split_;
     std::vector<std::size_t> reach_; ///< reach_[u]: one past the last grain thread u's pairs write
+    std::vector<std::vector<new_wall_history>> wall_new_; ///< per thread: wall histories of grains without a row
     int team_{1 << 30}; ///< the team of the last force evaluation (capped by `threads`)
     bool piston_fresh_{false}; ///< placed since the last step: at rest, never kicked
     bool check_pairs_{true};   ///< the next evaluation checks pair overlaps (set by rebuild())
@@ -1000,37 +1052,80 @@ private:
         }
     }
 
-    void wall_forces(const hertz_factors& wall_law, std::size_t i, step_tally& acc, double* prof, std::size_t nbins, bool advance) {
+    static void keep_new(std::vector<new_wall_history>& fresh, std::size_t i, int kind, const double h[3]) {
+        if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) fresh.push_back({static_cast<std::uint32_t>(i), kind, {h[0], h[1], h[2]}});
+    }
+    // Gives every grain in the lists a row (if it has none) and stores its new histories.
+    void store_new_wall_histories() {
+        for (auto& list : wall_new_) {
+            for (const auto& e : list) {
+                std::uint32_t& r = wall_slot.v_[e.grain];
+                if (r == no_wall_slot) {
+                    r = static_cast<std::uint32_t>(wall_shear.v_.size() / wall_row);
+                    wall_shear.v_.resize(wall_shear.v_.size() + wall_row, 0.0);
+                }
+                double* h = &wall_shear.v_[wall_row * r + 3 * static_cast<std::size_t>(e.kind)];
+                h[0] = e.h[0]; h[1] = e.h[1]; h[2] = e.h[2];
+            }
+            list.clear();
+        }
+    }
+    // At a rebuild (after the permutation): drops the rows whose nine values are all zero
+    // and renumbers the others in grain order.
+    void compact_wall_rows() {
+        std::vector<double> out;
+        std::uint32_t rows = 0;
+        for (auto& r : wall_slot.v_) {
+            if (r == no_wall_slot) continue;
+            const double* h = &wall_shear.v_[wall_row * r];
+            if (std::all_of(h, h + wall_row, [](double v) { return v == 0.0; })) {
+                r = no_wall_slot;
+                continue;
+            }
+            out.insert(out.end(), h, h + wall_row);
+            r = rows++;
+        }
+        wall_shear.v_ = std::move(out);
+    }
+
+    void wall_forces(const hertz_factors& wall_law, std::size_t i, step_tally& acc, double* prof, std::size_t nbins, bool advance,
+                     std::vector<new_wall_history>& fresh) {
         const double ri = radius.v_[i];
         const double zero[3] = {0, 0, 0};
         double f[3];
         auto clear = [](double* h) {
             if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) h[0] = h[1] = h[2] = 0.0;
         };
+        // The grain's history row, or none: then every history is zero, and a contact
+        // evaluates a zero history in `tmp` and keeps it (keep_new) if it loaded it.
+        double* row = wall_slot.v_[i] == no_wall_slot ? nullptr : &wall_shear.v_[wall_row * wall_slot.v_[i]];
         const double r2xy = x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i];
         const double inner = walls.silo_radius - ri;
         if (walls.side && inner > 0 && r2xy < inner * inner) {
-            clear(&h_side.v_[3 * i]); // far from the wall: no square root
+            if (row) clear(row + 3 * side_history); // far from the wall: no square root
         } else if (walls.side) {
             const double rxy = std::sqrt(r2xy);
             const double delta = ri - (walls.silo_radius - rxy);
-            double* h = &h_side.v_[3 * i];
+            double tmp[3] = {0, 0, 0};
+            double* h = row ? row + 3 * side_history : tmp;
             if (delta > 0 && rxy > 0) {
                 const double n[3] = {-x.v_[i] / rxy, -y.v_[i] / rxy, 0};
                 const double fnm = wall_contact(wall_law, i, side_wall, n, delta, zero, h, acc, f, advance);
+                if (!row) keep_new(fresh, i, side_history, tmp);
                 acc.side_force += fnm;
                 if (prof && z.v_[i] >= 0) {
                     const auto b = static_cast<std::size_t>(z.v_[i] / profile_dz);
                     if (b < nbins) prof[b] += fnm;
                 }
-            } else {
+            } else if (row) {
                 h[0] = h[1] = h[2] = 0;
             }
         }
         if (walls.base && z.v_[i] >= ri) {
-            clear(&h_base.v_[3 * i]); // above the base plane and its rim
+            if (row) clear(row + 3 * base_history); // above the base plane and its rim
         } else if (walls.base) {
-            double* h = &h_base.v_[3 * i];
+            double tmp[3] = {0, 0, 0};
+            double* h = row ? row + 3 * base_history : tmp;
             const double rxy = std::sqrt(x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i]);
             bool touch = false;
             if (walls.plugged || rxy >= walls.orifice_radius) {
@@ -1054,18 +1149,21 @@ private:
                     touch = true;
                 }
             }
-            if (!touch) h[0] = h[1] = h[2] = 0;
+            if (touch && !row) keep_new(fresh, i, base_history, tmp);
+            if (!touch && row) h[0] = h[1] = h[2] = 0;
         }
         if (walls.piston) {
-            double* h = &h_piston.v_[3 * i];
+            double tmp[3] = {0, 0, 0};
+            double* h = row ? row + 3 * piston_history : tmp;
             const double delta = ri - (piston_z - z.v_[i]);
             if (delta > 0) {
                 const double n[3] = {0, 0, -1};
                 const double vw[3] = {0, 0, piston_v};
                 wall_contact(wall_law, i, piston_disc, n, delta, vw, h, acc, f, advance);
+                if (!row) keep_new(fresh, i, piston_history, tmp);
                 acc.piston_force -= f[2];
                 acc.piston_power += f[2] * piston_v;
-            } else {
+            } else if (row) {
                 h[0] = h[1] = h[2] = 0;
             }
         }
