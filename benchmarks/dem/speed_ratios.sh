@@ -5,18 +5,20 @@
 #
 #   benchmarks/dem/speed_ratios.sh BASE_BIN NEW_BIN [RUNS=5] [STEPS=4000] [STATE=/tmp/dem_speed_state.bin] [GRAINS=3000]
 #
-# BASE_BIN: dem_kernel_speed built from the baseline's headers, e.g.
+# BASE_BIN: dem_kernel_speed built from the baseline's own sources, e.g.
 #   git worktree add --detach /tmp/grandis-base main
 #   g++ -std=c++20 -O3 -DNDEBUG -fopenmp -I/usr/include/eigen3 -I/tmp/grandis-base/include \
-#       -I/tmp/grandis-base/examples benchmarks/dem/kernel_speed.cpp -o /tmp/kernel_base
-# NEW_BIN: build/release/bin/dem_kernel_speed. The state is prepared by NEW_BIN once
-# (the checkpoint format is shared by both builds). Prints the load (uptime) before and
-# after, each run's particle-steps/s, the medians and the ratios.
+#       -I/tmp/grandis-base/examples /tmp/grandis-base/benchmarks/dem/kernel_speed.cpp -o /tmp/kernel_base
+# NEW_BIN: build/release/bin/dem_kernel_speed. The state is prepared once, by BASE_BIN:
+# a build reads the checkpoint formats of the builds before it (format 3 reads 2), not
+# those after. Prints the load (uptime) before and after, each run's particle-steps/s,
+# the final state hashes of both builds (equal: the same trajectory bit for bit), the
+# bytes per grain (of the builds that print it), the medians and the ratios.
 set -euo pipefail
 base=$1 new=$2 runs=${3:-5} steps=${4:-4000} state=${5:-/tmp/dem_speed_state.bin} grains=${6:-3000}
-[[ -f $state ]] || "$new" --prepare "$state" --grains "$grains" > /dev/null
+[[ -f $state ]] || "$base" --prepare "$state" --grains "$grains" > /dev/null
 echo "load before: $(uptime)"
-declare -A wall cpu m
+declare -A wall cpu m hash bytes
 for ((k = 0; k < runs; ++k)); do
     for t in 1 2; do
         for which in base new; do
@@ -26,11 +28,19 @@ for ((k = 0; k < runs; ++k)); do
             c=$(sed -n 's/.*"particle_steps_per_cpu_second": \([0-9.e+]*\).*/\1/p' <<< "$line")
             wall[$which$t]="${wall[$which$t]:-} $w"
             cpu[$which$t]="${cpu[$which$t]:-} $c"
+            hash[$which$t]=$(sed -n 's/.*"state_hash": "\([0-9a-f]*\)".*/\1/p' <<< "$line")
+            bytes[$which]=$(sed -n 's/.*"bytes_per_grain": \([0-9.]*\).*/\1/p' <<< "$line")
             echo "run $k threads $t $which: $w particle-steps/s (wall), $c per CPU second"
         done
     done
 done
 echo "load after: $(uptime)"
+# Equal hashes of the final state: the two builds follow the same trajectory bit for bit.
+for t in 1 2; do
+    same=differs; [[ ${hash[base$t]} == "${hash[new$t]}" ]] && same=same
+    echo "state hash, $t thread(s): base ${hash[base$t]}, new ${hash[new$t]} ($same trajectory)"
+done
+echo "bytes per grain: base ${bytes[base]:-n/a}, new ${bytes[new]:-n/a}"
 median() { tr ' ' '\n' | grep -v '^$' | sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : 0.5*(a[NR/2]+a[NR/2+1])}'; }
 for key in base1 new1 base2 new2; do
     m[w$key]=$(echo "${wall[$key]}" | median)
