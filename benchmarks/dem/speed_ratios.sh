@@ -37,8 +37,8 @@ done
 echo "load after: $(uptime)"
 # Equal hashes of the final state: the two builds follow the same trajectory bit for bit.
 for t in 1 2; do
-    same=differs; [[ ${hash[base$t]} == "${hash[new$t]}" ]] && same=same
-    echo "state hash, $t thread(s): base ${hash[base$t]}, new ${hash[new$t]} ($same trajectory)"
+    same="trajectories differ"; [[ ${hash[base$t]} == "${hash[new$t]}" ]] && same="the same trajectory"
+    echo "state hash, $t thread(s): base ${hash[base$t]}, new ${hash[new$t]} ($same)"
 done
 echo "bytes per grain: base ${bytes[base]:-n/a}, new ${bytes[new]:-n/a}"
 median() { tr ' ' '\n' | grep -v '^$' | sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : 0.5*(a[NR/2]+a[NR/2+1])}'; }
