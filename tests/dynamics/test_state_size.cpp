@@ -172,7 +172,7 @@ TEST_CASE("a three-component model: M + D = M0 to rounding, and the two-componen
         st.time_scale = q0 > 0 ? draw.mass / q0 : 1.0;
         st.emptied_mass = inner.end_mass() > 0 ? -1.0 : std::numeric_limits<double>::infinity();
         for (int i = 1; i <= 8; ++i) st.grid.push_back(st.time_scale * i / 10);
-        cvode::integrator cv(3, cvode::method::bdf, dynamics::detail::cvode_roots<3>);
+        cvode::integrator cv(3, cvode::method::bdf, dynamics::cvode_root_count<3>);
         std::vector<trajectory<3>> runs;
         runs.push_back(integrate_cvode(cv, wide, st));
         try {

@@ -211,8 +211,15 @@ struct cvode_thunks {
 
 } // namespace detail
 
+/// The number of root functions of the CVODE integrator that integrate_cvode needs for an
+/// N-component model: `cvode::integrator cv(N, method, cvode_root_count<N>)`.
+template <std::size_t N>
+inline constexpr int cvode_root_count = detail::cvode_roots<N>;
+
 /// Integrates with CVODE (the integrator must have n = System::state_size equations and
-/// detail::cvode_roots<n> roots; it is re-used).
+/// cvode_root_count<n> roots; it is re-used). discharge_solver::run fills the settings
+/// (time scale, tolerances, the knee of H) and keeps one integrator per method and state
+/// size: call this directly only with settings of your own.
 template <discharge_system System>
 trajectory<System::state_size> integrate_cvode(cvode::integrator& cv, const System& sys, const integration_settings& st) {
     constexpr std::size_t N = System::state_size;
@@ -402,12 +409,16 @@ trajectory<System::state_size> integrate_rk4(const System& sys, const integratio
         state<N> yn{};
         for (std::size_t i = 0; i < N; ++i) yn[i] = y[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
         ++tr.steps;
-        bool blown = std::abs(yn[0]) > 10;  // the scaled state is O(1); > 10 (or 1e3 for y1, y2...) is a blow-up
-        for (std::size_t i = 0; i < N; ++i) blown = blown || !std::isfinite(yn[i]) || (i > 0 && std::abs(yn[i]) > 1e3);
-        if (blown)
+        // The scaled state is O(1): |y0| > 10, |y_i| > 1e3 for i >= 1, or a non-finite value is a blow-up.
+        std::size_t blown = N;
+        for (std::size_t i = 0; i < N && blown == N; ++i)
+            if (!std::isfinite(yn[i]) || std::abs(yn[i]) > (i == 0 ? 10.0 : 1e3)) blown = i;
+        if (blown < N)
             throw solver_failure("rk4: the solution blew up at t = " + std::to_string(t) + " s with h = " +
-                                 std::to_string(h) + " s: the step is beyond RK4's stability limit |h lambda| < 2.8 "
-                                 "(the problem is stiff)");
+                                 std::to_string(h) + " s (component y" + std::to_string(blown) + " = " +
+                                 std::to_string(yn[blown]) + ", beyond " + (blown == 0 ? "10" : "1e3") +
+                                 "): the step is beyond RK4's stability limit |h lambda| < 2.8 (the problem is "
+                                 "stiff), or a component is not scaled to O(1)");
         {
             // The stiffness can grow within the step (an inertial start from rest): check
             // the end of the step too, so that a wild step is refused, not reported. Near
