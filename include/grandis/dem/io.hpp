@@ -195,7 +195,9 @@ public:
     }
 
 private:
-    void raw(const void* p, std::size_t n) { buf_.append(static_cast<const char*>(p), n); }
+    void raw(const void* p, std::size_t n) {
+        if (n > 0) buf_.append(static_cast<const char*>(p), n);  // an empty array's data() may be null
+    }
     std::uint32_t version_;
     std::string buf_;
 };
@@ -325,6 +327,7 @@ private:
     }
     void raw(void* p, std::size_t n) {
         if (n > buf_.size() - pos_) fail("truncated: a field ends past the payload");
+        if (n == 0) return;  // an empty array: its data() may be null, which memcpy must not get
         std::memcpy(p, buf_.data() + pos_, n);
         pos_ += n;
     }
