@@ -265,6 +265,8 @@ struct task {
     enum class state { pending, running, done, failed, skipped } st{state::pending};
     double weight{0};                  ///< for the ETA: grains
     double wall{0};                    ///< s of wall time in this run of the program
+    double earlier_wall{-1};           ///< a point finished earlier: its run's wall time (s); -1 unknown or resumed
+    std::chrono::steady_clock::time_point started{}; ///< when this run of the program started it
     std::string message;
 };
 
@@ -326,6 +328,17 @@ bool point_intact(const fs::path& json_path, const fs::path& csv_path, const tas
         return false;
     }
     return true;
+}
+
+// The wall time (s) the run that finished a point spent on it, for the ETA of a later run:
+// -1 where it is unknown, or partial (a point resumed from a checkpoint: that run saw only
+// its last piece).
+double earlier_wall_time(const fs::path& json_path) {
+    const std::string json = read_file(json_path);
+    if (json.find("\"resumed\": false") == std::string::npos) return -1;
+    const auto numbers = cli::json_numbers(json);
+    const auto it = numbers.find("wall_time_s");
+    return it != numbers.end() && it->second > 0 ? it->second : -1;
 }
 
 // The discharge rows of series.csv reduced to what the fits and figures read: time from
@@ -488,6 +501,7 @@ private:
                     return;
                 }
                 tasks_[pick].st = task::state::running;
+                tasks_[pick].started = std::chrono::steady_clock::now();
                 ++running_;
             }
             task& t = tasks_[pick];
@@ -658,17 +672,25 @@ private:
     }
 
     // One line: points finished / to run, running, failed, elapsed, ETA. The ETA scales the
-    // wall time of the tasks finished in this run of the program (per grain, columns and points apart)
-    // to the tasks left, over the workers.
+    // wall time per grain of the tasks finished (columns and points apart) to the tasks left,
+    // over the workers. Finished tasks: those of this run of the program, and the points an
+    // earlier run finished in one piece (their JSON's wall time), so that a study resumed in
+    // pieces has an ETA from its first line. A running task is credited with the wall time
+    // it has run so far.
     void progress(bool tty, bool final) {
         std::size_t points = 0, done = 0, skipped = 0, failed = 0, running = 0;
-        double rate[2] = {0, 0}, weight_done[2] = {0, 0}, left[2] = {0, 0};
+        double rate[2] = {0, 0}, weight_done[2] = {0, 0}, left[2] = {0, 0}, ran[2] = {0, 0};
+        const auto now = std::chrono::steady_clock::now();
         {
             std::lock_guard lk(mu_);
             for (const auto& t : tasks_) {
                 const int k = t.type == task::kind::column ? 0 : 1;
                 if (k == 1) ++points;
-                if (t.st == task::state::skipped) { if (k == 1) ++skipped; continue; }
+                if (t.st == task::state::skipped) {
+                    if (k == 1) ++skipped;
+                    if (t.earlier_wall > 0) { rate[k] += t.earlier_wall; weight_done[k] += t.weight; }
+                    continue;
+                }
                 if (t.st == task::state::done) {
                     if (k == 1) ++done;
                     if (t.message != "verified") { rate[k] += t.wall; weight_done[k] += t.weight; }
@@ -676,7 +698,10 @@ private:
                     if (k == 1) ++failed;
                 } else {
                     left[k] += t.weight;
-                    if (t.st == task::state::running && k == 1) ++running;
+                    if (t.st == task::state::running) {
+                        ran[k] += std::chrono::duration<double>(now - t.started).count();
+                        if (k == 1) ++running;
+                    }
                 }
             }
         }
@@ -686,10 +711,10 @@ private:
             const double r = weight_done[k] > 0 ? rate[k] / weight_done[k]
                                                 : (weight_done[1 - k] > 0 ? rate[1 - k] / weight_done[1 - k] : -1);
             if (left[k] > 0 && r < 0) known = false;
-            if (left[k] > 0 && r >= 0) eta += r * left[k];
+            if (left[k] > 0 && r >= 0) eta += std::max(r * left[k] - ran[k], 0.0);
         }
         eta /= jobs_;
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        const double elapsed = std::chrono::duration<double>(now - start_).count();
         std::ostringstream os;
         os << "grandis study: " << done + skipped << "/" << points << " points finished (" << skipped << " earlier), "
            << running << " running, " << failed << " failed; elapsed " << clock_text(elapsed) << ", ETA "
@@ -801,6 +826,7 @@ int run_study(int argc, char** argv) {
             const fs::path js = dir / "points" / (t.id + ".json"), csv = dir / "points" / (t.id + ".csv");
             if (point_intact(js, csv, t, why)) {
                 t.st = task::state::skipped;
+                t.earlier_wall = earlier_wall_time(js);
             } else if (!why.empty()) {
                 std::cerr << "grandis study: " << t.id << ": " << why << "; running it again\n";
                 std::error_code ec;

@@ -1,7 +1,8 @@
 // `grandis study` runs a study file's points, resumes after a kill or a signal to the
 // results of an uninterrupted run (byte for byte, whatever the worker count), skips what
 // is finished, runs again a point whose files are damaged, and refuses a bad study file
-// naming its line, field, value and valid range (exit 2, nothing on stdout).
+// naming its line, field, value and valid range (exit 2, nothing on stdout), and gives a
+// resumed study an ETA from the points an earlier run finished.
 //
 // Scene: one geometry (D_s = 8 mm, D_o = 5 mm, d = 1 mm, 40 grains; 30 under the
 // sanitizers), 3 seeds, pistons 0 and 5 g, discharges of 0.05 s (0.03 s); checkpoints
@@ -19,6 +20,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -194,6 +196,41 @@ TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study
     write_bytes(study, read_bytes(study) + "geometry b Ds=0.008 Do=0.005 seeds=1\nmasses 0\n");
     const auto r4 = run_program(GRANDIS_CLI, common + cut.string());
     CHECK(r4.out.find("\"points\": 7, \"ran\": 1, \"skipped\": 6") != std::string::npos);
+    fs::remove_all(root);
+}
+
+TEST_CASE("a study resumed in pieces has an ETA from its first progress line: points finished earlier give the rate") {
+    // A third piston on a verified column: no task of this run of the program has finished
+    // while it runs, so only the two points of the earlier run can give the rate.
+    const fs::path root = fs::temp_directory_path() / ("grandis_study_eta_" + std::to_string(getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const fs::path f = root / "eta.study", out = root / "out";
+#ifdef GRANDIS_SANITIZE_BUILD
+    const std::string g = "100", t = "0.1";
+#else
+    const std::string g = "200", t = "0.3";
+#endif
+    auto study = [&](const std::string& masses) {
+        write_bytes(f, "defaults d=0.001 rho=2500 dt=5e-6 sample_interval=0.002 ke_threshold=1e-9 stall_time=0.05 seeds=1\n"
+                       "geometry c Ds=0.008 Do=0.005 grains=" + g + " t_max=" + t + "\nmasses " + masses + "\n");
+        return run_program(GRANDIS_CLI, "study --file " + f.string() + " --out " + out.string() + " --jobs 1 --progress-every 0.01");
+    };
+    const auto first = study("0 0.005");
+    INFO("first stderr: " << first.err);
+    REQUIRE(first.status == 0);
+    const auto again = study("0 0.005 0.01");
+    INFO("second stderr: " << again.err);
+    REQUIRE(again.status == 0);
+    CHECK(again.err.find("3/3 points finished (2 earlier)") != std::string::npos);
+    std::size_t while_running = 0;
+    std::istringstream lines(again.err);
+    for (std::string line; std::getline(lines, line);) {
+        if (line.find(" running, ") == std::string::npos) continue;
+        CHECK(line.find("ETA ?") == std::string::npos);
+        if (line.find(" 1 running, ") != std::string::npos) ++while_running;
+    }
+    CHECK(while_running >= 1); // lines printed while the point ran (~1 s; a line every 0.2 s)
     fs::remove_all(root);
 }
 
