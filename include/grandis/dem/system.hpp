@@ -752,14 +752,21 @@ private:
                 for (int c = 0; c < 6; ++c) F[c] = buf_.data() + (static_cast<std::size_t>(t - 1) * 6 + c) * n;
             }
             const std::size_t r0 = split_[static_cast<std::size_t>(t)], r1 = split_[static_cast<std::size_t>(t) + 1];
-            // Only the range this thread's pairs reach is cleared (and summed below).
-            const std::size_t z0 = t == 0 ? 0 : r0, z1 = t == 0 ? n : reach_[static_cast<std::size_t>(t)];
+            // Only the range this thread's pairs reach is cleared (and summed below); the
+            // grains beyond thread 0's reach are cleared after the barrier, by their owners.
+            const std::size_t z0 = t == 0 ? 0 : r0, z1 = reach_[static_cast<std::size_t>(t)];
             for (int c = 0; c < 6; ++c) std::fill(F[c] + z0, F[c] + z1, 0.0);
             step_tally& acc = part[static_cast<std::size_t>(t)];
             if (check_pairs) pair_forces<Advance, true>(r0, r1, F, acc);
             else pair_forces<Advance, false>(r0, r1, F, acc);
 #pragma omp barrier
-            const auto [lo, hi] = chunk(n);
+            const std::size_t lo = wall_split_[static_cast<std::size_t>(t)], hi = wall_split_[static_cast<std::size_t>(t) + 1];
+            {
+                double* M[6] = {fx.v_.data(), fy.v_.data(), fz.v_.data(), tx.v_.data(), ty.v_.data(), tz.v_.data()};
+                const std::size_t c0 = std::max(lo, reach_[0]);
+                if (c0 < hi)
+                    for (int c = 0; c < 6; ++c) std::fill(M[c] + c0, M[c] + hi, 0.0);
+            }
             double* pf = profiling ? prof.data() + static_cast<std::size_t>(t) * nbins : nullptr;
             auto& fresh = wall_new_[static_cast<std::size_t>(t)];
             for (int u = 1; u < team; ++u) { // in thread order: the sums do not depend on timing
@@ -804,6 +811,7 @@ private:
     std::vector<double> buf_;
     std::vector<std::size_t> split_;
     std::vector<std::size_t> reach_; ///< reach_[u]: one past the last grain thread u's pairs write
+    std::vector<std::size_t> wall_split_; ///< thread u's grains for walls, reduction and kick: [wall_split_[u], wall_split_[u + 1])
     std::vector<std::vector<new_wall_history>> wall_new_; ///< per thread: wall histories of grains without a row
     int team_{1 << 30}; ///< the team of the last force evaluation (capped by `threads`)
     bool piston_fresh_{false}; ///< placed since the last step: at rest, never kicked
@@ -921,14 +929,38 @@ private:
     }
 
     // Rows split so that each of T threads gets about the same number of list entries.
+    // The work of a force evaluation split over a team, at each rebuild (and on restore),
+    // from saved state only (the list and the positions at the last rebuild, x0), so that a
+    // restored run splits as the uninterrupted one did and sums in the same order.
+    // Pairs: thread u owns rows [split_[u], split_[u + 1]); a row costs one unit, an entry
+    // one, and an entry whose grains overlapped at the rebuild pair_contact_weight more (a
+    // contact costs several distance tests; splitting by entries alone left the thread with
+    // the dense bottom of a discharging column 20 % more pair work than the other).
+    // Walls, the reduction and the kick: thread u owns grains [wall_split_[u],
+    // wall_split_[u + 1]); a grain costs one unit, wall_contact_weight more if it was within
+    // its radius and the skin of the side wall or the base plane at the rebuild.
+    static constexpr std::size_t pair_contact_weight = 12, wall_contact_weight = 6;
     void make_split(int team) {
         const std::size_t n = size(), T = static_cast<std::size_t>(team);
-        split_.assign(T + 1, n);
-        split_[0] = 0;
-        const std::size_t total = row_start.v_[n] + n; // entries plus one unit per row
-        std::size_t t = 1;
-        for (std::size_t i = 0; i < n && t < T; ++i)
-            while (t < T && row_start.v_[i] + i >= total * t / T) split_[t++] = i;
+        std::vector<std::size_t> work(n + 1, 0); // cumulative
+        for (std::size_t i = 0; i < n; ++i) {
+            std::size_t w = 1 + (row_start.v_[i + 1] - row_start.v_[i]);
+            for (std::uint32_t k = row_start.v_[i]; k < row_start.v_[i + 1]; ++k) {
+                const std::size_t j = nbr.v_[k];
+                const double dx = x0.v_[i] - x0.v_[j], dy = y0.v_[i] - y0.v_[j], dz = z0.v_[i] - z0.v_[j];
+                const double c = radius.v_[i] + radius.v_[j];
+                if (dx * dx + dy * dy + dz * dz < c * c) w += pair_contact_weight;
+            }
+            work[i + 1] = work[i] + w;
+        }
+        auto cut = [&](std::vector<std::size_t>& out) {
+            out.assign(T + 1, n);
+            out[0] = 0;
+            std::size_t t = 1;
+            for (std::size_t i = 0; i < n && t < T; ++i)
+                while (t < T && work[i] >= work[n] * t / T) out[t++] = i;
+        };
+        cut(split_);
         // Thread u writes forces to grains [split_[u], reach_[u]) only: its rows and their
         // partners (a half list's partners follow the owner).
         reach_.assign(T, 0);
@@ -938,6 +970,13 @@ private:
                 top = std::max<std::size_t>(top, nbr.v_[k] + 1);
             reach_[u] = top;
         }
+        for (std::size_t i = 0; i < n; ++i) {
+            const double r = radius.v_[i], rxy2 = x0.v_[i] * x0.v_[i] + y0.v_[i] * y0.v_[i];
+            const double inner = walls.silo_radius - r - skin;
+            const bool near = (walls.side && (inner <= 0 || rxy2 > inner * inner)) || (walls.base && z0.v_[i] < r + skin);
+            work[i + 1] = work[i] + 1 + (near ? wall_contact_weight : 0);
+        }
+        cut(wall_split_);
     }
 
     // Advance: add v_t dt to each history (a step's evaluation); else evaluate the stored
