@@ -14,16 +14,25 @@
 # those after. Prints the load (uptime) before and after, each run's particle-steps/s,
 # the final state hashes of both builds (equal: the same trajectory bit for bit), the
 # bytes per grain (of the builds that print it), the medians and the ratios.
+# WAIT=default|active|passive: OpenMP's wait policy for the runs. default (OMP_WAIT_POLICY
+# unset, what `grandis dem` and `grandis study` get) spins a while in a barrier, then sleeps;
+# passive sleeps at once (fair to other work on a shared machine, slow barriers).
 set -euo pipefail
 base=$1 new=$2 runs=${3:-5} steps=${4:-4000} state=${5:-/tmp/dem_speed_state.bin} grains=${6:-3000}
+wait=${WAIT:-default}
 [[ -f $state ]] || "$base" --prepare "$state" --grains "$grains" > /dev/null
 echo "load before: $(uptime)"
+echo "OpenMP wait policy: $wait"
 declare -A wall cpu m hash bytes
 for ((k = 0; k < runs; ++k)); do
     for t in 1 2; do
         for which in base new; do
             bin=$base; [[ $which == new ]] && bin=$new
-            line=$(OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive} "$bin" --state "$state" --steps "$steps" --threads "$t" --grains "$grains")
+            if [[ $wait == default ]]; then
+                line=$(env -u OMP_WAIT_POLICY "$bin" --state "$state" --steps "$steps" --threads "$t" --grains "$grains")
+            else
+                line=$(OMP_WAIT_POLICY=$wait "$bin" --state "$state" --steps "$steps" --threads "$t" --grains "$grains")
+            fi
             w=$(sed -n 's/.*"particle_steps_per_second": \([0-9.e+]*\).*/\1/p' <<< "$line")
             c=$(sed -n 's/.*"particle_steps_per_cpu_second": \([0-9.e+]*\).*/\1/p' <<< "$line")
             wall[$which$t]="${wall[$which$t]:-} $w"
