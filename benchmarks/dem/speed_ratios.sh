@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Speed ratios of two builds of the DEM kernel in one run (docs/performance.md):
 # dem_kernel_speed of a baseline build and of the current build, run alternately on the
-# same saved discharge state, on 1 and 2 threads; medians of RUNS runs each.
+# same saved discharge state (base first in even runs, new first in odd ones: the same
+# binary against itself gave 0.95 at 1 thread with base always first), on 1 and 2
+# threads; medians of RUNS runs each.
 #
 #   benchmarks/dem/speed_ratios.sh BASE_BIN NEW_BIN [RUNS=5] [STEPS=4000] [STATE=/tmp/dem_speed_state.bin] [GRAINS=3000]
 #
@@ -26,7 +28,8 @@ echo "OpenMP wait policy: $wait"
 declare -A wall cpu m hash bytes
 for ((k = 0; k < runs; ++k)); do
     for t in 1 2; do
-        for which in base new; do
+        order="base new"; ((k % 2)) && order="new base" # alternate which goes first: no order bias
+        for which in $order; do
             bin=$base; [[ $which == new ]] && bin=$new
             if [[ $wait == default ]]; then
                 line=$(env -u OMP_WAIT_POLICY "$bin" --state "$state" --steps "$steps" --threads "$t" --grains "$grains")

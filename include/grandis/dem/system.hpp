@@ -942,6 +942,12 @@ private:
     static constexpr std::size_t pair_contact_weight = 12, wall_contact_weight = 6;
     void make_split(int team) {
         const std::size_t n = size(), T = static_cast<std::size_t>(team);
+        if (T == 1) { // one thread owns everything: no weights to compute
+            split_ = {0, n};
+            wall_split_ = {0, n};
+            reach_ = {n};
+            return;
+        }
         std::vector<std::size_t> work(n + 1, 0); // cumulative
         for (std::size_t i = 0; i < n; ++i) {
             std::size_t w = 1 + (row_start.v_[i + 1] - row_start.v_[i]);
