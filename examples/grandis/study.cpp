@@ -266,6 +266,7 @@ struct task {
     double weight{0};                  ///< for the ETA: grains
     double wall{0};                    ///< s of wall time in this run of the program
     double earlier_wall{-1};           ///< a point finished earlier: its run's wall time (s); -1 unknown or resumed
+    bool partial{false};               ///< went on from a checkpoint: its wall time is only the last piece's
     std::chrono::steady_clock::time_point started{}; ///< when this run of the program started it
     std::string message;
 };
@@ -561,6 +562,7 @@ private:
         if (fs::exists(ckpt, ec)) {
             try {
                 sim.emplace(dem::silo_simulation::restart(ckpt.string(), c));
+                t.partial = true;
             } catch (const std::exception& e) {
                 note(t.id + ": its checkpoint is not usable (" + e.what() + "); starting it again");
                 sim.reset();
@@ -593,6 +595,7 @@ private:
             try {
                 sim.emplace(dem::silo_simulation::restart(ckpt.string(), c));
                 resumed = true;
+                t.partial = true;
             } catch (const std::exception& e) {
                 note(t.id + ": its checkpoint is not usable (" + e.what() + "); starting it again from the column");
                 sim.reset();
@@ -675,8 +678,9 @@ private:
     // wall time per grain of the tasks finished (columns and points apart) to the tasks left,
     // over the workers. Finished tasks: those of this run of the program, and the points an
     // earlier run finished in one piece (their JSON's wall time), so that a study resumed in
-    // pieces has an ETA from its first line. A running task is credited with the wall time
-    // it has run so far.
+    // pieces has an ETA from its first line. A task that went on from a checkpoint gives no
+    // rate (its wall time is only its last piece's). A running task is credited with the
+    // wall time it has run so far.
     void progress(bool tty, bool final) {
         std::size_t points = 0, done = 0, skipped = 0, failed = 0, running = 0;
         double rate[2] = {0, 0}, weight_done[2] = {0, 0}, left[2] = {0, 0}, ran[2] = {0, 0};
@@ -693,7 +697,7 @@ private:
                 }
                 if (t.st == task::state::done) {
                     if (k == 1) ++done;
-                    if (t.message != "verified") { rate[k] += t.wall; weight_done[k] += t.weight; }
+                    if (t.message != "verified" && !t.partial) { rate[k] += t.wall; weight_done[k] += t.weight; }
                 } else if (t.st == task::state::failed) {
                     if (k == 1) ++failed;
                 } else {
