@@ -5,8 +5,11 @@ Model, per (geometry, seed) and point, in grain-seconds G (grains in the silo ti
 simulated time), CPU seconds = G / dt / R:
   column (pour, settle):    G_col = 1088 (N / 5000) (H / H_0)          [pilot: 1088 for 5000 grains, D_s = 12 mm]
   piston settling:          G_p   = 0.08 s N                            [pilot: 200-525 for 5000 grains]
-  discharge:                G_d   = 5098 (N / 5000)^2 (12 mm / D_s)^2 f(P) (Q_free(6 mm) / Q_free(D_o))
-with H the column height (N / D_s^2), f(P) the discharge's grain-seconds relative to the
+  discharge:                G_d   = 5098 (N / 5000)^2 f(P) (Q_free(6 mm) / Q_free(D_o))
+(N grains leave at a rate that does not depend on D_s: G_d ~ N^2 / Q; the D_s sweep's
+points at 40 kPa took 144 s and 711 s of one thread for 3100 and 7000 grains, a ratio of
+4.9 against (7000 / 3100)^2 = 5.1), with H the column height (N / D_s^2), f(P) the
+discharge's grain-seconds relative to the
 free one (pilot: 1, 0.81, 0.65, 0.52 at 0, 10, 30, 61 kPa; extrapolated beyond),
 Q_free ~ (D_o - 1.72 d)^2.5, and R = 7e6 particle-steps per CPU second (the pilots' rate
 on this 2-core machine under load, one thread, nice 10). Points of one geometry and seed
@@ -67,7 +70,7 @@ def cost(geoms, seen):
                 seen.add(col)
             for key in pts:
                 p = key[1]
-                G = (0.08 * n if p > 0 else 0) + 5098 * (n / 5000) ** 2 * (0.012 / ds) ** 2 * f_of_p(p) * q_ratio
+                G = (0.08 * n if p > 0 else 0) + 5098 * (n / 5000) ** 2 * f_of_p(p) * q_ratio
                 cpu += G / dt / R
                 seen.add(key)
     return cpu
