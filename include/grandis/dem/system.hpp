@@ -928,7 +928,6 @@ private:
         a = std::move(out);
     }
 
-    // Rows split so that each of T threads gets about the same number of list entries.
     // The work of a force evaluation split over a team, at each rebuild (and on restore),
     // from saved state only (the list and the positions at the last rebuild, x0), so that a
     // restored run splits as the uninterrupted one did and sums in the same order.
