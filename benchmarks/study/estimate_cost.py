@@ -15,6 +15,11 @@ Q_free ~ (D_o - 1.72 d)^2.5, and R = 7e6 particle-steps per CPU second (the pilo
 on this 2-core machine under load, one thread, nice 10). Points of one geometry and seed
 share one column; a point listed in several files is counted in each file, once in the
 total.
+The machine hours on 2 workers assume the tasks spread evenly over them; a file of few
+long chains (a column and its points run one after the other, e.g. paper_silo.study, or
+fig6b_silo.study's three seeds) takes longer: run a single chain with --threads 2 and
+divide its CPU hours by the two-thread speed-up (1.6-1.85 on this machine). The rate R is
+the 3000-7000-grain one; at 3e4 grains the kernel runs at about 0.68 of it.
 Usage: estimate_cost.py FILE...   (prints CPU hours per file and the machine hours on 2 workers)
 """
 import math, sys
