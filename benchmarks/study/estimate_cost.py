@@ -18,7 +18,7 @@ total.
 The machine hours on 2 workers assume the tasks spread evenly over them; a file of few
 long chains (a column and its points run one after the other, e.g. paper_silo.study, or
 fig6b_silo.study's three seeds) takes longer: run a single chain with --threads 2 and
-divide its CPU hours by the two-thread speed-up (1.6-1.85 on this machine). The rate R is
+divide its CPU hours by the two-thread speed-up (about 1.6 on this machine). The rate R is
 the 3000-7000-grain one; at 3e4 grains the kernel runs at about 0.68 of it.
 Usage: estimate_cost.py FILE...   (prints CPU hours per file and the machine hours on 2 workers)
 """
