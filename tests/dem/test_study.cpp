@@ -6,7 +6,8 @@
 //
 // Scene: one geometry (D_s = 8 mm, D_o = 5 mm, d = 1 mm, 40 grains; 30 under the
 // sanitizers), 3 seeds, pistons 0 and 5 g, discharges of 0.05 s (0.03 s); checkpoints
-// every 0.02 s of wall time. The kill comes once a point has written a checkpoint.
+// every 0.02 s of wall time (0.005 s in the interrupted runs). The kill comes once a point
+// has written its first checkpoint.
 #include <doctest/doctest.h>
 
 #include <signal.h>
@@ -102,8 +103,12 @@ std::map<std::string, ino_t> point_checkpoints(const fs::path& out) {
     return r;
 }
 
-// Runs the study in `out` and sends `signo` once a point has written a new checkpoint;
-// the exit status (negative: killed by that signal).
+// Runs the study in `out` and sends `signo` once a point that had no checkpoint before
+// this run has written its first one: such a point has run only one checkpoint interval
+// (5 ms of wall time), far from its end, so it is surely still running when the signal
+// comes. (A point resumed from an earlier checkpoint may be writing its last one, and end
+// between the check and the signal: a stop that finds no point running saves nothing.)
+// The exit status (negative: killed by that signal).
 int run_and_stop(const std::string& args, const fs::path& out, const fs::path& log, int signo) {
     const auto before = point_checkpoints(out);
     const pid_t pid = spawn(args, log);
@@ -111,9 +116,9 @@ int run_and_stop(const std::string& args, const fs::path& out, const fs::path& l
     for (;;) {
         bool fresh = false;
         for (const auto& [path, inode] : point_checkpoints(out))
-            if (!before.count(path) || before.at(path) != inode) fresh = true;
+            if (!before.count(path)) fresh = true;
         if (fresh) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
         int st = 0;
         if (waitpid(pid, &st, WNOHANG) == pid) FAIL("the study ended before a point wrote a checkpoint");
         if (std::chrono::steady_clock::now() - start > std::chrono::seconds(120)) {
@@ -133,6 +138,8 @@ TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study
     fs::create_directories(root);
     const fs::path study = write_study(root), ref = root / "ref", cut = root / "cut";
     const std::string common = "study --file " + study.string() + " --json --checkpoint-wall 0.02 --out ";
+    // The interrupted runs write checkpoints more often (the results do not depend on it).
+    const std::string often = "study --file " + study.string() + " --json --checkpoint-wall 0.005 --out ";
     const auto r0 = run_program(GRANDIS_CLI, common + ref.string() + " --jobs 1");
     INFO("stderr: " << r0.err);
     REQUIRE(r0.status == 0);
@@ -146,8 +153,8 @@ TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study
     REQUIRE(want.size() == 12);
 
     // SIGKILL, then SIGTERM, then to the end; two workers this time.
-    CHECK(run_and_stop(common + cut.string() + " --jobs 2", cut, root / "kill", SIGKILL) == -SIGKILL);
-    const int st = run_and_stop(common + cut.string() + " --jobs 2", cut, root / "term", SIGTERM);
+    CHECK(run_and_stop(often + cut.string() + " --jobs 2", cut, root / "kill", SIGKILL) == -SIGKILL);
+    const int st = run_and_stop(often + cut.string() + " --jobs 2", cut, root / "term", SIGTERM);
     CHECK(st == 128 + SIGTERM);
     CHECK(read_bytes(root / "term.out").empty());
     CHECK(read_bytes(root / "term.err").find("rerun the same command to go on") != std::string::npos);
