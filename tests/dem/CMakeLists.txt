@@ -85,8 +85,10 @@ grandis_add_test(test_dem_settled SOURCES test_settled.cpp LIBS grandis::dem LAB
 set_tests_properties(test_dem_settled PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 
 # `grandis study`: resumed after SIGKILL and SIGTERM to the uninterrupted results,
-# finished points skipped, damaged ones run again, bad study files refused by line.
+# finished points skipped, damaged ones run again, bad study files refused by line; the
+# committed study files parse and the committed points are finished points of their scenes.
 grandis_add_test(test_dem_study SOURCES test_study.cpp LABELS dem TIMEOUT 300)
-target_compile_definitions(test_dem_study PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+target_compile_definitions(test_dem_study PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>"
+                           GRANDIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_dem_study grandis_cli)
 set_tests_properties(test_dem_study PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

@@ -2,7 +2,8 @@
 // results of an uninterrupted run (byte for byte, whatever the worker count), skips what
 // is finished, runs again a point whose files are damaged, and refuses a bad study file
 // naming its line, field, value and valid range (exit 2, nothing on stdout), and gives a
-// resumed study an ETA from the points an earlier run finished.
+// resumed study an ETA from the points an earlier run finished; and checks the committed
+// study files against the committed points.
 //
 // Scene: one geometry (D_s = 8 mm, D_o = 5 mm, d = 1 mm, 40 grains; 30 under the
 // sanitizers), 3 seeds, pistons 0 and 5 g, discharges of 0.05 s (0.03 s); checkpoints
@@ -275,5 +276,58 @@ TEST_CASE("a bad study file is refused naming the line, the field, the value and
     CHECK(r.status == 2);
     CHECK(r.out.empty());
     CHECK(r.err.find("cannot read the study file") != std::string::npos);
+    fs::remove_all(root);
+}
+
+// The committed study: every file in benchmarks/study parses, and every point it lists
+// whose files are committed (benchmarks/study/results/points, or stiffness/points for the
+// stiffness check) is intact and of the file's scene: `--plan` calls it finished. A study
+// file whose scene drifted from the committed results (a changed dt, grain count or
+// material) would list that point "to run" and fail here. The plan runs on a copy, so a
+// study running in the committed folder does not matter.
+TEST_CASE("the committed study files parse, and the committed points are finished points of their scenes") {
+    const fs::path source = GRANDIS_SOURCE_DIR, studies = source / "benchmarks" / "study";
+    const fs::path root = fs::temp_directory_path() / ("grandis_study_committed_" + std::to_string(getpid()));
+    fs::remove_all(root);
+    int files = 0, committed_listed = 0;
+    std::map<std::string, bool> listed; // committed point -> listed by some file
+    for (const auto& e : fs::directory_iterator(studies)) {
+        if (e.path().extension() != ".study") continue;
+        ++files;
+        const bool stiffness = e.path().stem() == "stiffness_check";
+        const fs::path committed = studies / (stiffness ? "stiffness" : "results") / "points";
+        const fs::path out = root / e.path().stem();
+        fs::create_directories(out / "points");
+        for (const auto& p : fs::directory_iterator(committed)) {
+            fs::copy_file(p.path(), out / "points" / p.path().filename());
+            if (p.path().extension() == ".json") listed.emplace(p.path().stem().string(), false);
+        }
+        const auto r = run_program(GRANDIS_CLI, "study --file " + e.path().string() + " --out " + out.string() + " --plan");
+        INFO(e.path().filename().string() << ": " << r.err);
+        REQUIRE(r.status == 0);
+        std::istringstream lines(r.out);
+        std::string id, state;
+        int points = 0;
+        for (std::string line; std::getline(lines, line);) {
+            const auto sp = line.find(' ');
+            if (sp == std::string::npos || line.find(" points, ") != std::string::npos) continue;
+            id = line.substr(0, sp);
+            state = line.substr(sp + 1);
+            ++points;
+            if (fs::exists(committed / (id + ".json"))) {
+                INFO(id);
+                CHECK(state == "finished");
+                listed[id] = true;
+                ++committed_listed;
+            }
+        }
+        CHECK(points > 0);
+    }
+    CHECK(files >= 8);
+    CHECK(committed_listed > 0);
+    for (const auto& [id, seen] : listed) {
+        INFO(id << " is committed but no study file lists it");
+        CHECK(seen);
+    }
     fs::remove_all(root);
 }
