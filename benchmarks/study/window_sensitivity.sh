@@ -4,7 +4,8 @@
 # Figs. 2-7) and 0.07 s after the same 0.1 s skip. Writes
 # docs/figures/study/window_sensitivity.csv (one row per point and window) and prints a
 # summary in Markdown: per point, Q_end at each window, the spread (max/min - 1) and
-# whether the 0.03 s and 0.07 s intervals overlap. No DEM run; about 10 s.
+# whether the 0.03 s and 0.07 s intervals overlap. A fit that resolves no rise has nan in
+# its cells and converged_flag 0. No DEM run; about 20 s.
 # From the repository root, after building grandis_cli:
 #   bash benchmarks/study/window_sensitivity.sh > docs/figures/study/window_sensitivity.md
 # The program: $GRANDIS_BIN if set, else build/release/bin/grandis.
@@ -36,12 +37,12 @@ f = r.get("fit", {})
 def cells(q):
     x = f.get(q)
     if not x or x.get("value") is None:
-        return ["", "", ""]
+        return ["nan", "nan", "nan"]
     return [repr(x["value"]), repr(x["lower_95"]), repr(x["upper_95"])]
 md = f.get("M_decay_kg")
 ok = all(f.get(q) and f[q].get("value") is not None for q in ("Q_ini_kg_per_s", "Q_end_kg_per_s"))
 print(",".join([sys.argv[2], repr(P), sys.argv[3]] + cells("Q_ini_kg_per_s") + cells("Q_end_kg_per_s")
-               + [repr(md["value"]) if md and md.get("value") is not None else "", "1" if ok else "0"]))' "$j" "$id" "$w" >> "$tmp"
+               + [repr(md["value"]) if md and md.get("value") is not None else "nan", "1" if ok else "0"]))' "$j" "$id" "$w" >> "$tmp"
     done
 done
 mv "$tmp" "$out"
