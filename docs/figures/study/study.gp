@@ -8,6 +8,7 @@ set grid lc rgb "#dddddd"
 set key top left box opaque font ",9"
 set style line 1 lc rgb "#1b9e77" pt 7 ps 0.8
 set style line 2 lc rgb "#d95f02" pt 5 ps 0.8
+set style line 3 lc rgb "#555555" pt 6 ps 1.0
 
 # ---- Fig. 2: Q(t) and Q/Q_free against M, reference geometry, one seed per pressure
 stats "fig2_dem.csv" skip 1 using 1 nooutput
@@ -61,8 +62,9 @@ set xlabel "P (Pa)"
 set ylabel "Q / Q_{free}"
 set key top left
 set title "Q_{ini} and Q_{end} against the piston pressure (D_s = 12 d, D_o = 6 d, glass)"
-plot "fig3_pressure.csv" skip 1 using 1:6:7:8 with yerrorbars ls 2 title "DEM Q_{end} (95 %)", \
-     "fig3_pressure.csv" skip 1 using 1:3:4:5 with yerrorbars ls 1 title "DEM Q_{ini} (95 %)", \
+plot "fig3_pressure.csv" skip 1 using 1:($9 > 0 ? $6 : 1/0):7:8 with yerrorbars ls 2 title "DEM Q_{end} (95 %)", \
+     "fig3_pressure.csv" skip 1 using 1:($9 > 0 ? $3 : 1/0):4:5 with yerrorbars ls 1 title "DEM Q_{ini} (95 %)", \
+     "fig3_pressure.csv" skip 1 using 1:($9 > 0 ? 1/0 : $3):4:5 with yerrorbars ls 3 title "DEM mean rate, no rise resolved (95 %)", \
      "fig3_theory.csv" skip 1 using 1:3 with lines lw 2 lc rgb "#d95f02" title "theory Q_{end}, Eq. (eq-q-inf)", \
      "fig3_theory.csv" skip 1 using 1:2 with lines lw 2 lc rgb "#1b9e77" title "theory Q_{ini}, Eq. (eq-q-asint-inf)", \
      "fig3_theory.csv" skip 1 using 1:4 with lines lw 1.5 dt 2 lc rgb "#7570b3" title "Eq. (eq:scaling), {/Symbol c} = 0.25", \
@@ -79,8 +81,9 @@ set key top left font ",8"
 set xrange [800:15000]
 set xlabel "{/Symbol r} (kg/m^3)"
 set xtics (1000, 2000, 3000, 5000, 10000)
-plot "fig4_density.csv" skip 1 using 1:6:7:8 with yerrorbars ls 2 title "Q_{end}", \
-     "fig4_density.csv" skip 1 using 1:3:4:5 with yerrorbars ls 1 title "Q_{ini}", \
+plot "fig4_density.csv" skip 1 using 1:($9 > 0 ? $6 : 1/0):7:8 with yerrorbars ls 2 title "Q_{end}", \
+     "fig4_density.csv" skip 1 using 1:($9 > 0 ? $3 : 1/0):4:5 with yerrorbars ls 1 title "Q_{ini}", \
+     "fig4_density.csv" skip 1 using 1:($9 > 0 ? 1/0 : $3):4:5 with yerrorbars ls 3 title "mean rate (no rise resolved; not fitted)", \
      NaN with lines lw 2 lc rgb "#d95f02" title "theory Q_{end}", NaN with lines lw 2 lc rgb "#1b9e77" title "theory Q_{ini}", \
      NaN with lines lw 1.5 dt 2 lc rgb "#7570b3" title "Eq. (eq:scaling)", NaN with lines lw 3 lc rgb "#666666" title "fitted power laws", \
      "fig4_density_theory.csv" skip 1 using 1:3 with lines lw 2 lc rgb "#d95f02" notitle, \
@@ -91,8 +94,9 @@ plot "fig4_density.csv" skip 1 using 1:6:7:8 with yerrorbars ls 2 title "Q_{end}
 set xrange [2:10]
 set xtics (2, 3, 4, 5, 6, 8, 10)
 set xlabel "D_o - k d (mm)"
-plot "fig5_orifice.csv" skip 1 using ($1 * 1000):6:7:8 with yerrorbars ls 2 title "Q_{end}", \
-     "fig5_orifice.csv" skip 1 using ($1 * 1000):3:4:5 with yerrorbars ls 1 title "Q_{ini}", \
+plot "fig5_orifice.csv" skip 1 using ($1 * 1000):($9 > 0 ? $6 : 1/0):7:8 with yerrorbars ls 2 title "Q_{end}", \
+     "fig5_orifice.csv" skip 1 using ($1 * 1000):($9 > 0 ? $3 : 1/0):4:5 with yerrorbars ls 1 title "Q_{ini}", \
+     "fig5_orifice.csv" skip 1 using ($1 * 1000):($9 > 0 ? 1/0 : $3):4:5 with yerrorbars ls 3 title "mean rate (no rise resolved; not fitted)", \
      "fig5_orifice_theory.csv" skip 1 using ($1 * 1000):3 with lines lw 2 lc rgb "#d95f02" notitle, \
      "fig5_orifice_theory.csv" skip 1 using ($1 * 1000):2 with lines lw 2 lc rgb "#1b9e77" notitle, \
      "fig5_orifice_theory.csv" skip 1 using ($1 * 1000):4 with lines lw 1.5 dt 2 lc rgb "#7570b3" notitle, \
@@ -101,8 +105,9 @@ plot "fig5_orifice.csv" skip 1 using ($1 * 1000):6:7:8 with yerrorbars ls 2 titl
 set xrange [6:25]
 set xtics (6, 8, 10, 12, 16, 20, 25)
 set xlabel "D_s (mm)"
-plot "fig6_silo.csv" skip 1 using ($1 * 1000):6:7:8 with yerrorbars ls 2 title "Q_{end}", \
-     "fig6_silo.csv" skip 1 using ($1 * 1000):3:4:5 with yerrorbars ls 1 title "Q_{ini}", \
+plot "fig6_silo.csv" skip 1 using ($1 * 1000):($9 > 0 ? $6 : 1/0):7:8 with yerrorbars ls 2 title "Q_{end}", \
+     "fig6_silo.csv" skip 1 using ($1 * 1000):($9 > 0 ? $3 : 1/0):4:5 with yerrorbars ls 1 title "Q_{ini}", \
+     "fig6_silo.csv" skip 1 using ($1 * 1000):($9 > 0 ? 1/0 : $3):4:5 with yerrorbars ls 3 title "mean rate (no rise resolved; not fitted)", \
      "fig6_silo_theory.csv" skip 1 using ($1 * 1000):3 with lines lw 2 lc rgb "#d95f02" notitle, \
      "fig6_silo_theory.csv" skip 1 using ($1 * 1000):2 with lines lw 2 lc rgb "#1b9e77" notitle, \
      "fig6_silo_theory.csv" skip 1 using ($1 * 1000):4 with lines lw 1.5 dt 2 lc rgb "#7570b3" notitle, \
