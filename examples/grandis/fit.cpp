@@ -151,7 +151,7 @@ std::map<std::string, double> read_summary(const std::string& path) {
 int run_fit(int argc, char** argv) {
     return cli::guarded("grandis fit", [&]() -> int {
         scene<double> s = dem::silo_config{}.physics;  // grandis dem's reference scene
-        double initial_mass = 0, window = 0.1, stride = 0, skip = 0, mass_min = 0;
+        double initial_mass = 0, window = 0.1, stride = 0, skip = 0, mass_min = 0, window_spread = 0.4;
         bool json = false;
         std::string log_path, summary_path, csv_path, closure_name = "walters";
         cli::options o("grandis fit",
@@ -167,6 +167,8 @@ int run_fit(int argc, char** argv) {
         o.add("stride", stride, "s", "start-to-start distance of the windows (0: the window, disjoint windows)");
         o.add("skip", skip, "s", "leave out the first seconds of the discharge (the start-up)");
         o.add("M-min", mass_min, "kg", "fit only windows whose mean mass in the silo is at least this (leave out the final drop)");
+        o.add("window-spread", window_spread, "1",
+              "refit with windows (1 -+ this) x --window and report half the spread of the estimates (0: --window alone)");
         cli::add_scene_flags(o, s, initial_mass);
         cli::add_closure_flag(o, closure_name);
         o.add("csv", csv_path, "FILE", "write the windowed Q(M) and the fitted curve here, the fit in FILE.json");
@@ -234,21 +236,24 @@ int run_fit(int argc, char** argv) {
         if (!o.given("M0")) initial_mass = log.mass.front();
         validate_mass("initial_mass", initial_mass);
 
-        std::vector<analysis::windowed_rate> rates;
+        if (!(std::isfinite(window_spread) && window_spread >= 0 && window_spread < 1))
+            throw cli::usage_error("flag --window-spread: " + cli::options::format(window_spread) + " is not in [0, 1)");
+        if (!(std::isfinite(mass_min) && mass_min >= 0))
+            throw cli::usage_error("flag --M-min: " + cli::options::format(mass_min) + " is not in [0, inf) kg");
+        const std::vector<double> windows = analysis::spread_windows(t, window, window_spread);
+        analysis::discharge_log_fit fitted;
         try {
-            rates = analysis::windowed_flow_rate(t, m, M, window, stride);
+            fitted = analysis::fit_discharge_log(t, m, M, windows, mass_min, stride);
         } catch (const invalid_parameter& e) {
             if (e.parameter() == "window" || e.parameter() == "stride")
                 throw cli::usage_error("--" + e.parameter() + " = " + cli::options::format(e.value()) + " is invalid: valid range is " + e.valid_range());
             throw cli::usage_error("flag --log: '" + log.path + "': " + e.what());
         }
-        std::vector<double> fm, fq;
+        const auto& rates = fitted.nominal_rates();
+        const auto& fit = fitted.nominal();
+        std::vector<double> fm;
         for (const auto& r : rates)
-            if (r.mass >= mass_min) {
-                fm.push_back(r.mass);
-                fq.push_back(r.flow_rate);
-            }
-        const auto fit = analysis::fit_exponential_rate_lm(fm, fq);
+            if (r.mass >= mass_min) fm.push_back(r.mass);
 
         // the theory for the same scene, as grandis predict evaluates it
         const auto closure = hagen ? flow::hagen_closure(s.constants.mu_o, s.constants.beta) : flow::closure_from_scene(s);
@@ -282,6 +287,19 @@ int run_fit(int argc, char** argv) {
             }
             return j;
         };
+        cli::json_object spread_json;
+        {
+            std::ostringstream list;
+            list.precision(17);
+            list << '[';
+            for (std::size_t k = 0; k < windows.size(); ++k) list << (k ? ", " : "") << windows[k];
+            list << ']';
+            spread_json.raw("windows_s", list.str())
+                .add("converged", static_cast<long long>(fitted.converged))
+                .add("Q_ini_half_range_kg_per_s", fitted.initial_rate_half_range)
+                .add("Q_end_half_range_kg_per_s", fitted.final_rate_half_range)
+                .add("M_decay_half_range_kg", fitted.decay_mass_half_range);
+        }
         cli::json_object theory;
         theory.add("Q_ini_kg_per_s", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing)
             .add("Q_end_kg_per_s", q_end.flow_rate).add("Q_end_flowing", q_end.flowing)
@@ -294,7 +312,8 @@ int run_fit(int argc, char** argv) {
             .add("g", s.gravity).add("M0", initial_mass).add("closure", closure_name)
             .add("window_s", window).add("stride_s", stride == 0 ? window : stride).add("skip_s", skip).add("M_min_kg", mass_min)
             .add("windows", static_cast<long long>(rates.size())).add("mean_rate_standard_error_kg_per_s", mean_se)
-            .add("fit", fit_json(fit)).add("theory", theory);
+            .add("weights", std::string("shot noise: sd of a window's Q ~ sqrt(Q)"))
+            .add("fit", fit_json(fit)).add("window_spread", spread_json).add("theory", theory);
 
         if (!csv_path.empty()) {
             std::ofstream out(csv_path);
@@ -339,7 +358,14 @@ int run_fit(int argc, char** argv) {
             row("Q_end", f.estimates->final_rate, "kg/s");
             row("M_decay", f.estimates->decay_mass, "kg");
         };
-        print_fit("exponential fit to the log", fit);
+        print_fit("exponential fit to the log (weights for shot noise: sd of a window's Q ~ sqrt(Q))", fit);
+        if (windows.size() > 1 && fit.estimates) {
+            std::printf("  windows");
+            for (double w : windows) std::printf(" %g", w);
+            std::printf(" s: %zu of %zu fits converge; half their spread: Q_ini %.3g, Q_end %.3g kg/s, M_decay %.3g kg\n",
+                        fitted.converged, windows.size(), fitted.initial_rate_half_range, fitted.final_rate_half_range,
+                        fitted.decay_mass_half_range);
+        }
         print_fit("the same fit to the theory's quasi-static Q(M), Eq. (diff), at the same masses", theory_fit);
         std::printf("\ntheory (closure: %s)\n", hagen ? "Hagen" : "Jenike's rule and Eq. (eq-B)");
         auto row = [](const char* name, double v, const char* note) { std::printf("  %-40s %12.5g kg/s %s\n", name, v, note); };

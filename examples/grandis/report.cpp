@@ -49,6 +49,7 @@ struct point {
     std::vector<double> t, M, m;
     std::vector<analysis::windowed_rate> rates;
     analysis::exponential_rate_fit fit;
+    double q_ini_window_half_range{0}, q_end_window_half_range{0};  // over the --window-spread windows (kg/s)
     interval mean_rate;         // mean of the window rates with M >= plateau_fraction M0, Student t
     interval q_ini, q_end;      // from the exponential fit, or the mean rate (source says which)
     std::string source;         // "exponential" or "mean"
@@ -126,7 +127,7 @@ point read_point(const fs::path& json_path) {
 }
 
 struct settings {
-    double window{0.05}, skip{0.1}, plateau_fraction{0.25};
+    double window{0.05}, skip{0.1}, plateau_fraction{0.25}, window_spread{0.4};
 };
 
 /// Q(M), the exponential fit and the mean rate of one point.
@@ -144,14 +145,14 @@ void analyse(point& p, const settings& o) {
     if (t.size() < 10)
         throw cli::usage_error("flag --skip: " + cli::options::format(o.skip) + " s leaves point " + p.id +
                                " fewer than 10 samples with flow");
-    p.rates = analysis::windowed_flow_rate(t, m, M, o.window);
-    std::vector<double> fm, fq, plateau;
-    for (const auto& r : p.rates) {
-        fm.push_back(r.mass);
-        fq.push_back(r.flow_rate);
+    const auto fitted = analysis::fit_discharge_log(t, m, M, analysis::spread_windows(t, o.window, o.window_spread));
+    p.rates = fitted.nominal_rates();
+    p.fit = fitted.nominal();
+    p.q_ini_window_half_range = fitted.initial_rate_half_range;
+    p.q_end_window_half_range = fitted.final_rate_half_range;
+    std::vector<double> plateau;
+    for (const auto& r : p.rates)
         if (r.mass >= o.plateau_fraction * p.initial_mass) plateau.push_back(r.flow_rate);
-    }
-    p.fit = analysis::fit_exponential_rate_lm(fm, fq);
     if (plateau.size() < 2) throw cli::usage_error("flag --plateau-fraction: point " + p.id + " has fewer than 2 windows above it");
     double mean = 0, ss = 0;
     for (double q : plateau) mean += q / static_cast<double>(plateau.size());
@@ -246,6 +247,8 @@ int run_report(int argc, char** argv) {
         opt.add("reference", reference, "NAME", "the geometry whose free discharge gives Q_free and whose pressures form Fig. 3");
         opt.add("window", o.window, "s", "window of each least-squares slope of the discharged mass");
         opt.add("skip", o.skip, "s", "leave out the first seconds after the unplug (the start-up)");
+        opt.add("window-spread", o.window_spread, "1",
+                "refit each point with windows (1 -+ this) x --window; points.csv gives half the spread of Q_ini and Q_end");
         opt.add("plateau-fraction", o.plateau_fraction, "1", "the mean rate uses the windows with M >= this fraction of M0");
         opt.add("sweep-pressure", sweep_pressure, "Pa", "the pressure of the density, orifice and silo sweeps (Figs. 4-6)");
         opt.add("high-pressure", high_pressure, "Pa", "Fig. 3's high-pressure power law uses P >= this");
@@ -254,6 +257,8 @@ int run_report(int argc, char** argv) {
         if (study_dir.empty()) throw cli::usage_error("flag --study: a study folder is required");
         if (out_dir.empty()) throw cli::usage_error("flag --out: an output folder is required");
         if (!(o.window > 0 && std::isfinite(o.window))) throw cli::usage_error("flag --window: " + cli::options::format(o.window) + " is not in (0, inf) s");
+        if (!(o.window_spread >= 0 && o.window_spread < 1))
+            throw cli::usage_error("flag --window-spread: " + cli::options::format(o.window_spread) + " is not in [0, 1)");
         if (!(o.skip >= 0 && std::isfinite(o.skip))) throw cli::usage_error("flag --skip: " + cli::options::format(o.skip) + " is not in [0, inf) s");
         if (!(o.plateau_fraction >= 0 && o.plateau_fraction < 1))
             throw cli::usage_error("flag --plateau-fraction: " + cli::options::format(o.plateau_fraction) + " is not in [0, 1)");
@@ -321,7 +326,8 @@ int run_report(int argc, char** argv) {
             f << "id,geometry,seed_index,outcome,Ds_m,Do_m,De_m,rho_kg_per_m3,bulk_density_kg_per_m3,P_Pa,M0_kg,windows_count,"
                  "fit_outcome,source,Q_ini_kg_per_s,Q_ini_lower_kg_per_s,Q_ini_upper_kg_per_s,Q_end_kg_per_s,Q_end_lower_kg_per_s,"
                  "Q_end_upper_kg_per_s,M_decay_kg,Q_mean_kg_per_s,Q_ini_over_Q_free,Q_end_over_Q_free,theory_Q_ini_kg_per_s,"
-                 "theory_Q_end_kg_per_s,empirical_Q_end_kg_per_s,empirical_valid_flag,beverloo_Q_kg_per_s\n";
+                 "theory_Q_end_kg_per_s,empirical_Q_end_kg_per_s,empirical_valid_flag,beverloo_Q_kg_per_s,"
+                 "Q_ini_window_half_range_kg_per_s,Q_end_window_half_range_kg_per_s\n";
             for (const auto& p : pts) {
                 f << p.id << ',' << p.geometry << ',' << p.seed << ',' << p.outcome << ',' << p.s.silo.silo_diameter << ','
                   << p.s.silo.orifice_diameter << ',' << effective_orifice_diameter(p.s) << ',' << p.s.grains.material_density << ','
@@ -330,14 +336,15 @@ int run_report(int argc, char** argv) {
                   << p.q_ini.upper << ',' << p.q_end.value << ',' << p.q_end.lower << ',' << p.q_end.upper << ','
                   << (p.fit.estimates ? p.fit.estimates->decay_mass.value : 0.0) << ',' << p.mean_rate.value << ','
                   << p.q_ini.value / q_free << ',' << p.q_end.value / q_free << ',' << p.theory_ini << ',' << p.theory_end << ','
-                  << p.theory_empirical << ',' << (p.empirical_valid ? 1 : 0) << ',' << p.theory_beverloo << '\n';
+                  << p.theory_empirical << ',' << (p.empirical_valid ? 1 : 0) << ',' << p.theory_beverloo << ','
+                  << p.q_ini_window_half_range << ',' << p.q_end_window_half_range << '\n';
             }
         }
 
         std::vector<exponent_row> exponents;
         cli::json_object fits;
         fits.add("format", "grandis-study-report 1").add("study", study_dir).add("points", static_cast<long long>(pts.size()))
-            .add("reference", reference).add("window_s", o.window).add("skip_s", o.skip).add("plateau_fraction", o.plateau_fraction)
+            .add("reference", reference).add("window_s", o.window).add("window_spread", o.window_spread).add("skip_s", o.skip).add("plateau_fraction", o.plateau_fraction)
             .add("Q_free_kg_per_s", cli::json_object{}.add("value", q_free_i.value).add("lower_95", q_free_i.lower).add("upper_95", q_free_i.upper)
                                          .add("seeds", static_cast<long long>(free_ref.size())))
             .add("Q_beverloo_kg_per_s", ref->theory_beverloo);
@@ -596,11 +603,14 @@ int run_report(int argc, char** argv) {
             cost_row("all points", [](const point&) { return true; });
             f << "\n";
             f << "## Points\n\n"
-              << "Q_ini, Q_end: the exponential fit's (source `exponential`), or the mean rate over M >= "
+              << "Q_ini, Q_end: the exponential fit's at " << fmt(o.window) << " s windows, weighted for shot noise (source `exponential`; "
+                 "analysis::fit_discharge_log), or the mean rate over M >= "
               << fmt(o.plateau_fraction) << " M0 (source `mean`: a free discharge, or a forced one whose rise the fit does not resolve). "
+                 "+- window: half the spread of Q_end over windows of " << fmt((1 - o.window_spread) * o.window) << ", " << fmt(o.window)
+              << " and " << fmt((1 + o.window_spread) * o.window) << " s (the fits that converge; not in the interval). "
                  "Theory: Eq. (eq-q-asint-inf) at M0 and Eq. (eq-q-inf) for the same scene with the measured bulk density.\n\n"
-              << "| point | P (kPa) | rho (kg/m^3) | D_o (mm) | D_s (mm) | outcome | source | Q_ini (g/s) | Q_end (g/s) | M_decay (g) | theory Q_ini | theory Q_end | Eq. (eq:scaling) |\n"
-              << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+              << "| point | P (kPa) | rho (kg/m^3) | D_o (mm) | D_s (mm) | outcome | source | Q_ini (g/s) | Q_end (g/s) | +- window (g/s) | M_decay (g) | theory Q_ini | theory Q_end | Eq. (eq:scaling) |\n"
+              << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             auto with_interval = [](const interval& v) {
                 return fmt(v.value * 1e3) + " [" + fmt(v.lower * 1e3) + ", " + fmt(v.upper * 1e3) + "]";
             };
@@ -608,6 +618,7 @@ int run_report(int argc, char** argv) {
                 f << "| " << p.id << " | " << fmt(p.pressure / 1e3) << " | " << fmt(p.s.grains.material_density) << " | "
                   << fmt(p.s.silo.orifice_diameter * 1e3) << " | " << fmt(p.s.silo.silo_diameter * 1e3) << " | " << p.outcome << " | "
                   << p.source << " | " << with_interval(p.q_ini) << " | " << with_interval(p.q_end) << " | "
+                  << (p.source == "exponential" ? fmt(p.q_end_window_half_range * 1e3) : std::string("-")) << " | "
                   << (p.fit.estimates && p.source == "exponential" ? fmt(p.fit.estimates->decay_mass.value * 1e3) : std::string("-"))
                   << " | " << fmt(p.theory_ini * 1e3) << " | " << (p.pressure > 0 ? fmt(p.theory_end * 1e3) : std::string("-")) << " | "
                   << (p.pressure > 0 ? fmt(p.theory_empirical * 1e3) : std::string("-")) << " |\n";

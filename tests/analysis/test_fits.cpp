@@ -13,6 +13,13 @@
 //   Beverloo: d log-uniform 0.1-5 mm, k uniform 1-2, C uniform 0.5-0.7, rho_b uniform
 //     1000-3000 kg/m^3, g uniform 1-20 m/s^2, n = 4-10 orifices D_o/d = k + U(2, 30),
 //     Gaussian scatter of ln W with sd uniform 0.01-0.05;
+//   discharge log (fit_discharge_log): an exponential discharge dM/dt = -Q(M), M(t) in
+//     closed form, window w log-uniform 0.01-0.2 s with 4-50 samples per window, Q_ini
+//     log-uniform 1e-3-0.1 kg/s, Q_end/Q_ini uniform 2-10, M_decay/(Q_end w) uniform 1.5-8
+//     (the decay spans 1.5-8 windows of the final flow), M0/M_decay uniform 3-8; shot
+//     noise: the discharged mass is the exact one plus a random walk whose step between
+//     samples has variance m_grain x (the mass that left), m_grain/(Q_ini w) log-uniform
+//     5e-4-5e-2 (a plateau window holds 20-2000 grains);
 //   chi: scenes as in tests/cli's predict ranges (D_s 0.02-0.5 m, D_o/D_s 0.05-0.5, d
 //     0.5-3 mm, rho 1000-8000 kg/m^3, M_p 0.1-100 kg), chi uniform 0.1-1, n = 3-20, sd of
 //     ln Q_end uniform 0.02-0.3.
@@ -25,6 +32,7 @@
 
 #include "relative.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -77,6 +85,38 @@ exponential_case draw_exponential(std::mt19937_64& rng, bool noisy) {
         const double m = m_max * i / (n - 1);
         c.mass.push_back(m);
         c.rate.push_back(c.law(m) + (noisy ? c.sd * normal(rng) : 0.0));
+    }
+    return c;
+}
+
+// A discharge log of Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini from M0 to the empty
+// silo: with u = exp(-M/M_decay), dt = M_decay du / (u (a u + Q_ini)), a = Q_end - Q_ini,
+// so g = u / (a u + Q_ini) grows as exp(Q_ini t / M_decay) and u = Q_ini g / (1 - a g).
+struct discharge_case {
+    fl::exponential_rate<double> law;
+    double window{0}, grain{0};
+    std::vector<double> t, m, M;
+};
+
+discharge_case draw_discharge(std::mt19937_64& rng, bool noisy) {
+    discharge_case c;
+    c.window = log_uniform(rng, 0.01, 0.2);
+    const double q_ini = log_uniform(rng, 1e-3, 0.1), q_end = q_ini * uniform(rng, 2, 10);
+    const double decay = q_end * c.window * uniform(rng, 1.5, 8), m0 = decay * uniform(rng, 3, 8);
+    const double dt = c.window / integer(rng, 4, 50);
+    c.law = {q_ini, q_end, decay};
+    c.grain = q_ini * c.window * log_uniform(rng, 5e-4, 5e-2);
+    const double a = q_end - q_ini, u0 = std::exp(-m0 / decay), g0 = u0 / (a * u0 + q_ini);
+    double walk = 0;
+    for (int i = 0;; ++i) {
+        const double g = g0 * std::exp(q_ini * dt * i / decay);
+        const double u = a * g < 1 ? q_ini * g / (1 - a * g) : 2.0;
+        if (u >= 1) break;  // empty
+        const double mass = -decay * std::log(u);
+        if (noisy && i > 0) walk += std::sqrt(c.grain * (c.M.back() - mass)) * normal(rng);
+        c.t.push_back(dt * i);
+        c.M.push_back(mass);
+        c.m.push_back(m0 - mass + walk);
     }
     return c;
 }
@@ -459,6 +499,117 @@ TEST_CASE("windowed flow rate: the slope's standard error for white mass noise, 
         if (previous_rms > 0 && samples >= 40) CHECK(rms / previous_rms == rel(std::pow(2.0, -1.5)).epsilon(0.06));
         previous_rms = rms;
     }
+}
+
+TEST_CASE("discharge log: with shot noise, the weighted fit's intervals cover Q_ini and Q_end in 95 % of seeded trials") {
+    std::mt19937_64 rng(20261222);
+    coverage ini, end, decay, end_unweighted;
+    int converged = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+        const auto c = draw_discharge(rng, true);
+        const std::vector<double> windows{c.window};
+        const auto f = an::fit_discharge_log(c.t, c.m, c.M, windows);
+        const auto& e = f.nominal().estimates;
+        converged += f.nominal().converged();
+        ini.add(e && e->initial_rate.covers(c.law.initial_rate));
+        end.add(e && e->final_rate.covers(c.law.final_rate));
+        decay.add(e && e->decay_mass.covers(c.law.decay_mass));
+        // the same rates fitted unweighted (fit_exponential_rate_lm alone)
+        std::vector<double> fm, fq;
+        for (const auto& r : f.nominal_rates()) {
+            fm.push_back(r.mass);
+            fq.push_back(r.flow_rate);
+        }
+        const auto u = an::fit_exponential_rate_lm(fm, fq);
+        end_unweighted.add(u.estimates && u.estimates->final_rate.covers(c.law.final_rate));
+    }
+    CAPTURE(converged);
+    CHECK(converged >= trials * 98 / 100);
+    report("discharge log Q_ini", ini);
+    report("discharge log Q_end", end);
+    report("discharge log M_decay", decay);
+    report("discharge log Q_end unweighted", end_unweighted);
+    for (const auto* cv : {&ini, &end}) {
+        CAPTURE(cv->fraction());
+        CHECK(cv->fraction() >= band_lo);
+        CHECK(cv->fraction() <= band_hi);
+    }
+    // M_decay's interval (from ln M_decay's) is looser under shot noise: at least 90 %
+    CHECK(decay.fraction() >= band_lo - 0.03);
+    // the reason for the weights: unweighted, the plateau's small residuals set the scale
+    // of the faster end's, and Q_end's interval is too short (measured 0.77)
+    CAPTURE(end_unweighted.fraction());
+    CHECK(end_unweighted.fraction() < band_lo - 0.05);
+}
+
+TEST_CASE("discharge log: on an exact exponential log the spread over windows measures the window's bias") {
+    // The fit at the window w is off the truth by a bias b(w) ~ w^2 (the window's mean
+    // mass is not the mass at its mean time); over w, 0.6 w and 1.4 w the half range is
+    // (1.96 - 0.36)/2 b(w) = 0.8 b(w): |b| / half range = 1.25 for a pure w^2 bias.
+    std::mt19937_64 rng(77);
+    std::vector<double> ratio;
+    double worst_bias = 0;
+    for (int trial = 0; trial < light; ++trial) {
+        const auto c = draw_discharge(rng, false);
+        const std::vector<double> windows{c.window, 0.6 * c.window, 1.4 * c.window};
+        const auto f = an::fit_discharge_log(c.t, c.m, c.M, windows);
+        REQUIRE(f.nominal().estimates);
+        CHECK(f.converged == 3);
+        const double bias = f.nominal().estimates->final_rate.value - c.law.final_rate;
+        worst_bias = std::max(worst_bias, std::abs(bias) / c.law.final_rate);
+        REQUIRE(f.final_rate_half_range > 0);
+        ratio.push_back(std::abs(bias) / f.final_rate_half_range);
+    }
+    std::sort(ratio.begin(), ratio.end());
+    if (std::getenv("GRANDIS_PRINT_COVERAGE"))
+        std::printf("window spread |bias| / half range: %.2f-%.2f, median %.2f; worst bias %.2g of Q_end\n", ratio.front(), ratio.back(),
+                    ratio[ratio.size() / 2], worst_bias);
+    CAPTURE(ratio.front());
+    CAPTURE(ratio.back());
+    CHECK(ratio.front() > 0.6);  // GRANDIS_PRINT_COVERAGE=1 prints the measured range
+    CHECK(ratio.back() < 2.5);
+    CHECK(ratio[ratio.size() / 2] == rel(1.25).epsilon(0.15));
+    // and the bias itself is small: the window's averaging costs at most 0.3 % of Q_end
+    CAPTURE(worst_bias);
+    CHECK(worst_bias < 3e-3);
+}
+
+TEST_CASE("discharge log: one window, no spread; the weights' first pass; bad input") {
+    std::mt19937_64 rng(5);
+    const auto c = draw_discharge(rng, true);
+    const std::vector<double> one{c.window};
+    const auto f = an::fit_discharge_log(c.t, c.m, c.M, one);
+    REQUIRE(f.nominal().estimates);
+    CHECK(f.converged == 1);
+    CHECK(f.final_rate_half_range == 0);
+    CHECK(f.initial_rate_half_range == 0);
+    // the weighted fit differs from the unweighted one on the same rates, and both are
+    // near the truth (shot noise of 20-2000 grains per plateau window)
+    std::vector<double> fm, fq;
+    for (const auto& r : f.nominal_rates()) {
+        fm.push_back(r.mass);
+        fq.push_back(r.flow_rate);
+    }
+    const auto u = an::fit_exponential_rate_lm(fm, fq);
+    REQUIRE(u.estimates);
+    CHECK(u.estimates->final_rate.value != f.nominal().estimates->final_rate.value);
+    // a flat log: the first pass is not identifiable and comes back as it is
+    std::vector<double> t, m, M;
+    for (int i = 0; i < 400; ++i) {
+        t.push_back(0.01 * i);
+        m.push_back(2e-3 * t.back() + 1e-6 * normal(rng));
+        M.push_back(1.0 - m.back());
+    }
+    const std::vector<double> w{0.05, 0.03};
+    const auto flat = an::fit_discharge_log(t, m, M, w);
+    CHECK(flat.converged == 0);
+    CHECK(flat.nominal().outcome == an::fit_outcome::not_identifiable);
+    CHECK(flat.final_rate_half_range == 0);
+    CHECK_THROWS_WITH_AS(an::fit_discharge_log(t, m, M, std::span<const double>{}), doctest::Contains("windows"),
+                         grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::fit_discharge_log(t, m, M, w, -1.0), doctest::Contains("mass_min"), grandis::invalid_parameter);
+    const std::vector<double> too_short{0.015};
+    CHECK_THROWS_WITH_AS(an::fit_discharge_log(t, m, M, too_short), doctest::Contains("window"), grandis::invalid_parameter);
 }
 
 TEST_CASE("windowed flow rate: bad input names the parameter and its range") {

@@ -73,6 +73,31 @@ TEST_CASE("fit: a log following a known exponential Q(M) gives its parameters ba
     CHECK(field(fit, "Q_end_kg_per_s", "value") == rel(law.final_rate).epsilon(5e-3));
     CHECK(field(fit, "M_decay_kg", "value") == rel(law.decay_mass).epsilon(1e-2));
     CHECK(field(fit, "M_decay_kg", "lower_95") < field(fit, "M_decay_kg", "upper_95"));
+    // the windows 0.2, 0.12 and 0.28 s all converge on an exact log, and they move the
+    // estimates by about their bias (a few 1e-3 at most)
+    const auto spread = r.out.substr(r.out.find("\"window_spread\": {"));
+    {
+        const auto list = spread.substr(spread.find('[') + 1, spread.find(']') - spread.find('[') - 1);
+        double w[3] = {0, 0, 0};
+        REQUIRE(std::sscanf(list.c_str(), "%lf, %lf, %lf", &w[0], &w[1], &w[2]) == 3);
+        CHECK(w[0] == rel(0.2).epsilon(1e-15));
+        CHECK(w[1] == rel(0.12).epsilon(1e-15));
+        CHECK(w[2] == rel(0.28).epsilon(1e-15));
+    }
+    CHECK(json_number(spread, "converged") == 3);
+    CHECK(json_number(spread, "Q_end_half_range_kg_per_s") > 0);
+    CHECK(json_number(spread, "Q_end_half_range_kg_per_s") < 5e-3 * law.final_rate);
+    CHECK(json_number(spread, "Q_ini_half_range_kg_per_s") < 5e-3 * law.initial_rate);
+    {
+        const auto one = run("fit --log " + dir.string() + " --window 0.2 --M-min 0.002 --window-spread 0 --json" + scene);
+        REQUIRE(one.status == 0);
+        const auto s1 = one.out.substr(one.out.find("\"window_spread\": {"));
+        CHECK(json_number(s1, "converged") == 1);
+        CHECK(json_number(s1, "Q_end_half_range_kg_per_s") == 0);
+        // the nominal fit does not depend on the other windows
+        const auto f1 = one.out.substr(one.out.find("\"fit\": {"));
+        CHECK(field(f1, "Q_end_kg_per_s", "value") == rel(field(fit, "Q_end_kg_per_s", "value")).epsilon(1e-15));
+    }
     // the theory is grandis predict's for the same scene flags
     const auto p = run("predict --json" + scene);
     REQUIRE(p.status == 0);
@@ -158,6 +183,9 @@ TEST_CASE("fit: bad input is exit 2 with one line on stderr naming the flag, not
         {"fit --log " + dir.string() + " --skip -1", "--skip"},
         {"fit --log " + dir.string() + " --Do -1", "--Do"},
         {"fit --log " + dir.string() + " --summary /nonexistent/s.json", "--summary"},
+        {"fit --log " + dir.string() + " --window-spread 1", "--window-spread"},
+        {"fit --log " + dir.string() + " --window-spread -0.1", "--window-spread"},
+        {"fit --log " + dir.string() + " --M-min -1", "--M-min"},
     };
     for (const auto& [args, flag] : cases) {
         CAPTURE(args);

@@ -793,4 +793,108 @@ inline std::vector<windowed_rate> windowed_flow_rate(std::span<const double> tim
     return out;
 }
 
+// ---------------------------------------------------------------------------------------
+// The exponential fit of a discharge log
+
+/// The exponential fit (fit_exponential_rate_lm) of rates that carry shot noise: grains
+/// leave one at a time, so a window's rate has a variance proportional to Q (a window
+/// holds Q window / m_grain grains, and their count's variance grows as their number).
+/// A first, unweighted fit gives Q(M); the second weights each rate by sd_i ~
+/// sqrt(Q(M_i)), relative weights (the scale comes from the residuals, as in any fit
+/// here). Unweighted, the fit pools the quiet plateau's residuals with those of the
+/// faster end, and Q_end's 95 % interval covered the truth in only about 81 % of
+/// synthetic shot-noise logs with Q_end/Q_ini = 2-10; weighted, 95 % (tests/analysis).
+/// Where the first fit does not converge it is returned (its outcome and reason).
+inline exponential_rate_fit fit_exponential_rate_shot_noise(std::span<const double> mass, std::span<const double> rate) {
+    exponential_rate_fit first = fit_exponential_rate_lm(mass, rate);
+    if (!first.estimates) return first;
+    const auto law = first.estimates->law();
+    const double floor = 1e-6 * std::max(first.estimates->initial_rate.value, first.estimates->final_rate.value);
+    std::vector<double> sd;
+    sd.reserve(mass.size());
+    for (double m : mass) sd.push_back(std::sqrt(std::max(law(m), floor)));
+    return fit_exponential_rate_lm(mass, rate, sd);
+}
+
+/// The windows for fit_discharge_log: `window`, then (1 - spread) window and (1 + spread)
+/// window where windowed_flow_rate accepts them on these sample times (more than two
+/// sample intervals, at most the log's duration plus one); spread 0 gives `window` alone.
+/// Bad input throws invalid_parameter: spread not in [0, 1), fewer than 2 times.
+inline std::vector<double> spread_windows(std::span<const double> time, double window, double spread) {
+    if (!(std::isfinite(spread) && spread >= 0 && spread < 1)) throw invalid_parameter("window spread", spread, "[0, 1)");
+    if (time.size() < 2) throw invalid_parameter("samples", static_cast<double>(time.size()), "[2, inf)");
+    std::vector<double> out{window};
+    if (spread == 0) return out;
+    double max_dt = 0;
+    for (std::size_t i = 1; i < time.size(); ++i) max_dt = std::max(max_dt, time[i] - time[i - 1]);
+    for (double f : {1 - spread, 1 + spread})
+        if (f * window > 2 * max_dt && f * window <= time.back() - time.front() + max_dt) out.push_back(f * window);
+    return out;
+}
+
+/// Result of fit_discharge_log.
+struct discharge_log_fit {
+    std::vector<double> windows;                    ///< the windows (s), the nominal one first
+    std::vector<std::vector<windowed_rate>> rates;  ///< Q(M) at each window (all of them, also below mass_min)
+    std::vector<exponential_rate_fit> fits;         ///< the shot-noise fit at each window, of the rates with M >= mass_min
+    std::size_t converged{0};                       ///< how many of the fits converged
+    double initial_rate_half_range{0};              ///< (max - min) / 2 of Q_ini over the converged fits (kg/s); 0 below 2
+    double final_rate_half_range{0};                ///< the same for Q_end (kg/s)
+    double decay_mass_half_range{0};                ///< the same for M_decay (kg)
+
+    [[nodiscard]] const exponential_rate_fit& nominal() const { return fits.front(); }
+    [[nodiscard]] const std::vector<windowed_rate>& nominal_rates() const { return rates.front(); }
+};
+
+/// Q_ini, Q_end and M_decay of a discharge log (t_i, discharged mass m_i, mass in the
+/// silo M_i): Q(M) from windowed_flow_rate at each of `windows` (the stride scales with
+/// the window; 0: disjoint windows), the shot-noise fit of the rates whose mean mass is at
+/// least mass_min. The first window is the nominal one, whose fit is the estimate; the
+/// others measure how much the choice of window moves it: half of max - min over the
+/// windows whose fits converge. That spread holds the bias of averaging Q over a window
+/// (on an exact exponential log it is about 0.8 of the nominal window's bias: the bias
+/// grows as the window squared) and, on a noisy log, a fresh draw of the noise, since each
+/// window cuts the log into different samples; on the study's logs it is of the size of
+/// the 95 % interval (docs/validation.md, "The rate window").
+///
+/// Bad input throws invalid_parameter: windows empty, mass_min negative or not finite,
+/// and whatever windowed_flow_rate or fit_exponential_rate_lm reject.
+inline discharge_log_fit fit_discharge_log(std::span<const double> time, std::span<const double> discharged_mass,
+                                           std::span<const double> mass_in_silo, std::span<const double> windows,
+                                           double mass_min = 0, double stride = 0) {
+    if (windows.empty()) throw invalid_parameter("windows", 0.0, "at least one window");
+    if (!(std::isfinite(mass_min) && mass_min >= 0)) throw invalid_parameter("mass_min", mass_min, "[0, inf) kg");
+    discharge_log_fit out;
+    out.windows.assign(windows.begin(), windows.end());
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+        lo[k] = std::numeric_limits<double>::infinity();
+        hi[k] = -lo[k];
+    }
+    for (double w : windows) {
+        out.rates.push_back(windowed_flow_rate(time, discharged_mass, mass_in_silo, w, stride * w / windows[0]));
+        std::vector<double> fm, fq;
+        for (const auto& r : out.rates.back())
+            if (r.mass >= mass_min) {
+                fm.push_back(r.mass);
+                fq.push_back(r.flow_rate);
+            }
+        out.fits.push_back(fit_exponential_rate_shot_noise(fm, fq));
+        if (const auto& e = out.fits.back().estimates) {
+            ++out.converged;
+            const double v[3] = {e->initial_rate.value, e->final_rate.value, e->decay_mass.value};
+            for (int k = 0; k < 3; ++k) {
+                lo[k] = std::min(lo[k], v[k]);
+                hi[k] = std::max(hi[k], v[k]);
+            }
+        }
+    }
+    if (out.converged >= 2) {
+        out.initial_rate_half_range = (hi[0] - lo[0]) / 2;
+        out.final_rate_half_range = (hi[1] - lo[1]) / 2;
+        out.decay_mass_half_range = (hi[2] - lo[2]) / 2;
+    }
+    return out;
+}
+
 }  // namespace grandis::analysis
