@@ -922,5 +922,34 @@ PYBIND11_MODULE(grandis, m) {
         "Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini by Levenberg-Marquardt, with standard errors and 95 % intervals\n"
         "(Student t) and an outcome: 'not_identifiable' (with the reason) where the data do not determine the parameters.");
 
+    py::class_<analysis::discharge_log_fit>(m, "DischargeLogFit",
+                                            "Q_ini, Q_end, M_decay of a discharge log (shot-noise weights) and the spread over windows.")
+        .def_property_readonly("fit", [](const analysis::discharge_log_fit& f) { return f.nominal(); },
+                               "the fit at the nominal (first) window: an ExponentialRateFit")
+        .def_readonly("windows", &analysis::discharge_log_fit::windows, "the windows (s), the nominal one first")
+        .def_readonly("converged", &analysis::discharge_log_fit::converged, "how many of the windows' fits converged")
+        .def_readonly("initial_rate_half_range", &analysis::discharge_log_fit::initial_rate_half_range,
+                      "half of max - min of Q_ini over the converged fits (kg/s)")
+        .def_readonly("final_rate_half_range", &analysis::discharge_log_fit::final_rate_half_range,
+                      "half of max - min of Q_end over the converged fits (kg/s)")
+        .def_readonly("decay_mass_half_range", &analysis::discharge_log_fit::decay_mass_half_range,
+                      "half of max - min of M_decay over the converged fits (kg)");
+    m.def(
+        "fit_discharge_log",
+        [](const double_array& time, const double_array& discharged_mass, const double_array& mass_in_silo, double window,
+           double window_spread, double mass_min) {
+            if (time.ndim() != 1 || discharged_mass.ndim() != 1 || mass_in_silo.ndim() != 1)
+                raise_invalid("invalid parameter time, discharged_mass, mass_in_silo: valid range is one-dimensional arrays", "time",
+                              py::int_(time.ndim()), "one-dimensional arrays");
+            auto span = [](const double_array& a) { return std::span<const double>(a.data(), static_cast<std::size_t>(a.size())); };
+            return analysis::fit_discharge_log(span(time), span(discharged_mass), span(mass_in_silo),
+                                               analysis::spread_windows(span(time), window, window_spread), mass_min);
+        },
+        py::arg("time"), py::arg("discharged_mass"), py::arg("mass_in_silo"), py::kw_only(), py::arg("window"),
+        py::arg("window_spread") = 0.4, py::arg("mass_min") = 0.0,
+        "A discharge log (t_i, discharged mass, mass in the silo) to Q_ini, Q_end, M_decay: Q(M) from least-squares\n"
+        "slopes over windows, the exponential fit weighted for shot noise (sd of a window's Q ~ sqrt(Q)), and the\n"
+        "spread of the estimates over the windows (1 -+ window_spread) x window (analysis::fit_discharge_log).");
+
     m.attr("standard_gravity") = standard_gravity;
 }

@@ -428,6 +428,35 @@ class Fit(unittest.TestCase):
         self.assertTrue(flat.reason)
         self.assertIsNone(flat.final_rate)
 
+    def test_fit_discharge_log_recovers_an_exact_discharge(self):
+        """fit_discharge_log on an exact exponential discharge (M(t) in closed form, the
+        same construction as tests/analysis): the nominal window's estimates within 0.3 %
+        of the law, every window's fit converges, and the spread over the windows is of the
+        size of the window's bias (tiny); bad input raises InvalidParameter."""
+        q_ini, q_end, decay, m0 = 2e-3, 1e-2, 2e-3, 1e-2
+        a = q_end - q_ini
+        u0 = np.exp(-m0 / decay)
+        g0 = u0 / (a * u0 + q_ini)
+        t = np.arange(0, 5, 1e-3)
+        g = g0 * np.exp(q_ini * t / decay)
+        keep = a * g < 1
+        u = q_ini * g[keep] / (1 - a * g[keep])
+        keep2 = u < 1
+        t, u = t[keep][keep2], u[keep2]
+        mass = -decay * np.log(u)
+        f = grandis.fit_discharge_log(t, m0 - mass, mass, window=0.05)
+        self.assertEqual(f.fit.outcome, "converged", f.fit.reason)
+        self.assertEqual(f.converged, 3)
+        self.assertEqual(len(f.windows), 3)
+        self.assertLessEqual(relative(f.fit.final_rate.value, q_end), 3e-3)
+        self.assertLessEqual(relative(f.fit.initial_rate.value, q_ini), 3e-3)
+        self.assertGreater(f.final_rate_half_range, 0)
+        self.assertLess(f.final_rate_half_range, 3e-3 * q_end)
+        with self.assertRaises(grandis.InvalidParameter):
+            grandis.fit_discharge_log(t, m0 - mass, mass, window=0.05, window_spread=1.5)
+        with self.assertRaises(grandis.InvalidParameter):
+            grandis.fit_discharge_log(t, m0 - mass, mass, window=1e-4)
+
 
 class Example(unittest.TestCase):
     """The examples of docs/python.md run: its code blocks and the figure's script."""
