@@ -933,23 +933,44 @@ PYBIND11_MODULE(grandis, m) {
         .def_readonly("final_rate_half_range", &analysis::discharge_log_fit::final_rate_half_range,
                       "half of max - min of Q_end over the converged fits (kg/s)")
         .def_readonly("decay_mass_half_range", &analysis::discharge_log_fit::decay_mass_half_range,
-                      "half of max - min of M_decay over the converged fits (kg)");
+                      "half of max - min of M_decay over the converged fits (kg)")
+        .def_property_readonly(
+            "rates",
+            [](const analysis::discharge_log_fit& f) {
+                const auto& r = f.nominal_rates();
+                double_array t(static_cast<py::ssize_t>(r.size())), mass(static_cast<py::ssize_t>(r.size())),
+                    q(static_cast<py::ssize_t>(r.size())), se(static_cast<py::ssize_t>(r.size()));
+                for (std::size_t i = 0; i < r.size(); ++i) {
+                    t.mutable_at(i) = r[i].time;
+                    mass.mutable_at(i) = r[i].mass;
+                    q.mutable_at(i) = r[i].flow_rate;
+                    se.mutable_at(i) = r[i].standard_error;
+                }
+                py::dict d;
+                d["time"] = t;
+                d["mass"] = mass;
+                d["flow_rate"] = q;
+                d["standard_error"] = se;
+                return d;
+            },
+            "Q(M) at the nominal window: a dict of arrays time (s), mass (kg), flow_rate (kg/s), standard_error (kg/s)");
     m.def(
         "fit_discharge_log",
         [](const double_array& time, const double_array& discharged_mass, const double_array& mass_in_silo, double window,
-           double window_spread, double mass_min) {
+           double window_spread, double mass_min, double stride) {
             if (time.ndim() != 1 || discharged_mass.ndim() != 1 || mass_in_silo.ndim() != 1)
                 raise_invalid("invalid parameter time, discharged_mass, mass_in_silo: valid range is one-dimensional arrays", "time",
                               py::int_(time.ndim()), "one-dimensional arrays");
             auto span = [](const double_array& a) { return std::span<const double>(a.data(), static_cast<std::size_t>(a.size())); };
             return analysis::fit_discharge_log(span(time), span(discharged_mass), span(mass_in_silo),
-                                               analysis::spread_windows(span(time), window, window_spread), mass_min);
+                                               analysis::spread_windows(span(time), window, window_spread), mass_min, stride);
         },
         py::arg("time"), py::arg("discharged_mass"), py::arg("mass_in_silo"), py::kw_only(), py::arg("window"),
-        py::arg("window_spread") = 0.4, py::arg("mass_min") = 0.0,
+        py::arg("window_spread") = 0.4, py::arg("mass_min") = 0.0, py::arg("stride") = 0.0,
         "A discharge log (t_i, discharged mass, mass in the silo) to Q_ini, Q_end, M_decay: Q(M) from least-squares\n"
         "slopes over windows, the exponential fit weighted for shot noise (sd of a window's Q ~ sqrt(Q)), and the\n"
-        "spread of the estimates over the windows (1 -+ window_spread) x window (analysis::fit_discharge_log).");
+        "spread of the estimates over the windows (1 -+ window_spread) x window (analysis::fit_discharge_log);\n"
+        "stride 0: disjoint windows (overlapping ones correlate the rates, which the fit does not allow for).");
 
     m.attr("standard_gravity") = standard_gravity;
 }

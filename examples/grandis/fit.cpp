@@ -359,14 +359,18 @@ int run_fit(int argc, char** argv) {
             row("M_decay", f.estimates->decay_mass, "kg");
         };
         print_fit("exponential fit to the log (weights for shot noise: sd of a window's Q ~ sqrt(Q))", fit);
-        if (windows.size() > 1 && fit.estimates) {
+        if (window_spread > 0 && fit.estimates) {
             std::printf("  windows");
             for (double w : windows) std::printf(" %g", w);
             std::printf(" s: %zu of %zu fits converge; half their spread: Q_ini %.3g, Q_end %.3g kg/s, M_decay %.3g kg\n",
                         fitted.converged, windows.size(), fitted.initial_rate_half_range, fitted.final_rate_half_range,
                         fitted.decay_mass_half_range);
+            if (windows.size() < 3)
+                std::printf("  (of the windows %g and %g s, those this log's sampling does not allow are left out: more than 2 "
+                            "sample intervals, at most the discharge's duration plus one)\n",
+                            (1 - window_spread) * window, (1 + window_spread) * window);
         }
-        print_fit("the same fit to the theory's quasi-static Q(M), Eq. (diff), at the same masses", theory_fit);
+        print_fit("the exponential fit, unweighted (no noise), to the theory's quasi-static Q(M), Eq. (diff), at the same masses", theory_fit);
         std::printf("\ntheory (closure: %s)\n", hagen ? "Hagen" : "Jenike's rule and Eq. (eq-B)");
         auto row = [](const char* name, double v, const char* note) { std::printf("  %-40s %12.5g kg/s %s\n", name, v, note); };
         row("Q_ini at M0  (eq-q-asint-inf)", q_ini.flow_rate, q_ini.flowing ? "" : "arrested: no real rate");

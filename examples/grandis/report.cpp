@@ -14,6 +14,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -49,7 +50,11 @@ struct point {
     std::vector<double> t, M, m;
     std::vector<analysis::windowed_rate> rates;
     analysis::exponential_rate_fit fit;
-    double q_ini_window_half_range{0}, q_end_window_half_range{0};  // over the --window-spread windows (kg/s)
+    // over the --window-spread windows (kg/s): NaN where there is no spread (a mean-rate
+    // point, the nominal fit not converged, or fewer than 2 windows' fits converged)
+    double q_ini_window_half_range{std::numeric_limits<double>::quiet_NaN()};
+    double q_end_window_half_range{std::numeric_limits<double>::quiet_NaN()};
+    std::size_t window_fits{0}, window_fits_converged{0};
     interval mean_rate;         // mean of the window rates with M >= plateau_fraction M0, Student t
     interval q_ini, q_end;      // from the exponential fit, or the mean rate (source says which)
     std::string source;         // "exponential" or "mean"
@@ -148,8 +153,12 @@ void analyse(point& p, const settings& o) {
     const auto fitted = analysis::fit_discharge_log(t, m, M, analysis::spread_windows(t, o.window, o.window_spread));
     p.rates = fitted.nominal_rates();
     p.fit = fitted.nominal();
-    p.q_ini_window_half_range = fitted.initial_rate_half_range;
-    p.q_end_window_half_range = fitted.final_rate_half_range;
+    p.window_fits = fitted.windows.size();
+    p.window_fits_converged = fitted.converged;
+    if (p.pressure > 0 && fitted.nominal().estimates && fitted.converged >= 2) {
+        p.q_ini_window_half_range = fitted.initial_rate_half_range;
+        p.q_end_window_half_range = fitted.final_rate_half_range;
+    }
     std::vector<double> plateau;
     for (const auto& r : p.rates)
         if (r.mass >= o.plateau_fraction * p.initial_mass) plateau.push_back(r.flow_rate);
@@ -327,7 +336,7 @@ int run_report(int argc, char** argv) {
                  "fit_outcome,source,Q_ini_kg_per_s,Q_ini_lower_kg_per_s,Q_ini_upper_kg_per_s,Q_end_kg_per_s,Q_end_lower_kg_per_s,"
                  "Q_end_upper_kg_per_s,M_decay_kg,Q_mean_kg_per_s,Q_ini_over_Q_free,Q_end_over_Q_free,theory_Q_ini_kg_per_s,"
                  "theory_Q_end_kg_per_s,empirical_Q_end_kg_per_s,empirical_valid_flag,beverloo_Q_kg_per_s,"
-                 "Q_ini_window_half_range_kg_per_s,Q_end_window_half_range_kg_per_s\n";
+                 "Q_ini_window_half_range_kg_per_s,Q_end_window_half_range_kg_per_s,window_fits_count,window_fits_converged_count\n";
             for (const auto& p : pts) {
                 f << p.id << ',' << p.geometry << ',' << p.seed << ',' << p.outcome << ',' << p.s.silo.silo_diameter << ','
                   << p.s.silo.orifice_diameter << ',' << effective_orifice_diameter(p.s) << ',' << p.s.grains.material_density << ','
@@ -337,7 +346,8 @@ int run_report(int argc, char** argv) {
                   << (p.fit.estimates ? p.fit.estimates->decay_mass.value : 0.0) << ',' << p.mean_rate.value << ','
                   << p.q_ini.value / q_free << ',' << p.q_end.value / q_free << ',' << p.theory_ini << ',' << p.theory_end << ','
                   << p.theory_empirical << ',' << (p.empirical_valid ? 1 : 0) << ',' << p.theory_beverloo << ','
-                  << p.q_ini_window_half_range << ',' << p.q_end_window_half_range << '\n';
+                  << p.q_ini_window_half_range << ',' << p.q_end_window_half_range << ',' << p.window_fits << ','
+                  << p.window_fits_converged << '\n';
             }
         }
 
@@ -606,8 +616,13 @@ int run_report(int argc, char** argv) {
               << "Q_ini, Q_end: the exponential fit's at " << fmt(o.window) << " s windows, weighted for shot noise (source `exponential`; "
                  "analysis::fit_discharge_log), or the mean rate over M >= "
               << fmt(o.plateau_fraction) << " M0 (source `mean`: a free discharge, or a forced one whose rise the fit does not resolve). "
-                 "+- window: half the spread of Q_end over windows of " << fmt((1 - o.window_spread) * o.window) << ", " << fmt(o.window)
-              << " and " << fmt((1 + o.window_spread) * o.window) << " s (the fits that converge; not in the interval). "
+              << (o.window_spread > 0
+                      ? "+- window: half the spread of Q_end over the windows " + fmt((1 - o.window_spread) * o.window) + ", " +
+                            fmt(o.window) + " and " + fmt((1 + o.window_spread) * o.window) +
+                            " s, over those the point's sampling allows and whose fits converge (k/n: k of n windows' fits "
+                            "converge; '-': no spread); not in the interval. "
+                      : std::string("No spread over windows (--window-spread 0). "))
+              << "
                  "Theory: Eq. (eq-q-asint-inf) at M0 and Eq. (eq-q-inf) for the same scene with the measured bulk density.\n\n"
               << "| point | P (kPa) | rho (kg/m^3) | D_o (mm) | D_s (mm) | outcome | source | Q_ini (g/s) | Q_end (g/s) | +- window (g/s) | M_decay (g) | theory Q_ini | theory Q_end | Eq. (eq:scaling) |\n"
               << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -618,7 +633,11 @@ int run_report(int argc, char** argv) {
                 f << "| " << p.id << " | " << fmt(p.pressure / 1e3) << " | " << fmt(p.s.grains.material_density) << " | "
                   << fmt(p.s.silo.orifice_diameter * 1e3) << " | " << fmt(p.s.silo.silo_diameter * 1e3) << " | " << p.outcome << " | "
                   << p.source << " | " << with_interval(p.q_ini) << " | " << with_interval(p.q_end) << " | "
-                  << (p.source == "exponential" ? fmt(p.q_end_window_half_range * 1e3) : std::string("-")) << " | "
+                  << (std::isfinite(p.q_end_window_half_range)
+                          ? fmt(p.q_end_window_half_range * 1e3) + " (" + std::to_string(p.window_fits_converged) + "/" +
+                                std::to_string(p.window_fits) + ")"
+                          : std::string("-"))
+                  << " | "
                   << (p.fit.estimates && p.source == "exponential" ? fmt(p.fit.estimates->decay_mass.value * 1e3) : std::string("-"))
                   << " | " << fmt(p.theory_ini * 1e3) << " | " << (p.pressure > 0 ? fmt(p.theory_end * 1e3) : std::string("-")) << " | "
                   << (p.pressure > 0 ? fmt(p.theory_empirical * 1e3) : std::string("-")) << " |\n";

@@ -444,6 +444,7 @@ class Fit(unittest.TestCase):
         keep2 = u < 1
         t, u = t[keep][keep2], u[keep2]
         mass = -decay * np.log(u)
+        law_q = grandis.ExponentialRate(initial_rate=q_ini, final_rate=q_end, decay_mass=decay)
         f = grandis.fit_discharge_log(t, m0 - mass, mass, window=0.05)
         self.assertEqual(f.fit.outcome, "converged", f.fit.reason)
         self.assertEqual(f.converged, 3)
@@ -452,6 +453,10 @@ class Fit(unittest.TestCase):
         self.assertLessEqual(relative(f.fit.initial_rate.value, q_ini), 3e-3)
         self.assertGreater(f.final_rate_half_range, 0)
         self.assertLess(f.final_rate_half_range, 3e-3 * q_end)
+        rates = f.rates
+        self.assertEqual(len(rates["mass"]), len(rates["flow_rate"]))
+        # the windows' rates lie on the law to the window's averaging
+        self.assertLessEqual(np.max(np.abs(rates["flow_rate"] / law_q(rates["mass"]) - 1)), 1e-2)
         with self.assertRaises(grandis.InvalidParameter):
             grandis.fit_discharge_log(t, m0 - mass, mass, window=0.05, window_spread=1.5)
         with self.assertRaises(grandis.InvalidParameter):

@@ -574,7 +574,7 @@ TEST_CASE("discharge log: on an exact exponential log the spread over windows me
     CHECK(worst_bias < 3e-3);
 }
 
-TEST_CASE("discharge log: one window, no spread; the weights' first pass; bad input") {
+TEST_CASE("discharge log: one window, no spread; the weights' scale; the windows a log allows; bad input") {
     std::mt19937_64 rng(5);
     const auto c = draw_discharge(rng, true);
     const std::vector<double> one{c.window};
@@ -593,6 +593,9 @@ TEST_CASE("discharge log: one window, no spread; the weights' first pass; bad in
     const auto u = an::fit_exponential_rate_lm(fm, fq);
     REQUIRE(u.estimates);
     CHECK(u.estimates->final_rate.value != f.nominal().estimates->final_rate.value);
+    // the weights are normalised to the mean rate: the residual sd stays in kg/s, near the
+    // unweighted fit's (the noise of a window at the mean rate against the rms over windows)
+    CHECK(f.nominal().residual_standard_deviation == rel(u.residual_standard_deviation).epsilon(0.3));
     // a flat log: the first pass is not identifiable and comes back as it is
     std::vector<double> t, m, M;
     for (int i = 0; i < 400; ++i) {
@@ -608,6 +611,13 @@ TEST_CASE("discharge log: one window, no spread; the weights' first pass; bad in
     CHECK_THROWS_WITH_AS(an::fit_discharge_log(t, m, M, std::span<const double>{}), doctest::Contains("windows"),
                          grandis::invalid_parameter);
     CHECK_THROWS_WITH_AS(an::fit_discharge_log(t, m, M, w, -1.0), doctest::Contains("mass_min"), grandis::invalid_parameter);
+    // spread_windows: the windows the sampling (0.01 s) allows, the nominal first
+    CHECK(an::spread_windows(t, 0.05, 0.4) == std::vector<double>{0.05, 0.6 * 0.05, 1.4 * 0.05});
+    CHECK(an::spread_windows(t, 0.025, 0.4) == std::vector<double>{0.025, 1.4 * 0.025});  // 0.015 s < 2 intervals
+    CHECK(an::spread_windows(t, 3.5, 0.4) == std::vector<double>{3.5, 0.6 * 3.5});        // 4.9 s > the 4 s log
+    CHECK(an::spread_windows(t, 0.05, 0) == std::vector<double>{0.05});
+    CHECK_THROWS_WITH_AS(an::spread_windows(t, 0.05, 1), doctest::Contains("window_spread"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::spread_windows(t, 0.05, -0.1), doctest::Contains("window_spread"), grandis::invalid_parameter);
     const std::vector<double> too_short{0.015};
     CHECK_THROWS_WITH_AS(an::fit_discharge_log(t, m, M, too_short), doctest::Contains("window"), grandis::invalid_parameter);
 }

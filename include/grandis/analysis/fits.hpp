@@ -799,21 +799,29 @@ inline std::vector<windowed_rate> windowed_flow_rate(std::span<const double> tim
 /// The exponential fit (fit_exponential_rate_lm) of rates that carry shot noise: grains
 /// leave one at a time, so a window's rate has a variance proportional to Q (a window
 /// holds Q window / m_grain grains, and their count's variance grows as their number).
-/// A first, unweighted fit gives Q(M); the second weights each rate by sd_i ~
-/// sqrt(Q(M_i)), relative weights (the scale comes from the residuals, as in any fit
-/// here). Unweighted, the fit pools the quiet plateau's residuals with those of the
-/// faster end, and Q_end's 95 % interval covered the truth in only about 81 % of
-/// synthetic shot-noise logs with Q_end/Q_ini = 2-10; weighted, 95 % (tests/analysis).
+/// For independent (Poisson) departures of grains of mass m_grain, a window of length w
+/// holds N = Q w / m_grain of them, and Var(Q_window) = m_grain Q / w. A first,
+/// unweighted fit gives Q(M); the second weights each rate by sd_i = sqrt(Q(M_i) / <Q>),
+/// <Q> the mean of Q(M_i) over the points: relative weights (the scale comes from the
+/// residuals, as in any fit here) normalised so that residual_standard_deviation is in
+/// kg/s, the noise of a window at the mean rate. Unweighted, the fit pools the quiet
+/// plateau's residuals with those of the faster end, and Q_end's 95 % interval is too
+/// short (docs/validation.md gives the coverage on synthetic shot-noise logs).
 /// Where the first fit does not converge it is returned (its outcome and reason).
 inline exponential_rate_fit fit_exponential_rate_shot_noise(std::span<const double> mass, std::span<const double> rate) {
     exponential_rate_fit first = fit_exponential_rate_lm(mass, rate);
     if (!first.estimates) return first;
     const auto law = first.estimates->law();
     const double floor = 1e-6 * std::max(first.estimates->initial_rate.value, first.estimates->final_rate.value);
-    std::vector<double> sd;
-    sd.reserve(mass.size());
-    for (double m : mass) sd.push_back(std::sqrt(std::max(law(m), floor)));
-    return fit_exponential_rate_lm(mass, rate, sd);
+    std::vector<double> q;
+    q.reserve(mass.size());
+    double mean = 0;
+    for (double m : mass) {
+        q.push_back(std::max(law(m), floor));
+        mean += q.back() / static_cast<double>(mass.size());
+    }
+    for (double& v : q) v = std::sqrt(v / mean);
+    return fit_exponential_rate_lm(mass, rate, q);
 }
 
 /// The windows for fit_discharge_log: `window`, then (1 - spread) window and (1 + spread)
@@ -821,7 +829,7 @@ inline exponential_rate_fit fit_exponential_rate_shot_noise(std::span<const doub
 /// sample intervals, at most the log's duration plus one); spread 0 gives `window` alone.
 /// Bad input throws invalid_parameter: spread not in [0, 1), fewer than 2 times.
 inline std::vector<double> spread_windows(std::span<const double> time, double window, double spread) {
-    if (!(std::isfinite(spread) && spread >= 0 && spread < 1)) throw invalid_parameter("window spread", spread, "[0, 1)");
+    if (!(std::isfinite(spread) && spread >= 0 && spread < 1)) throw invalid_parameter("window_spread", spread, "[0, 1)");
     if (time.size() < 2) throw invalid_parameter("samples", static_cast<double>(time.size()), "[2, inf)");
     std::vector<double> out{window};
     if (spread == 0) return out;
@@ -838,7 +846,9 @@ struct discharge_log_fit {
     std::vector<std::vector<windowed_rate>> rates;  ///< Q(M) at each window (all of them, also below mass_min)
     std::vector<exponential_rate_fit> fits;         ///< the shot-noise fit at each window, of the rates with M >= mass_min
     std::size_t converged{0};                       ///< how many of the fits converged
-    double initial_rate_half_range{0};              ///< (max - min) / 2 of Q_ini over the converged fits (kg/s); 0 below 2
+    /// (max - min) / 2 of Q_ini over the converged fits (kg/s); 0 unless the nominal fit
+    /// and at least one other converged
+    double initial_rate_half_range{0};
     double final_rate_half_range{0};                ///< the same for Q_end (kg/s)
     double decay_mass_half_range{0};                ///< the same for M_decay (kg)
 
@@ -851,11 +861,11 @@ struct discharge_log_fit {
 /// the window; 0: disjoint windows), the shot-noise fit of the rates whose mean mass is at
 /// least mass_min. The first window is the nominal one, whose fit is the estimate; the
 /// others measure how much the choice of window moves it: half of max - min over the
-/// windows whose fits converge. That spread holds the bias of averaging Q over a window
-/// (on an exact exponential log it is about 0.8 of the nominal window's bias: the bias
-/// grows as the window squared) and, on a noisy log, a fresh draw of the noise, since each
-/// window cuts the log into different samples; on the study's logs it is of the size of
-/// the 95 % interval (docs/validation.md, "The rate window").
+/// windows whose fits converge, given only where the nominal fit converged. That spread
+/// holds the bias of averaging Q over a window (on an exact exponential log it is about
+/// 0.8 of the nominal window's bias: the bias grows as the window squared) and, on a noisy
+/// log, a fresh draw of the noise, since each window cuts the log into different samples
+/// (docs/validation.md, "The rate window", compares it with the intervals).
 ///
 /// Bad input throws invalid_parameter: windows empty, mass_min negative or not finite,
 /// and whatever windowed_flow_rate or fit_exponential_rate_lm reject.
@@ -889,7 +899,7 @@ inline discharge_log_fit fit_discharge_log(std::span<const double> time, std::sp
             }
         }
     }
-    if (out.converged >= 2) {
+    if (out.converged >= 2 && out.nominal().estimates) {
         out.initial_rate_half_range = (hi[0] - lo[0]) / 2;
         out.final_rate_half_range = (hi[1] - lo[1]) / 2;
         out.decay_mass_half_range = (hi[2] - lo[2]) / 2;
