@@ -3,7 +3,8 @@
 # final_stage.png: the final-stage variants of the balance against the DEM study's points.
 # From the repository root, after building grandis_cli and final_stage_dem:
 #   sh docs/figures/final_stage.sh            (POINTS=dir overrides benchmarks/study/results/points)
-# Each point: `grandis fit --log ID.csv --window 0.05 --skip 0.1 --json` gives Q_end and Q_ini
+# Each point: `grandis fit --log ID.csv --window 0.05 --min-windows 12 --skip 0.1 --json` (the
+# windows of grandis report: 0.05 s, shorter where fewer than 12 fit) gives Q_end and Q_ini
 # with their 95 % intervals (the exponential fit of Fig. 2); the DEM's own power terms give
 # over the rows with M < 0.2 M0 (the final stage) the shares of the piston's power
 # sum W_out / sum W_p, sum W_d / sum W_p, sum dE_el/dt / sum W_p and sum dK/dt / sum W_p, and
@@ -25,7 +26,7 @@ for j in "$points"/*.json; do
                    END { for (r in m) if (m[r] < 0.2 * m0) { so += wo[r]; sp += wp[r]; sd += wd[r]; se += el[r]; sk += k[r]; b += pb[r]; w += pw[r]; ++n; q3 += q[r]^3 }
                          for (r in m) if (m[r] >= 0.5 * m0 && m[r] < 0.9 * m0 && q[r] > 0) { so0 += wo[r]; q30 += q[r]^3 }
                          printf "%.4g,%.4g,%.4g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g", so / sp, sd / sp, se / sp, sk / sp, b / n, w / n, so, q3, so0, q30 }' "$points/$id.csv")
-    "$bin/grandis" fit --log "$points/$id.csv" --window 0.05 --skip 0.1 --json |
+    "$bin/grandis" fit --log "$points/$id.csv" --window 0.05 --min-windows 12 --skip 0.1 --json |
         python3 -c '
 import json, sys
 r = json.load(sys.stdin)

@@ -152,6 +152,7 @@ int run_fit(int argc, char** argv) {
     return cli::guarded("grandis fit", [&]() -> int {
         scene<double> s = dem::silo_config{}.physics;  // grandis dem's reference scene
         double initial_mass = 0, window = 0.1, stride = 0, skip = 0, mass_min = 0, window_spread = 0.4;
+        int min_windows = 0;
         bool json = false;
         std::string log_path, summary_path, csv_path, closure_name = "walters";
         cli::options o("grandis fit",
@@ -167,6 +168,8 @@ int run_fit(int argc, char** argv) {
         o.add("stride", stride, "s", "start-to-start distance of the windows (0: the window, disjoint windows)");
         o.add("skip", skip, "s", "leave out the first seconds of the discharge (the start-up)");
         o.add("M-min", mass_min, "kg", "fit only windows whose mean mass in the silo is at least this (leave out the final drop)");
+        o.add("min-windows", min_windows, "count",
+              "shorten --window so that at least this many fit in the discharge (not below 3 sample intervals; 0: off)");
         o.add("window-spread", window_spread, "1",
               "refit with windows (1 -+ this) x --window and report half the spread of the estimates (0: --window alone)");
         cli::add_scene_flags(o, s, initial_mass);
@@ -240,9 +243,12 @@ int run_fit(int argc, char** argv) {
             throw cli::usage_error("flag --window-spread: " + cli::options::format(window_spread) + " is not in [0, 1)");
         if (!(std::isfinite(mass_min) && mass_min >= 0))
             throw cli::usage_error("flag --M-min: " + cli::options::format(mass_min) + " is not in [0, inf) kg");
-        const std::vector<double> windows = analysis::spread_windows(t, window, window_spread);
+        if (min_windows < 0) throw cli::usage_error("flag --min-windows: " + std::to_string(min_windows) + " is not in [0, inf)");
+        std::vector<double> windows;
         analysis::discharge_log_fit fitted;
         try {
+            window = analysis::discharge_window(t, window, min_windows);
+            windows = analysis::spread_windows(t, window, window_spread);
             fitted = analysis::fit_discharge_log(t, m, M, windows, mass_min, stride);
         } catch (const invalid_parameter& e) {
             if (e.parameter() == "window" || e.parameter() == "stride")
@@ -310,7 +316,7 @@ int run_fit(int argc, char** argv) {
             .add("Ds", s.silo.silo_diameter).add("Do", s.silo.orifice_diameter).add("d", s.grains.diameter)
             .add("rho", s.grains.material_density).add("packing_fraction", s.grains.packing_fraction).add("Mp", s.piston_mass)
             .add("g", s.gravity).add("M0", initial_mass).add("closure", closure_name)
-            .add("window_s", window).add("stride_s", stride == 0 ? window : stride).add("skip_s", skip).add("M_min_kg", mass_min)
+            .add("window_s", window).add("min_windows", min_windows).add("stride_s", stride == 0 ? window : stride).add("skip_s", skip).add("M_min_kg", mass_min)
             .add("windows", static_cast<long long>(rates.size())).add("mean_rate_standard_error_kg_per_s", mean_se)
             .add("weights", std::string("shot noise: sd of a window's Q ~ sqrt(Q)"))
             .add("fit", fit_json(fit)).add("window_spread", spread_json).add("theory", theory);

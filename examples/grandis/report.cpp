@@ -55,6 +55,7 @@ struct point {
     double q_ini_window_half_range{std::numeric_limits<double>::quiet_NaN()};
     double q_end_window_half_range{std::numeric_limits<double>::quiet_NaN()};
     std::size_t window_fits{0}, window_fits_converged{0};
+    double window{0};  // s: the point's window (--window, shorter where --min-windows asks)
     interval mean_rate;         // mean of the window rates with M >= plateau_fraction M0, Student t
     interval q_ini, q_end;      // from the exponential fit, or the mean rate (source says which)
     std::string source;         // "exponential" or "mean"
@@ -133,6 +134,7 @@ point read_point(const fs::path& json_path) {
 
 struct settings {
     double window{0.05}, skip{0.1}, plateau_fraction{0.25}, window_spread{0.4};
+    int min_windows{12};
 };
 
 /// Q(M), the exponential fit and the mean rate of one point.
@@ -150,7 +152,8 @@ void analyse(point& p, const settings& o) {
     if (t.size() < 10)
         throw cli::usage_error("flag --skip: " + cli::options::format(o.skip) + " s leaves point " + p.id +
                                " fewer than 10 samples with flow");
-    const auto fitted = analysis::fit_discharge_log(t, m, M, analysis::spread_windows(t, o.window, o.window_spread));
+    p.window = analysis::discharge_window(t, o.window, o.min_windows);
+    const auto fitted = analysis::fit_discharge_log(t, m, M, analysis::spread_windows(t, p.window, o.window_spread));
     p.rates = fitted.nominal_rates();
     p.fit = fitted.nominal();
     p.window_fits = fitted.windows.size();
@@ -256,6 +259,8 @@ int run_report(int argc, char** argv) {
         opt.add("reference", reference, "NAME", "the geometry whose free discharge gives Q_free and whose pressures form Fig. 3");
         opt.add("window", o.window, "s", "window of each least-squares slope of the discharged mass");
         opt.add("skip", o.skip, "s", "leave out the first seconds after the unplug (the start-up)");
+        opt.add("min-windows", o.min_windows, "count",
+                "shorten a point's window so that at least this many fit in its discharge (not below 3 sample intervals; 0: off)");
         opt.add("window-spread", o.window_spread, "1",
                 "refit each point with windows (1 -+ this) x --window; points.csv gives half the spread of Q_ini and Q_end");
         opt.add("plateau-fraction", o.plateau_fraction, "1", "the mean rate uses the windows with M >= this fraction of M0");
@@ -266,6 +271,7 @@ int run_report(int argc, char** argv) {
         if (study_dir.empty()) throw cli::usage_error("flag --study: a study folder is required");
         if (out_dir.empty()) throw cli::usage_error("flag --out: an output folder is required");
         if (!(o.window > 0 && std::isfinite(o.window))) throw cli::usage_error("flag --window: " + cli::options::format(o.window) + " is not in (0, inf) s");
+        if (o.min_windows < 0) throw cli::usage_error("flag --min-windows: " + std::to_string(o.min_windows) + " is not in [0, inf)");
         if (!(o.window_spread >= 0 && o.window_spread < 1))
             throw cli::usage_error("flag --window-spread: " + cli::options::format(o.window_spread) + " is not in [0, 1)");
         if (!(o.skip >= 0 && std::isfinite(o.skip))) throw cli::usage_error("flag --skip: " + cli::options::format(o.skip) + " is not in [0, inf) s");
@@ -336,7 +342,7 @@ int run_report(int argc, char** argv) {
                  "fit_outcome,source,Q_ini_kg_per_s,Q_ini_lower_kg_per_s,Q_ini_upper_kg_per_s,Q_end_kg_per_s,Q_end_lower_kg_per_s,"
                  "Q_end_upper_kg_per_s,M_decay_kg,Q_mean_kg_per_s,Q_ini_over_Q_free,Q_end_over_Q_free,theory_Q_ini_kg_per_s,"
                  "theory_Q_end_kg_per_s,empirical_Q_end_kg_per_s,empirical_valid_flag,beverloo_Q_kg_per_s,"
-                 "Q_ini_window_half_range_kg_per_s,Q_end_window_half_range_kg_per_s,window_fits_count,window_fits_converged_count\n";
+                 "Q_ini_window_half_range_kg_per_s,Q_end_window_half_range_kg_per_s,window_fits_count,window_fits_converged_count,window_s\n";
             for (const auto& p : pts) {
                 f << p.id << ',' << p.geometry << ',' << p.seed << ',' << p.outcome << ',' << p.s.silo.silo_diameter << ','
                   << p.s.silo.orifice_diameter << ',' << effective_orifice_diameter(p.s) << ',' << p.s.grains.material_density << ','
@@ -347,14 +353,14 @@ int run_report(int argc, char** argv) {
                   << p.q_ini.value / q_free << ',' << p.q_end.value / q_free << ',' << p.theory_ini << ',' << p.theory_end << ','
                   << p.theory_empirical << ',' << (p.empirical_valid ? 1 : 0) << ',' << p.theory_beverloo << ','
                   << p.q_ini_window_half_range << ',' << p.q_end_window_half_range << ',' << p.window_fits << ','
-                  << p.window_fits_converged << '\n';
+                  << p.window_fits_converged << ',' << p.window << '\n';
             }
         }
 
         std::vector<exponent_row> exponents;
         cli::json_object fits;
         fits.add("format", "grandis-study-report 1").add("study", study_dir).add("points", static_cast<long long>(pts.size()))
-            .add("reference", reference).add("window_s", o.window).add("window_spread", o.window_spread).add("skip_s", o.skip).add("plateau_fraction", o.plateau_fraction)
+            .add("reference", reference).add("window_s", o.window).add("min_windows", static_cast<long long>(o.min_windows)).add("window_spread", o.window_spread).add("skip_s", o.skip).add("plateau_fraction", o.plateau_fraction)
             .add("Q_free_kg_per_s", cli::json_object{}.add("value", q_free_i.value).add("lower_95", q_free_i.lower).add("upper_95", q_free_i.upper)
                                          .add("seeds", static_cast<long long>(free_ref.size())))
             .add("Q_beverloo_kg_per_s", ref->theory_beverloo);
@@ -613,25 +619,28 @@ int run_report(int argc, char** argv) {
             cost_row("all points", [](const point&) { return true; });
             f << "\n";
             f << "## Points\n\n"
-              << "Q_ini, Q_end: the exponential fit's at " << fmt(o.window) << " s windows, weighted for shot noise (source `exponential`; "
-                 "analysis::fit_discharge_log), or the mean rate over M >= "
+              << "Q_ini, Q_end: the exponential fit's at windows of " << fmt(o.window) << " s"
+              << (o.min_windows > 0 ? " (shorter where fewer than " + std::to_string(o.min_windows) +
+                                          " would fit in a point's discharge: the column window)"
+                                    : std::string())
+              << ", weighted for shot noise (source `exponential`; analysis::fit_discharge_log), or the mean rate over M >= "
               << fmt(o.plateau_fraction) << " M0 (source `mean`: a free discharge, or a forced one whose rise the fit does not resolve). "
               << (o.window_spread > 0
-                      ? "+- window: half the spread of Q_end over the windows " + fmt((1 - o.window_spread) * o.window) + ", " +
-                            fmt(o.window) + " and " + fmt((1 + o.window_spread) * o.window) +
-                            " s, over those the point's sampling allows and whose fits converge (k/n: k of n windows' fits "
-                            "converge; '-': no spread); not in the interval. "
+                      ? "+- window: half the spread of Q_end over the windows " + fmt(1 - o.window_spread) + ", 1 and " +
+                            fmt(1 + o.window_spread) +
+                            " times the point's, over those the point's sampling allows and whose fits converge (k/n: k of n "
+                            "windows' fits converge; '-': no spread); not in the interval. "
                       : std::string("No spread over windows (--window-spread 0). "))
-              << "
-                 "Theory: Eq. (eq-q-asint-inf) at M0 and Eq. (eq-q-inf) for the same scene with the measured bulk density.\n\n"
-              << "| point | P (kPa) | rho (kg/m^3) | D_o (mm) | D_s (mm) | outcome | source | Q_ini (g/s) | Q_end (g/s) | +- window (g/s) | M_decay (g) | theory Q_ini | theory Q_end | Eq. (eq:scaling) |\n"
-              << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+              << "Theory: Eq. (eq-q-asint-inf) at M0 and Eq. (eq-q-inf) for the same scene with the measured bulk density.\n\n"
+              << "| point | P (kPa) | rho (kg/m^3) | D_o (mm) | D_s (mm) | outcome | window (s) | source | Q_ini (g/s) | Q_end (g/s) | +- window (g/s) | M_decay (g) | theory Q_ini | theory Q_end | Eq. (eq:scaling) |\n"
+              << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             auto with_interval = [](const interval& v) {
                 return fmt(v.value * 1e3) + " [" + fmt(v.lower * 1e3) + ", " + fmt(v.upper * 1e3) + "]";
             };
             for (const auto& p : pts) {
                 f << "| " << p.id << " | " << fmt(p.pressure / 1e3) << " | " << fmt(p.s.grains.material_density) << " | "
                   << fmt(p.s.silo.orifice_diameter * 1e3) << " | " << fmt(p.s.silo.silo_diameter * 1e3) << " | " << p.outcome << " | "
+                  << fmt(p.window) << " | "
                   << p.source << " | " << with_interval(p.q_ini) << " | " << with_interval(p.q_end) << " | "
                   << (std::isfinite(p.q_end_window_half_range)
                           ? fmt(p.q_end_window_half_range * 1e3) + " (" + std::to_string(p.window_fits_converged) + "/" +

@@ -616,6 +616,14 @@ TEST_CASE("discharge log: one window, no spread; the weights' scale; the windows
     CHECK(an::spread_windows(t, 0.025, 0.4) == std::vector<double>{0.025, 1.4 * 0.025});  // 0.015 s < 2 intervals
     CHECK(an::spread_windows(t, 3.5, 0.4) == std::vector<double>{3.5, 0.6 * 3.5});        // 4.9 s > the 4 s log
     CHECK(an::spread_windows(t, 0.05, 0) == std::vector<double>{0.05});
+    // discharge_window: the 3.99 s log holds 12 windows of 0.3325 s; 100 would be 0.0399 s;
+    // 1000 would be 4 ms, below 3 sample intervals (0.03 s)
+    CHECK(an::discharge_window(t, 0.05, 12) == 0.05);
+    CHECK(an::discharge_window(t, 0.05, 100) == rel(3.99 / 100).epsilon(1e-12));
+    CHECK(an::discharge_window(t, 0.05, 1000) == rel(0.03).epsilon(1e-9));
+    CHECK(an::discharge_window(t, 0.05, 0) == 0.05);
+    CHECK_THROWS_WITH_AS(an::discharge_window(t, 0.05, -1), doctest::Contains("min_windows"), grandis::invalid_parameter);
+    CHECK_THROWS_WITH_AS(an::discharge_window(t, -0.05, 12), doctest::Contains("window"), grandis::invalid_parameter);
     CHECK_THROWS_WITH_AS(an::spread_windows(t, 0.05, 1), doctest::Contains("window_spread"), grandis::invalid_parameter);
     CHECK_THROWS_WITH_AS(an::spread_windows(t, 0.05, -0.1), doctest::Contains("window_spread"), grandis::invalid_parameter);
     const std::vector<double> too_short{0.015};

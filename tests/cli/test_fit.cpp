@@ -186,6 +186,8 @@ TEST_CASE("fit: bad input is exit 2 with one line on stderr naming the flag, not
         {"fit --log " + dir.string() + " --window-spread 1", "--window-spread"},
         {"fit --log " + dir.string() + " --window-spread -0.1", "--window-spread"},
         {"fit --log " + dir.string() + " --M-min -1", "--M-min"},
+        {"fit --log " + dir.string() + " --min-windows -2", "--min-windows"},
+        {"fit --log " + dir.string() + " --window -1", "--window"},
     };
     for (const auto& [args, flag] : cases) {
         CAPTURE(args);

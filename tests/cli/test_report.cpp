@@ -188,7 +188,9 @@ TEST_CASE("report: bad input exits 2 naming it, with nothing on stdout") {
     SUBCASE("flags") {
         for (const std::string& args : std::vector<std::string>{"--study /nonexistent --out " + out.string(), "--study " + study.dir.string(),
                                        "--study " + study.dir.string() + " --out " + out.string() + " --window -1",
-                                       "--study " + study.dir.string() + " --out " + out.string() + " --plateau-fraction 1"}) {
+                                       "--study " + study.dir.string() + " --out " + out.string() + " --plateau-fraction 1",
+                                       "--study " + study.dir.string() + " --out " + out.string() + " --min-windows -1",
+                                       "--study " + study.dir.string() + " --out " + out.string() + " --window-spread 1"}) {
             CAPTURE(args);
             const auto r = run("report " + args);
             CHECK(r.status == 2);

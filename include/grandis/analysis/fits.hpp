@@ -824,6 +824,23 @@ inline exponential_rate_fit fit_exponential_rate_shot_noise(std::span<const doub
     return fit_exponential_rate_lm(mass, rate, q);
 }
 
+/// The window for a discharge log of these sample times: `window`, shortened where needed
+/// so that at least min_windows disjoint windows fit in the log (duration / min_windows),
+/// but never below 3 sample intervals (windowed_flow_rate needs more than 2). A fast
+/// discharge then still gives the three-parameter fit enough rates; min_windows 0 keeps
+/// `window`. Bad input throws invalid_parameter: window not positive and finite,
+/// min_windows negative, fewer than 2 times.
+inline double discharge_window(std::span<const double> time, double window, int min_windows) {
+    if (!(std::isfinite(window) && window > 0)) throw invalid_parameter("window", window, "(0, inf) s");
+    if (min_windows < 0) throw invalid_parameter("min_windows", min_windows, "[0, inf) (0: the window as given)");
+    if (time.size() < 2) throw invalid_parameter("samples", static_cast<double>(time.size()), "[2, inf)");
+    if (min_windows == 0) return window;
+    double max_dt = 0;
+    for (std::size_t i = 1; i < time.size(); ++i) max_dt = std::max(max_dt, time[i] - time[i - 1]);
+    const double fit_all = (time.back() - time.front()) / min_windows;
+    return fit_all < window ? std::max(fit_all, 3 * max_dt) : window;
+}
+
 /// The windows for fit_discharge_log: `window`, then (1 - spread) window and (1 + spread)
 /// window where windowed_flow_rate accepts them on these sample times (more than two
 /// sample intervals, at most the log's duration plus one); spread 0 gives `window` alone.
