@@ -409,7 +409,7 @@ int run_report(int argc, char** argv) {
                  "Q_end_lower_over_Q_free,Q_end_upper_over_Q_free,fitted_flag\n";
             std::vector<double> hx, hy, hi, lx, ly;
             for (const auto& p : pts) {
-                if (p.geometry != reference || p.pressure == 0) continue;
+                if (p.geometry != reference || p.pressure == 0 || p.outcome == "clogged") continue;
                 f << p.pressure << ',' << p.seed << ',' << p.q_ini.value / q_free << ',' << p.q_ini.lower / q_free << ','
                   << p.q_ini.upper / q_free << ',' << p.q_end.value / q_free << ',' << p.q_end.lower / q_free << ','
                   << p.q_end.upper / q_free << ',' << (p.source == "exponential" ? 1 : 0) << '\n';
@@ -486,7 +486,7 @@ int run_report(int argc, char** argv) {
             std::vector<double> x, ye, yi;
             double x_min = 1e300, x_max = 0;
             for (const auto& p : pts) {
-                if (!same(p.pressure, sweep_pressure) || !sw.others_fixed(p.s)) continue;
+                if (!same(p.pressure, sweep_pressure) || !sw.others_fixed(p.s) || p.outcome == "clogged") continue;
                 const double xv = sw.x(p.s);
                 f << xv << ',' << p.seed << ',' << p.q_ini.value / q_free << ',' << p.q_ini.lower / q_free << ',' << p.q_ini.upper / q_free
                   << ',' << p.q_end.value / q_free << ',' << p.q_end.lower / q_free << ',' << p.q_end.upper / q_free << ','
@@ -618,6 +618,15 @@ int run_report(int argc, char** argv) {
             });
             cost_row("all points", [](const point&) { return true; });
             f << "\n";
+            {
+                std::string clogged;
+                for (const auto& p : pts)
+                    if (p.outcome == "clogged") clogged += (clogged.empty() ? "" : ", ") + p.id;
+                if (!clogged.empty())
+                    f << "## Clogged\n\nThese points clogged (the flow stopped with grains in the silo); they have no rate and "
+                         "are left out of every figure and fit: "
+                      << clogged << ".\n\n";
+            }
             f << "## Points\n\n"
               << "Q_ini, Q_end: the exponential fit's at windows of " << fmt(o.window) << " s"
               << (o.min_windows > 0 ? " (shorter where fewer than " + std::to_string(o.min_windows) +
