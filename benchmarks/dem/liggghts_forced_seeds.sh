@@ -74,6 +74,18 @@ for s in $SEEDS; do
   settle=$t_static
   piston_settle=$(echo "$t_unplug - $t_piston" | bc -l)
   discharge=$(echo "$t_last - $t_unplug + 0.05" | bc -l)
+  # a grandis run that clogged gives no duration for the LIGGGHTS run of its lattice (which
+  # may flow): the longest of the other grandis runs that did not clog, else 2 s
+  if grep -q '^clogged' "$g/outcome.txt"; then
+    discharge=2
+    longest=0
+    for o in "$RUNS"/grandis_s*; do
+      [[ -f $o/outcome.txt && -f $o/series.csv ]] && ! grep -q '^clogged' "$o/outcome.txt" || continue
+      d=$(echo "$(tail -1 "$o/series.csv" | cut -d, -f1) - $(phase_t "$o" discharging) + 0.05" | bc -l)
+      longest=$(echo "if ($d > $longest) $d else $longest" | bc -l)
+    done
+    if [[ $(echo "$longest > 0" | bc -l) == 1 ]]; then discharge=$longest; fi
+  fi
   l=$RUNS/liggghts_s$s
   if [[ ! -f $l/wall_s.txt ]]; then
     log "LIGGGHTS seed $s (settle $settle s, piston settle $piston_settle s, discharge $discharge s)"
