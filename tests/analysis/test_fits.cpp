@@ -622,6 +622,7 @@ TEST_CASE("discharge log: one window, no spread; the weights' scale; the windows
     CHECK(an::discharge_window(t, 0.05, 100) == rel(3.99 / 100).epsilon(1e-12));
     CHECK(an::discharge_window(t, 0.05, 1000) == rel(0.03).epsilon(1e-9));
     CHECK(an::discharge_window(t, 0.05, 0) == 0.05);
+    CHECK(an::discharge_window(t, 0.025, 1000) == 0.025);  // never longer than asked
     CHECK_THROWS_WITH_AS(an::discharge_window(t, 0.05, -1), doctest::Contains("min_windows"), grandis::invalid_parameter);
     CHECK_THROWS_WITH_AS(an::discharge_window(t, -0.05, 12), doctest::Contains("window"), grandis::invalid_parameter);
     CHECK_THROWS_WITH_AS(an::spread_windows(t, 0.05, 1), doctest::Contains("window_spread"), grandis::invalid_parameter);

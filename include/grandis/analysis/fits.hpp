@@ -824,9 +824,19 @@ inline exponential_rate_fit fit_exponential_rate_shot_noise(std::span<const doub
     return fit_exponential_rate_lm(mass, rate, q);
 }
 
+namespace detail {
+/// The largest interval between consecutive sample times (s).
+inline double largest_interval(std::span<const double> time) {
+    double max_dt = 0;
+    for (std::size_t i = 1; i < time.size(); ++i) max_dt = std::max(max_dt, time[i] - time[i - 1]);
+    return max_dt;
+}
+}  // namespace detail
+
 /// The window for a discharge log of these sample times: `window`, shortened where needed
 /// so that at least min_windows disjoint windows fit in the log (duration / min_windows),
-/// but never below 3 sample intervals (windowed_flow_rate needs more than 2). A fast
+/// but never below 3 sample intervals (windowed_flow_rate needs more than 2) and never
+/// longer than `window`. A fast
 /// discharge then still gives the three-parameter fit enough rates; min_windows 0 keeps
 /// `window`. Bad input throws invalid_parameter: window not positive and finite,
 /// min_windows negative, fewer than 2 times.
@@ -835,10 +845,8 @@ inline double discharge_window(std::span<const double> time, double window, int 
     if (min_windows < 0) throw invalid_parameter("min_windows", min_windows, "[0, inf) (0: the window as given)");
     if (time.size() < 2) throw invalid_parameter("samples", static_cast<double>(time.size()), "[2, inf)");
     if (min_windows == 0) return window;
-    double max_dt = 0;
-    for (std::size_t i = 1; i < time.size(); ++i) max_dt = std::max(max_dt, time[i] - time[i - 1]);
     const double fit_all = (time.back() - time.front()) / min_windows;
-    return fit_all < window ? std::max(fit_all, 3 * max_dt) : window;
+    return fit_all < window ? std::min(window, std::max(fit_all, 3 * detail::largest_interval(time))) : window;
 }
 
 /// The windows for fit_discharge_log: `window`, then (1 - spread) window and (1 + spread)
@@ -850,8 +858,7 @@ inline std::vector<double> spread_windows(std::span<const double> time, double w
     if (time.size() < 2) throw invalid_parameter("samples", static_cast<double>(time.size()), "[2, inf)");
     std::vector<double> out{window};
     if (spread == 0) return out;
-    double max_dt = 0;
-    for (std::size_t i = 1; i < time.size(); ++i) max_dt = std::max(max_dt, time[i] - time[i - 1]);
+    const double max_dt = detail::largest_interval(time);
     for (double f : {1 - spread, 1 + spread})
         if (f * window > 2 * max_dt && f * window <= time.back() - time.front() + max_dt) out.push_back(f * window);
     return out;
