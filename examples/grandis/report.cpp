@@ -47,6 +47,7 @@ struct point {
     double seed{0};
     double initial_mass{0};     // M0 (kg): the mass in the silo at the unplug
     double wall_time{0};        // s: the point's own run and its column's (grandis study's record)
+    bool resumed{false};        // resumed from a checkpoint: wall_time is its last piece only
     std::vector<double> t, M, m;
     std::vector<analysis::windowed_rate> rates;
     analysis::exponential_rate_fit fit;
@@ -93,6 +94,8 @@ point read_point(const fs::path& json_path) {
     p.id = cli::json_string(*body, "id").value_or("");
     p.geometry = cli::json_string(*body, "geometry").value_or("");
     p.outcome = cli::json_string(*body, "outcome").value_or("");
+    // a point resumed from a checkpoint records only its last piece's wall time
+    p.resumed = body->find("\"resumed\": true") != std::string::npos;
     const auto j = cli::json_numbers(*body);
     p.s = dem::silo_config{}.physics;
     p.s.silo.silo_diameter = number(j, "Ds_m", json_path);
@@ -593,17 +596,19 @@ int run_report(int argc, char** argv) {
             // what each figure cost: the wall time of its points (one core each), a shared point in every figure it is in
             f << "## Cost\n\nWall time of one core per point (grandis study's record: the point's run and the load of its settled "
                  "column; the fill and settling of each column, a few minutes once per geometry and seed, are not in the points' "
-                 "records), summed over the points each figure uses (a shared point counts in each), in core-hours:\n\n"
-              << "| figure | points | core-hours |\n|---|---|---|\n";
+                 "records), summed over the points each figure uses (a shared point counts in each), in core-hours; a point "
+                 "resumed from a checkpoint records only its last piece, so a sum with resumed points is a lower bound:\n\n"
+              << "| figure | points | core-hours | resumed points |\n|---|---|---|---|\n";
             auto cost_row = [&](const std::string& name, const std::function<bool(const point&)>& in) {
                 double h = 0;
-                int n = 0;
+                int n = 0, resumed = 0;
                 for (const auto& p : pts)
                     if (in(p)) {
                         h += p.wall_time / 3600;
                         ++n;
+                        resumed += p.resumed;
                     }
-                f << "| " << name << " | " << n << " | " << fmt(h, 2) << " |\n";
+                f << "| " << name << " | " << n << " | " << fmt(h, 2) << (resumed ? " (at least)" : "") << " | " << resumed << " |\n";
             };
             auto at_sweep = [&](const point& p) { return same(p.pressure, sweep_pressure); };
             cost_row("Figs. 2-3 (" + reference + ", every P)", [&](const point& p) { return p.geometry == reference; });

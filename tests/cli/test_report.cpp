@@ -157,7 +157,7 @@ TEST_CASE("report: a synthetic study's laws come back with their intervals") {
     CHECK(rows == 8);
     // results.md: the cost of the 8 points of 600.05 s each
     const std::string md = read(out / "results.md");
-    CHECK(md.find("| all points | 8 | 1.3 |") != std::string::npos);
+    CHECK(md.find("| all points | 8 | 1.3 | 0 |") != std::string::npos);  // none resumed
     for (const char* f : {"results.md", "fig2_dem.csv", "fig2_theory.csv", "fig3_pressure.csv", "fig3_theory.csv", "fig4_density.csv",
                           "fig4_density_theory.csv", "fig5_orifice.csv", "fig6_silo.csv", "fig7_scaling.csv"})
         CHECK(fs::exists(out / f));
