@@ -797,12 +797,11 @@ inline std::vector<windowed_rate> windowed_flow_rate(std::span<const double> tim
 // The exponential fit of a discharge log
 
 /// The exponential fit (fit_exponential_rate_lm) of rates that carry shot noise: grains
-/// leave one at a time, so a window's rate has a variance proportional to Q (a window
-/// holds Q window / m_grain grains, and their count's variance grows as their number).
-/// For independent (Poisson) departures of grains of mass m_grain, a window of length w
-/// holds N = Q w / m_grain of them, and Var(Q_window) = m_grain Q / w. A first,
-/// unweighted fit gives Q(M); the second weights each rate by sd_i = sqrt(Q(M_i) / <Q>),
-/// <Q> the mean of Q(M_i) over the points: relative weights (the scale comes from the
+/// leave one at a time, so a window's rate has a variance proportional to Q. For
+/// independent (Poisson) departures of grains of mass m_grain, a window of length w holds
+/// N = Q w / m_grain of them, and Var(Q_window) = m_grain Q / w. A first,
+/// unweighted fit gives Q(M); the second weights each rate by sd_i = sqrt(Q(M_i) / Q_mean),
+/// Q_mean the mean of Q(M_i) over the points: relative weights (the scale comes from the
 /// residuals, as in any fit here) normalised so that residual_standard_deviation is in
 /// kg/s, the noise of a window at the mean rate. Unweighted, the fit pools the quiet
 /// plateau's residuals with those of the faster end, and Q_end's 95 % interval is too
@@ -876,7 +875,9 @@ struct discharge_log_fit {
     double final_rate_half_range{0};                ///< the same for Q_end (kg/s)
     double decay_mass_half_range{0};                ///< the same for M_decay (kg)
 
+    /// The fit at the nominal (first) window: the estimate.
     [[nodiscard]] const exponential_rate_fit& nominal() const { return fits.front(); }
+    /// Q(M) at the nominal window.
     [[nodiscard]] const std::vector<windowed_rate>& nominal_rates() const { return rates.front(); }
 };
 
