@@ -5,7 +5,7 @@
 // for grandis' piston settling time and unplug.
 //
 //   dem_compare [--out DIR] [--grains 3000] [--Ds 0.012] [--Do 0.004] [--Mp 0] [--discharge 3.5]
-//               [--threads 1,2] [--no-liggghts] [--no-mpi] [--seed 1]
+//               [--threads 1,2] [--no-liggghts] [--no-mpi] [--no-energy-balance] [--seed 1]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -92,6 +92,9 @@ static int run(int argc, char** argv) {
     o.add("threads", threads_text, "T,T,...", "grandis thread counts, comma-separated");
     o.add_switch("no-liggghts", no_liggghts, "run grandis only");
     o.add_switch("no-mpi", no_mpi, "leave out LIGGGHTS under mpirun -np 2");
+    bool no_energy = false;
+    o.add_switch("no-energy-balance", no_energy,
+                 "run grandis without its energy tally (LIGGGHTS books none; the same trajectory)");
     if (!o.parse(argc, argv)) return 0;
     if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
     if (seed < 0) throw cli::usage_error("flag --seed: " + std::to_string(seed) + " is negative");
@@ -103,6 +106,7 @@ static int run(int argc, char** argv) {
     }
     cfg.grains = static_cast<std::size_t>(grains);
     cfg.seed = static_cast<std::uint64_t>(seed);
+    cfg.energy_balance = !no_energy;
     const bool run_liggghts = !no_liggghts, run_mpi = !no_mpi;
     out = cli::prepare_output_folder(out).string();
     const double As = grandis::silo_area(cfg.physics);

@@ -51,6 +51,8 @@ static int run(int argc, char** argv) {
     o.add("flowing", flowing, "s", "discharge before the state is saved");
     o.add("steps", steps, "count", "steps timed");
     o.add("threads", threads, "count", "OpenMP threads of the kernel");
+    bool no_energy = false;
+    o.add_switch("no-energy-balance", no_energy, "time the kernel without its energy tally (the same trajectory)");
     if (!o.parse(argc, argv)) return 0;
     if (grains < 1) throw cli::usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
     if (steps < 1) throw cli::usage_error("flag --steps: " + std::to_string(steps) + " is not a positive count");
@@ -75,6 +77,7 @@ static int run(int argc, char** argv) {
         return 0;
     }
     cfg.t_max = 600;
+    cfg.energy_balance = !no_energy;
     silo_simulation sim = silo_simulation::restart(state, cfg);
     const auto rebuilds0 = sim.sys.rebuilds;
     double psteps = 0;

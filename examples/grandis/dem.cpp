@@ -68,7 +68,7 @@ int run_dem(int argc, char** argv) {
         dem::silo_config& c = scene.config;
         auto& s = c.physics;
         int threads = 1;
-        bool json = false, reinsert = false;
+        bool json = false, reinsert = false, no_energy = false;
         std::string out, restart, fill = "poured";
         cli::options o("grandis dem",
                        "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, SI units).\n"
@@ -79,6 +79,9 @@ int run_dem(int argc, char** argv) {
               "fill protocol: pour lattice layers one by one (default), or drop the whole lattice at once (as the "
               "LIGGGHTS comparison)");
         o.add_switch("reinsert", reinsert, "re-insert discharged grains at the top (steady flow rate)");
+        o.add_switch("no-energy-balance", no_energy,
+                     "do not book the contacts' energies (series.csv: E_el_J, E_el_t_J, W_d_W, dE_el_dt_W, "
+                     "balance_residual_W, cum_W_d_J are nan); the same trajectory, about 10 % faster");
         o.add("ke-threshold", c.ke_threshold, "J", "settled when the kinetic energy per grain is below this");
         o.add("out", out, "DIR", "write series.csv, wall_profile.csv, discharged.csv, snapshots, checkpoints here");
         o.add("vtk-every", c.vtk_every, "s", "VTK snapshot interval (0: none; needs --out)");
@@ -100,6 +103,7 @@ int run_dem(int argc, char** argv) {
         if (!out.empty()) check_out_dir(out);
         c.threads = threads;
         c.reinsert = reinsert;
+        c.energy_balance = !no_energy;
         if (!out.empty()) c.out_dir = cli::prepare_output_folder(out).string();  // an unusable --out is exit 2
         if (reinsert && c.t_max == 0) c.t_max = 2.0; // a steady run needs an end
         dem::silo_result r;

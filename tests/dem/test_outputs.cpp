@@ -8,6 +8,7 @@
 //   drops of series.csv, whose discharged mass equals the sum of the logged masses.
 // - Progress lines on a stderr that is not a terminal, a bulk density that is reported as
 //   not measurable for a short column, and the --fill flag.
+// - energy_balance = false: the same run, with the contacts' energy columns nan.
 // Scenes: a 120-grain column in an 8 mm silo (d = 1 mm, D_o = 5 mm) with and without a
 // 10 g piston; the CLI's reference silo (D_s = 12 mm) with 80 and 300 grains.
 #include <doctest/doctest.h>
@@ -15,6 +16,7 @@
 #include "relative.hpp"
 #include "run_program.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -338,4 +340,59 @@ TEST_CASE("--fill poured|lattice picks the fill protocol") {
     CHECK(bad.status == 2);
     CHECK(bad.out.empty());
     CHECK(bad.err.find("--fill") != std::string::npos);
+}
+
+TEST_CASE("energy_balance = false gives the same run, with the contacts' energy terms nan") {
+    // Seeds 1-3 of the 120-grain column, free and under a 10 g piston: the tally does not feed
+    // back into the dynamics, so every other column and the removal log agree to the digit.
+    const std::vector<std::string> energy = {"E_el_J", "E_el_t_J", "W_d_W", "dE_el_dt_W", "balance_residual_W", "cum_W_d_J"};
+    for (std::uint64_t seed = 1; seed <= 3; ++seed)
+        for (double piston_mass : {0.0, 0.01}) {
+            INFO("seed " << seed << ", piston " << piston_mass << " kg");
+            std::vector<std::vector<std::vector<std::string>>> rows(2);
+            std::string removals[2];
+            for (int on = 0; on < 2; ++on) {
+                const fs::path out = fs::temp_directory_path() / ("grandis_dem_energy_" + std::to_string(on));
+                fs::remove_all(out);
+                silo_config c = small(120, piston_mass, out.string());
+                c.seed = seed;
+                c.vtk_every = 0;
+                c.energy_balance = on == 1;
+                const silo_result r = silo_simulation(c).run();
+                CHECK(r.discharged_mass > 0);
+                std::istringstream in(slurp(out / "series.csv"));
+                for (std::string line; std::getline(in, line);) {
+                    std::vector<std::string> cells;
+                    std::stringstream ls(line);
+                    for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
+                    rows[static_cast<std::size_t>(on)].push_back(cells);
+                }
+                removals[on] = slurp(out / "discharged.csv");
+            }
+            CHECK(removals[0] == removals[1]);
+            REQUIRE(rows[0].size() == rows[1].size());
+            REQUIRE(rows[0].size() > 5);
+            const auto& header = rows[0].front();
+            REQUIRE(header == rows[1].front());
+            std::size_t energy_columns = 0;
+            for (std::size_t k = 0; k < header.size(); ++k) {
+                const bool is_energy = std::find(energy.begin(), energy.end(), header[k]) != energy.end();
+                energy_columns += is_energy;
+                std::size_t nonzero = 0;
+                for (std::size_t r = 1; r < rows[0].size(); ++r) {
+                    INFO("column " << header[k] << ", row " << r);
+                    REQUIRE(rows[0][r].size() == header.size());
+                    if (!is_energy) {
+                        CHECK(rows[0][r][k] == rows[1][r][k]);
+                        continue;
+                    }
+                    CHECK(rows[0][r][k] == "nan");
+                    const double v = std::stod(rows[1][r][k]);
+                    CHECK(std::isfinite(v));
+                    nonzero += v != 0.0;
+                }
+                if (is_energy && header[k] != "balance_residual_W") CHECK(nonzero > 0); // the tally ran
+            }
+            CHECK(energy_columns == energy.size());
+        }
 }

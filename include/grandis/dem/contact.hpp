@@ -159,8 +159,9 @@ struct contact_forces {
 /// (or k_n delta vn lost to limitForce's clip), the energy the spring gains when k_t
 /// changes with delta (booked with the losses), gamma_t |vt|^2 and the projected spring
 /// energy when sticking, the Coulomb force's power on the slip less the spring's change
-/// when sliding.
-template <bool Advance>
+/// when sliding. Tally = false leaves `dissipation` untouched and history2 at 0 (forces and
+/// histories are the same to the bit): a run that books no energy skips that arithmetic.
+template <bool Advance, bool Tally = true>
 inline contact_forces hertz_history_law(const hertz_factors& f, double r_eff, double m_eff, double delta, double nx, double ny,
                                         double nz, double vn, double vtx, double vty, double vtz, double* shear, double dt,
                                         double& dissipation) {
@@ -170,14 +171,17 @@ inline contact_forces hertz_history_law(const hertz_factors& f, double r_eff, do
     const double fel = kn * delta;
     double fn = fel - gn * vn;
     if (f.limit_force && fn < 0.0) {
-        dissipation += fel * vn;
+        if constexpr (Tally) dissipation += fel * vn;
         fn = 0.0;
-    } else {
+    } else if constexpr (Tally) {
         dissipation += gn * vn * vn;
     }
-    dissipation -= history_stiffening_energy(kt, delta, vn, dt, shear) / dt;
     double* sh = shear;
-    const double s2_old = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    double s2_old = 0.0;
+    if constexpr (Tally) {
+        dissipation -= history_stiffening_energy(kt, delta, vn, dt, shear) / dt;
+        s2_old = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    }
     // The history used: in place when advancing, else a copy (the stored one stays).
     double kept[3];
     double rsht = 0.0;  // the part of the history the projection removes
@@ -212,8 +216,9 @@ inline contact_forces hertz_history_law(const hertz_factors& f, double r_eff, do
             // Sliding: the Coulomb force's power on the slip velocity less what went into
             // (or came out of) the spring: -F_t . v_t alone counts the onset of sliding
             // twice and is negative when the cap bites on an unloading spring.
-            dissipation -= r.ft[0] * vtx + r.ft[1] * vty + r.ft[2] * vtz +
-                           0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2] - s2_old) / dt;
+            if constexpr (Tally)
+                dissipation -= r.ft[0] * vtx + r.ft[1] * vty + r.ft[2] * vtz +
+                               0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2] - s2_old) / dt;
         } else {
             r.ft[0] = r.ft[1] = r.ft[2] = 0.0;
         }
@@ -221,9 +226,10 @@ inline contact_forces hertz_history_law(const hertz_factors& f, double r_eff, do
         r.ft[0] -= gt * vtx;
         r.ft[1] -= gt * vty;
         r.ft[2] -= gt * vtz;
-        dissipation += gt * (vtx * vtx + vty * vty + vtz * vtz) + 0.5 * kt * rsht * rsht / dt;  // and the spring energy the projection removed
+        if constexpr (Tally)  // and the spring energy the projection removed
+            dissipation += gt * (vtx * vtx + vty * vty + vtz * vtz) + 0.5 * kt * rsht * rsht / dt;
     }
-    r.history2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    if constexpr (Tally) r.history2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
     return r;
 }
 

@@ -49,6 +49,12 @@ struct silo_config {
     int threads{1};
     bool reinsert{false};          ///< re-insert discharged grains at the top
     bool limit_force{false};       ///< LIGGGHTS limitForce: no attractive normal force
+    /// Book the energy terms of Eq. (energy-balance) that need the contacts: dissipation and
+    /// elastic energies (particle_system::energy_tally). false: series.csv gives E_el_J,
+    /// E_el_t_J, W_d_W, dE_el_dt_W, balance_residual_W and cum_W_d_J as nan, and the kernel
+    /// runs about 10 % faster; the trajectory is the same to the bit. Like t_max, not
+    /// part of the scene: a restart may change it (cum_W_d_J then counts from there).
+    bool energy_balance{true};
     /// Pour the grains layer by layer (a lattice layer every 1.2 a / v_pour, just above
     /// the highest grain), as the paper pours them; false: the whole lattice at once (the
     /// LIGGGHTS comparison reads that state). A block drop rebounds and locks the wall
@@ -638,6 +644,7 @@ private:
         sys.gravity[2] = -cfg.physics.gravity;
         sys.skin = cfg.skin;
         sys.threads = cfg.threads;
+        sys.energy_tally = cfg.energy_balance;
         sys.max_overlap_fraction = cfg.max_overlap_fraction;
         sys.walls.side = true;
         sys.walls.silo_radius = 0.5 * cfg.physics.silo.silo_diameter;
@@ -818,6 +825,7 @@ private:
         // leave it in the step that measures it).
         held_ = ph == phase::static_measure && sys.time - phase_start_ >= cfg.static_window;
         sys.threads = cfg.threads;
+        sys.energy_tally = cfg.energy_balance;
         resumed_ = true;
         if (ph == phase::discharging) {
             // Speed is measured over the resumed part only.
@@ -1026,13 +1034,17 @@ private:
         qs /= static_cast<double>(w);
         if (q_hist_.size() > 4096) q_hist_.erase(q_hist_.begin(), q_hist_.begin() + 2048);
         if (series_.is_open()) {
+            // Without the energy tally the contact terms are not known: nan, not 0.
+            const double nan = std::numeric_limits<double>::quiet_NaN();
+            const bool e = cfg.energy_balance;
             series_ << sys.time << ',' << phase_name(ph) << ',' << k_in << ',' << M << ',' << discharged_mass_ << ','
                     << Q << ',' << qs << ',' << base_f << ',' << base_f / As << ',' << side_f << ','
                     << (h_col > 0 ? side_f / (2 * std::numbers::pi * Rs * h_col) : 0.0) << ','
                     << (sys.walls.piston ? sys.piston_z : 0.0) << ',' << (sys.walls.piston ? sys.piston_v : 0.0) << ','
-                    << acc_.piston_force / n << ',' << K << ',' << Kr << ',' << E << ',' << Et << ',' << U << ','
-                    << W_g << ',' << W_p << ',' << W_out << ',' << W_d << ',' << dK << ',' << dE << ',' << resid << ','
-                    << cum_.W_g << ',' << cum_.W_p << ',' << cum_.W_out << ',' << cum_.W_d << '\n';
+                    << acc_.piston_force / n << ',' << K << ',' << Kr << ',' << (e ? E : nan) << ',' << (e ? Et : nan) << ',' << U << ','
+                    << W_g << ',' << W_p << ',' << W_out << ',' << (e ? W_d : nan) << ',' << dK << ',' << (e ? dE : nan) << ','
+                    << (e ? resid : nan) << ',' << cum_.W_g << ',' << cum_.W_p << ',' << cum_.W_out << ',' << (e ? cum_.W_d : nan)
+                    << '\n';
         }
         if (profile_.is_open()) {
             const double ring = 2 * std::numbers::pi * Rs * sys.profile_dz;

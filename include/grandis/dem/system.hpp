@@ -239,6 +239,11 @@ public:
     double skin{1e-4};
     /// OpenMP threads requested, >= 1 (the team started may be smaller, see the file comment)
     int threads{1};
+    /// Book the energies (step_tally's dissipation, elastic_normal, elastic_tangential).
+    /// false: they stay 0 and the contact law skips their arithmetic (the forces, the
+    /// histories and so the trajectory are the same to the bit): for runs that need no
+    /// energy balance
+    bool energy_tally{true};
     /// A contact whose overlap exceeds this fraction of r_i + r_j (a wall: of 2 r_i) stops
     /// the run with a run_error: Hertz' law no longer describes it, and a grain that
     /// goes on sinking passes through its partner or the wall. Walls are checked at every
@@ -757,8 +762,13 @@ private:
             const std::size_t z0 = t == 0 ? 0 : r0, z1 = reach_[static_cast<std::size_t>(t)];
             for (int c = 0; c < 6; ++c) std::fill(F[c] + z0, F[c] + z1, 0.0);
             step_tally& acc = part[static_cast<std::size_t>(t)];
-            if (check_pairs) pair_forces<Advance, true>(r0, r1, F, acc);
-            else pair_forces<Advance, false>(r0, r1, F, acc);
+            if (energy_tally) {
+                if (check_pairs) pair_forces<Advance, true, true>(r0, r1, F, acc);
+                else pair_forces<Advance, false, true>(r0, r1, F, acc);
+            } else {
+                if (check_pairs) pair_forces<Advance, true, false>(r0, r1, F, acc);
+                else pair_forces<Advance, false, false>(r0, r1, F, acc);
+            }
 #pragma omp barrier
             const std::size_t lo = wall_split_[static_cast<std::size_t>(t)], hi = wall_split_[static_cast<std::size_t>(t) + 1];
             {
@@ -988,7 +998,8 @@ private:
     // history and leave it as it is (refresh_forces()).
     // Check: record overlaps beyond max_overlap_fraction (the first evaluation after a
     // rebuild: the check costs the hot loop ~3 %, so it runs every ~35 steps, not every step).
-    template <bool Advance, bool Check>
+    // Tally: book the dissipated power and the elastic energies (energy_tally).
+    template <bool Advance, bool Check, bool Tally>
     void pair_forces(std::size_t lo, std::size_t hi, double* const F[6], step_tally& acc) {
         const hertz_factors law = hertz_factors::of(pp);
         const double kt_f = law.kt_f;
@@ -1015,6 +1026,10 @@ private:
                 double* sh = &SH[3 * static_cast<std::size_t>(k)];
                 if (r2 >= rs * rs) { // history dropped (written only when set: stores cost more than loads)
                     if (sh[0] != 0.0 || sh[1] != 0.0 || sh[2] != 0.0) {
+                        if constexpr (!Tally) {
+                            sh[0] = sh[1] = sh[2] = 0.0;
+                            continue;
+                        }
                         // its spring energy at last step's overlap is lost with it
                         const double r = std::sqrt(r2);
                         const double vn = ((VX[i] - VX[j]) * dx + (VY[i] - VY[j]) * dy + (VZ[i] - VZ[j]) * dz) / r;
@@ -1041,10 +1056,12 @@ private:
                 const double vtx = vrx - vn * nx + (ny * Wz - nz * Wy);
                 const double vty = vry - vn * ny + (nz * Wx - nx * Wz);
                 const double vtz = vrz - vn * nz + (nx * Wy - ny * Wx);
-                const contact_forces cf = hertz_history_law<Advance>(law, reff, meff, delta, nx, ny, nz, vn, vtx, vty, vtz, sh, h, diss);
+                const contact_forces cf = hertz_history_law<Advance, Tally>(law, reff, meff, delta, nx, ny, nz, vn, vtx, vty, vtz, sh, h, diss);
                 const double fn = cf.fn, ftx = cf.ft[0], fty = cf.ft[1], ftz = cf.ft[2];
-                eel += 0.4 * cf.kn * delta * delta;
-                etl += 0.5 * cf.kt * cf.history2;
+                if constexpr (Tally) {
+                    eel += 0.4 * cf.kn * delta * delta;
+                    etl += 0.5 * cf.kt * cf.history2;
+                }
                 const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
                 const double t1 = ny * ftz - nz * fty, t2 = nz * ftx - nx * ftz, t3 = nx * fty - ny * ftx;
                 F0[i] += Fx; F1[i] += Fy; F2[i] += Fz;
@@ -1071,12 +1088,16 @@ private:
         const double vt[3] = {vr[0] - vn * n[0] + (n[1] * W[2] - n[2] * W[1]),
                               vr[1] - vn * n[1] + (n[2] * W[0] - n[0] * W[2]),
                               vr[2] - vn * n[2] + (n[0] * W[1] - n[1] * W[0])};
-        const contact_forces res = advance ? hertz_history_law<true>(wall_law, ri, mass.v_[i], delta, n[0], n[1], n[2], vn, vt[0], vt[1],
-                                                                       vt[2], hist, dt, acc.dissipation)
-                                           : hertz_history_law<false>(wall_law, ri, mass.v_[i], delta, n[0], n[1], n[2], vn, vt[0], vt[1],
-                                                                        vt[2], hist, dt, acc.dissipation);
-        acc.elastic_normal += 0.4 * res.kn * delta * delta;
-        acc.elastic_tangential += 0.5 * res.kt * res.history2;
+        const auto law = [&]<bool Advance, bool Tally>() {
+            return hertz_history_law<Advance, Tally>(wall_law, ri, mass.v_[i], delta, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2], hist, dt,
+                                                     acc.dissipation);
+        };
+        const contact_forces res = energy_tally ? (advance ? law.template operator()<true, true>() : law.template operator()<false, true>())
+                                                : (advance ? law.template operator()<true, false>() : law.template operator()<false, false>());
+        if (energy_tally) {
+            acc.elastic_normal += 0.4 * res.kn * delta * delta;
+            acc.elastic_tangential += 0.5 * res.kt * res.history2;
+        }
         for (int a = 0; a < 3; ++a) out_force[a] = res.fn * n[a] + res.ft[a];
         fx.v_[i] += out_force[0]; fy.v_[i] += out_force[1]; fz.v_[i] += out_force[2];
         const double t1 = n[1] * res.ft[2] - n[2] * res.ft[1], t2 = n[2] * res.ft[0] - n[0] * res.ft[2],
