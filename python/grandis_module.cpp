@@ -360,6 +360,8 @@ void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) 
         c.reinsert = as_bool("reinsert");
     } else if (key == "limit_force") {
         c.limit_force = as_bool("limit_force");
+    } else if (key == "energy_balance") {
+        c.energy_balance = as_bool("energy_balance");
     } else if (key == "pour") {
         c.pour = as_bool("pour");
     } else if (key == "progress") {
@@ -371,7 +373,7 @@ void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) 
         std::string names;
         for (const auto& f : dem_fields()) names += std::string(f.name) + ", ";
         throw py::type_error("SiloConfig() got an unexpected keyword argument '" + key + "'; the keywords are " + names +
-                             "grains, seed, threads, smooth_samples, reinsert, limit_force, pour, progress, out_dir");
+                             "grains, seed, threads, smooth_samples, reinsert, limit_force, energy_balance, pour, progress, out_dir");
     }
 }
 
@@ -792,7 +794,8 @@ PYBIND11_MODULE(grandis, m) {
             dem_doc += os.str();
         }
         dem_doc += "  grains = 3000, seed = 1, threads = 1, smooth_samples = 10, reinsert = False,\n"
-                   "  limit_force = False, pour = True, progress = False, out_dir = '' (files kept there)\n";
+                   "  limit_force = False, energy_balance = True (False: the contacts' energy columns are nan, the same\n"
+                   "  trajectory, ~10 % faster), pour = True, progress = False, out_dir = '' (files kept there)\n";
     }
     auto dem_cls = py::class_<py_silo_config>(m, "SiloConfig", dem_doc.c_str());
     dem_cls
@@ -810,6 +813,7 @@ PYBIND11_MODULE(grandis, m) {
         .def_property_readonly("threads", [](const py_silo_config& p) { return p.c.threads; })
         .def_property_readonly("reinsert", [](const py_silo_config& p) { return p.c.reinsert; })
         .def_property_readonly("pour", [](const py_silo_config& p) { return p.c.pour; })
+        .def_property_readonly("energy_balance", [](const py_silo_config& p) { return p.c.energy_balance; })
         .def_property_readonly("out_dir", [](const py_silo_config& p) { return p.c.out_dir; })
         .def_property_readonly("scene", [](const py_silo_config& p) { return py_scene{p.c.physics}; })
         .def("run", &run_dem, "Runs the protocol to the end; returns a DemResult.");

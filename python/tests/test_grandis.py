@@ -305,6 +305,20 @@ class Dem(unittest.TestCase):
 
     KW = dict(grains=100, t_max=0.3, seed=3)
 
+    def test_energy_balance_off_is_the_same_run_with_nan_energies(self):
+        on = grandis.SiloConfig(**self.KW).run()
+        cfg = grandis.SiloConfig(energy_balance=False, **self.KW)
+        self.assertFalse(cfg.energy_balance)
+        off = cfg.run()
+        for name in ("E_el_J", "E_el_t_J", "W_d_W", "dE_el_dt_W", "balance_residual_W", "cum_W_d_J"):
+            self.assertTrue(np.all(np.isnan(off.series[name])), name)
+            self.assertTrue(np.all(np.isfinite(on.series[name])), name)
+        self.assertGreater(np.count_nonzero(on.series["W_d_W"]), 10)
+        for name in ("t_s", "M_kg", "discharged_mass_kg", "K_in_J", "W_g_W", "base_pressure_Pa"):
+            self.assertTrue(np.array_equal(on.series[name], off.series[name]), name)
+        with self.assertRaises(TypeError):
+            grandis.SiloConfig(energy_balance=1)
+
     def test_tiny_run_matches_the_program(self):
         cfg = grandis.SiloConfig(**self.KW)
         self.assertEqual(cfg.grains, 100)
