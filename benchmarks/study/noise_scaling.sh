@@ -8,14 +8,10 @@
 # window gives a variance ratio near 1; shot noise gives about the Q ratio. No DEM run;
 # about 10 s. From the repository root, after building grandis_cli:
 #   bash benchmarks/study/noise_scaling.sh
-# The program: $GRANDIS_BIN if set, else build/release/bin/grandis.
+# The program: $GRANDIS_BIN if set, else build/release/bin/grandis, else build/bin/grandis,
+# else grandis on the PATH (find_grandis.sh).
 set -euo pipefail
-root="$(cd "$(dirname "$0")/../.." && pwd)"
-bin="${GRANDIS_BIN:-$root/build/release/bin/grandis}"
-if [[ ! -x $bin ]]; then
-    echo "noise_scaling.sh: no grandis program at '$bin': build it (cmake --build build/release --target grandis_cli) or set GRANDIS_BIN" >&2
-    exit 2
-fi
+source "$(dirname "$0")/find_grandis.sh"
 cd "$root"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

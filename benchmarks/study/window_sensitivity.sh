@@ -8,14 +8,10 @@
 # its cells and converged_flag 0. No DEM run; about 20 s.
 # From the repository root, after building grandis_cli:
 #   bash benchmarks/study/window_sensitivity.sh > docs/figures/study/window_sensitivity.md
-# The program: $GRANDIS_BIN if set, else build/release/bin/grandis.
+# The program: $GRANDIS_BIN if set, else build/release/bin/grandis, else build/bin/grandis,
+# else grandis on the PATH (find_grandis.sh).
 set -euo pipefail
-root="$(cd "$(dirname "$0")/../.." && pwd)"
-bin="${GRANDIS_BIN:-$root/build/release/bin/grandis}"
-if [[ ! -x $bin ]]; then
-    echo "window_sensitivity.sh: no grandis program at '$bin': build it (cmake --build build/release --target grandis_cli) or set GRANDIS_BIN" >&2
-    exit 2
-fi
+source "$(dirname "$0")/find_grandis.sh"
 cd "$root"
 points=benchmarks/study/results/points
 out=docs/figures/study/window_sensitivity.csv
