@@ -858,7 +858,8 @@ PYBIND11_MODULE(grandis, m) {
                         GRANDIS_PY_FIELD(wall_force_static) GRANDIS_PY_FIELD(base_pressure_piston)
                             GRANDIS_PY_FIELD(Q_mean) GRANDIS_PY_FIELD(discharge_time) GRANDIS_PY_FIELD(discharged_mass)
                                 GRANDIS_PY_FIELD(discharged_grains) GRANDIS_PY_FIELD(remaining_grains)
-                                    GRANDIS_PY_FIELD(particle_steps_per_second) GRANDIS_PY_FIELD(memory_per_grain);
+                                    GRANDIS_PY_FIELD(particle_steps_per_second) GRANDIS_PY_FIELD(memory_per_grain)
+                                        GRANDIS_PY_FIELD(energy_balance);
 #undef GRANDIS_PY_FIELD
     (void)sizeof(R);
 

@@ -127,8 +127,9 @@ static int run(int argc, char** argv) {
         rows.push_back({"grandis", t, r.bulk_density, r.base_pressure_static, flow_rate(series, M0, 0.1, 0.5),
                         flow_rate(series, M0, 0.5, 0.9), r.particle_steps_per_second, wall});
         if (t == threads.front()) ref = r;
-        std::printf("grandis %d thread(s): settled %d in %.4f s, outcome %s, %.3g particle-steps/s, %.1f B/grain\n", t,
-                    r.settled, r.settle_time, r.outcome.c_str(), r.particle_steps_per_second, r.memory_per_grain);
+        std::printf("grandis %d thread(s): settled %d in %.4f s, outcome %s, %.3g particle-steps/s, %.1f B/grain%s\n", t,
+                    r.settled, r.settle_time, r.outcome.c_str(), r.particle_steps_per_second, r.memory_per_grain,
+                    c.energy_balance ? "" : ", energy tally off");
         std::fflush(stdout);
     }
     auto liggghts = [&](int np) {
@@ -184,7 +185,9 @@ static int run(int argc, char** argv) {
                     r.base_pressure, r.Q, r.Q_late, r.psps, r.wall);
         js << "  {\"code\": \"" << r.code << "\", \"workers\": " << r.workers << ", \"bulk_density\": " << r.bulk_density
            << ", \"base_pressure_static\": " << r.base_pressure << ", \"Q\": " << r.Q << ", \"Q_late\": " << r.Q_late
-           << ", \"particle_steps_per_second\": " << r.psps << ", \"wall_seconds\": " << r.wall << "}"
+           << ", \"particle_steps_per_second\": " << r.psps << ", \"wall_seconds\": " << r.wall
+           << (r.code == "grandis" ? std::string(", \"energy_balance\": ") + (cfg.energy_balance ? "true" : "false") : std::string())
+           << "}"
            << (k + 1 < rows.size() ? "," : "") << "\n";
     }
     js << "]\n";

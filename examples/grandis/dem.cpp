@@ -166,6 +166,7 @@ int run_dem(int argc, char** argv) {
                 .add("dt", r.dt)
                 .add("particle_steps_per_second", r.particle_steps_per_second)
                 .add("memory_per_grain", r.memory_per_grain)
+                .add("energy_balance", r.energy_balance)
                 .add("threads", r.threads);
             if (!out.empty()) {
                 const fs::path summary = fs::path(out) / "summary.json", tmp = fs::path(out) / "summary.json.tmp";

@@ -396,3 +396,66 @@ TEST_CASE("energy_balance = false gives the same run, with the contacts' energy 
             CHECK(energy_columns == energy.size());
         }
 }
+
+TEST_CASE("a restart that switches the energy tally on books from there and leaves the unbooked total nan") {
+    // The 120-grain column under a 10 g piston: run A books throughout; run B runs without
+    // the tally to 17.3 ms into the discharge (between two samples), is saved there and
+    // restarted with the tally on. After the restart B's rows equal A's except the contact
+    // terms of the first row (its interval was partly unbooked, its starting elastic energy
+    // unknown) and the cumulative dissipation (unknown once a piece was unbooked).
+    auto rows_of = [](const fs::path& file) {
+        std::vector<std::vector<std::string>> rows;
+        std::istringstream in(slurp(file));
+        for (std::string line; std::getline(in, line);) {
+            std::vector<std::string> cells;
+            std::stringstream ls(line);
+            for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
+            rows.push_back(cells);
+        }
+        return rows;
+    };
+    const fs::path a_dir = fs::temp_directory_path() / "grandis_dem_tally_a", b_dir = fs::temp_directory_path() / "grandis_dem_tally_b";
+    fs::remove_all(a_dir);
+    fs::remove_all(b_dir);
+    silo_config a = small(120, 0.01, a_dir.string());
+    a.vtk_every = 0;
+    const silo_result r_a = silo_simulation(a).run();
+    silo_config b = small(120, 0.01, b_dir.string());
+    b.vtk_every = 0;
+    b.energy_balance = false;
+    b.checkpoint_every = r_a.t_unplug + 0.0173; // one checkpoint, 17.3 ms into the discharge (between samples)
+    silo_simulation(b).run();
+    b.checkpoint_every = 0;
+    b.energy_balance = true;
+    silo_simulation restarted = silo_simulation::restart((b_dir / "checkpoint.bin").string(), b);
+    const double t_restart = restarted.sys.time;
+    CHECK(t_restart > r_a.t_unplug + 0.01); // the periodic checkpoint of the discharge
+    const silo_result rb = restarted.run();
+    CHECK(rb.energy_balance);
+    const auto ra = rows_of(a_dir / "series.csv"), rr = rows_of(b_dir / "series.csv");
+    REQUIRE(ra.size() == rr.size());
+    const auto& header = ra.front();
+    auto col = [&](const std::string& name) {
+        const auto it = std::find(header.begin(), header.end(), name);
+        REQUIRE(it != header.end());
+        return static_cast<std::size_t>(it - header.begin());
+    };
+    const std::size_t t_c = col("t_s"), wd = col("W_d_W"), de = col("dE_el_dt_W"), res = col("balance_residual_W"),
+                      cum = col("cum_W_d_J"), eel = col("E_el_J");
+    std::size_t after = 0;
+    for (std::size_t r = 1; r < ra.size(); ++r) {
+        INFO("row " << r << ", t = " << ra[r][t_c]);
+        REQUIRE(rr[r].size() == header.size());
+        const bool restarted_part = std::stod(rr[r][t_c]) > t_restart;
+        for (std::size_t k = 0; k < header.size(); ++k) {
+            INFO("column " << header[k]);
+            const bool contact_term = k == wd || k == de || k == res || k == cum || k == eel || header[k] == "E_el_t_J";
+            if (!contact_term) CHECK(rr[r][k] == ra[r][k]); // the same run
+            else if (!restarted_part || k == cum) CHECK(rr[r][k] == "nan");
+            else if (after == 0 && (k == wd || k == de || k == res)) CHECK(rr[r][k] == "nan");
+            else CHECK(rr[r][k] == ra[r][k]);
+        }
+        after += restarted_part;
+    }
+    CHECK(after >= 3);
+}

@@ -142,7 +142,7 @@ struct contact_forces {
     double ft[3];     ///< tangential force on i (N)
     double kn;        ///< k_n at this overlap (N/m)
     double kt;        ///< k_t at this overlap (N/m)
-    double history2;  ///< |xi|^2 of the history after the evaluation (m^2)
+    double history2;  ///< |xi|^2 of the history after the evaluation (m^2; 0 when the law ran without Tally)
 };
 
 /// The hertz/history law, the one evaluator of the kernel's pair loop and wall loop

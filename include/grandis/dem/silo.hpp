@@ -53,7 +53,10 @@ struct silo_config {
     /// elastic energies (particle_system::energy_tally). false: series.csv gives E_el_J,
     /// E_el_t_J, W_d_W, dE_el_dt_W, balance_residual_W and cum_W_d_J as nan, and the kernel
     /// runs about 10 % faster; the trajectory is the same to the bit. Like t_max, not
-    /// part of the scene: a restart may change it (cum_W_d_J then counts from there).
+    /// part of the scene: a restart may change it. The unbooked terms are carried as nan,
+    /// checkpoints included, so a restart that turns the tally on gives nan for the first
+    /// sample's W_d_W, dE_el_dt_W and balance_residual_W (their interval was not booked in
+    /// full) and cum_W_d_J stays nan for the rest of the run.
     bool energy_balance{true};
     /// Pour the grains layer by layer (a lattice layer every 1.2 a / v_pour, just above
     /// the highest grain), as the paper pours them; false: the whole lattice at once (the
@@ -185,6 +188,7 @@ struct silo_result {
     double stopped_at{0};             ///< simulated time of the interruption (s)
     double particle_steps_per_second{0}; ///< discharge phase
     double memory_per_grain{0};       ///< bytes (particle arrays + neighbour list)
+    bool energy_balance{true};        ///< silo_config::energy_balance of the run (of its last piece, after a restart)
 };
 
 /// Set (to the signal number) by a SIGINT/SIGTERM handler: run() finishes the current
@@ -901,12 +905,15 @@ private:
         // Protocol values.
         const double values[] = {phase_start_, t_unplug_, last_removal_, next_sample_, next_vtk_, next_checkpoint_,
                                  acc_steps_, static_steps_, inserted_u_, discharged_mass_, steps_discharge_, pour_next_,
-                                 last_insert_, prev_.t, prev_.K, prev_.E, prev_.U, prev_.M, prev_.discharged,
-                                 acc_.diss, acc_.piston_work, acc_.out_energy, acc_.base_force, acc_.side_force,
-                                 acc_.piston_force, cum_.W_g, cum_.W_p, cum_.W_out, cum_.W_d, res.settle_time,
+                                 last_insert_, prev_.t, prev_.K, prev_.U, prev_.M, prev_.discharged,
+                                 acc_.piston_work, acc_.out_energy, acc_.base_force, acc_.side_force,
+                                 acc_.piston_force, cum_.W_g, cum_.W_p, cum_.W_out, res.settle_time,
                                  res.bulk_density, res.fill_height, res.base_pressure_static, res.base_pressure_piston};
         for (double v : values)
             if (!std::isfinite(v)) a.fail("a protocol value (time, sum or result) is not finite");
+        // The contact energy terms are nan where a piece ran without the tally (energy_balance).
+        for (double v : {prev_.E, acc_.diss, cum_.W_d})
+            if (std::isinf(v)) a.fail("a protocol energy sum is infinite");
         for (double q : q_hist_)
             if (!std::isfinite(q)) a.fail("a flow-rate sample is not finite");
         if (q_hist_.size() > 4096) a.fail("more flow-rate samples than the window keeps");
@@ -973,7 +980,8 @@ private:
     void accumulate() {
         const auto& t = sys.tally;
         const double dt = sys.dt;
-        acc_.diss += t.dissipation * dt;
+        // Unbooked (energy_balance off): nan, which a later booked interval inherits.
+        acc_.diss = cfg.energy_balance ? acc_.diss + t.dissipation * dt : std::numeric_limits<double>::quiet_NaN();
         acc_.piston_work += t.piston_power * dt;
         acc_.out_energy += sys.out_energy;
         acc_.base_force += t.base_force;
@@ -1003,14 +1011,18 @@ private:
                 Kr += 0.2 * sys.mass[i] * sys.radius[i] * sys.radius[i] * (sys.wx[i] * sys.wx[i] + sys.wy[i] * sys.wy[i] + sys.wz[i] * sys.wz[i]);
             }
         const double U = potential_energy();
-        const double E = sys.tally.elastic_normal, Et = sys.tally.elastic_tangential;
+        const double unbooked = std::numeric_limits<double>::quiet_NaN(); // energy_balance off
+        const double E = cfg.energy_balance ? sys.tally.elastic_normal : unbooked;
+        const double Et = cfg.energy_balance ? sys.tally.elastic_tangential : unbooked;
         const double n = std::max(1.0, acc_steps_);
         const double As = silo_area(cfg.physics);
         const double Rs = sys.walls.silo_radius;
         const double rho_b = res.bulk_density > 0 ? res.bulk_density : bulk_density(cfg.physics);
         const double h_col = M / (rho_b * As);
         const double base_f = acc_.base_force / n, side_f = acc_.side_force / n;
-        double Q = 0, W_g = 0, W_p = 0, W_out = 0, W_d = 0, dK = 0, dE = 0, resid = 0;
+        const double e0 = cfg.energy_balance ? 0.0 : unbooked; // the first row's contact terms
+        double Q = 0, W_g = 0, W_p = 0, W_out = 0, W_d = e0, dK = 0, dE = e0, resid = e0;
+        if (!cfg.energy_balance) cum_.W_d = unbooked; // a run with an unbooked piece has no total
         const double inserted = inserted_u_;
         inserted_u_ = 0;
         if (prev_.valid) {
@@ -1034,17 +1046,14 @@ private:
         qs /= static_cast<double>(w);
         if (q_hist_.size() > 4096) q_hist_.erase(q_hist_.begin(), q_hist_.begin() + 2048);
         if (series_.is_open()) {
-            // Without the energy tally the contact terms are not known: nan, not 0.
-            const double nan = std::numeric_limits<double>::quiet_NaN();
-            const bool e = cfg.energy_balance;
+            // Without the energy tally E, W_d and what depends on them are nan (not known), not 0.
             series_ << sys.time << ',' << phase_name(ph) << ',' << k_in << ',' << M << ',' << discharged_mass_ << ','
                     << Q << ',' << qs << ',' << base_f << ',' << base_f / As << ',' << side_f << ','
                     << (h_col > 0 ? side_f / (2 * std::numbers::pi * Rs * h_col) : 0.0) << ','
                     << (sys.walls.piston ? sys.piston_z : 0.0) << ',' << (sys.walls.piston ? sys.piston_v : 0.0) << ','
-                    << acc_.piston_force / n << ',' << K << ',' << Kr << ',' << (e ? E : nan) << ',' << (e ? Et : nan) << ',' << U << ','
-                    << W_g << ',' << W_p << ',' << W_out << ',' << (e ? W_d : nan) << ',' << dK << ',' << (e ? dE : nan) << ','
-                    << (e ? resid : nan) << ',' << cum_.W_g << ',' << cum_.W_p << ',' << cum_.W_out << ',' << (e ? cum_.W_d : nan)
-                    << '\n';
+                    << acc_.piston_force / n << ',' << K << ',' << Kr << ',' << E << ',' << Et << ',' << U << ','
+                    << W_g << ',' << W_p << ',' << W_out << ',' << W_d << ',' << dK << ',' << dE << ',' << resid << ','
+                    << cum_.W_g << ',' << cum_.W_p << ',' << cum_.W_out << ',' << cum_.W_d << '\n';
         }
         if (profile_.is_open()) {
             const double ring = 2 * std::numbers::pi * Rs * sys.profile_dz;
@@ -1243,6 +1252,7 @@ private:
         res.remaining_grains = sys.size();
         res.particle_steps_per_second = discharge_wall_ > 0 ? steps_discharge_ / discharge_wall_ : 0;
         res.memory_per_grain = memory_per_grain();
+        res.energy_balance = cfg.energy_balance;
         res.Q_mean = steady_rate();
         res.t_unplug = ph >= phase::discharging ? t_unplug_ : 0.0;
         const double d = cfg.physics.grains.diameter;
