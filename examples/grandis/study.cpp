@@ -197,6 +197,12 @@ private:
             g.seeds_line = line_;
             return;
         }
+        if (key == "energy_balance") { // the trajectory is the same either way: not part of the scene key
+            if (text == "on") g.cfg.energy_balance = true;
+            else if (text == "off") g.cfg.energy_balance = false;
+            else fail("field energy_balance = '" + text + "' is invalid: valid values are on, off");
+            return;
+        }
         static const char* const known[] = {"Ds", "Do", "d", "rho", "grains", "Y", "nu", "e", "mu", "mu_wall",
                                             "polydispersity", "dt", "t_max", "sample_interval", "ke_threshold",
                                             "stall_time", "settle_max_time", "load_overlap_fraction",
@@ -204,7 +210,7 @@ private:
         if (std::find(std::begin(known), std::end(known), key) == std::end(known))
             fail("unknown field '" + key +
                  "' (Ds, Do, d, rho, grains, seeds, Y, nu, e, mu, mu_wall, polydispersity, dt, t_max, sample_interval, "
-                 "ke_threshold, stall_time, settle_max_time, load_overlap_fraction, piston_end_height)");
+                 "ke_threshold, stall_time, settle_max_time, load_overlap_fraction, piston_end_height, energy_balance)");
         const double v = number(key, text);
         auto positive = [&](double& target, const char* unit) {
             if (!(v > 0)) range(key, v, std::string("(0, inf) ") + unit);
@@ -656,6 +662,7 @@ private:
             .add("t_unplug_s", r.t_unplug)
             .add("wall_time_s", wall)
             .add("resumed", resumed)
+            .add("energy_balance", r.energy_balance)
             .add("column_wall_time_s", col.wall)
             .add("rows", static_cast<long long>(rows))
             .add("csv", t.id + ".csv")

@@ -207,6 +207,72 @@ TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study
     fs::remove_all(root);
 }
 
+// energy_balance=off skips the DEM's energy tally (docs/dem.md, section 4): the same
+// trajectory, so every point's series equals the booked study's outside the three energy
+// columns, which are nan; the point's JSON says which it was.
+TEST_CASE("a study with energy_balance=off gives the booked study's points, its energy columns nan") {
+    const fs::path root = fs::temp_directory_path() / ("grandis_study_energy_" + std::to_string(getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const std::string body = "defaults d=0.001 rho=2500 grains=" + grains + " dt=5e-6 t_max=" + t_max +
+                             " sample_interval=0.002 ke_threshold=1e-9 stall_time=0.05 seeds=1,2";
+    write_bytes(root / "on.study", body + "\ngeometry a Ds=0.008 Do=0.005\nmasses 0 0.005\n");
+    write_bytes(root / "off.study", body + " energy_balance=off\ngeometry a Ds=0.008 Do=0.005\nmasses 0 0.005\n");
+    for (const char* name : {"on", "off"}) {
+        const auto r = run_program(GRANDIS_CLI, "study --file " + (root / (std::string(name) + ".study")).string() + " --jobs 1 --out " +
+                                                    (root / name).string());
+        INFO(name << " stderr: " << r.err);
+        REQUIRE(r.status == 0);
+    }
+    const auto on = results(root / "on"), off = results(root / "off");
+    REQUIRE(on.size() == 8);
+    REQUIRE(off.size() == on.size());
+    auto split = [](const std::string& line) {
+        std::vector<std::string> cells;
+        std::stringstream ss(line);
+        for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+        return cells;
+    };
+    std::size_t energy_cells = 0, compared_rows = 0;
+    for (const auto& [name, text] : on) {
+        INFO(name);
+        REQUIRE(off.count(name) == 1);
+        const std::string& other = off.at(name);
+        if (fs::path(name).extension() == ".json") {
+            CHECK(text.find("\"energy_balance\": true") != std::string::npos);
+            CHECK(other.find("\"energy_balance\": false") != std::string::npos);
+            continue;
+        }
+        std::stringstream a(text), b(other);
+        std::string la, lb;
+        REQUIRE(std::getline(a, la));
+        REQUIRE(std::getline(b, lb));
+        CHECK(la == lb);
+        const auto header = split(la);
+        while (std::getline(a, la)) {
+            REQUIRE(std::getline(b, lb));
+            const auto ca = split(la), cb = split(lb);
+            REQUIRE(ca.size() == header.size());
+            REQUIRE(cb.size() == header.size());
+            ++compared_rows;
+            for (std::size_t k = 0; k < header.size(); ++k) {
+                INFO(header[k] << " at " << ca[0]);
+                if (header[k] == "W_d_W" || header[k] == "dE_el_dt_W" || header[k] == "E_el_J") {
+                    CHECK(cb[k] == "nan");
+                    CHECK(ca[k] != "nan");
+                    ++energy_cells;
+                } else {
+                    CHECK(ca[k] == cb[k]);
+                }
+            }
+        }
+        CHECK(!std::getline(b, lb));
+    }
+    CHECK(compared_rows >= 4 * 5);
+    CHECK(energy_cells == 3 * compared_rows);
+    fs::remove_all(root);
+}
+
 TEST_CASE("a study resumed in pieces has an ETA from its first progress line: points finished earlier give the rate") {
     // A third piston on a verified column: no task of this run of the program has finished
     // while it runs, so only the two points of the earlier run can give the rate.
@@ -263,6 +329,7 @@ TEST_CASE("a bad study file is refused naming the line, the field, the value and
     refused("geometry a Ds=0.008 Do=0.005\npressures 1e3 1000\n", at3 + "pressures 1000: the piston mass 0.0051239 kg of geometry 'a' is already listed on line 3");
     refused("geometry a Ds=0.008 Do=0.005 seeds=1,x\nmasses 0\n", at2 + "field seeds: 'x' in '1,x' is not a non-negative integer");
     refused("geometry a Ds=0.008 Do=0.005 colour=red\nmasses 0\n", at2 + "unknown field 'colour'");
+    refused("geometry a Ds=0.008 Do=0.005 energy_balance=1\nmasses 0\n", at2 + "field energy_balance = '1' is invalid: valid values are on, off");
     refused("masses 0\n", at2 + "'masses' before the first 'geometry' line");
     refused("geometry a Ds=0.008 Do=0.005\nmasses 0\ngeometry a\n", "grandis study: " + f.string() + ":4: geometry name 'a' is already used on line 2");
     refused("geometry a Ds=0.008 Do=0.005\n", at2 + "geometry 'a' has no 'pressures' or 'masses' line");
