@@ -1,10 +1,13 @@
 // `grandis liggghts`: writes the LIGGGHTS 3.8 deck (liggghts.hpp, docs/dem.md Sec. 5) for
 // the scene given with `grandis dem`'s scene flags into --out, heavy piston included
 // when --Mp > 0, and prints how to run it. The grains start from grandis' whole inserted
-// lattice (as `grandis dem --fill lattice`); the phases run for fixed times.
+// lattice (as `grandis dem --fill lattice`), or with --from-settled from a column grandis
+// poured and settled (a study's columns/<id>/settled.bin): the route to continue a
+// column in LIGGGHTS, e.g. under MPI. The phases run for fixed times.
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include <grandis/dem/dem.hpp>
@@ -27,7 +30,7 @@ int run_liggghts(int argc, char** argv) {
         c.progress = false;
         dem::liggghts_case lc;
         double settle = 0;
-        std::string out;
+        std::string out, settled;
         cli::options o("grandis liggghts",
                        "Writes the LIGGGHTS 3.8 input deck (in.silo, data.grains, STL meshes) of a silo scene, with\n"
                        "the heavy piston when --Mp > 0 (docs/dem.md). Scene flags as `grandis dem`; the grains start\n"
@@ -41,6 +44,10 @@ int run_liggghts(int argc, char** argv) {
         o.add("static-window", lc.static_window, "s", "static window with the plug in");
         o.add("piston-settle-time", lc.piston_settle_time, "s", "settling time with the piston before unplugging");
         o.add("piston-mu", lc.piston_friction, "1", "grain-piston friction (< 0: --mu-wall, as grandis' piston)");
+        o.add("from-settled", settled, "FILE",
+              "start from this settled column instead of the lattice: a study's columns/<id>/settled.bin (the scene\n"
+              "flags must be the column's; its grains, at rest, go to data.grains without their contact histories,\n"
+              "which the settling phase builds again: --settle-time 0 means 0.02 s then)");
         if (!o.parse(argc, argv)) return 0;
         scene.finish();
         if (out.empty()) throw cli::usage_error("flag --out: a folder for the deck is required");
@@ -54,13 +61,25 @@ int run_liggghts(int argc, char** argv) {
         std::string dir;
         double dt = 0;
         dem::liggghts_piston p{};
+        std::size_t grains_written = 0;
         try {
             validate(c.physics);
-            dem::silo_simulation sim(c); // the inserted, not yet settled lattice
+            std::optional<dem::silo_simulation> held;
+            if (!settled.empty()) {
+                c.pour = true; // the study pours its columns
+                try {
+                    held.emplace(dem::silo_simulation::from_settled(settled, c));
+                } catch (const dem::checkpoint_error& e) {
+                    throw cli::usage_error(std::string("flag --from-settled: ") + e.what());
+                }
+            } else {
+                held.emplace(c); // the inserted, not yet settled lattice
+            }
+            const dem::silo_simulation& sim = *held;
             const auto& g = c.physics.grains;
             double ztop = 0;
             for (std::size_t i = 0; i < sim.sys.size(); ++i) ztop = std::max(ztop, sim.sys.z[i] + sim.sys.radius[i]);
-            lc.settle_time = settle > 0 ? settle : std::sqrt(2 * ztop / c.physics.gravity) + 0.2;
+            lc.settle_time = settle > 0 ? settle : (settled.empty() ? std::sqrt(2 * ztop / c.physics.gravity) + 0.2 : 0.02);
             lc.discharge_time = c.t_max;
             lc.print_interval = c.sample_interval;
             // Bulk-density slab as grandis measures it: 3 d above the base to 3 d below the
@@ -73,11 +92,13 @@ int run_liggghts(int argc, char** argv) {
             dem::write_liggghts_case(dir, sim, lc);
             dt = sim.sys.dt;
             p = dem::liggghts_piston_of(sim);
+            grains_written = sim.sys.size();
         } catch (const invalid_parameter& e) {
             throw cli::usage_error(cli::dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
                                    " is invalid: valid range is " + e.valid_range());
         }
-        std::cout << "wrote the LIGGGHTS deck " << dir << "/in.silo (" << c.grains << " grains, "
+        std::cout << "wrote the LIGGGHTS deck " << dir << "/in.silo (" << grains_written << " grains"
+                  << (settled.empty() ? std::string(" of the lattice") : " of the settled column " + settled) << ", "
                   << (p.mass > 0 ? "piston M_p = " + cli::options::format(p.mass) + " kg, M_p g / A_s = " +
                                        cli::options::format(p.pressure(c)) + " Pa"
                                  : std::string("free discharge"))

@@ -1,13 +1,27 @@
 // `grandis dem` refuses before the start what cannot work, with the flag named on stderr,
 // exit status 2 and nothing on stdout: a piston that squeezes the grains through the plug,
 // grains too soft for their impacts, time steps that overflow or never end, an --out that
-// is a file or cannot be written. Small grains get a skin that fits them.
+// is a file or cannot be written. Small grains get a skin that fits them. `grandis liggghts
+// --from-settled` writes a study's settled column (200 grains, D_s = 8 mm, D_o = 4 mm) into
+// a deck: the column's grains, inside the silo and packed (a top below the lattice deck's,
+// a packing fraction in [0.45, 0.7] over twice their mean height: 0.53 in this narrow silo,
+// about 0.33 for the lattice); in LIGGGHTS (when on PATH) the deck runs and keeps
+// every grain in the silo until the plug is removed; another scene or a missing file is
+// refused naming the flag.
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <sstream>
 #include <string>
+#include <vector>
+
+#include <unistd.h>
 
 #include "run_program.hpp"
 
@@ -47,4 +61,115 @@ TEST_CASE("--d 0.0001 runs with a skin of 0.1 d (no complaint about a flag that 
     CHECK(r.status == 0);
     CHECK(r.err.find("--skin") == std::string::npos);
     CHECK(r.out.find("\"grains\": 30") != std::string::npos);
+}
+
+namespace {
+
+struct deck_grain {
+    double diameter, density, x, y, z;
+};
+
+// The type-1 atoms of a deck's data.grains.
+std::vector<deck_grain> deck_grains(const std::filesystem::path& data) {
+    std::ifstream f(data);
+    std::string line;
+    bool atoms = false;
+    std::vector<deck_grain> g;
+    while (std::getline(f, line)) {
+        if (line == "Atoms") { atoms = true; continue; }
+        if (line == "Velocities") break;
+        if (!atoms || line.empty()) continue;
+        std::istringstream is(line);
+        long id = 0;
+        int type = 0;
+        deck_grain d{};
+        if (is >> id >> type >> d.diameter >> d.density >> d.x >> d.y >> d.z && type == 1) g.push_back(d);
+    }
+    return g;
+}
+
+double top_of(const std::vector<deck_grain>& g) {
+    double top = 0;
+    for (const auto& a : g) top = std::max(top, a.z + a.diameter / 2);
+    return top;
+}
+
+}  // namespace
+
+TEST_CASE("grandis liggghts --from-settled writes a study's settled column into the deck") {
+    namespace fs = std::filesystem;
+    const fs::path root = fs::temp_directory_path() / ("grandis_liggghts_settled_" + std::to_string(::getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    std::ofstream(root / "c.study") << "defaults d=0.001 rho=2500 grains=200 dt=5e-6 t_max=0.01 seeds=1\n"
+                                       "geometry a Ds=0.008 Do=0.004\nmasses 0.005\n";
+    const auto st = run_program(GRANDIS_CLI, "study --file " + (root / "c.study").string() + " --jobs 1 --out " + (root / "st").string());
+    INFO("study stderr: " << st.err);
+    REQUIRE(st.status == 0);
+    const fs::path column = root / "st" / "columns" / "a_s1" / "settled.bin";
+    REQUIRE(fs::exists(column));
+    const std::string scene = "liggghts --Ds 0.008 --Do 0.004 --grains 200 --dt 5e-6 --Mp 0.005 --t-max 0.02 ";
+    const auto r = run_program(GRANDIS_CLI, scene + "--from-settled " + column.string() + " --out " + (root / "deck").string());
+    INFO("liggghts stderr: " << r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.out.find("200 grains of the settled column") != std::string::npos);
+    CHECK(r.out.find("settle 0.02 s") != std::string::npos);
+    const auto lattice = run_program(GRANDIS_CLI, scene + "--out " + (root / "lattice").string());
+    REQUIRE(lattice.status == 0);
+    const auto g = deck_grains(root / "deck" / "data.grains"), l = deck_grains(root / "lattice" / "data.grains");
+    REQUIRE(g.size() == 200);
+    REQUIRE(l.size() == 200);
+    const double Rs = 0.004;
+    double volume = 0, mass = 0;
+    for (const auto& a : g) {
+        const double r = a.diameter / 2;
+        CHECK(std::hypot(a.x, a.y) <= Rs - r + 0.05e-3); // an overlap with the wall of at most 0.05 d
+        CHECK(a.z >= r - 0.05e-3);
+        CHECK(a.density == 2500);
+        volume += std::numbers::pi / 6 * a.diameter * a.diameter * a.diameter;
+        mass += a.density * std::numbers::pi / 6 * a.diameter * a.diameter * a.diameter;
+    }
+    // Settled: below the loose lattice, and packed (the fill height twice the grains' mean
+    // height, as for a uniform column).
+    CHECK(top_of(g) < 0.8 * top_of(l));
+    double zsum = 0;
+    for (const auto& a : g) zsum += a.z;
+    const double phi = volume / (std::numbers::pi * Rs * Rs * 2 * zsum / static_cast<double>(g.size()));
+    INFO("packing fraction " << phi << ", top " << top_of(g) << " m against the lattice's " << top_of(l) << " m");
+    CHECK(phi > 0.45); // the lattice: about 0.33
+    CHECK(phi < 0.7);
+
+    // Another scene than the column's, or no column: refused naming the flag.
+    const auto other = run_program(GRANDIS_CLI, "liggghts --Ds 0.009 --Do 0.004 --grains 200 --dt 5e-6 --Mp 0.005 --t-max 0.02 --from-settled " +
+                                                    column.string() + " --out " + (root / "x").string());
+    CHECK(other.status == 2);
+    CHECK(other.out.empty());
+    CHECK(other.err.find("--Ds = 0.009 is invalid: valid range is 0.008") != std::string::npos);
+    const auto none = run_program(GRANDIS_CLI, scene + "--from-settled " + (root / "none.bin").string() + " --out " + (root / "y").string());
+    CHECK(none.status == 2);
+    CHECK(none.out.empty());
+    CHECK(none.err.find("flag --from-settled: checkpoint ") != std::string::npos);
+
+    if (std::system("command -v liggghts > /dev/null 2>&1") != 0) {
+        MESSAGE("liggghts is not on PATH: the deck is not run");
+    } else {
+        const std::string cmd = "cd '" + (root / "deck").string() + "' && liggghts -in in.silo -log log.liggghts > stdout.txt 2>&1";
+        REQUIRE(std::system(cmd.c_str()) == 0);
+        // out_static.txt: t_s, grains, grains in silo, M_kg, ...: every grain still in the
+        // silo, and their mass the deck's.
+        std::ifstream f(root / "deck" / "out_static.txt");
+        std::string line;
+        int rows = 0;
+        while (std::getline(f, line)) {
+            std::istringstream is(line);
+            double t = 0, n = 0, n_in = 0, M = 0;
+            if (!(is >> t >> n >> n_in >> M)) continue;
+            ++rows;
+            CHECK(n == 200);
+            CHECK(n_in == 200);
+            CHECK(std::abs(M - mass) <= 1e-9 * mass);
+        }
+        CHECK(rows >= 1);
+    }
+    fs::remove_all(root);
 }
