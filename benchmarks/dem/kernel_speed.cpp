@@ -6,7 +6,11 @@
 //       --flowing seconds and saves a checkpoint to FILE;
 //   dem_kernel_speed --state FILE [--steps 4000] [--threads 1]
 //       restarts from FILE and times --steps steps of the protocol (silo_simulation::advance:
-//       the kernel, removals, sampling); prints one JSON line: particle-steps per second,
+//       the kernel, removals, sampling);
+//       the scene flags --Ds, --Y, --dt, --Mp and --pour time a state of another scene, e.g. a
+//       point's checkpoint of `grandis study` (the paper's silo: --grains 30000 --Ds 0.03
+//       --Y 7e8 --dt 1.45e-6 --Mp 6.124664576952577 --pour: the values saved in the checkpoint);
+//       prints one JSON line: particle-steps per second,
 //       and per second of process CPU time (all threads: on a loaded machine the CPU
 //       time of one thread is the steadier measure), steps, rebuilds, grains, threads,
 //       half-list entries and contacts per grain, bytes per grain
@@ -47,6 +51,12 @@ static int run(int argc, char** argv) {
     o.add("state", state, "FILE", "time --steps steps from this state");
     o.add("grains", grains, "count", "number of grains (with --prepare, and the same with --state)");
     o.add("Do", cfg.physics.silo.orifice_diameter, "m", "orifice diameter D_o");
+    o.add("Ds", cfg.physics.silo.silo_diameter, "m", "silo diameter D_s (the same with --state)");
+    o.add("Y", cfg.physics.grains.young_modulus, "Pa", "Young modulus (the same with --state)");
+    o.add("dt", cfg.dt, "s", "time step (the same with --state)");
+    o.add("Mp", cfg.physics.piston_mass, "kg", "piston mass (the same with --state)");
+    bool pour = false;
+    o.add_switch("pour", pour, "a poured fill (the state of a `grandis study` point) instead of the lattice");
     o.add("skin", cfg.skin, "m", "Verlet skin (0: the scene's default 0.1 d; the same with --state)");
     o.add("flowing", flowing, "s", "discharge before the state is saved");
     o.add("steps", steps, "count", "steps timed");
@@ -61,6 +71,7 @@ static int run(int argc, char** argv) {
     if (prepare.empty() == state.empty()) throw cli::usage_error("flag --prepare or --state: give exactly one");
     cfg.grains = static_cast<std::size_t>(grains);
     cfg.threads = threads;
+    cfg.pour = pour;
     if (!prepare.empty()) {
         cfg.threads = 1;
         silo_simulation sim(cfg);
