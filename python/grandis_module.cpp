@@ -522,6 +522,24 @@ py_dem_result run_dem(const py_silo_config& pc) {
     return out;
 }
 
+// Q(M) of one window as a dict of arrays.
+py::dict rates_dict(const std::vector<grandis::analysis::windowed_rate>& r) {
+    double_array t(static_cast<py::ssize_t>(r.size())), mass(static_cast<py::ssize_t>(r.size())),
+        q(static_cast<py::ssize_t>(r.size())), se(static_cast<py::ssize_t>(r.size()));
+    for (std::size_t i = 0; i < r.size(); ++i) {
+        t.mutable_at(i) = r[i].time;
+        mass.mutable_at(i) = r[i].mass;
+        q.mutable_at(i) = r[i].flow_rate;
+        se.mutable_at(i) = r[i].standard_error;
+    }
+    py::dict d;
+    d["time"] = t;
+    d["mass"] = mass;
+    d["flow_rate"] = q;
+    d["standard_error"] = se;
+    return d;
+}
+
 } // namespace
 
 PYBIND11_MODULE(grandis, m) {
@@ -940,25 +958,18 @@ PYBIND11_MODULE(grandis, m) {
         .def_readonly("decay_mass_half_range", &analysis::discharge_log_fit::decay_mass_half_range,
                       "half of max - min of M_decay over the converged fits (kg)")
         .def_property_readonly(
-            "rates",
+            "rates", [](const analysis::discharge_log_fit& f) { return rates_dict(f.nominal_rates()); },
+            "Q(M) at the nominal window: a dict of arrays time (s), mass (kg), flow_rate (kg/s), standard_error (kg/s)")
+        .def_readonly("fits", &analysis::discharge_log_fit::fits,
+                      "the fit at each window, in the order of windows (ExponentialRateFit; the first is fit)")
+        .def_property_readonly(
+            "window_rates",
             [](const analysis::discharge_log_fit& f) {
-                const auto& r = f.nominal_rates();
-                double_array t(static_cast<py::ssize_t>(r.size())), mass(static_cast<py::ssize_t>(r.size())),
-                    q(static_cast<py::ssize_t>(r.size())), se(static_cast<py::ssize_t>(r.size()));
-                for (std::size_t i = 0; i < r.size(); ++i) {
-                    t.mutable_at(i) = r[i].time;
-                    mass.mutable_at(i) = r[i].mass;
-                    q.mutable_at(i) = r[i].flow_rate;
-                    se.mutable_at(i) = r[i].standard_error;
-                }
-                py::dict d;
-                d["time"] = t;
-                d["mass"] = mass;
-                d["flow_rate"] = q;
-                d["standard_error"] = se;
-                return d;
+                py::list out;
+                for (const auto& r : f.rates) out.append(rates_dict(r));
+                return out;
             },
-            "Q(M) at the nominal window: a dict of arrays time (s), mass (kg), flow_rate (kg/s), standard_error (kg/s)");
+            "Q(M) at each window, in the order of windows: dicts as rates");
     m.def(
         "fit_discharge_log",
         [](const double_array& time, const double_array& discharged_mass, const double_array& mass_in_silo, double window,

@@ -467,6 +467,17 @@ class Fit(unittest.TestCase):
         self.assertLessEqual(relative(f.fit.initial_rate.value, q_ini), 3e-3)
         self.assertGreater(f.final_rate_half_range, 0)
         self.assertLess(f.final_rate_half_range, 3e-3 * q_end)
+        # every window's fit and rates: the first is the nominal one, and the half range is
+        # half of max - min of the windows' Q_end
+        self.assertEqual(len(f.fits), 3)
+        self.assertEqual(len(f.window_rates), 3)
+        self.assertEqual(f.fits[0].final_rate.value, f.fit.final_rate.value)
+        self.assertTrue(np.array_equal(f.window_rates[0]["flow_rate"], f.rates["flow_rate"]))
+        q_ends = [w.final_rate.value for w in f.fits]
+        self.assertLessEqual(relative(0.5 * (max(q_ends) - min(q_ends)), f.final_rate_half_range), 1e-12)
+        for w, r in zip(f.windows, f.window_rates):
+            # a longer window, fewer disjoint windows over the same log
+            self.assertLessEqual(abs(len(r["mass"]) * w - len(f.rates["mass"]) * f.windows[0]), 2 * w + 2 * f.windows[0])
         rates = f.rates
         self.assertEqual(len(rates["mass"]), len(rates["flow_rate"]))
         # the windows' rates lie on the law to the window's averaging
