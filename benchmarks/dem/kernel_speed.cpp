@@ -4,12 +4,12 @@
 //   dem_kernel_speed --prepare FILE [--grains 3000] [--Do 0.006] [--flowing 0.02]
 //       settles the scene (whole lattice, as dem_compare), unplugs it, lets it flow
 //       --flowing seconds and saves a checkpoint to FILE;
-//   dem_kernel_speed --state FILE [--steps 4000] [--threads 1]
+//   dem_kernel_speed --state FILE [--steps 4000] [--threads 1] [--no-energy-balance]
 //       restarts from FILE and times --steps steps of the protocol (silo_simulation::advance:
-//       the kernel, removals, sampling);
-//       the scene flags --Ds, --Y, --dt, --Mp and --pour time a state of another scene, e.g. a
-//       point's checkpoint of `grandis study` (the paper's silo: --grains 30000 --Ds 0.03
-//       --Y 7e8 --dt 1.45e-6 --Mp 6.124664576952577 --pour: the values saved in the checkpoint);
+//       the kernel, removals, sampling); the scene flags (--grains, --Do, --skin, and --Ds,
+//       --Y, --dt, --Mp, --pour for a state of another scene) must be the state's, e.g. for a
+//       point's checkpoint of `grandis study` on the paper's silo: --grains 30000 --Ds 0.03
+//       --Y 7e8 --dt 1.45e-6 --Mp 6.124664576952577 --pour (the values saved in the checkpoint);
 //       prints one JSON line: particle-steps per second,
 //       and per second of process CPU time (all threads: on a loaded machine the CPU
 //       time of one thread is the steadier measure), steps, rebuilds, grains, threads,

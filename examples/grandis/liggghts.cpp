@@ -7,8 +7,11 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <grandis/dem/dem.hpp>
 #include <grandis/dem/liggghts.hpp>
@@ -20,6 +23,43 @@
 namespace {
 
 using namespace grandis;
+
+// With --from-settled the scene is the column's: `c` takes every scene value saved in the
+// column but the piston (the deck's, --Mp) and keeps its run settings. A scene flag given
+// on the command line must agree with the column (it is not silently replaced).
+void adopt_column_scene(const cli::options& o, const std::string& path, dem::silo_config& c) {
+    dem::silo_config col;
+    try {
+        col = dem::silo_simulation::saved_scene(path, c);
+    } catch (const dem::checkpoint_error& e) {
+        throw cli::usage_error(std::string("flag --from-settled: ") + e.what());
+    }
+    if (col.physics.piston_mass != 0)
+        throw cli::usage_error("flag --from-settled: " + path + " is not a settled column: it holds a piston of M_p = " +
+                               cli::options::format(col.physics.piston_mass) +
+                               " kg (a settled column is a study's columns/<id>/settled.bin)");
+    static const std::map<std::string, std::string> flags = {
+        {"silo_diameter", "Ds"}, {"orifice_diameter", "Do"}, {"grain_diameter", "d"}, {"material_density", "rho"},
+        {"gravity", "g"},        {"young_modulus", "Y"},     {"poisson_ratio", "nu"}, {"restitution", "e"},
+        {"friction", "mu"},      {"wall_friction", "mu-wall"}, {"grains", "grains"}, {"polydispersity", "polydispersity"},
+        {"seed", "seed"},        {"limit_force", "limit-force"}};
+    std::vector<std::pair<std::string, double>> given, saved;
+    auto collect = [](std::vector<std::pair<std::string, double>>& out) {
+        return [&out](const char* name, const auto& v) { out.emplace_back(name, static_cast<double>(v)); };
+    };
+    dem::silo_simulation::scene_fields(c, collect(given));
+    dem::silo_simulation::scene_fields(col, collect(saved));
+    for (std::size_t k = 0; k < given.size(); ++k) {
+        const auto f = flags.find(given[k].first);
+        if (f == flags.end() || !o.given(f->second) || given[k].second == saved[k].second) continue;
+        throw cli::usage_error("--" + f->second + " = " + cli::options::format(given[k].second) + " differs from the settled column's " +
+                               cli::options::format(saved[k].second) + " (" + path +
+                               "): leave the flag out, the deck takes the column's scene");
+    }
+    const double piston_mass = c.physics.piston_mass;
+    c = col;
+    c.physics.piston_mass = piston_mass;
+}
 
 int run_liggghts(int argc, char** argv) {
     return cli::guarded("grandis liggghts", [&]() -> int {
@@ -45,10 +85,12 @@ int run_liggghts(int argc, char** argv) {
         o.add("piston-settle-time", lc.piston_settle_time, "s", "settling time with the piston before unplugging");
         o.add("piston-mu", lc.piston_friction, "1", "grain-piston friction (< 0: --mu-wall, as grandis' piston)");
         o.add("from-settled", settled, "FILE",
-              "start from this settled column instead of the lattice: a study's columns/<id>/settled.bin (the scene\n"
-              "flags must be the column's; its grains, at rest, go to data.grains without their contact histories,\n"
-              "which the settling phase builds again: --settle-time 0 means 0.02 s then)");
+              "start from this settled column instead of the lattice (a study's columns/<id>/settled.bin); the scene is "
+              "the column's (a scene flag given must agree with it), the piston --Mp; the contact histories are rebuilt "
+              "by the settling phase (--settle-time 0: 0.02 s)");
         if (!o.parse(argc, argv)) return 0;
+        if (o.given("from-settled") && settled.empty())
+            throw cli::usage_error("flag --from-settled: the path is empty; give a settled column, e.g. a study's columns/<id>/settled.bin");
         scene.finish();
         if (out.empty()) throw cli::usage_error("flag --out: a folder for the deck is required");
         if (!(c.t_max > 0)) throw cli::usage_error("flag --t-max: " + cli::options::format(c.t_max) +
@@ -58,6 +100,8 @@ int run_liggghts(int argc, char** argv) {
             if (!(v >= 0)) throw cli::usage_error(std::string("flag --") + flag + ": " + cli::options::format(v) + " s is negative");
         if (!(c.sample_interval > 0))
             throw cli::usage_error("flag --sample-interval: " + cli::options::format(c.sample_interval) + " s is not positive");
+        const double print_interval = c.sample_interval;
+        if (!settled.empty()) adopt_column_scene(o, settled, c);
         std::string dir;
         double dt = 0;
         dem::liggghts_piston p{};
@@ -66,11 +110,11 @@ int run_liggghts(int argc, char** argv) {
             validate(c.physics);
             std::optional<dem::silo_simulation> held;
             if (!settled.empty()) {
-                c.pour = true; // the study pours its columns
                 try {
                     held.emplace(dem::silo_simulation::from_settled(settled, c));
                 } catch (const dem::checkpoint_error& e) {
-                    throw cli::usage_error(std::string("flag --from-settled: ") + e.what());
+                    throw cli::usage_error(std::string("flag --from-settled: ") + e.what() +
+                                           " (a settled column is a study's columns/<id>/settled.bin)");
                 }
             } else {
                 held.emplace(c); // the inserted, not yet settled lattice
@@ -81,7 +125,7 @@ int run_liggghts(int argc, char** argv) {
             for (std::size_t i = 0; i < sim.sys.size(); ++i) ztop = std::max(ztop, sim.sys.z[i] + sim.sys.radius[i]);
             lc.settle_time = settle > 0 ? settle : (settled.empty() ? std::sqrt(2 * ztop / c.physics.gravity) + 0.2 : 0.02);
             lc.discharge_time = c.t_max;
-            lc.print_interval = c.sample_interval;
+            lc.print_interval = settled.empty() || o.given("sample-interval") ? print_interval : c.sample_interval;
             // Bulk-density slab as grandis measures it: 3 d above the base to 3 d below the
             // settled top, the top estimated at packing fraction 0.6.
             const double fill = static_cast<double>(c.grains) * grain_mass(c.physics) /

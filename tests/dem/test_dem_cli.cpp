@@ -101,7 +101,10 @@ TEST_CASE("grandis liggghts --from-settled writes a study's settled column into 
     const fs::path root = fs::temp_directory_path() / ("grandis_liggghts_settled_" + std::to_string(::getpid()));
     fs::remove_all(root);
     fs::create_directories(root);
-    std::ofstream(root / "c.study") << "defaults d=0.001 rho=2500 grains=200 dt=5e-6 t_max=0.01 seeds=1\n"
+    // Protocol fields grandis liggghts has no flags for (ke_threshold, stall_time,
+    // sample_interval): the deck takes them from the column.
+    std::ofstream(root / "c.study") << "defaults d=0.001 rho=2500 grains=200 dt=5e-6 t_max=0.01 seeds=1 ke_threshold=1e-9 "
+                                       "stall_time=0.05 sample_interval=0.002\n"
                                        "geometry a Ds=0.008 Do=0.004\nmasses 0.005\n";
     const auto st = run_program(GRANDIS_CLI, "study --file " + (root / "c.study").string() + " --jobs 1 --out " + (root / "st").string());
     INFO("study stderr: " << st.err);
@@ -109,6 +112,11 @@ TEST_CASE("grandis liggghts --from-settled writes a study's settled column into 
     const fs::path column = root / "st" / "columns" / "a_s1" / "settled.bin";
     REQUIRE(fs::exists(column));
     const std::string scene = "liggghts --Ds 0.008 --Do 0.004 --grains 200 --dt 5e-6 --Mp 0.005 --t-max 0.02 ";
+    // The scene flags may be left out (the column's scene), or given with the column's values.
+    const auto bare = run_program(GRANDIS_CLI, "liggghts --Mp 0.005 --t-max 0.02 --from-settled " + column.string() + " --out " +
+                                                   (root / "bare").string());
+    INFO("bare stderr: " << bare.err);
+    CHECK(bare.status == 0);
     const auto r = run_program(GRANDIS_CLI, scene + "--from-settled " + column.string() + " --out " + (root / "deck").string());
     INFO("liggghts stderr: " << r.err);
     REQUIRE(r.status == 0);
@@ -144,7 +152,30 @@ TEST_CASE("grandis liggghts --from-settled writes a study's settled column into 
                                                     column.string() + " --out " + (root / "x").string());
     CHECK(other.status == 2);
     CHECK(other.out.empty());
-    CHECK(other.err.find("--Ds = 0.009 is invalid: valid range is 0.008") != std::string::npos);
+    CHECK(other.err.find("--Ds = 0.009 differs from the settled column's 0.008") != std::string::npos);
+    const auto seed = run_program(GRANDIS_CLI, scene + "--seed 2 --from-settled " + column.string() + " --out " + (root / "s").string());
+    CHECK(seed.status == 2);
+    CHECK(seed.out.empty());
+    CHECK(seed.err.find("--seed = 2 differs from the settled column's 1") != std::string::npos);
+    CHECK(deck_grains(root / "bare" / "data.grains").size() == 200);
+    // A point's checkpoint (a piston on the column) is not a settled column; an empty path
+    // is no path.
+    const auto dem_run = run_program(GRANDIS_CLI, "dem --Ds 0.008 --Do 0.004 --grains 100 --Mp 0.005 --t-max 0.005 --out " +
+                                                      (root / "dem").string() + " --checkpoint-every 0.001");
+    INFO("dem stderr: " << dem_run.err);
+    if (fs::exists(root / "dem" / "checkpoint.bin")) {
+        const auto piston = run_program(GRANDIS_CLI, "liggghts --Mp 0.005 --t-max 0.02 --from-settled " + (root / "dem" / "checkpoint.bin").string() +
+                                                         " --out " + (root / "p").string());
+        CHECK(piston.status == 2);
+        CHECK(piston.out.empty());
+        CHECK(piston.err.find("is not a settled column: it holds a piston of M_p = 0.005 kg") != std::string::npos);
+    } else {
+        FAIL("grandis dem --checkpoint-every wrote no checkpoint.bin");
+    }
+    const auto empty = run_program(GRANDIS_CLI, scene + "--from-settled '' --out " + (root / "e").string());
+    CHECK(empty.status == 2);
+    CHECK(empty.out.empty());
+    CHECK(empty.err.find("flag --from-settled: the path is empty") != std::string::npos);
     const auto none = run_program(GRANDIS_CLI, scene + "--from-settled " + (root / "none.bin").string() + " --out " + (root / "y").string());
     CHECK(none.status == 2);
     CHECK(none.out.empty());

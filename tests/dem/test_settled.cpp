@@ -2,7 +2,8 @@
 // runner's): a run held once the column is measured (hold_settled), then continued by
 // from_settled() with a piston, writes byte for byte the files of the run of that piston
 // from the start with the same time step, and ends in the same state. A held column
-// restarted from its checkpoint is held again unchanged; a checkpoint that is not a
+// restarted from its checkpoint is held again unchanged, and saved_scene() reads its
+// scene back; a checkpoint that is not a
 // held column, or a piston the grains cannot carry, is refused.
 //
 // Ranges (seeded random scenes): 40-110 grains (150-200 for piston_end_height), D_s 6-9 mm, D_o 3-5 mm, d = 1 mm, rho
@@ -18,6 +19,8 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <unistd.h>
 
@@ -96,6 +99,23 @@ TEST_CASE("a held settled column continued with a piston equals the run of that 
         CHECK(rc.checkpoint == (column_dir / "checkpoint.bin").string());
         CHECK(column.ph == phase::static_measure);
         CHECK(rc.base_pressure_static == ra.base_pressure_static);
+
+        // saved_scene reads the column's scene back into a default configuration: every
+        // scene field equals the column run's (its configuration as run: a skin of 0 is
+        // saved as the 0.1 d it stands for; the random scenes vary D_s, D_o, the grain
+        // count, the density, the polydispersity and the seed).
+        {
+            const silo_config back = silo_simulation::saved_scene((column_dir / "checkpoint.bin").string(), silo_config{});
+            std::vector<std::pair<std::string, double>> want, got;
+            silo_simulation::scene_fields(column.cfg, [&want](const char* n, const auto& v) { want.emplace_back(n, static_cast<double>(v)); });
+            silo_simulation::scene_fields(back, [&got](const char* n, const auto& v) { got.emplace_back(n, static_cast<double>(v)); });
+            REQUIRE(got.size() == want.size());
+            for (std::size_t k = 0; k < got.size(); ++k) {
+                INFO(want[k].first);
+                CHECK(got[k].second == want[k].second);
+            }
+            CHECK(back.physics.silo.silo_diameter == col.physics.silo.silo_diameter);
+        }
 
         // Restarted with hold_settled, a held column stays held and saves the same state.
         const std::string held = read_bytes(column_dir / "checkpoint.bin");

@@ -284,6 +284,15 @@ public:
         return s;
     }
 
+    /// The scene saved in the checkpoint at `path`: `c` with every field of scene_fields()
+    /// replaced by the saved value (the time step and the run settings stay `c`'s). A file
+    /// that is not a readable checkpoint is a checkpoint_error.
+    static silo_config saved_scene(const std::string& path, silo_config c) {
+        archive_in a(path);
+        scene_fields(c, [&a](const char*, auto& field) { a.get(field); });
+        return c;
+    }
+
     /// The scene of a run, as (parameter name, field) pairs: saved in the checkpoint, and
     /// a restart must give the same values (the names are invalid_parameter's).
     template <class Config, class F>
