@@ -23,6 +23,7 @@
 
 #include <unistd.h>
 
+#include "liggghts_data.hpp"
 #include "run_program.hpp"
 
 using grandis_test::run_program;
@@ -65,26 +66,13 @@ TEST_CASE("--d 0.0001 runs with a skin of 0.1 d (no complaint about a flag that 
 
 namespace {
 
-struct deck_grain {
-    double diameter, density, x, y, z;
-};
+using deck_grain = grandis_test::data_atom;
 
-// The type-1 atoms of a deck's data.grains.
+// The grains (type 1) of a deck's data.grains.
 std::vector<deck_grain> deck_grains(const std::filesystem::path& data) {
-    std::ifstream f(data);
-    std::string line;
-    bool atoms = false;
     std::vector<deck_grain> g;
-    while (std::getline(f, line)) {
-        if (line == "Atoms") { atoms = true; continue; }
-        if (line == "Velocities") break;
-        if (!atoms || line.empty()) continue;
-        std::istringstream is(line);
-        long id = 0;
-        int type = 0;
-        deck_grain d{};
-        if (is >> id >> type >> d.diameter >> d.density >> d.x >> d.y >> d.z && type == 1) g.push_back(d);
-    }
+    for (const auto& a : grandis_test::read_data_atoms(data))
+        if (a.type == 1) g.push_back(a);
     return g;
 }
 

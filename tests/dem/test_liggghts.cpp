@@ -16,6 +16,7 @@
 //     the discharged mass over a packing fraction in [0.45, 0.75].
 #include <doctest/doctest.h>
 
+#include "liggghts_data.hpp"
 #include "relative.hpp"
 
 #include <algorithm>
@@ -72,24 +73,9 @@ struct dummy_line {
     double diameter{0}, density{0}, x{0}, y{0}, z{0};
 };
 dummy_line read_dummy(const fs::path& data) {
-    std::ifstream f(data);
-    std::string line;
-    bool atoms = false;
     dummy_line d;
-    while (std::getline(f, line)) {
-        if (line == "Atoms") { atoms = true; continue; }
-        if (line == "Velocities") break;
-        if (!atoms || line.empty()) continue;
-        std::istringstream is(line);
-        long id = 0;
-        int type = 0;
-        dummy_line t;
-        if (is >> id >> type >> t.diameter >> t.density >> t.x >> t.y >> t.z && type == 3) {
-            t.found = true;
-            t.id = id;
-            d = t;
-        }
-    }
+    for (const auto& a : grandis_test::read_data_atoms(data))
+        if (a.type == 3) d = {true, a.id, a.diameter, a.density, a.x, a.y, a.z};
     return d;
 }
 
