@@ -4,8 +4,11 @@
 // one half of the points (sorted by D_s, D_e, P, id: every other one) and tests it on the
 // other; writes final_stage.csv (one row per point) into the output folder and prints the
 // tables of docs/theory.md (markdown) on stdout. docs/figures/final_stage.sh runs it.
+// HELD_OUT.csv (the same columns): points predicted with the constants fitted on POINTS.csv
+// and not used for the fit (e.g. a scene outside the study's range), in
+// final_stage_held_out.csv and a table of their own.
 //
-//   final_stage_dem POINTS.csv OUT_DIR
+//   final_stage_dem POINTS.csv OUT_DIR [HELD_OUT.csv]
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -132,8 +135,8 @@ std::string fmt(double v, int digits = 3) {
 }  // namespace
 
 int main(int argc, char** argv) try {
-    if (argc != 3) {
-        std::cerr << "usage: final_stage_dem POINTS.csv OUT_DIR\n";
+    if (argc != 3 && argc != 4) {
+        std::cerr << "usage: final_stage_dem POINTS.csv OUT_DIR [HELD_OUT.csv]\n";
         return 2;
     }
     // Eq. (eq:scaling)'s range, P > 10 g rho_b D_s: below it the final rate levels off at the free
@@ -209,12 +212,16 @@ int main(int argc, char** argv) try {
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     rows << "| point | half | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | paper | A | B | C | C, lambda = 1 | eq:scaling |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& p : pts) {
-        const auto w = stress::make_walters(p.s);
+    // Each model's Q_end at a point, with the fitted constants.
+    auto predictions = [&fitted](const point& p) {
         model full;
         full.lambda = 1;
-        const double q[models] = {model::paper(p, 0), model::plug(p, 0), fitted.temperature(p, 0), fitted.flat(p, 0), full.flat(p, 0),
-                             flow::final_rate_empirical(p.s).flow_rate};
+        return std::array<double, models>{model::paper(p, 0), model::plug(p, 0), fitted.temperature(p, 0), fitted.flat(p, 0),
+                                          full.flat(p, 0), flow::final_rate_empirical(p.s).flow_rate};
+    };
+    for (const auto& p : pts) {
+        const auto w = stress::make_walters(p.s);
+        const auto q = predictions(p);
         const int h = p.fit_half ? 0 : 1;
         ++count[h];
         for (int k = 0; k < models; ++k) inside[k][h] += (q[k] >= p.q_lo && q[k] <= p.q_hi);
@@ -276,6 +283,31 @@ int main(int argc, char** argv) try {
     for (int k = 0; k < models; ++k)
         std::cout << "| " << names[k] << " | " << inside[k][0] << " of " << count[0] << " | " << inside[k][1] << " of " << count[1]
                   << " |\n";
+    if (argc == 4) {
+        // Held out: predicted with the constants fitted above, not part of the fit.
+        std::ofstream held(out_dir + "/final_stage_held_out.csv");
+        held << "id,Ds_m,De_m,P_Pa,De_over_Ds,Q_end_dem_kg_per_s,Q_end_dem_lower_95_kg_per_s,Q_end_dem_upper_95_kg_per_s,"
+                "Q_end_paper_kg_per_s,Q_end_plug_kg_per_s,Q_end_temperature_kg_per_s,Q_end_flat_base_kg_per_s,"
+                "Q_end_flat_base_full_kg_per_s,Q_end_empirical_kg_per_s\n";
+        held.precision(10);
+        std::cout << "\nHeld out (" << argv[3] << ", not in the fit: the constants above):\n\n"
+                     "| point | D_s (mm) | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | paper | A | B | C | C, lambda = 1 | eq:scaling |\n"
+                     "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        for (const auto& p : read_points(argv[3])) {
+            const auto q = predictions(p);
+            const bool fitted_dem = std::isfinite(p.q_end) && std::isfinite(p.q_lo) && std::isfinite(p.q_hi);
+            held << p.id << ',' << p.s.silo.silo_diameter << ',' << effective_orifice_diameter(p.s) << ',' << piston_pressure(p.s) << ','
+                 << p.x() << ',' << p.q_end << ',' << p.q_lo << ',' << p.q_hi;
+            for (double v : q) held << ',' << v;
+            held << '\n';
+            std::cout << "| " << p.id << " | " << fmt(1000 * p.s.silo.silo_diameter) << " | " << fmt(p.x()) << " | "
+                      << fmt(piston_pressure(p.s) / 1000) << " | "
+                      << (fitted_dem ? fmt(1000 * p.q_end) + " [" + fmt(1000 * p.q_lo) + ", " + fmt(1000 * p.q_hi) + "]" : std::string("no fit"))
+                      << " |";
+            for (double v : q) std::cout << ' ' << fmt(1000 * v) << ((fitted_dem && v >= p.q_lo && v <= p.q_hi) ? " ✓" : "") << " |";
+            std::cout << '\n';
+        }
+    }
     std::cout << "\nThe final stage (M < 0.2 M0) in the DEM's power terms, kappa = W_out / (c_out Q^3) of the DEM's outflow over Eq. (wout)'s (c_out = 1/(2 rho_o^2 A_o^2), rho_o = rho_b/2, D_e) at the start (0.5-0.9 M0) and at the end, and Q_ini: the DEM's from the fit, the models' "
                  "that of a tall column (z = 40 max(D_s, ell)) under the Hagen closure (the paper's is then Hagen's rate):\n\n"
               << shares.str();

@@ -1,6 +1,8 @@
 // final_stage_dem (examples/final_stage_dem.cpp) on synthetic points whose Q_end is a
 // variant's own at a known constant: the fit on one half recovers it, so the variant then
-// matches every point of both halves; bad input exits 2 with nothing on stdout.
+// matches every point of both halves and of a held-out set of wider silos (D_s 25-35 mm,
+// outside the fitted range), which does not move the fitted constant; bad input exits 2
+// with nothing on stdout.
 //
 // Synthetic scenes (seeded): D_s 8-16 mm, D_o/D_s 0.4-0.75, d = 1 mm, rho 2500 kg/m^3,
 // packing 0.6, P 16-100 kPa (all above 10 g rho_b D_s), 95 % intervals +-10 %; lambda 0.2-0.9,
@@ -32,7 +34,8 @@ struct geometry {
 };
 
 template <class Q>
-std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of, const std::vector<geometry>& fixed = {}) {
+std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of, const std::vector<geometry>& fixed = {},
+                         double silo_scale = 1) {
     std::uniform_real_distribution<double> u(0, 1);
     const std::string path = "/tmp/grandis-final-stage-" + name + ".csv";
     std::ofstream f(path);
@@ -44,7 +47,7 @@ std::string write_points(const std::string& name, std::mt19937_64& rng, Q q_of, 
     const int n = fixed.empty() ? 8 : static_cast<int>(fixed.size());
     for (int i = 0; i < n; ++i) {
         scene<double> s;
-        s.silo.silo_diameter = 0.008 + 0.008 * u(rng);
+        s.silo.silo_diameter = silo_scale * (0.008 + 0.008 * u(rng));
         s.silo.orifice_diameter = s.silo.silo_diameter * (0.4 + 0.35 * u(rng));
         double p = 16000 + 84000 * u(rng);
         if (!fixed.empty()) {
@@ -129,6 +132,40 @@ TEST_CASE("final_stage_dem recovers a variant's constant from points it generate
             CHECK(std::stod(r.out.substr(at + key.size())) == rel(which == 0 ? lambda : theta).epsilon(6e-3));  // 3 digits
         }
     }
+}
+
+TEST_CASE("final_stage_dem: held-out points are predicted with the constants of the fit, which they do not move") {
+    std::mt19937_64 rng(20261222);
+    const double lambda = 0.6;
+    auto flat = [&](const scene<double>& s) {
+        const auto w = stress::make_walters(s);
+        return energy::make_flat_base_balance(s, w, lambda, rheology::stagnant_cone_height(s, w)).flow_rate(0.0);
+    };
+    const std::string points = write_points("fit-set", rng, flat);
+    const std::string held = write_points("held-out", rng, flat, {}, 2.2);  // D_s 17.6-35 mm
+    const std::string out = "/tmp/grandis-final-stage-held";
+    (void)std::system(("mkdir -p " + out).c_str());
+    std::remove((out + "/final_stage_held_out.csv").c_str());
+    const auto plain = grandis_test::run_program(program, points + " " + out);
+    const auto r = grandis_test::run_program(program, points + " " + out + " " + held);
+    REQUIRE(plain.status == 0);
+    REQUIRE(r.status == 0);
+    // The same fit, and the tables of the plain run come first, unchanged.
+    CHECK(r.out.substr(0, plain.out.find("\nThe final stage")) == plain.out.substr(0, plain.out.find("\nThe final stage")));
+    CHECK(r.out.find("Held out (" + held) != std::string::npos);
+    const auto rows = read_csv(out + "/final_stage_held_out.csv");
+    REQUIRE(rows.size() == 10);  // header, 8 points and the one without a fit
+    const int dem = column(rows[0], "Q_end_dem_kg_per_s"), c = column(rows[0], "Q_end_flat_base_kg_per_s");
+    const int ds = column(rows[0], "Ds_m");
+    int wide = 0;
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+        if (rows[i][0] == "pnull") continue;
+        wide += std::stod(rows[i][static_cast<std::size_t>(ds)]) > 0.02;
+        // C with the fitted lambda matches the wider silos it did not see, as it matches
+        // the points it was fitted on
+        CHECK(std::stod(rows[i][static_cast<std::size_t>(c)]) == rel(std::stod(rows[i][static_cast<std::size_t>(dem)])).epsilon(1e-5));
+    }
+    CHECK(wide >= 4);
 }
 
 TEST_CASE("final_stage_dem: the study's D_o sweep gives the exponent of the points, 3 for a flat base at full strength") {
