@@ -16,4 +16,25 @@ for csv in benchmarks/study/paper_silo/points/*.csv; do
     id=$(basename "$csv" .csv)
     "$bin" fit --log "$csv" --summary "${csv%.csv}.json" --window 0.05 --skip 0.1 --min-windows 12 --csv "$out/$id.fit.csv" > "$out/$id.fit.txt"
 done
+# The fits and the theory's rates as gnuplot variables (g/s, g), for paper_silo.gp.
+python3 - "$out" <<'PY'
+import json, os, sys
+out = sys.argv[1]
+lines = []
+for name, key in (("forced", "p30_Mp6.12466_s1"), ("free", "p30_Mp0_s1")):
+    path = os.path.join(out, key + ".fit.csv.json")
+    if not os.path.exists(path):
+        lines.append(f"have_{name} = 0")
+        continue
+    r = json.load(open(path))
+    f, t = r["fit"], r["theory"]
+    lines.append(f"have_{name} = 1")
+    def val(q, k="value"):
+        return repr(1000 * f[q][k]) if q in f and f[q] and f[q].get(k) is not None else "NaN"  # gnuplot's NaN
+    for q, v in (("Q_ini", "Q_ini_kg_per_s"), ("Q_end", "Q_end_kg_per_s"), ("M_decay", "M_decay_kg")):
+        lines += [f"{name}_{q} = {val(v)}", f"{name}_{q}_lo = {val(v, 'lower_95')}", f"{name}_{q}_hi = {val(v, 'upper_95')}"]
+    lines += [f"{name}_theory_Q_end = {1000 * t['Q_end_kg_per_s']}", f"{name}_theory_Q_ini = {1000 * t['Q_ini_kg_per_s']}",
+              f"{name}_empirical_Q_end = {1000 * t['Q_end_empirical_kg_per_s']}", f"{name}_beverloo = {1000 * t['Q_beverloo_kg_per_s']}"]
+open(os.path.join(out, "fits.gp"), "w").write("# written by make.sh from the .fit.csv.json files (g/s, g)\n" + "\n".join(lines) + "\n")
+PY
 cd "$out" && gnuplot paper_silo.gp
