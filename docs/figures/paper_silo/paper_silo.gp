@@ -1,0 +1,32 @@
+# The paper's silo in the DEM (docs/validation.md, "The paper's silo"): (a) Q(t), (b) Q(M)
+# with the paper's exponential fit, as the paper's Fig. 2, and the theory's rates for the
+# same scene. Drawn by make.sh (bash docs/figures/paper_silo/make.sh) from the point CSVs
+# of benchmarks/study/paper_silo/points, the fits of `grandis fit` and fits.gp.
+set terminal pngcairo size 1400,560 enhanced font "DejaVu Sans,11"
+set datafile separator ","
+set grid lc rgb "#dddddd"
+load "fits.gp"
+forced = "../../../benchmarks/study/paper_silo/points/p30_Mp6.12466_s1.csv"
+free = "../../../benchmarks/study/paper_silo/points/p30_Mp0_s1.csv"
+set output "paper_silo.png"
+set multiplot layout 1,2 title "The paper's silo in the DEM: D_s = 30 d, D_o = 6 d, glass, 3e4 grains (39 g), Y = 7e8 Pa"
+set key top left box opaque font ",9"
+set xlabel "t after the unplugging (s)"
+set ylabel "Q (g/s)"
+set title "(a) flow rate against time"
+plot forced using 1:($5 * 1000) with lines lw 1.5 lc rgb "#d95f02" title "85 kPa, Q smoothed", \
+     "p30_Mp6.12466_s1.fit.csv" skip 1 using 1:($3 * 1000) with points pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows of 0.05 s", \
+     (have_free ? free : forced) using 1:(have_free ? $5 * 1000 : 1/0) with lines lw 1.5 lc rgb "#1b9e77" title (have_free ? "free, Q smoothed" : "free: not run"), \
+     forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo, C = 0.58, k = 1.72: %.2f g/s", forced_beverloo)
+set xlabel "M, mass in the silo (g)"
+set title "(b) flow rate against the mass in the silo"
+set xrange [*:*] reverse
+set key top right
+set ylabel "Q (g/s)"
+plot "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows (95 %)", \
+     "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($8 * 1000) with lines lw 2 lc rgb "#7f2704" \
+        title sprintf("fit: Q_{ini} %.2f, Q_{end} %.1f [%.1f, %.1f] g/s, M_{decay} %.1f g", forced_Q_ini, forced_Q_end, forced_Q_end_lo, forced_Q_end_hi, forced_M_decay), \
+     forced_empirical_Q_end with lines dt 2 lw 1.5 lc rgb "#1f78b4" title sprintf("Q_{end}, Eq. (eq:scaling), chi = 0.25: %.2f g/s", forced_empirical_Q_end), \
+     forced_empirical_Q_end * 0.398 / 0.25 with lines dt 4 lw 1.5 lc rgb "#1f78b4" title sprintf("the same, the study's chi = 0.398: %.2f g/s", forced_empirical_Q_end * 0.398 / 0.25), \
+     forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo: %.2f g/s (the theory's Q_{end}, %.1f g/s, is off the scale)", forced_beverloo, forced_theory_Q_end)
+unset multiplot
