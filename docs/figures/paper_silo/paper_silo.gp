@@ -20,11 +20,14 @@ plot forced using 1:($5 * 1000) with lines lw 1.5 lc rgb "#d95f02" title "85 kPa
      forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo, C = 0.58, k = 1.72: %.2f g/s", forced_beverloo)
 set xlabel "M, mass in the silo (g)"
 set title "(b) flow rate against the mass in the silo"
-set xrange [*:*] reverse
-set key top right
+set xrange [42:0]
+set yrange [0:14]
+set key bottom right
 set ylabel "Q (g/s)"
+fit_Q(m) = (forced_Q_end - forced_Q_ini) * exp(-m / forced_M_decay) + forced_Q_ini
+set samples 200
 plot "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows (95 %)", \
-     "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($8 * 1000) with lines lw 2 lc rgb "#7f2704" \
+     [0:39.4] fit_Q(x) with lines lw 2 lc rgb "#7f2704" \
         title sprintf("fit: Q_{ini} %.2f, Q_{end} %.1f [%.1f, %.1f] g/s, M_{decay} %.1f g", forced_Q_ini, forced_Q_end, forced_Q_end_lo, forced_Q_end_hi, forced_M_decay), \
      forced_empirical_Q_end with lines dt 2 lw 1.5 lc rgb "#1f78b4" title sprintf("Q_{end}, Eq. (eq:scaling), chi = 0.25: %.2f g/s", forced_empirical_Q_end), \
      forced_empirical_Q_end * 0.398 / 0.25 with lines dt 4 lw 1.5 lc rgb "#1f78b4" title sprintf("the same, the study's chi = 0.398: %.2f g/s", forced_empirical_Q_end * 0.398 / 0.25), \
