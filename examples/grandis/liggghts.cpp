@@ -141,11 +141,11 @@ int run_liggghts(int argc, char** argv) {
             throw cli::usage_error(cli::dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
                                    " is invalid: valid range is " + e.valid_range());
         }
-        std::cout << "wrote the LIGGGHTS deck " << dir << "/in.silo (" << grains_written << " grains"
-                  << (settled.empty() ? std::string(" of the lattice") : " of the settled column " + settled) << ", "
+        std::cout << "wrote the LIGGGHTS deck " << dir << "/in.silo (" << grains_written << " grains, "
                   << (p.mass > 0 ? "piston M_p = " + cli::options::format(p.mass) + " kg, M_p g / A_s = " +
                                        cli::options::format(p.pressure(c)) + " Pa"
                                  : std::string("free discharge"))
+                  << (settled.empty() ? std::string("; grains from the lattice") : "; grains from the settled column " + settled)
                   << "; settle " << lc.settle_time << " s, static " << lc.static_window << " s"
                   << (p.mass > 0 ? ", piston settle " + cli::options::format(lc.piston_settle_time) + " s" : std::string())
                   << ", discharge " << lc.discharge_time << " s, dt " << dt << " s)\n"

@@ -108,7 +108,8 @@ TEST_CASE("grandis liggghts --from-settled writes a study's settled column into 
     const auto r = run_program(GRANDIS_CLI, scene + "--from-settled " + column.string() + " --out " + (root / "deck").string());
     INFO("liggghts stderr: " << r.err);
     REQUIRE(r.status == 0);
-    CHECK(r.out.find("200 grains of the settled column") != std::string::npos);
+    CHECK(r.out.find("(200 grains, piston M_p = 0.005 kg") != std::string::npos);
+    CHECK(r.out.find("; grains from the settled column " + column.string()) != std::string::npos);
     CHECK(r.out.find("settle 0.02 s") != std::string::npos);
     const auto lattice = run_program(GRANDIS_CLI, scene + "--out " + (root / "lattice").string());
     REQUIRE(lattice.status == 0);
