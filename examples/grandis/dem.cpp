@@ -12,7 +12,6 @@
 #include <iostream>
 #include <limits>
 #include <sstream>
-#include <map>
 #include <string>
 #include <system_error>
 
@@ -118,10 +117,7 @@ int run_dem(int argc, char** argv) {
             if (e.parameter() == "pour")
                 throw cli::usage_error("--fill = " + std::string(c.pour ? "poured" : "lattice") +
                                        " differs from the run given to --restart; give the flags of that run");
-            static const std::map<std::string, std::string> switches = {
-                {"seed", "--seed"}, {"reinsert", "--reinsert"}, {"limit_force", "--limit-force"}};
-            const auto sw = switches.find(e.parameter());
-            throw cli::usage_error((sw != switches.end() ? sw->second : dem_flag(e.parameter())) + " = " +
+            throw cli::usage_error(dem_flag(e.parameter()) + " = " +
                                    cli::options::format(e.value()) +
                                    " differs from the run given to --restart: " + e.valid_range() +
                                    "; give the flags of that run");

@@ -19,6 +19,7 @@ inline std::string dem_flag(const std::string& parameter) {
         {"polydispersity", "--polydispersity"}, {"ke_threshold", "--ke-threshold"},
         {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
         {"piston_mass", "--Mp"},      {"progress_every", "--progress-every"},
+        {"seed", "--seed"},           {"limit_force", "--limit-force"},   {"reinsert", "--reinsert"},
     };
     auto it = flags.find(parameter);
     return it != flags.end() ? it->second : flag_for_parameter(parameter);

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -38,11 +37,6 @@ void adopt_column_scene(const cli::options& o, const std::string& path, dem::sil
         throw cli::usage_error("flag --from-settled: " + path + " is not a settled column: it holds a piston of M_p = " +
                                cli::options::format(col.physics.piston_mass) +
                                " kg (a settled column is a study's columns/<id>/settled.bin)");
-    static const std::map<std::string, std::string> flags = {
-        {"silo_diameter", "Ds"}, {"orifice_diameter", "Do"}, {"grain_diameter", "d"}, {"material_density", "rho"},
-        {"gravity", "g"},        {"young_modulus", "Y"},     {"poisson_ratio", "nu"}, {"restitution", "e"},
-        {"friction", "mu"},      {"wall_friction", "mu-wall"}, {"grains", "grains"}, {"polydispersity", "polydispersity"},
-        {"seed", "seed"},        {"limit_force", "limit-force"}};
     std::vector<std::pair<std::string, double>> given, saved;
     auto collect = [](std::vector<std::pair<std::string, double>>& out) {
         return [&out](const char* name, const auto& v) { out.emplace_back(name, static_cast<double>(v)); };
@@ -50,9 +44,11 @@ void adopt_column_scene(const cli::options& o, const std::string& path, dem::sil
     dem::silo_simulation::scene_fields(c, collect(given));
     dem::silo_simulation::scene_fields(col, collect(saved));
     for (std::size_t k = 0; k < given.size(); ++k) {
-        const auto f = flags.find(given[k].first);
-        if (f == flags.end() || !o.given(f->second) || given[k].second == saved[k].second) continue;
-        throw cli::usage_error("--" + f->second + " = " + cli::options::format(given[k].second) + " differs from the settled column's " +
+        // the deck's own: its piston and its rows' interval
+        if (given[k].first == "piston_mass" || given[k].first == "sample_interval") continue;
+        const std::string flag = cli::dem_flag(given[k].first); // "--Ds", or the name where no flag sets it
+        if (flag.rfind("--", 0) != 0 || !o.given(flag.substr(2)) || given[k].second == saved[k].second) continue;
+        throw cli::usage_error(flag + " = " + cli::options::format(given[k].second) + " differs from the settled column's " +
                                cli::options::format(saved[k].second) + " (" + path +
                                "): leave the flag out, the deck takes the column's scene");
     }
