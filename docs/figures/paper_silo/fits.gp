@@ -1,4 +1,8 @@
 # written by make.sh from the .fit.csv.json files (g/s, g)
+Q_free = NaN
+Q_free_lo = NaN
+Q_free_hi = NaN
+forced_Q_end_over_Q_free = NaN
 have_forced = 1
 forced_Q_ini = 3.840719122375068
 forced_Q_ini_lo = 2.129950296518787

@@ -16,11 +16,31 @@ for csv in benchmarks/study/paper_silo/points/*.csv; do
     id=$(basename "$csv" .csv)
     "$bin" fit --log "$csv" --summary "${csv%.csv}.json" --window 0.05 --skip 0.1 --min-windows 12 --csv "$out/$id.fit.csv" > "$out/$id.fit.txt"
 done
+# Q_free, once the free discharge exists: the study's convention (grandis report: the mean of
+# the windows with M >= 0.25 M0, Student t), and Q_end / Q_free; the report's own files are
+# not kept.
+report=""
+if [[ -e benchmarks/study/paper_silo/points/p30_Mp0_s1.json ]]; then
+    report=$(mktemp -d)
+    trap 'rm -rf "$report"' EXIT
+    "$bin" report --study benchmarks/study/paper_silo --reference p30 --out "$report" > /dev/null
+fi
 # The fits and the theory's rates as gnuplot variables (g/s, g), for paper_silo.gp.
-python3 - "$out" <<'PY'
-import json, os, sys
-out = sys.argv[1]
+python3 - "$out" "$report" <<'PY'
+import csv, json, os, sys
+out, report = sys.argv[1], sys.argv[2]
 lines = []
+if report:
+    r = json.load(open(os.path.join(report, "fits.json")))["Q_free_kg_per_s"]
+    lines += [f"Q_free = {1000 * r['value']!r}", f"Q_free_lo = {1000 * r['lower_95']!r}", f"Q_free_hi = {1000 * r['upper_95']!r}"]
+    rows = {row["id"]: row for row in csv.DictReader(open(os.path.join(report, "points.csv")))}
+    ratio = rows.get("p30_Mp6.12466_s1", {}).get("Q_end_over_Q_free")
+    lines.append(f"forced_Q_end_over_Q_free = {ratio if ratio is not None else 'NaN'}")
+    json.dump({"Q_free_kg_per_s": r, "Q_end_over_Q_free": float(ratio) if ratio is not None else None,
+               "convention": "grandis report --reference p30: the mean of the windows with M >= 0.25 M0, Student t 95 %"},
+              open(os.path.join(out, "p30_Q_free.json"), "w"), indent=1)
+else:
+    lines += ["Q_free = NaN", "Q_free_lo = NaN", "Q_free_hi = NaN", "forced_Q_end_over_Q_free = NaN"]
 for name, key in (("forced", "p30_Mp6.12466_s1"), ("free", "p30_Mp0_s1")):
     path = os.path.join(out, key + ".fit.csv.json")
     if not os.path.exists(path):
