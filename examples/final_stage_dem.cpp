@@ -293,7 +293,13 @@ int main(int argc, char** argv) try {
         std::cout << "\nHeld out (" << argv[3] << ", not in the fit: the constants above):\n\n"
                      "| point | D_s (mm) | D_e/D_s | P (kPa) | DEM Q_end (g/s), 95 % | paper | A | B | C | C, lambda = 1 | eq:scaling |\n"
                      "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        std::vector<std::string> free_held;
         for (const auto& p : read_points(argv[3])) {
+            // a free discharge has no final stage: no variant predicts its rate (Beverloo's is flat)
+            if (!(p.s.piston_mass > 0)) {
+                free_held.push_back(p.id);
+                continue;
+            }
             const auto q = predictions(p);
             const bool fitted_dem = std::isfinite(p.q_end) && std::isfinite(p.q_lo) && std::isfinite(p.q_hi);
             held << p.id << ',' << p.s.silo.silo_diameter << ',' << effective_orifice_diameter(p.s) << ',' << piston_pressure(p.s) << ','
@@ -305,6 +311,11 @@ int main(int argc, char** argv) try {
                       << (fitted_dem ? fmt(1000 * p.q_end) + " [" + fmt(1000 * p.q_lo) + ", " + fmt(1000 * p.q_hi) + "]" : std::string("no fit"))
                       << " |";
             for (double v : q) std::cout << ' ' << fmt(1000 * v) << ((fitted_dem && v >= p.q_lo && v <= p.q_hi) ? " ✓" : "") << " |";
+            std::cout << '\n';
+        }
+        if (!free_held.empty()) {
+            std::cout << "\nLeft out (a free discharge, M_p = 0: no final stage):";
+            for (const auto& id : free_held) std::cout << ' ' << id;
             std::cout << '\n';
         }
     }

@@ -154,12 +154,14 @@ TEST_CASE("final_stage_dem: held-out points are predicted with the constants of 
     CHECK(r.out.substr(0, plain.out.find("\nThe final stage")) == plain.out.substr(0, plain.out.find("\nThe final stage")));
     CHECK(r.out.find("Held out (" + held) != std::string::npos);
     const auto rows = read_csv(out + "/final_stage_held_out.csv");
-    REQUIRE(rows.size() == 10);  // header, 8 points and the one without a fit
+    // header and the 8 forced points; the free one (pnull, M_p = 0) has no final stage and is named
+    REQUIRE(rows.size() == 9);
+    CHECK(r.out.find("Left out (a free discharge, M_p = 0: no final stage): pnull") != std::string::npos);
     const int dem = column(rows[0], "Q_end_dem_kg_per_s"), c = column(rows[0], "Q_end_flat_base_kg_per_s");
     const int ds = column(rows[0], "Ds_m");
     int wide = 0;
     for (std::size_t i = 1; i < rows.size(); ++i) {
-        if (rows[i][0] == "pnull") continue;
+        REQUIRE(rows[i][0] != "pnull");
         wide += std::stod(rows[i][static_cast<std::size_t>(ds)]) > 0.02;
         // C with the fitted lambda matches the wider silos it did not see, as it matches
         // the points it was fitted on
