@@ -806,6 +806,11 @@ private:
         }
     }
 
+    // The valid range of a scene field that differs from the checkpoint's: its saved value.
+    static std::string saved_value(const std::string& value, const std::string& checkpoint) {
+        return value + ", the value saved in checkpoint " + checkpoint + " (a run from a saved state continues its scene)";
+    }
+
     // Reads a checkpoint over this (unfilled) simulation and checks it against `fresh`,
     // a new simulation of the configuration given for the restart: the scene must be the
     // same, and every array, index, phase and value one this program can produce.
@@ -816,9 +821,7 @@ private:
             std::remove_cvref_t<decltype(given)> saved{};
             a.get(saved);
             if (saved != given)
-                throw scene_mismatch(name, static_cast<double>(given),
-                                     shortest(saved) + ", the value saved in checkpoint " + a.path() +
-                                         " (a restart continues the saved scene)");
+                throw scene_mismatch(name, static_cast<double>(given), saved_value(shortest(saved), a.path()));
         });
         load_system(a, sys, cfg.grains);
         std::string r;
@@ -885,8 +888,7 @@ private:
         if (sys.size() + unpoured > cfg.grains) a.fail("more grains than the scene's " + std::to_string(cfg.grains));
         // Time step: the saved one, under the rules of a fresh run.
         if (dt_given != 0 && dt_given != cfg.dt) {
-            throw scene_mismatch("dt", dt_given, shortest(cfg.dt) + ", the value saved in checkpoint " + a.path() +
-                                                     " (a restart continues the saved scene)");
+            throw scene_mismatch("dt", dt_given, saved_value(shortest(cfg.dt), a.path()));
         }
         if (sys.dt != cfg.dt) a.fail("the system's time step differs from the protocol's");
         limits = fresh.limits;
