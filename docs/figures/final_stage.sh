@@ -12,7 +12,9 @@
 # over the rows with M < 0.2 M0 (the final stage) the shares of the piston's power
 # sum W_out / sum W_p, sum W_d / sum W_p, sum dE_el/dt / sum W_p and sum dK/dt / sum W_p, and
 # the mean base and side-wall pressures; sum W_out and sum Q_smooth^3 there and over
-# 0.5 M0 <= M < 0.9 M0 (the start), for the outflow's kinetic coefficient.
+# 0.5 M0 <= M < 0.9 M0 (the start), for the outflow's kinetic coefficient. A share with no
+# piston power (a free discharge), of a power not tallied (energy_balance=off: nan in the
+# point's CSV) and a mean over no rows (no final stage) are null.
 set -e
 points=${POINTS:-benchmarks/study/results/points}
 held=${HELD_OUT:-benchmarks/study/paper_silo/points}
@@ -30,9 +32,12 @@ for j in "$dir"/*.json; do
                    { m[NR] = $col["M_kg"]; wo[NR] = $col["W_out_W"]; wp[NR] = $col["W_p_W"]; wd[NR] = $col["W_d_W"]
                      el[NR] = $col["dE_el_dt_W"]; k[NR] = $col["dK_dt_W"]
                      pb[NR] = $col["base_pressure_Pa"]; pw[NR] = $col["wall_pressure_mean_Pa"]; q[NR] = $col["Q_smooth_kg_per_s"]; if ($col["M_kg"] > m0) m0 = $col["M_kg"] }
+                   function cell(f, a, b,    s) { if (b == 0) return "null"; s = sprintf(f, a / b); return s ~ /nan|inf/ ? "null" : s }
+                   function share(a, b) { return cell("%.4g", a, b) }
+                   function mean(a, c) { return cell("%.6g", a, c) }
                    END { for (r in m) if (m[r] < 0.2 * m0) { so += wo[r]; sp += wp[r]; sd += wd[r]; se += el[r]; sk += k[r]; b += pb[r]; w += pw[r]; ++n; q3 += q[r]^3 }
                          for (r in m) if (m[r] >= 0.5 * m0 && m[r] < 0.9 * m0 && q[r] > 0) { so0 += wo[r]; q30 += q[r]^3 }
-                         printf "%.4g,%.4g,%.4g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g", so / sp, sd / sp, se / sp, sk / sp, b / n, w / n, so, q3, so0, q30 }' "$dir/$id.csv")
+                         printf "%s,%s,%s,%s,%s,%s,%.6g,%.6g,%.6g,%.6g", share(so, sp), share(sd, sp), share(se, sp), share(sk, sp), mean(b, n), mean(w, n), so, q3, so0, q30 }' "$dir/$id.csv")
     "$bin/grandis" fit --log "$dir/$id.csv" --window 0.05 --min-windows 12 --skip 0.1 --json |
         python3 -c '
 import json, sys
