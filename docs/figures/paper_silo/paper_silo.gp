@@ -1,7 +1,8 @@
 # The paper's silo in the DEM (docs/validation.md, "The paper's silo"): (a) Q(t), (b) Q(M)
-# with the paper's exponential fit, as the paper's Fig. 2, and the theory's rates for the
-# same scene. Drawn by make.sh (bash docs/figures/paper_silo/make.sh) from the point CSVs
-# of benchmarks/study/paper_silo/points, the fits of `grandis fit` and fits.gp.
+# with the paper's exponential fit, as the paper's Fig. 2, and the empirical law's and the
+# theory's Q_end for the same scene (the theory's is off the scale and named in the key).
+# Drawn by make.sh (bash docs/figures/paper_silo/make.sh) from the point CSVs of
+# benchmarks/study/paper_silo/points, the fits of `grandis fit` and fits.gp.
 set terminal pngcairo size 1400,560 enhanced font "DejaVu Sans,11"
 set datafile separator ","
 set grid lc rgb "#dddddd"
@@ -10,27 +11,33 @@ forced = "../../../benchmarks/study/paper_silo/points/p30_Mp6.12466_s1.csv"
 free = "../../../benchmarks/study/paper_silo/points/p30_Mp0_s1.csv"
 set output "paper_silo.png"
 set multiplot layout 1,2 title "The paper's silo in the DEM: D_s = 30 d, D_o = 6 d, glass, 3e4 grains (39 g), Y = 7e8 Pa"
-set key top left box opaque font ",9"
+set key top right box opaque font ",9"
 set xlabel "t after the unplugging (s)"
 set ylabel "Q (g/s)"
-set title "(a) flow rate against time"
+set title "(a) flow rate against time (log scale: the free discharge's trickle)"
+set logscale y
+set yrange [0.005:20]
 plot forced using 1:($5 * 1000) with lines lw 1.5 lc rgb "#d95f02" title "85 kPa, Q smoothed", \
      "p30_Mp6.12466_s1.fit.csv" skip 1 using 1:($3 * 1000) with points pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows of 0.05 s", \
      (have_free ? free : forced) using 1:(have_free ? $5 * 1000 : 1/0) with lines lw 1.5 lc rgb "#1b9e77" title (have_free ? "free, Q smoothed" : "free: not run"), \
      forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo, C = 0.58, k = 1.72: %.2f g/s", forced_beverloo)
+unset logscale y
 set xlabel "M, mass in the silo (g)"
 set title "(b) flow rate against the mass in the silo"
 set xrange [42:0]
 set yrange [0:17]
 set key top left
 set ylabel "Q (g/s)"
+stats "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000) nooutput
+forced_M_last = STATS_min
 fit_Q(m) = (forced_Q_end - forced_Q_ini) * exp(-m / forced_M_decay) + forced_Q_ini
 set samples 200
 # the free discharge, once it exists: its windows and Q_free (the study's mean of the windows with M >= 0.25 M0)
 free_b = have_free ? sprintf(', "p30_Mp0_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 6 ps 0.6 lc rgb "#1b9e77" title "free, windows (95 %%)", %.6g with lines lw 2 lc rgb "#1b9e77" title "Q_{free} %.2f [%.2f, %.2f] g/s; Q_{end} / Q_{free} = %.2f"', Q_free, Q_free, Q_free_lo, Q_free_hi, forced_Q_end_over_Q_free) : ""
 plot "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows (95 %)", \
-     [0:39.4] fit_Q(x) with lines lw 2 lc rgb "#7f2704" \
-        title sprintf("fit: Q_{ini} %.2f, Q_{end} %.1f [%.1f, %.1f] g/s, M_{decay} %.1f g", forced_Q_ini, forced_Q_end, forced_Q_end_lo, forced_Q_end_hi, forced_M_decay), \
+     [forced_M_last:39.4] fit_Q(x) with lines lw 2 lc rgb "#7f2704" \
+        title sprintf("fit: Q_{ini} %.2f [%.2f, %.2f], Q_{end} %.1f [%.1f, %.1f] g/s, M_{decay} %.1f g", forced_Q_ini, forced_Q_ini_lo, forced_Q_ini_hi, forced_Q_end, forced_Q_end_lo, forced_Q_end_hi, forced_M_decay), \
+     [0:forced_M_last] fit_Q(x) with lines lw 2 dt 2 lc rgb "#7f2704" title "the fit beyond the last window (Q_{end}: its limit at M = 0)", \
      forced_empirical_Q_end with lines dt 2 lw 1.5 lc rgb "#1f78b4" title sprintf("Q_{end}, Eq. (eq:scaling), chi = 0.25: %.2f g/s", forced_empirical_Q_end), \
      forced_empirical_Q_end * 0.398 / 0.25 with lines dt 4 lw 1.5 lc rgb "#1f78b4" title sprintf("the same, the study's chi = 0.398: %.2f g/s", forced_empirical_Q_end * 0.398 / 0.25), \
      forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo: %.2f g/s (the theory's Q_{end}, %.1f g/s, is off the scale)", forced_beverloo, forced_theory_Q_end) @free_b
