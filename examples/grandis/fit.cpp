@@ -11,6 +11,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -139,13 +140,27 @@ discharge_log read_log(const std::string& given_path) {
     return first.rfind("t_s,", 0) == 0 ? read_series(given) : read_liggghts(given);
 }
 
-// The numbers of a JSON summary (grandis dem --json, or a study point's JSON).
-std::map<std::string, double> read_summary(const std::string& path) {
+// A JSON summary (grandis dem --json or its summary.json, a study point's JSON, or one
+// written by hand): its text and its numbers. It must be one whole object, and a sealed
+// one (a study point's) must match its check.
+struct summary_file {
+    std::string path, text;
+    std::map<std::string, double> numbers;
+};
+
+summary_file read_summary(const std::string& path) {
     std::ifstream f(path);
     if (!f) throw cli::usage_error("flag --summary: cannot read '" + path + "'");
     std::stringstream ss;
     ss << f.rdbuf();
-    return cli::json_numbers(ss.str());
+    summary_file out{path, ss.str(), {}};
+    const auto b = out.text.find_first_not_of(" \t\r\n"), e = out.text.find_last_not_of(" \t\r\n");
+    if (b == std::string::npos || out.text[b] != '{' || out.text[e] != '}')
+        throw cli::usage_error("flag --summary: '" + path + "' is not one whole JSON object (empty, truncated or damaged)");
+    if (out.text.find(", \"check\": \"") != std::string::npos && !cli::sealed_body(out.text))
+        throw cli::usage_error("flag --summary: '" + path + "': its JSON does not match its check (damaged)");
+    out.numbers = cli::json_numbers(out.text);
+    return out;
 }
 
 int run_fit(int argc, char** argv) {
@@ -191,34 +206,73 @@ int run_fit(int argc, char** argv) {
             if (summary_path.empty() && fs::path(log.path).extension() == ".csv" && fs::exists(point_json, ec))
                 summary_path = point_json.string();
         }
+        // the parameters (grandis::invalid_parameter's names) the summary set, with its key
+        std::map<std::string, std::string> from_summary;
         if (!summary_path.empty()) {
             const scene<double> from_flags = s;
             const auto summary = read_summary(summary_path);
-            // grandis dem --json's keys, or a study point's (grandis study, points/ID.json)
-            auto take = [&](std::initializer_list<const char*> keys, const char* flag, double& target, double flag_value) {
+            const auto& numbers = summary.numbers;
+            auto bad_value = [&](const std::string& key, const std::string& value, const std::string& flag) {
+                return cli::usage_error("flag --summary: '" + summary_path + "': " + key + " = " + value +
+                                        " is invalid: valid range is a finite number (or give --" + flag + ")");
+            };
+            // grandis dem --json's keys, or a study point's (grandis study, points/ID.json); a
+            // key that is there must hold a number (null only where it may: not measured)
+            bool named = false;
+            auto take = [&](std::initializer_list<const char*> keys, const char* flag, const char* parameter, double& target,
+                            double flag_value, bool null_ok) {
+                for (const char* key : keys) {
+                    if (numbers.count(key)) {
+                        named = true;
+                        continue;
+                    }
+                    if (const auto token = cli::json_token(summary.text, key); token && !(null_ok && *token == "null"))
+                        throw bad_value(key, *token, flag);
+                }
                 if (o.given(flag)) {
                     target = flag_value;
                     return;
                 }
                 for (const char* key : keys)
-                    if (auto it = summary.find(key); it != summary.end()) {
+                    if (auto it = numbers.find(key); it != numbers.end()) {
                         target = it->second;
+                        from_summary[parameter] = std::string(key) + " = " + cli::options::format(it->second);
                         return;
                     }
             };
-            take({"Ds", "Ds_m"}, "Ds", s.silo.silo_diameter, from_flags.silo.silo_diameter);
-            take({"Do", "Do_m"}, "Do", s.silo.orifice_diameter, from_flags.silo.orifice_diameter);
-            take({"d", "d_m"}, "d", s.grains.diameter, from_flags.grains.diameter);
-            take({"rho", "rho_kg_per_m3"}, "rho", s.grains.material_density, from_flags.grains.material_density);
-            take({"Mp", "Mp_kg"}, "Mp", s.piston_mass, from_flags.piston_mass);
-            take({"g", "g_m_per_s2"}, "g", s.gravity, from_flags.gravity);
-            take({"packing_fraction"}, "packing-fraction", s.grains.packing_fraction, from_flags.grains.packing_fraction);
+            take({"Ds", "Ds_m"}, "Ds", "silo_diameter", s.silo.silo_diameter, from_flags.silo.silo_diameter, false);
+            take({"Do", "Do_m"}, "Do", "orifice_diameter", s.silo.orifice_diameter, from_flags.silo.orifice_diameter, false);
+            take({"d", "d_m"}, "d", "grain_diameter", s.grains.diameter, from_flags.grains.diameter, false);
+            take({"rho", "rho_kg_per_m3"}, "rho", "material_density", s.grains.material_density, from_flags.grains.material_density, false);
+            take({"Mp", "Mp_kg"}, "Mp", "piston_mass", s.piston_mass, from_flags.piston_mass, false);
+            take({"g", "g_m_per_s2"}, "g", "gravity", s.gravity, from_flags.gravity, false);
+            take({"packing_fraction"}, "packing-fraction", "packing_fraction", s.grains.packing_fraction,
+                 from_flags.grains.packing_fraction, true);
             // a study point gives the measured bulk density instead of the packing fraction
-            if (auto it = summary.find("bulk_density_kg_per_m3"); it != summary.end() && !o.given("packing-fraction") &&
-                                                                  summary.find("packing_fraction") == summary.end())
-                s.grains.packing_fraction = it->second / s.grains.material_density;
+            const char* rho_b_key = "bulk_density_kg_per_m3";
+            if (auto it = numbers.find(rho_b_key); it != numbers.end()) {
+                named = true;
+                if (!o.given("packing-fraction") && !numbers.count("packing_fraction")) {
+                    s.grains.packing_fraction = it->second / s.grains.material_density;
+                    from_summary["packing_fraction"] = std::string(rho_b_key) + " = " + cli::options::format(it->second) +
+                                                       " over rho = " + cli::options::format(s.grains.material_density);
+                }
+            } else if (const auto token = cli::json_token(summary.text, rho_b_key); token && *token != "null") {
+                throw bad_value(rho_b_key, *token, "packing-fraction");
+            }
+            if (!named)
+                throw cli::usage_error("flag --summary: '" + summary_path +
+                                       "' names none of the scene's numbers (Ds, Do, d, rho, Mp, g, packing_fraction, or a study "
+                                       "point's Ds_m, Do_m, d_m, rho_kg_per_m3, Mp_kg, g_m_per_s2, bulk_density_kg_per_m3)");
         }
-        validate(s);
+        try {
+            validate(s);
+        } catch (const invalid_parameter& e) {
+            if (const auto it = from_summary.find(e.parameter()); it != from_summary.end())
+                throw cli::usage_error("flag --summary: '" + summary_path + "': " + it->second + " gives " + e.parameter() + " = " +
+                                       cli::options::format(e.value()) + ", whose valid range is " + e.valid_range());
+            throw;
+        }
 
         // the discharge phase, from --skip on and up to the last sample whose discharged
         // mass grew (the rows after the flow stopped carry no rate)
@@ -300,11 +354,14 @@ int run_fit(int argc, char** argv) {
             list << '[';
             for (std::size_t k = 0; k < windows.size(); ++k) list << (k ? ", " : "") << windows[k];
             list << ']';
+            // a spread needs the nominal fit and one more: null otherwise
+            const bool spread = fitted.converged >= 2 && fit.estimates;
+            const double none = std::numeric_limits<double>::quiet_NaN();
             spread_json.raw("windows_s", list.str())
                 .add("converged", static_cast<long long>(fitted.converged))
-                .add("Q_ini_half_range_kg_per_s", fitted.initial_rate_half_range)
-                .add("Q_end_half_range_kg_per_s", fitted.final_rate_half_range)
-                .add("M_decay_half_range_kg", fitted.decay_mass_half_range);
+                .add("Q_ini_half_range_kg_per_s", spread ? fitted.initial_rate_half_range : none)
+                .add("Q_end_half_range_kg_per_s", spread ? fitted.final_rate_half_range : none)
+                .add("M_decay_half_range_kg", spread ? fitted.decay_mass_half_range : none);
         }
         cli::json_object theory;
         theory.add("Q_ini_kg_per_s", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing)
@@ -349,6 +406,8 @@ int run_fit(int argc, char** argv) {
                     summary_path.c_str());
         std::printf("Q(M): %zu windows of %g s (stride %g s) over t = %g..%g s; mean standard error of a window's Q %.3g kg/s\n",
                     rates.size(), window, stride == 0 ? window : stride, t.front(), t.back(), mean_se);
+        if (min_windows > 0 && rates.size() < static_cast<std::size_t>(min_windows))
+            std::printf("(fewer than --min-windows %d: a window is not shortened below 3 sample intervals)\n", min_windows);
         std::printf("fitted: %zu windows with M >= %g kg, M = %g..%g kg\n\n", fm.size(), mass_min,
                     fm.empty() ? 0.0 : *std::min_element(fm.begin(), fm.end()), fm.empty() ? 0.0 : *std::max_element(fm.begin(), fm.end()));
         auto print_fit = [](const char* title, const analysis::exponential_rate_fit& f) {
@@ -368,9 +427,13 @@ int run_fit(int argc, char** argv) {
         if (window_spread > 0 && fit.estimates) {
             std::printf("  windows");
             for (double w : windows) std::printf(" %g", w);
-            std::printf(" s: %zu of %zu fits converge; half their spread: Q_ini %.3g, Q_end %.3g kg/s, M_decay %.3g kg\n",
-                        fitted.converged, windows.size(), fitted.initial_rate_half_range, fitted.final_rate_half_range,
-                        fitted.decay_mass_half_range);
+            if (fitted.converged >= 2)
+                std::printf(" s: %zu of %zu fits converge; half their spread: Q_ini %.3g, Q_end %.3g kg/s, M_decay %.3g kg\n",
+                            fitted.converged, windows.size(), fitted.initial_rate_half_range, fitted.final_rate_half_range,
+                            fitted.decay_mass_half_range);
+            else
+                std::printf(" s: %zu of %zu fits converge; half their spread: - (no other window's fit to compare)\n",
+                            fitted.converged, windows.size());
             if (windows.size() < 3)
                 std::printf("  (of the windows %g and %g s, those this log's sampling does not allow are left out: more than 2 "
                             "sample intervals, at most the discharge's duration plus one)\n",

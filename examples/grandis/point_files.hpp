@@ -69,6 +69,25 @@ inline std::map<std::string, double> json_numbers(const std::string& text) {
     return out;
 }
 
+/// The raw value text of "key" (its last occurrence, at any depth) in a JSON text written
+/// by this program: a number, null, true/false, or a quoted string with its quotes; nothing
+/// where the key does not occur.
+inline std::optional<std::string> json_token(const std::string& text, const std::string& key) {
+    const std::string pat = "\"" + key + "\":";
+    const auto p = text.rfind(pat);
+    if (p == std::string::npos) return std::nullopt;
+    std::size_t b = p + pat.size();
+    while (b < text.size() && (text[b] == ' ' || text[b] == '\t' || text[b] == '\n')) ++b;
+    std::size_t e = b;
+    if (e < text.size() && text[e] == '"') {
+        const auto close = text.find('"', e + 1);
+        e = close == std::string::npos ? text.size() : close + 1;
+    } else {
+        while (e < text.size() && text[e] != ',' && text[e] != '}' && text[e] != '\n' && text[e] != ' ') ++e;
+    }
+    return text.substr(b, e - b);
+}
+
 /// A JSON object sealed by the FNV-1a hash of its text: {..., "check": "<hash of the text before ', "check"'>"}.
 inline std::string seal(const std::string& object) {
     const std::string body = object.substr(0, object.size() - 1);

@@ -202,3 +202,58 @@ TEST_CASE("fit: bad input is exit 2 with one line on stderr naming the flag, not
     for (const char* flag : {"--log", "--window", "--stride", "--skip", "--M-min", "--summary", "--csv", "--json", "--closure"})
         CHECK(h.out.find(flag) != std::string::npos);
 }
+
+TEST_CASE("fit: a damaged, incomplete or foreign --summary is refused naming what is wrong, never read as defaults") {
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto dir = write_series("grandis-fit-summary", integrate(law, 0.05, 30), 0.5);
+    const fs::path json = dir / "given.json";
+    auto with = [&](const std::string& text) {
+        std::ofstream(json) << text;
+        return run("fit --log " + dir.string() + " --window 0.2 --summary " + json.string());
+    };
+    const std::pair<std::string, std::string> cases[] = {
+        {"{\"Ds\": 0.03, \"Do\": 0.0", "not one whole JSON object"},   // truncated
+        {"garbage\n", "not one whole JSON object"},
+        {"", "not one whole JSON object"},
+        {"{\"Ds\": 0.03, \"Mp\": NaN}\n", "Mp = NaN"},                   // a number field that holds none
+        {"{\"Ds_m\": 0.03, \"Mp_kg\": \"abc\"}\n", "Mp_kg = \"abc\""},
+        {"{\"Ds\": null}\n", "Ds = null"},                               // null only where a value may be unmeasured
+        {"{\"outcome\": \"emptied\", \"grains\": 100}\n", "names none of the scene's numbers"},
+        {"{\"Ds_m\": 0.03, \"check\": \"0123456789abcdef\"}\n", "does not match its check"},
+        // a study point's bulk density over its rho: a packing fraction of 2
+        {"{\"rho_kg_per_m3\": 2500, \"bulk_density_kg_per_m3\": 5000}\n", "bulk_density_kg_per_m3 = 5000"},
+        {"{\"Ds\": -0.03}\n", "Ds = -0.03"},
+    };
+    for (const auto& [text, why] : cases) {
+        CAPTURE(text);
+        const auto r = with(text);
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find("--summary") != std::string::npos);
+        CHECK(r.err.find(why) != std::string::npos);
+        CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    }
+    // what a grandis dem summary may hold: a packing fraction not measured (null), strings
+    const auto ok = with("{\"Ds\": 0.03, \"Do\": 0.006, \"packing_fraction\": null, \"bulk_density\": null, \"outcome\": \"emptied\"}\n");
+    REQUIRE(ok.status == 0);
+    // a field the flag overrides may be bad in the file only if the flag is not given: the file is still refused
+    const auto over = run("fit --log " + dir.string() + " --window 0.2 --Mp 1 --summary " + json.string());
+    CHECK(over.status == 0);
+    std::ofstream(json) << "{\"Ds\": 0.03, \"Mp\": NaN}\n";
+    const auto bad = run("fit --log " + dir.string() + " --window 0.2 --Mp 1 --summary " + json.string());
+    CHECK(bad.status == 2);
+    CHECK(bad.err.find("Mp = NaN") != std::string::npos);
+}
+
+TEST_CASE("fit: the window spread is '-' when the nominal fit has no converged neighbour, and null in the JSON") {
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto dir = write_series("grandis-fit-spread", integrate(law, 0.05, 30), 0.5);
+    // --window-spread 0 leaves the nominal fit alone: one converged fit, no spread
+    const auto j = run("fit --log " + dir.string() + " --window 0.2 --window-spread 0 --json");
+    REQUIRE(j.status == 0);
+    const auto spread = j.out.substr(j.out.find("\"window_spread\": {"));
+    CHECK(spread.find("\"Q_end_half_range_kg_per_s\": null") != std::string::npos);
+    const auto both = run("fit --log " + dir.string() + " --window 0.2 --json");
+    REQUIRE(both.status == 0);
+    CHECK(field(both.out, "window_spread", "Q_end_half_range_kg_per_s") >= 0);
+}
