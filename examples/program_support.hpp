@@ -45,7 +45,7 @@ inline std::vector<double> parse_number_list(const std::string& flag, const std:
         double v = 0;
         const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
         if (item.empty() || ec != std::errc() || ptr != item.data() + item.size() || !std::isfinite(v))
-            throw usage_error("flag --" + flag + ": '" + item + "' in '" + text + "' is not a finite number");
+            throw usage_error("flag --" + flag + ": '" + item + "' in '" + text + "' is not a finite number: valid range is a comma-separated list of finite numbers");
         values.push_back(v);
         if (end == text.size()) break;
         begin = end + 1;

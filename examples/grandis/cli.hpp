@@ -128,13 +128,14 @@ private:
             const char* last = value.data() + value.size();
             auto [ptr, ec] = std::from_chars(first, last, v);
             if (ec != std::errc() || ptr != last || !std::isfinite(v))
-                throw usage_error("flag --" + e.flag + ": '" + value + "' is not a finite number");
+                throw usage_error("flag --" + e.flag + " = '" + value + "' is not a finite number: valid range is a finite number" +
+                                  (e.unit.empty() || e.unit == "1" ? std::string() : " in " + e.unit) + " (the command then checks its range)");
             **d = v;
         } else if (auto* n = std::get_if<int*>(&e.target)) {
             int v = 0;
             auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
             if (ec != std::errc() || ptr != value.data() + value.size())
-                throw usage_error("flag --" + e.flag + ": '" + value + "' is not an integer");
+                throw usage_error("flag --" + e.flag + " = '" + value + "' is not an integer: valid range is an integer (the command then checks its range)");
             **n = v;
         } else if (auto* s = std::get_if<std::string*>(&e.target)) {
             **s = value;
