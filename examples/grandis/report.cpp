@@ -301,9 +301,6 @@ int run_report(int argc, char** argv) {
             }
         }
         if (pts.empty()) throw cli::usage_error("flag --study: '" + points_dir.string() + "' has no finished point");
-        fs::create_directories(out_dir, ec);
-        if (!fs::is_directory(out_dir, ec)) throw cli::usage_error("flag --out: cannot create the folder '" + out_dir + "'");
-        const fs::path out(out_dir);
 
         // Q_free: the reference geometry's free discharges (the mean over seeds)
         const point* ref = nullptr;
@@ -315,6 +312,10 @@ int run_report(int argc, char** argv) {
             }
         if (!ref) throw cli::usage_error("flag --reference: no finished point of the geometry '" + reference + "'");
         if (free_ref.empty()) throw cli::usage_error("flag --reference: the geometry '" + reference + "' has no finished free discharge (P = 0): Q_free is needed");
+        // the folder only once the input is known good: a refused run leaves nothing behind
+        fs::create_directories(out_dir, ec);
+        if (!fs::is_directory(out_dir, ec)) throw cli::usage_error("flag --out: cannot create the folder '" + out_dir + "'");
+        const fs::path out(out_dir);
         double q_free = 0;
         for (const auto* p : free_ref) q_free += p->mean_rate.value / static_cast<double>(free_ref.size());
         // its 95 % interval: over the seeds where there are several, else the point's own
@@ -570,8 +571,9 @@ int run_report(int argc, char** argv) {
         {
             auto f = open_out(out / "results.md");
             f << "# The validation study's results\n\n"
-              << "Written by `grandis report` (regenerate: `bash benchmarks/study/make_figures.sh`) from the " << pts.size()
-              << " finished points in `benchmarks/study/results/points/`; described in [validation.md](../../validation.md). "
+              << "Written by `grandis report --study " << study_dir << " --reference " << reference << "` from the " << pts.size()
+              << " finished points in `" << points_dir.generic_string() << "/` (the study's: `bash benchmarks/study/make_figures.sh`); "
+              << "described in [validation.md](../../validation.md). "
               << "Q_free = " << fmt(q_free_i.value * 1e3, 4) << " g/s (95 % [" << fmt(q_free_i.lower * 1e3, 4) << ", "
               << fmt(q_free_i.upper * 1e3, 4) << "], " << free_ref.size() << " seed(s) of the free discharge of " << reference
               << "); Beverloo (C = " << fmt(rs.constants.beverloo_C) << ", k = " << fmt(rs.constants.k) << ") gives "
@@ -594,11 +596,12 @@ int run_report(int argc, char** argv) {
             else
                 f << analysis::name(chi_all.outcome) << " (" << chi_all.reason << ").\n\n";
             // what each figure cost: the wall time of its points (one core each), a shared point in every figure it is in
-            f << "## Cost\n\nWall time of one core per point (grandis study's record: the point's run and the load of its settled "
+            f << "## Cost\n\nWall-clock time per point (grandis study's record: the point's run and the load of its settled "
                  "column; the fill and settling of each column, a few minutes once per geometry and seed, are not in the points' "
-                 "records), summed over the points each figure uses (a shared point counts in each), in core-hours; a point "
-                 "resumed from a checkpoint records only its last piece, so a sum with resumed points is a lower bound:\n\n"
-              << "| figure | points | core-hours | resumed points |\n|---|---|---|---|\n";
+                 "records), summed over the points each figure uses (a shared point counts in each), in hours; a point runs on "
+                 "`grandis study --threads` cores (1 unless given), and a point resumed from a checkpoint records only its last "
+                 "piece, so a sum with resumed points is a lower bound:\n\n"
+              << "| figure | points | wall-clock hours | resumed points |\n|---|---|---|---|\n";
             auto cost_row = [&](const std::string& name, const std::function<bool(const point&)>& in) {
                 double h = 0;
                 int n = 0, resumed = 0;
@@ -672,7 +675,7 @@ int run_report(int argc, char** argv) {
             f << fits.str() << '\n';
             if (!f.flush()) throw cli::usage_error("flag --out: cannot write fits.json");
         }
-        std::printf("grandis report: %zu points of %s; Q_free = %.5g kg/s (95 %% [%.5g, %.5g], %zu seeds); files in %s\n", pts.size(),
+        std::printf("grandis report: %zu points of %s; Q_free = %.5g kg/s (95 %% [%.5g, %.5g], %zu seed(s)); files in %s\n", pts.size(),
                     study_dir.c_str(), q_free_i.value, q_free_i.lower, q_free_i.upper, free_ref.size(), out_dir.c_str());
         std::printf("%-24s %9s %-11s %12s %12s %12s %12s\n", "point", "P (Pa)", "source", "Q_ini/Qfree", "Q_end/Qfree", "theory ini", "theory end");
         for (const auto& p : pts)
