@@ -41,6 +41,9 @@ if report:
               open(os.path.join(out, "p30_Q_free.json"), "w"), indent=1)
 else:
     lines += ["Q_free = NaN", "Q_free_lo = NaN", "Q_free_hi = NaN", "forced_Q_end_over_Q_free = NaN"]
+# chi of Eq. (eq:scaling) fitted on the whole study (grandis report of benchmarks/study/results)
+chi = json.load(open("docs/figures/study/fits.json"))["fig7_scaling"]["all"]["chi"]
+lines += [f"study_chi = {chi['value']!r}", f"study_chi_lo = {chi['lower_95']!r}", f"study_chi_hi = {chi['upper_95']!r}"]
 for name, key in (("forced", "p30_Mp6.12466_s1"), ("free", "p30_Mp0_s1")):
     path = os.path.join(out, key + ".fit.csv.json")
     if not os.path.exists(path):

@@ -17,9 +17,12 @@ set ylabel "Q (g/s)"
 set title "(a) flow rate against time (log scale: the free discharge's trickle)"
 set logscale y
 set yrange [0.005:20]
+p_t = NaN; p_m = NaN
 plot forced using 1:($5 * 1000) with lines lw 1.5 lc rgb "#d95f02" title "85 kPa, Q smoothed", \
      "p30_Mp6.12466_s1.fit.csv" skip 1 using 1:($3 * 1000) with points pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows of 0.05 s", \
-     (have_free ? free : forced) using 1:(have_free ? $5 * 1000 : 1/0) with lines lw 1.5 lc rgb "#1b9e77" title (have_free ? "free, Q smoothed" : "free: not run"), \
+     (have_free ? free : forced) using 1:(have_free ? $5 * 1000 : 1/0) with lines lw 1.5 lc rgb "#1b9e77" title (have_free ? "free, Q smoothed (its floor: one grain per 0.1 s)" : "free: not run"), \
+     (have_free ? free : forced) every 100 using 1:(q1 = (have_free && p_t == p_t) ? ($3 - p_m) / ($1 - p_t) * 1000 : 1/0, p_t = $1, p_m = $3, q1 > 0 ? q1 : 1/0) \
+        with linespoints pt 7 ps 0.5 lw 1 lc rgb "#000000" title "free, mass out per 1 s (the trickle)", \
      forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo, C = 0.58, k = 1.72: %.2f g/s", forced_beverloo)
 unset logscale y
 set xlabel "M, mass in the silo (g)"
@@ -39,6 +42,6 @@ plot "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 
         title sprintf("fit: Q_{ini} %.2f [%.2f, %.2f], Q_{end} %.1f [%.1f, %.1f] g/s, M_{decay} %.1f g", forced_Q_ini, forced_Q_ini_lo, forced_Q_ini_hi, forced_Q_end, forced_Q_end_lo, forced_Q_end_hi, forced_M_decay), \
      [0:forced_M_last] fit_Q(x) with lines lw 2 dt 2 lc rgb "#7f2704" title "the fit beyond the last window (Q_{end}: its limit at M = 0)", \
      forced_empirical_Q_end with lines dt 2 lw 1.5 lc rgb "#1f78b4" title sprintf("Q_{end}, Eq. (eq:scaling), chi = 0.25: %.2f g/s", forced_empirical_Q_end), \
-     forced_empirical_Q_end * 0.398 / 0.25 with lines dt 4 lw 1.5 lc rgb "#1f78b4" title sprintf("the same, the study's chi = 0.398: %.2f g/s", forced_empirical_Q_end * 0.398 / 0.25), \
+     forced_empirical_Q_end * study_chi / 0.25 with lines dt 4 lw 1.5 lc rgb "#1f78b4" title sprintf("the same, the study's chi = %.3f: %.2f g/s", study_chi, forced_empirical_Q_end * study_chi / 0.25), \
      forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo: %.2f g/s (the theory's Q_{end}, %.1f g/s, is off the scale)", forced_beverloo, forced_theory_Q_end) @free_b
 unset multiplot
