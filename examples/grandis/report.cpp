@@ -47,6 +47,7 @@ struct point {
     double seed{0};
     double initial_mass{0};     // M0 (kg): the mass in the silo at the unplug
     double wall_time{0};        // s: the point's own run and its column's (grandis study's record)
+    double threads{0};          // the OpenMP threads it ran on; 0: not recorded (points written before the field)
     bool resumed{false};        // resumed from a checkpoint: wall_time is its last piece only
     std::vector<double> t, M, m;
     std::vector<analysis::windowed_rate> rates;
@@ -110,6 +111,12 @@ point read_point(const fs::path& json_path) {
     p.pressure = number(j, "P_Pa", json_path);
     p.seed = number(j, "seed", json_path);
     p.wall_time = number(j, "wall_time_s", json_path) + (j.count("column_wall_time_s") ? j.at("column_wall_time_s") : 0.0);
+    if (j.count("threads")) {
+        p.threads = j.at("threads");
+        if (!(p.threads >= 1 && p.threads <= 1024 && p.threads == std::floor(p.threads)))
+            throw cli::usage_error("flag --study: '" + json_path.string() + "': threads = " + cli::options::format(p.threads) +
+                                   " is invalid: valid range is an integer in [1, 1024]");
+    }
     validate(p.s);
 
     std::istringstream in(csv);
@@ -599,19 +606,25 @@ int run_report(int argc, char** argv) {
             f << "## Cost\n\nWall-clock time per point (grandis study's record: the point's run and the load of its settled "
                  "column; the fill and settling of each column, a few minutes once per geometry and seed, are not in the points' "
                  "records), summed over the points each figure uses (a shared point counts in each), in hours; a point runs on "
-                 "`grandis study --threads` cores (1 unless given), and a point resumed from a checkpoint records only its last "
-                 "piece, so a sum with resumed points is a lower bound:\n\n"
-              << "| figure | points | wall-clock hours | resumed points |\n|---|---|---|---|\n";
+                 "`grandis study --threads` cores (1 unless given), and its cores' time, wall time x threads, is summed where "
+                 "every point of a row records its threads (\"-\" otherwise); a point resumed from a checkpoint records only "
+                 "its last piece, so a sum with resumed points is a lower bound:\n\n"
+              << "| figure | points | wall-clock hours | core-hours | resumed points |\n|---|---|---|---|---|\n";
             auto cost_row = [&](const std::string& name, const std::function<bool(const point&)>& in) {
-                double h = 0;
+                double h = 0, core_h = 0;
                 int n = 0, resumed = 0;
+                bool every_thread_count = true;
                 for (const auto& p : pts)
                     if (in(p)) {
                         h += p.wall_time / 3600;
+                        core_h += p.wall_time * p.threads / 3600;
+                        every_thread_count = every_thread_count && p.threads > 0;
                         ++n;
                         resumed += p.resumed;
                     }
-                f << "| " << name << " | " << n << " | " << fmt(h, 2) << (resumed ? " (at least)" : "") << " | " << resumed << " |\n";
+                const std::string least = resumed ? " (at least)" : "";
+                f << "| " << name << " | " << n << " | " << fmt(h, 2) << least << " | "
+                  << (every_thread_count && n > 0 ? fmt(core_h, 2) + least : std::string("-")) << " | " << resumed << " |\n";
             };
             auto at_sweep = [&](const point& p) { return same(p.pressure, sweep_pressure); };
             cost_row("Figs. 2-3 (" + reference + ", every P)", [&](const point& p) { return p.geometry == reference; });

@@ -661,6 +661,7 @@ private:
             .add("base_pressure_piston_Pa", r.base_pressure_piston)
             .add("t_unplug_s", r.t_unplug)
             .add("wall_time_s", wall)
+            .add("threads", static_cast<long long>(c.threads)) // of the last piece: wall time x threads is its cores' time
             .add("resumed", resumed)
             .add("energy_balance", r.energy_balance)
             .add("column_wall_time_s", col.wall)

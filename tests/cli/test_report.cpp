@@ -52,8 +52,10 @@ std::string hex64(std::uint64_t h) {
 }
 
 // One point as grandis study writes it: points/ID.csv and the sealed points/ID.json.
+// threads: the point's OpenMP threads as grandis study records them (0: not recorded, as
+// in points written before the field existed)
 void write_point(const fs::path& points, const std::string& geometry, double rho, double pressure, int seed, double free_rate,
-                 std::mt19937_64& rng) {
+                 std::mt19937_64& rng, int threads = 0) {
     const double area = M_PI * silo_diameter * silo_diameter / 4, rho_b = phi * rho;
     const double m0 = column_height * rho_b * area, mp = pressure * area / g;
     const double de = orifice_diameter - k_beverloo * grain_diameter;
@@ -79,7 +81,8 @@ void write_point(const fs::path& points, const std::string& geometry, double rho
       << silo_diameter << ", \"Do_m\": " << orifice_diameter << ", \"d_m\": " << grain_diameter << ", \"rho_kg_per_m3\": " << rho
       << ", \"Mp_kg\": " << mp << ", \"P_Pa\": " << pressure << ", \"grains\": 7000, \"seed\": " << seed
       << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (pressure > 0 ? "piston_down" : "emptied")
-      << "\", \"wall_time_s\": 600, \"column_wall_time_s\": 0.05, \"bulk_density_kg_per_m3\": " << rho_b << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
+      << "\", \"wall_time_s\": 600, " << (threads ? "\"threads\": " + std::to_string(threads) + ", " : std::string())
+      << "\"column_wall_time_s\": 0.05, \"bulk_density_kg_per_m3\": " << rho_b << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
       << hex64(fnv1a64(text)) << "\"";
     const std::string body = j.str();
     std::ofstream(points / (id + ".csv")) << text;
@@ -92,9 +95,9 @@ struct study_folder {
         fs::remove_all(dir);
         fs::create_directories(dir / "points");
         std::mt19937_64 rng(20261218);
-        write_point(dir / "points", "g12", 2500, 0, 1, free_rate_glass * 0.98, rng);
-        write_point(dir / "points", "g12", 2500, 0, 2, free_rate_glass * 1.02, rng);
-        for (double P : {1e4, 2e4, 4e4, 8e4}) write_point(dir / "points", "g12", 2500, P, 1, free_rate_glass, rng);
+        write_point(dir / "points", "g12", 2500, 0, 1, free_rate_glass * 0.98, rng, 2);
+        write_point(dir / "points", "g12", 2500, 0, 2, free_rate_glass * 1.02, rng, 2);
+        for (double P : {1e4, 2e4, 4e4, 8e4}) write_point(dir / "points", "g12", 2500, P, 1, free_rate_glass, rng, 3);
         write_point(dir / "points", "g12_rho1250", 1250, 4e4, 1, free_rate_glass, rng);
         write_point(dir / "points", "g12_rho5000", 5000, 4e4, 1, free_rate_glass, rng);
     }
@@ -155,9 +158,11 @@ TEST_CASE("report: a synthetic study's laws come back with their intervals") {
     int rows = -1;
     while (std::getline(pts, line)) ++rows;
     CHECK(rows == 8);
-    // results.md: the cost of the 8 points of 600.05 s each
+    // results.md: the cost of the 8 points of 600.05 s each; cores' time where every point of
+    // a row records its threads (g12: 2 x 2 + 4 x 3 threads, 16 x 600.05 s = 2.67 h)
     const std::string md = read(out / "results.md");
-    CHECK(md.find("| all points | 8 | 1.3 | 0 |") != std::string::npos);  // none resumed
+    CHECK(md.find("| all points | 8 | 1.3 | - | 0 |") != std::string::npos);  // none resumed; two without threads
+    CHECK(md.find("| Figs. 2-3 (g12, every P) | 6 | 1 | 2.7 | 0 |") != std::string::npos);
     for (const char* f : {"results.md", "fig2_dem.csv", "fig2_theory.csv", "fig3_pressure.csv", "fig3_theory.csv", "fig4_density.csv",
                           "fig4_density_theory.csv", "fig5_orifice.csv", "fig6_silo.csv", "fig7_scaling.csv"})
         CHECK(fs::exists(out / f));

@@ -152,6 +152,9 @@ TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study
     CHECK(r0.err.find(", ETA 0:00:00\n") != std::string::npos);
     const auto want = results(ref);
     REQUIRE(want.size() == 12);
+    // each point names the threads it ran on (the default: 1), for its cores' time
+    for (const auto& [name, text] : want)
+        if (name.ends_with(".json")) CHECK(text.find("\"threads\": 1,") != std::string::npos);
 
     // SIGKILL, then SIGTERM, then to the end; two workers this time.
     CHECK(run_and_stop(often + cut.string() + " --jobs 2", cut, root / "kill", SIGKILL) == -SIGKILL);
