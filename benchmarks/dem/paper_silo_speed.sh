@@ -9,16 +9,22 @@
 #   column (settle 0.005 s, static 0.002 s, piston settling 0.01 s, discharge 0.005 s:
 #   15172 steps of the dense column), serial and `mpirun -np 2`, LRUNS times each.
 # Prints every run; particle-steps per second are grains x steps / wall time (LIGGGHTS: of
-# each `run`, from its "Loop time" lines, less the piston's dummy atom). Needs the study's files (a finished column and a
-# running point): run `grandis study --file benchmarks/study/paper_silo.study --out
-# benchmarks/study/paper_silo ...` first, and nothing else on the machine meanwhile.
+# each `run`, from its "Loop time" lines, less the piston's dummy atom). Needs the study's files,
+# which are not committed (only points/ is): the settled column and a checkpoint of the
+# forced point while it runs (a finished point's work/ folder is deleted). Start
+#   grandis study --file benchmarks/study/paper_silo.study --out benchmarks/study/paper_silo \
+#       --jobs 1 --threads 2 --checkpoint-wall 60
+# and stop it (Ctrl-C or SIGTERM) once the forced point has written its first checkpoint,
+# a minute or two into its discharge (the documented figures used one 0.03 s after the
+# unplugging, 29721 grains; a later one has fewer grains and comparable rates). Nothing else
+# on the machine meanwhile.
 #
 #   benchmarks/dem/paper_silo_speed.sh [BUILD=build/release] [RUNS=5] [STEPS=1000] [LRUNS=2]
 set -euo pipefail
 build=${1:-build/release} runs=${2:-5} steps=${3:-1000} lruns=${4:-2}
 study=benchmarks/study/paper_silo
 column=$study/columns/p30_s1/settled.bin point=$study/work/p30_Mp6.12466_s1/checkpoint.bin
-[[ -f $column && -f $point ]] || { echo "paper_silo_speed.sh: needs $column and $point (run the study first)" >&2; exit 2; }
+[[ -f $column && -f $point ]] || { echo "paper_silo_speed.sh: needs $column and $point: start the paper silo's study and stop it once the forced point has checkpointed (this script's header says how)" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cp "$point" "$tmp/state.bin"

@@ -2,8 +2,10 @@
 # Speed ratios of two builds of the DEM kernel in one run (docs/performance.md):
 # dem_kernel_speed of a baseline build and of the current build, run alternately on the
 # same saved discharge state (base first in even runs, new first in odd ones: the same
-# binary against itself gave 0.95 at 1 thread with base always first; give an even RUNS
-# so that each goes first equally often), on 1 and 2 threads; medians of RUNS runs each.
+# binary against itself gave 0.95 at 1 thread with base always first; an even RUNS has each
+# go first equally often, an odd one the base once more), on 1 and 2 threads; medians of
+# RUNS runs each. The first one-thread run of a round follows the two-thread run of the same
+# build (the last of the round before).
 # The same binary against itself still scatters by 0.95-1.10 in medians of 10 on this
 # 2-core machine: a ratio inside that is no change.
 #
@@ -25,7 +27,10 @@ set -euo pipefail
 base=$1 new=$2 runs=${3:-5} steps=${4:-4000} state=${5:-/tmp/dem_speed_state.bin} grains=${6:-3000}
 wait=${WAIT:-default}
 case $wait in default | active | passive) ;; *) echo "speed_ratios.sh: WAIT=$wait is not one of default, active, passive" >&2; exit 2 ;; esac
-[[ -f $state ]] || "$base" --prepare "$state" --grains "$grains" > /dev/null
+if [[ ! -f $state ]]; then
+    echo "speed_ratios.sh: preparing $state ($grains grains: pour, settle, 0.02 s of discharge; minutes at 3e4 grains)" >&2
+    "$base" --prepare "$state" --grains "$grains" > /dev/null
+fi
 echo "load before: $(uptime)"
 echo "OpenMP wait policy: $wait"
 declare -A wall cpu m hash bytes
