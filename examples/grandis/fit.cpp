@@ -211,34 +211,32 @@ int run_fit(int argc, char** argv) {
         if (!summary_path.empty()) {
             const scene<double> from_flags = s;
             const auto summary = read_summary(summary_path);
-            const auto& numbers = summary.numbers;
-            auto bad_value = [&](const std::string& key, const std::string& value, const std::string& flag) {
-                return cli::usage_error("flag --summary: '" + summary_path + "': " + key + " = " + value +
-                                        " is invalid: valid range is a finite number (or give --" + flag + ")");
-            };
-            // grandis dem --json's keys, or a study point's (grandis study, points/ID.json); a
-            // key that is there must hold a number (null only where it may: not measured)
+            // grandis dem --json's keys, or a study point's (grandis study, points/ID.json): the
+            // number at `key`, nothing where the key is absent (or null, where it may be: not
+            // measured); any other value is refused, also where a flag overrides it
             bool named = false;
+            auto number_at = [&](const char* key, const char* flag, bool null_ok) -> std::optional<double> {
+                if (const auto it = summary.numbers.find(key); it != summary.numbers.end()) {
+                    named = true;
+                    return it->second;
+                }
+                const auto token = cli::json_token(summary.text, key);
+                if (token && !(null_ok && *token == "null"))
+                    throw cli::usage_error("flag --summary: '" + summary_path + "': " + key + " = " + *token +
+                                           " is invalid: valid range is a finite number (or give --" + flag + ")");
+                return std::nullopt;
+            };
             auto take = [&](std::initializer_list<const char*> keys, const char* flag, const char* parameter, double& target,
                             double flag_value, bool null_ok) {
-                for (const char* key : keys) {
-                    if (numbers.count(key)) {
-                        named = true;
-                        continue;
-                    }
-                    if (const auto token = cli::json_token(summary.text, key); token && !(null_ok && *token == "null"))
-                        throw bad_value(key, *token, flag);
-                }
+                std::optional<std::pair<const char*, double>> found;
+                for (const char* key : keys)
+                    if (const auto v = number_at(key, flag, null_ok); v && !found) found.emplace(key, *v);
                 if (o.given(flag)) {
                     target = flag_value;
-                    return;
+                } else if (found) {
+                    target = found->second;
+                    from_summary[parameter] = std::string(found->first) + " = " + cli::options::format(found->second);
                 }
-                for (const char* key : keys)
-                    if (auto it = numbers.find(key); it != numbers.end()) {
-                        target = it->second;
-                        from_summary[parameter] = std::string(key) + " = " + cli::options::format(it->second);
-                        return;
-                    }
             };
             take({"Ds", "Ds_m"}, "Ds", "silo_diameter", s.silo.silo_diameter, from_flags.silo.silo_diameter, false);
             take({"Do", "Do_m"}, "Do", "orifice_diameter", s.silo.orifice_diameter, from_flags.silo.orifice_diameter, false);
@@ -246,19 +244,15 @@ int run_fit(int argc, char** argv) {
             take({"rho", "rho_kg_per_m3"}, "rho", "material_density", s.grains.material_density, from_flags.grains.material_density, false);
             take({"Mp", "Mp_kg"}, "Mp", "piston_mass", s.piston_mass, from_flags.piston_mass, false);
             take({"g", "g_m_per_s2"}, "g", "gravity", s.gravity, from_flags.gravity, false);
+            const bool phi_given = o.given("packing-fraction") || summary.numbers.count("packing_fraction");
             take({"packing_fraction"}, "packing-fraction", "packing_fraction", s.grains.packing_fraction,
                  from_flags.grains.packing_fraction, true);
             // a study point gives the measured bulk density instead of the packing fraction
             const char* rho_b_key = "bulk_density_kg_per_m3";
-            if (auto it = numbers.find(rho_b_key); it != numbers.end()) {
-                named = true;
-                if (!o.given("packing-fraction") && !numbers.count("packing_fraction")) {
-                    s.grains.packing_fraction = it->second / s.grains.material_density;
-                    from_summary["packing_fraction"] = std::string(rho_b_key) + " = " + cli::options::format(it->second) +
-                                                       " over rho = " + cli::options::format(s.grains.material_density);
-                }
-            } else if (const auto token = cli::json_token(summary.text, rho_b_key); token && *token != "null") {
-                throw bad_value(rho_b_key, *token, "packing-fraction");
+            if (const auto rho_b = number_at(rho_b_key, "packing-fraction", true); rho_b && !phi_given) {
+                s.grains.packing_fraction = *rho_b / s.grains.material_density;
+                from_summary["packing_fraction"] = std::string(rho_b_key) + " = " + cli::options::format(*rho_b) +
+                                                   " over rho = " + cli::options::format(s.grains.material_density);
             }
             if (!named)
                 throw cli::usage_error("flag --summary: '" + summary_path +

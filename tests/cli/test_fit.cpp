@@ -236,7 +236,7 @@ TEST_CASE("fit: a damaged, incomplete or foreign --summary is refused naming wha
     // what a grandis dem summary may hold: a packing fraction not measured (null), strings
     const auto ok = with("{\"Ds\": 0.03, \"Do\": 0.006, \"packing_fraction\": null, \"bulk_density\": null, \"outcome\": \"emptied\"}\n");
     REQUIRE(ok.status == 0);
-    // a field the flag overrides may be bad in the file only if the flag is not given: the file is still refused
+    // a flag overrides a good field; a bad field is refused even where a flag overrides it
     const auto over = run("fit --log " + dir.string() + " --window 0.2 --Mp 1 --summary " + json.string());
     CHECK(over.status == 0);
     std::ofstream(json) << "{\"Ds\": 0.03, \"Mp\": NaN}\n";
