@@ -157,7 +157,9 @@ int run_dem(int argc, char** argv) {
                 .add("discharged_mass", r.discharged_mass)
                 .add("discharged_grains", static_cast<long long>(r.discharged_grains))
                 .add("remaining_grains", static_cast<long long>(r.remaining_grains))
-                .add("outcome", r.outcome)
+                .add("outcome", r.outcome);
+            if (!r.end_note.empty()) j.add("end_note", r.end_note);
+            j
                 .add("settled", r.settled)
                 .add("dt", r.dt)
                 .add("particle_steps_per_second", r.particle_steps_per_second)
@@ -191,7 +193,8 @@ int run_dem(int argc, char** argv) {
             if (s.piston_mass > 0) std::cout << "base pressure with piston  " << r.base_pressure_piston << " Pa\n";
             std::cout << "steady flow rate Q_mean    " << r.Q_mean << " kg/s\n"
                       << "unplugged at               " << r.t_unplug << " s (from the start)\n"
-                      << "outcome                    " << r.outcome << " after " << r.discharge_time << " s\n"
+                      << "outcome                    " << r.outcome << " after " << r.discharge_time << " s"
+                      << (r.end_note.empty() ? "" : " (" + r.end_note + ")") << "\n"
                       << "discharged                 " << r.discharged_grains << " grains, " << r.discharged_mass << " kg\n"
                       << "speed                      " << r.particle_steps_per_second << " particle-steps/s on "
                       << r.threads << " thread(s)\n";

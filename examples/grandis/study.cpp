@@ -648,8 +648,9 @@ private:
             .add("geometry", g.name)
             .add("scene", scene)
             .add("scene_key", t.scene_key)
-            .add("outcome", r.outcome)
-            .add("settled", r.settled)
+            .add("outcome", r.outcome);
+        if (!r.end_note.empty()) j.add("end_note", r.end_note);
+        j.add("settled", r.settled)
             .add("grains", static_cast<long long>(r.grains))
             .add("discharged_grains", static_cast<long long>(r.discharged_grains))
             .add("remaining_grains", static_cast<long long>(r.remaining_grains))

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <string>
 
@@ -251,4 +252,61 @@ TEST_CASE("the skin follows the grain diameter unless set") {
     c.dt = 0;
     silo_simulation s(c);
     CHECK(s.sys.skin == rel(1e-5));
+}
+
+TEST_CASE("the paper's material is accepted at up to 100 kPa with the paper's time step") {
+    // Seeded scenes: the paper's grains (Y = 7e7 Pa, nu = 0.25, e = 0.95, mu = 0.5, d = 1 mm,
+    // glass), D_s log-uniform 8-40 d, D_o 3-9 d (below D_s), columns of 1-6 D_s, base
+    // pressures (column and piston) log-uniform 1-100 kPa; dt = 5e-6 s.
+    std::mt19937_64 rng(2509);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int scene = 0; scene < 40; ++scene) {
+        silo_config c;
+        c.progress = false;
+        c.dt = 5e-6;
+        const double d = c.physics.grains.diameter;
+        REQUIRE(c.physics.grains.young_modulus == rel(7e7));
+        c.physics.silo.silo_diameter = d * 8 * std::pow(5.0, u(rng));
+        c.physics.silo.orifice_diameter = std::min(d * (3 + 6 * u(rng)), 0.8 * c.physics.silo.silo_diameter);
+        const double area = std::numbers::pi / 4 * std::pow(c.physics.silo.silo_diameter, 2);
+        const double height = c.physics.silo.silo_diameter * (1 + 5 * u(rng));
+        c.grains = static_cast<std::size_t>(0.6 * area * height / (std::numbers::pi / 6 * d * d * d));
+        const double column = static_cast<double>(c.grains) * grain_mass(c.physics);
+        const double pressure = std::pow(10.0, 3 + 2 * u(rng));
+        c.physics.piston_mass = std::max(0.0, pressure * area / c.physics.gravity - column);
+        INFO("D_s = " << c.physics.silo.silo_diameter << " m, " << c.grains << " grains, M_p = " << c.physics.piston_mass
+                      << " kg");
+        silo_simulation s(c);
+        CHECK(s.limits.load_overlap <= c.load_overlap_fraction);
+        CHECK(s.limits.safe >= 5e-6);
+    }
+    // At the overlap limit the step is still stable, with a margin of 2: the guard
+    // catches a broken run, not the material (the smallest grains, r = 0.95 d / 2).
+    const silo_config c;
+    const material m{c.physics.grains.young_modulus, c.physics.grains.poisson_ratio};
+    const double r = 0.5 * c.physics.grains.diameter * (1 - c.polydispersity);
+    const double mass = c.physics.grains.material_density * std::numbers::pi / 6 * std::pow(2 * r, 3);
+    const double at_limit = verlet_stability_bound_at_overlap(effective_young(m, m), r / 2, mass / 2,
+                                                              c.max_overlap_fraction * 2 * r);
+    CHECK(at_limit > 2 * 5e-6);
+    CHECK(at_limit < 2.2 * 5e-6);
+}
+
+TEST_CASE("a piston crushing the last layers ends a forced discharge with outcome crushed, not an error") {
+    // A soft 150-grain column (Y = 1e7 Pa) under a 30 kPa piston on the 8 mm silo, the
+    // default overlap limit (0.3): the piston, sinking onto the last layers, presses a
+    // contact beyond it.
+    silo_config c = small(150);
+    c.physics.grains.young_modulus = 1e7;
+    c.dt = 0;
+    c.physics.piston_mass = 0.2;
+    silo_simulation s(c);
+    const silo_result r = s.run();
+    INFO(r.end_note);
+    REQUIRE(r.outcome == "crushed");
+    CHECK(r.end_note.find("overlaps") != std::string::npos);
+    CHECK(r.end_note.find("d above the base, crushed the last layers") != std::string::npos);
+    CHECK(r.discharged_grains > 0);
+    CHECK(r.discharged_grains < c.grains);
+    CHECK(r.discharge_time > 0);
 }

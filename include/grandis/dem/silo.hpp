@@ -82,13 +82,22 @@ struct silo_config {
     /// f_V: dt may be at most f_V times the Verlet stability bound 2/omega (time_step_limits::safe)
     double safe_verlet_fraction{0.5};
     double min_dt_fraction{1e-3};  ///< dt below this fraction of the safe limit is refused (runs without end)
-    /// A contact overlapping beyond this fraction of the grain diameter stops the run;
-    /// the undamped peak overlap of an impact at the expected impact speed must stay below it.
-    double max_overlap_fraction{0.1};
+    /// A contact overlapping beyond this fraction of r_i + r_j (a wall: 2 r_i) stops the
+    /// run: a blow-up detector, not part of the contact law (LIGGGHTS applies Hertz at any
+    /// overlap, and so does grandis below this). At 0.3 a pair's centres are still 0.7
+    /// (r_i + r_j) apart and a wall grain's centre 0.4 r_i on its side of the wall; the
+    /// velocity-Verlet step of the paper's material (Y = 7e7 Pa, d = 1 mm, dt = 5e-6 s) is
+    /// stable at overlaps far beyond it (verlet_stability_bound_at_overlap). The undamped
+    /// peak overlap of an impact at the expected impact speed must stay below it. In a
+    /// forced discharge, a contact beyond it ends the run with outcome "crushed" (the
+    /// piston crushing the last layers), not an error.
+    double max_overlap_fraction{0.3};
     /// The mean static overlap under the largest load (column weight and piston on the
     /// base, p d^2 per contact) must stay below this fraction of d: the force network's
-    /// tail (contact forces 3-5 times the mean) then stays below max_overlap_fraction.
-    double load_overlap_fraction{0.02};
+    /// tail (contact forces 5 times the mean, overlaps 5^(2/3) = 2.9 times) then stays
+    /// below max_overlap_fraction. 0.06 admits the paper's material (Y = 7e7 Pa: a mean
+    /// overlap of 0.025 d at 100 kPa) up to about 280 kPa.
+    double load_overlap_fraction{0.06};
     /// \var steady_from
     /// Q_mean is fitted where the discharged fraction of the initial mass lies in
     /// [steady_from, steady_to] (fractions in [0, 1]; without re-insertion)
@@ -182,7 +191,12 @@ struct silo_result {
     std::size_t discharged_grains{0};
     /// Grains in the system at the end (with re-insertion: including the re-inserted ones)
     std::size_t remaining_grains{0};
-    std::string outcome;              ///< "emptied", "clogged", "t_max", "piston_down", "interrupted", "settled" (hold_settled)
+    /// "emptied", "clogged", "t_max", "piston_down", "crushed" (a forced discharge whose
+    /// piston pressed a contact beyond max_overlap_fraction: the run's end, see end_note),
+    /// "interrupted", "settled" (hold_settled)
+    std::string outcome;
+    /// Outcome "crushed": the contact, the step and the piston's height above the base
+    std::string end_note;
     int stop_signal{0};               ///< the signal that interrupted the run (outcome "interrupted")
     std::string checkpoint;           ///< the checkpoint written when the run was interrupted
     double stopped_at{0};             ///< simulated time of the interruption (s)
@@ -447,7 +461,25 @@ public:
     /// One step of the protocol, with the phase transitions, sampling and files.
     void advance() {
         if (pour_layer_ < layer_end_.size() && sys.time + 0.5 * sys.dt >= pour_next_) pour_layer();
-        sys.step(); // stops with a run_error on a non-finite, escaped or too deep grain
+        try {
+            sys.step(); // stops with a run_error on a non-finite, escaped or too deep grain
+        } catch (const run_error& e) {
+            // A forced discharge ends when the piston crushes the last layers: the data up
+            // to the last complete step stand, and the run says where it ended.
+            if (e.quantity() != "overlap" || ph != phase::discharging || !sys.walls.piston) throw;
+            std::string what = e.what();
+            what.resize(std::min(what.size(), what.find(": the contact is too soft")));
+            std::ostringstream os;
+            os.precision(4);
+            os << "the piston, " << sys.piston_z / cfg.physics.grains.diameter
+               << " d above the base, crushed the last layers: " << what;
+            res.outcome = "crushed";
+            res.end_note = os.str();
+            res.discharge_time = sys.time - t_unplug_;
+            ph = phase::done;
+            stop_discharge_clock();
+            return;
+        }
         if (ph != phase::discharging && !sys.removed_log.empty()) {
             const auto& lost = sys.removed_log.front();
             std::ostringstream os;

@@ -251,7 +251,7 @@ public:
     /// (between two rebuilds no grain moves more than skin/2, so an overlap grows by at
     /// most skin unchecked). Off (infinite) by default
     /// for the bare kernel (a stability study drives contacts far in on purpose); the
-    /// silo sets silo_config::max_overlap_fraction (0.1).
+    /// silo sets silo_config::max_overlap_fraction (0.3).
     double max_overlap_fraction{std::numeric_limits<double>::infinity()};
     /// The walls and the piston's mass and radius
     wall_setup walls{};
