@@ -32,3 +32,6 @@ grandis_add_test(test_dynamics_sweep SOURCES test_sweep.cpp LIBS grandis::dynami
 if(GRANDIS_SANITIZE)
     target_compile_definitions(test_dynamics_sweep PRIVATE GRANDIS_SANITIZE_BUILD=1)
 endif()
+# Scenes over the whole range of the flags: dopri5 and the quadrature against the
+# long-double quadrature and dopri5 at 1e-11.
+grandis_add_test(test_dynamics_wide_scenes SOURCES test_wide_scenes.cpp LIBS grandis::dynamics LABELS dynamics)

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <utility>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -113,6 +114,50 @@ double refine_root(Interp&& at, double t0, double t1, int i, double level) {
         if (y[static_cast<std::size_t>(i)] > level) t0 = tm; else t1 = tm;
     }
     return t1;
+}
+
+/// The first event inside one accepted step [t0, t1] of an explicit driver, on its
+/// interpolant `at` (ya, yb: the states at t0 and t1): the index (0: y0, 1: y1) and the
+/// time, or {-1, t1}. The step is scanned on its end points and event_samples interior
+/// points, not on its end points alone: a long step can cross a level and cross back
+/// (past the end of a quasi-static discharge M keeps falling while s > 0 and rises again
+/// once s < 0, so a step from M > 0 to M > 0 can hold the whole end). Within the first
+/// sub-interval that crosses, a component that is at or below its level at the event
+/// found crossed too (it went down and back within it): the earlier crossing is taken.
+inline constexpr int event_samples = 8;
+template <std::size_t N, class Interp>
+std::pair<int, double> first_event(Interp&& at, const state<N>& ya, const state<N>& yb, double t0, double t1,
+                                   double level0, double level1) {
+    auto level = [&](std::size_t i) { return i == 0 ? level0 : level1; };
+    constexpr std::size_t watched = N >= 2 ? 2 : 1;
+    state<N> prev = ya;
+    double tp = t0;
+    for (int j = 1; j <= event_samples + 1; ++j) {
+        state<N> cur{};
+        const double tc = j == event_samples + 1 ? t1 : t0 + (t1 - t0) * j / (event_samples + 1);
+        if (j == event_samples + 1) cur = yb; else at(tc, cur);
+        if (crossing<N>(prev, cur, level0, level1) >= 0) {
+            int which = -1;
+            double best = tc;
+            for (std::size_t i = 0; i < watched; ++i) {  // the components that cross the sub-interval
+                if (!(prev[i] > level(i) && cur[i] <= level(i))) continue;
+                const double t = refine_root<N>(at, tp, tc, static_cast<int>(i), level(i));
+                if (which < 0 || t < best) { best = t; which = static_cast<int>(i); }
+            }
+            for (std::size_t i = 0; i < watched; ++i) {  // one that dipped below and back within it
+                if (static_cast<int>(i) == which || !(prev[i] > level(i)) || !(cur[i] > level(i))) continue;
+                state<N> yi{};
+                at(best, yi);
+                if (!(yi[i] <= level(i))) continue;
+                best = refine_root<N>(at, tp, best, static_cast<int>(i), level(i));
+                which = static_cast<int>(i);
+            }
+            return {which, best};
+        }
+        prev = cur;
+        tp = tc;
+    }
+    return {-1, t1};
 }
 
 /// End of one accepted step of an explicit driver, on its interpolant `at`: emits the grid
@@ -298,7 +343,11 @@ trajectory<System::state_size> integrate_cvode(cvode::integrator& cv, const Syst
 }
 
 /// Integrates with Boost.Odeint's dopri5 (error per component: atol + rtol |y|) and its
-/// dense output; events are located on the dense output.
+/// dense output; events are located on the dense output (detail::first_event). Below
+/// y0 = knee_level its steps are at most knee_step, as CVODE's: above the knee of H the
+/// quasi-static solution is a polynomial in t that dopri5 integrates exactly, so its steps
+/// grow without bound and one of them can reach over the whole bottom of the column (a
+/// tall free discharge ended 2e-3 early at every rtol, on the extrapolated straight line).
 template <discharge_system System>
 trajectory<System::state_size> integrate_dopri5(const System& sys, const integration_settings& st,
                                                 long max_steps = 20'000'000) {
@@ -311,10 +360,17 @@ trajectory<System::state_size> integrate_dopri5(const System& sys, const integra
         ++evaluations;
         if (!sys.rhs(y, dy)) throw outside_domain{t};  // caught below: retry with a smaller step
     };
-    auto stepper = odeint::make_dense_output(st.atol, st.rtol, odeint::runge_kutta_dopri5<state<N>>());
+    // max_dt = 0: no bound on the step (Boost.Odeint's convention).
+    auto make = [&](double max_dt) {
+        return odeint::make_dense_output(st.atol, st.rtol, max_dt, odeint::runge_kutta_dopri5<state<N>>());
+    };
     state<N> y{};
     (void)sys.initial_state(y);
-    stepper.initialize(y, 0.0, 1e-6 * st.time_scale);
+    const bool has_knee = st.knee_step > 0 && st.knee_level > 0;
+    bool in_knee = has_knee && y[0] <= st.knee_level;
+    auto stepper = make(in_knee ? st.knee_step : 0.0);
+    const double first_step = 1e-6 * st.time_scale;
+    stepper.initialize(y, 0.0, in_knee ? std::min(first_step, st.knee_step) : first_step);
     std::size_t next = 0;
     int retries = 0;
     const double level0 = sys.stop_level(), level1 = flow_stop_level(sys);
@@ -338,23 +394,28 @@ trajectory<System::state_size> integrate_dopri5(const System& sys, const integra
             continue;
         }
         ++tr.steps;
-        const state<N> y0 = y;
-        const state<N> y1 = stepper.current_state();
-        double t_end = interval.second;
-        int which = detail::crossing<N>(y0, y1, level0, level1);
-        if (which >= 0) {
-            if (which == 2) {
-                const double ta = detail::refine_root<N>(at, interval.first, interval.second, 0, level0);
-                const double tb = detail::refine_root<N>(at, interval.first, interval.second, 1, level1);
-                which = ta <= tb ? 0 : 1;
-                t_end = std::min(ta, tb);
-            } else {
-                t_end = detail::refine_root<N>(at, interval.first, interval.second, which,
-                                               which == 0 ? level0 : level1);
+        state<N> y1 = stepper.current_state();
+        double step_end = interval.second;
+        bool to_knee = false;
+        if (has_knee && !in_knee) {  // the part of the step above the knee; the rest is redone below
+            // Scanned like an event: past the end M rises again, so y1[0] may be above the knee.
+            const auto knee = detail::first_event<N>(at, y, y1, interval.first, interval.second, st.knee_level,
+                                                     -std::numeric_limits<double>::infinity());
+            to_knee = knee.first == 0;
+            if (to_knee) {
+                step_end = knee.second;
+                at(step_end, y1);
             }
         }
-        if (detail::finish_step(at, t_end, interval.second, which >= 0, which, st, next, tr)) break;
+        const auto [which, t_end] = detail::first_event<N>(at, y, y1, interval.first, step_end, level0, level1);
+        if (detail::finish_step(at, t_end, step_end, which >= 0, which, st, next, tr)) break;
         y = y1;
+        if (to_knee) {  // restart at the knee with steps of at most knee_step
+            in_knee = true;
+            const double h = std::min(stepper.current_time_step(), st.knee_step);
+            stepper = make(st.knee_step);
+            stepper.initialize(y, step_end, h);
+        }
     }
     tr.rhs_evaluations = evaluations;
     return tr;
@@ -434,7 +495,6 @@ trajectory<System::state_size> integrate_rk4(const System& sys, const integratio
         }
         state<N> kn{};
         const double level0 = sys.stop_level(), level1 = flow_stop_level(sys);
-        const bool crosses = detail::crossing<N>(y, yn, level0, level1) >= 0;
         // The end state may lie outside the model's domain when the step crosses the end.
         if (!sys.rhs(yn, kn)) kn = k4;
         ++evaluations;
@@ -445,19 +505,8 @@ trajectory<System::state_size> integrate_rk4(const System& sys, const integratio
             const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
             for (std::size_t i = 0; i < N; ++i) out[i] = h00 * ya[i] + h10 * h * fa[i] + h01 * yn[i] + h11 * h * kn[i];
         };
-        double t_end = t0 + h;
-        int which = detail::crossing<N>(y, yn, level0, level1);
-        if (crosses) {
-            if (which == 2) {
-                const double ta = detail::refine_root<N>(at, t0, t0 + h, 0, level0);
-                const double tb = detail::refine_root<N>(at, t0, t0 + h, 1, level1);
-                which = ta <= tb ? 0 : 1;
-                t_end = std::min(ta, tb);
-            } else {
-                t_end = detail::refine_root<N>(at, t0, t0 + h, which, which == 0 ? level0 : level1);
-            }
-        }
-        if (detail::finish_step(at, t_end, t0 + h, crosses, which, st, next, tr)) break;
+        const auto [which, t_end] = detail::first_event<N>(at, y, yn, t0, t0 + h, level0, level1);
+        if (detail::finish_step(at, t_end, t0 + h, which >= 0, which, st, next, tr)) break;
         y = yn;
         k1 = kn;
         t = t0 + h;

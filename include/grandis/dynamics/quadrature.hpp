@@ -157,11 +157,18 @@ private:
         end_slope_ = h.slope;
         end_curvature_ = h.curvature;
         // Where H(M_end) = 0 the integrand is 2 / (p sqrt(H/u^2)); H/u^2 is taken from the
-        // Taylor series below u^2 = taylor_ * (M0 - M_end), where the direct quotient
-        // would lose digits (an arrest: H is a difference of O(1) terms) or underflow.
+        // Taylor series H' + H'' u^2/2 below u^2 = taylor_ (kg), where the direct quotient
+        // would lose digits (an arrest: H is a difference of O(1) terms) or underflow. The
+        // series' first neglected term, H''' u^4/6, is set by the mass over which H bends,
+        // the decay mass M_x of e^{-M/M_x}, or by the whole range where that is shorter: the
+        // cut is cbrt(eps) of that scale, which balances truncation against cancellation.
+        // (Taken as cbrt(eps) (M0 - M_end) instead, a column of 4e5 M_x arresting 1 M_x above
+        // the bottom used the series over a whole decay mass: its time was 1.6e-4 off.)
         const T eps = std::numeric_limits<T>::epsilon();
         using std::cbrt;
-        taylor_ = end_ == outcome::arrested ? T(cbrt(eps)) : T(eps * eps);
+        const T range = initial_mass_ - end_mass_, mx = head_->decay_mass();
+        const T scale = mx > T(0) && mx < range ? mx : range;  // decay_mass() is +inf for B = 0
+        taylor_ = (end_ == outcome::arrested ? T(cbrt(eps)) : T(eps * eps)) * scale;
     }
 
     void find_end() {
@@ -189,7 +196,7 @@ private:
             return T(T(2) * u / (prefactor_ * sqrt(h)));
         }
         T q;  // H / u^2
-        if (u2 <= taylor_ * (initial_mass_ - end_mass_)) {
+        if (u2 <= taylor_) {
             q = end_slope_ + end_curvature_ * u2 / T(2);
         } else {
             q = H(end_mass_ + u2) / u2;
