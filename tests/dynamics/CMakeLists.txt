@@ -34,4 +34,5 @@ if(GRANDIS_SANITIZE)
 endif()
 # Scenes over the whole range of the flags: dopri5 and the quadrature against the
 # long-double quadrature and dopri5 at 1e-11.
-grandis_add_test(test_dynamics_wide_scenes SOURCES test_wide_scenes.cpp LIBS grandis::dynamics LABELS dynamics)
+# The timeout turns a solver that never returns (an underflowing outflow) into a failure.
+grandis_add_test(test_dynamics_wide_scenes SOURCES test_wide_scenes.cpp LIBS grandis::dynamics LABELS dynamics TIMEOUT 120)

@@ -153,6 +153,10 @@ TEST_CASE("grandis discharge: bad input is exit status 2 with the flag named") {
     expect_usage_error("--t-max -1", "--t-max");
     expect_usage_error("--points 1 --csv /tmp/x.csv", "--points");
     expect_usage_error("--Do -1", "--Do");
+    // An outflow whose (rho_o A_e)^2 underflows: refused naming the flag (it never returned).
+    for (const char* solver : {"cvode-bdf", "cvode-adams", "rk4", "dopri5", "quadrature"})
+        expect_usage_error(std::string("--outlet-density-ratio 1e-160 --model quasi-static --solver ") + solver,
+                           "--outlet-density-ratio = 1e-160 is invalid: valid range is at least");
     expect_usage_error("--M0 0", "--M0");
     expect_usage_error("--closure janssen", "--closure");
     const auto h = run("--help");

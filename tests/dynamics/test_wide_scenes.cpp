@@ -184,3 +184,58 @@ TEST_CASE("wide random scenes: dopri5 and the quadrature within 10 rtol of two a
     CHECK(arrested >= 10);
     CHECK(tall >= 30);
 }
+
+TEST_CASE("extreme outflows: a right answer or a refusal naming the input, never a hang or a NaN") {
+    // rho_o/rho_b log-uniform 1e-320 - 1 and g 1e-300 - 1e300 on the wide scenes: the
+    // prefactor of Eq. (diff) was sqrt(g / c), c = 1/(2 (rho_o A_e)^2), which is 0 once
+    // (rho_o A_e)^2 underflows (rho_o/rho_b = 1e-160: CVODE and RK4 never returned, dopri5
+    // reported a NaN time). Reference: the long-double quadrature, whose exponent range
+    // holds these scales (its prefactor is rho_o A_e sqrt(2 g), in long double).
+    std::mt19937_64 rng(20260918);
+    std::uniform_real_distribution<double> u(0, 1);
+    discharge_solver runner;
+    int refused = 0, answered = 0;
+    for (int k = 0; k < 60; ++k) {
+        auto [s, m0] = grandis_test::random_wide_scene(rng);
+        s.constants.outlet_density_ratio = std::exp(std::log(1e-320) * u(rng));
+        s.gravity = std::exp(std::log(1e-300) + 2 * std::log(1e300) * u(rng));
+        CAPTURE(k);
+        CAPTURE(s.constants.outlet_density_ratio);
+        CAPTURE(s.gravity);
+        CAPTURE(m0);
+        const long double b = static_cast<long double>(outlet_density(s.cast<long double>())) *
+                              orifice_area(s.cast<long double>());
+        const long double b2 = b * b, p2 = 2 * static_cast<long double>(s.gravity) * b2;
+        const bool in_range = b2 > 1e-289L && b2 < 1e289L && p2 > 1e-289L && p2 < 1e289L;
+        for (auto method : {solver::quadrature, solver::cvode_bdf, solver::dopri5, solver::rk4}) {
+            const std::string method_name = to_string(method);
+            CAPTURE(method_name);
+            discharge_options o;
+            o.method = method;
+            o.rtol = 1e-6;
+            discharge_result r;
+            try {
+                r = runner.solve(s, m0, o);
+            } catch (const invalid_parameter& e) {
+                ++refused;
+                CHECK(!e.valid_range().empty());
+                if (e.parameter() == "outlet_density_ratio" || e.parameter() == "gravity") CHECK(!in_range);
+                continue;
+            }
+            ++answered;
+            REQUIRE(in_range);
+            quadrature_solver<long double> q;
+            const auto ref = q.solve(s.cast<long double>(), static_cast<long double>(m0), false, 1e-12L);
+            CHECK(r.end == ref.end);
+            CHECK(std::isfinite(r.discharge_time));
+            if (ref.discharge_time == 0) CHECK(r.discharge_time == 0.0);  // arrested at once
+            // 10 rtol; CVODE 100 rtol: on the quasi-static models it is the least accurate
+            // solver near the bottom of a tall column (docs/dynamics.md, Sec. 5).
+            else CHECK(r.discharge_time == rel(static_cast<double>(ref.discharge_time))
+                                               .epsilon(method == solver::cvode_bdf ? 1e-4 : 1e-5));
+        }
+    }
+    MESSAGE(answered << " answered, " << refused << " refused");
+    CHECK(refused >= 40);
+    CHECK(answered >= 40);
+}

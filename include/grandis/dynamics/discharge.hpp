@@ -138,6 +138,7 @@ public:
         const auto walters = o.closure ? stress::make_walters(s, o.closure->tan_phi, o.closure->B) : stress::make_walters(s);
         validate_mass("initial_mass", initial_mass);
         validate_column(s, initial_mass);
+        validate_outflow(s);
         if (!(o.rtol >= 1e-14 && o.rtol <= 1e-1)) throw invalid_parameter("rtol", o.rtol, "[1e-14, 0.1]");
         if (!(o.t_max > 0)) throw invalid_parameter("t_max", o.t_max, "(0, inf] s");
         if (o.rk4_step < 0 || !std::isfinite(o.rk4_step)) throw invalid_parameter("rk4_step", o.rk4_step, "[0, inf) s");
@@ -212,6 +213,30 @@ public:
                                   "] kg: at least one grain (rho pi d^3 / 6) and a column height M0 / (rho_b A_s) "
                                   "of at most 1e12 m";
         if (!(initial_mass >= grain) || !(initial_mass <= top)) throw invalid_parameter("initial_mass", initial_mass, range);
+    }
+
+    /// The outflow's range for the dynamics: p^2 = 2 g (rho_o A_e)^2, the square of the
+    /// prefactor of Eq. (diff) (Q = p sqrt(H)), and (rho_o A_e)^2, whose inverse is the
+    /// coefficient of Eq. (wout), must be normal doubles with room to spare, in
+    /// [1e-290, 1e290]. Beyond, the prefactor sqrt(g / c), c = 1/(2 (rho_o A_e)^2), is
+    /// rounding noise or 0 (rho_o/rho_b = 1e-160 made it 0: CVODE and RK4 never returned,
+    /// dopri5 reported a NaN time). Names the input furthest from the reference scene, with
+    /// its bound (exact for rho_o/rho_b, rho, phi and g; for D_o through D_e = D_o - k d).
+    static void validate_outflow(const scene<double>& s) {
+        const double ro = s.constants.outlet_density_ratio, rho = s.grains.material_density;
+        const double phi = s.grains.packing_fraction, g = s.gravity, d0 = s.silo.orifice_diameter;
+        // (rho_o A_e)^2 = (ro rho phi D_o^2)^2 w with w = (pi/4)^2 (D_e/D_o)^4, folded into the bounds
+        const double w = std::pow(math::pi<double>() / 4 * std::pow(effective_orifice_diameter(s) / d0, 2), 2);
+        const double lo = 1e-290, hi = 1e290;
+        using grandis::detail::require_scale;
+        require_scale("(rho_o/rho_b rho phi D_o^2)^2 (the outflow term of Eq. (wout))",
+                      {{"outlet_density_ratio", ro, 2, ""}, {"material_density", rho, 2, "kg/m^3"},
+                       {"packing_fraction", phi, 2, ""}, {"orifice_diameter", d0, 4, "m"}},
+                      lo / w, hi / w, "kg^2/m^2");
+        require_scale("g (rho_o/rho_b rho phi D_o^2)^2 (the flow-rate prefactor of Eq. (diff))",
+                      {{"outlet_density_ratio", ro, 2, ""}, {"material_density", rho, 2, "kg/m^3"},
+                       {"packing_fraction", phi, 2, ""}, {"orifice_diameter", d0, 4, "m"}, {"gravity", g, 1, "m/s^2"}},
+                      lo / (2 * w), hi / (2 * w), "kg^2/(m s^2)");
     }
 
     /// The automatic choice's estimates (see model_error_estimates).

@@ -390,7 +390,7 @@ trajectory<System::state_size> integrate_dopri5(const System& sys, const integra
                                      std::to_string(e.t) + " s (M < 0 without a piston: the end point of the "
                                      "inertial free discharge is singular)");
             const double t_now = stepper.current_time();
-            stepper.initialize(y, t_now, std::max(stepper.current_time_step() / 8, 1e-15 * std::max(t_now, 1.0)));
+            stepper.initialize(y, t_now, std::max(stepper.current_time_step() / 8, 1e-15 * std::max(t_now, st.time_scale)));
             continue;
         }
         ++tr.steps;
