@@ -463,6 +463,37 @@ TEST_CASE("windowed flow rate: a quadratic discharge gives the rate at the windo
     CHECK(an::windowed_flow_rate(t, m, M, 0.1, 0.01).size() == 500 - 10 + 1);
 }
 
+TEST_CASE("windowed flow rate: jittered sample times give exactly round(window / dt) samples per window") {
+    // Seeded logs: dt log-uniform 1e-3-0.05 s, 200-600 samples, each time jittered by up
+    // to 0.24 dt either way (a DEM samples at the first step past each sample time);
+    // windows of N dt (N = 3-40, times 1 -+ 1e-9: as a user's decimal window lands), disjoint
+    // or with a stride of one sample.
+    std::mt19937_64 rng(4242);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int scene = 0; scene < 60; ++scene) {
+        const double dt = std::pow(10.0, -3 + std::log10(50.0) * u(rng));
+        const int n = 200 + static_cast<int>(400 * u(rng));
+        const double jitter = 0.24 * u(rng);
+        std::vector<double> t, m, M;
+        for (int i = 0; i < n; ++i) {
+            t.push_back(dt * (i + jitter * (2 * u(rng) - 1)));
+            m.push_back(2e-3 * t.back());
+            M.push_back(1.0 - m.back());
+        }
+        const int samples = 3 + static_cast<int>(37 * u(rng));
+        const double window = dt * samples * (u(rng) < 0.5 ? 1 - 1e-9 : 1 + 1e-9);
+        CAPTURE(dt);
+        CAPTURE(jitter);
+        CAPTURE(samples);
+        const auto disjoint = an::windowed_flow_rate(t, m, M, window);
+        REQUIRE(disjoint.size() == static_cast<std::size_t>(n / samples));
+        for (const auto& r : disjoint) CHECK(r.samples == static_cast<std::size_t>(samples));
+        const auto sliding = an::windowed_flow_rate(t, m, M, window, dt);
+        REQUIRE(sliding.size() == static_cast<std::size_t>(n - samples + 1));
+        for (const auto& r : sliding) CHECK(r.samples == static_cast<std::size_t>(samples));
+    }
+}
+
 TEST_CASE("windowed flow rate: the slope's standard error for white mass noise, ~ window^-3/2") {
     const double dt = 0.01, sigma = 1e-5, q = 3e-3;
     std::mt19937_64 rng(31);

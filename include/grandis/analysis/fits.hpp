@@ -721,9 +721,12 @@ struct windowed_rate {
 };
 
 /// Q against M from a discharge log (t_i, discharged mass m_i, mass in the silo M_i):
-/// windows of the samples with t_start <= t < t_start + window (to 1e-9 of the smallest
-/// sample interval), the first starting at the first sample and each next one at the
-/// first sample at or after t_start + stride (stride 0: = window, disjoint windows whose
+/// windows of the samples with t_start <= t < t_start + window - dt_med / 2 (dt_med: the
+/// median sample interval), the first starting at the first sample and each next one at
+/// the first sample at or after t_start + stride - dt_med / 2. On a log sampled every dt,
+/// with times jittered by less than dt / 4 (a DEM samples at the first step past each
+/// sample time), every window then holds exactly round(window / dt) samples (ties round
+/// down), and disjoint windows tile the log (stride 0: = window, disjoint windows whose
 /// rates are independent; a shorter stride overlaps them, and neighbouring rates are then
 /// correlated, which a fit of Q(M) with independent errors does not allow for). A window
 /// that the log's end cuts short (its samples span less than window minus the largest
@@ -766,14 +769,18 @@ inline std::vector<windowed_rate> windowed_flow_rate(std::span<const double> tim
     }
     if (!(std::isfinite(stride) && stride >= 0)) throw invalid_parameter("stride", stride, "[0, inf) s (0: the window)");
     if (stride == 0) stride = window;
-    const double eps = 1e-9 * min_dt;
+    std::vector<double> intervals(n - 1);
+    for (std::size_t i = 1; i < n; ++i) intervals[i - 1] = time[i] - time[i - 1];
+    std::nth_element(intervals.begin(), intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2), intervals.end());
+    const double eps = 0.5 * intervals[intervals.size() / 2];
     std::vector<windowed_rate> out;
     std::vector<double> ts, ms;
     for (std::size_t i = 0; i < n;) {
         const double t0 = time[i];
         std::size_t j = i;
         while (j < n && time[j] < t0 + window - eps) ++j;
-        if (time[j - 1] - t0 < window - max_dt - eps) break;  // cut short by the log's end
+        // cut short by the log's end: the window's last sample (due near t0 + window - dt_med) is missing
+        if (time[j - 1] - t0 < window - max_dt - eps || (j == n && time[j - 1] - t0 < window - 3 * eps)) break;
         ts.assign(time.begin() + static_cast<std::ptrdiff_t>(i), time.begin() + static_cast<std::ptrdiff_t>(j));
         ms.assign(discharged_mass.begin() + static_cast<std::ptrdiff_t>(i), discharged_mass.begin() + static_cast<std::ptrdiff_t>(j));
         const math::line_fit line = math::fit_line(ts, ms);
