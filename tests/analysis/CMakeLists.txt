@@ -5,3 +5,6 @@ grandis_add_test(test_analysis_fits SOURCES test_fits.cpp)
 if(GRANDIS_SANITIZE)
     target_compile_definitions(test_analysis_fits PRIVATE GRANDIS_SANITIZE_BUILD=1)
 endif()
+# Replicates (analysis/replicates.hpp): coverage of the mean, prediction and Welch ratio
+# intervals over seeded normal replicates; Boost's t quantiles against a table.
+grandis_add_test(test_analysis_replicates SOURCES test_replicates.cpp)
