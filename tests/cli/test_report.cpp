@@ -12,6 +12,7 @@
 #include "run_program.hpp"
 #include "synthetic_discharge.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -221,4 +222,92 @@ TEST_CASE("fit: a study point's CSV is read with its JSON as the summary") {
     const double q_end = chi_true * std::sqrt(phi * 2500 * 4e4) * de * de * de / silo_diameter;
     const auto fit = object(r.out, "fit");
     CHECK(json_number(object(fit, "Q_end_kg_per_s"), "value") == rel(q_end).epsilon(0.05));
+}
+
+namespace {
+
+// Columns of a CSV file by header name: rows of strings.
+std::vector<std::vector<std::string>> csv_rows(const fs::path& p, std::vector<std::string>& header) {
+    std::ifstream f(p);
+    std::string line;
+    std::vector<std::vector<std::string>> rows;
+    auto cells = [](const std::string& l) {
+        std::vector<std::string> out;
+        std::stringstream ss(l);
+        std::string c;
+        while (std::getline(ss, c, ',')) out.push_back(c);
+        return out;
+    };
+    std::getline(f, line);
+    header = cells(line);
+    while (std::getline(f, line))
+        if (!line.empty()) rows.push_back(cells(line));
+    return rows;
+}
+
+std::size_t column(const std::vector<std::string>& header, const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    REQUIRE_MESSAGE(it != header.end(), name);
+    return static_cast<std::size_t>(it - header.begin());
+}
+
+}  // namespace
+
+TEST_CASE("report: a scene's seeds together, its measured rates, and a study against its twin") {
+    const fs::path dir = fs::temp_directory_path() / "grandis-report-seeds";
+    fs::remove_all(dir);
+    fs::create_directories(dir / "points");
+    std::mt19937_64 rng(77);
+    for (int seed = 1; seed <= 3; ++seed) {
+        write_point(dir / "points", "g12", 2500, 0, seed, free_rate_glass * (1 + 0.02 * (seed - 2)), rng);
+        for (double P : {2e4, 4e4, 8e4}) write_point(dir / "points", "g12", 2500, P, seed, free_rate_glass, rng);
+    }
+    const fs::path out = dir / "figures";
+    const auto r = run("report --study " + dir.string() + " --out " + out.string() + " --twin " + dir.string());
+    CAPTURE(r.err);
+    REQUIRE(r.status == 0);
+    std::vector<std::string> ph, sh;
+    const auto points = csv_rows(out / "points.csv", ph);
+    const auto scenes = csv_rows(out / "scenes.csv", sh);
+    REQUIRE(scenes.size() == 4);
+    const double area = M_PI * silo_diameter * silo_diameter / 4, rho_b = phi * 2500;
+    for (const auto& sc : scenes) {
+        const double P = std::stod(sc[column(sh, "P_Pa")]);
+        CAPTURE(P);
+        REQUIRE(sc[column(sh, "seeds_count")] == "3");
+        // the scene's mean is the mean of its points' values (two outputs, two code paths)
+        double sum = 0;
+        for (const auto& p : points)
+            if (std::stod(p[column(ph, "P_Pa")]) == P) sum += std::stod(p[column(ph, "Q_end_kg_per_s")]) / 3;
+        CHECK(std::stod(sc[column(sh, "Q_end_mean_kg_per_s")]) == rel(sum).epsilon(1e-8));
+        // n = 3: the new seed's interval is sqrt(1 + n) = 2 times the mean's
+        const double mean = std::stod(sc[column(sh, "Q_end_mean_kg_per_s")]);
+        const double half_mean = std::stod(sc[column(sh, "Q_end_mean_upper_kg_per_s")]) - mean;
+        const double half_new = std::stod(sc[column(sh, "Q_end_prediction_upper_kg_per_s")]) - mean;
+        CHECK(half_new == rel(2 * half_mean).epsilon(1e-6));
+        if (P == 0) continue;
+        // the measured rate at 0.75 D_s is the synthetic law's there (noise of a few per cent)
+        const double de = orifice_diameter - k_beverloo * grain_diameter;
+        const double q_end = chi_true * std::sqrt(rho_b * P) * de * de * de / silo_diameter;
+        const grandis::flow::exponential_rate<double> law{free_rate_glass, q_end, decay_mass};
+        const double Mh = 0.75 * silo_diameter * rho_b * area;
+        CHECK(std::stod(sc[column(sh, "Q_at_0.75_Ds_mean_kg_per_s")]) == rel(law(Mh)).epsilon(0.05));
+        // the fastest measured windows lie below the law's end: an extrapolation factor above 1
+        CHECK(std::stod(sc[column(sh, "Q_end_over_Q_fast3_mean")]) > 1.0);
+    }
+    // a study against itself: every ratio 1, every exponent difference 0, both inside their intervals
+    const std::string md = read(out / "results.md");
+    CHECK(md.find("## Against the twin study") != std::string::npos);
+    CHECK(md.find("| g12 | 40 | 3, 3 | 1 [") != std::string::npos);
+    CHECK(md.find("| Q_end vs P | ") != std::string::npos);
+    CHECK(md.find("| 0 [-") != std::string::npos);
+    CHECK(fs::exists(out / "twin" / "results.md"));
+    // a twin folder without points is refused and leaves no --out behind
+    const fs::path out2 = dir / "refused";
+    const auto bad = run("report --study " + dir.string() + " --out " + out2.string() + " --twin " + (dir / "none").string());
+    CHECK(bad.status == 2);
+    CHECK(bad.out.empty());
+    CHECK(!fs::exists(out2));
+    std::error_code ec;
+    fs::remove_all(dir, ec);
 }
