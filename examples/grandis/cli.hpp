@@ -13,6 +13,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -38,6 +39,9 @@ public:
         entries_.push_back({std::move(flag), &target, std::move(unit), std::move(help), format(target)});
     }
     void add(std::string flag, int& target, std::string unit, std::string help) {
+        entries_.push_back({std::move(flag), &target, std::move(unit), std::move(help), std::to_string(target)});
+    }
+    void add(std::string flag, std::uint64_t& target, std::string unit, std::string help) {
         entries_.push_back({std::move(flag), &target, std::move(unit), std::move(help), std::to_string(target)});
     }
     void add(std::string flag, std::string& target, std::string unit, std::string help) {
@@ -111,7 +115,7 @@ public:
 private:
     struct entry {
         std::string flag;
-        std::variant<double*, int*, std::string*, bool*> target;
+        std::variant<double*, int*, std::uint64_t*, std::string*, bool*> target;
         std::string unit, help, default_text;
     };
 
@@ -137,6 +141,12 @@ private:
             if (ec != std::errc() || ptr != value.data() + value.size())
                 throw usage_error("flag --" + e.flag + " = '" + value + "' is not an integer: valid range is an integer (the command then checks its range)");
             **n = v;
+        } else if (auto* u = std::get_if<std::uint64_t*>(&e.target)) {
+            std::uint64_t v = 0;
+            auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
+            if (value.empty() || value[0] == '-' || ec != std::errc() || ptr != value.data() + value.size())
+                throw usage_error("flag --" + e.flag + " = '" + value + "' is invalid: valid range is an integer in [0, 2^64 - 1]");
+            **u = v;
         } else if (auto* s = std::get_if<std::string*>(&e.target)) {
             **s = value;
         }

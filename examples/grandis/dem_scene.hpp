@@ -20,6 +20,8 @@ inline std::string dem_flag(const std::string& parameter) {
         {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
         {"piston_mass", "--Mp"},      {"progress_every", "--progress-every"},
         {"seed", "--seed"},           {"limit_force", "--limit-force"},   {"reinsert", "--reinsert"},
+        {"settle_time", "--settle-time"}, {"discharge_time", "--t-max"}, {"piston_settle_time", "--piston-settle-time"},
+        {"print_interval", "--sample-interval"}, {"static_window", "--static-window"},
     };
     auto it = flags.find(parameter);
     return it != flags.end() ? it->second : flag_for_parameter(parameter);
@@ -31,7 +33,7 @@ inline std::string dem_flag(const std::string& parameter) {
 struct dem_scene {
     dem::silo_config config; ///< the scene (and run settings the flags do not touch)
     int grains{static_cast<int>(config.grains)};
-    int seed{1};
+    std::uint64_t seed{1};
     bool limit_force{false};
 
     dem_scene() = default;
@@ -56,7 +58,7 @@ struct dem_scene {
         o.add("grains", grains, "count", "number of grains");
         o.add("polydispersity", config.polydispersity, "1", "radii uniform in r (1 +- p)");
         o.add("dt", config.dt, "s", "time step (0: 0.75 of the safe limit from the Rayleigh and Hertz times)");
-        o.add("seed", seed, "int", "random seed of insertion and re-insertion");
+        o.add("seed", seed, "int", "random seed of insertion and re-insertion, in [0, 2^64 - 1] (a study's seeds)");
         o.add_switch("limit-force", limit_force, "clip attractive normal forces (LIGGGHTS limitForce on)");
         o.add("t-max", config.t_max, "s",
               fixed_discharge ? "discharge time (> 0)" : "discharge time limit (0: until emptied or clogged, at most 600 s)");
@@ -70,9 +72,8 @@ struct dem_scene {
     /// After parsing: the counts checked (usage_error naming the flag) and copied.
     void finish() {
         if (grains < 1) throw usage_error("flag --grains: " + std::to_string(grains) + " is not a positive count");
-        if (seed < 0) throw usage_error("flag --seed: " + std::to_string(seed) + " is negative");
         config.grains = static_cast<std::size_t>(grains);
-        config.seed = static_cast<std::uint64_t>(seed);
+        config.seed = seed;
         config.limit_force = limit_force;
     }
 };

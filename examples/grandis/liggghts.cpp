@@ -128,6 +128,7 @@ int run_liggghts(int argc, char** argv) {
                                 (0.6 * g.material_density * silo_area(c.physics));
             lc.slab_lo = 3 * g.diameter;
             lc.slab_hi = std::max(lc.slab_lo + g.diameter, fill - 3 * g.diameter);
+            dem::check_liggghts_case(lc, sim.sys.dt); // before the folder: a refused deck leaves nothing
             dir = cli::prepare_output_folder(out).string();
             dem::write_liggghts_case(dir, sim, lc);
             dt = sim.sys.dt;

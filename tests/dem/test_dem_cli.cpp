@@ -30,9 +30,9 @@ using grandis_test::run_program;
 
 namespace {
 
-void refused(const std::string& args, const std::string& flag) {
-    const auto r = run_program(GRANDIS_CLI, "dem " + args);
-    INFO("grandis dem " << args << "\nstderr: " << r.err);
+void refused(const std::string& args, const std::string& flag, const std::string& command = "dem") {
+    const auto r = run_program(GRANDIS_CLI, command + " " + args);
+    INFO("grandis " << command << " " << args << "\nstderr: " << r.err);
     CHECK(r.status == 2);
     CHECK(r.out.empty());
     CHECK(r.err.find(flag) != std::string::npos);
@@ -45,6 +45,24 @@ TEST_CASE("physically impossible runs are refused naming the flag") {
     refused("--Y 1e3", "--Y = 1000 is invalid");
     refused("--dt 5e-23", "--dt = 5e-23 is invalid");
     refused("--dt 1e-20", "--dt = 1e-20 is invalid");
+    // a density whose grains have no mass; seeds beyond the unsigned 64-bit range or negative
+    refused("--rho 1e-320", "--rho = ");
+    refused("--seed -1", "--seed = '-1' is invalid: valid range is an integer in [0, 2^64 - 1]");
+    refused("--seed 18446744073709551616", "--seed");
+}
+
+TEST_CASE("grandis liggghts refuses a deck LIGGGHTS could not run, and writes nothing") {
+    const auto dir = std::filesystem::temp_directory_path() / ("grandis-deck-refused-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    refused("--settle-time 1e308 --out " + dir.string(), "--settle-time = 1e+308 is invalid: valid range is [0, ", "liggghts");
+    refused("--rho 1e-320 --out " + dir.string(), "--rho = ", "liggghts");
+    CHECK(!std::filesystem::exists(dir));
+}
+
+TEST_CASE("a seed beyond 2^31 (a study may give one) is accepted") {
+    const auto r = run_program(GRANDIS_CLI, "dem --grains 30 --t-max 0.01 --seed 3000000000 --json");
+    INFO(r.err);
+    CHECK(r.status == 0);
 }
 
 TEST_CASE("--out must be a writable folder") {

@@ -60,6 +60,25 @@ struct liggghts_case {
     int mesh_segments{96};
 };
 
+/// Refuses a protocol that LIGGGHTS could not run as written: a time step that is not a
+/// positive normal number, or a phase whose step count is beyond 1e12 (a `run` count
+/// LIGGGHTS reads as a 64-bit integer; 1e12 steps are far beyond any run on one machine).
+/// Throws invalid_parameter naming "dt" or the phase's field.
+inline void check_liggghts_case(const liggghts_case& lc, double dt) {
+    if (!(std::isnormal(dt) && dt > 0)) throw invalid_parameter("dt", dt, "a positive normal number of seconds");
+    constexpr double max_steps = 1e12;
+    for (auto [name, t] : {std::pair{"settle_time", lc.settle_time}, {"static_window", lc.static_window},
+                           {"discharge_time", lc.discharge_time}, {"piston_settle_time", lc.piston_settle_time},
+                           {"print_interval", lc.print_interval}}) {
+        if (!(t >= 0 && t <= max_steps * dt)) {
+            std::ostringstream os;
+            os.precision(6);
+            os << "[0, " << max_steps * dt << "] s: at most 1e12 steps of dt = " << dt << " s";
+            throw invalid_parameter(name, t, os.str());
+        }
+    }
+}
+
 namespace detail {
 inline void stl_triangle(std::ostream& f, const double a[3], const double b[3], const double c[3]) {
     f << "facet normal 0 0 1\n outer loop\n";

@@ -653,6 +653,21 @@ private:
             throw invalid_parameter("grains", static_cast<double>(cfg.grains), "[1, 5e7]");
         if (!(cfg.polydispersity >= 0 && cfg.polydispersity < 0.5))
             throw invalid_parameter("polydispersity", cfg.polydispersity, "[0, 0.5)");
+        {
+            // The smallest grain's mass, moment of inertia and their inverses must be normal
+            // numbers (a density of 1e-320 kg/m^3 gives a mass of 0).
+            const double dmin = cfg.physics.grains.diameter * (1 - cfg.polydispersity);
+            const double volume = std::numbers::pi / 6 * dmin * dmin * dmin;
+            constexpr double min_mass = 1e-250, max_mass = 1e250; // kg: I = m d^2 / 10 and 1 / I stay normal
+            const double mass = cfg.physics.grains.material_density * volume;
+            if (!(mass >= min_mass && mass <= max_mass)) {
+                std::ostringstream os;
+                os.precision(4);
+                os << "[" << min_mass / volume << ", " << max_mass / volume << "] kg/m^3 for grains of " << dmin
+                   << " m: the smallest grain's mass in [1e-250, 1e250] kg";
+                throw invalid_parameter("material_density", cfg.physics.grains.material_density, os.str());
+            }
+        }
         if (cfg.threads < 1 || cfg.threads > 1024) throw invalid_parameter("threads", cfg.threads, "[1, 1024]");
         if (cfg.skin == 0) cfg.skin = 0.1 * cfg.physics.grains.diameter;
         if (!(cfg.skin > 0 && cfg.skin < cfg.physics.grains.diameter))
