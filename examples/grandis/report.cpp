@@ -8,6 +8,7 @@
 // forms and its dynamics for the same scenes. Writes CSV files, fits.json and nothing
 // else; docs/figures/study/study.gp draws them (benchmarks/study/make_figures.sh runs both).
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -143,13 +144,24 @@ point read_point(const fs::path& json_path) {
         return static_cast<std::size_t>(it - header.begin());
     };
     const std::size_t ct = column("t_s"), cm = column("M_kg"), cd = column("discharged_mass_kg");
+    std::size_t line_number = 1;
     while (std::getline(in, line)) {
+        ++line_number;
         if (line.empty()) continue;
         const auto cells = split(line);
         if (cells.size() != header.size()) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has a short row");
-        p.t.push_back(std::stod(cells[ct]));
-        p.M.push_back(std::stod(cells[cm]));
-        p.m.push_back(std::stod(cells[cd]));
+        auto value = [&](std::size_t c) {
+            double v = 0;
+            const std::string& cell = cells[c];
+            const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+            if (cell.empty() || ec != std::errc() || ptr != cell.data() + cell.size() || !std::isfinite(v))
+                throw cli::usage_error("flag --study: '" + csv_path.string() + "' line " + std::to_string(line_number) + ", column " +
+                                       header[c] + ": '" + cell.substr(0, 40) + "' is not a finite number");
+            return v;
+        };
+        p.t.push_back(value(ct));
+        p.M.push_back(value(cm));
+        p.m.push_back(value(cd));
     }
     if (p.t.size() < 10) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has fewer than 10 rows");
     p.initial_mass = p.M.front();
@@ -505,7 +517,22 @@ report_output write_report(const report_request& rq) {
     std::sort(files.begin(), files.end());
     const auto owned_points = std::make_shared<std::vector<point>>();
     std::vector<point>& pts = *owned_points;
+    std::vector<std::string> left_out;  // finished points without what a fit needs, and why
     for (const auto& f : files) {
+        {
+            // not a study point (a stray JSON file), or a point whose column was too short
+            // for a bulk density (grandis study writes null): left out, and said so
+            const std::string text = cli::read_file(f);
+            if (text.find("\"format\": \"grandis-study-point") == std::string::npos) {
+                if (rq.print) std::cerr << "grandis report: " << f.string() << " is not a study point; left out\n";
+                continue;
+            }
+            const auto body = cli::sealed_body(text);  // a damaged one is refused by read_point
+            if (body && body->find("\"bulk_density_kg_per_m3\": null") != std::string::npos) {
+                left_out.push_back(f.stem().string() + " (no bulk density: its settled column was too short to measure one)");
+                continue;
+            }
+        }
         pts.push_back(read_point(f));
         try {
             analyse(pts.back(), o);
@@ -863,6 +890,11 @@ report_output write_report(const report_request& rq) {
         });
         cost_row("all points", [](const point&) { return true; });
         f << "\n";
+        if (!left_out.empty()) {
+            f << "## Left out\n\nThese finished points are in no table, figure or fit: ";
+            for (std::size_t i = 0; i < left_out.size(); ++i) f << (i ? "; " : "") << left_out[i];
+            f << ".\n\n";
+        }
         {
             std::string clogged;
             for (const auto& p : pts)

@@ -55,8 +55,10 @@ std::string hex64(std::uint64_t h) {
 // One point as grandis study writes it: points/ID.csv and the sealed points/ID.json.
 // threads: the point's OpenMP threads as grandis study records them (0: not recorded, as
 // in points written before the field existed)
+// damage: "" a sound point; "cell" a CSV cell that is no number (sealed as it is);
+// "no_bulk" the bulk density null, as grandis study writes it for a column too short to measure
 void write_point(const fs::path& points, const std::string& geometry, double rho, double pressure, int seed, double free_rate,
-                 std::mt19937_64& rng, int threads = 0) {
+                 std::mt19937_64& rng, int threads = 0, const std::string& damage = "") {
     const double area = M_PI * silo_diameter * silo_diameter / 4, rho_b = phi * rho;
     const double m0 = column_height * rho_b * area, mp = pressure * area / g;
     const double de = orifice_diameter - k_beverloo * grain_diameter;
@@ -70,7 +72,8 @@ void write_point(const fs::path& points, const std::string& geometry, double rho
     csv << "t_s,M_kg,discharged_mass_kg,Q_kg_per_s\n";
     for (std::size_t i = 0; i < s.t.size(); ++i) {
         const double M = s.M[i] + (i ? noise(rng) : 0.0);
-        csv << s.t[i] << ',' << M << ',' << m0 - M << ",0\n";
+        if (damage == "cell" && i == 5) csv << s.t[i] << ",abc," << m0 - M << ",0\n";
+        else csv << s.t[i] << ',' << M << ',' << m0 - M << ",0\n";
     }
     const std::string text = csv.str();
     std::ostringstream idos;
@@ -83,7 +86,8 @@ void write_point(const fs::path& points, const std::string& geometry, double rho
       << ", \"Mp_kg\": " << mp << ", \"P_Pa\": " << pressure << ", \"grains\": 7000, \"seed\": " << seed
       << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (pressure > 0 ? "piston_down" : "emptied")
       << "\", \"wall_time_s\": 600, " << (threads ? "\"threads\": " + std::to_string(threads) + ", " : std::string())
-      << "\"column_wall_time_s\": 0.05, \"bulk_density_kg_per_m3\": " << rho_b << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
+      << "\"column_wall_time_s\": 0.05, \"bulk_density_kg_per_m3\": " << (damage == "no_bulk" ? std::string("null") : std::to_string(rho_b))
+      << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
       << hex64(fnv1a64(text)) << "\"";
     const std::string body = j.str();
     std::ofstream(points / (id + ".csv")) << text;
@@ -302,6 +306,22 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
     CHECK(md.find("| Q_end vs P | ") != std::string::npos);
     CHECK(md.find("| 0 [-") != std::string::npos);
     CHECK(fs::exists(out / "twin" / "results.md"));
+    // a stray JSON file is left out with a note; a point without a bulk density is listed as left out
+    std::ofstream(dir / "points" / "notes.json") << "{\"comment\": \"not a point\"}\n";
+    write_point(dir / "points", "g12", 2500, 6e4, 1, free_rate_glass, rng, 0, "no_bulk");
+    const fs::path out3 = dir / "with_extras";
+    const auto extras = run("report --study " + dir.string() + " --out " + out3.string());
+    CAPTURE(extras.err);
+    REQUIRE(extras.status == 0);
+    CHECK(extras.err.find("notes.json is not a study point; left out") != std::string::npos);
+    CHECK(read(out3 / "results.md").find("## Left out") != std::string::npos);
+    CHECK(read(out3 / "results.md").find("(no bulk density") != std::string::npos);
+    // a CSV cell that is no number is refused naming the file, the line and the column
+    write_point(dir / "points", "g12", 2500, 7e4, 1, free_rate_glass, rng, 0, "cell");
+    const auto cell = run("report --study " + dir.string() + " --out " + (dir / "cell").string());
+    CHECK(cell.status == 2);
+    CHECK(cell.out.empty());
+    CHECK(cell.err.find("line 7, column M_kg: 'abc' is not a finite number") != std::string::npos);
     // a twin folder without points is refused and leaves no --out behind
     const fs::path out2 = dir / "refused";
     const auto bad = run("report --study " + dir.string() + " --out " + out2.string() + " --twin " + (dir / "none").string());
