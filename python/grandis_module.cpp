@@ -200,9 +200,11 @@ dynamics::model model_from(const std::string& name) {
 
 dynamics::solver solver_from(const std::string& name) {
     using dynamics::solver;
-    for (solver m : {solver::quadrature, solver::cvode_bdf, solver::cvode_adams, solver::dopri5, solver::rk4})
+    if (name == "automatic") return solver::automatic;  // as model='automatic'
+    for (solver m : {solver::automatic, solver::quadrature, solver::cvode_bdf, solver::cvode_adams, solver::dopri5,
+                     solver::rk4})
         if (name == dynamics::to_string(m)) return m;
-    raise_invalid_choice("solver", name, "'quadrature', 'cvode-bdf', 'cvode-adams', 'dopri5', 'rk4'");
+    raise_invalid_choice("solver", name, "'auto', 'quadrature', 'cvode-bdf', 'cvode-adams', 'dopri5', 'rk4'");
 }
 
 dynamics::start start_from(const std::string& name) {
@@ -788,13 +790,16 @@ PYBIND11_MODULE(grandis, m) {
             return os.str();
         });
     m.def("discharge", &run_discharge, py::arg("scene"), py::arg("initial_mass"), py::kw_only(),
-          py::arg("model") = "automatic", py::arg("solver") = "cvode-bdf", py::arg("rtol") = 1e-8,
+          py::arg("model") = "automatic", py::arg("solver") = "auto", py::arg("rtol") = 1e-8,
           py::arg("t_max") = py::none(), py::arg("grid") = py::none(), py::arg("start") = "rest",
           py::arg("closure") = py::none(),
           "The whole discharge of a scene from initial_mass (kg).\n\n"
           "model: 'automatic' (the cheapest model whose estimated error is below rtol),\n"
           "  'quasi-static' (Eq. diff), 'orifice-plate', 'inertial'.\n"
-          "solver: 'cvode-bdf', 'cvode-adams', 'quadrature' (quasi-static models), 'dopri5', 'rk4'.\n"
+          "solver: 'auto' (the quadrature for the quasi-static models; for the inertial model dopri5,\n"
+          "  or cvode-bdf where it is stiff, each falling back on the other; DischargeResult.solver\n"
+          "  names the one that ran), 'cvode-bdf', 'cvode-adams', 'quadrature' (quasi-static models),\n"
+          "  'dopri5', 'rk4'.\n"
           "rtol: relative tolerance in [1e-14, 0.1]; t_max: time limit (s), None for none.\n"
           "grid: None (200 points over the discharge), a number of points over the discharge,\n"
           "  or ascending times (s). start: the inertial model's initial rate, 'rest' or 'quasi-static'.\n"

@@ -32,7 +32,9 @@ solver parse_solver(const std::string& v) {
     if (v == "cvode-adams") return solver::cvode_adams;
     if (v == "dopri5") return solver::dopri5;
     if (v == "rk4") return solver::rk4;
-    throw cli::usage_error("flag --solver: '" + v + "' is not one of quadrature, cvode-bdf, cvode-adams, dopri5, rk4");
+    if (v == "auto") return solver::automatic;
+    throw cli::usage_error("flag --solver: '" + v +
+                           "' is not one of auto, quadrature, cvode-bdf, cvode-adams, dopri5, rk4");
 }
 
 start parse_start(const std::string& v) {
@@ -80,7 +82,7 @@ int run_discharge(int argc, char** argv) {
     return cli::guarded("grandis discharge", [&]() -> int {
         scene<double> s;
         double initial_mass = 0.5;
-        std::string model_name = "auto", solver_name = "cvode-bdf", start_name = "rest", csv_path;
+        std::string model_name = "auto", solver_name = "auto", start_name = "rest", csv_path;
         std::string closure_name = "walters";
         double rtol = 1e-8, t_max = 0;
         int points = 200;
@@ -93,8 +95,10 @@ int run_discharge(int argc, char** argv) {
         cli::add_closure_flag(o, closure_name);
         o.add("model", model_name, "quasi-static|orifice-plate|inertial|auto",
               "model; auto: the cheapest whose estimated error is below --rtol");
-        o.add("solver", solver_name, "quadrature|cvode-bdf|cvode-adams|dopri5|rk4",
-              "solver; quadrature only for the quasi-static models");
+        o.add("solver", solver_name, "auto|quadrature|cvode-bdf|cvode-adams|dopri5|rk4",
+              "solver; quadrature only for the quasi-static models; auto: quadrature for those, for the "
+              "inertial model dopri5 or, where it is stiff, cvode-bdf (each falling back on the other); "
+              "the output names the one that ran");
         o.add("rtol", rtol, "1", "relative tolerance, in [1e-14, 0.1]");
         o.add("start", start_name, "rest|quasi-static", "inertial model's initial flow rate: 0, or its steady rate");
         o.add("t-max", t_max, "s", "time limit (0: none); the outcome is unfinished if reached");

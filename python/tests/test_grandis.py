@@ -159,14 +159,15 @@ class ClosedForms(unittest.TestCase):
 
 
 class Discharge(unittest.TestCase):
-    """`discharge` against `grandis discharge` on 8 seeded random scenes, every model."""
+    """`discharge` against `grandis discharge` on 10 seeded random scenes, every model."""
 
     def test_summary_matches_the_program(self):
         rng = random.Random(4242)
         cases = [("auto", "cvode-bdf", "walters"), ("quasi-static", "cvode-bdf", "walters"),
                  ("orifice-plate", "quadrature", "walters"), ("inertial", "cvode-adams", "walters"),
-                 ("quasi-static", "dopri5", "walters"), ("auto", "cvode-bdf", "walters"),
-                 ("quasi-static", "cvode-bdf", "hagen"), ("inertial", "cvode-bdf", "hagen")]
+                 ("quasi-static", "dopri5", "walters"), ("auto", "auto", "walters"),
+                 ("quasi-static", "cvode-bdf", "hagen"), ("inertial", "cvode-bdf", "hagen"),
+                 ("inertial", "auto", "walters"), ("quasi-static", "auto", "hagen")]
         for model, solver, closure in cases:
             kw, m0 = random_scene(rng)
             if closure == "hagen":  # the program refuses flags the Hagen closure overrides

@@ -27,6 +27,11 @@ if(GRANDIS_SANITIZE)
     target_compile_definitions(test_dynamics_state_size PRIVATE GRANDIS_SANITIZE_BUILD=1)
 endif()
 grandis_add_test(test_dynamics_random_scenes SOURCES test_random_scenes.cpp LIBS grandis::dynamics LABELS dynamics)
+# solver::automatic (the default): its choice, its fallbacks and its accuracy over wide scenes.
+grandis_add_test(test_dynamics_automatic SOURCES test_automatic.cpp LIBS grandis::dynamics LABELS dynamics)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_dynamics_automatic PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()
 # The sweep runs 2500 scenes in Release; the sanitizer build runs a tenth of them.
 grandis_add_test(test_dynamics_sweep SOURCES test_sweep.cpp LIBS grandis::dynamics LABELS dynamics)
 if(GRANDIS_SANITIZE)

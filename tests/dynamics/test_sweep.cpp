@@ -171,6 +171,7 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
             try {
                 discharge_options t = o;
                 t.chosen = model::inertial;
+                t.method = solver::cvode_bdf;  // not the automatic path under test (dopri5 mostly)
                 t.rtol = ref_tol;
                 truth = solver.solve(c.s, c.m0, t);
                 ref_error = 10 * ref_tol;
@@ -291,7 +292,9 @@ TEST_CASE("sweep reproducer: a 2 g free discharge in a wide silo (was CV_ERR_FAI
     discharge_options o;
     o.chosen = model::automatic;
     o.rtol = c.rtol;
-    const auto r = solver.solve(c.s, c.m0, o);
+    const auto r = solver.solve(c.s, c.m0, o);  // the automatic solver
+    o.method = solver::cvode_bdf;                // the solver that failed
+    const auto bdf = solver.solve(c.s, c.m0, o);
     // Against the quasi-static quadrature and the inertial model at rtol 1e-11.
     o.chosen = model::inertial;
     o.rtol = 1e-11;
@@ -299,6 +302,7 @@ TEST_CASE("sweep reproducer: a 2 g free discharge in a wide silo (was CV_ERR_FAI
     CHECK(r.end == outcome::emptied);
     CHECK(truth.end == outcome::emptied);
     CHECK(r.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
+    CHECK(bdf.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
 }
 
 TEST_CASE("sweep reproducer: a light piston in a narrow silo (was 6e-3 off)") {
@@ -315,6 +319,7 @@ TEST_CASE("sweep reproducer: a light piston in a narrow silo (was 6e-3 off)") {
     o.rtol = c.rtol;
     const auto r = solver.solve(c.s, c.m0, o);
     o.chosen = model::inertial;
+    o.method = solver::cvode_bdf;
     o.rtol = 1e-11;
     const auto truth = solver.solve(c.s, c.m0, o);
     CHECK(r.end == outcome::emptied);

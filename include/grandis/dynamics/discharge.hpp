@@ -29,7 +29,7 @@
 namespace grandis::dynamics {
 
 /// The integration method.
-enum class solver { quadrature, cvode_bdf, cvode_adams, dopri5, rk4 };
+enum class solver { quadrature, cvode_bdf, cvode_adams, dopri5, rk4, automatic };
 /// \var solver::quadrature
 /// t(M) as the integral of dM/Q(M) (quasi-static models only)
 /// \var solver::cvode_bdf
@@ -40,8 +40,12 @@ enum class solver { quadrature, cvode_bdf, cvode_adams, dopri5, rk4 };
 /// Boost.Odeint's adaptive Dormand-Prince 5(4)
 /// \var solver::rk4
 /// classical Runge-Kutta 4 with a fixed step
+/// \var solver::automatic
+/// the cheapest accurate one for the model (the default): the quadrature for the separable
+/// models; for the inertial model dopri5 where it is not stiff, CVODE BDF where it is, each
+/// falling back on the other if it fails (discharge_result::method says which ran)
 
-/// The solver's name ("quadrature", "cvode-bdf", "cvode-adams", "dopri5", "rk4").
+/// The solver's name ("quadrature", "cvode-bdf", "cvode-adams", "dopri5", "rk4", "auto").
 inline const char* to_string(solver s) {
     switch (s) {
     case solver::quadrature: return "quadrature";
@@ -49,6 +53,7 @@ inline const char* to_string(solver s) {
     case solver::cvode_adams: return "cvode-adams";
     case solver::dopri5: return "dopri5";
     case solver::rk4: return "rk4";
+    case solver::automatic: return "auto";
     }
     return "?";
 }
@@ -63,8 +68,8 @@ enum class formulation { regular, naive };
 struct discharge_options {
     /// The model; model::automatic picks the cheapest one within rtol.
     model chosen{model::quasi_static};
-    /// The numerical method.
-    solver method{solver::cvode_bdf};
+    /// The numerical method; solver::automatic picks the cheapest accurate one for the model.
+    solver method{solver::automatic};
     /// Relative tolerance of the discharge time, in [1e-14, 0.1].
     double rtol{1e-8};
     start from{start::rest};                             ///< inertial model only
@@ -82,7 +87,8 @@ struct discharge_options {
 struct discharge_result {
     /// The model used (the choice of model::automatic, or the one requested).
     model used{model::quasi_static};
-    /// The solver used.
+    /// The solver that produced the result (never solver::automatic: the one it chose, or
+    /// the one it fell back on).
     solver method{solver::cvode_bdf};
     /// How the discharge ended: emptied, arrested, or unfinished at t_max.
     outcome end{outcome::unfinished};
@@ -124,9 +130,9 @@ public:
     discharge_result solve(const scene<double>& scene_in, double initial_mass, const discharge_options& o) {
         validate(scene_in);
         // Enumerations cast from integers (a config file, a binding): refuse what none names.
-        if (static_cast<unsigned>(o.method) > static_cast<unsigned>(solver::rk4))
+        if (static_cast<unsigned>(o.method) > static_cast<unsigned>(solver::automatic))
             throw invalid_parameter("solver", static_cast<double>(static_cast<int>(o.method)),
-                                    "0-4: quadrature, cvode-bdf, cvode-adams, dopri5, rk4");
+                                    "0-5: quadrature, cvode-bdf, cvode-adams, dopri5, rk4, auto");
         if (static_cast<unsigned>(o.chosen) > static_cast<unsigned>(model::automatic))
             throw invalid_parameter("model", static_cast<double>(static_cast<int>(o.chosen)),
                                     "0-3: quasi-static, orifice-plate, inertial, automatic");
@@ -164,12 +170,14 @@ public:
         }
         discharge_options numeric = o;
         if (m == model::inertial && o.method == solver::quadrature && o.chosen == model::automatic)
-            numeric.method = solver::cvode_bdf;  // the reference needs a separable model
+            numeric.method = solver::automatic;  // the reference needs a separable model
         else if (m == model::inertial && o.method == solver::quadrature)
             throw std::invalid_argument("solver quadrature needs a separable model (quasi-static or orifice-plate): "
                                         "the inertial model is second order in M");
-        if (o.posed == formulation::naive && (m == model::inertial || (o.method != solver::cvode_bdf &&
-                                                                       o.method != solver::cvode_adams)))
+        if (o.posed == formulation::naive && o.method == solver::automatic && m != model::inertial)
+            numeric.method = solver::cvode_bdf;  // the naive probe is a CVODE set-up
+        if (o.posed == formulation::naive && (m == model::inertial || (numeric.method != solver::cvode_bdf &&
+                                                                       numeric.method != solver::cvode_adams)))
             throw std::invalid_argument("the naive formulation exists only for CVODE and the quasi-static models");
 
         if (o.chosen == model::automatic) {
@@ -177,18 +185,58 @@ public:
             numeric.rtol = std::max(o.rtol / 10, 1e-14);
         }
         discharge_result r;
+        if (numeric.method == solver::automatic) solve_automatic(s, walters, initial_mass, m, numeric, r);
+        else dispatch(s, walters, initial_mass, m, numeric, r);
         r.used = m;
-        r.method = numeric.method;
         r.model_error_estimate = estimate;
+        return r;
+    }
+
+    /// The inertial model's step count that dopri5's stability alone would need, the
+    /// integral of the relaxation rate lambda = 2 a^2 c Q / (M/4 + M_p) over the discharge
+    /// (dt = dM/Q: 8 a^2 c ln((M0/4 + M_p)/(M_end/4 + M_p))) over dopri5's stability limit
+    /// h lambda <= 3.3. Measured on wide random scenes it matches dopri5's steps wherever it
+    /// exceeds ~1000 (the step is set by stability, not accuracy). M_end: the arrest mass,
+    /// else the stop mass of the free discharge (0 with a piston). +inf where no bound holds.
+    static double stability_steps(const inertial_system& sys, double piston_mass) {
+        const double m0 = sys.mass_scale(), a = sys.mass_per_height(), c = sys.c();
+        const double end = sys.end_mass() > 0 ? sys.end_mass() : sys.stop_level() * m0;
+        const double mp = std::max(piston_mass, 0.0);
+        const double n = 8 * a * a * c * std::log((m0 / 4 + mp) / (end / 4 + mp)) / 3.3;
+        return std::isfinite(n) ? std::max(n, 0.0) : std::numeric_limits<double>::infinity();
+    }
+    /// solver::automatic calls the inertial problem stiff where stability_steps exceeds this:
+    /// dopri5 then needs more steps than CVODE BDF takes at any rtol on the wide scenes
+    /// (BDF: 20-2000 steps; a BDF step costs about 1.5 dopri5 steps).
+    static constexpr double stiff_steps = 500;
+    /// solver::automatic's step budget for dopri5 on the inertial model: beyond it the
+    /// problem is taken for stiff and CVODE BDF solves it.
+    static constexpr long automatic_dopri5_steps = 20'000;
+    /// solver::automatic's dopri5 after a CVODE BDF failure runs only where stability_steps
+    /// is below this (about 2 s of dopri5).
+    static constexpr double fallback_dopri5_steps = 4e6;
+
+private:
+    /// The inertial model with the stop mass of its free discharge set from rtol.
+    static inertial_system make_inertial(const scene<double>& s, const stress::walters_model<double>& walters,
+                                         double initial_mass, const discharge_options& o) {
+        inertial_system sys(s, walters, initial_mass, o.from);
+        // Stop short of the singular end of a free discharge: the closed-form tail's
+        // relative error is O(fraction^1.5) of the discharge time (docs/dynamics.md).
+        // The tail takes H linear, H'(0) M: the stop mass is also that fraction of the
+        // decay mass of H, below which H bends (a tall column: M_x << M0).
+        const double mx = sys.head().decay_mass();
+        const double depth = std::isfinite(mx) ? std::min(1.0, mx / initial_mass) : 1.0;
+        sys.set_stop_mass_fraction(0.1 * std::pow(o.rtol, 2.0 / 3.0) * depth);
+        return sys;
+    }
+
+    /// One solve of model m with numeric.method (not automatic).
+    void dispatch(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass, model m,
+                  const discharge_options& numeric, discharge_result& r) {
+        r.method = numeric.method;
         if (m == model::inertial) {
-            inertial_system sys(s, walters, initial_mass, numeric.from);
-            // Stop short of the singular end of a free discharge: the closed-form tail's
-            // relative error is O(fraction^1.5) of the discharge time (docs/dynamics.md).
-            // The tail takes H linear, H'(0) M: the stop mass is also that fraction of the
-            // decay mass of H, below which H bends (a tall column: M_x << M0).
-            const double mx = sys.head().decay_mass();
-            const double depth = std::isfinite(mx) ? std::min(1.0, mx / initial_mass) : 1.0;
-            sys.set_stop_mass_fraction(0.1 * std::pow(numeric.rtol, 2.0 / 3.0) * depth);
+            const inertial_system sys = make_inertial(s, walters, initial_mass, numeric);
             run(sys, s, walters, initial_mass, numeric, r);
         } else if (numeric.method == solver::quadrature) {
             run_quadrature(s, walters, initial_mass, m == model::orifice_plate, numeric, r);
@@ -199,8 +247,59 @@ public:
             quasi_static_system sys(s, walters, initial_mass, m == model::orifice_plate);
             run(sys, s, walters, initial_mass, numeric, r);
         }
-        return r;
     }
+
+    /// solver::automatic: the quadrature for the separable models (dopri5 if it fails); for
+    /// the inertial model dopri5 within automatic_dopri5_steps where stability_steps says it
+    /// is not stiff, else (or when dopri5 fails or runs out of steps) CVODE BDF, and dopri5
+    /// without a step budget when BDF fails. A failure of every one names each.
+    void solve_automatic(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
+                         model m, const discharge_options& numeric, discharge_result& out) {
+        auto attempt = [&](solver method, long dopri5_steps, std::string& why) {
+            discharge_options o = numeric;
+            o.method = method;
+            discharge_result r;
+            const long kept = dopri5_max_steps_;
+            dopri5_max_steps_ = dopri5_steps;
+            try {
+                dispatch(s, walters, initial_mass, m, o, r);
+            } catch (const solver_failure& e) {
+                dopri5_max_steps_ = kept;
+                if (!why.empty()) why += "; ";
+                why += e.what();
+                return false;
+            }
+            dopri5_max_steps_ = kept;
+            out = std::move(r);
+            return true;
+        };
+        std::string why;
+        if (m != model::inertial) {
+            if (attempt(solver::quadrature, dopri5_max_steps_, why) || attempt(solver::dopri5, dopri5_max_steps_, why))
+                return;
+            throw automatic_failure(why);
+        }
+        const inertial_system probe = make_inertial(s, walters, initial_mass, numeric);
+        const double predicted = stability_steps(probe, s.piston_mass);
+        const bool stiff = !(predicted <= stiff_steps);
+        bool dopri5_budget_only = false;  // dopri5 stopped by the budget alone (worth a full run)
+        if (!stiff) {
+            if (attempt(solver::dopri5, automatic_dopri5_steps, why)) return;
+            dopri5_budget_only = why.find(too_many_steps_marker) != std::string::npos;
+        }
+        if (attempt(solver::cvode_bdf, dopri5_max_steps_, why)) return;
+        // dopri5 after BDF, unless stability alone would take it past fallback_dopri5_steps
+        // (seconds of work bound to end in its step limit).
+        if (stiff && !(predicted <= fallback_dopri5_steps)) {
+            why += "; dopri5 not tried: its stability bound alone needs ";
+            why += grandis::detail::fmt(predicted);
+            why += " steps (the problem is stiff); try a larger rtol";
+        } else if ((stiff || dopri5_budget_only) && attempt(solver::dopri5, dopri5_max_steps_, why))
+            return;
+        throw automatic_failure(why);
+    }
+
+public:
 
     /// The continuum model's range for the column: at least one grain (rho pi d^3 / 6) and a
     /// column height M0 / (rho_b A_s) of at most 1e12 m (beyond, H and the time scale leave
@@ -209,9 +308,12 @@ public:
         const double grain = s.grains.material_density * math::pi<double>() * std::pow(s.grains.diameter, 3) / 6;
         const double per_height = bulk_density(s) * silo_area(s);
         const double top = 1e12 * per_height;
-        const std::string range = "[" + grandis::detail::fmt(grain) + ", " + grandis::detail::fmt(top) +
-                                  "] kg: at least one grain (rho pi d^3 / 6) and a column height M0 / (rho_b A_s) "
-                                  "of at most 1e12 m";
+        // appended piece by piece: "literal" + std::string trips GCC 12's -Wrestrict (a false positive)
+        std::string range = "[";
+        range += grandis::detail::fmt(grain);
+        range += ", ";
+        range += grandis::detail::fmt(top);
+        range += "] kg: at least one grain (rho pi d^3 / 6) and a column height M0 / (rho_b A_s) of at most 1e12 m";
         if (!(initial_mass >= grain) || !(initial_mass <= top)) throw invalid_parameter("initial_mass", initial_mass, range);
     }
 
@@ -340,6 +442,8 @@ public:
         constexpr std::size_t N = System::state_size;
         if (o.method == solver::quadrature)
             throw std::invalid_argument("run: the quadrature solver integrates no ODE; use solve()");
+        if (o.method == solver::automatic)
+            throw std::invalid_argument("run: solver::automatic chooses among solve()'s solvers; name one here");
         state<N> y0{};
         const bool flowing = sys.initial_state(y0);
         const auto p0 = sys.physical(y0);
@@ -426,9 +530,10 @@ public:
                 throw solver_failure(cvode_failure_text(o.method, e, cvode_for<N>(o.method).time()));
             }
             break;
-        case solver::dopri5: tr = integrate_dopri5(sys, st); break;
+        case solver::dopri5: tr = integrate_dopri5(sys, st, dopri5_max_steps_); break;
         case solver::rk4: tr = integrate_rk4(sys, st); break;
-        case solver::quadrature: break;  // handled by the caller
+        case solver::quadrature:
+        case solver::automatic: break;  // handled by the caller
         }
         if (N >= 2 && System::second_order && tr.event == 1) {
             // The flow can only stop where the bracket H vanishes (quasi-static: s^2 = H) or is
@@ -573,6 +678,17 @@ private:
     static constexpr double knee_decays = 40;
     /// atol of the O(1) scaled state as a fraction of rtol.
     static constexpr double atol_fraction = 1e-2;
+
+    /// The failure of every solver solver::automatic tried, each in its own words.
+    static solver_failure automatic_failure(const std::string& why) {
+        std::string text = "auto: every solver failed: ";
+        text += why;
+        return solver_failure(text);
+    }
+    /// dopri5's step limit in run() (solve_automatic lowers it while it tries dopri5).
+    long dopri5_max_steps_{20'000'000};
+    /// The words of dopri5's step-limit failure (integrate_dopri5).
+    static constexpr const char* too_many_steps_marker = "dopri5: more than ";
 
     /// The CVODE integrators, by (0: BDF, 1: Adams; the state size).
     std::map<std::pair<int, std::size_t>, std::unique_ptr<cvode::integrator>> cvode_;
