@@ -125,6 +125,7 @@ static int run(int argc, char** argv) {
         const auto ref = make_reference(c);
         std::vector<solver> solvers = {solver::cvode_bdf, solver::cvode_adams, solver::dopri5, solver::rk4};
         if (c.m != model::inertial) solvers.insert(solvers.begin(), solver::quadrature);
+        solvers.push_back(solver::automatic);  // the default: its own curve ("auto"), whatever it picks
         for (auto method : solvers) {
             for (double rtol : {1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12}) {
                 if (method == solver::rk4 && rtol < 1e-10) continue;
