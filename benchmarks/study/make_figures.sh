@@ -1,6 +1,8 @@
 #!/bin/bash
 # The validation study's figures from its committed points (no DEM run): grandis report
-# writes the tables, fits.json and results.md into docs/figures/study, gnuplot draws them.
+# writes the tables, fits.json and results.md into docs/figures/study (the study at
+# Y = 7e8 Pa) and docs/figures/paper_material (the paper's Y = 7e7 Pa, compared with the
+# first as its twin), gnuplot draws them.
 # From the repository root, after building: bash benchmarks/study/make_figures.sh
 # The program: $GRANDIS_BIN if set, else build/release/bin/grandis, else build/bin/grandis,
 # else grandis on the PATH (find_grandis.sh).
@@ -8,4 +10,7 @@ set -euo pipefail
 source "$(dirname "$0")/find_grandis.sh"
 cd "$root"
 "$bin" report --study benchmarks/study/results --out docs/figures/study
-cd docs/figures/study && gnuplot study.gp
+(cd docs/figures/study && gnuplot study.gp)
+# the paper's material (Y = 7e7 Pa), compared with the stiff study above as its twin
+"$bin" report --study benchmarks/study/paper_material --out docs/figures/paper_material --twin benchmarks/study/results
+(cd docs/figures/paper_material && gnuplot stiffness.gp)

@@ -7,6 +7,8 @@
 // Eq. (eq:scaling) (analysis::fit_chi); the theory's curves are the library's closed
 // forms and its dynamics for the same scenes. Writes CSV files, fits.json and nothing
 // else; docs/figures/study/study.gp draws them (benchmarks/study/make_figures.sh runs both).
+#include <unistd.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -75,10 +77,11 @@ struct point {
     std::vector<double> q_at_height;
 };
 
-/// The column heights h / D_s at which the measured rates are compared: 0.75 D_s, in the
-/// final stage and above the 4 d at which the study's forced runs end on every silo of
-/// 8-30 mm, and 1.5 D_s, where the rise is under way.
-const std::vector<double> heights{0.75, 1.5};
+/// The column heights h / D_s at which the measured rates are compared: 1 D_s, about one
+/// decay mass above the base on every silo of the study (M_decay ~ rho_b D_s^3), in the
+/// final stage; and 1.5 D_s, higher in the rise. Lower heights are not resolved at high P:
+/// a window of 0.05 s at 37 g/s spans 0.9 D_s of the 12 mm silo's column.
+const std::vector<double> heights{1.0, 1.5};
 
 std::vector<std::string> split(const std::string& line) {
     std::vector<std::string> out;
@@ -1055,8 +1058,8 @@ int run_report(int argc, char** argv) {
         opt.add("low-pressure", low_pressure, "Pa", "Peng et al.'s linear law is fitted on 0 < P <= this");
         std::string twin_dir;
         opt.add("twin", twin_dir, "DIR",
-                "a second study of the same scenes (another material or code): its report goes to --out/twin, and results.md "
-                "compares the two (ratios of the seed means with Welch intervals, differences of the exponents)");
+                "a second study of the same scenes (another material or code): results.md compares the two (ratios of the "
+                "seed means with Welch intervals, differences of the exponents)");
         if (!opt.parse(argc, argv)) return 0;
         if (study_dir.empty()) throw cli::usage_error("flag --study: a study folder is required");
         if (out_dir.empty()) throw cli::usage_error("flag --out: an output folder is required");
@@ -1081,20 +1084,23 @@ int run_report(int argc, char** argv) {
             write_report(rq);
             return 0;
         }
-        // the twin first (into --out/twin); a refused main study leaves nothing the run made
+        // the twin first, its own files in a scratch folder (its study has its own report);
+        // a refused main study leaves nothing the run made
         std::error_code ec;
         const bool out_existed = fs::exists(out_dir, ec);
         report_request tq = rq;
         tq.study_dir = twin_dir;
-        tq.out_dir = (fs::path(out_dir) / "twin").string();
+        tq.out_dir = (fs::temp_directory_path() / ("grandis-report-twin-" + std::to_string(::getpid()))).string();
         tq.print = false;
         try {
             const report_output twin = write_report(tq);
+            fs::remove_all(tq.out_dir, ec);
             rq.twin = &twin;
             rq.twin_dir = twin_dir;
             write_report(rq);
         } catch (...) {
-            fs::remove_all(out_existed ? fs::path(tq.out_dir) : fs::path(out_dir), ec);
+            fs::remove_all(tq.out_dir, ec);
+            if (!out_existed) fs::remove_all(out_dir, ec);
             throw;
         }
         return 0;

@@ -290,12 +290,12 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
         const double half_new = std::stod(sc[column(sh, "Q_end_prediction_upper_kg_per_s")]) - mean;
         CHECK(half_new == rel(2 * half_mean).epsilon(1e-6));
         if (P == 0) continue;
-        // the measured rate at 0.75 D_s is the synthetic law's there (noise of a few per cent)
+        // the measured rate at 1 D_s is the synthetic law's there (noise of a few per cent)
         const double de = orifice_diameter - k_beverloo * grain_diameter;
         const double q_end = chi_true * std::sqrt(rho_b * P) * de * de * de / silo_diameter;
         const grandis::flow::exponential_rate<double> law{free_rate_glass, q_end, decay_mass};
-        const double Mh = 0.75 * silo_diameter * rho_b * area;
-        CHECK(std::stod(sc[column(sh, "Q_at_0.75_Ds_mean_kg_per_s")]) == rel(law(Mh)).epsilon(0.05));
+        const double Mh = 1.0 * silo_diameter * rho_b * area;
+        CHECK(std::stod(sc[column(sh, "Q_at_1_Ds_mean_kg_per_s")]) == rel(law(Mh)).epsilon(0.05));
         // the fastest measured windows lie below the law's end: an extrapolation factor above 1
         CHECK(std::stod(sc[column(sh, "Q_end_over_Q_fast3_mean")]) > 1.0);
     }
@@ -305,7 +305,7 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
     CHECK(md.find("| g12 | 40 | 3, 3 | 1 [") != std::string::npos);
     CHECK(md.find("| Q_end vs P | ") != std::string::npos);
     CHECK(md.find("| 0 [-") != std::string::npos);
-    CHECK(fs::exists(out / "twin" / "results.md"));
+    CHECK(!fs::exists(out / "twin"));
     // a stray JSON file is left out with a note; a point without a bulk density is listed as left out
     std::ofstream(dir / "points" / "notes.json") << "{\"comment\": \"not a point\"}\n";
     write_point(dir / "points", "g12", 2500, 6e4, 1, free_rate_glass, rng, 0, "no_bulk");
