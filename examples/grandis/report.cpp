@@ -306,6 +306,14 @@ double theory_exponent(const std::function<double(double)>& y, double x_lo, doub
     return std::log(y(x_hi) / y(x_lo)) / std::log(x_hi / x_lo);
 }
 
+/// A height in D_s as it stands in a column name: "1", "1p5" (a '.' would not survive
+/// numpy.genfromtxt's names).
+std::string height_tag(double h) {
+    std::string t = fmt(h);
+    std::replace(t.begin(), t.end(), '.', 'p');
+    return t;
+}
+
 /// A sweep's measured rates (Q at fixed h / D_s) and extrapolation factors, fitted as
 /// power laws beside the fitted Q_end's: the measured side of each law.
 struct measured_series {
@@ -322,11 +330,11 @@ struct measured_series {
             extrapolation.push_back(p.extrapolation);
         }
     }
-    /// Adds "Q_at_<h>_Ds" and "Q_end_over_Q_fast3" power laws to `j` and their rows.
+    /// Adds "Q_at_<h>_Ds" (height_tag) and "Q_end_over_Q_fast3" power laws to `j` and their rows.
     void fit(cli::json_object& j, std::vector<exponent_row>& rows, const std::string& figure, const std::string& symbol,
              double paper, double theory) const {
         for (std::size_t k = 0; k < heights.size(); ++k)
-            j.add("Q_at_" + fmt(heights[k]) + "_Ds",
+            j.add("Q_at_" + height_tag(heights[k]) + "_Ds",
                   power_json(x[k], q[k], paper, theory, rows, figure,
                              "Q(h = " + fmt(heights[k]) + " D_s) vs " + symbol + " (measured)"));
         j.add("Q_end_over_Q_fast3", power_json(xe, extrapolation, 0.0, 0.0, rows, figure,
@@ -395,7 +403,7 @@ void write_scenes_csv(const fs::path& path, const std::vector<scene_group>& scen
     head("M_decay", "_kg");
     head("Q_fast3", "_kg_per_s");
     head("Q_end_over_Q_fast3", "");
-    for (double h : heights) head("Q_at_" + fmt(h) + "_Ds", "_kg_per_s");
+    for (double h : heights) head("Q_at_" + height_tag(h) + "_Ds", "_kg_per_s");
     f << '\n';
     auto row = [&](const analysis::replicate_summary& r) {
         const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -593,7 +601,7 @@ report_output write_report(const report_request& rq) {
              "theory_Q_end_kg_per_s,empirical_Q_end_kg_per_s,empirical_valid_flag,beverloo_Q_kg_per_s,"
              "Q_ini_window_half_range_kg_per_s,Q_end_window_half_range_kg_per_s,window_fits_count,window_fits_converged_count,window_s,"
              "Q_fast3_kg_per_s,Q_end_over_Q_fast3";
-        for (double h : heights) f << ",Q_at_" << fmt(h) << "_Ds_kg_per_s";
+        for (double h : heights) f << ",Q_at_" << height_tag(h) << "_Ds_kg_per_s";
         f << '\n';
         for (const auto& p : pts) {
             f << p.id << ',' << p.geometry << ',' << p.seed << ',' << p.outcome << ',' << p.s.silo.silo_diameter << ','

@@ -29,7 +29,7 @@ set title "measured Q at fixed column heights h"
 set yrange [2:30]
 plot stiff using (P(0)):(sel(1e3 * column("Q_at_1_Ds_kg_per_s"))) with points pt 5 ps 0.9 lc rgb "#d95f02" title "h = 1 D_s, Y = 7e8 Pa", \
      soft using (P(0)):(sel(1e3 * column("Q_at_1_Ds_kg_per_s"))) with points pt 7 ps 0.9 lc rgb "#1b9e77" title "h = 1 D_s, Y = 7e7 Pa", \
-     stiff using (P(0)):(sel(1e3 * column("Q_at_1.5_Ds_kg_per_s"))) with points pt 4 ps 0.9 lc rgb "#7570b3" title "h = 1.5 D_s, Y = 7e8 Pa", \
-     soft using (P(0)):(sel(1e3 * column("Q_at_1.5_Ds_kg_per_s"))) with points pt 6 ps 0.9 lc rgb "#e7298a" title "h = 1.5 D_s, Y = 7e7 Pa", \
+     stiff using (P(0)):(sel(1e3 * column("Q_at_1p5_Ds_kg_per_s"))) with points pt 4 ps 0.9 lc rgb "#7570b3" title "h = 1.5 D_s, Y = 7e8 Pa", \
+     soft using (P(0)):(sel(1e3 * column("Q_at_1p5_Ds_kg_per_s"))) with points pt 6 ps 0.9 lc rgb "#e7298a" title "h = 1.5 D_s, Y = 7e7 Pa", \
      [10:120] 7.5 * (x / 40.0)**0.5 with lines dt 2 lc rgb "#555555" title "P^{1/2}"
 unset multiplot
