@@ -36,11 +36,13 @@ forced_M_last = STATS_min
 fit_Q(m) = (forced_Q_end - forced_Q_ini) * exp(-m / forced_M_decay) + forced_Q_ini
 set samples 200
 # the free discharge, once it exists: its windows and Q_free (the study's mean of the windows with M >= 0.25 M0)
-free_b = have_free ? sprintf(', "p30_Mp0_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 6 ps 0.6 lc rgb "#1b9e77" title "free, windows (95 %%)", %.6g with lines lw 2 lc rgb "#1b9e77" title "Q_{free} %.2f [%.2f, %.2f] g/s; Q_{end} / Q_{free} = %.2f"', Q_free, Q_free, Q_free_lo, Q_free_hi, forced_Q_end_over_Q_free) : ""
-plot "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows (95 %)", \
-     [forced_M_last:39.4] fit_Q(x) with lines lw 2 lc rgb "#7f2704" \
-        title sprintf("fit: Q_{ini} %.2f [%.2f, %.2f], Q_{end} %.1f [%.1f, %.1f] g/s, M_{decay} %.1f g", forced_Q_ini, forced_Q_ini_lo, forced_Q_ini_hi, forced_Q_end, forced_Q_end_lo, forced_Q_end_hi, forced_M_decay), \
-     [0:forced_M_last] fit_Q(x) with lines lw 2 dt 2 lc rgb "#7f2704" title "the fit beyond the last window (Q_{end}: its limit at M = 0)", \
+# a fitted Q_end (the exponential fit identified) gives Q_end / Q_free; without one, neither is drawn
+fitted = forced_Q_end == forced_Q_end
+ratio_text = fitted ? sprintf("; Q_{end} / Q_{free} = %.2f", forced_Q_end / Q_free) : ""
+free_b = have_free ? sprintf(', "p30_Mp0_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 6 ps 0.6 lc rgb "#1b9e77" title "free, windows (95 %%)", %.6g with lines lw 2 lc rgb "#1b9e77" title "Q_{free} %.2f [%.2f, %.2f] g/s%s"', Q_free, Q_free, Q_free_lo, Q_free_hi, ratio_text) : ""
+fit_b = fitted ? sprintf(', [forced_M_last:39.4] fit_Q(x) with lines lw 2 lc rgb "#7f2704" title "fit: Q_{ini} %.2f [%.2f, %.2f], Q_{end} %.1f [%.1f, %.1f] g/s, M_{decay} %.1f g", [0:forced_M_last] fit_Q(x) with lines lw 2 dt 2 lc rgb "#7f2704" title "the fit beyond the last window (Q_{end}: its limit at M = 0)"', forced_Q_ini, forced_Q_ini_lo, forced_Q_ini_hi, forced_Q_end, forced_Q_end_lo, forced_Q_end_hi, forced_M_decay) \
+               : ', NaN with lines lw 2 lc rgb "#7f2704" title "exponential fit not identifiable: M_{decay} beyond the measured column"'
+plot "p30_Mp6.12466_s1.fit.csv" skip 1 using ($2 * 1000):($3 * 1000):($4 * 1000 * 1.96) with yerrorbars pt 7 ps 0.6 lc rgb "#d95f02" title "85 kPa, windows (95 %)" @fit_b, \
      forced_empirical_Q_end with lines dt 2 lw 1.5 lc rgb "#1f78b4" title sprintf("Q_{end}, Eq. (eq:scaling), chi = 0.25: %.2f g/s", forced_empirical_Q_end), \
      forced_empirical_Q_end * study_chi / 0.25 with lines dt 4 lw 1.5 lc rgb "#1f78b4" title sprintf("the same, the study's chi = %.3f: %.2f g/s", study_chi, forced_empirical_Q_end * study_chi / 0.25), \
      forced_beverloo with lines dt 3 lc rgb "#555555" title sprintf("Beverloo: %.2f g/s (the theory's Q_{end}, %.1f g/s, is off the scale)", forced_beverloo, forced_theory_Q_end) @free_b
