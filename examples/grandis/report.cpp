@@ -561,7 +561,7 @@ report_output write_report(const report_request& rq) {
     for (const auto& p : pts)
         if (p.geometry == reference) {
             if (!ref) ref = &p;
-            if (p.pressure == 0) free_ref.push_back(&p);
+            if (p.pressure == 0 && p.outcome != "clogged") free_ref.push_back(&p);  // a clogged seed has no rate
         }
     if (!ref) throw cli::usage_error("flag --reference: no finished point of the geometry '" + reference + "'");
     if (free_ref.empty()) throw cli::usage_error("flag --reference: the geometry '" + reference + "' has no finished free discharge (P = 0): Q_free is needed");

@@ -56,7 +56,8 @@ std::string hex64(std::uint64_t h) {
 // threads: the point's OpenMP threads as grandis study records them (0: not recorded, as
 // in points written before the field existed)
 // damage: "" a sound point; "cell" a CSV cell that is no number (sealed as it is);
-// "no_bulk" the bulk density null, as grandis study writes it for a column too short to measure
+// "no_bulk" the bulk density null, as grandis study writes it for a column too short to measure;
+// "clogged" the outcome clogged (its rate is no rate of the scene)
 void write_point(const fs::path& points, const std::string& geometry, double rho, double pressure, int seed, double free_rate,
                  std::mt19937_64& rng, int threads = 0, const std::string& damage = "") {
     const double area = M_PI * silo_diameter * silo_diameter / 4, rho_b = phi * rho;
@@ -84,7 +85,7 @@ void write_point(const fs::path& points, const std::string& geometry, double rho
     j << "{\"format\": \"grandis-study-point 1\", \"id\": \"" << id << "\", \"geometry\": \"" << geometry << "\", \"scene\": {\"Ds_m\": "
       << silo_diameter << ", \"Do_m\": " << orifice_diameter << ", \"d_m\": " << grain_diameter << ", \"rho_kg_per_m3\": " << rho
       << ", \"Mp_kg\": " << mp << ", \"P_Pa\": " << pressure << ", \"grains\": 7000, \"seed\": " << seed
-      << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (pressure > 0 ? "piston_down" : "emptied")
+      << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (damage == "clogged" ? "clogged" : pressure > 0 ? "piston_down" : "emptied")
       << "\", \"wall_time_s\": 600, " << (threads ? "\"threads\": " + std::to_string(threads) + ", " : std::string())
       << "\"column_wall_time_s\": 0.05, \"bulk_density_kg_per_m3\": " << (damage == "no_bulk" ? std::string("null") : std::to_string(rho_b))
       << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
@@ -266,6 +267,8 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
         write_point(dir / "points", "g12", 2500, 0, seed, free_rate_glass * (1 + 0.02 * (seed - 2)), rng);
         for (double P : {2e4, 4e4, 8e4}) write_point(dir / "points", "g12", 2500, P, seed, free_rate_glass, rng);
     }
+    // a clogged free discharge at twice the rate: left out of Q_free and of the scene
+    write_point(dir / "points", "g12", 2500, 0, 4, 2 * free_rate_glass, rng, 0, "clogged");
     const fs::path out = dir / "figures";
     const auto r = run("report --study " + dir.string() + " --out " + out.string() + " --twin " + dir.string());
     CAPTURE(r.err);
@@ -274,6 +277,9 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
     const auto points = csv_rows(out / "points.csv", ph);
     const auto scenes = csv_rows(out / "scenes.csv", sh);
     REQUIRE(scenes.size() == 4);
+    const std::string fits = read(out / "fits.json");
+    CHECK(json_number(object(fits, "Q_free_kg_per_s"), "seeds") == 3);
+    CHECK(json_number(object(fits, "Q_free_kg_per_s"), "value") == rel(free_rate_glass).epsilon(0.02));
     const double area = M_PI * silo_diameter * silo_diameter / 4, rho_b = phi * 2500;
     for (const auto& sc : scenes) {
         const double P = std::stod(sc[column(sh, "P_Pa")]);
@@ -282,7 +288,8 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
         // the scene's mean is the mean of its points' values (two outputs, two code paths)
         double sum = 0;
         for (const auto& p : points)
-            if (std::stod(p[column(ph, "P_Pa")]) == P) sum += std::stod(p[column(ph, "Q_end_kg_per_s")]) / 3;
+            if (std::stod(p[column(ph, "P_Pa")]) == P && p[column(ph, "outcome")] != "clogged")
+                sum += std::stod(p[column(ph, "Q_end_kg_per_s")]) / 3;
         CHECK(std::stod(sc[column(sh, "Q_end_mean_kg_per_s")]) == rel(sum).epsilon(1e-8));
         // n = 3: the new seed's interval is sqrt(1 + n) = 2 times the mean's
         const double mean = std::stod(sc[column(sh, "Q_end_mean_kg_per_s")]);
