@@ -36,11 +36,15 @@ struct replicate_summary {
     std::size_t count{0};          ///< n, the replicates
     double mean{0};                ///< their mean
     double standard_deviation{0};  ///< s, the sample standard deviation (n - 1 in the denominator)
-    /// mean -+ t_{n-1} s / sqrt(n): the 95 % interval of the scene's mean
-    double mean_lower{std::numeric_limits<double>::quiet_NaN()}, mean_upper{std::numeric_limits<double>::quiet_NaN()};
-    /// mean -+ t_{n-1} s sqrt(1 + 1/n): the 95 % interval for one more replicate (a new seed)
-    double prediction_lower{std::numeric_limits<double>::quiet_NaN()},
-        prediction_upper{std::numeric_limits<double>::quiet_NaN()};
+    /// mean - t_{n-1} s / sqrt(n): the lower end of the 95 % interval of the scene's mean
+    double mean_lower{std::numeric_limits<double>::quiet_NaN()};
+    /// mean + t_{n-1} s / sqrt(n): the upper end of the 95 % interval of the scene's mean
+    double mean_upper{std::numeric_limits<double>::quiet_NaN()};
+    /// mean - t_{n-1} s sqrt(1 + 1/n): the lower end of the 95 % interval for one more
+    /// replicate (a new seed)
+    double prediction_lower{std::numeric_limits<double>::quiet_NaN()};
+    /// mean + t_{n-1} s sqrt(1 + 1/n): the upper end of the 95 % interval for a new seed
+    double prediction_upper{std::numeric_limits<double>::quiet_NaN()};
 };
 
 /// Mean, standard deviation, the 95 % interval of the mean and the 95 % prediction
@@ -72,7 +76,8 @@ inline replicate_summary summarize_replicates(std::span<const double> values) {
 /// mean(a) / mean(b) with a 95 % interval (welch_ratio).
 struct ratio_interval {
     double value{0};               ///< mean(a) / mean(b)
-    double lower{0}, upper{0};     ///< 95 % interval
+    double lower{0};               ///< lower end of the 95 % interval
+    double upper{0};               ///< upper end of the 95 % interval
     double degrees_of_freedom{0};  ///< Welch-Satterthwaite's
 };
 
