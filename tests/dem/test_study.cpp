@@ -364,13 +364,18 @@ TEST_CASE("the committed study files parse, and the committed points are finishe
     for (const auto& e : fs::directory_iterator(studies)) {
         if (e.path().extension() != ".study") continue;
         ++files;
-        const bool stiffness = e.path().stem() == "stiffness_check";
-        const fs::path committed = studies / (stiffness ? "stiffness" : "results") / "points";
+        // a study file's points: its own folder where it has one (paper_material, paper_silo),
+        // stiffness_check's in stiffness/, the figure files' in results/
+        const std::string stem = e.path().stem().string();
+        const fs::path own = studies / stem / "points";
+        const fs::path committed = fs::is_directory(own)                ? own
+                                   : stem == "stiffness_check"           ? studies / "stiffness" / "points"
+                                                                         : studies / "results" / "points";
         const fs::path out = root / e.path().stem();
         fs::create_directories(out / "points");
         for (const auto& p : fs::directory_iterator(committed)) {
             fs::copy_file(p.path(), out / "points" / p.path().filename());
-            if (p.path().extension() == ".json") listed.emplace(p.path().stem().string(), false);
+            if (p.path().extension() == ".json") listed.emplace((committed / p.path().stem()).string(), false);
         }
         const auto r = run_program(GRANDIS_CLI, "study --file " + e.path().string() + " --out " + out.string() + " --plan");
         INFO(e.path().filename().string() << ": " << r.err);
@@ -387,7 +392,7 @@ TEST_CASE("the committed study files parse, and the committed points are finishe
             if (fs::exists(committed / (id + ".json"))) {
                 INFO(id);
                 CHECK(state == "finished");
-                listed[id] = true;
+                listed[(committed / id).string()] = true;
                 ++committed_listed;
             }
         }
