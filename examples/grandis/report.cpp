@@ -342,6 +342,44 @@ struct measured_series {
     }
 };
 
+/// A clogged point: the flow stopped with grains over the orifice.
+struct clog_record {
+    std::string id, geometry;
+    double pressure{0};
+    double discharged_fraction{0};  ///< of M0, when the flow stopped
+};
+
+/// The clogged points, and each scene's clog fraction with Clopper and Pearson's 95 %
+/// interval over its runs (seeds); a clog with at least 5 % of M0 discharged is mid-flow.
+std::string clogging_markdown(const std::vector<clog_record>& clogs, const std::vector<point>& pts) {
+    std::map<std::pair<std::string, double>, std::pair<std::size_t, std::size_t>> runs;  // scene -> (runs, clogs)
+    std::map<std::pair<std::string, double>, std::size_t> mid_flow;
+    for (const auto& p : pts)
+        if (p.outcome != "clogged") ++runs[{p.geometry, p.pressure}].first;
+    for (const auto& c : clogs) {
+        auto& r = runs[{c.geometry, c.pressure}];
+        ++r.first;
+        ++r.second;
+        mid_flow[{c.geometry, c.pressure}] += c.discharged_fraction >= 0.05;
+    }
+    std::ostringstream f;
+    f << "## Clogged\n\nThese points clogged (the flow stopped with grains over the orifice); they have no rate and are "
+         "left out of every figure and fit: ";
+    for (std::size_t i = 0; i < clogs.size(); ++i)
+        f << (i ? ", " : "") << clogs[i].id << " (after " << fmt(100 * clogs[i].discharged_fraction, 3) << " % of M0)";
+    f << ".\n\nThe clog fraction of each scene with a clog, over its runs (95 %: Clopper-Pearson; mid-flow: at least 5 % "
+         "of M0 out before the arch):\n\n| geometry | P (kPa) | runs | clogged | mid-flow | fraction (95 %) |\n"
+         "|---|---|---|---|---|---|\n";
+    for (const auto& [scene, r] : runs) {
+        if (r.second == 0) continue;
+        const auto cp = analysis::clopper_pearson(r.second, r.first);
+        f << "| " << scene.first << " | " << fmt(scene.second / 1e3) << " | " << r.first << " | " << r.second << " | "
+          << mid_flow[scene] << " | " << fmt(cp.value, 2) << " [" << fmt(cp.lower, 2) << ", " << fmt(cp.upper, 2) << "] |\n";
+    }
+    f << "\n";
+    return f.str();
+}
+
 /// One scene (geometry and pressure) over its seeds.
 struct scene_group {
     std::string geometry;
@@ -529,6 +567,7 @@ report_output write_report(const report_request& rq) {
     const auto owned_points = std::make_shared<std::vector<point>>();
     std::vector<point>& pts = *owned_points;
     std::vector<std::string> left_out;  // finished points without what a fit needs, and why
+    std::vector<clog_record> clogs;      // every clogged point, analysed or not
     for (const auto& f : files) {
         {
             // not a study point (a stray JSON file), or a point whose column was too short
@@ -545,6 +584,17 @@ report_output write_report(const report_request& rq) {
             }
         }
         pts.push_back(read_point(f));
+        if (pts.back().outcome == "clogged") {
+            const auto& c = pts.back();
+            clogs.push_back({c.id, c.geometry, c.pressure, (c.M.front() - c.M.back()) / c.M.front()});
+            // a clog at the unplugging leaves no rate to analyse: the point is in the clog table only
+            try {
+                analyse(pts.back(), o);
+            } catch (const std::exception&) {
+                pts.pop_back();
+            }
+            continue;
+        }
         try {
             analyse(pts.back(), o);
         } catch (const invalid_parameter& e) {
@@ -906,15 +956,7 @@ report_output write_report(const report_request& rq) {
             for (std::size_t i = 0; i < left_out.size(); ++i) f << (i ? "; " : "") << left_out[i];
             f << ".\n\n";
         }
-        {
-            std::string clogged;
-            for (const auto& p : pts)
-                if (p.outcome == "clogged") clogged += (clogged.empty() ? "" : ", ") + p.id;
-            if (!clogged.empty())
-                f << "## Clogged\n\nThese points clogged (the flow stopped with grains in the silo); they have no rate and "
-                     "are left out of every figure and fit: "
-                  << clogged << ".\n\n";
-        }
+        if (!clogs.empty()) f << clogging_markdown(clogs, pts);
         f << "## Points\n\n"
           << "Q_ini, Q_end: the exponential fit's at windows of " << fmt(o.window) << " s"
           << (o.min_windows > 0 ? " (shorter where fewer than " + std::to_string(o.min_windows) +

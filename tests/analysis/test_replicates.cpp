@@ -93,3 +93,35 @@ TEST_CASE("replicates: the Welch ratio of means covers the true ratio at about 9
     CHECK_THROWS_AS(an::welch_ratio(std::vector<double>{1.0}, x), grandis::invalid_parameter);
     CHECK_THROWS_AS(an::welch_ratio(std::vector<double>{-1.0, -2.0}, x), grandis::invalid_parameter);
 }
+
+TEST_CASE("replicates: Clopper-Pearson intervals match a table and cover at least 95 %") {
+    // Reference values computed elsewhere, by bisection on the exact binomial sums in Python
+    // (the p where P(X >= k) = 0.025 and where P(X <= k) = 0.025), not from beta quantiles.
+    const auto a = an::clopper_pearson(3, 9);
+    CHECK(a.value == rel(1.0 / 3));
+    CHECK(a.lower == rel(0.074855).epsilon(1e-4));
+    CHECK(a.upper == rel(0.700705).epsilon(1e-4));
+    const auto b = an::clopper_pearson(5, 10);
+    CHECK(b.lower == rel(0.187086).epsilon(1e-4));
+    CHECK(b.upper == rel(0.812914).epsilon(1e-4));
+    const auto none = an::clopper_pearson(0, 10), all = an::clopper_pearson(10, 10);
+    CHECK(none.lower == 0.0);
+    CHECK(none.upper == rel(0.308497).epsilon(1e-4));  // 1 - 0.025^(1/10)
+    CHECK(all.lower == rel(0.691503).epsilon(1e-4));
+    CHECK(all.upper == 1.0);
+    // coverage at least 95 % (it is exact, hence conservative) over seeded fractions and sizes
+    std::mt19937_64 rng(91);
+    std::uniform_real_distribution<double> u(0, 1);
+    const int trials = 20000;
+    int cover = 0;
+    for (int t = 0; t < trials; ++t) {
+        const double p = u(rng);
+        const auto n = static_cast<std::size_t>(3 + 40 * u(rng));
+        std::binomial_distribution<std::size_t> draw(n, p);
+        const auto ci = an::clopper_pearson(draw(rng), n);
+        cover += ci.lower <= p && p <= ci.upper;
+    }
+    CHECK(cover > 0.95 * trials);
+    CHECK_THROWS_AS(an::clopper_pearson(0, 0), grandis::invalid_parameter);
+    CHECK_THROWS_AS(an::clopper_pearson(4, 3), grandis::invalid_parameter);
+}

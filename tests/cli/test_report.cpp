@@ -57,7 +57,8 @@ std::string hex64(std::uint64_t h) {
 // in points written before the field existed)
 // damage: "" a sound point; "cell" a CSV cell that is no number (sealed as it is);
 // "no_bulk" the bulk density null, as grandis study writes it for a column too short to measure;
-// "clogged" the outcome clogged (its rate is no rate of the scene)
+// "clogged" the outcome clogged (its rate is no rate of the scene); "stuck" clogged at the
+// unplugging (no grain leaves)
 void write_point(const fs::path& points, const std::string& geometry, double rho, double pressure, int seed, double free_rate,
                  std::mt19937_64& rng, int threads = 0, const std::string& damage = "") {
     const double area = M_PI * silo_diameter * silo_diameter / 4, rho_b = phi * rho;
@@ -73,7 +74,8 @@ void write_point(const fs::path& points, const std::string& geometry, double rho
     csv << "t_s,M_kg,discharged_mass_kg,Q_kg_per_s\n";
     for (std::size_t i = 0; i < s.t.size(); ++i) {
         const double M = s.M[i] + (i ? noise(rng) : 0.0);
-        if (damage == "cell" && i == 5) csv << s.t[i] << ",abc," << m0 - M << ",0\n";
+        if (damage == "stuck") csv << s.t[i] << ',' << m0 << ",0,0\n";  // an arch at the unplugging: nothing leaves
+        else if (damage == "cell" && i == 5) csv << s.t[i] << ",abc," << m0 - M << ",0\n";
         else csv << s.t[i] << ',' << M << ',' << m0 - M << ",0\n";
     }
     const std::string text = csv.str();
@@ -85,7 +87,7 @@ void write_point(const fs::path& points, const std::string& geometry, double rho
     j << "{\"format\": \"grandis-study-point 1\", \"id\": \"" << id << "\", \"geometry\": \"" << geometry << "\", \"scene\": {\"Ds_m\": "
       << silo_diameter << ", \"Do_m\": " << orifice_diameter << ", \"d_m\": " << grain_diameter << ", \"rho_kg_per_m3\": " << rho
       << ", \"Mp_kg\": " << mp << ", \"P_Pa\": " << pressure << ", \"grains\": 7000, \"seed\": " << seed
-      << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (damage == "clogged" ? "clogged" : pressure > 0 ? "piston_down" : "emptied")
+      << ", \"mu\": 0.5, \"mu_wall\": 0.5, \"g_m_per_s2\": " << g << "}, \"outcome\": \"" << (damage == "clogged" || damage == "stuck" ? "clogged" : pressure > 0 ? "piston_down" : "emptied")
       << "\", \"wall_time_s\": 600, " << (threads ? "\"threads\": " + std::to_string(threads) + ", " : std::string())
       << "\"column_wall_time_s\": 0.05, \"bulk_density_kg_per_m3\": " << (damage == "no_bulk" ? std::string("null") : std::to_string(rho_b))
       << ", \"csv\": \"" << id << ".csv\", \"csv_fnv1a64\": \""
@@ -267,8 +269,10 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
         write_point(dir / "points", "g12", 2500, 0, seed, free_rate_glass * (1 + 0.02 * (seed - 2)), rng);
         for (double P : {2e4, 4e4, 8e4}) write_point(dir / "points", "g12", 2500, P, seed, free_rate_glass, rng);
     }
-    // a clogged free discharge at twice the rate: left out of Q_free and of the scene
+    // a clogged free discharge at twice the rate: left out of Q_free and of the scene; one
+    // clogged at the unplugging, which has no rate to analyse
     write_point(dir / "points", "g12", 2500, 0, 4, 2 * free_rate_glass, rng, 0, "clogged");
+    write_point(dir / "points", "g12", 2500, 0, 5, free_rate_glass, rng, 0, "stuck");
     const fs::path out = dir / "figures";
     const auto r = run("report --study " + dir.string() + " --out " + out.string() + " --twin " + dir.string());
     CAPTURE(r.err);
@@ -308,6 +312,9 @@ TEST_CASE("report: a scene's seeds together, its measured rates, and a study aga
     }
     // a study against itself: every ratio 1, every exponent difference 0, both inside their intervals
     const std::string md = read(out / "results.md");
+    // the clog table: 5 free runs, 2 clogged (one mid-flow), 2/5 = 0.4 with Clopper-Pearson's
+    // [0.0527, 0.853] (bisection on the exact binomial sums, computed elsewhere)
+    CHECK(md.find("| g12 | 0 | 5 | 2 | 1 | 0.4 [0.053, 0.85] |") != std::string::npos);
     CHECK(md.find("## Against the twin study") != std::string::npos);
     CHECK(md.find("| g12 | 40 | 3, 3 | 1 [") != std::string::npos);
     CHECK(md.find("| Q_end vs P | ") != std::string::npos);

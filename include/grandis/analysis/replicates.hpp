@@ -4,7 +4,8 @@
 // grains, other force networks) is larger, so a scene's value is the mean over its seeds
 // with a Student-t interval for that mean, and a prediction interval for one more seed.
 // Two sets of replicates (one scene under two materials, two codes) are compared by the
-// ratio of their means with a Welch interval.
+// ratio of their means with a Welch interval. A count of events among runs (clogs among
+// seeds) gets Clopper and Pearson's exact binomial interval.
 //
 //   const auto s = grandis::analysis::summarize_replicates(q_end_of_each_seed);
 //   s.mean, s.mean_lower, s.mean_upper            // 95 % interval of the scene's mean
@@ -17,6 +18,7 @@
 #include <span>
 
 #include <boost/math/distributions/students_t.hpp>
+#include <boost/math/special_functions/beta.hpp>
 
 #include <grandis/core/error.hpp>
 
@@ -104,6 +106,28 @@ inline ratio_interval welch_ratio(std::span<const double> a, std::span<const dou
     out.value = sa.mean / sb.mean;
     out.lower = std::exp(log_ratio - half);
     out.upper = std::exp(log_ratio + half);
+    return out;
+}
+
+/// A fraction k / n with its exact 95 % interval (clopper_pearson).
+struct proportion_interval {
+    double value{0};             ///< k / n
+    double lower{0};             ///< lower end of the 95 % interval
+    double upper{0};             ///< upper end of the 95 % interval
+};
+
+/// k events in n trials: k / n and Clopper and Pearson's exact 95 % interval, the beta
+/// quantiles B^-1(0.025; k, n - k + 1) and B^-1(0.975; k + 1, n - k) (0 and 1 at k = 0 and
+/// k = n), which covers the true fraction in at least 95 % of repetitions. Bad input throws
+/// invalid_parameter: n = 0, k > n.
+inline proportion_interval clopper_pearson(std::size_t k, std::size_t n) {
+    if (n == 0) throw invalid_parameter("trials", 0.0, "[1, inf)");
+    if (k > n) throw invalid_parameter("events", static_cast<double>(k), "[0, trials]");
+    const double kd = static_cast<double>(k), nd = static_cast<double>(n);
+    proportion_interval out;
+    out.value = kd / nd;
+    out.lower = k == 0 ? 0.0 : boost::math::ibeta_inv(kd, nd - kd + 1, 0.025);
+    out.upper = k == n ? 1.0 : boost::math::ibeta_inv(kd + 1, nd - kd, 0.975);
     return out;
 }
 
