@@ -14,3 +14,5 @@ cd "$root"
 # the paper's material (Y = 7e7 Pa), compared with the stiff study above as its twin
 "$bin" report --study benchmarks/study/paper_material --out docs/figures/paper_material --twin benchmarks/study/results
 (cd docs/figures/paper_material && gnuplot stiffness.gp)
+# clogging under load at the paper's material (the clog table of results.md)
+"$bin" report --study benchmarks/study/clogging --reference c10 --out docs/figures/clogging
