@@ -245,12 +245,12 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
                          << " beyond rtol, " << estimate_short << " beyond estimate + rtol/10");
     // What the sweep measured (docs/dynamics.md, "Random sweep"): the residue of scenes where
     // the automatic choice is not yet within its tolerance. A regression guard, not a claim.
-    CHECK(solver_failures <= sweep_scenes / 100);
-    CHECK(outcome_differs <= sweep_scenes / 300);
-    CHECK(reference_failures <= std::max(2, sweep_scenes / 500));  // measured: 4 of 2500
-    CHECK(off <= sweep_scenes / 200);             // measured: 6 of 2500
-    CHECK(estimate_short <= sweep_scenes / 25);   // measured: 67 of 2500
-    CHECK(worst_numeric <= 100);                  // measured: 64 (CVODE BDF, a free discharge)
+    CHECK(solver_failures <= sweep_scenes / 1000);  // measured: 0 of 2500
+    CHECK(outcome_differs <= sweep_scenes / 300);   // measured: 0 of 2500
+    CHECK(reference_failures <= std::max(2, sweep_scenes / 500));  // measured: 3 of 2500
+    CHECK(off <= std::max(1, sweep_scenes / 500));  // measured: 2 of 2500 (inertial, 5.6 and 1.3 rtol)
+    CHECK(estimate_short <= sweep_scenes / 100);    // measured: 19 of 2500
+    CHECK(worst_numeric <= 1);                      // measured: 0.079 (the quadrature of a quasi-static model)
 }
 
 namespace {
@@ -303,6 +303,38 @@ TEST_CASE("sweep reproducer: a 2 g free discharge in a wide silo (was CV_ERR_FAI
     CHECK(truth.end == outcome::emptied);
     CHECK(r.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
     CHECK(bdf.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
+}
+
+TEST_CASE("sweep reproducer: a stiff inertial column whose BDF solve fails at rtol/10 (was a solver failure)") {
+    // A 162 kg column in a 0.21 m silo over a 7 mm orifice, arrested with 26.19 kg left:
+    // CVODE BDF's error test fails near t = 3404 s at rtol 1e-5 (the automatic path's
+    // numerical tolerance for rtol 1e-4) and passes at 1e-4 and 1e-6; dopri5 is ruled out
+    // by stiffness (1.2e8 steps). The automatic path retries BDF at rtol/100.
+    const auto c = reproducer(0.21365885366929796, 0.0069537891993747408, 0.0019295586506640752, 1730.6106800450175,
+                              0.52305975555976691, 0.094410207134027008, 161.97854189722793, 4.2603321807759551,
+                              2.2600091361749617, 0.40767802683061555, 0.29200688151197035, 5.1018404043509955,
+                              2.439828507370521, 0.42428039347021573, 0.94012983095042801, 0.64184732831810609,
+                              0.67729839177859574, 0.92979201083923435, 1e-4);
+    discharge_solver solver;
+    discharge_options o;
+    o.chosen = model::automatic;
+    o.rtol = c.rtol;
+    const auto r = solver.solve(c.s, c.m0, o);
+    // Against the inertial model by CVODE BDF at rtol 1e-11 and the quasi-static quadrature
+    // (the two models agree to 2e-9 on this column).
+    o.chosen = model::inertial;
+    o.method = solver::cvode_bdf;
+    o.rtol = 1e-11;
+    const auto truth = solver.solve(c.s, c.m0, o);
+    o.chosen = model::quasi_static;
+    o.method = solver::quadrature;
+    const auto qs = solver.solve(c.s, c.m0, o);
+    CHECK(r.end == outcome::arrested);
+    CHECK(truth.end == outcome::arrested);
+    CHECK(r.method == solver::cvode_bdf);
+    CHECK(truth.discharge_time == rel(qs.discharge_time).epsilon(1e-8));
+    CHECK(r.discharge_time == rel(truth.discharge_time).epsilon(c.rtol));
+    CHECK(r.mass_left == rel(truth.mass_left).epsilon(c.rtol));
 }
 
 TEST_CASE("sweep reproducer: a light piston in a narrow silo (was 6e-3 off)") {

@@ -215,6 +215,8 @@ public:
     /// solver::automatic's dopri5 after a CVODE BDF failure runs only where stability_steps
     /// is below this (about 2 s of dopri5).
     static constexpr double fallback_dopri5_steps = 4e6;
+    /// solver::automatic retries a failed CVODE BDF solve once at this factor of its rtol.
+    static constexpr double bdf_retry_rtol_factor = 1e-2;
 
 private:
     /// The inertial model with the stop mass of its free discharge set from rtol.
@@ -251,13 +253,14 @@ private:
 
     /// solver::automatic: the quadrature for the separable models (dopri5 if it fails); for
     /// the inertial model dopri5 within automatic_dopri5_steps where stability_steps says it
-    /// is not stiff, else (or when dopri5 fails or runs out of steps) CVODE BDF, and dopri5
-    /// without a step budget when BDF fails. A failure of every one names each.
+    /// is not stiff, else (or when dopri5 fails or runs out of steps) CVODE BDF, then BDF at
+    /// a tighter rtol, and dopri5 without a step budget when BDF fails. A failure of every one names each.
     void solve_automatic(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
                          model m, const discharge_options& numeric, discharge_result& out) {
-        auto attempt = [&](solver method, long dopri5_steps, std::string& why) {
+        auto attempt = [&](solver method, long dopri5_steps, std::string& why, double rtol_factor = 1) {
             discharge_options o = numeric;
             o.method = method;
+            o.rtol *= rtol_factor;
             discharge_result r;
             const long kept = dopri5_max_steps_;
             dopri5_max_steps_ = dopri5_steps;
@@ -288,6 +291,10 @@ private:
             dopri5_budget_only = why.find(too_many_steps_marker) != std::string::npos;
         }
         if (attempt(solver::cvode_bdf, dopri5_max_steps_, why)) return;
+        // BDF's error test can fail repeatedly at a bend of the right-hand side at one
+        // tolerance and pass it at a tighter one (a more accurate answer, at more cost).
+        if (numeric.rtol * bdf_retry_rtol_factor >= 1e-12 && attempt(solver::cvode_bdf, dopri5_max_steps_, why, bdf_retry_rtol_factor))
+            return;
         // dopri5 after BDF, unless stability alone would take it past fallback_dopri5_steps
         // (seconds of work bound to end in its step limit).
         if (stiff && !(predicted <= fallback_dopri5_steps)) {
