@@ -4,12 +4,14 @@
 // (grandis::analysis::windowed_flow_rate), the fit from
 // grandis::analysis::fit_exponential_rate_lm (docs/validation.md, "Fits").
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <iterator>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -37,28 +39,31 @@ struct discharge_log {
     std::vector<double> t, discharged, mass;
 };
 
+// The cells of a CSV line; "a,,b," has four, the last two empty.
 std::vector<std::string> split_csv(const std::string& line) {
     std::vector<std::string> out;
-    std::stringstream ss(line);
-    std::string item;
-    while (std::getline(ss, item, ',')) out.push_back(item);
-    return out;
+    std::size_t b = 0;
+    for (;;) {
+        const std::size_t e = std::min(line.find(',', b), line.size());
+        out.push_back(line.substr(b, e - b));
+        if (e == line.size()) return out;
+        b = e + 1;
+    }
 }
 
-double parse_number(const std::string& text, const std::string& what) {
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
-        throw cli::usage_error("flag --log: " + what + ": '" + text + "' is not a finite number");
-    return v;
-}
+// A token of a damaged file as an error message shows it: at most 60 characters.
+std::string shown(const std::string& token) { return token.size() <= 60 ? token : token.substr(0, 57) + "..."; }
 
-// grandis dem's series.csv (docs/dem.md): the rows of the phase "discharging".
+// grandis dem's series.csv (docs/dem.md): the rows of the phase "discharging". Every row
+// is checked, whatever its phase: as many cells as the header, a known phase, finite
+// numbers, the time strictly increasing, the masses non-negative; a damaged row is refused
+// naming the file and line (path:line).
 discharge_log read_series(const std::string& path) {
     std::ifstream f(path);
     if (!f) throw cli::usage_error("flag --log: cannot read '" + path + "'");
     std::string line;
     if (!std::getline(f, line)) throw cli::usage_error("flag --log: '" + path + "' is empty");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     const auto header = split_csv(line);
     auto column = [&](const std::string& name) {
         const auto it = std::find(header.begin(), header.end(), name);
@@ -71,18 +76,46 @@ discharge_log read_series(const std::string& path) {
     const std::size_t ct = column("t_s"), cp = phased ? column("phase") : 0, cm = column("M_kg"), cd = column("discharged_mass_kg");
     discharge_log log{path, "grandis", {}, {}, {}};
     std::size_t row = 1;
+    double t_before = -std::numeric_limits<double>::infinity();
     while (std::getline(f, line)) {
         ++row;
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::string where = path;
+        where += ':';
+        where += std::to_string(row);
+        where += ": ";
         if (line.empty()) continue;
         const auto cells = split_csv(line);
         if (cells.size() != header.size())
-            throw cli::usage_error("flag --log: '" + path + "' line " + std::to_string(row) + " has " + std::to_string(cells.size()) +
-                                   " columns, the header " + std::to_string(header.size()));
-        if (phased && cells[cp] != "discharging") continue;
-        const std::string where = "line " + std::to_string(row);
-        log.t.push_back(parse_number(cells[ct], where + " t_s"));
-        log.mass.push_back(parse_number(cells[cm], where + " M_kg"));
-        log.discharged.push_back(parse_number(cells[cd], where + " discharged_mass_kg"));
+            throw cli::usage_error("flag --log: " + where + std::to_string(cells.size()) + " cells where the header has " +
+                                   std::to_string(header.size()));
+        auto number = [&](std::size_t c, bool mass) {
+            const std::string& text = cells[c];
+            double v = 0;
+            const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+            if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
+                throw cli::usage_error("flag --log: " + where + header[c] + " = '" + shown(text) + "' is not a finite number");
+            if (mass && !(v >= 0))
+                throw cli::usage_error("flag --log: " + where + header[c] + " = " + cli::options::format(v) +
+                                       " is invalid: valid range is [0, inf) kg");
+            return v;
+        };
+        const double t = number(ct, false), M = number(cm, true), discharged = number(cd, true);
+        if (!(t > t_before))
+            throw cli::usage_error("flag --log: " + where + "the time t_s = " + cli::options::format(t) +
+                                   " s does not increase (the row before has " + cli::options::format(t_before) + " s)");
+        t_before = t;
+        if (phased) {
+            const std::string& ph = cells[cp];
+            static const char* const phases[] = {"settling", "static", "piston_settling", "discharging", "done"};
+            if (std::find(std::begin(phases), std::end(phases), ph) == std::end(phases))
+                throw cli::usage_error("flag --log: " + where + "phase = '" + shown(ph) +
+                                       "' is not one of settling, static, piston_settling, discharging, done");
+            if (ph != "discharging") continue;
+        }
+        log.t.push_back(t);
+        log.mass.push_back(M);
+        log.discharged.push_back(discharged);
     }
     return log;
 }
@@ -141,11 +174,20 @@ discharge_log read_log(const std::string& given_path) {
 }
 
 // A JSON summary (grandis dem --json or its summary.json, a study point's JSON, or one
-// written by hand): its text and its numbers. It must be one whole object, and a sealed
-// one (a study point's) must match its check.
+// written by hand): its text and its members. It must be one whole object, read strictly
+// (cli::json_members: no key twice in one object, no value that is not JSON), and a
+// sealed one (a study point's) must match its check.
 struct summary_file {
     std::string path, text;
-    std::map<std::string, double> numbers;
+    std::vector<cli::json_member> members;
+
+    /// The members with this key, at any depth.
+    [[nodiscard]] std::vector<const cli::json_member*> find(const std::string& key) const {
+        std::vector<const cli::json_member*> found;
+        for (const auto& m : members)
+            if (m.key == key) found.push_back(&m);
+        return found;
+    }
 };
 
 summary_file read_summary(const std::string& path) {
@@ -159,7 +201,11 @@ summary_file read_summary(const std::string& path) {
         throw cli::usage_error("flag --summary: '" + path + "' is not one whole JSON object (empty, truncated or damaged)");
     if (out.text.find(", \"check\": \"") != std::string::npos && !cli::sealed_body(out.text))
         throw cli::usage_error("flag --summary: '" + path + "': its JSON does not match its check (damaged)");
-    out.numbers = cli::json_numbers(out.text);
+    try {
+        out.members = cli::json_members(out.text);
+    } catch (const std::runtime_error& err) {
+        throw cli::usage_error("flag --summary: '" + path + "' is not valid JSON: " + err.what());
+    }
     return out;
 }
 
@@ -174,9 +220,10 @@ int run_fit(int argc, char** argv) {
                        "Fits Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini (arXiv:2509.04368, Fig. 2) to a discharge log and\n"
                        "prints Q_ini, Q_end, M_decay with standard errors and 95 % intervals next to the theory for the same\n"
                        "scene. Q(M): least-squares slopes of the discharged mass over windows of the discharge phase.\n"
-                       "The scene: grandis dem's defaults (D_s = 12 d, D_o = 4 d, d = 1 mm, glass, free discharge), then the\n"
-                       "numbers of --summary (Ds, Do, d, rho, Mp, g, packing_fraction), then the flags; M0: the mass in the silo\n"
-                       "at the first discharge sample unless --M0 is given.");
+                       "The scene: the numbers of --summary (Ds, Do, d, rho, Mp, g, packing_fraction; default: summary.json\n"
+                       "beside series.csv, or a study point's JSON), then the flags. Without a summary --Ds, --Do, --d and --Mp\n"
+                       "are required (--rho, --packing-fraction and --g: glass, 0.6, 9.81 m/s^2 unless given). M0: the mass in\n"
+                       "the silo at the first discharge sample unless --M0 is given.");
         o.add("log", log_path, "PATH", "a grandis dem --out folder or its series.csv, a study point's CSV, or the LIGGGHTS out_discharge.txt (or its folder)");
         o.add("summary", summary_path, "FILE", "JSON summary of the run (default: summary.json beside series.csv, if there)");
         o.add("window", window, "s", "window of each least-squares slope");
@@ -213,24 +260,39 @@ int run_fit(int argc, char** argv) {
             const auto summary = read_summary(summary_path);
             // grandis dem --json's keys, or a study point's (grandis study, points/ID.json): the
             // number at `key`, nothing where the key is absent (or null, where it may be: not
-            // measured); any other value is refused, also where a flag overrides it
+            // measured); any other value is refused, also where a flag overrides it, and so is
+            // a key that occurs more than once (at different depths: which is the scene's?)
             bool named = false;
             auto number_at = [&](const char* key, const char* flag, bool null_ok) -> std::optional<double> {
-                if (const auto it = summary.numbers.find(key); it != summary.numbers.end()) {
-                    named = true;
-                    return it->second;
+                const auto found = summary.find(key);
+                if (found.empty()) return std::nullopt;
+                if (found.size() > 1)
+                    throw cli::usage_error("flag --summary: '" + summary_path + "': the key " + key + " occurs " +
+                                           std::to_string(found.size()) + " times (which is the scene's?)");
+                const auto& m = *found.front();
+                if (m.number) {
+                    const double v = std::strtod(m.token.c_str(), nullptr);
+                    if (std::isfinite(v)) {
+                        named = true;
+                        return v;
+                    }
                 }
-                const auto token = cli::json_token(summary.text, key);
-                if (token && !(null_ok && *token == "null"))
-                    throw cli::usage_error("flag --summary: '" + summary_path + "': " + key + " = " + *token +
-                                           " is invalid: valid range is a finite number (or give --" + flag + ")");
+                if (!(null_ok && m.token == "null"))
+                    throw cli::usage_error("flag --summary: '" + summary_path + "': " + key + " = " + shown(m.token) +
+                                           " is invalid: valid range is a finite JSON number (or give --" + flag + ")");
                 return std::nullopt;
             };
             auto take = [&](std::initializer_list<const char*> keys, const char* flag, const char* parameter, double& target,
                             double flag_value, bool null_ok) {
                 std::optional<std::pair<const char*, double>> found;
                 for (const char* key : keys)
-                    if (const auto v = number_at(key, flag, null_ok); v && !found) found.emplace(key, *v);
+                    if (const auto v = number_at(key, flag, null_ok)) {
+                        if (found && found->second != *v)
+                            throw cli::usage_error("flag --summary: '" + summary_path + "': " + found->first + " = " +
+                                                   cli::options::format(found->second) + " and " + key + " = " +
+                                                   cli::options::format(*v) + " disagree (give --" + flag + ")");
+                        if (!found) found.emplace(key, *v);
+                    }
                 if (o.given(flag)) {
                     target = flag_value;
                 } else if (found) {
@@ -244,7 +306,8 @@ int run_fit(int argc, char** argv) {
             take({"rho", "rho_kg_per_m3"}, "rho", "material_density", s.grains.material_density, from_flags.grains.material_density, false);
             take({"Mp", "Mp_kg"}, "Mp", "piston_mass", s.piston_mass, from_flags.piston_mass, false);
             take({"g", "g_m_per_s2"}, "g", "gravity", s.gravity, from_flags.gravity, false);
-            const bool phi_given = o.given("packing-fraction") || summary.numbers.count("packing_fraction");
+            const auto phi_member = summary.find("packing_fraction");
+            const bool phi_given = o.given("packing-fraction") || (phi_member.size() == 1 && phi_member.front()->number);
             take({"packing_fraction"}, "packing-fraction", "packing_fraction", s.grains.packing_fraction,
                  from_flags.grains.packing_fraction, true);
             // a study point gives the measured bulk density instead of the packing fraction
@@ -254,10 +317,27 @@ int run_fit(int argc, char** argv) {
                 from_summary["packing_fraction"] = std::string(rho_b_key) + " = " + cli::options::format(*rho_b) +
                                                    " over rho = " + cli::options::format(s.grains.material_density);
             }
+            for (const auto& m : summary.members)
+                if (!m.valid)
+                    throw cli::usage_error("flag --summary: '" + summary_path + "': " + m.key + " = " + shown(m.token) +
+                                           " is not a JSON value");
             if (!named)
                 throw cli::usage_error("flag --summary: '" + summary_path +
                                        "' names none of the scene's numbers (Ds, Do, d, rho, Mp, g, packing_fraction, or a study "
                                        "point's Ds_m, Do_m, d_m, rho_kg_per_m3, Mp_kg, g_m_per_s2, bulk_density_kg_per_m3)");
+        }
+        // without a summary the scene is the flags': its geometry and piston must be given,
+        // not taken from grandis dem's defaults (a 12 mm silo) unawares
+        if (summary_path.empty()) {
+            std::string missing;
+            for (const char* f : {"Ds", "Do", "d", "Mp"})
+                if (!o.given(f)) (missing += missing.empty() ? "--" : ", --") += f;
+            if (!missing.empty())
+                throw cli::usage_error(std::string("flag --summary: no summary of the run's scene (") +
+                                       (log.format == "grandis" ? "none given, and no summary.json beside the log"
+                                                                : "none given; a LIGGGHTS log has none") +
+                                       "): give --summary FILE, or the flags --Ds, --Do, --d and --Mp (missing: " + missing +
+                                       "); --rho, --packing-fraction and --g are 2500 kg/m^3, 0.6 and 9.81 m/s^2 unless given");
         }
         try {
             validate(s);

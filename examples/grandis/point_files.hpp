@@ -9,10 +9,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <grandis/dem/io.hpp>
 
@@ -66,6 +70,165 @@ inline std::map<std::string, double> json_numbers(const std::string& text) {
         }
         pos = close + 1;
     }
+    return out;
+}
+
+/// One member of an object in a JSON text: its key, its value's text and whether that
+/// text is a JSON value (false for a bare word such as NaN, inf or 0x10).
+struct json_member {
+    std::string key;    ///< the key, its escapes decoded
+    std::string token;  ///< the value as written: a number, null, true, false, "a string" with its quotes, or {...} / [...]
+    bool number{false}; ///< the value is a JSON number (RFC 8259: no hex, no leading +, no NaN or inf)
+    bool valid{true};   ///< the value is a JSON value (a bare word that is not one is kept as written)
+    int depth{0};       ///< 0 for the members of the outermost object
+};
+
+/// Every member of every object of a JSON text holding one object, in the order written,
+/// read strictly (RFC 8259): a key that occurs twice in one object, a text that is not one
+/// whole object (truncated, or with more after it), a string with a raw control character
+/// or a bad escape, throw std::runtime_error saying what and where. A bare word where a
+/// value belongs (NaN, inf, 0x10, +1) is kept with valid = false, for the caller to refuse
+/// naming the key.
+inline std::vector<json_member> json_members(const std::string& text) {
+    std::vector<json_member> out;
+    std::size_t i = 0;
+    auto fail = [&](const std::string& why) {
+        std::string m = why;
+        m += " (at character ";
+        m += std::to_string(i + 1);
+        m += ')';
+        throw std::runtime_error(m);
+    };
+    auto space = [&] {
+        while (i < text.size() && (text[i] == ' ' || text[i] == '\t' || text[i] == '\n' || text[i] == '\r')) ++i;
+    };
+    auto hex = [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F'); };
+    // a string at text[i] == '"': its decoded text; i past the closing quote
+    auto string = [&]() -> std::string {
+        std::string s;
+        ++i;
+        for (;;) {
+            if (i >= text.size()) fail("a string is not closed");
+            const char c = text[i];
+            if (c == '"') { ++i; return s; }
+            if (static_cast<unsigned char>(c) < 0x20) fail("a control character inside a string");
+            if (c != '\\') { s += c; ++i; continue; }
+            if (i + 1 >= text.size()) fail("a string is not closed");
+            const char e = text[i + 1];
+            i += 2;
+            switch (e) {
+            case '"': s += '"'; break;
+            case '\\': s += '\\'; break;
+            case '/': s += '/'; break;
+            case 'b': s += '\b'; break;
+            case 'f': s += '\f'; break;
+            case 'n': s += '\n'; break;
+            case 'r': s += '\r'; break;
+            case 't': s += '\t'; break;
+            case 'u': {
+                if (i + 4 > text.size() || !hex(text[i]) || !hex(text[i + 1]) || !hex(text[i + 2]) || !hex(text[i + 3]))
+                    fail("a \\u escape without four hex digits");
+                const unsigned u = static_cast<unsigned>(std::stoul(text.substr(i, 4), nullptr, 16));
+                i += 4;
+                if (u < 0x80) {
+                    s += static_cast<char>(u);
+                } else if (u < 0x800) {
+                    s += static_cast<char>(0xC0 | (u >> 6));
+                    s += static_cast<char>(0x80 | (u & 0x3F));
+                } else {
+                    s += static_cast<char>(0xE0 | (u >> 12));
+                    s += static_cast<char>(0x80 | ((u >> 6) & 0x3F));
+                    s += static_cast<char>(0x80 | (u & 0x3F));
+                }
+                break;
+            }
+            default: fail(std::string("a bad escape \\") + e + " in a string");
+            }
+        }
+    };
+    // whether text[b, e) is a JSON number
+    auto is_number = [&](std::size_t b, std::size_t e) {
+        auto digit = [&](std::size_t k) { return k < e && text[k] >= '0' && text[k] <= '9'; };
+        std::size_t k = b;
+        if (k < e && text[k] == '-') ++k;
+        if (!digit(k)) return false;
+        if (text[k] == '0') ++k;
+        else while (digit(k)) ++k;
+        if (k < e && text[k] == '.') {
+            ++k;
+            if (!digit(k)) return false;
+            while (digit(k)) ++k;
+        }
+        if (k < e && (text[k] == 'e' || text[k] == 'E')) {
+            ++k;
+            if (k < e && (text[k] == '+' || text[k] == '-')) ++k;
+            if (!digit(k)) return false;
+            while (digit(k)) ++k;
+        }
+        return k == e;
+    };
+    // a value at text[i]; fills m's token, number and valid when m is given
+    std::function<void(int, json_member*)> value = [&](int depth, json_member* m) {
+        if (depth > 200) fail("objects or arrays nested more than 200 deep");
+        space();
+        if (i >= text.size()) fail("a value is missing (the text ends)");
+        const std::size_t b = i;
+        const char c = text[i];
+        if (c == '{' || c == '[') {
+            const bool object = c == '{';
+            const char close = object ? '}' : ']';
+            ++i;
+            space();
+            std::vector<std::string> keys;
+            if (i < text.size() && text[i] == close) {
+                ++i;
+            } else {
+                for (;;) {
+                    space();
+                    if (object) {
+                        if (i >= text.size() || text[i] != '"') fail("a key (a quoted string) is missing");
+                        json_member member;
+                        member.key = string();
+                        member.depth = depth;
+                        for (const auto& k : keys)
+                            if (k == member.key) fail("the key \"" + member.key + "\" occurs twice in one object");
+                        keys.push_back(member.key);
+                        space();
+                        if (i >= text.size() || text[i] != ':') fail("a ':' is missing after the key \"" + member.key + "\"");
+                        ++i;
+                        const std::size_t at = out.size();
+                        out.push_back(member);
+                        json_member filled = member;
+                        value(depth + 1, &filled);
+                        out[at] = filled;
+                    } else {
+                        value(depth + 1, nullptr);
+                    }
+                    space();
+                    if (i < text.size() && text[i] == ',') { ++i; continue; }
+                    if (i < text.size() && text[i] == close) { ++i; break; }
+                    fail(std::string("a ',' or '") + close + "' is missing");
+                }
+            }
+        } else if (c == '"') {
+            (void)string();
+        } else {
+            while (i < text.size() && std::string_view(",:{}[]\" \t\r\n").find(text[i]) == std::string_view::npos) ++i;
+            if (i == b) fail(std::string("a value is missing before '") + c + "'");
+            const std::string word = text.substr(b, i - b);
+            const bool number = is_number(b, i);
+            if (m) {
+                m->number = number;
+                m->valid = number || word == "true" || word == "false" || word == "null";
+            }
+        }
+        if (m) m->token = text.substr(b, i - b);
+    };
+    space();
+    if (i >= text.size() || text[i] != '{') fail("the text is not a JSON object");
+    value(0, nullptr);
+    space();
+    if (i != text.size()) fail("more text after the object");
     return out;
 }
 

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using grandis_test::json_number;
+
+// The scene of the logs that have no summary (without one, fit requires these flags).
+const std::string scene_flags = " --Ds 0.02 --Do 0.006 --d 0.001 --Mp 1";
 
 grandis_test::program_result run(const std::string& args) { return grandis_test::run_program(GRANDIS_CLI, args); }
 
@@ -163,31 +167,32 @@ TEST_CASE("fit: a log following a known exponential Q(M) gives its parameters ba
 TEST_CASE("fit: a flat discharge is reported not identifiable, without numbers") {
     const grandis::flow::exponential_rate<double> flat{3e-3, 3e-3, 0.05};
     const auto dir = write_series("grandis-fit-flat", integrate(flat, 0.2, 100), 0.5);
-    const auto r = run("fit --log " + dir.string() + " --window 0.2 --json");
+    const auto r = run("fit --log " + dir.string() + " --window 0.2 --json" + scene_flags);
     REQUIRE(r.status == 0);
     const auto fit = r.out.substr(r.out.find("\"fit\": {"), r.out.find("\"theory\": {") - r.out.find("\"fit\": {"));
     CHECK(fit.find("\"outcome\": \"not_identifiable\"") != std::string::npos);
     CHECK(fit.find("Q_ini_kg_per_s") == std::string::npos);
-    const auto table = run("fit --log " + dir.string() + " --window 0.2");
+    const auto table = run("fit --log " + dir.string() + " --window 0.2" + scene_flags);
     CHECK(table.out.find("no estimates:") != std::string::npos);
 }
 
 TEST_CASE("fit: bad input is exit 2 with one line on stderr naming the flag, nothing on stdout") {
     const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
     const auto dir = write_series("grandis-fit-bad", integrate(law, 0.05, 30), 0.5);
+    const std::string log = "fit" + scene_flags + " --log " + dir.string();
     const std::pair<std::string, std::string> cases[] = {
         {"fit", "--log"},
         {"fit --log /nonexistent/grandis-fit", "--log"},
-        {"fit --log " + dir.string() + " --window 0.001", "--window"},
-        {"fit --log " + dir.string() + " --stride -1", "--stride"},
-        {"fit --log " + dir.string() + " --skip -1", "--skip"},
-        {"fit --log " + dir.string() + " --Do -1", "--Do"},
-        {"fit --log " + dir.string() + " --summary /nonexistent/s.json", "--summary"},
-        {"fit --log " + dir.string() + " --window-spread 1", "--window-spread"},
-        {"fit --log " + dir.string() + " --window-spread -0.1", "--window-spread"},
-        {"fit --log " + dir.string() + " --M-min -1", "--M-min"},
-        {"fit --log " + dir.string() + " --min-windows -2", "--min-windows"},
-        {"fit --log " + dir.string() + " --window -1", "--window"},
+        {log + " --window 0.001", "--window"},
+        {log + " --stride -1", "--stride"},
+        {log + " --skip -1", "--skip"},
+        {log + " --Do -1", "--Do"},
+        {log + " --summary /nonexistent/s.json", "--summary"},
+        {log + " --window-spread 1", "--window-spread"},
+        {log + " --window-spread -0.1", "--window-spread"},
+        {log + " --M-min -1", "--M-min"},
+        {log + " --min-windows -2", "--min-windows"},
+        {log + " --window -1", "--window"},
     };
     for (const auto& [args, flag] : cases) {
         CAPTURE(args);
@@ -249,11 +254,167 @@ TEST_CASE("fit: the window spread is '-' when the nominal fit has no converged n
     const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
     const auto dir = write_series("grandis-fit-spread", integrate(law, 0.05, 30), 0.5);
     // --window-spread 0 leaves the nominal fit alone: one converged fit, no spread
-    const auto j = run("fit --log " + dir.string() + " --window 0.2 --window-spread 0 --json");
+    const auto j = run("fit --log " + dir.string() + " --window 0.2 --window-spread 0 --json" + scene_flags);
     REQUIRE(j.status == 0);
     const auto spread = j.out.substr(j.out.find("\"window_spread\": {"));
     CHECK(spread.find("\"Q_end_half_range_kg_per_s\": null") != std::string::npos);
-    const auto both = run("fit --log " + dir.string() + " --window 0.2 --json");
+    const auto both = run("fit --log " + dir.string() + " --window 0.2 --json" + scene_flags);
     REQUIRE(both.status == 0);
     CHECK(field(both.out, "window_spread", "Q_end_half_range_kg_per_s") >= 0);
+}
+
+namespace {
+
+// A log of `name` in a fresh folder: the lines as given (one per entry).
+fs::path write_log(const std::string& folder, const std::string& name, const std::vector<std::string>& lines) {
+    const fs::path dir = fs::temp_directory_path() / folder;
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::ofstream f(dir / name);
+    for (const auto& l : lines) f << l << '\n';
+    return dir;
+}
+
+// The refusal of a bad log: exit 2, nothing on stdout, one line naming --log, the file and
+// line (FILE:LINE:) and what is wrong.
+void check_refused(const std::string& args, const std::string& where, const std::string& why) {
+    CAPTURE(args);
+    const auto r = grandis_test::run_program(GRANDIS_CLI, args);
+    CAPTURE(r.err);
+    CHECK(r.status == 2);
+    CHECK(r.out.empty());
+    CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+    CHECK(r.err.find("--log") != std::string::npos);
+    CHECK(r.err.find(where) != std::string::npos);
+    CHECK(r.err.find(why) != std::string::npos);
+}
+
+}  // namespace
+
+TEST_CASE("fit: a damaged LIGGGHTS fix-print file is refused at its line, never read around") {
+    // 200 rows of a steady discharge (t, atoms, grains in the silo, mass in the silo, base force, slab mass)
+    std::vector<std::string> good;
+    for (int i = 0; i < 200; ++i) {
+        std::ostringstream row;
+        row.precision(12);
+        row << 0.5 + 0.01 * i << " 100 100 " << 0.05 - 3e-5 * i << " -0.1 0.01";
+        good.push_back(row.str());
+    }
+    const std::string flags = " --window 0.2" + scene_flags;
+    {
+        auto lines = good;
+        lines.insert(lines.begin(), "# a title line");
+        lines.insert(lines.begin() + 5, "");
+        const auto dir = write_log("grandis-fit-lg-ok", "out_discharge.txt", lines);
+        const auto r = run("fit --log " + dir.string() + flags + " --json");
+        CAPTURE(r.err);
+        CHECK(r.status == 0);  // comments and empty lines are no rows
+    }
+    auto refused = [&](const std::string& name, std::vector<std::string> lines, int line, const std::string& why) {
+        const auto dir = write_log("grandis-fit-" + name, "out_discharge.txt", lines);
+        check_refused("fit --log " + dir.string() + flags, "out_discharge.txt:" + std::to_string(line) + ": ", why);
+    };
+    {
+        auto lines = good;
+        lines[9] = "0.59 100 100 nan -0.1 0.01";
+        refused("lg-nan", lines, 10, "mass_in_silo = 'nan' is not a finite number");
+    }
+    {
+        auto lines = good;  // every other line cut short (a damaged copy)
+        for (std::size_t i = 1; i < lines.size(); i += 2) lines[i] = lines[i].substr(0, 9);
+        refused("lg-half", lines, 2, "columns: a row has 6");
+    }
+    {
+        std::vector<std::string> lines;  // random numbers: no count of atoms
+        unsigned x = 12345;
+        for (int i = 0; i < 100; ++i) {
+            std::ostringstream row;
+            for (int k = 0; k < 6; ++k) {
+                x = x * 1103515245u + 12345u;
+                row << (k ? " " : "") << (x % 100000) / 1e5;
+            }
+            lines.push_back(row.str());
+        }
+        refused("lg-random", lines, 1, "is not a count");
+    }
+    {
+        auto lines = good;
+        lines[50] = "0.2 100 100 0.0485 -0.1 0.01";
+        refused("lg-back", lines, 51, "the time t = 0.2 s does not increase (the row before has t = 0.99 s)");
+    }
+    {
+        auto lines = good;
+        lines[30] = "0.8 100 100 -1 -0.1 0.01";
+        refused("lg-negative", lines, 31, "mass_in_silo = -1 kg is invalid: valid range is [0, inf) kg");
+    }
+    {
+        auto lines = good;
+        lines[7] += " 0.01 0 1.5";  // nine columns amid six
+        refused("lg-mixed", lines, 8, "9 columns where the rows before have 6");
+    }
+    {
+        const auto dir = write_log("grandis-fit-lg-comments", "out_discharge.txt", {"# nothing but comments", ""});
+        check_refused("fit --log " + dir.string() + flags, "out_discharge.txt: no row", "6 or 9 numbers");
+    }
+}
+
+TEST_CASE("fit: a damaged series.csv is refused at its line") {
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto dir = write_series("grandis-fit-series-bad", integrate(law, 0.05, 30), 0.5);
+    std::vector<std::string> lines;
+    {
+        std::ifstream f(dir / "series.csv");
+        for (std::string l; std::getline(f, l);) lines.push_back(l);
+    }
+    REQUIRE(lines.size() > 40);
+    auto refused = [&](const std::string& name, int line, const std::string& text, const std::string& why) {
+        auto copy = lines;
+        copy[static_cast<std::size_t>(line - 1)] = text;
+        const auto d = write_log("grandis-fit-" + name, "series.csv", copy);
+        check_refused("fit --log " + d.string() + " --window 0.2" + scene_flags, "series.csv:" + std::to_string(line) + ": ", why);
+    };
+    refused("series-negative", 20, "0.65,discharging,100,-1,0.05,0", "M_kg = -1 is invalid: valid range is [0, inf) kg");
+    refused("series-back", 20, "0.3,discharging,100,0.04,0.01,0", "the time t_s = 0.3 s does not increase");
+    refused("series-nan", 20, "nan,discharging,100,0.04,0.01,0", "t_s = 'nan' is not a finite number");
+    refused("series-phase", 20, "0.65,dischargin,100,0.04,0.01,0", "phase = 'dischargin' is not one of");
+    refused("series-short", 20, "0.65,discharging,100", "3 cells where the header has 6");
+}
+
+TEST_CASE("fit: without a summary the scene's geometry and piston are flags, never grandis dem's defaults") {
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto dir = write_series("grandis-fit-no-summary", integrate(law, 0.05, 30), 0.5);
+    const auto r = run("fit --log " + dir.string() + " --window 0.2 --Ds 0.02 --Mp 1");
+    CHECK(r.status == 2);
+    CHECK(r.out.empty());
+    CHECK(r.err.find("flag --summary: no summary of the run's scene") != std::string::npos);
+    CHECK(r.err.find("(missing: --Do, --d)") != std::string::npos);
+    const auto ok = run("fit --log " + dir.string() + " --window 0.2 --json" + scene_flags);
+    CHECK(ok.status == 0);
+    CHECK(json_number(ok.out, "Ds") == rel(0.02).epsilon(1e-15));
+}
+
+TEST_CASE("fit: a summary with a key twice, or a value that is not JSON, is refused naming the key") {
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto dir = write_series("grandis-fit-summary-keys", integrate(law, 0.05, 30), 0.5);
+    const fs::path json = dir / "given.json";
+    const std::pair<std::string, std::string> cases[] = {
+        {"{\"Ds\": 0.03, \"Do\": 0.006, \"Ds\": 0.04}\n", "the key \"Ds\" occurs twice in one object"},
+        {"{\"Ds\": 0x10, \"Do\": 0.006}\n", "Ds = 0x10 is invalid: valid range is a finite JSON number"},
+        {"{\"Ds\": +0.03, \"Do\": 0.006}\n", "Ds = +0.03 is invalid"},
+        {"{\"Ds\": 1e999, \"Do\": 0.006}\n", "Ds = 1e999 is invalid"},
+        {"{\"Ds\": 0.03, \"outcome\": emptied}\n", "outcome = emptied is not a JSON value"},
+        {"{\"Ds\": 0.03, \"Ds_m\": 0.02}\n", "Ds = 0.03 and Ds_m = 0.02 disagree"},
+        {"{\"Ds\": 0.03, \"run\": {\"Ds\": 0.02}}\n", "the key Ds occurs 2 times"},
+        {"{\"Ds\": 0.03} {\"Do\": 0.006}\n", "not valid JSON"},
+    };
+    for (const auto& [text, why] : cases) {
+        CAPTURE(text);
+        std::ofstream(json) << text;
+        const auto r = run("fit --log " + dir.string() + " --window 0.2 --summary " + json.string());
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+        CHECK(r.err.find("--summary") != std::string::npos);
+        CHECK(r.err.find(why) != std::string::npos);
+    }
 }

@@ -28,6 +28,7 @@
 //     linear extrapolation 2 F_n - F_(n-1) (from `fix ave/time ... ave window 2`), without
 //     which the one-step lag pumps energy into the piston's bounce (docs/dem.md).
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -310,21 +311,85 @@ struct liggghts_row {
     double piston_force{0};  ///< upward force of the grains on it (N)
 };
 
-/// Rows of an out_*.txt file (six columns, or nine with the piston's); lines that are
-/// empty, comments or incomplete are skipped.
+/// Rows of an out_*.txt file (six columns, or nine with the piston's). Empty lines and
+/// comments ('#', as a `fix print` title) are skipped; any other line must be a row: every
+/// row of the file with the same count of columns (6 or 9), each a finite number, the
+/// time strictly increasing, the counts of atoms and grains non-negative integers (the
+/// grains in the silo at most the atoms) and the masses non-negative. A file with no row
+/// at all is not an output of the deck. Anything else throws std::runtime_error naming
+/// the file and line (path:line: ...) and what is wrong there.
 inline std::vector<liggghts_row> read_liggghts_rows(const std::string& path) {
     std::ifstream f(path);
     if (!f) throw std::runtime_error("cannot read " + path);
     std::vector<liggghts_row> rows;
     std::string line;
+    std::size_t number = 0, columns = 0;
+    auto fail = [&](const std::string& why) {
+        std::string m = path;
+        m += ':';
+        m += std::to_string(number);
+        m += ": ";
+        m += why;
+        throw std::runtime_error(m);
+    };
+    auto shown = [](const std::string& token) {  // a damaged token, cut to 60 characters
+        return token.size() <= 60 ? token : token.substr(0, 57) + "...";
+    };
+    static const char* const names[] = {"t",          "atoms",    "grains_in_silo", "mass_in_silo", "base_force",
+                                        "slab_mass",  "piston_z", "piston_v",       "piston_force"};
     while (std::getline(f, line)) {
-        if (line.empty() || line[0] == '#') continue;
+        ++number;
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        const auto first = line.find_first_not_of(" \t");
+        if (first == std::string::npos || line[first] == '#') continue;
         std::istringstream is(line);
+        std::vector<double> v;
+        for (std::string token; is >> token;) {
+            if (v.size() == 9) fail("more than 9 columns (a row has 6, or 9 with the piston's)");
+            double x = 0;
+            const char* b = token.data();
+            const char* e = b + token.size();
+            const auto [ptr, ec] = std::from_chars(b, e, x);
+            if (ec != std::errc() || ptr != e || !std::isfinite(x))
+                fail(std::string(names[v.size()]) + " = '" + shown(token) + "' is not a finite number");
+            v.push_back(x);
+        }
+        if (v.size() != 6 && v.size() != 9)
+            fail(std::to_string(v.size()) + " columns: a row has 6 (t, atoms, grains, mass, base force, slab mass), or 9 "
+                                            "with the piston's (z, v_z, force)");
+        if (columns == 0) columns = v.size();
+        if (v.size() != columns)
+            fail(std::to_string(v.size()) + " columns where the rows before have " + std::to_string(columns));
         liggghts_row r{};
-        if (!(is >> r.t >> r.atoms >> r.grains_in_silo >> r.mass_in_silo >> r.base_force >> r.slab_mass)) continue;
-        if (is >> r.piston_z >> r.piston_v >> r.piston_force) r.has_piston = true;
+        r.t = v[0];
+        r.atoms = v[1];
+        r.grains_in_silo = v[2];
+        r.mass_in_silo = v[3];
+        r.base_force = v[4];
+        r.slab_mass = v[5];
+        if (columns == 9) {
+            r.has_piston = true;
+            r.piston_z = v[6];
+            r.piston_v = v[7];
+            r.piston_force = v[8];
+        }
+        auto value = [](double x) {  // the shortest text that reads back as x
+            char buf[32];
+            const auto end = std::to_chars(buf, buf + sizeof buf, x).ptr;
+            return std::string(buf, end);
+        };
+        if (!rows.empty() && !(r.t > rows.back().t))
+            fail(std::string("the time t = ") + value(r.t) + " s does not increase (the row before has t = " + value(rows.back().t) + " s)");
+        for (int k : {1, 2})
+            if (!(v[k] >= 0 && v[k] == std::floor(v[k]) && v[k] <= 9007199254740992.0))
+                fail(std::string(names[k]) + " = " + value(v[k]) + " is not a count: valid range is integers in [0, 2^53]");
+        if (r.grains_in_silo > r.atoms)
+            fail(std::string("grains_in_silo = ") + value(r.grains_in_silo) + " is more than the atoms = " + value(r.atoms));
+        for (int k : {3, 5})
+            if (!(v[k] >= 0)) fail(std::string(names[k]) + " = " + value(v[k]) + " kg is invalid: valid range is [0, inf) kg");
         rows.push_back(r);
     }
+    if (rows.empty()) throw std::runtime_error(path + ": no row (a LIGGGHTS fix-print file of the deck has rows of 6 or 9 numbers)");
     return rows;
 }
 
