@@ -79,6 +79,9 @@ std::string shortest(double v) {
     return std::string(buf, r.ptr);
 }
 
+// A token of the study file as an error message echoes it: at most 60 characters.
+std::string shown(const std::string& token) { return token.size() <= 60 ? token : token.substr(0, 57) + "..."; }
+
 std::string label(double v) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.6g", v);
@@ -105,6 +108,7 @@ public:
             for (std::string t; ws >> t;) tok.push_back(t);
             if (tok.empty()) continue;
             const std::string& kw = tok[0];
+            line_keys_.clear();
             if (kw == "defaults") {
                 for (std::size_t k = 1; k < tok.size(); ++k) field(defaults, tok[k]);
             } else if (kw == "geometry") {
@@ -118,10 +122,10 @@ public:
                 g.mass_lines.clear();
                 for (char ch : g.name)
                     if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
-                        fail("geometry name '" + g.name + "': only letters, digits, '_', '-', '.'");
+                        fail("geometry name '" + shown(g.name) + "': only letters, digits, '_', '-', '.'");
                 for (const auto& o : out)
                     if (o.name == g.name)
-                        fail("geometry name '" + g.name + "' is already used on line " + std::to_string(o.line));
+                        fail("geometry name '" + shown(g.name) + "' is already used on line " + std::to_string(o.line));
                 for (std::size_t k = 2; k < tok.size(); ++k) field(g, tok[k]);
                 out.push_back(std::move(g));
             } else if (kw == "pressures" || kw == "masses") {
@@ -136,20 +140,20 @@ public:
                     const double m = p ? v * As / g.cfg.physics.gravity : v; // P = M_p g / A_s
                     for (std::size_t j = 0; j < g.masses.size(); ++j)
                         if (label(g.masses[j]) == label(m))
-                            fail(kw + " " + tok[k] + ": the piston mass " + label(m) + " kg of geometry '" + g.name +
+                            fail(kw + " " + shown(tok[k]) + ": the piston mass " + label(m) + " kg of geometry '" + g.name +
                                  "' is already listed on line " + std::to_string(g.mass_lines[j]));
                     g.masses.push_back(m);
                     g.pressures.push_back(p ? v : std::numeric_limits<double>::quiet_NaN());
                     g.mass_lines.push_back(line_);
                 }
             } else {
-                fail("unknown keyword '" + kw + "' (one of defaults, geometry, pressures, masses)");
+                fail("unknown keyword '" + shown(kw) + "' (one of defaults, geometry, pressures, masses)");
             }
         }
         if (out.empty()) throw study_error(file_ + ": no 'geometry' line: the study has no point");
         for (const auto& g : out)
             if (g.masses.empty())
-                throw study_error(where(g.line) + "geometry '" + g.name + "' has no 'pressures' or 'masses' line");
+                throw study_error(where(g.line) + "geometry '" + shown(g.name) + "' has no 'pressures' or 'masses' line");
         return out;
     }
 
@@ -158,6 +162,7 @@ public:
 private:
     std::string file_;
     int line_{0};
+    std::vector<std::string> line_keys_;  ///< the fields given on the current line
 
     [[noreturn]] void fail(const std::string& what) const { throw study_error(where(line_) + what); }
     [[noreturn]] void range(const std::string& key, double v, const std::string& valid) const {
@@ -168,14 +173,18 @@ private:
         double v = 0;
         const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
         if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
-            fail("field " + key + " = '" + text + "' is not a finite number");
+            fail("field " + shown(key) + " = '" + shown(text) + "' is not a finite number");
         return v;
     }
 
     void field(geometry_spec& g, const std::string& tok) {
         const auto eq = tok.find('=');
-        if (eq == std::string::npos || eq == 0) fail("'" + tok + "' is not key=value");
+        if (eq == std::string::npos || eq == 0) fail("'" + shown(tok) + "' is not key=value");
         const std::string key = tok.substr(0, eq), text = tok.substr(eq + 1);
+        // a field twice on one line: which one is meant? (a geometry line may override the defaults' field)
+        if (std::find(line_keys_.begin(), line_keys_.end(), key) != line_keys_.end())
+            fail("field " + shown(key) + " is given twice on this line (" + shown(key) + "=" + shown(text) + " again)");
+        line_keys_.push_back(key);
         auto& c = g.cfg;
         auto& gr = c.physics.grains;
         if (key == "seeds") {
@@ -187,9 +196,10 @@ private:
                 std::uint64_t s = 0;
                 const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), s);
                 if (item.empty() || ec != std::errc() || ptr != item.data() + item.size())
-                    fail("field seeds: '" + item + "' in '" + text + "' is not a non-negative integer");
+                    fail("field seeds: '" + shown(item) + "' in '" + shown(text) +
+                         "' is not a non-negative integer: valid range is [0, 2^64 - 1], as grandis dem --seed");
                 if (std::find(g.seeds.begin(), g.seeds.end(), s) != g.seeds.end())
-                    fail("field seeds: seed " + item + " is listed twice");
+                    fail("field seeds: seed " + shown(item) + " is listed twice");
                 g.seeds.push_back(s);
                 if (e == text.size()) break;
                 b = e + 1;
@@ -200,7 +210,7 @@ private:
         if (key == "energy_balance") { // the trajectory is the same either way: not part of the scene key
             if (text == "on") g.cfg.energy_balance = true;
             else if (text == "off") g.cfg.energy_balance = false;
-            else fail("field energy_balance = '" + text + "' is invalid: valid values are on, off");
+            else fail("field energy_balance = '" + shown(text) + "' is invalid: valid values are on, off");
             return;
         }
         static const char* const known[] = {"Ds", "Do", "d", "rho", "grains", "Y", "nu", "e", "mu", "mu_wall",
@@ -208,7 +218,7 @@ private:
                                             "stall_time", "settle_max_time", "load_overlap_fraction",
                                             "piston_end_height"};
         if (std::find(std::begin(known), std::end(known), key) == std::end(known))
-            fail("unknown field '" + key +
+            fail("unknown field '" + shown(key) +
                  "' (Ds, Do, d, rho, grains, seeds, Y, nu, e, mu, mu_wall, polydispersity, dt, t_max, sample_interval, "
                  "ke_threshold, stall_time, settle_max_time, load_overlap_fraction, piston_end_height, energy_balance)");
         const double v = number(key, text);
@@ -631,7 +641,7 @@ private:
             .add("Mp_kg", ph.piston_mass)
             .add("P_Pa", ph.piston_mass * ph.gravity / (std::numbers::pi / 4 * ph.silo.silo_diameter * ph.silo.silo_diameter))
             .add("grains", static_cast<long long>(t.cfg.grains))
-            .add("seed", static_cast<long long>(t.seed))
+            .raw("seed", std::to_string(t.seed)) // [0, 2^64 - 1]: not a long long
             .add("dt_s", t.cfg.dt)
             .add("t_max_s", t.cfg.t_max)
             .add("piston_end_height_m", t.cfg.piston_end_height)
@@ -763,7 +773,7 @@ int run_study(int argc, char** argv) {
         o.add("checkpoint-wall", ckpt_wall, "s", "wall time between checkpoints of a running column or point");
         o.add("progress-every", progress_every, "s", "wall time between progress lines when stderr is not a terminal");
         o.add("max-rows", max_rows, "count", "rows of a point's CSV at most (blocks of rows averaged beyond)");
-        o.add_switch("plan", plan, "check the study file, list the points and what is finished, run nothing");
+        o.add_switch("plan", plan, "check the study file, list the points and what is finished, run nothing (creates and removes nothing)");
         o.add_switch("json", json, "print the summary as one JSON object");
         if (!o.parse(argc, argv)) return 0;
         if (file.empty()) throw cli::usage_error("flag --file: no study file given");
@@ -794,7 +804,7 @@ int run_study(int argc, char** argv) {
                     if (g.cfg.dt == 0) dt = dt == 0 ? probe.cfg.dt : std::min(dt, probe.cfg.dt);
                 } catch (const invalid_parameter& e) {
                     const int line = e.parameter() == "piston_mass" ? g.mass_lines[m] : g.line;
-                    throw study_error(parser.where(line) + "geometry '" + g.name + "', piston mass " + label(g.masses[m]) +
+                    throw study_error(parser.where(line) + "geometry '" + shown(g.name) + "', piston mass " + label(g.masses[m]) +
                                       " kg: " + study_field(e.parameter()) + " = " + cli::options::format(e.value()) +
                                       " is invalid: valid range is " + e.valid_range());
                 }
@@ -829,10 +839,12 @@ int run_study(int argc, char** argv) {
                 }
             }
         }
-        const fs::path dir = cli::prepare_output_folder(out);
-        const int lock = lock_folder(dir);
+        // --plan only reads: it creates no folder and no lock, and removes nothing.
+        const fs::path dir = plan ? fs::path(out) : cli::prepare_output_folder(out);
+        const int lock = plan ? -1 : lock_folder(dir);
         // Finished points are skipped; damaged or stale ones are run again.
         std::size_t rerun = 0;
+        std::map<std::string, std::string> damaged; // point id -> why (for --plan)
         for (auto& t : tasks) {
             if (t.type != task::kind::point) continue;
             std::string why;
@@ -841,11 +853,15 @@ int run_study(int argc, char** argv) {
                 t.st = task::state::skipped;
                 t.earlier_wall = earlier_wall_time(js);
             } else if (!why.empty()) {
+                ++rerun;
+                if (plan) {
+                    damaged[t.id] = why;
+                    continue;
+                }
                 std::cerr << "grandis study: " << t.id << ": " << why << "; running it again\n";
                 std::error_code ec;
                 fs::remove(js, ec);
                 fs::remove(csv, ec);
-                ++rerun;
             }
         }
         // A column all of whose points are finished is not needed.
@@ -862,9 +878,9 @@ int run_study(int argc, char** argv) {
         if (plan) {
             for (const auto& t : tasks)
                 if (t.type == task::kind::point)
-                    std::cout << t.id << (t.st == task::state::skipped ? " finished" : " to run") << "\n";
+                    std::cout << t.id << (t.st == task::state::skipped ? " finished" : " to run")
+                              << (damaged.count(t.id) ? " (again: " + damaged[t.id] + ")" : std::string()) << "\n";
             std::cout << points << " points, " << skipped << " finished, " << points - skipped << " to run\n";
-            ::close(lock);
             return 0;
         }
         struct sigaction sa {};

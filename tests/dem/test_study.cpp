@@ -337,6 +337,28 @@ TEST_CASE("a bad study file is refused naming the line, the field, the value and
     refused("geometry a Ds=0.008 Do=0.005\nmasses 0\ngeometry a\n", "grandis study: " + f.string() + ":4: geometry name 'a' is already used on line 2");
     refused("geometry a Ds=0.008 Do=0.005\n", at2 + "geometry 'a' has no 'pressures' or 'masses' line");
     refused("piston 1\n", at2 + "unknown keyword 'piston'");
+    // a field twice on one line (the last would win unseen); a geometry may override the defaults'
+    refused("geometry a Ds=0.008 Do=0.005 Ds=0.01\nmasses 0\n", at2 + "field Ds is given twice on this line (Ds=0.01 again)");
+    refused("defaults seeds=1 seeds=2\ngeometry a Ds=0.008 Do=0.005\nmasses 0\n", at2 + "field seeds is given twice on this line");
+    // seeds: grandis dem --seed's range, [0, 2^64 - 1]
+    refused("geometry a Ds=0.008 Do=0.005 seeds=18446744073709551616\nmasses 0\n",
+            at2 + "field seeds: '18446744073709551616' in '18446744073709551616' is not a non-negative integer: valid range is [0, 2^64 - 1]");
+    refused("geometry a Ds=0.008 Do=0.005 seeds=-1\nmasses 0\n", at2 + "field seeds: '-1' in '-1' is not a non-negative integer");
+    {
+        // a 200 kB token is echoed cut to 60 characters
+        const std::string huge(200000, 'x');
+        write_bytes(f, head + "geometry a Ds=0.008 Do=0.005 " + huge + "=1\nmasses 0\n");
+        const auto r = run_program(GRANDIS_CLI, "study --file " + f.string() + " --out " + (root / "out").string());
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(at2 + "unknown field '" + std::string(57, 'x') + "...'") != std::string::npos);
+        CHECK(r.err.size() < 1000);
+        write_bytes(f, head + "geometry a Ds=" + huge + "\nmasses 0\n");
+        const auto n = run_program(GRANDIS_CLI, "study --file " + f.string() + " --out " + (root / "out").string());
+        CHECK(n.status == 2);
+        CHECK(n.err.find(at2 + "field Ds = '" + std::string(57, 'x') + "...' is not a finite number") != std::string::npos);
+        CHECK(n.err.size() < 1000);
+    }
     // Checked by the kernel, placed on the study file's line: a restitution beyond 1, a
     // piston the grains cannot carry (on its masses line).
     refused("geometry a Ds=0.008 Do=0.005 e=1.5\nmasses 0\n", at2 + "geometry 'a', piston mass 0 kg: e = 1.5 is invalid: valid range is");
@@ -346,6 +368,54 @@ TEST_CASE("a bad study file is refused naming the line, the field, the value and
     CHECK(r.status == 2);
     CHECK(r.out.empty());
     CHECK(r.err.find("cannot read the study file") != std::string::npos);
+    fs::remove_all(root);
+}
+
+TEST_CASE("--plan creates and removes nothing: no folder, no lock, a damaged point left as it is") {
+    const fs::path root = fs::temp_directory_path() / ("grandis_study_plan_" + std::to_string(getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const fs::path f = write_study(root), out = root / "out";
+    const auto r = run_program(GRANDIS_CLI, "study --file " + f.string() + " --out " + out.string() + " --plan");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(r.out.find("6 points, 0 finished, 6 to run") != std::string::npos);
+    CHECK(!fs::exists(out));
+    // a folder with a damaged point: listed to run again, its files and the folder untouched
+    fs::create_directories(out / "points");
+    write_bytes(out / "points" / "a_Mp0_s1.json", "{\"id\": \"a_Mp0_s1\", \"check\": \"0000000000000000\"}\n");
+    write_bytes(out / "points" / "a_Mp0_s1.csv", "t_s\n");
+    const auto d = run_program(GRANDIS_CLI, "study --file " + f.string() + " --out " + out.string() + " --plan");
+    REQUIRE(d.status == 0);
+    CHECK(d.out.find("a_Mp0_s1 to run (again: its JSON does not match its check (damaged))") != std::string::npos);
+    CHECK(fs::exists(out / "points" / "a_Mp0_s1.json"));
+    CHECK(fs::exists(out / "points" / "a_Mp0_s1.csv"));
+    CHECK(!fs::exists(out / ".lock"));
+    std::size_t entries = 0;
+    for ([[maybe_unused]] const auto& e : fs::recursive_directory_iterator(out)) ++entries;
+    CHECK(entries == 3);  // points/ and its two files
+    fs::remove_all(root);
+}
+
+TEST_CASE("a study's seeds take grandis dem's range: 2^64 - 1 runs and is written as it is") {
+    const fs::path root = fs::temp_directory_path() / ("grandis_study_seed_" + std::to_string(getpid()));
+    fs::remove_all(root);
+    fs::create_directories(root);
+    const fs::path f = root / "seed.study", out = root / "out";
+    write_bytes(f, "defaults d=0.001 rho=2500 grains=" + grains + " dt=5e-6 t_max=0.01 sample_interval=0.002 "
+                   "ke_threshold=1e-9 stall_time=0.05 seeds=18446744073709551615,2147483648\n"
+                   "geometry a Ds=0.008 Do=0.005\nmasses 0\n");
+    const auto r = run_program(GRANDIS_CLI, "study --file " + f.string() + " --out " + out.string() + " --jobs 2");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    const std::string big = read_bytes(out / "points" / "a_Mp0_s18446744073709551615.json");
+    CHECK(big.find("\"seed\": 18446744073709551615,") != std::string::npos);
+    CHECK(read_bytes(out / "points" / "a_Mp0_s2147483648.json").find("\"seed\": 2147483648,") != std::string::npos);
+    // grandis dem takes the same seeds (its flag is refused beyond 2^64 - 1)
+    const auto bad = run_program(GRANDIS_CLI, "dem --seed 18446744073709551616");
+    CHECK(bad.status == 2);
+    CHECK(bad.err.find("--seed") != std::string::npos);
+    CHECK(bad.err.find("[0, 2^64 - 1]") != std::string::npos);
     fs::remove_all(root);
 }
 
