@@ -15,6 +15,7 @@ if(TARGET grandis::dynamics)
     grandis_add_snippet(choose_model grandis::dynamics)
     grandis_add_snippet(solver_reuse grandis::dynamics)
     grandis_add_snippet(custom_model grandis::dynamics)
+    grandis_add_snippet(custom_term_discharge grandis::dynamics)
 endif()
 grandis_add_snippet(dem_silo grandis::dem)
 

@@ -32,6 +32,11 @@ grandis_add_test(test_dynamics_automatic SOURCES test_automatic.cpp LIBS grandis
 if(GRANDIS_SANITIZE)
     target_compile_definitions(test_dynamics_automatic PRIVATE GRANDIS_SANITIZE_BUILD=1)
 endif()
+# Any balance (extended with plus(), a final-stage variant) through every solver.
+grandis_add_test(test_dynamics_balances SOURCES test_balances.cpp LIBS grandis::dynamics LABELS dynamics)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_dynamics_balances PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()
 # The sweep runs 2500 scenes in Release; the sanitizer build runs a tenth of them.
 grandis_add_test(test_dynamics_sweep SOURCES test_sweep.cpp LIBS grandis::dynamics LABELS dynamics)
 if(GRANDIS_SANITIZE)

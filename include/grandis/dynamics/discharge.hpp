@@ -14,6 +14,7 @@
 #include <memory>
 #include <utility>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <grandis/core/error.hpp>
@@ -130,27 +131,13 @@ public:
     discharge_result solve(const scene<double>& scene_in, double initial_mass, const discharge_options& o) {
         validate(scene_in);
         // Enumerations cast from integers (a config file, a binding): refuse what none names.
-        if (static_cast<unsigned>(o.method) > static_cast<unsigned>(solver::automatic))
-            throw invalid_parameter("solver", static_cast<double>(static_cast<int>(o.method)),
-                                    "0-5: quadrature, cvode-bdf, cvode-adams, dopri5, rk4, auto");
-        if (static_cast<unsigned>(o.chosen) > static_cast<unsigned>(model::automatic))
-            throw invalid_parameter("model", static_cast<double>(static_cast<int>(o.chosen)),
-                                    "0-3: quasi-static, orifice-plate, inertial, automatic");
-        if (static_cast<unsigned>(o.from) > static_cast<unsigned>(start::quasi_static))
-            throw invalid_parameter("start", static_cast<double>(static_cast<int>(o.from)), "0-1: rest, quasi-static");
-        if (static_cast<unsigned>(o.posed) > static_cast<unsigned>(formulation::naive))
-            throw invalid_parameter("formulation", static_cast<double>(static_cast<int>(o.posed)), "0-1: regular, naive");
+        check_choices(o);
         const scene<double> s = o.closure ? flow::with_closure(scene_in, *o.closure) : scene_in;
         const auto walters = o.closure ? stress::make_walters(s, o.closure->tan_phi, o.closure->B) : stress::make_walters(s);
         validate_mass("initial_mass", initial_mass);
         validate_column(s, initial_mass);
         validate_outflow(s);
-        if (!(o.rtol >= 1e-14 && o.rtol <= 1e-1)) throw invalid_parameter("rtol", o.rtol, "[1e-14, 0.1]");
-        if (!(o.t_max > 0)) throw invalid_parameter("t_max", o.t_max, "(0, inf] s");
-        if (o.rk4_step < 0 || !std::isfinite(o.rk4_step)) throw invalid_parameter("rk4_step", o.rk4_step, "[0, inf) s");
-        for (std::size_t i = 0; i < o.grid.size(); ++i)
-            if (!(o.grid[i] >= 0) || !std::isfinite(o.grid[i]) || (i > 0 && o.grid[i] < o.grid[i - 1]))
-                throw invalid_parameter("grid", o.grid[i], "finite, >= 0 s, ascending");
+        check_numbers(o);
 
         model m = o.chosen;
         double estimate = 0;
@@ -192,13 +179,75 @@ public:
         return r;
     }
 
+    /// The discharge from initial_mass (kg) under any balance (energy::work_energy_balance:
+    /// the paper's, one extended with plus() by a researcher's own term, or a final-stage
+    /// variant; double precision). A first-order balance (no term with an inertia) is
+    /// integrated as the quasi-static system dM/dt = -sqrt(g H(M) / c), one with an inertia
+    /// as the inertial system dQ/dt = [g H - c Q^2] / mu(M); the arrest is H's largest zero
+    /// below M0 (arrest_mass for any head). The balance is the model: o.chosen is not used
+    /// (result.used says which system ran), and a closure belongs to the balance's stress
+    /// model (o.closure must be empty). Every ODE solver runs it; solver::quadrature (a
+    /// first-order balance only) is the tanh-sinh of t(M) = int dM/Q, the reference;
+    /// solver::automatic runs dopri5 (an inertial balance: where it is not stiff), then
+    /// CVODE BDF, then BDF at a hundredth of rtol, then dopri5 without a step budget
+    /// where stiffness does not rule it out. Throws invalid_parameter on bad input,
+    /// solver_failure where the solver cannot finish.
+    template <class Stress, class... Terms>
+    discharge_result solve(const energy::work_energy_balance<Stress, Terms...>& b, double initial_mass,
+                           const discharge_options& o) {
+        using Balance = energy::work_energy_balance<Stress, Terms...>;
+        static_assert(std::is_same_v<typename Balance::value_type, double>, "solve(balance): a balance of doubles");
+        check_choices(o);
+        if (o.closure)
+            throw std::invalid_argument("solve(balance): a closure belongs to the balance's stress model (build it with "
+                                        "stress::make_walters(s, tan_phi, B)); leave discharge_options::closure empty");
+        if (o.posed == formulation::naive)
+            throw std::invalid_argument("solve(balance): the naive formulation exists only for a scene's quasi-static models");
+        validate_mass("initial_mass", initial_mass);
+        check_numbers(o);
+        discharge_result r;
+        if constexpr (Balance::inertial) {
+            if (o.method == solver::quadrature)
+                throw std::invalid_argument("solver quadrature needs a first-order balance (no term with an inertia): "
+                                            "this one is second order in M");
+            const basic_inertial_system<Balance> base(b, initial_mass, o.from);
+            auto one = [&](const discharge_options& numeric, discharge_result& out) {
+                auto sys = base;
+                set_stop_mass(sys, initial_mass, numeric.rtol);
+                out.method = numeric.method;
+                run(sys, initial_mass, numeric, out);
+            };
+            if (o.method == solver::automatic) {
+                auto probe = base;
+                set_stop_mass(probe, initial_mass, o.rtol);
+                automatic_sequence(true, stability_steps(probe, probe.piston_mass()), false, o, one, r);
+            } else {
+                one(o, r);
+            }
+            r.used = model::inertial;
+        } else {
+            const basic_quasi_static_system<balance_head<Balance>> sys(balance_head<Balance>(b), b.prefactor(),
+                                                                       initial_mass);
+            auto one = [&](const discharge_options& numeric, discharge_result& out) {
+                out.method = numeric.method;
+                if (numeric.method == solver::quadrature) run_quadrature(sys, initial_mass, numeric, out);
+                else run(sys, initial_mass, numeric, out);
+            };
+            if (o.method == solver::automatic) automatic_sequence(false, 0, false, o, one, r);
+            else one(o, r);
+            r.used = model::quasi_static;
+        }
+        return r;
+    }
+
     /// The inertial model's step count that dopri5's stability alone would need, the
     /// integral of the relaxation rate lambda = 2 a^2 c Q / (M/4 + M_p) over the discharge
     /// (dt = dM/Q: 8 a^2 c ln((M0/4 + M_p)/(M_end/4 + M_p))) over dopri5's stability limit
     /// h lambda <= 3.3. Measured on wide random scenes it matches dopri5's steps wherever it
     /// exceeds ~1000 (the step is set by stability, not accuracy). M_end: the arrest mass,
     /// else the stop mass of the free discharge (0 with a piston). +inf where no bound holds.
-    static double stability_steps(const inertial_system& sys, double piston_mass) {
+    template <class InertialSystem>
+    static double stability_steps(const InertialSystem& sys, double piston_mass) {
         const double m0 = sys.mass_scale(), a = sys.mass_per_height(), c = sys.c();
         const double end = sys.end_mass() > 0 ? sys.end_mass() : sys.stop_level() * m0;
         const double mp = std::max(piston_mass, 0.0);
@@ -223,14 +272,42 @@ private:
     static inertial_system make_inertial(const scene<double>& s, const stress::walters_model<double>& walters,
                                          double initial_mass, const discharge_options& o) {
         inertial_system sys(s, walters, initial_mass, o.from);
-        // Stop short of the singular end of a free discharge: the closed-form tail's
-        // relative error is O(fraction^1.5) of the discharge time (docs/dynamics.md).
-        // The tail takes H linear, H'(0) M: the stop mass is also that fraction of the
-        // decay mass of H, below which H bends (a tall column: M_x << M0).
+        set_stop_mass(sys, initial_mass, o.rtol);
+        return sys;
+    }
+    /// Stop short of the singular end of a free discharge: the closed-form tail's relative
+    /// error is O(fraction^1.5) of the discharge time (docs/dynamics.md). The tail takes H
+    /// linear, H'(0) M: the stop mass is also that fraction of the decay mass of H, below
+    /// which H bends (a tall column: M_x << M0).
+    template <class InertialSystem>
+    static void set_stop_mass(InertialSystem& sys, double initial_mass, double rtol) {
         const double mx = sys.head().decay_mass();
         const double depth = std::isfinite(mx) ? std::min(1.0, mx / initial_mass) : 1.0;
-        sys.set_stop_mass_fraction(0.1 * std::pow(o.rtol, 2.0 / 3.0) * depth);
-        return sys;
+        sys.set_stop_mass_fraction(0.1 * std::pow(rtol, 2.0 / 3.0) * depth);
+    }
+
+    /// The enumerations of the options, cast from integers (a config file, a binding):
+    /// refuse what none names.
+    static void check_choices(const discharge_options& o) {
+        if (static_cast<unsigned>(o.method) > static_cast<unsigned>(solver::automatic))
+            throw invalid_parameter("solver", static_cast<double>(static_cast<int>(o.method)),
+                                    "0-5: quadrature, cvode-bdf, cvode-adams, dopri5, rk4, auto");
+        if (static_cast<unsigned>(o.chosen) > static_cast<unsigned>(model::automatic))
+            throw invalid_parameter("model", static_cast<double>(static_cast<int>(o.chosen)),
+                                    "0-3: quasi-static, orifice-plate, inertial, automatic");
+        if (static_cast<unsigned>(o.from) > static_cast<unsigned>(start::quasi_static))
+            throw invalid_parameter("start", static_cast<double>(static_cast<int>(o.from)), "0-1: rest, quasi-static");
+        if (static_cast<unsigned>(o.posed) > static_cast<unsigned>(formulation::naive))
+            throw invalid_parameter("formulation", static_cast<double>(static_cast<int>(o.posed)), "0-1: regular, naive");
+    }
+    /// The numbers of the options: rtol, t_max, rk4_step and the grid.
+    static void check_numbers(const discharge_options& o) {
+        if (!(o.rtol >= 1e-14 && o.rtol <= 1e-1)) throw invalid_parameter("rtol", o.rtol, "[1e-14, 0.1]");
+        if (!(o.t_max > 0)) throw invalid_parameter("t_max", o.t_max, "(0, inf] s");
+        if (o.rk4_step < 0 || !std::isfinite(o.rk4_step)) throw invalid_parameter("rk4_step", o.rk4_step, "[0, inf) s");
+        for (std::size_t i = 0; i < o.grid.size(); ++i)
+            if (!(o.grid[i] >= 0) || !std::isfinite(o.grid[i]) || (i > 0 && o.grid[i] < o.grid[i - 1]))
+                throw invalid_parameter("grid", o.grid[i], "finite, >= 0 s, ascending");
     }
 
     /// One solve of model m with numeric.method (not automatic).
@@ -257,6 +334,22 @@ private:
     /// a tighter rtol, and dopri5 without a step budget when BDF fails. A failure of every one names each.
     void solve_automatic(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
                          model m, const discharge_options& numeric, discharge_result& out) {
+        auto one = [&](const discharge_options& o, discharge_result& r) { dispatch(s, walters, initial_mass, m, o, r); };
+        if (m != model::inertial) {
+            automatic_sequence(false, 0, true, numeric, one, out);
+            return;
+        }
+        const inertial_system probe = make_inertial(s, walters, initial_mass, numeric);
+        automatic_sequence(true, stability_steps(probe, s.piston_mass), true, numeric, one, out);
+    }
+
+    /// The order of solver::automatic's attempts, each by solve_one(options, result):
+    /// first order: the quadrature then dopri5 (quadrature_first), or dopri5 then CVODE BDF
+    /// then BDF at bdf_retry_rtol_factor rtol; second order (inertial, predicted: the
+    /// stability step count of dopri5): see solve_automatic.
+    template <class SolveOne>
+    void automatic_sequence(bool inertial, double predicted, bool quadrature_first, const discharge_options& numeric,
+                            const SolveOne& solve_one, discharge_result& out) {
         auto attempt = [&](solver method, long dopri5_steps, std::string& why, double rtol_factor = 1) {
             discharge_options o = numeric;
             o.method = method;
@@ -265,7 +358,7 @@ private:
             const long kept = dopri5_max_steps_;
             dopri5_max_steps_ = dopri5_steps;
             try {
-                dispatch(s, walters, initial_mass, m, o, r);
+                solve_one(o, r);
             } catch (const solver_failure& e) {
                 dopri5_max_steps_ = kept;
                 if (!why.empty()) why += "; ";
@@ -276,14 +369,23 @@ private:
             out = std::move(r);
             return true;
         };
+        // BDF's error test can fail repeatedly at a bend of the right-hand side at one
+        // tolerance and pass it at a tighter one (a more accurate answer, at more cost).
+        auto bdf_retry = [&](std::string& why) {
+            return numeric.rtol * bdf_retry_rtol_factor >= 1e-12 &&
+                   attempt(solver::cvode_bdf, dopri5_max_steps_, why, bdf_retry_rtol_factor);
+        };
         std::string why;
-        if (m != model::inertial) {
-            if (attempt(solver::quadrature, dopri5_max_steps_, why) || attempt(solver::dopri5, dopri5_max_steps_, why))
+        if (!inertial) {
+            if (quadrature_first) {
+                if (attempt(solver::quadrature, dopri5_max_steps_, why) || attempt(solver::dopri5, dopri5_max_steps_, why))
+                    return;
+            } else if (attempt(solver::dopri5, dopri5_max_steps_, why) || attempt(solver::cvode_bdf, dopri5_max_steps_, why) ||
+                       bdf_retry(why)) {
                 return;
+            }
             throw automatic_failure(why);
         }
-        const inertial_system probe = make_inertial(s, walters, initial_mass, numeric);
-        const double predicted = stability_steps(probe, s.piston_mass);
         const bool stiff = !(predicted <= stiff_steps);
         bool dopri5_budget_only = false;  // dopri5 stopped by the budget alone (worth a full run)
         if (!stiff) {
@@ -291,10 +393,7 @@ private:
             dopri5_budget_only = why.find(too_many_steps_marker) != std::string::npos;
         }
         if (attempt(solver::cvode_bdf, dopri5_max_steps_, why)) return;
-        // BDF's error test can fail repeatedly at a bend of the right-hand side at one
-        // tolerance and pass it at a tighter one (a more accurate answer, at more cost).
-        if (numeric.rtol * bdf_retry_rtol_factor >= 1e-12 && attempt(solver::cvode_bdf, dopri5_max_steps_, why, bdf_retry_rtol_factor))
-            return;
+        if (bdf_retry(why)) return;
         // dopri5 after BDF, unless stability alone would take it past fallback_dopri5_steps
         // (seconds of work bound to end in its step limit).
         if (stiff && !(predicted <= fallback_dopri5_steps)) {
@@ -308,20 +407,23 @@ private:
 
 public:
 
-    /// The continuum model's range for the column: at least one grain (rho pi d^3 / 6) and a
-    /// column height M0 / (rho_b A_s) of at most 1e12 m (beyond, H and the time scale leave
-    /// double precision; a near-zero density would give such a column).
+    /// The continuum model's range for the column: at least one grain (M0 >= rho pi d^3 / 6)
+    /// and a column height M0 / (rho_b A_s) of at most 1e12 m (beyond, H and the time scale
+    /// leave double precision; a near-zero density would give such a column). Each is
+    /// evaluated in logarithms (grandis::detail::require_scale): the refusal names the input
+    /// furthest from the reference scene (--rho 1e308 is the density, not M0 = 0.5 kg) with
+    /// its finite bound given the others.
     static void validate_column(const scene<double>& s, double initial_mass) {
-        const double grain = s.grains.material_density * math::pi<double>() * std::pow(s.grains.diameter, 3) / 6;
-        const double per_height = bulk_density(s) * silo_area(s);
-        const double top = 1e12 * per_height;
-        // appended piece by piece: "literal" + std::string trips GCC 12's -Wrestrict (a false positive)
-        std::string range = "[";
-        range += grandis::detail::fmt(grain);
-        range += ", ";
-        range += grandis::detail::fmt(top);
-        range += "] kg: at least one grain (rho pi d^3 / 6) and a column height M0 / (rho_b A_s) of at most 1e12 m";
-        if (!(initial_mass >= grain) || !(initial_mass <= top)) throw invalid_parameter("initial_mass", initial_mass, range);
+        using grandis::detail::require_scale;
+        const double rho = s.grains.material_density, d = s.grains.diameter, phi = s.grains.packing_fraction;
+        const double ds = s.silo.silo_diameter, no_bound = std::numeric_limits<double>::infinity();
+        require_scale("M0 / (rho pi d^3 / 6), the grains in the column,",
+                      {{"initial_mass", initial_mass, 1, "kg"}, {"material_density", rho, -1, "kg/m^3"}, {"grain_diameter", d, -3, "m"}},
+                      1, no_bound, "", 6 / math::pi<double>());
+        require_scale("the column height M0 / (rho_b A_s)",
+                      {{"initial_mass", initial_mass, 1, "kg"}, {"material_density", rho, -1, "kg/m^3"},
+                       {"packing_fraction", phi, -1, ""}, {"silo_diameter", ds, -2, "m"}},
+                      0, 1e12, "m", 4 / math::pi<double>());
     }
 
     /// The outflow's range for the dynamics: p^2 = 2 g (rho_o A_e)^2, the square of the
@@ -446,6 +548,21 @@ public:
     template <discharge_system System>
     void run(const System& sys, const scene<double>& s, const stress::walters_model<double>& walters, double m0,
              const discharge_options& o, discharge_result& r) {
+        const quasi_static_system rates(s, walters, m0, false);
+        run_with_rates(sys, [&rates](double m) { return rates.flow_rate(m); }, m0, o, r);
+    }
+    /// The same for a system that says its own rate scale (reference_rate(M), kg/s: the
+    /// systems of any balance), with no scene: the physics is the system's alone.
+    template <discharge_system System>
+        requires requires(const System& sys, double m) { { sys.reference_rate(m) } -> std::convertible_to<double>; }
+    void run(const System& sys, double m0, const discharge_options& o, discharge_result& r) {
+        run_with_rates(sys, [&sys](double m) { return sys.reference_rate(m); }, m0, o, r);
+    }
+
+private:
+    /// run()'s integration; rate(M) (kg/s) gives the time scale M0 / Q and the knee's steps.
+    template <discharge_system System, class Rate>
+    void run_with_rates(const System& sys, const Rate& rate, double m0, const discharge_options& o, discharge_result& r) {
         constexpr std::size_t N = System::state_size;
         if (o.method == solver::quadrature)
             throw std::invalid_argument("run: the quadrature solver integrates no ODE; use solve()");
@@ -471,8 +588,7 @@ public:
         st.grid = o.grid;
         // The quasi-static rate at the top and the bottom (an inertial start from rest has Q = 0;
         // a light piston has Q(0) -> 0): the time scale M0 / Q of the whole discharge.
-        const quasi_static_system rates(s, walters, m0, false);
-        const double q_scale = std::max({p0.flow_rate, rates.flow_rate(m0), rates.flow_rate(0.0)});
+        const double q_scale = std::max({p0.flow_rate, rate(m0), rate(0.0)});
         st.time_scale = q_scale > 0 ? m0 / q_scale : 1.0;
         st.emptied_mass = sys.end_mass() > 0 ? -1.0 : std::numeric_limits<double>::infinity();
         st.rk4_step = o.rk4_step > 0 ? o.rk4_step : st.time_scale * std::pow(o.rtol, 0.25) / 4;
@@ -498,7 +614,7 @@ public:
             // steps there traverse at most one decay mass at the quasi-static rate of the knee
             // or of the bottom, whichever is larger.
             const double mx = sys.head().decay_mass();
-            const double q_top = std::max(rates.flow_rate(std::min(m0, knee_decays * mx)), rates.flow_rate(0.0));
+            const double q_top = std::max(rate(std::min(m0, knee_decays * mx)), rate(0.0));
             if (std::isfinite(mx) && mx > 0 && q_top > 0) {
                 st.knee_level = knee_decays * mx / m0;
                 st.knee_step = mx / q_top;
@@ -610,6 +726,22 @@ private:
                         bool orifice_plate, const discharge_options& o, discharge_result& r) {
         auto& q = quadrature();
         const auto qr = q.solve(s, walters, m0, orifice_plate, std::min(1e-6, std::sqrt(o.rtol)));
+        const quasi_static_system sys(s, walters, m0, orifice_plate);
+        fill_from_quadrature(q, qr, sys, o, r);
+    }
+    /// The quadrature of a first-order balance's system (a head other than the scene's).
+    template <class Head>
+    void run_quadrature(const basic_quasi_static_system<Head>& sys, double m0, const discharge_options& o,
+                        discharge_result& r) {
+        quadrature_solver<double, Head> q;
+        const auto qr = q.solve(sys.head(), sys.prefactor(), m0, std::min(1e-6, std::sqrt(o.rtol)));
+        fill_from_quadrature(q, qr, sys, o, r);
+    }
+    /// The result of a quadrature qr of q (M on the grid by q.mass_on_grid), with the
+    /// rates of the system sys on the grid.
+    template <class Quadrature, class System>
+    static void fill_from_quadrature(Quadrature& q, const quadrature_result<double>& qr, const System& sys,
+                                     const discharge_options& o, discharge_result& r) {
         r.end = qr.end;
         r.discharge_time = qr.discharge_time;
         r.mass_left = qr.mass_left;
@@ -623,7 +755,6 @@ private:
         if (!o.grid.empty()) r.mass = q.mass_on_grid(o.grid, qr.discharge_time);
         r.rhs_evaluations = static_cast<long>(q.evaluations());
         r.steps = 0;
-        quasi_static_system sys(s, walters, m0, orifice_plate);
         if (r.end == outcome::unfinished) {  // stopped by t_max: the state there
             r.mass_left = q.mass_on_grid({o.t_max}, qr.discharge_time)[0];
             r.flow_rate_end = sys.flow_rate(r.mass_left);

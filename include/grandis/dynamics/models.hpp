@@ -26,6 +26,8 @@
 #include <concepts>
 #include <cstddef>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include <boost/math/tools/toms748_solve.hpp>
 
@@ -133,6 +135,34 @@ private:
     energy::quasi_static_balance<T> balance_;
 };
 
+/// H(M) of any balance (energy::work_energy_balance: the paper's, one extended with plus(),
+/// a final-stage variant or a researcher's own), with head_function's interface: what the
+/// systems below and their solvers need of a head.
+template <class Balance>
+class balance_head {
+public:
+    /// The scalar type.
+    using value_type = typename Balance::value_type;
+    /// The head of the balance b (a copy is kept).
+    explicit balance_head(Balance b) : balance_(std::move(b)) {}
+    /// H, dH/dM and d2H/dM2 at the mass M (kg, >= 0) in the silo.
+    [[nodiscard]] head_value<value_type> operator()(const value_type& mass) const {
+        const auto j = balance_.head(mass);
+        return {j.value, j.slope, j.curvature};
+    }
+    /// H(M) (m) alone; <= 0 where the column does not flow.
+    [[nodiscard]] value_type head(const value_type& mass) const { return balance_.head(mass).value; }
+    /// rho_b A_s (kg/m).
+    [[nodiscard]] const value_type& mass_per_height() const { return balance_.mass_per_height(); }
+    /// The mass over which the stress model's stresses bend (kg; +inf where they never saturate).
+    [[nodiscard]] value_type decay_mass() const { return balance_.decay_mass(); }
+    /// The balance whose head this is.
+    [[nodiscard]] const Balance& balance() const { return balance_; }
+
+private:
+    Balance balance_;
+};
+
 /// Where a quasi-static discharge from M0 stops: the largest zero of H below M0 (an
 /// arrest; H > 0 just above it), or 0 when H stays positive down to M = 0 (H(0) = 0 counts
 /// as emptying, a free discharge, where H'(0) >= 0).
@@ -164,6 +194,51 @@ T arrest_mass(const head_function<T>& head, const T& initial_mass) {
     auto f = [&head](const T& mm) { return head.head(mm); };
     // H(m_min) <= 0 < H(M0): the upper end of the bracket is where the flow is real.
     return boost::math::tools::toms748_solve(f, m_min, initial_mass, tol, iterations).second;
+}
+
+/// Where a discharge from M0 stops for any head (balance_head of any balance): the largest
+/// zero of H below M0 (an arrest), or 0 when H stays positive down to M = 0. Nothing is
+/// assumed of H's shape beyond smoothness. H and H' are sampled at 64 equal steps of M0 and
+/// at M0 2^-j (j = 1 ... 40: the bottom, where a term may bend, down to 1e-12 M0); going
+/// down from M0, the first sample with H <= 0, or the first interval in which H' turns from
+/// positive (above) to negative (below) with H <= 0 at its minimum (TOMS 748 on H'),
+/// brackets the zero, found by TOMS 748. A dip narrower than the samples' spacing whose
+/// slopes do not change sign between two samples is not seen.
+template <class Head>
+    requires(!std::same_as<Head, head_function<typename Head::value_type>>)
+typename Head::value_type arrest_mass(const Head& head, const typename Head::value_type& initial_mass) {
+    using T = typename Head::value_type;
+    const auto top = head(initial_mass);
+    if (!(top.head > T(0))) return initial_mass;
+    std::vector<T> nodes;
+    for (int k = 64; k >= 0; --k) nodes.push_back(initial_mass * T(k) / T(64));
+    for (int j = 1; j <= 40; ++j) nodes.push_back(T(std::ldexp(initial_mass, -j)));
+    std::sort(nodes.begin(), nodes.end(), [](const T& x, const T& y) { return x > y; });
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    auto tol = boost::math::tools::eps_tolerance<T>(std::numeric_limits<T>::digits - 3);
+    auto zero_of_head = [&](const T& lo, const T& hi) {  // H(lo) <= 0 < H(hi)
+        std::uintmax_t iterations = 200;
+        auto f = [&head](const T& mm) { return head.head(mm); };
+        return boost::math::tools::toms748_solve(f, lo, hi, tol, iterations).second;
+    };
+    auto upper = top;
+    for (std::size_t i = 1; i < nodes.size(); ++i) {
+        const T hi = nodes[i - 1], lo = nodes[i];
+        const auto here = head(lo);
+        if (upper.slope > T(0) && here.slope < T(0)) {  // a minimum of H inside (lo, hi)
+            std::uintmax_t iterations = 200;
+            auto slope = [&head](const T& mm) { return head(mm).slope; };
+            const auto r = boost::math::tools::toms748_solve(slope, lo, hi, tol, iterations);
+            const T m_min = (r.first + r.second) / T(2);
+            if (!(head.head(m_min) > T(0))) return zero_of_head(m_min, hi);
+        }
+        if (!(here.head > T(0))) {
+            if (lo == T(0) && here.head == T(0) && !(here.slope < T(0))) return T(0);  // emptied: H(0) = 0
+            return zero_of_head(lo, hi);
+        }
+        upper = here;
+    }
+    return T(0);
 }
 
 /// A scaled (dimensionless) state of N components: y0 = M / mass_scale() always; y1, where
@@ -217,40 +292,37 @@ concept discharge_system =
 ///   dM/dt = -p s,  ds/dt = -p H'(M)/2,   y = (M/M_ref, s/s_ref).
 /// Events: y0 = 0 (emptied with Q_end = p s > 0), y1 = 0 (H = 0: arrested, or emptied
 /// when M = 0 there too, as in a free discharge where H(0) = 0).
-class quasi_static_system {
+/// Head: head_function (the paper's balance of a scene; quasi_static_system) or
+/// balance_head of any first-order balance (Q = p sqrt(H) with p = sqrt(g / c)).
+template <class Head>
+class basic_quasi_static_system {
 public:
     /// The discharge of `s` from initial_mass M0 (kg, > 0); orifice_plate: the
     /// orifice-plate model instead of Eq. (diff). invalid_parameter on a bad scene or M0.
-    quasi_static_system(const scene<double>& s, double initial_mass, bool orifice_plate)
-        : quasi_static_system(s, stress::make_walters(s), initial_mass, orifice_plate) {}
+    basic_quasi_static_system(const scene<double>& s, double initial_mass, bool orifice_plate)
+        requires std::same_as<Head, head_function<double>>
+        : basic_quasi_static_system(s, stress::make_walters(s), initial_mass, orifice_plate) {}
     /// The same with an explicit Walters closure (e.g. Hagen's tan(phi) and B).
-    quasi_static_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
-                        bool orifice_plate)
+    basic_quasi_static_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
+                              bool orifice_plate)
+        requires std::same_as<Head, head_function<double>>
         : head_(s, walters), mass_ref_(initial_mass) {
         validate(s);
         validate_mass("initial_mass", initial_mass);
         // Eq. (diff): sqrt(g / c) of the quasi-static or the orifice-plate balance
         prefactor_ = orifice_plate ? energy::make_orifice_plate_balance(s, walters).prefactor()
                                    : head_.balance().prefactor();
-        const double h0 = head_.head(initial_mass), he = head_.head(0.0);
-        head_start_ = h0;
-        s_ref_ = std::sqrt(std::max({h0, he, std::numeric_limits<double>::min()}));
-        arrest_mass_ = h0 > 0 ? arrest_mass(head_, initial_mass) : initial_mass;
-        if (h0 > 0 && arrest_mass_ == 0) {
-            // The column empties, and on the exact solution M = 0 exactly where s^2 = H(0):
-            // either event marks the end. Pose it on the component that crosses its level
-            // faster (scaled), so that a state error delta moves the time by delta/rate.
-            // Without a piston H(0) = 0: M touches 0 tangentially (M ~ tau^2, a double root
-            // that an error delta moves by sqrt(delta)) while s crosses 0 at the finite
-            // rate p H'(0)/2. With a light piston the M rate p sqrt(H(0)) is still small.
-            const auto e = head_(0.0);
-            const double s_end = std::sqrt(std::max(e.head, 0.0));
-            const double rate_mass = s_end / mass_ref_, rate_root = e.slope / (2 * s_ref_);  // times p
-            if (rate_root > rate_mass) {
-                mass_level_ = -1;  // M = -M0 is never reached first: the M event is off
-                flow_level_ = s_end / s_ref_;
-            }
-        }
+        set_up();
+    }
+    /// The discharge under any head from initial_mass M0 (kg, > 0), Q = prefactor sqrt(H)
+    /// (prefactor in kg m^-1/2 s^-1, > 0: a balance's prefactor()). invalid_parameter on a
+    /// bad M0 or prefactor.
+    basic_quasi_static_system(Head head, double prefactor, double initial_mass)
+        : head_(std::move(head)), mass_ref_(initial_mass), prefactor_(prefactor) {
+        validate_mass("initial_mass", initial_mass);
+        if (!(prefactor > 0) || !std::isfinite(prefactor))
+            throw invalid_parameter("prefactor", prefactor, "(0, inf) kg m^-1/2 s^-1: Q = p sqrt(H)");
+        set_up();
     }
 
     /// Two components, (M, sqrt(H)).
@@ -311,11 +383,36 @@ public:
     [[nodiscard]] double tail_time(const state2&) const { return 0.0; }
     /// p = rho_o A_o sqrt(2 g) (kg m^-1/2 s^-1), times orifice_plate_factor() for the orifice-plate model.
     [[nodiscard]] double prefactor() const { return prefactor_; }
+    /// The quasi-static rate Q(M) (kg/s): the rate that sets the solvers' time scale.
+    [[nodiscard]] double reference_rate(double mass) const { return flow_rate(mass); }
     /// The scene's H(M).
-    [[nodiscard]] const head_function<double>& head() const { return head_; }
+    [[nodiscard]] const Head& head() const { return head_; }
 
 private:
-    head_function<double> head_;
+    /// The scales, the arrest and the end event, from head_, mass_ref_ and prefactor_.
+    void set_up() {
+        const double h0 = head_.head(mass_ref_), he = head_.head(0.0);
+        head_start_ = h0;
+        s_ref_ = std::sqrt(std::max({h0, he, std::numeric_limits<double>::min()}));
+        arrest_mass_ = h0 > 0 ? arrest_mass(head_, mass_ref_) : mass_ref_;
+        if (h0 > 0 && arrest_mass_ == 0) {
+            // The column empties, and on the exact solution M = 0 exactly where s^2 = H(0):
+            // either event marks the end. Pose it on the component that crosses its level
+            // faster (scaled), so that a state error delta moves the time by delta/rate.
+            // Without a piston H(0) = 0: M touches 0 tangentially (M ~ tau^2, a double root
+            // that an error delta moves by sqrt(delta)) while s crosses 0 at the finite
+            // rate p H'(0)/2. With a light piston the M rate p sqrt(H(0)) is still small.
+            const auto e = head_(0.0);
+            const double s_end = std::sqrt(std::max(e.head, 0.0));
+            const double rate_mass = s_end / mass_ref_, rate_root = e.slope / (2 * s_ref_);  // times p
+            if (rate_root > rate_mass) {
+                mass_level_ = -1;  // M = -M0 is never reached first: the M event is off
+                flow_level_ = s_end / s_ref_;
+            }
+        }
+    }
+
+    Head head_;
     double mass_ref_;
     double prefactor_{};
     double head_start_{};
@@ -334,26 +431,44 @@ private:
 /// to it at the rate 2 a^2 c Q / (M/4 + M_p) ~ (A_s/A_o)^2 Q / (M/4 + M_p).
 /// Events: y0 = 0 (emptied), y1 = 0 decreasing (the column stops: arrested, or emptied
 /// if M = 0 there, the end of a free discharge, where M ~ t^2 and Q ~ t).
-class inertial_system {
+/// Balance: the paper's inertial balance of a scene (inertial_system, with head_function)
+/// or any balance with an inertia (a term with inertia(); extended with plus()): then
+///   dQ/dt = [g H(M) - c Q^2] / mu(M),   mu the sum of the terms' inertias,
+/// and the piston mass that sets the end is a^2 mu(0).
+template <class Balance, class Head = balance_head<Balance>>
+class basic_inertial_system {
 public:
     /// The discharge of `s` from initial_mass M0 (kg, > 0), starting as `from` says.
     /// invalid_parameter on a bad scene or M0.
-    inertial_system(const scene<double>& s, double initial_mass, start from)
-        : inertial_system(s, stress::make_walters(s), initial_mass, from) {}
+    basic_inertial_system(const scene<double>& s, double initial_mass, start from)
+        requires(std::same_as<Head, head_function<double>> && std::same_as<Balance, energy::inertial_balance<double>>)
+        : basic_inertial_system(s, stress::make_walters(s), initial_mass, from) {}
     /// The same with an explicit Walters closure (e.g. Hagen's tan(phi) and B).
-    inertial_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
-                    start from)
+    basic_inertial_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
+                          start from)
+        requires(std::same_as<Head, head_function<double>> && std::same_as<Balance, energy::inertial_balance<double>>)
         : head_(s, walters), balance_(energy::make_inertial_balance(s, walters)), mass_ref_(initial_mass), from_(from) {
         validate(s);
         validate_mass("initial_mass", initial_mass);
-        a_ = balance_.mass_per_height();
-        c_ = balance_.rate_cubed();  // 1/(2 (rho_o A_o)^2) - 1/(8 a^2)
-        g_ = balance_.gravity();
         mp_ = s.piston_mass;
-        const double q0 = steady_rate(initial_mass), qe = steady_rate(0.0);
-        rate_ref_ = std::max({q0, qe, std::numeric_limits<double>::min()});
-        head_start_ = head_.head(initial_mass);
-        arrest_mass_ = head_start_ > 0 ? arrest_mass(head_, initial_mass) : initial_mass;
+        set_up();
+    }
+    /// The discharge under any balance with an inertia, from initial_mass M0 (kg, > 0),
+    /// starting as `from` says. invalid_parameter on a bad M0, or where c <= 0 (no steady
+    /// rate) or mu(0) < 0.
+    basic_inertial_system(Balance b, double initial_mass, start from)
+        requires(std::same_as<Head, balance_head<Balance>> && Balance::inertial)
+        : head_(b), balance_(std::move(b)), mass_ref_(initial_mass), from_(from) {
+        validate_mass("initial_mass", initial_mass);
+        const double c = balance_.rate_cubed();
+        if (!(c > 0) || !std::isfinite(c))
+            throw invalid_parameter("rate_cubed", c, "(0, inf) m^2/kg^2: the balance's sum of c_i, g H = c Q^2 at steady flow");
+        const double a = balance_.mass_per_height();
+        const double mu0 = balance_.inertia(balance_.point(0.0)).value;
+        if (!(mu0 >= 0) || !std::isfinite(mu0))
+            throw invalid_parameter("inertia", mu0, "[0, inf) m^2/kg: the balance's inertia mu at M = 0");
+        mp_ = a * a * mu0;
+        set_up();
     }
 
     /// Two components, (M, Q).
@@ -442,19 +557,41 @@ public:
     [[nodiscard]] double c() const { return c_; }
     /// a = rho_b A_s (kg/m).
     [[nodiscard]] double mass_per_height() const { return a_; }
+    /// The steady rate (kg/s): the rate that sets the solvers' time scale.
+    [[nodiscard]] double reference_rate(double mass) const { return steady_rate(mass); }
+    /// The piston mass that sets the end (kg): the scene's M_p, or a^2 mu(0) of a balance.
+    [[nodiscard]] double piston_mass() const { return mp_; }
     /// The scene's H(M).
-    [[nodiscard]] const head_function<double>& head() const { return head_; }
+    [[nodiscard]] const Head& head() const { return head_; }
 
 private:
-    head_function<double> head_;
-    energy::inertial_balance<double> balance_;
+    /// The constants, the scales and the arrest, from balance_, head_ and mass_ref_.
+    void set_up() {
+        a_ = balance_.mass_per_height();
+        c_ = balance_.rate_cubed();  // 1/(2 (rho_o A_o)^2) - 1/(8 a^2)
+        g_ = balance_.gravity();
+        const double q0 = steady_rate(mass_ref_), qe = steady_rate(0.0);
+        rate_ref_ = std::max({q0, qe, std::numeric_limits<double>::min()});
+        head_start_ = head_.head(mass_ref_);
+        arrest_mass_ = head_start_ > 0 ? arrest_mass(head_, mass_ref_) : mass_ref_;
+    }
+
+    Head head_;
+    Balance balance_;
     double mass_ref_;
     start from_;
     double a_{}, c_{}, g_{}, mp_{}, rate_ref_{}, head_start_{}, arrest_mass_{};
     double stop_level_{0};
 };
 
+/// The quasi-static (or orifice-plate) system of a scene: the paper's balance, Eq. (diff).
+using quasi_static_system = basic_quasi_static_system<head_function<double>>;
+/// The inertial system of a scene: the paper's full balance.
+using inertial_system = basic_inertial_system<energy::inertial_balance<double>, head_function<double>>;
+
 static_assert(discharge_system<quasi_static_system>);
 static_assert(discharge_system<inertial_system>);
+static_assert(discharge_system<basic_quasi_static_system<balance_head<energy::quasi_static_balance<double>>>>);
+static_assert(discharge_system<basic_inertial_system<energy::inertial_balance<double>>>);
 
 } // namespace grandis::dynamics

@@ -10,6 +10,7 @@
 // Boost.Multiprecision for the references of the other solvers.
 
 #include <cmath>
+#include <concepts>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -42,8 +43,10 @@ struct quadrature_result {
 };
 
 /// Tanh-sinh reference for the quasi-static (orifice_plate = false) and orifice-plate
-/// models. Keep one object per thread: building the abscissas is the expensive part.
-template <class T = double>
+/// models of a scene (Head = head_function), or for any first-order balance (Head =
+/// balance_head of it). Keep one object per thread: building the abscissas is the
+/// expensive part.
+template <class T = double, class Head = head_function<T>>
 class quadrature_solver {
 public:
     /// max_refinements: the most tanh-sinh levels (each halves the step).
@@ -57,8 +60,31 @@ public:
     }
     /// With an explicit Walters model (a closure such as Hagen's).
     quadrature_result<T> solve(const scene<T>& s, const stress::walters_model<T>& walters, const T& initial_mass,
-                               bool orifice_plate, T tolerance = boost::math::tools::root_epsilon<T>()) {
+                               bool orifice_plate, T tolerance = boost::math::tools::root_epsilon<T>())
+        requires std::same_as<Head, head_function<T>>
+    {
         setup(s, walters, initial_mass, orifice_plate);
+        return solve_prepared(tolerance);
+    }
+    /// Under any head (balance_head of a first-order balance), Q = prefactor sqrt(H)
+    /// (prefactor in kg m^-1/2 s^-1, > 0: the balance's prefactor()).
+    quadrature_result<T> solve(const Head& head, const T& prefactor, const T& initial_mass,
+                               T tolerance = boost::math::tools::root_epsilon<T>())
+        requires(!std::same_as<Head, head_function<T>>)
+    {
+        validate_mass("initial_mass", initial_mass);
+        if (!(prefactor > T(0)) || !(prefactor < T(std::numeric_limits<double>::max())))
+            throw invalid_parameter("prefactor", static_cast<double>(prefactor), "(0, inf) kg m^-1/2 s^-1: Q = p sqrt(H)");
+        head_.emplace(head);
+        prefactor_ = prefactor;
+        locate_end(initial_mass);
+        return solve_prepared(tolerance);
+    }
+
+private:
+    /// solve()'s integration once head_, prefactor_ and the end are set.
+    quadrature_result<T> solve_prepared(T tolerance) {
+        const T initial_mass = initial_mass_;
         quadrature_result<T> r;
         r.flow_rate_start = rate(initial_mass);
         if (!(head_start_ > T(0))) {  // no real flow rate at M0: arrested at once
@@ -89,6 +115,8 @@ public:
         r.evaluations = evaluations_;
         return r;
     }
+
+public:
 
     /// M(t) at the (ascending, >= 0) times, by Newton on t(M) with the integral marched
     /// from grid point to grid point. Call after solve() on the same scene.
@@ -137,10 +165,15 @@ private:
         validate(s);
         validate_mass("initial_mass", initial_mass);
         head_.emplace(s, walters);
-        evaluations_ = 0;
-        initial_mass_ = initial_mass;
         prefactor_ = outlet_density(s) * orifice_area(s) * sqrt(T(2) * s.gravity);  // Eq. (diff)
         if (orifice_plate) prefactor_ *= orifice_plate_factor(s);
+        locate_end(initial_mass);
+    }
+
+    /// From head_: H(M0), and the end (0, or the arrest where H(0) < 0 says there is one).
+    void locate_end(const T& initial_mass) {
+        evaluations_ = 0;
+        initial_mass_ = initial_mass;
         head_start_ = H(initial_mass);
         end_mass_ = 0;
         end_ = outcome::emptied;
@@ -250,7 +283,7 @@ private:
     }
 
     boost::math::quadrature::tanh_sinh<T> integrator_;
-    std::optional<head_function<T>> head_;
+    std::optional<Head> head_;
     std::size_t evaluations_{0};
     T initial_mass_{0}, prefactor_{0}, head_start_{0}, end_mass_{0}, u_max_{0};
     T end_head_{0}, end_slope_{0}, end_curvature_{0}, taylor_{0};
