@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace grandis {
 
@@ -62,6 +63,22 @@ private:
         return os.str();
     }
     std::string function_;
+};
+
+/// Thrown when a file cannot be written (a full disk, a file-size limit, a failing
+/// device, a folder that refuses the file): the message names the file and the system's
+/// reason. A program that writes results treats it apart from bad input (`grandis`
+/// exits 3, bad input 2).
+class io_error : public std::runtime_error {
+public:
+    /// `what` says what could not be done with `path` (the message is `what` as given).
+    io_error(const std::string& what, std::string path) : std::runtime_error(what), path_(std::move(path)) {}
+
+    /// The file that could not be written.
+    [[nodiscard]] const std::string& path() const noexcept { return path_; }
+
+private:
+    std::string path_;
 };
 
 } // namespace grandis

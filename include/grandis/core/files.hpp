@@ -1,0 +1,105 @@
+#pragma once
+// Files written so that a failure is never silent: every stream is checked when it is
+// closed (io_error naming the file and the system's reason), and a file that must be
+// whole or absent is written under a temporary name and renamed once complete.
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <utility>
+
+#include <grandis/core/error.hpp>
+
+namespace grandis {
+
+/// The system's reason for the failure `err` (an errno value), or "write failed" when
+/// none was given (0).
+[[nodiscard]] inline std::string io_reason(int err) {
+    return err != 0 ? std::string(std::strerror(err)) : std::string("write failed");
+}
+
+/// Throws io_error ("cannot write PATH: reason") if a write to `f` failed.
+inline void check_output(const std::ostream& f, const std::string& path) {
+    if (!f) {
+        const int err = errno;
+        throw io_error("cannot write " + path + ": " + io_reason(err), path);
+    }
+}
+
+/// Closes `f`, writing out what it still buffers, and throws io_error naming `path` if
+/// that or any earlier write to it failed.
+inline void close_output(std::ofstream& f, const std::string& path) {
+    errno = 0;
+    if (f.is_open()) f.close();
+    check_output(f, path);
+}
+
+/// A file written as PATH.tmp and renamed over PATH by commit(), once every write and
+/// the close succeeded: PATH holds either the complete new file or what it held before.
+/// Destroyed without commit() (a failure, an exception on the way), it removes PATH.tmp.
+/// A failed open, write, close or rename is an io_error naming the file; PATH.tmp is
+/// removed first.
+class atomic_output : public std::ofstream {
+public:
+    /// Opens PATH.tmp for writing (truncated); io_error if it cannot be created.
+    explicit atomic_output(std::string path, std::ios::openmode mode = std::ios::out)
+        : path_(std::move(path)), tmp_(path_ + ".tmp") {
+        errno = 0;
+        open(tmp_, mode | std::ios::out | std::ios::trunc);
+        if (!is_open()) {
+            const int err = errno;
+            std::remove(tmp_.c_str());
+            committed_ = true;
+            throw io_error("cannot write " + path_ + ": " + io_reason(err), path_);
+        }
+    }
+    /// Takes over the other's temporary file (the other then removes nothing).
+    atomic_output(atomic_output&& o) noexcept
+        : std::ofstream(std::move(o)), path_(std::move(o.path_)), tmp_(std::move(o.tmp_)), committed_(o.committed_) {
+        o.committed_ = true;
+    }
+    atomic_output(const atomic_output&) = delete;
+    atomic_output& operator=(const atomic_output&) = delete;
+    atomic_output& operator=(atomic_output&&) = delete;
+    /// Removes PATH.tmp unless commit() succeeded.
+    ~atomic_output() override { discard(); }
+
+    /// Closes PATH.tmp, checks every write and renames it over PATH. On any failure
+    /// PATH.tmp is removed, PATH is left as it was, and io_error names PATH.
+    void commit() {
+        errno = 0;
+        close();
+        if (fail()) {
+            const int err = errno;
+            discard();
+            throw io_error("cannot write " + path_ + ": " + io_reason(err), path_);
+        }
+        if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+            const int err = errno;
+            discard();
+            throw io_error("cannot write " + path_ + " (renaming " + tmp_ + "): " + io_reason(err), path_);
+        }
+        committed_ = true;
+    }
+
+    /// Closes and removes PATH.tmp (no-op once committed or discarded).
+    void discard() noexcept {
+        if (committed_) return;
+        committed_ = true;
+        if (is_open()) close();
+        std::remove(tmp_.c_str());
+    }
+
+    /// The file this writes (PATH).
+    [[nodiscard]] const std::string& path() const noexcept { return path_; }
+    /// The temporary name written until commit() (PATH.tmp).
+    [[nodiscard]] const std::string& temporary() const noexcept { return tmp_; }
+
+private:
+    std::string path_, tmp_;
+    bool committed_{false};
+};
+
+} // namespace grandis
