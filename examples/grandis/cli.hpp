@@ -2,11 +2,12 @@
 // The `grandis` program's shared machinery: a flag parser bound to variables, the scene
 // flags every subcommand shares, a small JSON writer and the subcommand registry.
 // Bad input is reported as one line on stderr naming the flag; the program exits 2 and
-// prints nothing on stdout.
+// prints nothing on stdout. A file that cannot be written exits 3, naming the file.
 
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <iomanip>
 #include <iostream>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include <grandis/core/error.hpp>
+#include <grandis/core/files.hpp>
 #include <grandis/core/parameters.hpp>
 
 namespace grandis::cli {
@@ -277,8 +279,17 @@ struct registrar {
     explicit registrar(command c) { registry().push_back(std::move(c)); }
 };
 
+/// The program's exit statuses (besides 0, success, and 128 + a signal's number after
+/// SIGINT or SIGTERM): `grandis --help` lists them.
+enum exit_status : int {
+    exit_failure = 1,   ///< a run or a model failed (the library's message on stderr)
+    exit_bad_input = 2, ///< bad input: the flag, file or value named on stderr, nothing on stdout
+    exit_io_error = 3,  ///< a file (or stdout) could not be written: the file named on stderr
+};
+
 /// Runs a subcommand body, turning the library's and the parser's errors into the
-/// program's contract: one line on stderr, exit status 2.
+/// program's contract: one line on stderr, exit status 2 for bad input, 3 for a file
+/// that could not be written (io_error, a failed file-system call), 1 for the rest.
 template <class Body>
 int guarded(const std::string& program, Body&& body) {
     try {
@@ -288,11 +299,17 @@ int guarded(const std::string& program, Body&& body) {
     } catch (const invalid_parameter& e) {
         std::cerr << program << ": " << flag_for_parameter(e.parameter()) << " = " << options::format(e.value())
                   << " is invalid: valid range is " << e.valid_range() << "\n";
+    } catch (const io_error& e) {
+        std::cerr << program << ": " << e.what() << "\n";
+        return exit_io_error;
+    } catch (const std::filesystem::filesystem_error& e) {
+        std::cerr << program << ": " << e.what() << "\n";
+        return exit_io_error;
     } catch (const std::exception& e) {
         std::cerr << program << ": " << e.what() << "\n";
-        return 1;
+        return exit_failure;
     }
-    return 2;
+    return exit_bad_input;
 }
 
 } // namespace grandis::cli

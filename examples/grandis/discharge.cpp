@@ -1,6 +1,7 @@
 // `grandis discharge`: the whole discharge M(t), Q(t) of one scene with a chosen model
 // and solver (grandis::dynamics).
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -43,11 +44,14 @@ start parse_start(const std::string& v) {
     throw cli::usage_error("flag --start: '" + v + "' is not one of rest, quasi-static");
 }
 
+// FILE and FILE.json appear together, complete, or not at all: each is written under a
+// temporary name (FILE.tmp, FILE.json.tmp) and renamed once both are whole; a failure
+// removes the temporaries (and FILE.json if FILE then cannot be renamed) and is an
+// io_error naming the file (exit status 3).
 void write_csv(const std::string& path, const scene<double>& scene_in, double initial_mass,
                const discharge_options& opt, const discharge_result& r) {
     const scene<double> s = opt.closure ? flow::with_closure(scene_in, *opt.closure) : scene_in;
-    std::ofstream out(path);
-    if (!out) throw cli::usage_error("flag --csv: cannot write '" + path + "'");
+    atomic_output out(path);
     out.precision(12);
     out << "t_s,M_kg,Q_kg_per_s,sigma_zz_base_Pa,mean_sigma_rr_Pa,W_g_W,W_p_W,W_out_W,W_d_W,dK_in_dt_W\n";
     const auto w = opt.closure ? stress::make_walters(s, opt.closure->tan_phi, opt.closure->B) : stress::make_walters(s);
@@ -61,7 +65,7 @@ void write_csv(const std::string& path, const scene<double>& scene_in, double in
             << stress::mean_sigma_rr(w, z) << "," << b.gravity << "," << b.piston << "," << b.outflow << ","
             << b.dissipation() << "," << b.kinetic_rate << "\n";
     }
-    if (!out.flush()) throw cli::usage_error("flag --csv: cannot write '" + path + "'");
+    check_output(out, path);
     // The run's metadata beside the CSV (which starts with its header line): <csv>.json.
     cli::json_object j;
     j.add("program", "grandis discharge")
@@ -74,8 +78,15 @@ void write_csv(const std::string& path, const scene<double>& scene_in, double in
         .add("initial_mass_kg", initial_mass)
         .add("discharge_time_s", r.discharge_time)
         .add("points", static_cast<long long>(r.time.size()));
-    std::ofstream meta(path + ".json");
-    if (!(meta << j.str() << "\n")) throw cli::usage_error("flag --csv: cannot write '" + path + ".json'");
+    atomic_output meta(path + ".json");
+    meta << j.str() << "\n";
+    meta.commit();
+    try {
+        out.commit();
+    } catch (const io_error&) {
+        std::remove((path + ".json").c_str()); // not without its CSV
+        throw;
+    }
 }
 
 int run_discharge(int argc, char** argv) {

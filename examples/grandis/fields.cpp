@@ -210,16 +210,15 @@ double window_mean(const std::vector<double>& t, const std::vector<double>& y, s
     return sum / static_cast<double>(n);
 }
 
-std::ofstream open_out(const fs::path& path) {
-    std::ofstream f(path);
-    if (!f) throw cli::usage_error("flag --out: cannot write '" + path.string() + "'");
+// Each output file is written as FILE.tmp and renamed by close_out() once complete; a
+// failure removes the temporary and is an io_error naming the file (exit status 3).
+atomic_output open_out(const fs::path& path) {
+    atomic_output f(path.string());
     f.precision(12);
     return f;
 }
 
-void close_out(std::ofstream& f, const fs::path& path) {
-    if (!f.flush()) throw cli::usage_error("flag --out: cannot write '" + path.string() + "'");
-}
+void close_out(atomic_output& f, const fs::path&) { f.commit(); }
 
 double rms(const std::vector<double>& v) {
     double s = 0;

@@ -260,9 +260,10 @@ void analyse(point& p, const settings& o) {
 
 bool same(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
 
-std::ofstream open_out(const fs::path& path) {
-    std::ofstream f(path);
-    if (!f) throw cli::usage_error("flag --out: cannot write '" + path.string() + "'");
+// Each output file is written as FILE.tmp and renamed once complete (commit()); a
+// failure removes the temporary and is an io_error naming the file (exit status 3).
+atomic_output open_out(const fs::path& path) {
+    atomic_output f(path.string());
     f.precision(10);
     return f;
 }
@@ -458,6 +459,7 @@ void write_scenes_csv(const fs::path& path, const std::vector<scene_group>& scen
         for (const auto& r : g.q_at_height) row(r);
         f << '\n';
     }
+    f.commit();
 }
 
 /// How often a seed's own 95 % fit interval of Q_end holds the mean of its scene's other
@@ -667,6 +669,7 @@ report_output write_report(const report_request& rq) {
             for (double q : p.q_at_height) f << ',' << q;
             f << '\n';
         }
+        f.commit();
     }
 
     std::vector<exponent_row> exponents;
@@ -712,6 +715,8 @@ report_output write_report(const report_request& rq) {
             for (std::size_t i = 0; i < grid.size(); ++i)
                 g << P << ',' << grid[i] << ',' << a.mass[i] << ',' << a.flow_rate[i] << ',' << b.flow_rate[i] << '\n';
         }
+        f.commit();
+        g.commit();
     }
 
     // ---- Fig. 3: against P (reference geometry)
@@ -754,6 +759,7 @@ report_output write_report(const report_request& rq) {
         j.add("low_pressure_Pa", low_pressure).add("peng_coefficient_kg_per_s_Pa", peng_a).add("peng_points", static_cast<long long>(lx.size()));
         pm.fit(j, exponents, "Fig. 3, P >= " + fmt(high_pressure) + " Pa", "P", 0.5, ex_end);
         fits.add("fig3_pressure", j);
+        f.commit();
         auto g = open_out(out / "fig3_theory.csv");
         g << "P_Pa,theory_Q_ini_over_Q_free,theory_Q_end_over_Q_free,empirical_Q_end_over_Q_free,peng_over_Q_free,"
              "high_pressure_fit_over_Q_free\n";
@@ -768,6 +774,7 @@ report_output write_report(const report_request& rq) {
             g << P << ',' << th_ini(s) / q_free << ',' << th_end(s) / q_free << ',' << th_emp(s) / q_free << ',' << peng / q_free << ','
               << fitted / q_free << '\n';
         }
+        g.commit();
     }
 
     // ---- Figs. 4-6: sweeps at the sweep pressure, one quantity varying
@@ -826,6 +833,7 @@ report_output write_report(const report_request& rq) {
                                      sw.label, std::string("Q_ini vs ") + sw.symbol, &fi));
         sm.fit(j, exponents, sw.label, sw.symbol, sw.paper_end, theory_exponent([&](double v) { return th_end(sw.at(v)); }, lo, hi));
         fits.add(sw.name, j);
+        f.commit();
         auto g = open_out(out / (std::string(sw.name) + "_theory.csv"));
         g << sw.x_column << ",theory_Q_ini_over_Q_free,theory_Q_end_over_Q_free,empirical_Q_end_over_Q_free,"
                             "fit_Q_end_over_Q_free,fit_Q_ini_over_Q_free\n";
@@ -838,6 +846,7 @@ report_output write_report(const report_request& rq) {
             g << v << ',' << th_ini(s) / q_free << ',' << th_end(s) / q_free << ',' << th_emp(s) / q_free << ',' << law(fe) << ','
               << law(fi) << '\n';
         }
+        g.commit();
     }
 
     analysis::chi_fit chi_all;
@@ -876,6 +885,7 @@ report_output write_report(const report_request& rq) {
             f << used[i]->id << ',' << law[i].flow_rate << ',' << used[i]->q_end.value << ',' << used[i]->q_end.lower << ','
               << used[i]->q_end.upper << ',' << used[i]->theory_end << ',' << (law[i].within_validity ? 1 : 0) << ','
               << (all.chi ? all.chi->value * law[i].flow_rate : 0.0) << '\n';
+        f.commit();
         cli::json_object j;
         j.add("all", chi_json(all)).add("within_validity", chi_json(analysis::fit_chi(valid_scenes, qv))).add("paper_chi", 0.25);
         fits.add("fig7_scaling", j);
@@ -992,12 +1002,13 @@ report_output write_report(const report_request& rq) {
         }
         f << "\n" << scenes_markdown(scenes);
         if (rq.twin) f << "\n" << twin_markdown({owned_points, exponents, scenes}, *rq.twin, rq.twin_dir);
+        f.commit();
     }
 
     {
         auto f = open_out(out / "fits.json");
         f << fits.str() << '\n';
-        if (!f.flush()) throw cli::usage_error("flag --out: cannot write fits.json");
+        f.commit();
     }
     if (!rq.print) return {owned_points, exponents, scenes};
     std::printf("grandis report: %zu points of %s; Q_free = %.5g kg/s (95 %% [%.5g, %.5g], %zu seed(s)); files in %s\n", pts.size(),

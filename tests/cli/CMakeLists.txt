@@ -54,3 +54,8 @@ endif()
 grandis_add_test(test_final_stage_dem SOURCES test_final_stage_dem.cpp LABELS cli)
 target_compile_definitions(test_final_stage_dem PRIVATE GRANDIS_FINAL_STAGE_DEM="$<TARGET_FILE:final_stage_dem>")
 add_dependencies(test_final_stage_dem final_stage_dem)
+# Output that cannot be written (a full disk, as a file-size limit; /dev/full): exit
+# status 3 naming the file, no partial file left under its name.
+grandis_add_test(test_cli_io_failure SOURCES test_io_failure.cpp LABELS cli)
+target_compile_definitions(test_cli_io_failure PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_cli_io_failure grandis_cli)
