@@ -250,7 +250,7 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
     CHECK(reference_failures <= std::max(2, sweep_scenes / 500));  // measured: 3 of 2500
     CHECK(off <= std::max(1, sweep_scenes / 500));  // measured: 2 of 2500 (inertial, 5.6 and 1.3 rtol)
     CHECK(estimate_short <= sweep_scenes / 100);    // measured: 19 of 2500
-    CHECK(worst_numeric <= 1);                      // measured: 0.079 (the quadrature of a quasi-static model)
+    CHECK(worst_numeric <= 1);                      // measured: 0.48 (the quadrature of a quasi-static model)
 }
 
 namespace {

@@ -725,7 +725,7 @@ private:
     void run_quadrature(const scene<double>& s, const stress::walters_model<double>& walters, double m0,
                         bool orifice_plate, const discharge_options& o, discharge_result& r) {
         auto& q = quadrature();
-        const auto qr = q.solve(s, walters, m0, orifice_plate, std::min(1e-6, std::sqrt(o.rtol)));
+        const auto qr = q.solve(s, walters, m0, orifice_plate, std::min(quadrature_tolerance_cap, std::sqrt(o.rtol)));
         const quasi_static_system sys(s, walters, m0, orifice_plate);
         fill_from_quadrature(q, qr, sys, o, r);
     }
@@ -734,7 +734,7 @@ private:
     void run_quadrature(const basic_quasi_static_system<Head>& sys, double m0, const discharge_options& o,
                         discharge_result& r) {
         quadrature_solver<double, Head> q;
-        const auto qr = q.solve(sys.head(), sys.prefactor(), m0, std::min(1e-6, std::sqrt(o.rtol)));
+        const auto qr = q.solve(sys.head(), sys.prefactor(), m0, std::min(quadrature_tolerance_cap, std::sqrt(o.rtol)));
         fill_from_quadrature(q, qr, sys, o, r);
     }
     /// The result of a quadrature qr of q (M on the grid by q.mass_on_grid), with the
@@ -812,6 +812,10 @@ public:
     static double cvode_tolerance(double rtol) { return std::max(0.3 * rtol * std::pow(rtol / 1e-4, 0.2), 5e-15); }
 
 private:
+    /// The tanh-sinh termination tolerance of the quadrature solver: sqrt(rtol), at most
+    /// this (each level doubles the correct digits, so the error reached is about the
+    /// square of the difference of the last two levels).
+    static constexpr double quadrature_tolerance_cap = 1e-4;
     /// The knee of integrate_cvode, in decay masses of H above the bottom.
     static constexpr double knee_decays = 40;
     /// atol of the O(1) scaled state as a fraction of rtol.
