@@ -4,13 +4,16 @@
 // SIGINT/SIGTERM end the run after the current step with a checkpoint: exit status
 // 128 + the signal number (130, 143), a message on stderr, nothing on stdout; --restart
 // from it continues the run and its files as if it had not stopped. A second signal
-// kills the program at once.
+// kills the program at once. A file that cannot be written (a full disk) stops the run:
+// exit status 3, the file named on stderr, and the last checkpoint continues it.
+#include <cerrno>
 #include <csignal>
 #include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -53,12 +56,32 @@ void check_out_dir(const std::string& out) {
         throw cli::usage_error("flag --out: cannot create the folder '" + out + "' (" + ec.message() + ")");
     const fs::path probe = dir / ".grandis-write-test";
     bool writable = false;
+    int err = 0;
     {
+        errno = 0;
         std::ofstream f(probe);
         writable = static_cast<bool>(f << "x" << std::flush);
+        err = errno;
     }
     fs::remove(probe, ec);
-    if (!writable) throw cli::usage_error("flag --out: the folder '" + out + "' is not writable");
+    if (writable) return;
+    // A folder that takes no file (permissions, read-only) is bad input; one whose disk is
+    // full or failing is an I/O failure.
+    if (err == ENOSPC || err == EDQUOT || err == EFBIG || err == EIO)
+        throw io_error("cannot write into the folder " + out + " (--out): " + io_reason(err), out);
+    throw cli::usage_error("flag --out: the folder '" + out + "' is not writable");
+}
+
+// Where the run stopped by a failed write can be continued from, for the message.
+std::string continue_hint(const dem::silo_simulation& sim) {
+    std::ostringstream os;
+    os << "the run stopped at t = " << sim.sys.time << " s";
+    if (sim.last_checkpoint().empty())
+        os << " with no checkpoint to continue from (--checkpoint-every saves them); the files in --out are incomplete";
+    else
+        os << "; once the disk has room, --restart " << sim.last_checkpoint() << " (t = " << sim.last_checkpoint_time()
+           << " s) with the same flags continues it (the files are cut back to the checkpoint)";
+    return os.str();
 }
 
 int run_dem(int argc, char** argv) {
@@ -105,12 +128,36 @@ int run_dem(int argc, char** argv) {
         c.energy_balance = !no_energy;
         if (!out.empty()) c.out_dir = cli::prepare_output_folder(out).string();  // an unusable --out is exit 2
         if (reinsert && c.t_max == 0) c.t_max = 2.0; // a steady run needs an end
+        // The threads that will run: OpenMP may start fewer than asked (OMP_THREAD_LIMIT);
+        // the run records those, and its trajectory depends on them.
+        const int team = dem::openmp_team(threads);
         dem::silo_result r;
+        std::optional<dem::silo_simulation> sim;
         try {
             validate(s);
-            dem::silo_simulation sim = restart.empty() ? dem::silo_simulation(c) : dem::silo_simulation::restart(restart, c);
+            if (restart.empty()) sim.emplace(c);
+            else sim.emplace(dem::silo_simulation::restart(restart, c));
+            if (const int saved = sim->saved_threads(); saved > 0 && saved != team)
+                throw cli::usage_error(
+                    "--threads = " + std::to_string(threads) + " runs " + std::to_string(team) +
+                    " thread(s) here, but the run saved in " + restart + " ran on " + std::to_string(saved) +
+                    ": its trajectory depends on the thread count (the order of the force sums), so the restart would match "
+                    "neither run; give --threads " + std::to_string(saved) +
+                    (saved > team ? " where OpenMP can start that many (OMP_THREAD_LIMIT)" : ""));
+            if (team != threads)
+                std::cerr << "grandis dem: note: --threads " << threads << ": OpenMP starts " << team
+                          << " thread(s) here (OMP_THREAD_LIMIT, or nested in a parallel region); the run uses and records "
+                          << team << "\n";
+            if (!out.empty()) { // a summary is of a finished run only
+                std::error_code ec;
+                fs::remove(fs::path(out) / "summary.json", ec);
+            }
             install_stop_handlers();
-            r = sim.run();
+            r = sim->run();
+        } catch (const io_error& e) {
+            if (isatty(2)) std::cerr << "\n"; // after the progress line
+            std::cerr << "grandis dem: " << e.what() << (sim ? "; " + continue_hint(*sim) : std::string()) << "\n";
+            return cli::exit_io_error;
         } catch (const dem::checkpoint_error& e) {
             throw cli::usage_error(std::string("flag --restart: ") + e.what());
         } catch (const dem::scene_mismatch& e) {
@@ -166,15 +213,10 @@ int run_dem(int argc, char** argv) {
                 .add("memory_per_grain", r.memory_per_grain)
                 .add("energy_balance", r.energy_balance)
                 .add("threads", r.threads);
-            if (!out.empty()) {
-                const fs::path summary = fs::path(out) / "summary.json", tmp = fs::path(out) / "summary.json.tmp";
-                {
-                    std::ofstream f(tmp);
-                    if (!(f << j.str() << "\n") || !f.flush()) throw cli::usage_error("flag --out: cannot write '" + tmp.string() + "'");
-                }
-                std::error_code ec;
-                fs::rename(tmp, summary, ec);
-                if (ec) throw cli::usage_error("flag --out: cannot write '" + summary.string() + "' (" + ec.message() + ")");
+            if (!out.empty()) { // whole or absent: written as summary.json.tmp, renamed once complete
+                atomic_output f((fs::path(out) / "summary.json").string());
+                f << j.str() << "\n";
+                f.commit();
             }
             if (json) std::cout << j.str() << "\n";
         }

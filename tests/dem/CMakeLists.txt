@@ -32,6 +32,21 @@ set_tests_properties(test_dem_threads PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PA
 add_test(NAME test_dem_threads_nested COMMAND test_dem_threads --test-case=nested*)
 set_tests_properties(test_dem_threads_nested PROPERTIES LABELS dem ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 
+# A run records the threads that ran it (fewer under OMP_THREAD_LIMIT, not fewer under
+# OMP_DYNAMIC); a restart on another count is refused by `grandis dem`.
+grandis_add_test(test_dem_thread_record SOURCES test_thread_record.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_thread_record PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_thread_record grandis_cli)
+set_tests_properties(test_dem_thread_record PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# A full disk (a file-size limit) stops `grandis dem` with exit status 3 naming the file
+# and no temporary left; the restart from the last checkpoint writes the uninterrupted
+# files. Atomic files keep the previous file when a write fails.
+grandis_add_test(test_dem_io_failure SOURCES test_io_failure.cpp LIBS grandis::dem LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_io_failure PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_io_failure grandis_cli)
+set_tests_properties(test_dem_io_failure PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
 # Histories advance once per step; a re-evaluation between steps keeps them.
 grandis_add_test(test_dem_history SOURCES test_history.cpp LIBS grandis::dem LABELS dem)
 set_tests_properties(test_dem_history PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

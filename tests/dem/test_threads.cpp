@@ -1,8 +1,9 @@
 // The work split follows the team OpenMP starts, not the configured thread count. Run
 // under OMP_THREAD_LIMIT=1 (tests/dem/CMakeLists.txt sets it) a system with threads = 2
 // gets a team of one; nested inside a parallel region (max_active_levels 1) the same.
-// Either way every grain is integrated and the trajectory equals the one of threads = 1
-// bit for bit. Scenes: tests/dem/scenes.hpp (seeded, ranges listed there).
+// Either way every grain is integrated, the trajectory equals the one of threads = 1
+// bit for bit, and particle_system::team() reports the one thread that ran. Scenes:
+// tests/dem/scenes.hpp (seeded, ranges listed there).
 #include <doctest/doctest.h>
 
 #include <cstdlib>
@@ -21,6 +22,7 @@ namespace {
 struct state {
     std::vector<double> x, y, z, vz, wx;
     std::size_t moved{0};
+    int team{0}; ///< particle_system::team(): the threads that ran the last step
 };
 
 state run(std::uint64_t seed, int threads, int steps) {
@@ -29,6 +31,7 @@ state run(std::uint64_t seed, int threads, int steps) {
     for (std::size_t i = 0; i < s.size(); ++i) z0[s.id[i]] = s.z[i];
     for (int k = 0; k < steps; ++k) s.step();
     state out;
+    out.team = s.team();
     const std::size_t n = s.size();
     out.x.resize(n); out.y.resize(n); out.z.resize(n); out.vz.resize(n); out.wx.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
@@ -60,6 +63,9 @@ TEST_CASE("threads = 2 on a team of one (OMP_THREAD_LIMIT=1) moves every grain a
         INFO("seed " << seed << ": " << one.z.size() << " grains");
         CHECK(two.moved == two.z.size());
         CHECK(four.moved == four.z.size());
+        CHECK(two.team == 1); // the team that ran, not the 2 asked for
+        CHECK(four.team == 1);
+        CHECK(grandis::dem::openmp_team(4) == 1);
         same(one, two);
         same(one, four);
     }
@@ -83,6 +89,7 @@ TEST_CASE("nested: threads = 2 inside a parallel region equals threads = 1") {
         if (std::getenv("OMP_THREAD_LIMIT") == nullptr) CHECK(outer == 2);
         for (int t = 0; t < outer; ++t) {
             CHECK(inner[t].moved == inner[t].z.size());
+            CHECK(inner[t].team == 1);
             same(one, inner[t]);
         }
     }

@@ -25,14 +25,18 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <grandis/core/error.hpp>
+#include <grandis/core/files.hpp>
 #include <grandis/dem/system.hpp>
 
 namespace grandis::dem {
 
 /// Writes the grains as VTK legacy ASCII PolyData: points, radius, velocity, id.
+/// A failed write is an io_error naming the file.
 inline void write_vtk(const particle_system& s, const std::string& path) {
+    errno = 0;
     std::ofstream f(path);
-    if (!f) throw std::runtime_error("cannot write VTK snapshot " + path);
+    if (!f) throw io_error("cannot write VTK snapshot " + path + ": " + io_reason(errno), path);
     f.precision(9);
     const std::size_t n = s.size();
     f << "# vtk DataFile Version 3.0\ngrandis dem t=" << s.time << "\nASCII\nDATASET POLYDATA\nPOINTS " << n
@@ -46,6 +50,7 @@ inline void write_vtk(const particle_system& s, const std::string& path) {
     for (std::size_t i = 0; i < n; ++i) f << s.id[i] << '\n';
     f << "VECTORS velocity double\n";
     for (std::size_t i = 0; i < n; ++i) f << s.vx[i] << ' ' << s.vy[i] << ' ' << s.vz[i] << '\n';
+    close_output(f, path);
 }
 
 /// A checkpoint that cannot be used (unreadable, truncated, corrupt, from another build,
@@ -73,8 +78,9 @@ inline std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h = 
 struct checkpoint_format {
     /// The first 8 bytes of every checkpoint file ("GRDEMCK" and a newline).
     static constexpr char magic[8] = {'G', 'R', 'D', 'E', 'M', 'C', 'K', '\n'};
-    /// Format version this build writes (3: wall histories in rows, particle_system::wall_slot).
-    static constexpr std::uint32_t version = 3;
+    /// Format version this build writes (4: the OpenMP team that ran, after the protocol;
+    /// 3: wall histories in rows, particle_system::wall_slot).
+    static constexpr std::uint32_t version = 4;
     /// The oldest version this build reads (2: a dense wall history of 9 values per grain);
     /// a file of a version outside [oldest_version, version] is refused.
     static constexpr std::uint32_t oldest_version = 2;
@@ -93,7 +99,8 @@ struct checkpoint_format {
 
 /// Writes a checkpoint: fields collect in memory; commit() writes header, payload and
 /// checksum to PATH.tmp, flushes it to the disk (fsync) and renames it over PATH, so a
-/// kill at any moment leaves either the previous checkpoint or the new one.
+/// kill at any moment leaves either the previous checkpoint or the new one. A failed
+/// write (a full disk) removes PATH.tmp, keeps the previous PATH and is an io_error.
 /// A struct is written field by field (no padding bytes in the file) through its static
 /// `archive_fields(Archive&, Self&)`.
 class archive_out {
@@ -163,7 +170,7 @@ public:
         const std::uint64_t sum = fnv1a64(buf_.data(), buf_.size(), fnv1a64(head.data(), head.size()));
         const std::string tmp = path + ".tmp";
         const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-        if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp + ": " + std::strerror(errno));
+        if (fd < 0) throw io_error("cannot write checkpoint " + tmp + ": " + io_reason(errno), path);
         auto write_all = [&](const void* p, std::size_t n) {
             const auto* c = static_cast<const char*>(p);
             while (n > 0) {
@@ -175,14 +182,17 @@ public:
             }
             return true;
         };
-        const bool ok = write_all(head.data(), head.size()) && write_all(buf_.data(), buf_.size()) &&
-                        write_all(&sum, sizeof sum) && ::fsync(fd) == 0;
-        const int err = errno;
-        ::close(fd);
+        errno = 0;
+        const bool written = write_all(head.data(), head.size()) && write_all(buf_.data(), buf_.size()) &&
+                             write_all(&sum, sizeof sum) && ::fsync(fd) == 0;
+        int err = errno;
+        const bool closed = ::close(fd) == 0; // a deferred write error shows here
+        if (written && !closed) err = errno;
+        const bool ok = written && closed;
         if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
             const int e = ok ? errno : err;
             std::remove(tmp.c_str());
-            throw std::runtime_error("cannot write checkpoint " + path + ": " + std::strerror(e));
+            throw io_error("cannot write checkpoint " + path + ": " + io_reason(e), path);
         }
         // The rename itself reaches the disk with the folder's entry.
         const auto slash = path.find_last_of('/');

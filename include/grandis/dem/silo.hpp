@@ -11,6 +11,7 @@
 #include <array>
 #include <charconv>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -24,6 +25,7 @@
 #include <unistd.h>
 
 #include <grandis/core/error.hpp>
+#include <grandis/core/files.hpp>
 #include <grandis/core/least_squares.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/core/validation.hpp>
@@ -163,7 +165,10 @@ struct silo_result {
     std::size_t grains{0};
     /// Time step used (s): silo_config::dt, or the recommended one when that was 0
     double dt{0};
-    /// OpenMP threads requested (silo_config::threads)
+    /// OpenMP threads that ran it (of its last piece, after a restart): the team OpenMP
+    /// started for silo_config::threads, which is smaller under OMP_THREAD_LIMIT or nested
+    /// in a parallel region (run() turns OpenMP's dynamic adjustment off, so the team is
+    /// the same for every step)
     int threads{1};
     /// true if every settling phase reached ke_threshold before settle_max_time
     bool settled{false};
@@ -426,7 +431,11 @@ public:
     /// Runs the protocol to the end (or continues it after a restart).
     /// A stop_request (SIGINT/SIGTERM) ends it after the current step with a checkpoint
     /// (outcome "interrupted"); a restart from it continues the identical run and files.
+    /// A file that cannot be written (a full disk) stops it with an io_error naming the
+    /// file; the files then end anywhere after the last checkpoint, and a restart from it
+    /// cuts them back and continues them as if the run had not stopped.
     silo_result run() {
+        const fixed_openmp_team fixed; // the same team for every step, whatever the load
         open_outputs();
         wall_start_ = std::chrono::steady_clock::now();
         last_wall_checkpoint_ = wall_start_;
@@ -480,6 +489,7 @@ public:
             stop_discharge_clock();
             return;
         }
+        threads_ran_ = sys.team();
         if (ph != phase::discharging && !sys.removed_log.empty()) {
             const auto& lost = sys.removed_log.front();
             std::ostringstream os;
@@ -546,10 +556,25 @@ public:
         a.each(self.pending_, [](auto& ar, auto& q) { ar.fields(q.x, q.y, q.z, q.r, q.vx, q.vy); });
         a.fields(self.layer_end_, self.pour_layer_, self.pour_next_, self.pour_layer_spacing_, self.last_insert_,
                  self.output_bytes_);
+        if (a.version() >= 4) a.fields(self.threads_ran_); // the team that ran (0: no step yet)
     }
+
+    /// The OpenMP team saved in the checkpoint this simulation was restarted from: the
+    /// threads that ran the run up to it (0: not a restart, or a file of format version
+    /// 2 or 3, which do not record it). The trajectory depends on the team (the order of
+    /// the force sums), so a restart on another team matches no uninterrupted run.
+    [[nodiscard]] int saved_threads() const noexcept { return saved_threads_; }
+
+    /// The checkpoint this run can be continued from: the last one save() wrote, or the
+    /// one it was restarted from ("" if none).
+    [[nodiscard]] const std::string& last_checkpoint() const noexcept { return last_checkpoint_; }
+    /// Simulated time of last_checkpoint() (s; 0 if none).
+    [[nodiscard]] double last_checkpoint_time() const noexcept { return last_checkpoint_time_; }
 
     /// Writes the whole state to `path` atomically (archive_out::commit). The outputs are
     /// flushed first and their lengths saved, so a restart cuts them back to this step.
+    /// A failed write of an output or of the checkpoint is an io_error naming the file
+    /// (the previous checkpoint stays).
     /// `format_version`: checkpoint_format::version, or an older one that earlier builds
     /// read (2: dense wall histories; the same state).
     void save(const std::string& path, std::uint32_t format_version = checkpoint_format::version) {
@@ -557,8 +582,9 @@ public:
         if (series_.is_open()) {
             std::ofstream* files[3] = {&series_, &profile_, &log_};
             for (std::size_t k = 0; k < 3; ++k) {
+                errno = 0;
                 files[k]->flush();
-                if (!*files[k]) throw std::runtime_error("cannot write " + output_path(k));
+                check_output(*files[k], output_path(k));
                 output_bytes_[k] = static_cast<std::uint64_t>(std::filesystem::file_size(output_path(k)));
             }
         }
@@ -571,6 +597,8 @@ public:
         a.put(static_cast<int>(ph));
         protocol_fields(a, *this);
         a.commit(path);
+        last_checkpoint_ = path;
+        last_checkpoint_time_ = sys.time;
     }
 
 private:
@@ -598,6 +626,10 @@ private:
     bool resumed_{false};
     std::string loaded_from_;
     bool held_{false}; ///< hold_settled: the column is measured, the piston not yet placed
+    int threads_ran_{0};   ///< the OpenMP team of the last step (0: none yet, or unknown)
+    int saved_threads_{0}; ///< threads_ran_ as loaded from a checkpoint (saved_threads())
+    std::string last_checkpoint_; ///< last_checkpoint()
+    double last_checkpoint_time_{0};
     std::chrono::steady_clock::time_point last_wall_checkpoint_{};
 
     double top_of_fill_{0};
@@ -811,10 +843,12 @@ private:
                 std::filesystem::resize_file(output_path(k), output_bytes_[k]);
             }
         const auto mode = append ? std::ios::app : std::ios::trunc;
-        series_.open(output_path(0), std::ios::out | mode);
-        profile_.open(output_path(1), std::ios::out | mode);
-        log_.open(output_path(2), std::ios::out | mode);
-        if (!series_ || !profile_ || !log_) throw std::runtime_error("cannot write into " + cfg.out_dir);
+        std::ofstream* files[3] = {&series_, &profile_, &log_};
+        for (std::size_t k = 0; k < 3; ++k) {
+            errno = 0;
+            files[k]->open(output_path(k), std::ios::out | mode);
+            check_output(*files[k], output_path(k));
+        }
         if (cfg.vtk_every > 0) {
             // A restart keeps the frames before the checkpoint (vtk_count_ of them).
             pvd_grains_ = pvd_collection(cfg.out_dir + "/dem.pvd");
@@ -833,7 +867,11 @@ private:
                        "dE_el_dt_W,balance_residual_W,cum_W_g_J,cum_W_p_J,cum_W_out_J,cum_W_d_J\n";
             profile_ << "t_s,z_m,wall_pressure_Pa\n";
             log_ << "t_s,mass_kg,id_index\n"; // t from the start of the run, as series.csv
-            for (auto* f : {&series_, &profile_, &log_}) f->flush();
+            for (std::size_t k = 0; k < 3; ++k) {
+                errno = 0;
+                files[k]->flush();
+                check_output(*files[k], output_path(k));
+            }
         }
     }
 
@@ -890,6 +928,9 @@ private:
         sys.threads = cfg.threads;
         sys.energy_tally = cfg.energy_balance;
         resumed_ = true;
+        saved_threads_ = threads_ran_;
+        last_checkpoint_ = path;
+        last_checkpoint_time_ = sys.time;
         if (ph == phase::discharging) {
             // Speed is measured over the resumed part only.
             steps_discharge_ = 0;
@@ -981,6 +1022,8 @@ private:
                 a.fail("a grain still to pour is invalid");
         if (vtk_count_ < 0 || removed_seen_ > sys.removed_log.size() || acc_steps_ < 0 || static_steps_ < 0)
             a.fail("a counter is out of range");
+        if (threads_ran_ < 0 || threads_ran_ > 1024)
+            a.fail("the thread count " + std::to_string(threads_ran_) + " is outside [0, 1024]");
         if (!(sys.dt > 0 && next_sample_ >= 0 && next_sample_ <= sys.time + cfg.sample_interval + sys.dt))
             a.fail("the next sample time does not follow the clock");
         const bool files = output_bytes_[0] != no_output;
@@ -999,6 +1042,7 @@ private:
             last_removal_ = log[k].time;
             if (log_.is_open()) log_ << log[k].time << ',' << log[k].mass << ',' << log[k].id << '\n';
         }
+        if (fresh > 0 && log_.is_open()) check_output(log_, output_path(2));
         removed_seen_ = log.size();
         if (cfg.reinsert && fresh > 0) reinsert(fresh);
     }
@@ -1112,12 +1156,14 @@ private:
                     << acc_.piston_force / n << ',' << K << ',' << Kr << ',' << E << ',' << Et << ',' << U << ','
                     << W_g << ',' << W_p << ',' << W_out << ',' << W_d << ',' << dK << ',' << dE << ',' << resid << ','
                     << cum_.W_g << ',' << cum_.W_p << ',' << cum_.W_out << ',' << cum_.W_d << '\n';
+            check_output(series_, output_path(0));
         }
         if (profile_.is_open()) {
             const double ring = 2 * std::numbers::pi * Rs * sys.profile_dz;
             for (std::size_t b = 0; b < sys.profile_force.size(); ++b)
                 profile_ << sys.time << ',' << (static_cast<double>(b) + 0.5) * sys.profile_dz << ','
                          << sys.profile_force[b] / (n * ring) << '\n';
+            check_output(profile_, output_path(1));
         }
         std::fill(sys.profile_force.begin(), sys.profile_force.end(), 0.0);
         prev_ = {sys.time, K + Kr, E + Et, U, M, discharged_mass_, true};
@@ -1324,7 +1370,15 @@ private:
                    << min_slab_diameters << " d) and its margins (3 d at the base and the top)";
             res.bulk_density_note = os.str();
         }
-        if (series_.is_open()) series_.flush();
+        res.threads = threads_ran_ > 0 ? threads_ran_ : openmp_team(cfg.threads);
+        // The rows since the last checkpoint reach the files here: checked like every write.
+        std::ofstream* files[3] = {&series_, &profile_, &log_};
+        for (std::size_t k = 0; k < 3; ++k)
+            if (files[k]->is_open()) {
+                errno = 0;
+                files[k]->flush();
+                check_output(*files[k], output_path(k));
+            }
     }
 
     [[nodiscard]] double memory_per_grain() const { return sys.memory_per_grain(); }

@@ -33,6 +33,52 @@
 
 namespace grandis::dem {
 
+/// Turns OpenMP's dynamic adjustment of team sizes (OMP_DYNAMIC, omp_set_dynamic) off for
+/// the calling thread while it lives, and restores the previous setting: every parallel
+/// region of a run then starts the same team, so the run's thread count, and with it its
+/// trajectory, does not depend on the machine's load. Without OpenMP it does nothing.
+class fixed_openmp_team {
+public:
+    /// Saves the setting and turns dynamic adjustment off.
+    fixed_openmp_team() {
+#ifdef _OPENMP
+        was_dynamic_ = omp_get_dynamic() != 0;
+        omp_set_dynamic(0);
+#endif
+    }
+    /// Restores the saved setting.
+    ~fixed_openmp_team() {
+#ifdef _OPENMP
+        omp_set_dynamic(was_dynamic_ ? 1 : 0);
+#endif
+    }
+    fixed_openmp_team(const fixed_openmp_team&) = delete;
+    fixed_openmp_team& operator=(const fixed_openmp_team&) = delete;
+
+private:
+    bool was_dynamic_{false};
+};
+
+/// The team a parallel region of `threads` threads starts here (from this thread, at
+/// this nesting level), with dynamic adjustment off: `threads`, or fewer under
+/// OMP_THREAD_LIMIT, inside another parallel region, or 1 without OpenMP. The team that
+/// particle_system::team() then reports.
+[[nodiscard]] inline int openmp_team(int threads) {
+#ifdef _OPENMP
+    const fixed_openmp_team fixed;
+    int team = 1;
+#pragma omp parallel num_threads(threads > 0 ? threads : 1)
+    {
+#pragma omp master
+        team = omp_get_num_threads();
+    }
+    return team;
+#else
+    (void)threads;
+    return 1;
+#endif
+}
+
 /// The walls of the silo. The silo axis is z, the base is the plane z = 0.
 struct wall_setup {
     bool side{false};            ///< cylinder x^2 + y^2 = R_s^2
@@ -629,6 +675,11 @@ public:
 
     /// Forces must be recomputed (e.g. after a wall change).
     void invalidate() { initialised_ = false; }
+
+    /// The OpenMP team of the last force evaluation: the threads that actually ran it
+    /// (at most `threads`; fewer under OMP_THREAD_LIMIT, nested in a parallel region,
+    /// without OpenMP). 0 before the first evaluation.
+    [[nodiscard]] int team() const noexcept { return team_ >= (1 << 30) ? 0 : team_; }
 
     /// The grain arrays, writable, for edit(): each a span over the system's storage (the
     /// lengths cannot change; use add() or mark_dead()). Index i is the grain at index i

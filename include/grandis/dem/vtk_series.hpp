@@ -1,13 +1,14 @@
 #pragma once
 // VTK time series for ParaView, written by hand: a ParaView Data collection (.pvd, XML)
 // listing each frame's file with its simulation time, rewritten atomically after every
-// frame (an interrupted run leaves a valid collection), and the silo's geometry per frame
+// frame (an interrupted or failed run leaves a valid collection and no temporary file), and the silo's geometry per frame
 // as a legacy VTK PolyData file: the side wall (a cylinder of quads), the base (an
 // annulus around the orifice), the plug while the orifice is closed and the piston at its
 // height (discs). Cell data "part": 0 wall, 1 base, 2 plug, 3 piston (docs/dem.md,
 // "Output files").
 
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -18,6 +19,8 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <grandis/core/files.hpp>
 
 namespace grandis::dem {
 
@@ -60,22 +63,16 @@ public:
     /// The frames so far: (simulation time in s, file name), in the order added.
     [[nodiscard]] const std::vector<std::pair<double, std::string>>& frames() const { return frames_; }
 
-    /// Writes PATH.tmp and renames it over PATH.
+    /// Writes PATH.tmp and renames it over PATH. A failure removes PATH.tmp, keeps the
+    /// previous PATH and is an io_error naming PATH.
     void write() const {
-        const std::string tmp = path_ + ".tmp";
-        {
-            std::ofstream f(tmp, std::ios::trunc);
-            if (!f) throw std::runtime_error("cannot write VTK collection " + tmp);
-            f.precision(17);
-            f << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
-            for (const auto& [t, file] : frames_)
-                f << "    <DataSet timestep=\"" << t << "\" part=\"0\" file=\"" << file << "\"/>\n";
-            f << "  </Collection>\n</VTKFile>\n";
-            f.flush();
-            if (!f) throw std::runtime_error("cannot write VTK collection " + tmp);
-        }
-        if (std::rename(tmp.c_str(), path_.c_str()) != 0)
-            throw std::runtime_error("cannot write VTK collection " + path_);
+        atomic_output f(path_);
+        f.precision(17);
+        f << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+        for (const auto& [t, file] : frames_)
+            f << "    <DataSet timestep=\"" << t << "\" part=\"0\" file=\"" << file << "\"/>\n";
+        f << "  </Collection>\n</VTKFile>\n";
+        f.commit();
     }
 
 private:
@@ -103,9 +100,11 @@ struct silo_geometry {
 /// Writes the geometry as legacy VTK ASCII PolyData with `segments` points per ring:
 /// POLYGONS of the wall (segments quads), the base (segments quads between the orifice
 /// and the wall), the plug and the piston (one polygon each, when present).
+/// A failed write is an io_error naming the file.
 inline void write_geometry_vtk(const silo_geometry& g, const std::string& path, double time, int segments = 48) {
+    errno = 0;
     std::ofstream f(path);
-    if (!f) throw std::runtime_error("cannot write VTK geometry " + path);
+    if (!f) throw io_error("cannot write VTK geometry " + path + ": " + io_reason(errno), path);
     f.precision(9);
     const int n = segments;
     std::vector<std::array<double, 3>> pts;
@@ -150,7 +149,7 @@ inline void write_geometry_vtk(const silo_geometry& g, const std::string& path, 
     }
     f << "CELL_DATA " << cells.size() << "\nSCALARS part int 1\nLOOKUP_TABLE default\n";
     for (int p : part) f << p << '\n';
-    if (!f) throw std::runtime_error("cannot write VTK geometry " + path);
+    close_output(f, path);
 }
 
 } // namespace grandis::dem
