@@ -22,7 +22,10 @@
 //     5e-4-5e-2 (a plateau window holds 20-2000 grains);
 //   chi: scenes as in tests/cli's predict ranges (D_s 0.02-0.5 m, D_o/D_s 0.05-0.5, d
 //     0.5-3 mm, rho 1000-8000 kg/m^3, M_p 0.1-100 kg), chi uniform 0.1-1, n = 3-20, sd of
-//     ln Q_end uniform 0.02-0.3.
+//     ln Q_end uniform 0.02-0.3; its prediction interval against one more scene's;
+//   power-law curvature: b uniform -3..3, n = 4-30, x over 0.5-3 decades, sd of ln y
+//     uniform 0.01-0.3: exact curvatures c in -0.5..0.5 back, t^2 = F against
+//     fit_power_law's residuals (weighted and not), p < 0.05 in 5 % of pure power laws.
 //
 // Coverage band. With N trials and a true coverage of 0.95 the observed fraction has the
 // binomial sd sqrt(0.95 0.05 / N): 0.0069 for N = 1000, so 93-97 % is +-2.9 sd (a
@@ -409,7 +412,7 @@ TEST_CASE("chi of Eq. (eq:scaling): exact data, coverage, validity count, too fe
         s.constants.chi = 1;
         return fl::final_rate_empirical(s).flow_rate;
     };
-    coverage cov;
+    coverage cov, pred;
     for (int trial = 0; trial < trials; ++trial) {
         const double chi = uniform(rng, 0.1, 1), sd = uniform(rng, 0.02, 0.3);
         const int n = integer(rng, 3, 20);
@@ -430,12 +433,22 @@ TEST_CASE("chi of Eq. (eq:scaling): exact data, coverage, validity count, too fe
             CHECK(f.chi->value == rel(chi).epsilon(1e-13));
             CHECK(f.outside_validity == outside);
         }
-        cov.add(an::fit_chi(scenes, noisy).chi->covers(chi));
+        const auto fit = an::fit_chi(scenes, noisy);
+        cov.add(fit.chi->covers(chi));
+        // The prediction interval holds one more scene's Q_end / f (whatever the scene: f
+        // divides its law out), drawn with the same scatter.
+        const double ratio = chi * std::exp(sd * normal(rng));
+        REQUIRE(fit.prediction);
+        pred.add(fit.prediction->covers(ratio));
     }
     report("chi", cov);
+    report("chi prediction", pred);
     CAPTURE(cov.fraction());
     CHECK(cov.fraction() >= band_lo);
     CHECK(cov.fraction() <= band_hi);
+    CAPTURE(pred.fraction());
+    CHECK(pred.fraction() >= band_lo);
+    CHECK(pred.fraction() <= band_hi);
     const std::vector<grandis::scene<double>> one(1);
     const std::vector<double> q{0.01};
     CHECK(an::fit_chi(one, q).outcome == an::fit_outcome::too_few_points);
@@ -675,4 +688,79 @@ TEST_CASE("windowed flow rate: bad input names the parameter and its range") {
     back[2] = 0.005;
     CHECK_THROWS_WITH_AS(an::windowed_flow_rate(back, m, M, 0.03), doctest::Contains("time[i] - time[i-1]"), grandis::invalid_parameter);
     CHECK(an::windowed_flow_rate(t, m, M, 0.03).size() == 1);
+}
+
+TEST_CASE("power-law curvature: exact curvature back, the F-test identity, calibrated p under a power law") {
+    std::mt19937_64 rng(1618);
+    // Exact data: ln y = ln A + b ln x + c (ln x - m)^2 gives c back (m the mean of ln x).
+    for (int trial = 0; trial < 50; ++trial) {
+        const double b = uniform(rng, -3, 3), c = uniform(rng, -0.5, 0.5), A = log_uniform(rng, 1e-3, 1e3);
+        const int n = integer(rng, 4, 20);
+        const double x0 = log_uniform(rng, 1e-3, 1e3), span = uniform(rng, 0.5, 3);
+        std::vector<double> x, y;
+        for (int i = 0; i < n; ++i) x.push_back(x0 * std::pow(10.0, span * i / (n - 1)));
+        double m = 0;
+        for (double v : x) m += std::log(v) / n;
+        for (double v : x) y.push_back(A * std::pow(v, b) * std::exp(c * (std::log(v) - m) * (std::log(v) - m)));
+        const auto t = an::power_law_curvature(x, y);
+        REQUIRE(t.converged());
+        CHECK(std::abs(t.curvature->value - c) <= 1e-9 * (1 + std::abs(b)));
+    }
+    // The t test of c equals the F test of the quadratic against the straight line, whose
+    // residual sums come from fit_power_law (another fit): t^2 = (RSS_1 - RSS_2) / (RSS_2 / (n - 3)).
+    for (int trial = 0; trial < 200; ++trial) {
+        const int n = integer(rng, 5, 30);
+        const double b = uniform(rng, -3, 3), sd = uniform(rng, 0.01, 0.3);
+        std::vector<double> x, y, w;
+        for (int i = 0; i < n; ++i) {
+            x.push_back(log_uniform(rng, 0.1, 100));
+            y.push_back(std::pow(x.back(), b) * std::exp(sd * normal(rng)));
+            w.push_back(y.back() * sd * std::pow(10.0, uniform(rng, -0.5, 0.5)));
+        }
+        for (bool weighted : {false, true}) {
+            const std::span<const double> sds = weighted ? std::span<const double>(w) : std::span<const double>();
+            const auto line = an::fit_power_law(x, y, sds);
+            const auto quad = an::power_law_curvature(x, y, sds);
+            REQUIRE(line.converged());
+            REQUIRE(quad.converged());
+            const double rss1 = line.residual_standard_deviation * line.residual_standard_deviation * (n - 2);
+            const double rss2 = quad.residual_standard_deviation * quad.residual_standard_deviation * (n - 3);
+            const double f = (rss1 - rss2) / (rss2 / (n - 3));
+            const double tc = quad.curvature->value / quad.curvature->standard_error;
+            CHECK(tc * tc == rel(f).epsilon(1e-8));
+            CHECK(quad.degrees_of_freedom == static_cast<std::size_t>(n - 3));
+        }
+    }
+    // Under a power law with Gaussian scatter of ln y the p-value is uniform: p < 0.05 in
+    // 5 % of trials (the band as the coverage tests', for 1 - 0.95); with a curvature of
+    // 0.3 over two decades and 2 % scatter it is below 0.001 in 99 % of trials at least
+    // (measured: 999 of 1000; n = 5 leaves 2 degrees of freedom).
+    int rejected = 0, detected = 0;
+    for (int trial = 0; trial < trials; ++trial) {
+        const int n = integer(rng, 5, 20);
+        const double b = uniform(rng, -3, 3), sd = uniform(rng, 0.01, 0.3);
+        std::vector<double> x, y, yc;
+        for (int i = 0; i < n; ++i) x.push_back(std::pow(10.0, 2.0 * i / (n - 1)));
+        for (double v : x) {
+            y.push_back(std::pow(v, b) * std::exp(sd * normal(rng)));
+            const double l = std::log(v) - std::log(10.0);
+            yc.push_back(std::pow(v, b) * std::exp(0.3 * l * l + 0.02 * normal(rng)));
+        }
+        const auto t = an::power_law_curvature(x, y);
+        REQUIRE(t.converged());
+        CHECK(t.p_value >= 0);
+        CHECK(t.p_value <= 1);
+        rejected += t.p_value < 0.05;
+        detected += an::power_law_curvature(x, yc).p_value < 1e-3;
+    }
+    const double fraction = static_cast<double>(rejected) / trials;
+    CAPTURE(fraction);
+    CHECK(1 - fraction >= band_lo);
+    CHECK(1 - fraction <= band_hi);
+    CHECK(detected >= 0.99 * trials);
+    // Too few points, and too few distinct x.
+    const std::vector<double> three{1, 2, 3}, ys{1, 2, 3};
+    CHECK(an::power_law_curvature(three, ys).outcome == an::fit_outcome::too_few_points);
+    const std::vector<double> two_x{1, 1, 2, 2}, y4{1, 1.1, 2, 2.1};
+    CHECK(an::power_law_curvature(two_x, y4).outcome == an::fit_outcome::not_identifiable);
 }

@@ -526,6 +526,68 @@ inline power_law_fit fit_power_law(std::span<const double> x, std::span<const do
     return out;
 }
 
+/// A power law tested against curvature (power_law_curvature).
+struct curvature_test : fit_status {
+    /// c of ln y = a + b ln x + c (ln x)^2, interval c +- t s.e. (n - 3 degrees of
+    /// freedom); present where the quadratic fit is determined.
+    std::optional<fitted_parameter> curvature;
+    /// Two-sided p-value of c = 0 (Student t, n - 3 degrees of freedom): small where one
+    /// power law does not describe the points. NaN where curvature is absent.
+    double p_value{std::numeric_limits<double>::quiet_NaN()};
+};
+
+/// Whether y = A x^b holds over the points, or ln y bends in ln x: the weighted least
+/// squares of ln y = a + b ln x + c (ln x)^2 (weights as fit_power_law's), and the t test
+/// of c = 0 (two-sided). Equivalent to the F test of the quadratic against the straight
+/// line: t^2 = (RSS_line - RSS_quadratic) / (RSS_quadratic / (n - 3)). too_few_points
+/// below 4 points; not_identifiable with fewer than 3 distinct x. Bad values as
+/// fit_power_law.
+inline curvature_test power_law_curvature(std::span<const double> x, std::span<const double> y,
+                                          std::span<const double> y_sd = {}) {
+    detail::require_same_size(x.size(), y.size(), "y", "x");
+    detail::require_positive(x, "x", "(0, inf): a power law is fitted in log-log");
+    detail::require_positive(y, "y", "(0, inf): a power law is fitted in log-log");
+    detail::require_sigmas(y_sd, x.size(), "y_sd");
+    curvature_test out;
+    const std::size_t n = x.size();
+    out.samples = n;
+    if (n < 4) {
+        out.outcome = fit_outcome::too_few_points;
+        out.reason = std::to_string(n) + " points: a curvature test fits 3 parameters and needs at least 4";
+        return out;
+    }
+    out.degrees_of_freedom = n - 3;
+    const auto rows = static_cast<Eigen::Index>(n);
+    Eigen::MatrixXd X(rows, 3);
+    Eigen::VectorXd ly(rows), sw(rows);
+    // ln x centred on its mean: the same c, better conditioned columns
+    double mean_lx = 0;
+    for (double v : x) mean_lx += std::log(v) / static_cast<double>(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto k = static_cast<Eigen::Index>(i);
+        const double lx = std::log(x[i]) - mean_lx;
+        X(k, 0) = 1;
+        X(k, 1) = lx;
+        X(k, 2) = lx * lx;
+        ly(k) = std::log(y[i]);
+        sw(k) = y_sd.empty() ? 1.0 : y[i] / y_sd[i];
+    }
+    const auto lin = detail::weighted_linear(X, ly, sw);
+    if (!lin.covariance) {
+        out.outcome = fit_outcome::not_identifiable;
+        out.reason = "fewer than 3 distinct x: a curvature is undetermined";
+        return out;
+    }
+    out.residual_standard_deviation = lin.s;
+    const double se = std::sqrt((*lin.covariance)(2, 2));
+    out.outcome = fit_outcome::converged;
+    out.curvature = detail::symmetric(lin.coefficients(2), se, student_t_95(n - 3));
+    const boost::math::students_t_distribution<double> t(static_cast<double>(n - 3));
+    const double tc = std::abs(lin.coefficients(2)) / se;
+    out.p_value = se > 0 ? 2 * boost::math::cdf(boost::math::complement(t, tc)) : (lin.coefficients(2) == 0 ? 1.0 : 0.0);
+    return out;
+}
+
 /// y = A x^b from replicates: the points with the same x form a group (e.g. seeds of one
 /// scene); each group is one point at its mean of ln y, weighted by n_g / s_g^2 with s_g
 /// the group's sample standard deviation of ln y; then fit_power_law's straight line
@@ -664,6 +726,12 @@ inline beverloo_fit fit_beverloo(std::span<const double> orifice_diameter, std::
 struct chi_fit : fit_status {
     std::optional<fitted_parameter> chi;  ///< present only when converged; interval exp(ln chi +- t s.e.(ln chi))
     std::size_t outside_validity{0};      ///< scenes outside the paper's stated range (D_s < 10 D_o, P > 10 g rho_b D_s)
+    /// 95 % prediction interval of Q_end / f for one new scene, where f is Eq. (eq:scaling)
+    /// with chi = 1: exp(m +- t s sqrt(1 + 1/n)), m and s the unweighted mean and sample
+    /// standard deviation of ln(Q_end,i / f_i), t Student's with n - 1 degrees of freedom
+    /// (the scatter between scenes and seeds is in s; weights would hide it). value: exp(m).
+    /// Present only when converged with at least 3 scenes.
+    std::optional<fitted_parameter> prediction;
 };
 
 /// chi of Eq. (eq:scaling), Q_end = chi sqrt(rho_b P) (D_o - k d)^3 / D_s, from measured
@@ -705,6 +773,12 @@ inline chi_fit fit_chi(std::span<const scene<double>> scenes, std::span<const do
     out.residual_standard_deviation = lin.s;
     out.outcome = fit_outcome::converged;
     out.chi = detail::from_log(lin.coefficients(0), std::sqrt((*lin.covariance)(0, 0)), student_t_95(n - 1));
+    if (n >= 3) {
+        const double m = u.mean();
+        const double sd = std::sqrt((u.array() - m).square().sum() / static_cast<double>(n - 1));
+        const double half = student_t_95(n - 1) * sd * std::sqrt(1 + 1.0 / static_cast<double>(n));
+        out.prediction = fitted_parameter{std::exp(m), std::exp(m) * sd, std::exp(m - half), std::exp(m + half)};
+    }
     return out;
 }
 
