@@ -279,6 +279,7 @@ struct exponent_row {
     std::string figure, quantity;
     analysis::power_law_fit fit;
     double paper_dem, theory;
+    analysis::curvature_test curvature;  // the same points against ln y bending in ln x
 };
 
 std::string fmt(double v, int digits = 3) {
@@ -294,9 +295,11 @@ cli::json_object power_json(const std::vector<double>& x, const std::vector<doub
                             std::optional<analysis::power_law_fit>* keep = nullptr) {
     cli::json_object j;
     const auto f = analysis::fit_power_law(x, y);
-    rows.push_back({figure, quantity, f, paper_dem, theory});
+    const auto c = analysis::power_law_curvature(x, y);
+    rows.push_back({figure, quantity, f, paper_dem, theory, c});
     j.add("outcome", std::string(analysis::name(f.outcome))).add("reason", f.reason).add("points", static_cast<long long>(x.size()));
     if (f.estimates) j.add("exponent", param_json(f.estimates->exponent)).add("prefactor", param_json(f.estimates->prefactor));
+    if (c.curvature) j.add("curvature", param_json(*c.curvature)).add("curvature_p_value", c.p_value);
     j.add("paper_dem_exponent", paper_dem).add("theory_exponent", theory);
     if (keep) *keep = f;
     return j;
@@ -876,6 +879,7 @@ report_output write_report(const report_request& rq) {
             j.add("outcome", std::string(analysis::name(c.outcome))).add("reason", c.reason).add("points", static_cast<long long>(c.samples))
                 .add("outside_validity", static_cast<long long>(c.outside_validity));
             if (c.chi) j.add("chi", param_json(*c.chi));
+            if (c.prediction) j.add("chi_prediction", param_json(*c.prediction));
             return j;
         };
         auto f = open_out(out / "fig7_scaling.csv");
@@ -908,7 +912,11 @@ report_output write_report(const report_request& rq) {
           << "); Beverloo (C = " << fmt(rs.constants.beverloo_C) << ", k = " << fmt(rs.constants.k) << ") gives "
           << fmt(ref->theory_beverloo * 1e3, 4) << " g/s.\n\n"
           << "## Exponents (power laws in log-log, every seed a point; 95 % intervals, Student t)\n\n"
-          << "| sweep | quantity | DEM exponent | 95 % interval | points | paper's DEM | theory |\n|---|---|---|---|---|---|---|\n";
+          << "Curvature p: the two-sided p-value of c = 0 in ln y = a + b ln x + c (ln x)^2 over the same points "
+             "(analysis::power_law_curvature; below 0.05 one power law does not describe them; '-' with fewer than 4 "
+             "points or 3 distinct x).\n\n"
+          << "| sweep | quantity | DEM exponent | 95 % interval | points | curvature p | paper's DEM | theory |\n"
+             "|---|---|---|---|---|---|---|---|\n";
         for (const auto& e : exponents) {
             f << "| " << e.figure << " | " << e.quantity << " | ";
             if (e.fit.estimates)
@@ -916,12 +924,17 @@ report_output write_report(const report_request& rq) {
                   << fmt(e.fit.estimates->exponent.upper) << "]";
             else
                 f << analysis::name(e.fit.outcome) << " | -";
-            f << " | " << e.fit.samples << " | " << fmt(e.paper_dem) << " | " << fmt(e.theory) << " |\n";
+            f << " | " << e.fit.samples << " | " << (e.curvature.curvature ? fmt(e.curvature.p_value, 2) : std::string("-"))
+              << " | " << fmt(e.paper_dem) << " | " << fmt(e.theory) << " |\n";
         }
         f << "\nchi of Eq. (eq:scaling) over every forced point with a fitted Q_end: ";
         if (chi_all.chi)
             f << fmt(chi_all.chi->value) << " (95 % [" << fmt(chi_all.chi->lower) << ", " << fmt(chi_all.chi->upper) << "], "
-              << chi_all.samples << " points, " << chi_all.outside_validity << " outside the stated validity); the paper: 0.25.\n\n";
+              << chi_all.samples << " points, " << chi_all.outside_validity << " outside the stated validity)"
+              << (chi_all.prediction ? "; for a new scene (95 % prediction, the scatter between scenes and seeds): [" +
+                                           fmt(chi_all.prediction->lower) + ", " + fmt(chi_all.prediction->upper) + "]"
+                                     : std::string())
+              << "; the paper: 0.25.\n\n";
         else
             f << analysis::name(chi_all.outcome) << " (" << chi_all.reason << ").\n\n";
         // what each figure cost: the wall time of its points (one core each), a shared point in every figure it is in
