@@ -5,11 +5,14 @@
 // into the output folder (a compact CSV and a JSON that seals it); a rerun skips them, a
 // damaged or stale one is run again, and an interrupted point or column continues from its
 // last checkpoint (written every --checkpoint-wall seconds of wall time). Points run in
-// --jobs worker threads, each point on --threads threads.
+// --jobs worker threads, each point on --threads threads. A point's or column's
+// checkpoint saved on another thread count is started again (its trajectory depends on
+// the count); a point records the threads that ran it.
 //
 // Exit status: 0 all points finished, 1 some failed (named on stderr), 2 bad input
-// (the study file's line and field named, nothing on stdout), 128 + signal when stopped by
-// SIGINT/SIGTERM (every running point saved; rerun the same command to go on).
+// (the study file's line and field named, nothing on stdout), 3 some failed because a
+// file could not be written (a full disk; the others as for 1), 128 + signal when
+// stopped by SIGINT/SIGTERM (every running point saved; rerun the same command to go on).
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -285,6 +288,7 @@ struct task {
     bool partial{false};               ///< went on from a checkpoint: its wall time is only the last piece's
     std::chrono::steady_clock::time_point started{}; ///< when this run of the program started it
     std::string message;
+    bool io_failure{false};            ///< failed because a file could not be written
 };
 
 std::string scene_key(dem::silo_config c) {
@@ -303,13 +307,15 @@ std::string scene_key(dem::silo_config c) {
 
 
 // Writes `text` to `path` atomically: a temporary file, fsync, rename, fsync of the folder.
+// A failure removes the temporary and is an io_error naming the file.
 void write_atomic(const fs::path& path, const std::string& text) {
     const std::string tmp = path.string() + ".tmp";
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
+    if (fd < 0) throw io_error("cannot write " + tmp + ": " + io_reason(errno), path.string());
     const char* p = text.data();
     std::size_t n = text.size();
     bool ok = true;
+    errno = 0;
     while (n > 0 && ok) {
         const ssize_t w = ::write(fd, p, n);
         if (w < 0 && errno == EINTR) continue;
@@ -317,10 +323,12 @@ void write_atomic(const fs::path& path, const std::string& text) {
         if (ok) { p += w; n -= static_cast<std::size_t>(w); }
     }
     ok = ok && ::fsync(fd) == 0;
-    ::close(fd);
-    if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    int err = errno;
+    if (::close(fd) != 0 && ok) { ok = false; err = errno; }
+    if (ok && std::rename(tmp.c_str(), path.c_str()) != 0) { ok = false; err = errno; }
+    if (!ok) {
         std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
+        throw io_error("cannot write " + path.string() + ": " + io_reason(err), path.string());
     }
     const int dfd = ::open(path.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (dfd >= 0) { ::fsync(dfd); ::close(dfd); }
@@ -525,8 +533,15 @@ private:
             const auto t0 = std::chrono::steady_clock::now();
             task::state result = task::state::failed;
             std::string message;
+            bool io_failure = false;
             try {
                 result = t.type == task::kind::column ? run_column(t) : run_point(t);
+            } catch (const io_error& e) {
+                message = e.what();
+                io_failure = true;
+            } catch (const fs::filesystem_error& e) {
+                message = e.what();
+                io_failure = true;
             } catch (const std::exception& e) {
                 message = e.what();
             }
@@ -534,6 +549,7 @@ private:
                 std::lock_guard lk(mu_);
                 t.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
                 t.st = result;
+                t.io_failure = io_failure && result == task::state::failed;
                 if (!message.empty()) t.message = message;
                 --running_;
                 if (result == task::state::done && t.type == task::kind::point) report(t);
@@ -583,6 +599,12 @@ private:
                 note(t.id + ": its checkpoint is not usable (" + e.what() + "); starting it again");
                 sim.reset();
             }
+            if (sim && sim->saved_threads() > 0 && sim->saved_threads() != dem::openmp_team(c.threads)) {
+                note(t.id + ": its checkpoint ran on " + std::to_string(sim->saved_threads()) + " thread(s), this run has " +
+                     std::to_string(dem::openmp_team(c.threads)) + "; starting it again");
+                sim.reset();
+                t.partial = false;
+            }
         }
         if (!sim) {
             fs::remove_all(dir, ec);
@@ -615,6 +637,14 @@ private:
             } catch (const std::exception& e) {
                 note(t.id + ": its checkpoint is not usable (" + e.what() + "); starting it again from the column");
                 sim.reset();
+            }
+            // Its trajectory depends on the thread count: a piece on another would match no run.
+            if (sim && sim->saved_threads() > 0 && sim->saved_threads() != dem::openmp_team(c.threads)) {
+                note(t.id + ": its checkpoint ran on " + std::to_string(sim->saved_threads()) + " thread(s), this run has " +
+                     std::to_string(dem::openmp_team(c.threads)) + "; starting it again from the column");
+                sim.reset();
+                resumed = false;
+                t.partial = false;
             }
         }
         if (!sim) {
@@ -672,7 +702,7 @@ private:
             .add("base_pressure_piston_Pa", r.base_pressure_piston)
             .add("t_unplug_s", r.t_unplug)
             .add("wall_time_s", wall)
-            .add("threads", static_cast<long long>(c.threads)) // of the last piece: wall time x threads is its cores' time
+            .add("threads", static_cast<long long>(r.threads)) // that ran the last piece: wall time x threads is its cores' time
             .add("resumed", resumed)
             .add("energy_balance", r.energy_balance)
             .add("column_wall_time_s", col.wall)
@@ -893,8 +923,9 @@ int run_study(int argc, char** argv) {
         const auto t0 = std::chrono::steady_clock::now();
         r.run();
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::size_t ran = 0, failed = 0, left = 0, built = 0;
+        std::size_t ran = 0, failed = 0, left = 0, built = 0, io_failed = 0;
         for (const auto& t : r.tasks()) {
+            if (t.io_failure) ++io_failed;
             if (t.type == task::kind::column) { if (t.st == task::state::done && t.message == "built") ++built; continue; }
             if (t.st == task::state::done) ++ran;
             else if (t.st == task::state::failed) ++failed;
@@ -929,7 +960,7 @@ int run_study(int argc, char** argv) {
                       << " thread(s)\n"
                       << "results                    " << (dir / "points").string() << "\n";
         }
-        return failed > 0 ? 1 : 0;
+        return io_failed > 0 ? cli::exit_io_error : failed > 0 ? 1 : 0;
     });
 }
 

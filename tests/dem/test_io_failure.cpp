@@ -3,8 +3,9 @@
 // disk has room, the restart from its last checkpoint writes the files of the
 // uninterrupted run byte for byte (series.csv, wall_profile.csv, discharged.csv, every
 // VTK frame and both .pvd collections; summary.json but for the measured speed). A
-// run with no checkpoint says it cannot be continued. The library's atomic files keep
-// the previous file and remove their temporary when a write fails.
+// run with no checkpoint says it cannot be continued. `grandis study` exits 3 the same
+// way and its rerun finishes the points as an uninterrupted study. The library's atomic
+// files keep the previous file and remove their temporary when a write fails.
 //
 // The full disk is a file-size limit (tests/support/file_limit.hpp: RLIMIT_FSIZE with
 // SIGXFSZ ignored, writes beyond it fail with EFBIG). Scene: 80 grains, D_s = 6 mm,
@@ -205,4 +206,28 @@ TEST_CASE("an atomic file whose write fails keeps the previous file and removes 
     CHECK(!fs::exists(pvd + ".tmp"));
     CHECK(grandis::dem::pvd_collection::read(pvd).size() == 3);
     fs::remove_all(dir);
+}
+
+TEST_CASE("grandis study on a full disk: exit 3 naming the file, no temporary; the rerun finishes the points") {
+    const fs::path root = fresh_dir("study");
+    fs::create_directories(root);
+    const fs::path study = root / "tiny.study";
+    std::ofstream(study) << "defaults d=0.001 rho=2500 grains=40 dt=5e-6 t_max=0.05 sample_interval=0.002 ke_threshold=1e-9 "
+                            "stall_time=0.05 seeds=1\ngeometry a Ds=0.008 Do=0.005\nmasses 0 0.005\n";
+    const std::string run = "study --jobs 1 --json --file " + study.string() + " --out ";
+    const auto full = run_program(GRANDIS_CLI, run + (root / "full").string());
+    REQUIRE(full.status == 0);
+    // The column's series.csv grows to 35 kB: a limit of 30 kB stops it.
+    const auto r = run_with_file_limit(GRANDIS_CLI, run + (root / "limited").string(), 30'000);
+    INFO(r.err);
+    CHECK(r.status == 3);
+    CHECK(r.err.find("a_s1 failed: cannot write " + (root / "limited" / "columns" / "a_s1" / "series.csv").string()) !=
+          std::string::npos);
+    for (const auto& e : fs::recursive_directory_iterator(root / "limited")) CHECK(!e.path().string().ends_with(".tmp"));
+    const auto again = run_program(GRANDIS_CLI, run + (root / "limited").string());
+    INFO(again.err);
+    CHECK(again.status == 0);
+    for (const char* p : {"a_Mp0_s1.csv", "a_Mp0.005_s1.csv"})
+        CHECK(read_bytes(root / "limited" / "points" / p) == read_bytes(root / "full" / "points" / p));
+    fs::remove_all(root);
 }

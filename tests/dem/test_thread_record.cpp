@@ -131,3 +131,17 @@ TEST_CASE("the checkpoint holds the team that ran; a file of format 3 holds none
     CHECK(fresh.run().threads == team);
     fs::remove_all(dir);
 }
+
+TEST_CASE("a study point records the threads that ran it") {
+    const fs::path root = fresh_dir("study");
+    fs::create_directories(root);
+    const fs::path study = root / "tiny.study";
+    std::ofstream(study) << "defaults d=0.001 rho=2500 grains=40 dt=5e-6 t_max=0.02 sample_interval=0.002 ke_threshold=1e-9 "
+                            "stall_time=0.05 seeds=1\ngeometry a Ds=0.008 Do=0.005\nmasses 0\n";
+    const auto r = run_program("OMP_THREAD_LIMIT=1 " + std::string(GRANDIS_CLI),
+                               "study --jobs 1 --threads 2 --file " + study.string() + " --out " + (root / "out").string());
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(read_bytes(root / "out" / "points" / "a_Mp0_s1.json").find("\"threads\": 1,") != std::string::npos);
+    fs::remove_all(root);
+}
