@@ -392,7 +392,9 @@ int run_fit(int argc, char** argv) {
         // the theory for the same scene, as grandis predict evaluates it
         const auto closure = hagen ? flow::hagen_closure(s.constants.mu_o, s.constants.beta) : flow::closure_from_scene(s);
         if (hagen) s = flow::with_closure(s, closure);
-        const auto q_ini = flow::initial_rate(s, initial_mass, closure);  // Eq. (eq-q-asint-inf)
+        // Eq. (eq-q-asint-inf); none for a frictionless wall (tan(phi) = 0: no tall-column limit)
+        std::optional<flow::rate_result<double>> q_ini;
+        if (closure.tan_phi > 0) q_ini = flow::initial_rate(s, initial_mass, closure);
         const auto q_end = flow::final_rate(s, closure);                  // Eq. (eq-q-inf)
         const auto q_emp = flow::final_rate_empirical(s);                 // Eq. (eq:scaling)
         const double q_bev = flow::beverloo_rate(s);
@@ -438,7 +440,8 @@ int run_fit(int argc, char** argv) {
                 .add("M_decay_half_range_kg", spread ? fitted.decay_mass_half_range : none);
         }
         cli::json_object theory;
-        theory.add("Q_ini_kg_per_s", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing)
+        if (q_ini) theory.add("Q_ini_kg_per_s", q_ini->flow_rate).add("Q_ini_flowing", q_ini->flowing);
+        theory.add("Q_ini_tall_column_limit", q_ini.has_value())
             .add("Q_end_kg_per_s", q_end.flow_rate).add("Q_end_flowing", q_end.flowing)
             .add("Q_end_empirical_kg_per_s", q_emp.flow_rate).add("Q_end_empirical_valid", q_emp.within_validity)
             .add("Q_beverloo_kg_per_s", q_bev).add("quasi_static_fit", fit_json(theory_fit));
@@ -516,7 +519,10 @@ int run_fit(int argc, char** argv) {
         print_fit("the exponential fit, unweighted (no noise), to the theory's quasi-static Q(M), Eq. (diff), at the same masses", theory_fit);
         std::printf("\ntheory (closure: %s)\n", hagen ? "Hagen" : "Jenike's rule and Eq. (eq-B)");
         auto row = [](const char* name, double v, const char* note) { std::printf("  %-40s %12.5g kg/s %s\n", name, v, note); };
-        row("Q_ini at M0  (eq-q-asint-inf)", q_ini.flow_rate, q_ini.flowing ? "" : "arrested: no real rate");
+        if (q_ini)
+            row("Q_ini at M0  (eq-q-asint-inf)", q_ini->flow_rate, q_ini->flowing ? "" : "arrested: no real rate");
+        else
+            std::printf("  %-40s %12s      no tall-column limit: a frictionless wall (tan(phi) = 0)\n", "Q_ini at M0  (eq-q-asint-inf)", "n/a");
         row("Q_end  (eq-q-inf)", q_end.flow_rate, q_end.flowing ? "" : "no real rate (M_p = 0 or the bracket <= 0)");
         row("Q_end empirical  (eq:scaling)", q_emp.flow_rate, q_emp.within_validity ? "" : "outside its stated validity");
         row("Q Beverloo", q_bev, "");

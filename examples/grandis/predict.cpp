@@ -27,7 +27,10 @@ struct prediction {
     scene<double> s;  ///< with the Hagen closure's constants when it is selected
     stress::walters_model<double> w;
     double z0, p, sigma_zz_base, sigma_rr_mean, q_bev, q_hagen, q_end_red;
-    flow::rate_result<double> q_ini, q_qs, q_end;
+    /// Q_ini, Eq. (eq-q-asint-inf); empty for a frictionless wall (tan(phi) = 0), which has
+    /// no tall-column limit (the stress never saturates)
+    std::optional<flow::rate_result<double>> q_ini;
+    flow::rate_result<double> q_qs, q_end;
     std::optional<flow::rate_result<double>> q_ini_hagen;  ///< empty where the Hagen closure does not apply
     flow::empirical_result<double> q_emp;
     bool reduced_holds;
@@ -48,7 +51,7 @@ prediction evaluate(scene<double> s, double initial_mass, bool hagen) {
     r.sigma_rr_mean = stress::mean_sigma_rr(w, r.z0);
     r.q_bev = flow::beverloo_rate(s);
     r.q_hagen = flow::hagen_rate(s);
-    r.q_ini = flow::initial_rate(s, initial_mass, closure);
+    if (closure.tan_phi > 0) r.q_ini = flow::initial_rate(s, initial_mass, closure);
     r.q_qs = flow::make_quasi_static_model(s, closure).rate(initial_mass);
     r.q_end = flow::final_rate(s, closure);
     r.q_end_red = flow::final_rate_reduced(s);
@@ -66,6 +69,10 @@ prediction evaluate(scene<double> s, double initial_mass, bool hagen) {
     using sp = analysis::scene_parameter;
     auto add_exp = [&](const std::string& law, sp par, auto&& f) {
         std::optional<double> v;
+        if (law == "Q_ini" && !r.q_ini) {  // no tall-column limit: no exponent
+            r.exps.push_back({law, par, v});
+            return;
+        }
         try {
             v = analysis::scaling_exponent(s, par, f);
         } catch (const model_breakdown&) {
@@ -92,7 +99,7 @@ std::string first_non_finite(const prediction& r) {
         {"tan(phi)", r.w.tan_phi}, {"P = g M_p/A_s", r.p}, {"sigma_zz at the base (Eq. eq-walters2)", r.sigma_zz_base},
         {"<sigma_rr> (Eq. eq-walters3)", r.sigma_rr_mean}, {"Q Beverloo", r.q_bev}, {"Q Hagen (Eq. eq-q-asint2)", r.q_hagen},
         {"alpha", r.s.constants.alpha}, {"gamma", r.s.constants.gamma},
-        {"Q_ini (Eq. eq-q-asint-inf)", r.q_ini.flow_rate}, {"Q_ini's head", r.q_ini.head},
+        {"Q_ini (Eq. eq-q-asint-inf)", r.q_ini ? r.q_ini->flow_rate : 0.0}, {"Q_ini's head", r.q_ini ? r.q_ini->head : 0.0},
         {"Q quasi-static (Eq. diff)", r.q_qs.flow_rate}, {"the head of Eq. (diff)", r.q_qs.head},
         {"Q_end (Eq. eq-q-inf)", r.q_end.flow_rate}, {"Q_end's head", r.q_end.head},
         {"Q_end reduced (Eq. eq-q-0)", r.q_end_red}, {"Q_end empirical (Eq. eq:scaling)", r.q_emp.flow_rate},
@@ -127,7 +134,9 @@ int run_predict(int argc, char** argv) {
         s = pr.s;
         const auto& w = pr.w;
         const double z0 = pr.z0, p = pr.p, q_bev = pr.q_bev, q_hagen = pr.q_hagen, q_end_red = pr.q_end_red;
-        const auto &q_ini = pr.q_ini, &q_qs = pr.q_qs, &q_end = pr.q_end;
+        const auto &q_qs = pr.q_qs, &q_end = pr.q_end;
+        const auto& q_ini = pr.q_ini;  // empty: a frictionless wall has no tall-column limit
+        const char* no_tall_column = "no tall-column limit: a frictionless wall (tan(phi) = 0) never saturates the stress";
         const auto& q_emp = pr.q_emp;
         const bool reduced_holds = pr.reduced_holds;
         const auto& exps = pr.exps;
@@ -151,8 +160,10 @@ int run_predict(int argc, char** argv) {
                 .add("sigma_zz_base", pr.sigma_zz_base).add("sigma_rr_mean", pr.sigma_rr_mean)
                 .add("Q_beverloo", q_bev).add("Q_hagen", q_hagen)
                 .add("mu_o", s.constants.mu_o).add("alpha", s.constants.alpha).add("beta", s.constants.beta)
-                .add("gamma", s.constants.gamma)
-                .add("Q_ini", q_ini.flow_rate).add("Q_ini_flowing", q_ini.flowing);
+                .add("gamma", s.constants.gamma);
+            // a frictionless wall has no tall-column limit: no Q_ini (as Q_ini_hagen_closure where that closure does not apply)
+            if (q_ini) j.add("Q_ini", q_ini->flow_rate).add("Q_ini_flowing", q_ini->flowing);
+            j.add("Q_ini_tall_column_limit", q_ini.has_value());
             if (pr.q_ini_hagen) j.add("Q_ini_hagen_closure", pr.q_ini_hagen->flow_rate);
             j.add("Q_ini_hagen_closure_applicable", pr.q_ini_hagen.has_value())
                 .add("Q_quasi_static", q_qs.flow_rate).add("Q_quasi_static_flowing", q_qs.flowing)
@@ -183,7 +194,10 @@ int run_predict(int argc, char** argv) {
         std::printf("\nflow rates\n");
         row("Q Beverloo", q_bev, "kg/s");
         row("Q Hagen  (eq-q-asint2)", q_hagen, "kg/s");
-        row("Q_ini at M0  (eq-q-asint-inf)", q_ini.flow_rate, "kg/s", q_ini.flowing ? "" : "arrested: no real rate");
+        if (q_ini)
+            row("Q_ini at M0  (eq-q-asint-inf)", q_ini->flow_rate, "kg/s", q_ini->flowing ? "" : "arrested: no real rate");
+        else
+            std::printf("  %-44s %14s %-8s %s\n", "Q_ini at M0  (eq-q-asint-inf)", "n/a", "", no_tall_column);
         if (!hagen) {
             if (pr.q_ini_hagen)
                 row("Q_ini at M0, Hagen closure", pr.q_ini_hagen->flow_rate, "kg/s", pr.q_ini_hagen->flowing ? "" : "arrested: no real rate");
@@ -199,7 +213,9 @@ int run_predict(int argc, char** argv) {
         std::printf("\nlocal exponents d ln Q / d ln x (autodiff)\n");
         for (const auto& e : exps) {
             const std::string label = e.law + " vs " + std::string(analysis::name(e.parameter));
-            if (!e.value) std::printf("  %-44s %14s %-8s %s\n", label.c_str(), "n/a", "", "no real rate (arrested)");
+            if (!e.value)
+                std::printf("  %-44s %14s %-8s %s\n", label.c_str(), "n/a", "",
+                            e.law == "Q_ini" && !q_ini ? "no tall-column limit" : "no real rate (arrested)");
             else std::printf("  %-44s %14.6f\n", label.c_str(), *e.value);
         }
         return 0;

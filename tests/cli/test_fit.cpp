@@ -407,6 +407,16 @@ TEST_CASE("fit: a summary with a key twice, or a value that is not JSON, is refu
         {"{\"Ds\": 0.03, \"run\": {\"Ds\": 0.02}}\n", "the key Ds occurs 2 times"},
         {"{\"Ds\": 0.03} {\"Do\": 0.006}\n", "not valid JSON"},
     };
+    {
+        // a silo narrower than the summary's orifice, from the flag: the flag is named, not the summary's Do
+        std::ofstream(json) << "{\"Ds\": 0.02, \"Do\": 0.006, \"d\": 0.001, \"Mp\": 1}\n";
+        const auto r = run("fit --log " + dir.string() + " --window 0.2 --Ds 1e-320 --summary " + json.string());
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find("grandis fit: --Ds = ") != std::string::npos);
+        CHECK(r.err.find("(orifice_diameter, inf) = (0.006, inf) m") != std::string::npos);
+        CHECK(r.err.find("--summary") == std::string::npos);
+    }
     for (const auto& [text, why] : cases) {
         CAPTURE(text);
         std::ofstream(json) << text;

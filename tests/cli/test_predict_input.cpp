@@ -101,6 +101,32 @@ TEST_CASE("the inputs that printed nan/inf/null: refused by the flag given, or c
     CHECK(run("predict --g 1e308").err.find("--Mp") == std::string::npos);
 }
 
+TEST_CASE("predict and discharge take one range of --mu-wall, the library's [0, inf): a frictionless wall has no Q_ini") {
+    const std::string out = expect_finite("predict --json --mu-wall 0");
+    CHECK(out.find("\"Q_ini_tall_column_limit\": false") != std::string::npos);
+    CHECK(out.find("\"Q_ini\": ") == std::string::npos);
+    CHECK(out.find("\"exponents_undefined\": [\"Q_ini_vs_Mp\", \"Q_ini_vs_Ds\", \"Q_ini_vs_De\"]") != std::string::npos);
+    CHECK(json_number(out, "tan_phi") == 0);
+    CHECK(json_number(out, "B") == 0);
+    CHECK(expect_finite("predict --json").find("\"Q_ini_tall_column_limit\": true") != std::string::npos);
+    const auto table = run("predict --mu-wall 0");
+    CHECK(table.status == 0);
+    CHECK(table.out.find("no tall-column limit") != std::string::npos);
+    const auto d = run("discharge --json --mu-wall 0");
+    CHECK(d.status == 0);
+    expect_refused("predict --json --mu-wall -1", "--mu-wall");
+    expect_refused("discharge --json --mu-wall -1", "--mu-wall");
+    CHECK(run("predict --mu-wall -1").err.find("[0, inf)") != std::string::npos);
+}
+
+TEST_CASE("an orifice wider than the silo names the silo where no orifice would fit it (D_s below k d)") {
+    expect_refused("predict --json --Ds 1e-320", "--Ds");
+    CHECK(run("predict --Ds 1e-320").err.find("the silo must be wider than the orifice") != std::string::npos);
+    expect_refused("predict --json --Do 0.05", "--Do");  // an orifice fits (k d, D_s): the orifice is named
+    expect_refused("predict --json --d 1", "--d");       // k d beyond D_s: the grains
+    expect_refused("predict --json --k 100", "--k");
+}
+
 TEST_CASE("tall columns (M0 up to 1e308 kg) are arrested with the saturated stresses; tan(delta) = 1e308 is B = 2/tan(phi)") {
     for (const char* m0 : {"1e153", "1e200", "1e308"}) {
         const std::string out = expect_finite(std::string("predict --json --M0 ") + m0);

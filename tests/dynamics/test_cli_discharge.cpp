@@ -187,8 +187,19 @@ TEST_CASE("grandis discharge: extreme accepted input gets a result, or the range
     const auto none = run("--json --model quasi-static --Mp 0");
     CHECK(number(light.out, "discharge_time") == rel(number(none.out, "discharge_time")).epsilon(1e-7));
     // Below one grain, or a column taller than 1e12 m (a vanishing density): refused by name.
-    expect_usage_error("--M0 1e-200", "--M0");
-    expect_usage_error("--rho 1e-300", "--M0");
+    // The input named is the one furthest from the reference scene, with its finite bound
+    // given the others: --rho 1e-300 and 1e308 are the density's fault, not M0 = 0.5 kg's.
+    expect_usage_error("--M0 1e-200", "--M0 = 1e-200 is invalid: valid range is at least 1.309e-06 kg given the other parameters");
+    expect_usage_error("--rho 1e-300", "--rho = 1e-300 is invalid: valid range is at least");
+    expect_usage_error("--rho 1e308", "--rho = 1e+308 is invalid: valid range is at most 9.5493e+08 kg/m^3 given the other parameters");
+    expect_usage_error("--packing-fraction 1e-320", "valid range is at least 2.82942e-13 given the other parameters");
+    for (const char* args : {"--rho 1e308", "--rho 1e-300", "--packing-fraction 1e-320"}) {
+        CAPTURE(args);
+        const auto r = run(args);
+        CHECK(r.err.find("--M0 =") == std::string::npos);
+        CHECK(r.err.find("inf") == std::string::npos);  // a finite range, never [inf, inf]
+    }
+    CHECK(run("--packing-fraction 1e-320").err.find("--packing-fraction = ") != std::string::npos);
 }
 
 TEST_CASE("grandis discharge: a solver failure says which solver, why and what to try, exit 1") {

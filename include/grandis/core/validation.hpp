@@ -81,14 +81,15 @@ inline double reference_value(std::string_view name) {
     return 1;
 }
 
-/// Requires lo <= prod value_i^power_i <= hi, evaluated in logarithms (it may overflow
-/// where its factors do not). Otherwise throws invalid_parameter naming the factor that
-/// contributes most to the excess (furthest, in decades times its power, from the
+/// Requires lo <= constant prod value_i^power_i <= hi, evaluated in logarithms (it may
+/// overflow where its factors do not). Otherwise throws invalid_parameter naming the factor
+/// that contributes most to the excess (furthest, in decades times its power, from the
 /// reference scene), with the range of that factor for which the scale fits, the other
-/// factors as given. Factors equal to 0 make the scale 0: only its lower bound can fail.
+/// factors as given: a finite bound, never the offending value's own side of it. Factors
+/// equal to 0 make the scale 0: only its lower bound can fail.
 inline void require_scale(std::string_view what, std::initializer_list<scale_factor> factors, double lo, double hi,
-                          std::string_view scale_unit) {
-    double ln_scale = 0;
+                          std::string_view scale_unit, double constant = 1) {
+    double ln_scale = std::log(constant);
     for (const auto& f : factors) ln_scale += f.power * std::log(f.value);
     const bool too_big = ln_scale > std::log(hi), too_small = ln_scale < std::log(lo);
     if (!too_big && !too_small) return;
@@ -104,11 +105,20 @@ inline void require_scale(std::string_view what, std::initializer_list<scale_fac
     const double rest = ln_scale - blamed->power * std::log(blamed->value);
     const double bound = std::exp(((too_big ? std::log(hi) : std::log(lo)) - rest) / blamed->power);
     const bool upper = (blamed->power > 0) == too_big;
-    std::string range = std::string(upper ? "at most " : "at least ") + fmt(bound);
-    if (!blamed->unit.empty()) (range += ' ') += blamed->unit;
-    range += " given the other parameters (beyond, " + std::string(what);
+    // a bound that is not a positive finite number: no value of this factor alone fits
+    const bool alone = std::isfinite(bound) && bound > 0;
+    std::string range = alone ? std::string(upper ? "at most " : "at least ") + fmt(bound) : std::string("none");
+    if (alone && !blamed->unit.empty()) (range += ' ') += blamed->unit;
+    range += " given the other parameters (";
+    range += alone ? "beyond, " : "for every value of it, ";
+    range += what;
     if (lo == 0 && hi >= 1e308) {
         range += " is not a finite number)";
+    } else if (hi >= 1e308 || lo == 0) {
+        range += hi >= 1e308 ? " is below " : " is above ";
+        range += fmt(hi >= 1e308 ? lo : hi);
+        if (!scale_unit.empty()) (range += ' ') += scale_unit;
+        range += ")";
     } else {
         range += " is outside [" + fmt(lo) + ", " + fmt(hi) + "]";
         if (!scale_unit.empty()) (range += ' ') += scale_unit;
@@ -158,15 +168,40 @@ void validate(const scene<T>& s) {
 
     const auto& c = s.constants;
     require_non_negative("k", v(c.k), "");
-    if (!(d0 < ds))
-        throw invalid_parameter("orifice_diameter", d0,
-                                "(k d, silo_diameter) = (" + detail::fmt(v(c.k) * d) + ", " + detail::fmt(ds) +
-                                    ") m: the orifice must be smaller than the silo");
-    const double de = d0 - v(c.k) * d;
-    if (!(de > 0))
-        throw invalid_parameter("orifice_diameter", d0,
-                                "(k d, silo_diameter) = (" + detail::fmt(v(c.k) * d) + ", " + detail::fmt(ds) +
-                                    ") m: no effective orifice D_o - k d > 0");
+    // The orifice lies in (k d, D_s). Where that interval is not empty the orifice is
+    // named; where it is (k d >= D_s), no orifice fits: the silo is named if it is narrower
+    // than the orifice, else the grains (or k, whichever is further from the reference).
+    const double kd = v(c.k) * d;
+    const bool orifice_fits = kd < ds;
+    auto orifice_range = [&](const char* why) {
+        std::string r = "(k d, silo_diameter) = (";
+        r += detail::fmt(kd);
+        r += ", ";
+        r += detail::fmt(ds);
+        r += ") m: ";
+        r += why;
+        return r;
+    };
+    if (!(d0 < ds)) {
+        if (orifice_fits) throw invalid_parameter("orifice_diameter", d0, orifice_range("the orifice must be smaller than the silo"));
+        std::string r = "(orifice_diameter, inf) = (";
+        r += detail::fmt(d0);
+        r += ", inf) m: the silo must be wider than the orifice";
+        throw invalid_parameter("silo_diameter", ds, r);
+    }
+    const double de = d0 - kd;
+    if (!(de > 0)) {
+        if (orifice_fits) throw invalid_parameter("orifice_diameter", d0, orifice_range("no effective orifice D_o - k d > 0"));
+        const double k = v(c.k);
+        const bool blame_k = std::abs(std::log(k / detail::reference_value("k"))) >
+                             std::abs(std::log(d / detail::reference_value("grain_diameter")));
+        std::string r = blame_k ? "[0, orifice_diameter / grain_diameter) = [0, " : "(0, orifice_diameter / k) = (0, ";
+        r += detail::fmt(blame_k ? d0 / d : d0 / k);
+        r += blame_k ? ")" : ") m";
+        r += ": no effective orifice D_o - k d > 0 (k d is not below the silo's diameter either)";
+        if (blame_k) throw invalid_parameter("k", k, r);
+        throw invalid_parameter("grain_diameter", d, r);
+    }
     require_non_negative("beta", v(c.beta), "");
     require_non_negative("mu_o", v(c.mu_o), "");
     require_non_negative("alpha", v(c.alpha), "");

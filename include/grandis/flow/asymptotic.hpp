@@ -91,6 +91,7 @@ void require_tall_column_closure(const closure<T>& c) {
 template <class T>
 rate_result<T> initial_rate(const scene<T>& s, const T& mass, const closure<T>& c) {
     using std::sqrt;
+    if (!std::isfinite(math::to_double(mass))) throw invalid_parameter("mass", math::to_double(mass), "finite real numbers");
     if (!(mass >= T(0))) throw invalid_parameter("mass", math::to_double(mass), "[0, inf) kg");
     detail::require_tall_column_closure(c);
     const T rb_as = bulk_density(s) * silo_area(s);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <limits>
 #include <span>
 #include <string>
@@ -46,10 +47,27 @@ empirical_result<T> final_rate_empirical(const scene<T>& s) {
 }
 
 /// Peng et al. (2021): Q = Q_free + a P, with a (kg/(s Pa)) fitted to their suspended-wall
-/// silo; the paper (Fig. presion) finds it good at low P and wrong at high P.
+/// silo; the paper (Fig. presion) finds it good at low P and wrong at high P. Q_free and P
+/// must be finite and >= 0, a finite (a fitted slope may have either sign), and so must
+/// the rate be finite; otherwise invalid_parameter names the argument.
 template <class T>
 T peng_linear_rate(const T& free_rate, const T& pressure_coefficient, const T& pressure) {
-    return T(free_rate + pressure_coefficient * pressure);
+    const double q = math::to_double(free_rate), a = math::to_double(pressure_coefficient), p = math::to_double(pressure);
+    if (!std::isfinite(q)) throw invalid_parameter("free_rate", q, "finite real numbers");
+    if (!(q >= 0)) throw invalid_parameter("free_rate", q, "[0, inf) kg/s");
+    if (!std::isfinite(a)) throw invalid_parameter("pressure_coefficient", a, "finite real numbers");
+    if (!std::isfinite(p)) throw invalid_parameter("pressure", p, "finite real numbers");
+    if (!(p >= 0)) throw invalid_parameter("pressure", p, "[0, inf) Pa");
+    const T rate = T(free_rate + pressure_coefficient * pressure);
+    if (!std::isfinite(math::to_double(rate))) {
+        char bound[32];
+        std::snprintf(bound, sizeof bound, "%.6g", std::numeric_limits<double>::max() / std::abs(a));
+        std::string range = "at most ";
+        range += bound;
+        range += " Pa given the pressure coefficient (beyond, Q_free + a P is not a finite number)";
+        throw invalid_parameter("pressure", p, range);
+    }
+    return rate;
 }
 
 /// Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini, the paper's fit form (Fig. 2).

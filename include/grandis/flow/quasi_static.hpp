@@ -41,6 +41,7 @@ public:
     /// H(M) (m). Defined for M >= 0; a negative or NaN mass throws invalid_parameter
     /// (a solver that steps past M = 0 must stop at the event, not evaluate beyond it).
     [[nodiscard]] T head(const T& mass) const {
+        if (!std::isfinite(math::to_double(mass))) throw invalid_parameter("mass", math::to_double(mass), "finite real numbers");
         if (!(mass >= T(0))) throw invalid_parameter("mass", math::to_double(mass), "[0, inf) kg");
         return balance_.head(mass).value;
     }

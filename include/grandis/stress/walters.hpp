@@ -151,11 +151,20 @@ walters_model<T> make_walters(const scene<T>& s) {
 
 /// The Walters model of a scene with the wall yield locus and B given directly (e.g.
 /// measured, or the Hagen closure tan(phi) = mu_o, B = 1/4) instead of from Jenike's
-/// rule and Eq. (eq-B). Requires tan(phi) > 0 and B >= 0.
+/// rule and Eq. (eq-B). Requires tan(phi) >= 0 and B >= 0. A frictionless wall,
+/// tan(phi) = 0, needs B = 0 (B = K_W tan(phi)); its redirection ratio K_W is Eq. (eq-B)'s
+/// at tan(phi) = 0 for the scene's tan(delta), so that the closure of a scene with
+/// wall_friction = 0 (flow::closure_from_scene) gives make_walters(s) again.
 template <class T>
 walters_model<T> make_walters(const scene<T>& s, const T& tan_phi, const T& B) {
-    if (!(math::to_double(tan_phi) > 0)) throw invalid_parameter("tan_phi", math::to_double(tan_phi), "(0, inf)");
+    if (!(math::to_double(tan_phi) >= 0)) throw invalid_parameter("tan_phi", math::to_double(tan_phi), "[0, inf)");
     if (!(math::to_double(B) >= 0)) throw invalid_parameter("B", math::to_double(B), "[0, inf)");
+    if (tan_phi == T(0)) {
+        if (!(B == T(0)))
+            throw invalid_parameter("B", math::to_double(B), "[0, 0] with tan_phi = 0 (B = K_W tan(phi): a frictionless wall carries no weight)");
+        const T ratio = walters_stress_ratio(s.constants.tan_delta, tan_phi);
+        return {bulk_density(s), s.silo.silo_diameter, s.gravity, tan_phi, B, ratio, s.constants.beta, piston_pressure(s)};
+    }
     return {bulk_density(s), s.silo.silo_diameter, s.gravity, tan_phi, B, T(B / tan_phi), s.constants.beta, piston_pressure(s)};
 }
 
