@@ -116,13 +116,67 @@ const std::vector<field<scene<double>>>& scene_fields() {
     return f;
 }
 
-/// A float from a keyword value; anything else is a TypeError naming the keyword.
+/// The name of a Python object's type, for messages.
+std::string type_name(py::handle v) { return py::str(py::type::handle_of(v).attr("__name__")); }
+
+/// repr(v) as a message echoes it: at most 60 characters.
+std::string short_repr(py::handle v) {
+    std::string r = py::repr(v);
+    return r.size() <= 60 ? r : r.substr(0, 57) + "...";
+}
+
+/// Whether v is a bool: Python's or NumPy's (both convert to numbers, neither is one here).
+bool is_bool(py::handle v) {
+    if (py::isinstance<py::bool_>(v)) return true;
+    static const py::object numpy_bool = py::module_::import("numpy").attr("bool_");
+    return py::isinstance(v, numpy_bool);
+}
+
+/// A float from an argument: a Python or NumPy real number (a bool, a str or another type is
+/// a TypeError naming the argument; an int beyond the double range is InvalidParameter).
 double as_double(const char* name, py::handle v) {
-    if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) ||
-                                          py::hasattr(v, "__float__")))
-        throw py::type_error(std::string(name) + " must be a real number, got " +
-                             std::string(py::str(py::type::handle_of(v).attr("__name__"))));
-    return v.cast<double>();
+    if (is_bool(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v) || py::hasattr(v, "__float__")))
+        throw py::type_error(std::string(name) + " must be a real number, got " + type_name(v));
+    const double x = PyFloat_AsDouble(v.ptr());
+    if (x == -1.0 && PyErr_Occurred()) {  // OverflowError (10**400) or a __float__ that raised
+        PyErr_Clear();
+        raise_invalid("invalid parameter " + std::string(name) + " = " + short_repr(v) +
+                          ": valid range is finite real numbers (this one has no float)",
+                      name, py::reinterpret_borrow<py::object>(v), "finite real numbers");
+    }
+    return x;
+}
+
+/// An integer from an argument: a Python int or a NumPy integer (anything with __index__
+/// that is not a bool); a float, even 5.0, is a TypeError naming the argument, as NumPy
+/// refuses a float where it needs an index. Outside [lo, hi]: InvalidParameter.
+long long as_count(const char* name, py::handle v, long long lo, long long hi, const std::string& range) {
+    if (is_bool(v) || py::isinstance<py::float_>(v) || !py::hasattr(v, "__index__"))
+        throw py::type_error(std::string(name) + " must be an integer, got " + type_name(v));
+    const py::object index = py::reinterpret_steal<py::object>(PyNumber_Index(v.ptr()));
+    if (!index) throw py::error_already_set();
+    int overflow = 0;
+    const long long n = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+    if (overflow != 0 || n < lo || n > hi)
+        raise_invalid("invalid parameter " + std::string(name) + " = " + short_repr(index) + ": valid range is " + range, name,
+                      index, range);
+    return n;
+}
+
+/// A seed: an integer in [0, 2^64 - 1], the range of `grandis dem --seed`.
+std::uint64_t as_seed(const char* name, py::handle v) {
+    const char* range = "[0, 2^64 - 1]";
+    if (is_bool(v) || py::isinstance<py::float_>(v) || !py::hasattr(v, "__index__"))
+        throw py::type_error(std::string(name) + " must be an integer, got " + type_name(v));
+    const py::object index = py::reinterpret_steal<py::object>(PyNumber_Index(v.ptr()));
+    if (!index) throw py::error_already_set();
+    const unsigned long long n = PyLong_AsUnsignedLongLong(index.ptr());
+    if (n == static_cast<unsigned long long>(-1) && PyErr_Occurred()) {  // negative or beyond 2^64 - 1
+        PyErr_Clear();
+        raise_invalid("invalid parameter " + std::string(name) + " = " + short_repr(index) + ": valid range is " + range, name,
+                      index, range);
+    }
+    return static_cast<std::uint64_t>(n);
 }
 
 /// Sets the fields named in kwargs (TypeError for an unknown one); returns the keys used.
@@ -249,9 +303,12 @@ struct discharge_out {
     double rtol{0};
 };
 
-discharge_out run_discharge(const py_scene& sc, double initial_mass, const std::string& model, const std::string& solver,
-                            double rtol, std::optional<double> t_max, const py::object& grid, const std::string& start,
-                            const closure_arg& closure) {
+discharge_out run_discharge(const py_scene& sc, const py::object& initial_mass_arg, const std::string& model,
+                            const std::string& solver, const py::object& rtol_arg, const py::object& t_max_arg,
+                            const py::object& grid, const std::string& start, const closure_arg& closure) {
+    const double initial_mass = as_double("initial_mass", initial_mass_arg), rtol = as_double("rtol", rtol_arg);
+    std::optional<double> t_max;
+    if (!t_max_arg.is_none()) t_max = as_double("t_max", t_max_arg);
     dynamics::discharge_options o;
     o.chosen = model_from(model);
     o.method = solver_from(solver);
@@ -262,14 +319,30 @@ discharge_out run_discharge(const py_scene& sc, double initial_mass, const std::
     std::optional<std::vector<double>> times;
     long points = 200;
     if (!grid.is_none()) {
-        if (py::isinstance<py::int_>(grid) && !py::isinstance<py::bool_>(grid)) {
-            points = grid.cast<long>();
-            if (points < 2 || points > 10'000'000)
-                raise_invalid("invalid parameter grid = " + std::to_string(points) +
-                                  ": valid range is [2, 1e7] points, or a sequence of times (s)",
-                              "grid", py::int_(points), "[2, 1e7] points");
+        // a number of points (an int or a NumPy integer), or a one-dimensional sequence of times
+        const bool sequence = !is_bool(grid) && !py::isinstance<py::str>(grid) && !py::isinstance<py::bytes>(grid) &&
+                              (py::isinstance<py::sequence>(grid) || py::isinstance<py::array>(grid));
+        if (!sequence && !(py::hasattr(grid, "__index__") && !is_bool(grid)))
+            throw py::type_error("grid must be a number of points (an integer) or a sequence of times (s), got " +
+                                 type_name(grid));
+        if (!sequence) {
+            points = static_cast<long>(as_count("grid", grid, 2, 10'000'000, "[2, 1e7] points, or a sequence of times (s)"));
         } else {
-            times = grid.cast<std::vector<double>>();
+            py::array_t<double, py::array::c_style | py::array::forcecast> a;
+            try {
+                a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(grid);
+            } catch (const py::error_already_set&) {
+                a = {};
+            }
+            if (!a) {
+                PyErr_Clear();
+                throw py::type_error("grid must be a sequence of times (s), real numbers; got " + short_repr(grid));
+            }
+            if (a.ndim() != 1)
+                raise_invalid("invalid parameter grid: a " + std::to_string(a.ndim()) +
+                                  "-dimensional array: valid range is a one-dimensional sequence of times (s)",
+                              "grid", py::int_(a.ndim()), "a one-dimensional sequence of times (s)");
+            times.emplace(a.data(), a.data() + a.size());
         }
     }
     dynamics::discharge_solver s;
@@ -333,31 +406,18 @@ struct py_silo_config {
 
 /// Integer, boolean and text keywords of SiloConfig (the float ones are dem_fields()).
 void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) {
-    auto as_int = [&](const char* name) -> long long {
-        if (py::isinstance<py::bool_>(v) || !py::isinstance<py::int_>(v))
-            throw py::type_error(std::string(name) + " must be an int");
-        return v.cast<long long>();
-    };
     auto as_bool = [&](const char* name) -> bool {
         if (!py::isinstance<py::bool_>(v)) throw py::type_error(std::string(name) + " must be a bool");
         return v.cast<bool>();
     };
     if (key == "grains") {
-        const long long n = as_int("grains");
-        if (n < 1 || n > 50'000'000) throw invalid_parameter("grains", static_cast<double>(n), "[1, 5e7]");
-        c.grains = static_cast<std::size_t>(n);
+        c.grains = static_cast<std::size_t>(as_count("grains", v, 1, 50'000'000, "[1, 5e7]"));
     } else if (key == "seed") {
-        const long long n = as_int("seed");
-        if (n < 0) throw invalid_parameter("seed", static_cast<double>(n), "[0, 2^63)");
-        c.seed = static_cast<std::uint64_t>(n);
+        c.seed = as_seed("seed", v);
     } else if (key == "threads") {
-        const long long n = as_int("threads");
-        if (n < 1 || n > 1024) throw invalid_parameter("threads", static_cast<double>(n), "[1, 1024]");
-        c.threads = static_cast<int>(n);
+        c.threads = static_cast<int>(as_count("threads", v, 1, 1024, "[1, 1024]"));
     } else if (key == "smooth_samples") {
-        const long long n = as_int("smooth_samples");
-        if (n < 1 || n > 1'000'000) throw invalid_parameter("smooth_samples", static_cast<double>(n), "[1, 1e6]");
-        c.smooth_samples = static_cast<int>(n);
+        c.smooth_samples = static_cast<int>(as_count("smooth_samples", v, 1, 1'000'000, "[1, 1e6]"));
     } else if (key == "reinsert") {
         c.reinsert = as_bool("reinsert");
     } else if (key == "limit_force") {
@@ -369,8 +429,12 @@ void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) 
     } else if (key == "progress") {
         c.progress = as_bool("progress");
     } else if (key == "out_dir") {
-        if (!py::isinstance<py::str>(v)) throw py::type_error("out_dir must be a str");
+        if (!py::isinstance<py::str>(v)) throw py::type_error("out_dir must be a str, got " + type_name(v));
         c.out_dir = v.cast<std::string>();
+        std::error_code ec;
+        if (!c.out_dir.empty() && std::filesystem::exists(c.out_dir, ec) && !std::filesystem::is_directory(c.out_dir, ec))
+            raise_invalid("invalid parameter out_dir = '" + c.out_dir + "': valid range is a folder (this is a file)", "out_dir",
+                          py::str(c.out_dir), "a folder that exists or can be created, and written");
     } else {
         std::string names;
         for (const auto& f : dem_fields()) names += std::string(f.name) + ", ";
@@ -491,6 +555,23 @@ py_dem_result run_dem(const py_silo_config& pc) {
         std::filesystem::create_directories(dir);
         c.out_dir = dir.string();
         temporary = true;
+    }
+    if (!temporary) {  // the run writes there: a folder that cannot be made or written is named
+        std::error_code ec, ignored;
+        std::filesystem::create_directories(dir, ec);
+        const std::filesystem::path probe = dir / ".grandis-write-probe";
+        bool writable = !ec && std::filesystem::is_directory(dir, ignored);
+        if (writable) {
+            std::ofstream f(probe);
+            writable = static_cast<bool>(f << "probe\n") && static_cast<bool>(f.flush());
+        }
+        std::filesystem::remove(probe, ignored);
+        if (!writable) {
+            std::string why = "a folder that exists or can be created, and written";
+            std::string message = "invalid parameter out_dir = '" + c.out_dir + "': valid range is " + why;
+            if (ec) (message += ": ") += ec.message();
+            raise_invalid(message, "out_dir", py::str(c.out_dir), why);
+        }
     }
     py_dem_result out;
     out.config = pc.c;
@@ -615,14 +696,16 @@ PYBIND11_MODULE(grandis, m) {
         .def_property_readonly("grain_mass", [](const py_scene& p) { return grain_mass(p.s); }, "kg")
         .def(
             "column_height",
-            [](const py_scene& p, double mass) {
+            [](const py_scene& p, const py::object& mass_arg) {
+                const double mass = as_double("mass", mass_arg);
                 validate_mass("mass", mass);
                 return column_height(p.s, mass);
             },
             py::arg("mass"), "z = M / (rho_b A_s) (m), Eq. (equiv)")
         .def(
             "with_piston_pressure",
-            [](const py_scene& p, double pressure) {
+            [](const py_scene& p, const py::object& pressure_arg) {
+                const double pressure = as_double("pressure", pressure_arg);
                 detail::require_non_negative("pressure", pressure, "Pa");
                 py_scene q{with_piston_pressure(p.s, pressure)};
                 validate(q.s);
@@ -638,15 +721,22 @@ PYBIND11_MODULE(grandis, m) {
     // ---- closures and results ------------------------------------------------------------
     py::class_<flow::closure<double>>(m, "Closure",
                                       "The constants that close Eq. (diff): tan_phi, B, mu_o, alpha, beta, gamma.")
-        .def(py::init([](double tan_phi, double B, double mu_o, double alpha, double beta, double gamma) {
-                 return flow::closure<double>{tan_phi, B, mu_o, alpha, beta, gamma};
+        .def(py::init([](const py::object& tan_phi, const py::object& B, const py::object& mu_o, const py::object& alpha,
+                         const py::object& beta, const py::object& gamma) {
+                 return flow::closure<double>{as_double("tan_phi", tan_phi), as_double("B", B), as_double("mu_o", mu_o),
+                                              as_double("alpha", alpha), as_double("beta", beta), as_double("gamma", gamma)};
              }),
              py::kw_only(), py::arg("tan_phi"), py::arg("B"), py::arg("mu_o"), py::arg("alpha"), py::arg("beta"),
              py::arg("gamma"))
         .def_static(
             "from_scene", [](const py_scene& p) { return flow::closure_from_scene(p.s); }, py::arg("scene"),
             "Jenike's rule and Eq. (eq-B) from the scene's constants.")
-        .def_static("hagen", &flow::hagen_closure<double>, py::arg("mu_o"), py::arg("beta"),
+        .def_static(
+            "hagen",
+            [](const py::object& mu_o, const py::object& beta) {
+                return flow::hagen_closure(as_double("mu_o", mu_o), as_double("beta", beta));
+            },
+            py::arg("mu_o"), py::arg("beta"),
                     "tan_phi = mu_o, B = 1/4, alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o: Q_ini is Hagen's rate.")
         .def_readonly("tan_phi", &flow::closure<double>::tan_phi)
         .def_readonly("B", &flow::closure<double>::B)
@@ -686,8 +776,8 @@ PYBIND11_MODULE(grandis, m) {
         "Hagen, Eq. (eq-q-asint2): (pi sqrt2/4) rho_o sqrt(g) D_e^{5/2} (kg/s).");
     m.def(
         "initial_rate",
-        [](const py_scene& p, double mass, const closure_arg& c) {
-            return flow::initial_rate(p.s, mass, resolved_closure(p.s, c));
+        [](const py_scene& p, const py::object& mass, const closure_arg& c) {
+            return flow::initial_rate(p.s, as_double("mass", mass), resolved_closure(p.s, c));
         },
         py::arg("scene"), py::arg("mass"), py::arg("closure") = py::none(),
         "Q_ini, the tall-column rate at mass M, Eq. (eq-q-asint-inf). closure: None/'walters', 'hagen' or a Closure.");
@@ -706,7 +796,8 @@ PYBIND11_MODULE(grandis, m) {
           "Peng et al. (2021): Q = Q_free + a P (kg/s); NumPy arrays broadcast.");
     m.def(
         "quasi_static_rate",
-        [](const py_scene& p, double mass, const closure_arg& c) {
+        [](const py_scene& p, const py::object& mass_arg, const closure_arg& c) {
+            const double mass = as_double("mass", mass_arg);
             const auto cl = closure_of(p.s, c);
             return cl ? flow::make_quasi_static_model(p.s, *cl).rate(mass) : flow::quasi_static_rate(p.s, mass);
         },
@@ -790,7 +881,7 @@ PYBIND11_MODULE(grandis, m) {
             return os.str();
         });
     m.def("discharge", &run_discharge, py::arg("scene"), py::arg("initial_mass"), py::kw_only(),
-          py::arg("model") = "automatic", py::arg("solver") = "auto", py::arg("rtol") = 1e-8,
+          py::arg("model") = "automatic", py::arg("solver") = "auto", py::arg("rtol") = py::float_(1e-8),
           py::arg("t_max") = py::none(), py::arg("grid") = py::none(), py::arg("start") = "rest",
           py::arg("closure") = py::none(),
           "The whole discharge of a scene from initial_mass (kg).\n\n"
@@ -889,8 +980,9 @@ PYBIND11_MODULE(grandis, m) {
     // ---- fits ----------------------------------------------------------------------------
     py::class_<flow::exponential_rate<double>>(m, "ExponentialRate",
                                                "Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini, the paper's fit form.")
-        .def(py::init([](double initial_rate, double final_rate, double decay_mass) {
-                 return flow::exponential_rate<double>{initial_rate, final_rate, decay_mass};
+        .def(py::init([](const py::object& initial_rate, const py::object& final_rate, const py::object& decay_mass) {
+                 return flow::exponential_rate<double>{as_double("initial_rate", initial_rate), as_double("final_rate", final_rate),
+                                                       as_double("decay_mass", decay_mass)};
              }),
              py::kw_only(), py::arg("initial_rate"), py::arg("final_rate"), py::arg("decay_mass"))
         .def_readonly("initial_rate", &flow::exponential_rate<double>::initial_rate, "Q_ini (kg/s)")
@@ -977,8 +1069,11 @@ PYBIND11_MODULE(grandis, m) {
             "Q(M) at each window, in the order of windows: dicts as rates");
     m.def(
         "fit_discharge_log",
-        [](const double_array& time, const double_array& discharged_mass, const double_array& mass_in_silo, double window,
-           double window_spread, double mass_min, double stride) {
+        [](const double_array& time, const double_array& discharged_mass, const double_array& mass_in_silo,
+           const py::object& window_arg, const py::object& window_spread_arg, const py::object& mass_min_arg,
+           const py::object& stride_arg) {
+            const double window = as_double("window", window_arg), window_spread = as_double("window_spread", window_spread_arg);
+            const double mass_min = as_double("mass_min", mass_min_arg), stride = as_double("stride", stride_arg);
             if (time.ndim() != 1 || discharged_mass.ndim() != 1 || mass_in_silo.ndim() != 1)
                 raise_invalid("invalid parameter time, discharged_mass, mass_in_silo: valid range is one-dimensional arrays", "time",
                               py::int_(time.ndim()), "one-dimensional arrays");
@@ -987,7 +1082,7 @@ PYBIND11_MODULE(grandis, m) {
                                                analysis::spread_windows(span(time), window, window_spread), mass_min, stride);
         },
         py::arg("time"), py::arg("discharged_mass"), py::arg("mass_in_silo"), py::kw_only(), py::arg("window"),
-        py::arg("window_spread") = 0.4, py::arg("mass_min") = 0.0, py::arg("stride") = 0.0,
+        py::arg("window_spread") = py::float_(0.4), py::arg("mass_min") = py::float_(0.0), py::arg("stride") = py::float_(0.0),
         "A discharge log (t_i, discharged mass, mass in the silo) to Q_ini, Q_end, M_decay: Q(M) from least-squares\n"
         "slopes over windows, the exponential fit weighted for shot noise (sd of a window's Q ~ sqrt(Q)), and the\n"
         "spread of the estimates over the windows (1 -+ window_spread) x window (analysis::fit_discharge_log);\n"

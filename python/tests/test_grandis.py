@@ -295,6 +295,74 @@ class Errors(unittest.TestCase):
         with self.assertRaises(AttributeError):
             s.silo_diameter = 1.0
 
+    def check_type(self, name, call, *args, **kw):
+        """A TypeError naming the argument."""
+        with self.assertRaises(TypeError) as cm:
+            call(*args, **kw)
+        self.assertIn(name, str(cm.exception))
+        self.assertNotIn("Unable to cast", str(cm.exception))
+
+    def test_argument_types(self):
+        s = grandis.Scene()
+        # grid: a number of points (an int, a NumPy integer) or a 1-D sequence of times
+        self.assertEqual(len(grandis.discharge(s, 0.5, grid=np.int64(5)).t), 5)
+        self.assertEqual(len(grandis.discharge(s, 0.5, grid=np.array([0.0, 1.0, 2.0])).t), 3)
+        self.check_type("grid", grandis.discharge, s, 0.5, grid=5.0)
+        self.check_type("grid", grandis.discharge, s, 0.5, grid=True)
+        self.check_type("grid", grandis.discharge, s, 0.5, grid="abc")
+        self.check_type("grid", grandis.discharge, s, 0.5, grid=["a", "b"])
+        e = self.check("grid", grandis.discharge, s, 0.5, grid=[[0.0, 1.0], [2.0, 3.0]])
+        self.assertEqual(e.value, 2)
+        self.check("grid", grandis.discharge, s, 0.5, grid=np.int64(1))
+        self.check("grid", grandis.discharge, s, 0.5, grid=[1.0, 0.5])  # not ascending
+        # a bool is no mass, nor a rate: TypeError; an int beyond the double range: InvalidParameter
+        self.check_type("initial_mass", grandis.discharge, s, True)
+        self.check_type("initial_mass", grandis.discharge, s, np.bool_(True))
+        self.check_type("rtol", grandis.discharge, s, 0.5, rtol=False)
+        self.check_type("mass", grandis.initial_rate, s, True)
+        self.check_type("mass", s.column_height, "1")
+        self.check_type("tan_phi", grandis.Closure, tan_phi=True, B=0.25, mu_o=0.2, alpha=2.5, beta=0.7, gamma=1.5)
+        self.check_type("piston_mass", grandis.Scene, piston_mass=True)
+        e = self.check("piston_mass", grandis.Scene, piston_mass=10**400)
+        self.assertEqual(e.value, 10**400)
+        self.assertLess(len(str(e)), 300)
+        self.assertEqual(grandis.Scene(piston_mass=np.float32(2)).piston_mass, 2.0)
+        self.assertEqual(grandis.Scene(piston_mass=3).piston_mass, 3.0)
+        # counts: a Python or NumPy integer; a float, even 5.0, is a TypeError (as NumPy's)
+        self.assertEqual(grandis.SiloConfig(grains=np.int64(50)).grains, 50)
+        self.check_type("grains", grandis.SiloConfig, grains=50.0)
+        self.check_type("threads", grandis.SiloConfig, threads=True)
+        self.check("grains", grandis.SiloConfig, grains=10**30)
+        # seeds: grandis dem --seed's range, [0, 2^64 - 1]
+        self.assertEqual(grandis.SiloConfig(seed=2**64 - 1).seed, 2**64 - 1)
+        self.assertEqual(grandis.SiloConfig(seed=np.uint64(2**63)).seed, 2**63)
+        self.check("seed", grandis.SiloConfig, seed=2**64)
+        self.check("seed", grandis.SiloConfig, seed=-1)
+        self.check_type("seed", grandis.SiloConfig, seed=1.0)
+
+    def test_values_the_closed_forms_refused_to_see(self):
+        s = grandis.Scene()
+        e = self.check("mass", grandis.initial_rate, s, float("inf"))
+        self.assertIn("finite", e.valid_range)
+        self.check("mass", grandis.initial_rate, s, float("nan"))
+        self.check("mass", grandis.quasi_static_rate, s, float("inf"))
+        self.check("free_rate", grandis.peng_linear_rate, float("nan"), 2e-8, 1e4)
+        self.check("free_rate", grandis.peng_linear_rate, -1e-3, 2e-8, 1e4)
+        self.check("pressure", grandis.peng_linear_rate, 3e-3, 2e-8, -1.0)
+        self.check("pressure", grandis.peng_linear_rate, 3e-3, 2e-8, np.array([0.0, float("nan")]))
+        self.check("pressure_coefficient", grandis.peng_linear_rate, 3e-3, float("inf"), 1.0)
+        self.check("pressure", grandis.peng_linear_rate, 3e-3, 1e300, 1e300)
+        self.assertLess(grandis.peng_linear_rate(3e-3, -1e-8, 1e4), 3e-3)  # a fitted slope may be negative
+
+    def test_out_dir_that_cannot_be_written_is_named(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            a_file = os.path.join(tmp, "file")
+            open(a_file, "w").close()
+            self.check("out_dir", grandis.SiloConfig, out_dir=a_file)
+            self.check("out_dir", grandis.SiloConfig(grains=20, out_dir=os.path.join(a_file, "x")).run)
+        self.check("out_dir", grandis.SiloConfig(grains=20, out_dir="/proc/grandis-x").run)
+        self.check_type("out_dir", grandis.SiloConfig, out_dir=3)
+
     def test_solver_limits_are_value_errors(self):
         # the inertial model is second order: no quadrature
         with self.assertRaises(ValueError):
