@@ -726,8 +726,10 @@ private:
                         bool orifice_plate, const discharge_options& o, discharge_result& r) {
         auto& q = quadrature();
         const auto qr = q.solve(s, walters, m0, orifice_plate, std::min(quadrature_tolerance_cap, std::sqrt(o.rtol)));
-        const quasi_static_system sys(s, walters, m0, orifice_plate);
-        fill_from_quadrature(q, qr, sys, o, r);
+        // the rates on the grid, or at t_max, need the system; the time alone does not
+        std::optional<quasi_static_system> sys;
+        if (!o.grid.empty() || qr.discharge_time > o.t_max) sys.emplace(s, walters, m0, orifice_plate);
+        fill_from_quadrature(q, qr, sys ? &*sys : nullptr, o, r);
     }
     /// The quadrature of a first-order balance's system (a head other than the scene's).
     template <class Head>
@@ -735,12 +737,13 @@ private:
                         discharge_result& r) {
         quadrature_solver<double, Head> q;
         const auto qr = q.solve(sys.head(), sys.prefactor(), m0, std::min(quadrature_tolerance_cap, std::sqrt(o.rtol)));
-        fill_from_quadrature(q, qr, sys, o, r);
+        fill_from_quadrature(q, qr, &sys, o, r);
     }
     /// The result of a quadrature qr of q (M on the grid by q.mass_on_grid), with the
-    /// rates of the system sys on the grid.
+    /// rates of the system sys on the grid and at t_max (sys may be null where there is
+    /// no grid and the discharge ends before t_max).
     template <class Quadrature, class System>
-    static void fill_from_quadrature(Quadrature& q, const quadrature_result<double>& qr, const System& sys,
+    static void fill_from_quadrature(Quadrature& q, const quadrature_result<double>& qr, const System* sys,
                                      const discharge_options& o, discharge_result& r) {
         r.end = qr.end;
         r.discharge_time = qr.discharge_time;
@@ -757,15 +760,15 @@ private:
         r.steps = 0;
         if (r.end == outcome::unfinished) {  // stopped by t_max: the state there
             r.mass_left = q.mass_on_grid({o.t_max}, qr.discharge_time)[0];
-            r.flow_rate_end = sys.flow_rate(r.mass_left);
+            r.flow_rate_end = sys->flow_rate(r.mass_left);
         }
         r.flow_rate.resize(r.mass.size());
         r.flow_rate_rate.resize(r.mass.size());
         for (std::size_t i = 0; i < r.mass.size(); ++i) {
-            const auto h = sys.head()(r.mass[i]);
+            const auto h = sys->head()(r.mass[i]);
             const bool moving = o.grid[i] < qr.discharge_time && h.head > 0;
-            r.flow_rate[i] = moving ? sys.prefactor() * std::sqrt(h.head) : 0.0;
-            r.flow_rate_rate[i] = moving ? -sys.prefactor() * sys.prefactor() * h.slope / 2 : 0.0;
+            r.flow_rate[i] = moving ? sys->prefactor() * std::sqrt(h.head) : 0.0;
+            r.flow_rate_rate[i] = moving ? -sys->prefactor() * sys->prefactor() * h.slope / 2 : 0.0;
         }
     }
 
