@@ -61,7 +61,7 @@ public:
                 std::cout << help();
                 return false;
             }
-            if (arg.rfind("--", 0) != 0) throw usage_error("unexpected argument '" + arg + "' (flags start with --)");
+            if (arg.rfind("--", 0) != 0) throw usage_error("unexpected argument '" + shown(arg) + "' (flags start with --)");
             std::string name = arg.substr(2), value;
             bool has_value = false;
             if (auto eq = name.find('='); eq != std::string::npos) {
@@ -70,7 +70,7 @@ public:
                 has_value = true;
             }
             entry* e = find(name);
-            if (!e) throw usage_error("unknown flag --" + name + " (see --help)");
+            if (!e) throw usage_error("unknown flag --" + shown(name) + " (see --help)");
             given_.push_back(name);
             if (auto* b = std::get_if<bool*>(&e->target)) {
                 if (has_value) throw usage_error("flag --" + name + " takes no value");
@@ -127,6 +127,9 @@ private:
         return nullptr;
     }
 
+    /// A flag's value as an error echoes it: at most 60 characters.
+    static std::string shown(const std::string& value) { return value.size() <= 60 ? value : value.substr(0, 57) + "..."; }
+
     static void assign(entry& e, const std::string& value) {
         if (auto* d = std::get_if<double*>(&e.target)) {
             double v = 0;
@@ -134,20 +137,20 @@ private:
             const char* last = value.data() + value.size();
             auto [ptr, ec] = std::from_chars(first, last, v);
             if (ec != std::errc() || ptr != last || !std::isfinite(v))
-                throw usage_error("flag --" + e.flag + " = '" + value + "' is not a finite number: valid range is a finite number" +
+                throw usage_error("flag --" + e.flag + " = '" + shown(value) + "' is not a finite number: valid range is a finite number" +
                                   (e.unit.empty() || e.unit == "1" ? std::string() : " in " + e.unit) + " (the command then checks its range)");
             **d = v;
         } else if (auto* n = std::get_if<int*>(&e.target)) {
             int v = 0;
             auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
             if (ec != std::errc() || ptr != value.data() + value.size())
-                throw usage_error("flag --" + e.flag + " = '" + value + "' is not an integer: valid range is an integer (the command then checks its range)");
+                throw usage_error("flag --" + e.flag + " = '" + shown(value) + "' is not an integer: valid range is an integer (the command then checks its range)");
             **n = v;
         } else if (auto* u = std::get_if<std::uint64_t*>(&e.target)) {
             std::uint64_t v = 0;
             auto [ptr, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
             if (value.empty() || value[0] == '-' || ec != std::errc() || ptr != value.data() + value.size())
-                throw usage_error("flag --" + e.flag + " = '" + value + "' is invalid: valid range is an integer in [0, 2^64 - 1]");
+                throw usage_error("flag --" + e.flag + " = '" + shown(value) + "' is invalid: valid range is an integer in [0, 2^64 - 1]");
             **u = v;
         } else if (auto* s = std::get_if<std::string*>(&e.target)) {
             **s = value;

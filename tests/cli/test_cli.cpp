@@ -94,6 +94,15 @@ TEST_CASE("predict: bad input is one line on stderr naming the flag, exit 2, not
     expect_usage_error("--closure hagen --gamma 3", "--gamma");
     expect_usage_error("--k -1", "--k");
     expect_usage_error("--beta -0.5", "--beta");
+    // a 100 kB value (or flag, or argument) is echoed cut to 60 characters
+    const std::string huge(100000, '7');
+    for (const std::string& args : {"--Ds " + huge + "x", "--" + huge, huge}) {
+        const auto r = run("predict " + args);
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(std::string(57, '7') + "...") != std::string::npos);
+        CHECK(r.err.size() < 400);
+    }
 }
 
 TEST_CASE("predict --help documents every flag with its unit and default") {
