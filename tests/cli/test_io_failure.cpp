@@ -2,7 +2,8 @@
 // partial file left under its name: `grandis discharge --csv FILE` on a full disk (a
 // file-size limit, tests/support/file_limit.hpp) leaves neither FILE nor FILE.json nor a
 // temporary, and an earlier complete pair as it was; a FILE.json that cannot be written
-// takes FILE with it; results that stdout cannot take (/dev/full) are exit 3.
+// takes FILE with it; `grandis liggghts` leaves no partial deck file; results that
+// stdout cannot take (/dev/full) are exit 3.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -75,6 +76,19 @@ TEST_CASE("grandis discharge: a FILE.json that cannot be written leaves no FILE 
     CHECK(r.err.find("cannot write " + csv.string() + ".json") != std::string::npos);
     CHECK(!fs::exists(csv));
     CHECK(nothing_but(dir, 1)); // the folder in the way only
+    fs::remove_all(dir);
+}
+
+TEST_CASE("grandis liggghts on a full disk: exit 3 naming the file, no partial deck file") {
+    const fs::path dir = fresh_dir("liggghts");
+    // data.grains of 500 grains (about 40 kB) against 8 kB per file.
+    const auto r = run_with_file_limit(GRANDIS_CLI, "liggghts --grains 500 --Ds 0.006 --Do 0.004 --t-max 0.05 --out " + dir.string(),
+                                       8'000);
+    INFO(r.err);
+    CHECK(r.status == 3);
+    CHECK(r.out.empty());
+    CHECK(r.err.find("cannot write " + (dir / "data.grains").string() + ": File too large") != std::string::npos);
+    CHECK(nothing_but(dir, 0));
     fs::remove_all(dir);
 }
 

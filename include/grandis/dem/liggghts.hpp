@@ -38,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include <grandis/core/files.hpp>
 #include <grandis/dem/silo.hpp>
 
 namespace grandis::dem {
@@ -88,10 +89,11 @@ inline void stl_triangle(std::ostream& f, const double a[3], const double b[3], 
 }
 } // namespace detail
 
-/// Writes an ASCII STL annulus r_in <= r <= r_out in the plane z (r_in = 0: a disc).
+/// Writes an ASCII STL annulus r_in <= r <= r_out in the plane z (r_in = 0: a disc), as
+/// PATH.tmp renamed once complete. A failed write is an io_error naming the file (no
+/// PATH.tmp left).
 inline void write_stl_annulus(const std::string& path, double r_in, double r_out, double z, int segments) {
-    std::ofstream f(path);
-    if (!f) throw std::runtime_error("cannot write " + path);
+    atomic_output f(path);
     f.precision(12);
     f << "solid grandis\n";
     for (int k = 0; k < segments; ++k) {
@@ -109,6 +111,7 @@ inline void write_stl_annulus(const std::string& path, double r_in, double r_out
         }
     }
     f << "endsolid grandis\n";
+    f.commit();
 }
 
 /// The piston as the deck builds it: a disc of radius R_s - d_min/4 (grandis' piston),
@@ -147,7 +150,9 @@ inline liggghts_piston liggghts_piston_of(const silo_simulation& sim) {
 /// piston.stl) into `dir` for the state of `sim` (call before sim.run(): the inserted,
 /// not yet settled grains). The piston mass is the scene's, sim.cfg.physics.piston_mass.
 /// A simulation with no grains yet (a poured fill, `pour = true`, inserts them during its
-/// run) throws invalid_parameter: such a deck would have no grains.
+/// run) throws invalid_parameter: such a deck would have no grains. Each file is written
+/// as FILE.tmp and renamed once complete; one that cannot be written is an io_error
+/// naming it (no FILE.tmp left; in.silo, written last, is absent then).
 inline void write_liggghts_case(const std::string& dir, const silo_simulation& sim, const liggghts_case& lc) {
     const auto& s = sim.sys;
     if (s.size() == 0)
@@ -163,8 +168,7 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
     for (std::size_t i = 0; i < s.size(); ++i) ztop = std::max(ztop, s.z[i] + s.radius[i]);
     const double zhi = ztop + 4 * d, zlo = -c.removal_depth;
     {
-        std::ofstream f(dir + "/data.grains");
-        if (!f) throw std::runtime_error("cannot write " + dir + "/data.grains");
+        atomic_output f(dir + "/data.grains");
         f.precision(17);
         f << "LIGGGHTS data file written by grandis\n\n" << s.size() + (piston ? 1 : 0) << " atoms\n"
           << (piston ? 3 : 2) << " atom types\n\n";
@@ -182,6 +186,7 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
             f << s.id[i] + 1 << ' ' << s.vx[i] << ' ' << s.vy[i] << ' ' << s.vz[i] << ' ' << s.wx[i] << ' ' << s.wy[i]
               << ' ' << s.wz[i] << '\n';
         if (piston) f << pp.dummy_id << " 0 0 0 0 0 0\n";
+        f.commit();
     }
     write_stl_annulus(dir + "/base_full.stl", 0, Rs + d, 0, lc.mesh_segments);
     write_stl_annulus(dir + "/base_orifice.stl", Ro, Rs + d, 0, lc.mesh_segments);
@@ -189,8 +194,7 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
     const double dt = s.dt;
     auto steps = [&](double t) { return static_cast<long>(std::llround(t / dt)); };
     const long every = std::max<long>(1, steps(lc.print_interval));
-    std::ofstream f(dir + "/in.silo");
-    if (!f) throw std::runtime_error("cannot write " + dir + "/in.silo");
+    atomic_output f(dir + "/in.silo");
     f.precision(12);
     const std::string model = std::string("model hertz tangential history") + (s.pp.limit_force ? " limitForce on" : "");
     // Walls and integration act on the grains only where a dummy atom exists.
@@ -287,6 +291,7 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
       << "variable fo equal f_baseor[3]\n"
       << "fix out all print " << every << " \"" << cols << "\" file out_discharge.txt screen no title none\n"
       << "run " << steps(lc.discharge_time) << '\n';
+    f.commit();
 }
 
 /// One row of LIGGGHTS' `fix print` output. The piston columns follow the six of free
