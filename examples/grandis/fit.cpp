@@ -456,8 +456,9 @@ int run_fit(int argc, char** argv) {
             .add("fit", fit_json(fit)).add("window_spread", spread_json).add("theory", theory);
 
         if (!csv_path.empty()) {
-            std::ofstream out(csv_path);
-            if (!out) throw cli::usage_error("flag --csv: cannot write '" + csv_path + "'");
+            // FILE and FILE.json together or neither: temporaries renamed once both are
+            // whole; a failure is an io_error naming the file (exit status 3).
+            atomic_output out(csv_path);
             out.precision(12);
             // Q_fit_kg_per_s only where the fit converged (no empty cells)
             out << "t_s,M_kg,Q_kg_per_s,Q_standard_error_kg_per_s,samples_count,fitted_flag,Q_quasi_static_kg_per_s"
@@ -468,9 +469,16 @@ int run_fit(int argc, char** argv) {
                 if (fit.estimates) out << ',' << fit.estimates->law()(r.mass);
                 out << '\n';
             }
-            if (!out.flush()) throw cli::usage_error("flag --csv: cannot write '" + csv_path + "'");
-            std::ofstream meta(csv_path + ".json");
-            if (!(meta << result.str() << "\n")) throw cli::usage_error("flag --csv: cannot write '" + csv_path + ".json'");
+            check_output(out, csv_path);
+            atomic_output meta(csv_path + ".json");
+            meta << result.str() << "\n";
+            meta.commit();
+            try {
+                out.commit();
+            } catch (const io_error&) {
+                std::remove((csv_path + ".json").c_str()); // not without its CSV
+                throw;
+            }
         }
         if (json) {
             std::cout << result.str() << "\n";

@@ -2,7 +2,7 @@
 // partial file left under its name: `grandis discharge --csv FILE` on a full disk (a
 // file-size limit, tests/support/file_limit.hpp) leaves neither FILE nor FILE.json nor a
 // temporary, and an earlier complete pair as it was; a FILE.json that cannot be written
-// takes FILE with it; `grandis liggghts` leaves no partial deck file; results that
+// takes FILE with it; `grandis fit --csv` the same; `grandis liggghts` leaves no partial deck file; results that
 // stdout cannot take (/dev/full) are exit 3.
 #include <doctest/doctest.h>
 
@@ -13,8 +13,11 @@
 #include <iterator>
 #include <string>
 
+#include <grandis/flow/empirical.hpp>
+
 #include "file_limit.hpp"
 #include "run_program.hpp"
+#include "synthetic_discharge.hpp"
 
 namespace {
 
@@ -77,6 +80,39 @@ TEST_CASE("grandis discharge: a FILE.json that cannot be written leaves no FILE 
     CHECK(!fs::exists(csv));
     CHECK(nothing_but(dir, 1)); // the folder in the way only
     fs::remove_all(dir);
+}
+
+TEST_CASE("grandis fit --csv: a full disk or a FILE.json that cannot be written leaves neither file") {
+    const fs::path dir = fresh_dir("fit");
+    // A series.csv whose discharge follows a known exponential Q(M) (as test_fit's).
+    const grandis::flow::exponential_rate<double> law{2e-3, 4e-3, 0.05};
+    const auto s = grandis_test::integrate_discharge(law, 0.3, 100);
+    {
+        std::ofstream f(dir / "series.csv");
+        f.precision(17);
+        f << "t_s,phase,grains_in_silo_count,M_kg,discharged_mass_kg,Q_kg_per_s\n";
+        for (std::size_t i = 0; i < s.t.size(); ++i)
+            f << 0.5 + s.t[i] << ",discharging,100," << s.M[i] << ',' << 0.3 - s.M[i] << ",0\n";
+    }
+    const fs::path out = fresh_dir("fit_out"), csv = out / "fit.csv";
+    const std::string args = "fit --log " + dir.string() + " --window 0.2 --M-min 0.002 --Ds 0.02 --Do 0.006 --d 0.001 --Mp 1 "
+                             "--M0 0.3 --csv " + csv.string();
+    REQUIRE(run_program(GRANDIS_CLI, args).status == 0); // the log fits
+    fs::remove_all(out);
+    fs::create_directories(out);
+    const auto r = run_with_file_limit(GRANDIS_CLI, args, 4'000);
+    INFO(r.err);
+    CHECK(r.status == 3);
+    CHECK(r.err.find("grandis fit: cannot write " + csv.string() + ": File too large") != std::string::npos);
+    CHECK(nothing_but(out, 0));
+    fs::create_directories(csv.string() + ".json/in_the_way");
+    const auto j = run_program(GRANDIS_CLI, args);
+    INFO(j.err);
+    CHECK(j.status == 3);
+    CHECK(!fs::exists(csv));
+    CHECK(nothing_but(out, 1));
+    fs::remove_all(dir);
+    fs::remove_all(out);
 }
 
 TEST_CASE("grandis liggghts on a full disk: exit 3 naming the file, no partial deck file") {
