@@ -96,7 +96,9 @@ int run_dem(int argc, char** argv) {
                        "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, SI units).\n"
                        "Defaults: the reference scene D_s = 12 d, D_o = 4 d, 3000 glass grains d = 1 mm, free discharge.");
         scene.add_flags(o);
-        o.add("threads", threads, "count", "OpenMP threads (results are deterministic per thread count)");
+        o.add("threads", threads, "count",
+              "OpenMP threads (results are deterministic per thread count; the run records those that ran, fewer "
+              "under OMP_THREAD_LIMIT)");
         o.add("fill", fill, "poured|lattice",
               "fill protocol: pour lattice layers one by one (default), or drop the whole lattice at once (as the "
               "LIGGGHTS comparison)");
@@ -109,8 +111,8 @@ int run_dem(int argc, char** argv) {
         o.add("vtk-every", c.vtk_every, "s", "VTK snapshot interval (0: none; needs --out)");
         o.add("checkpoint-every", c.checkpoint_every, "s", "checkpoint interval (0: none)");
         o.add("restart", restart, "FILE",
-              "continue the run saved in this checkpoint (same scene flags; --dt may be left out; the CSV files in --out "
-              "are cut back to the checkpoint and continued)");
+              "continue the run saved in this checkpoint (same scene flags and thread count; --dt may be left out; the CSV "
+              "files in --out are cut back to the checkpoint and continued)");
         o.add("progress-every", c.progress_every, "s",
               "wall-time interval of the plain progress lines on stderr when it is not a terminal");
         o.add_switch("json", json, "print one JSON object instead of the table");
