@@ -30,6 +30,7 @@
 
 #include <grandis/dem/silo.hpp>
 #include <grandis/dynamics/discharge.hpp>
+#include <grandis/energy/final_stage.hpp>
 #include <grandis/grandis.hpp>
 #include <grandis/analysis/fits.hpp>
 
@@ -298,26 +299,8 @@ py::array_t<double> to_numpy(const std::vector<double>& v) {
 
 /// grid: None -> 200 points; an int n >= 2 -> n points over [0, T] of a first solve;
 /// a sequence -> those times (s), ascending.
-struct discharge_out {
-    dynamics::discharge_result r;
-    double rtol{0};
-};
-
-discharge_out run_discharge(const py_scene& sc, const py::object& initial_mass_arg, const std::string& model,
-                            const std::string& solver, const py::object& rtol_arg, const py::object& t_max_arg,
-                            const py::object& grid, const std::string& start, const closure_arg& closure) {
-    const double initial_mass = as_double("initial_mass", initial_mass_arg), rtol = as_double("rtol", rtol_arg);
-    std::optional<double> t_max;
-    if (!t_max_arg.is_none()) t_max = as_double("t_max", t_max_arg);
-    dynamics::discharge_options o;
-    o.chosen = model_from(model);
-    o.method = solver_from(solver);
-    o.from = start_from(start);
-    o.rtol = rtol;
-    if (t_max) o.t_max = *t_max;
-    o.closure = closure_of(sc.s, closure);
-    std::optional<std::vector<double>> times;
-    long points = 200;
+/// discharge()'s grid: None (points stays 200), a number of points, or a 1-D sequence of times.
+void parse_grid(const py::object& grid, std::optional<std::vector<double>>& times, long& points) {
     if (!grid.is_none()) {
         // a number of points (an int or a NumPy integer), or a one-dimensional sequence of times
         const bool sequence = !is_bool(grid) && !py::isinstance<py::str>(grid) && !py::isinstance<py::bytes>(grid) &&
@@ -345,6 +328,29 @@ discharge_out run_discharge(const py_scene& sc, const py::object& initial_mass_a
             times.emplace(a.data(), a.data() + a.size());
         }
     }
+}
+
+struct discharge_out {
+    dynamics::discharge_result r;
+    double rtol{0};
+};
+
+discharge_out run_discharge(const py_scene& sc, const py::object& initial_mass_arg, const std::string& model,
+                            const std::string& solver, const py::object& rtol_arg, const py::object& t_max_arg,
+                            const py::object& grid, const std::string& start, const closure_arg& closure) {
+    const double initial_mass = as_double("initial_mass", initial_mass_arg), rtol = as_double("rtol", rtol_arg);
+    std::optional<double> t_max;
+    if (!t_max_arg.is_none()) t_max = as_double("t_max", t_max_arg);
+    dynamics::discharge_options o;
+    o.chosen = model_from(model);
+    o.method = solver_from(solver);
+    o.from = start_from(start);
+    o.rtol = rtol;
+    if (t_max) o.t_max = *t_max;
+    o.closure = closure_of(sc.s, closure);
+    std::optional<std::vector<double>> times;
+    long points = 200;
+    parse_grid(grid, times, points);
     dynamics::discharge_solver s;
     discharge_out out;
     out.rtol = rtol;
@@ -367,6 +373,74 @@ discharge_out run_discharge(const py_scene& sc, const py::object& initial_mass_a
     o.method = first.method;
     out.r = s.solve(sc.s, initial_mass, o);
     out.r.model_error_estimate = first.model_error_estimate;
+    return out;
+}
+
+/// A final-stage variant of the balance (energy/final_stage.hpp), or the paper's, quasi-static
+/// or with the inertia, integrated in time through discharge_solver::solve(balance).
+discharge_out run_balance_discharge(const py_scene& sc, const py::object& initial_mass_arg, const std::string& variant,
+                                    const py::object& parameter_arg, const py::object& transition_arg, bool inertial,
+                                    const std::string& solver, const py::object& rtol_arg, const py::object& t_max_arg,
+                                    const py::object& grid, const std::string& start, const closure_arg& closure) {
+    const double initial_mass = as_double("initial_mass", initial_mass_arg), rtol = as_double("rtol", rtol_arg);
+    dynamics::discharge_options o;
+    o.method = solver_from(solver);
+    o.from = start_from(start);
+    o.rtol = rtol;
+    std::optional<double> t_max;
+    if (!t_max_arg.is_none()) t_max = as_double("t_max", t_max_arg);
+    if (t_max) o.t_max = *t_max;
+    std::optional<std::vector<double>> times;
+    long points = 200;
+    parse_grid(grid, times, points);
+    const auto cl = closure_of(sc.s, closure);
+    const scene<double> s = cl ? flow::with_closure(sc.s, *cl) : sc.s;
+    validate(s);
+    const auto w = cl ? stress::make_walters(s, cl->tan_phi, cl->B) : stress::make_walters(s);
+    std::optional<double> parameter;
+    if (!parameter_arg.is_none()) parameter = as_double("parameter", parameter_arg);
+    dynamics::discharge_solver solver_;
+    discharge_out out;
+    out.rtol = rtol;
+    auto go = [&](const auto& balance) {
+        if (times) {
+            o.grid = *times;
+            py::gil_scoped_release unlock;
+            out.r = solver_.solve(balance, initial_mass, o);
+            return;
+        }
+        py::gil_scoped_release unlock;
+        const auto first = solver_.solve(balance, initial_mass, o);
+        const double span = first.discharge_time > 0 ? first.discharge_time : (t_max ? *t_max : 1.0);
+        for (long i = 0; i < points; ++i) o.grid.push_back(span * static_cast<double>(i) / static_cast<double>(points - 1));
+        o.method = first.method;
+        out.r = solver_.solve(balance, initial_mass, o);
+    };
+    auto with = [&](const auto& term) {
+        if (inertial) go(energy::make_inertial_balance(s, w).plus(term));
+        else go(energy::make_quasi_static_balance(s, w).plus(term));
+    };
+    if (!transition_arg.is_none() && variant != "flat-base")
+        throw py::value_error("transition_height belongs to variant 'flat-base'");
+    const double a = bulk_density(s) * silo_area(s);
+    if (variant == "paper") {
+        if (parameter) throw py::value_error("variant 'paper' takes no parameter");
+        if (inertial) go(energy::make_inertial_balance(s, w));
+        else go(energy::make_quasi_static_balance(s, w));
+    } else if (variant == "plug-flow") {
+        with(energy::plug_flow_kinetic_loss_term<double>(a, parameter.value_or(1.0)));
+    } else if (variant == "granular-temperature") {
+        if (!parameter) throw py::value_error("variant 'granular-temperature' needs parameter (theta >= 0)");
+        const auto b = energy::make_quasi_static_balance(s, w);
+        with(energy::outflow_temperature_term<double>(b.template term<energy::outflow_term<double>>(), *parameter));
+    } else if (variant == "flat-base") {
+        const double ell = transition_arg.is_none() ? rheology::stagnant_cone_height(s, w)
+                                                    : as_double("transition_height", transition_arg);
+        with(rheology::flat_base_friction_term<double>(s, parameter.value_or(1.0), ell));
+    } else {
+        throw py::value_error("variant must be 'paper', 'plug-flow', 'granular-temperature' or 'flat-base', got '" +
+                              variant.substr(0, 60) + "'");
+    }
     return out;
 }
 
@@ -895,6 +969,22 @@ PYBIND11_MODULE(grandis, m) {
           "grid: None (200 points over the discharge), a number of points over the discharge,\n"
           "  or ascending times (s). start: the inertial model's initial rate, 'rest' or 'quasi-static'.\n"
           "Returns a DischargeResult: end, discharge_time, mass_left and arrays t, M, Q.");
+
+    m.def("discharge_balance", &run_balance_discharge, py::arg("scene"), py::arg("initial_mass"), py::kw_only(),
+          py::arg("variant") = "paper", py::arg("parameter") = py::none(), py::arg("transition_height") = py::none(),
+          py::arg("inertial") = false, py::arg("solver") = "auto", py::arg("rtol") = py::float_(1e-8),
+          py::arg("t_max") = py::none(), py::arg("grid") = py::none(), py::arg("start") = "rest",
+          py::arg("closure") = py::none(),
+          "The discharge under a variant of the work-energy balance (docs/theory.md, \"The final stage:\n"
+          "model variants\"), integrated in time: the balance is the model.\n\n"
+          "variant: 'paper' (Eq. diff), 'plug-flow' (parameter: the speed ratio s in [0, 1], default 1),\n"
+          "  'granular-temperature' (parameter: theta >= 0), 'flat-base' (parameter: the strength\n"
+          "  lambda >= 0, default 1; transition_height (m), default the stagnant cone's height).\n"
+          "inertial: False, the first-order balance (Q = sqrt(g H / c)); True, with the column's and the\n"
+          "  piston's inertia (second order in M).\n"
+          "solver: 'auto' (dopri5, then cvode-bdf), 'quadrature' (first order only), 'cvode-bdf',\n"
+          "  'cvode-adams', 'dopri5', 'rk4'. rtol, t_max, grid, start and closure as discharge().\n"
+          "Returns a DischargeResult.");
 
     // ---- DEM -----------------------------------------------------------------------------
     std::string dem_doc =

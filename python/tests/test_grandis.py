@@ -244,6 +244,65 @@ class Discharge(unittest.TestCase):
         self.assertTrue(np.all(r.M == 5.0))
 
 
+class Balances(unittest.TestCase):
+    """`discharge_balance`: the balance's variants integrated in time."""
+
+    def test_paper_variant_is_the_models_and_variants_differ_as_their_terms_say(self):
+        """variant 'paper' gives discharge()'s quasi-static and inertial times on seeded random
+        scenes; the flat base (an extra loss) takes longer and ends at its own Q(0); a
+        granular temperature of 0 is the paper's balance; solvers agree within 20 rtol."""
+        rng = random.Random(31)
+        checked = 0
+        while checked < 6:
+            kw, m0 = random_scene(rng)
+            s = grandis.Scene(**kw)
+            if not grandis.quasi_static_rate(s, m0).flowing:
+                continue
+            qs = grandis.discharge(s, m0, model="quasi-static", solver="quadrature", grid=[])
+            if qs.end != "emptied":
+                continue
+            checked += 1
+            with self.subTest(scene=kw):
+                paper = grandis.discharge_balance(s, m0, solver="quadrature", grid=[])
+                self.assertEqual(paper.end, "emptied")
+                self.assertLessEqual(relative(paper.discharge_time, qs.discharge_time), 1e-9)
+                inertial = grandis.discharge_balance(s, m0, inertial=True, solver="dopri5", grid=[])
+                ref = grandis.discharge(s, m0, model="inertial", solver="dopri5", grid=[])
+                self.assertEqual(inertial.end, ref.end)
+                self.assertLessEqual(relative(inertial.discharge_time, ref.discharge_time), 1e-7)
+                zero = grandis.discharge_balance(s, m0, variant="granular-temperature", parameter=0.0,
+                                                 solver="quadrature", grid=[])
+                self.assertLessEqual(relative(zero.discharge_time, paper.discharge_time), 1e-9)
+                flat = grandis.discharge_balance(s, m0, variant="flat-base", solver="quadrature", grid=[])
+                by_ode = grandis.discharge_balance(s, m0, variant="flat-base", solver="dopri5", grid=[])
+                if flat.end == "emptied":
+                    self.assertGreater(flat.discharge_time, paper.discharge_time)
+                    self.assertLessEqual(flat.flow_rate_end, paper.flow_rate_end)
+                self.assertEqual(by_ode.end, flat.end)
+                self.assertLessEqual(relative(by_ode.discharge_time, flat.discharge_time), 20e-8)
+        r = grandis.discharge_balance(grandis.Scene(), 0.1, variant="flat-base", grid=50)
+        self.assertEqual(len(r.t), 50)
+        self.assertEqual(r.M[0], 0.1)
+        self.assertTrue(np.all(np.diff(r.M) <= 0))
+
+    def test_bad_variants_are_named(self):
+        s = grandis.Scene()
+        with self.assertRaises(ValueError):
+            grandis.discharge_balance(s, 0.1, variant="nope")
+        with self.assertRaises(ValueError):
+            grandis.discharge_balance(s, 0.1, variant="paper", parameter=1.0)
+        with self.assertRaises(ValueError):
+            grandis.discharge_balance(s, 0.1, variant="plug-flow", transition_height=0.01)
+        with self.assertRaises(grandis.InvalidParameter) as e:
+            grandis.discharge_balance(s, 0.1, variant="plug-flow", parameter=2.0)
+        self.assertIn("speed_ratio", str(e.exception))
+        with self.assertRaises(grandis.InvalidParameter) as e:
+            grandis.discharge_balance(s, -1.0)
+        self.assertIn("initial_mass", str(e.exception))
+        with self.assertRaises(ValueError):
+            grandis.discharge_balance(s, 0.1, inertial=True, solver="quadrature")
+
+
 class Errors(unittest.TestCase):
     """Bad input: grandis.InvalidParameter, a ValueError naming the field; as the program."""
 
