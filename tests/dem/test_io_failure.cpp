@@ -131,6 +131,16 @@ TEST_CASE("a run without checkpoints whose disk fills up exits 3 and says it can
     fs::remove_all(dir);
 }
 
+TEST_CASE("an --out whose disk is already full is exit 3 (an I/O failure), not 2 (bad input)") {
+    const fs::path dir = fresh_dir("full_from_the_start");
+    fs::create_directories(dir);
+    // No byte fits (stderr neither): only the status can be checked.
+    const auto r = run_with_file_limit(GRANDIS_CLI, "dem --grains 30 --t-max 0.01 --out " + dir.string(), 0);
+    CHECK(r.status == 3);
+    CHECK(r.out.empty());
+    fs::remove_all(dir);
+}
+
 TEST_CASE("a summary.json that cannot be written is exit 3, with no temporary left") {
     const fs::path dir = fresh_dir("summary");
     fs::create_directories(dir / "summary.json" / "in_the_way"); // a folder of that name: the rename fails
