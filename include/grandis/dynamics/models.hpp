@@ -103,38 +103,6 @@ struct head_value {
     T curvature;    ///< d2H/dM2 (m/kg^2)
 };
 
-/// The bracket H(M) of Eq. (diff) and its derivatives, precomputed per scene: the head of
-/// the quasi-static balance (energy::quasi_static_balance), the sum of its terms' heads,
-/// whose derivatives follow from the stress model's (for Walters' model:
-/// d(z \<sigma_rr\>)/dz = sigma_rr(z), d sigma_zz/dz = e^{-x} (g rho_b - 4 B beta P / D_s)).
-template <class T = double>
-class head_function {
-public:
-    /// For a scene, with its Walters closure stress::make_walters(s).
-    explicit head_function(const scene<T>& s) : head_function(s, stress::make_walters(s)) {}
-    /// With an explicit Walters model (a closure: tan(phi) and B given, e.g. Hagen's).
-    head_function(const scene<T>& s, const stress::walters_model<T>& walters)
-        : balance_(energy::make_quasi_static_balance(s, walters)) {}
-
-    /// H, dH/dM and d2H/dM2 at the mass M (kg, >= 0) in the silo.
-    [[nodiscard]] head_value<T> operator()(const T& mass) const {
-        const auto j = balance_.head(mass);
-        return {j.value, j.slope, j.curvature};
-    }
-    /// H(M) (m) alone; <= 0 where the column does not flow.
-    [[nodiscard]] T head(const T& mass) const { return balance_.head(mass).value; }
-    /// rho_b A_s (kg/m).
-    [[nodiscard]] const T& mass_per_height() const { return balance_.mass_per_height(); }
-    /// The mass over which the wall-friction exponential e^{-4 B z / D_s} of H decays by
-    /// 1/e, rho_b A_s D_s / (4 B) (kg; +inf for B = 0): H is linear in M far above it.
-    [[nodiscard]] T decay_mass() const { return balance_.decay_mass(); }
-    /// The balance whose head this is.
-    [[nodiscard]] const energy::quasi_static_balance<T>& balance() const { return balance_; }
-
-private:
-    energy::quasi_static_balance<T> balance_;
-};
-
 /// H(M) of any balance (energy::work_energy_balance: the paper's, one extended with plus(),
 /// a final-stage variant or a researcher's own), with head_function's interface: what the
 /// systems below and their solvers need of a head.
@@ -161,6 +129,22 @@ public:
 
 private:
     Balance balance_;
+};
+
+/// The bracket H(M) of Eq. (diff) and its derivatives, precomputed per scene: the head of
+/// the quasi-static balance (energy::quasi_static_balance), the sum of its terms' heads,
+/// whose derivatives follow from the stress model's (for Walters' model:
+/// d(z \<sigma_rr\>)/dz = sigma_rr(z), d sigma_zz/dz = e^{-x} (g rho_b - 4 B beta P / D_s)).
+/// balance_head of that balance, built from a scene; its arrest has the exact search of
+/// arrest_mass below, which rests on the convexity of the paper's H.
+template <class T = double>
+class head_function : public balance_head<energy::quasi_static_balance<T>> {
+public:
+    /// For a scene, with its Walters closure stress::make_walters(s).
+    explicit head_function(const scene<T>& s) : head_function(s, stress::make_walters(s)) {}
+    /// With an explicit Walters model (a closure: tan(phi) and B given, e.g. Hagen's).
+    head_function(const scene<T>& s, const stress::walters_model<T>& walters)
+        : balance_head<energy::quasi_static_balance<T>>(energy::make_quasi_static_balance(s, walters)) {}
 };
 
 /// Where a quasi-static discharge from M0 stops: the largest zero of H below M0 (an
