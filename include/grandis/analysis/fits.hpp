@@ -240,6 +240,29 @@ inline fitted_parameter from_log(double log_value, double log_se, double t) {
     return {a, a * log_se, std::exp(log_value - t * log_se), std::exp(log_value + t * log_se)};
 }
 
+/// Points of a log-log fit: ln x, ln y and the square roots of the relative weights
+/// (y_sd empty: 1; else y / sd, sd taken to ln y as sd / y to first order).
+struct log_log_points {
+    Eigen::VectorXd ln_x, ln_y, sqrt_w;
+};
+/// The points of a power law's fit, checked: the sizes agree, x and y positive and finite,
+/// sd positive where given (invalid_parameter otherwise).
+inline log_log_points log_log(std::span<const double> x, std::span<const double> y, std::span<const double> y_sd) {
+    require_same_size(x.size(), y.size(), "y", "x");
+    require_positive(x, "x", "(0, inf): a power law is fitted in log-log");
+    require_positive(y, "y", "(0, inf): a power law is fitted in log-log");
+    require_sigmas(y_sd, x.size(), "y_sd");
+    const auto n = static_cast<Eigen::Index>(x.size());
+    log_log_points p{Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n)};
+    for (Eigen::Index k = 0; k < n; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        p.ln_x(k) = std::log(x[i]);
+        p.ln_y(k) = std::log(y[i]);
+        p.sqrt_w(k) = y_sd.empty() ? 1.0 : y[i] / y_sd[i];
+    }
+    return p;
+}
+
 /// Weighted linear least squares y ~ X c (weights w = 1/sd^2, relative): coefficients,
 /// covariance s^2 (X^T W X)^-1 and s; empty covariance where X W^1/2 has rank < columns.
 struct linear_solution {
@@ -489,10 +512,7 @@ struct power_law_fit : fit_status {
 /// x <= 0, y <= 0, a non-finite value, sizes that differ or a non-positive sd throw
 /// invalid_parameter.
 inline power_law_fit fit_power_law(std::span<const double> x, std::span<const double> y, std::span<const double> y_sd = {}) {
-    detail::require_same_size(x.size(), y.size(), "y", "x");
-    detail::require_positive(x, "x", "(0, inf): a power law is fitted in log-log");
-    detail::require_positive(y, "y", "(0, inf): a power law is fitted in log-log");
-    detail::require_sigmas(y_sd, x.size(), "y_sd");
+    const auto d = detail::log_log(x, y, y_sd);
     power_law_fit out;
     const std::size_t n = x.size();
     out.samples = n;
@@ -502,17 +522,10 @@ inline power_law_fit fit_power_law(std::span<const double> x, std::span<const do
         return out;
     }
     out.degrees_of_freedom = n - 2;
-    const auto rows = static_cast<Eigen::Index>(n);
-    Eigen::MatrixXd X(rows, 2);
-    Eigen::VectorXd ly(rows), sw(rows);
-    for (std::size_t i = 0; i < n; ++i) {
-        const auto k = static_cast<Eigen::Index>(i);
-        X(k, 0) = 1;
-        X(k, 1) = std::log(x[i]);
-        ly(k) = std::log(y[i]);
-        sw(k) = y_sd.empty() ? 1.0 : y[i] / y_sd[i];
-    }
-    const auto lin = detail::weighted_linear(X, ly, sw);
+    Eigen::MatrixXd X(d.ln_x.size(), 2);
+    X.col(0).setOnes();
+    X.col(1) = d.ln_x;
+    const auto lin = detail::weighted_linear(X, d.ln_y, d.sqrt_w);
     if (!lin.covariance) {
         out.outcome = fit_outcome::not_identifiable;
         out.reason = "every x is the same: the exponent is undetermined";
@@ -544,10 +557,7 @@ struct curvature_test : fit_status {
 /// fit_power_law.
 inline curvature_test power_law_curvature(std::span<const double> x, std::span<const double> y,
                                           std::span<const double> y_sd = {}) {
-    detail::require_same_size(x.size(), y.size(), "y", "x");
-    detail::require_positive(x, "x", "(0, inf): a power law is fitted in log-log");
-    detail::require_positive(y, "y", "(0, inf): a power law is fitted in log-log");
-    detail::require_sigmas(y_sd, x.size(), "y_sd");
+    const auto d = detail::log_log(x, y, y_sd);
     curvature_test out;
     const std::size_t n = x.size();
     out.samples = n;
@@ -557,22 +567,13 @@ inline curvature_test power_law_curvature(std::span<const double> x, std::span<c
         return out;
     }
     out.degrees_of_freedom = n - 3;
-    const auto rows = static_cast<Eigen::Index>(n);
-    Eigen::MatrixXd X(rows, 3);
-    Eigen::VectorXd ly(rows), sw(rows);
     // ln x centred on its mean: the same c, better conditioned columns
-    double mean_lx = 0;
-    for (double v : x) mean_lx += std::log(v) / static_cast<double>(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const auto k = static_cast<Eigen::Index>(i);
-        const double lx = std::log(x[i]) - mean_lx;
-        X(k, 0) = 1;
-        X(k, 1) = lx;
-        X(k, 2) = lx * lx;
-        ly(k) = std::log(y[i]);
-        sw(k) = y_sd.empty() ? 1.0 : y[i] / y_sd[i];
-    }
-    const auto lin = detail::weighted_linear(X, ly, sw);
+    const Eigen::VectorXd lx = d.ln_x.array() - d.ln_x.mean();
+    Eigen::MatrixXd X(lx.size(), 3);
+    X.col(0).setOnes();
+    X.col(1) = lx;
+    X.col(2) = lx.array().square();
+    const auto lin = detail::weighted_linear(X, d.ln_y, d.sqrt_w);
     if (!lin.covariance) {
         out.outcome = fit_outcome::not_identifiable;
         out.reason = "fewer than 3 distinct x: a curvature is undetermined";
