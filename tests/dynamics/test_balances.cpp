@@ -218,6 +218,47 @@ TEST_CASE("the flat-base variant (final stage) integrates in time: Q_end is its 
     CHECK(d.discharge_time > paper.discharge_time);
 }
 
+namespace {
+// A head of constant value (m): a drive (> 0) or a loss (< 0) whatever the column; NaN for
+// a term with a mistake in it.
+struct constant_head {
+    static constexpr std::string_view name = "constant_head";
+    double value;
+    mass_jet<double> head(const column_point<double>&) const { return {value, 0, 0}; }
+};
+}  // namespace
+
+TEST_CASE("solve(balance) says where its model or its numerics break down") {
+    scene<double> s;  // the paper's silo
+    s.piston_mass = 0;
+    discharge_solver solver;
+    discharge_options o;
+    o.rtol = 1e-8;
+    const auto b = energy::make_quasi_static_balance(s);
+    // A term whose head is NaN is a mistake, not a column that does not flow.
+    try {
+        solver.solve(b.plus(constant_head{std::nan("")}), 0.5, o);
+        FAIL("a NaN head was accepted");
+    } catch (const invalid_parameter& e) {
+        CHECK(e.parameter() == "head");
+    }
+    // An inertial balance with H(0) > 0 and no inertia at M = 0 has a singular end that
+    // the closed-form tail (M ~ tau^2) does not describe: refused, naming the head there.
+    const double h0 = 0.01;
+    try {
+        solver.solve(energy::make_inertial_balance(s).plus(constant_head{h0}), 0.5, o);
+        FAIL("an inertial balance with H(0) > 0 and no piston was accepted");
+    } catch (const invalid_parameter& e) {
+        CHECK(e.parameter() == "head at M = 0");
+        CHECK(e.value() == rel(h0).epsilon(1e-12));
+    }
+    // The same drive in the first-order balance is regular: it empties at Q(0) = p sqrt(H(0)).
+    const auto driven = b.plus(constant_head{h0});
+    const auto r = solver.solve(driven, 0.5, o);
+    CHECK(r.end == outcome::emptied);
+    CHECK(r.flow_rate_end == rel(driven.flow_rate(0.0)).epsilon(1e-6));
+}
+
 TEST_CASE("solve(balance) refuses what does not apply, naming it") {
     scene<double> s;
     const auto b = energy::make_quasi_static_balance(s);

@@ -190,8 +190,10 @@ public:
     /// first-order balance only) is the tanh-sinh of t(M) = int dM/Q, the reference;
     /// solver::automatic runs dopri5 (an inertial balance: where it is not stiff), then
     /// CVODE BDF, then BDF at a hundredth of rtol, then dopri5 without a step budget
-    /// where stiffness does not rule it out. Throws invalid_parameter on bad input,
-    /// solver_failure where the solver cannot finish.
+    /// where stiffness does not rule it out. Throws invalid_parameter on bad input (a head
+    /// that is not finite at M0 or at M = 0, c <= 0), std::invalid_argument for options that
+    /// do not apply (a closure, the naive formulation, the quadrature of an inertial
+    /// balance), solver_failure where the solver cannot finish.
     template <class Stress, class... Terms>
     discharge_result solve(const energy::work_energy_balance<Stress, Terms...>& b, double initial_mass,
                            const discharge_options& o) {
@@ -199,12 +201,26 @@ public:
         static_assert(std::is_same_v<typename Balance::value_type, double>, "solve(balance): a balance of doubles");
         check_choices(o);
         if (o.closure)
-            throw std::invalid_argument("solve(balance): a closure belongs to the balance's stress model (build it with "
-                                        "stress::make_walters(s, tan_phi, B)); leave discharge_options::closure empty");
+            throw std::invalid_argument("solve(balance): a closure belongs to the balance: build it from the scene "
+                                        "flow::with_closure(s, c) and stress::make_walters(that scene, c.tan_phi, c.B); "
+                                        "leave discharge_options::closure empty");
         if (o.posed == formulation::naive)
             throw std::invalid_argument("solve(balance): the naive formulation exists only for a scene's quasi-static models");
         validate_mass("initial_mass", initial_mass);
         check_numbers(o);
+        // A term's mistake (a NaN, an overflow) would read as a column that does not flow.
+        for (const double m : {initial_mass, 0.0}) {
+            const double h = b.head(m).value;
+            if (!std::isfinite(h)) {
+                std::string range = "finite at every mass: a term's head is not finite at M = ";
+                range += grandis::detail::fmt(m);
+                range += " kg";
+                throw invalid_parameter("head", h, range);
+            }
+        }
+        if (!(b.rate_cubed() > 0) || !std::isfinite(b.rate_cubed()))
+            throw invalid_parameter("rate_cubed", b.rate_cubed(),
+                                    "(0, inf) m^2/kg^2: the balance's sum of c_i, g H = c Q^2 at steady flow");
         discharge_result r;
         if constexpr (Balance::inertial) {
             if (o.method == solver::quadrature)

@@ -28,13 +28,6 @@
 
 namespace grandis::dynamics {
 
-/// A solver could not integrate the model (unstable step, too much work, a trial state
-/// outside the model's domain); the message says which and why.
-class solver_failure : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
-};
-
 /// How to integrate: tolerances on the scaled state, a time limit and the output grid.
 struct integration_settings {
     /// Relative tolerance handed to the integrator.

@@ -26,6 +26,8 @@
 #include <concepts>
 #include <cstddef>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -43,6 +45,13 @@
 /// M(t) and Q(t) of a discharge: the models as ODE systems, their solvers and the
 /// driver that picks a model (docs/dynamics.md).
 namespace grandis::dynamics {
+
+/// A solver could not integrate the model (unstable step, too much work, a trial state
+/// outside the model's domain); the message says which and why.
+class solver_failure : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
 
 /// Which model of the hierarchy.
 enum class model { quasi_static, orifice_plate, inertial, automatic };
@@ -452,6 +461,17 @@ public:
         if (!(mu0 >= 0) || !std::isfinite(mu0))
             throw invalid_parameter("inertia", mu0, "[0, inf) m^2/kg: the balance's inertia mu at M = 0");
         mp_ = a * a * mu0;
+        // Without an inertia at the empty silo the end is singular (the factor 1/mu(M)); the
+        // closed-form tail below takes the free discharge's M ~ tau^2, which needs H(0) = 0.
+        const double h0 = balance_.head(0.0).value;
+        if (!(mu0 > 0) && h0 > 1e-12 * balance_.head_magnitude(initial_mass)) {
+            std::string range = "0 where mu(0) = 0: the end of an inertial balance without an inertia at M = 0 (no piston) "
+                                "is solved for H(0) = 0 only; give it an inertia there (a piston) or use its first-order balance "
+                                "(H(0) = ";
+            range += grandis::detail::fmt(h0);
+            range += " m)";
+            throw invalid_parameter("head at M = 0", h0, range);
+        }
         set_up();
     }
 

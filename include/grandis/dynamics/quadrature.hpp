@@ -110,6 +110,13 @@ private:
             r.end = end_;
             r.mass_left = end_mass_;
             r.flow_rate_end = r.end == outcome::emptied ? rate(T(0)) : T(0);
+            if constexpr (!std::same_as<Head, head_function<T>>) {
+                // The scan of arrest_mass for any head missed the dip the integrand met (one
+                // narrower than its samples): the time integrated through H <= 0 is not the answer.
+                if (end_ == outcome::emptied)
+                    throw solver_failure("quadrature: H <= 0 inside the column where the arrest search found no zero (a "
+                                         "dip narrower than its samples); try an ODE solver (dopri5, cvode-bdf)");
+            }
         }
         r.error_estimate = err;
         r.evaluations = evaluations_;
