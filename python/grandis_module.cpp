@@ -396,6 +396,9 @@ discharge_out run_balance_discharge(const py_scene& sc, const py::object& initia
     const auto cl = closure_of(sc.s, closure);
     const scene<double> s = cl ? flow::with_closure(sc.s, *cl) : sc.s;
     validate(s);
+    validate_mass("initial_mass", initial_mass);
+    dynamics::discharge_solver::validate_column(s, initial_mass);  // as discharge(): at least one grain
+    dynamics::discharge_solver::validate_outflow(s);
     const auto w = cl ? stress::make_walters(s, cl->tan_phi, cl->B) : stress::make_walters(s);
     std::optional<double> parameter;
     if (!parameter_arg.is_none()) parameter = as_double("parameter", parameter_arg);

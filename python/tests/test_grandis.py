@@ -301,6 +301,9 @@ class Balances(unittest.TestCase):
         self.assertIn("initial_mass", str(e.exception))
         with self.assertRaises(ValueError):
             grandis.discharge_balance(s, 0.1, inertial=True, solver="quadrature")
+        with self.assertRaises(grandis.InvalidParameter) as e:  # less than one grain, as discharge()
+            grandis.discharge_balance(s, 1e-200)
+        self.assertIn("initial_mass", str(e.exception))
 
 
 class Errors(unittest.TestCase):
