@@ -15,6 +15,10 @@ packages=(
   liggghts                         # the DEM peer the kernel is measured against
   openmpi-bin                      # mpirun for LIGGGHTS on several cores
   pybind11-dev python3-numpy       # the grandis Python module (GRANDIS_PYTHON)
+  python3-pybind11 python3-setuptools python3-build python3-pip python3-venv
+                                   # pip install . / python3 -m build, offline
+  python3-paraview                 # pvpython: the DEM's frames opened in ParaView's reader
+  nlohmann-json3-dev               # JSON
   python3-matplotlib               # the Python example's figure (docs/python.md)
 )
 
