@@ -16,9 +16,18 @@ mkdir -p "$work"
 git archive "$ref" | tar -x -C "$work" --one-top-level=base
 git ls-files -z | tar --null -T - -c | tar -x -C "$work" --one-top-level=new
 # the benchmarks of this checkout on both sides
-rm -rf "$work/base/benchmarks" "$work/base/examples/program_support.hpp"
+rm -rf "$work/base/benchmarks"
 cp -r benchmarks "$work/base/benchmarks"
-cp examples/program_support.hpp "$work/base/examples/program_support.hpp"
+# ... and what they share with the programs (apps/), for a base that predates apps/
+if [ ! -d "$work/base/apps" ]; then
+    mkdir -p "$work/base/apps/grandis"
+    cp apps/program_support.hpp "$work/base/apps/"
+    cp apps/grandis/cli.hpp "$work/base/apps/grandis/"
+    printf '%s\n' 'add_library(grandis_program_support INTERFACE)' \
+        'target_include_directories(grandis_program_support INTERFACE ${PROJECT_SOURCE_DIR}/apps)' \
+        | cat - "$work/base/benchmarks/CMakeLists.txt" > "$work/base/benchmarks/CMakeLists.txt.new"
+    mv "$work/base/benchmarks/CMakeLists.txt.new" "$work/base/benchmarks/CMakeLists.txt"
+fi
 targets=(bench_closed_form bench_dynamics_work_precision)
 for side in base new; do
     cmake -S "$work/$side" -B "$work/$side/build" -DCMAKE_BUILD_TYPE=Release -DGRANDIS_PYTHON=OFF > "$work/$side.cmake.log"

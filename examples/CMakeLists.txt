@@ -1,24 +1,11 @@
-# The grandis program: every examples/grandis/*.cpp is a subcommand (or main.cpp).
-file(GLOB grandis_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/grandis/*.cpp)
-add_executable(grandis_cli ${grandis_cli_sources})
-set_target_properties(grandis_cli PROPERTIES OUTPUT_NAME grandis)
-target_link_libraries(grandis_cli PRIVATE grandis::grandis grandis_project_options)
-if(TARGET grandis::dynamics)
-    target_link_libraries(grandis_cli PRIVATE grandis::dynamics)
-endif()
-target_link_libraries(grandis_cli PRIVATE grandis::dem)
-if(GRANDIS_INSTALL)
-    install(TARGETS grandis_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
-
 # Example programs (each one file).
 add_executable(scaling_laws scaling_laws.cpp)
-target_link_libraries(scaling_laws PRIVATE grandis::grandis grandis_project_options)
+target_link_libraries(scaling_laws PRIVATE grandis::grandis grandis_project_options grandis_program_support)
 
 # The paper's Fig. 2 from the theory (grandis::dynamics); renders with docs/figures/fig2_theory.gp.
 if(TARGET grandis::dynamics)
     add_executable(fig2_discharge fig2_discharge.cpp)
-    target_link_libraries(fig2_discharge PRIVATE grandis::dynamics grandis_project_options)
+    target_link_libraries(fig2_discharge PRIVATE grandis::dynamics grandis_project_options grandis_program_support)
 endif()
 
 # The code shown in README.md and docs/guide.md (built and run by CTest).

@@ -1,3 +1,3 @@
 add_executable(bench_closed_form bench_closed_form.cpp)
 target_link_libraries(bench_closed_form PRIVATE grandis::grandis grandis_project_options)
-target_include_directories(bench_closed_form PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+target_link_libraries(bench_closed_form PRIVATE grandis_program_support)

@@ -10,5 +10,5 @@ target_link_libraries(dem_kernel_speed PRIVATE grandis::dem grandis_project_opti
 add_executable(dem_analyze analyze.cpp)
 target_link_libraries(dem_analyze PRIVATE grandis::grandis grandis_project_options)
 foreach(program dem_compare dem_sweep dem_kernel_speed dem_analyze)
-    target_include_directories(${program} PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+    target_link_libraries(${program} PRIVATE grandis_program_support)
 endforeach()

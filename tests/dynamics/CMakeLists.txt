@@ -9,8 +9,8 @@ grandis_add_test(test_dynamics_cvode SOURCES test_cvode.cpp LIBS grandis::dynami
 grandis_add_test(test_dynamics_quadrature SOURCES test_quadrature.cpp LIBS grandis::dynamics LABELS dynamics)
 grandis_add_test(test_dynamics_solvers SOURCES test_solvers.cpp LIBS grandis::dynamics LABELS dynamics)
 grandis_add_test(test_dynamics_inertial SOURCES test_inertial.cpp LIBS grandis::dynamics LABELS dynamics)
-# `grandis discharge` (examples/grandis/discharge.cpp); grandis_cli is defined later, in
-# examples/, which the generator expression and the dependency allow.
+# `grandis discharge` (apps/grandis/discharge.cpp); grandis_cli is defined later, in
+# apps/, which the generator expression and the dependency allow.
 grandis_add_test(test_dynamics_cli SOURCES test_cli_discharge.cpp LIBS grandis::dynamics LABELS "dynamics;cli")
 target_compile_definitions(test_dynamics_cli PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_dynamics_cli grandis_cli)

@@ -277,7 +277,7 @@ inline std::vector<command>& registry() {
     return commands;
 }
 
-/// Registers a subcommand at static-initialisation time: one per examples/grandis/*.cpp.
+/// Registers a subcommand at static-initialisation time: one per apps/grandis/*.cpp.
 struct registrar {
     explicit registrar(command c) { registry().push_back(std::move(c)); }
 };
