@@ -4,3 +4,6 @@ grandis_add_test(test_core SOURCES test_validation.cpp)
 grandis_add_test(test_series SOURCES test_series.cpp)
 # Inputs that overflow together: the input named and its range given the others.
 grandis_add_test(test_combined_rules SOURCES test_combined_rules.cpp)
+# The portable uniform numbers of the DEM's insertion: the standard's engine check value,
+# exact values at chosen bits, the uniform law's moments, and (libstdc++) the distribution.
+grandis_add_test(test_random SOURCES test_random.cpp)

@@ -28,6 +28,7 @@
 #include <grandis/core/files.hpp>
 #include <grandis/core/least_squares.hpp>
 #include <grandis/core/parameters.hpp>
+#include <grandis/core/random.hpp>
 #include <grandis/core/validation.hpp>
 #include <grandis/dem/contact.hpp>
 #include <grandis/dem/io.hpp>
@@ -237,7 +238,7 @@ public:
     /// The grains, walls and piston (the DEM kernel)
     particle_system sys;
     /// The random generator of insertion and re-insertion, seeded with cfg.seed
-    std::mt19937_64 rng;
+    random_engine rng;
     /// The current phase of the protocol
     phase ph{phase::settling};
     /// The summary so far (complete after run())
@@ -754,7 +755,7 @@ private:
         const double a = 2 * rmax * 1.05;
         const double jitter = 0.4 * (a - 2 * rmax);
         const double R = sys.walls.silo_radius - rmax * 1.02 - jitter;
-        std::uniform_real_distribution<double> u(-1, 1);
+        const auto u = [](random_engine& e) { return uniform_real(e, -1.0, 1.0); }; // portable across standard libraries
         if (R < 0)
             throw invalid_parameter("silo_diameter", cfg.physics.silo.silo_diameter,
                                     "> 2.2 (1 + polydispersity) d: the grains must fit in the silo");
@@ -1054,7 +1055,7 @@ private:
         for (std::size_t i = 0; i < sys.size(); ++i) zmax = std::max(zmax, sys.z[i]);
         const double rmax = 0.5 * g.diameter * (1 + cfg.polydispersity);
         const double R = sys.walls.silo_radius - 1.02 * rmax;
-        std::uniform_real_distribution<double> u(-1, 1);
+        const auto u = [](random_engine& e) { return uniform_real(e, -1.0, 1.0); }; // portable across standard libraries
         std::vector<std::array<double, 3>> placed;
         const double z_ins = zmax + 1.5 * g.diameter;
         for (std::size_t q = 0; q < k; ++q) {
