@@ -20,11 +20,23 @@ if(grandis_numpy_missing)
                         "python3-numpy, and -DPython3_EXECUTABLE=/usr/bin/python3 if another python3 comes first on PATH)")
 endif()
 
+# The package as pip installs it: <build>/python/grandis/ holds __init__.py, the stubs,
+# py.typed and the compiled extension _grandis, so PYTHONPATH=<build>/python imports it.
 # NO_EXTRAS: no link-time optimisation (its late -Wstringop-overflow false positives in
 # libstdc++ would break -Werror, and it doubles the build time on two cores).
 pybind11_add_module(grandis_python MODULE NO_EXTRAS grandis_module.cpp)
-set_target_properties(grandis_python PROPERTIES OUTPUT_NAME grandis
-    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+set(grandis_python_package_dir ${PROJECT_BINARY_DIR}/python/grandis)
+set_target_properties(grandis_python PROPERTIES OUTPUT_NAME _grandis
+    LIBRARY_OUTPUT_DIRECTORY ${grandis_python_package_dir})
+set(grandis_python_files __init__.py __init__.pyi py.typed)
+foreach(file IN LISTS grandis_python_files)
+    configure_file(grandis/${file} ${grandis_python_package_dir}/${file} COPYONLY)
+endforeach()
+# A module grandis.*.so left in <build>/python by an older build would sit beside the package.
+file(GLOB grandis_stale_module ${PROJECT_BINARY_DIR}/python/grandis.*.so)
+if(grandis_stale_module)
+    file(REMOVE ${grandis_stale_module})
+endif()
 # pybind11's and Python's headers come from imported targets, hence as SYSTEM: -Werror
 # applies to grandis' own code only.
 target_link_libraries(grandis_python PRIVATE grandis::grandis grandis::dynamics grandis::dem)
@@ -40,6 +52,23 @@ if(GRANDIS_BUILD_PROGRAMS)
     set_tests_properties(python_grandis PROPERTIES
         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANDIS_CLI=$<TARGET_FILE:grandis_cli>;MPLBACKEND=Agg;GRANDIS_EXAMPLES=${CMAKE_CURRENT_SOURCE_DIR}/examples;GRANDIS_PYTHON_DOC=${PROJECT_SOURCE_DIR}/docs/python.md;PYTHONDONTWRITEBYTECODE=1"
         LABELS python TIMEOUT 300)
+
+    # The package the Python way: a wheel built offline (python3 -m build --no-isolation,
+    # one compile of the module), installed into a fresh venv that sees the system's NumPy;
+    # the venv's interpreter imports it, checks its version against the project's and runs
+    # the docs' example. Label `package` (with the install and export tests).
+    execute_process(COMMAND ${Python3_EXECUTABLE} -c "import build, ensurepip, pybind11, setuptools, venv, wheel"
+                    RESULT_VARIABLE grandis_python_build_missing OUTPUT_QUIET ERROR_QUIET)
+    if(grandis_python_build_missing)
+        message(WARNING "python_package test not added: ${Python3_EXECUTABLE} lacks build, setuptools, wheel, "
+                        "pybind11 or venv (Debian: apt-get install python3-build python3-setuptools python3-wheel "
+                        "python3-pybind11 python3-venv python3-pip)")
+    else()
+        add_test(NAME python_package
+                 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/package.sh ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}
+                         ${PROJECT_VERSION})
+        set_tests_properties(python_package PROPERTIES LABELS "python;package" TIMEOUT 1200)
+    endif()
 endif()
 
 # Installed where Debian's python3 looks for site packages under the prefix
@@ -47,5 +76,7 @@ endif()
 set(GRANDIS_PYTHON_INSTALL_DIR "lib/python3.${Python3_VERSION_MINOR}/dist-packages" CACHE STRING
     "Where `cmake --install` puts the grandis Python module (relative to the prefix, or absolute)")
 if(NOT DEFINED GRANDIS_INSTALL OR GRANDIS_INSTALL)
-    install(TARGETS grandis_python LIBRARY DESTINATION ${GRANDIS_PYTHON_INSTALL_DIR})
+    install(TARGETS grandis_python LIBRARY DESTINATION ${GRANDIS_PYTHON_INSTALL_DIR}/grandis)
+    list(TRANSFORM grandis_python_files PREPEND grandis/ OUTPUT_VARIABLE grandis_python_sources)
+    install(FILES ${grandis_python_sources} DESTINATION ${GRANDIS_PYTHON_INSTALL_DIR}/grandis)
 endif()

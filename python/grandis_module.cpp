@@ -3,6 +3,8 @@
 // Errors: grandis::invalid_parameter -> grandis.InvalidParameter (a ValueError with
 // .parameter, .value, .valid_range); grandis::model_breakdown -> grandis.ModelBreakdown,
 // solver failures -> grandis.SolverFailure (both RuntimeError). See docs/python.md.
+// The compiled part of the grandis package: grandis/__init__.py re-exports it, and
+// grandis/__init__.pyi holds its types and signatures.
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -33,6 +35,7 @@
 #include <grandis/energy/final_stage.hpp>
 #include <grandis/grandis.hpp>
 #include <grandis/analysis/fits.hpp>
+#include <grandis/core/version.hpp>
 
 namespace py = pybind11;
 using namespace grandis;
@@ -182,7 +185,7 @@ std::uint64_t as_seed(const char* name, py::handle v) {
 
 /// Sets the fields named in kwargs (TypeError for an unknown one); returns the keys used.
 template <class Target>
-void apply_fields(Target& t, const std::vector<field<Target>>& fields, const py::kwargs& kw, const char* what,
+void apply_fields(Target& t, const std::vector<field<Target>>& fields, const py::dict& kw, const char* what,
                   std::vector<std::string>* rest = nullptr) {
     for (auto item : kw) {
         const std::string key = py::str(item.first);
@@ -220,6 +223,30 @@ std::string scene_repr(const scene<double>& s0) {
         first = false;
     }
     return out + ")";
+}
+
+/// The scene's keywords and values, in the order of scene_fields() (as_dict, pickling).
+py::dict scene_dict(const scene<double>& s0) {
+    auto s = s0;
+    py::dict d;
+    for (const auto& f : scene_fields()) d[f.name] = f.ref(s);
+    return d;
+}
+
+/// A validated scene from keywords (Scene(**kw), and the state of a pickled one).
+py_scene scene_from(const py::dict& kw, const char* what) {
+    py_scene p;
+    apply_fields(p.s, scene_fields(), kw, what);
+    validate(p.s);
+    return p;
+}
+
+bool same_scene(const scene<double>& a0, const scene<double>& b0) {
+    auto a = a0;
+    auto b = b0;
+    for (const auto& f : scene_fields())
+        if (!(f.ref(a) == f.ref(b))) return false;
+    return true;
 }
 
 // ---- closures ----------------------------------------------------------------------------
@@ -295,6 +322,56 @@ py::array_t<double> to_numpy(const std::vector<double>& v) {
     py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
     std::copy(v.begin(), v.end(), a.mutable_data());
     return a;
+}
+
+/// A rate over an array of masses: Q, H and whether H > 0, each an array of the masses' shape.
+struct rate_results {
+    py::array_t<double> flow_rate;
+    py::array_t<double> head;
+    py::array_t<bool> flowing;
+};
+
+/// Whether an argument is an array of values (a NumPy array of at least one dimension, a
+/// list or a tuple) rather than one number.
+bool is_array_argument(py::handle v) {
+    if (py::isinstance<py::array>(v)) return py::reinterpret_borrow<py::array>(v).ndim() > 0;
+    return py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v);
+}
+
+/// An array of real numbers from an argument (integers or floats; bools, strings, objects and
+/// ragged lists are a TypeError naming the argument).
+double_array as_real_array(const char* name, py::handle v) {
+    py::array a;
+    try {
+        a = py::module_::import("numpy").attr("asarray")(v);
+    } catch (const py::error_already_set&) {
+        throw py::type_error(std::string(name) + " must be a real number or an array of real numbers, got " + short_repr(v));
+    }
+    const char kind = a.dtype().kind();
+    if (kind != 'f' && kind != 'i' && kind != 'u')
+        throw py::type_error(std::string(name) + " must be a real number or an array of real numbers, got an array of dtype " +
+                             std::string(py::str(a.dtype())));
+    return double_array::ensure(a);
+}
+
+/// rate(mass) for a number (a RateResult), or element by element for an array (RateResults).
+template <class F>
+py::object rate_or_rates(const char* name, const py::object& mass, F&& rate) {
+    if (!is_array_argument(mass)) return py::cast(rate(as_double(name, mass)));
+    const double_array m = as_real_array(name, mass);
+    const std::vector<py::ssize_t> shape(m.shape(), m.shape() + m.ndim());
+    rate_results r{py::array_t<double>(shape), py::array_t<double>(shape), py::array_t<bool>(shape)};
+    const double* in = m.data();
+    double* q = r.flow_rate.mutable_data();
+    double* h = r.head.mutable_data();
+    bool* f = r.flowing.mutable_data();
+    for (py::ssize_t i = 0; i < m.size(); ++i) {
+        const flow::rate_result<double> x = rate(in[i]);
+        q[i] = x.flow_rate;
+        h[i] = x.head;
+        f[i] = x.flowing;
+    }
+    return py::cast(std::move(r));
 }
 
 /// grid: None -> 200 points; an int n >= 2 -> n points over [0, T] of a first solve;
@@ -520,6 +597,54 @@ void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) 
     }
 }
 
+/// A SiloConfig's defaults: dem::silo_config's, without the progress line (a notebook's stderr).
+dem::silo_config default_silo_config() {
+    dem::silo_config c{};
+    c.progress = false;
+    return c;
+}
+
+/// A validated SiloConfig from keywords (SiloConfig(**kw), and the state of a pickled one).
+py_silo_config silo_config_from(const py::dict& kw) {
+    py_silo_config p{default_silo_config()};
+    std::vector<std::string> rest;
+    apply_fields(p.c, dem_fields(), kw, "SiloConfig", &rest);
+    for (const auto& key : rest) apply_dem_extra(p.c, key, kw[key.c_str()]);
+    validate(p.c.physics);
+    return p;
+}
+
+/// Every keyword of a SiloConfig with its value: SiloConfig(**silo_config_dict(c)) is c.
+py::dict silo_config_dict(const dem::silo_config& c0) {
+    auto c = c0;
+    py::dict d;
+    for (const auto& f : dem_fields()) d[f.name] = f.ref(c);
+    d["grains"] = c.grains;
+    d["seed"] = c.seed;
+    d["threads"] = c.threads;
+    d["smooth_samples"] = c.smooth_samples;
+    d["reinsert"] = c.reinsert;
+    d["limit_force"] = c.limit_force;
+    d["energy_balance"] = c.energy_balance;
+    d["pour"] = c.pour;
+    d["progress"] = c.progress;
+    d["out_dir"] = c.out_dir;
+    return d;
+}
+
+/// grandis.SiloConfig(...) with the keywords that differ from the defaults: eval() gives it back.
+std::string silo_config_repr(const dem::silo_config& c) {
+    const py::dict mine = silo_config_dict(c), defaults = silo_config_dict(default_silo_config());
+    std::string out = "grandis.SiloConfig(";
+    bool first = true;
+    for (auto item : mine) {
+        if (item.second.equal(defaults[item.first])) continue;
+        out += (first ? "" : ", ") + std::string(py::str(item.first)) + "=" + std::string(py::repr(item.second));
+        first = false;
+    }
+    return out + ")";
+}
+
 /// The columns of series.csv: numbers as float arrays, the phase as str.
 struct series_table {
     std::vector<std::string> names;
@@ -702,9 +827,10 @@ py::dict rates_dict(const std::vector<grandis::analysis::windowed_rate>& r) {
 
 } // namespace
 
-PYBIND11_MODULE(grandis, m) {
+PYBIND11_MODULE(_grandis, m) {
     m.doc() = "grandis: the work-energy theory of forced silo discharge (Pugnaloni, Madrid, Darias, "
               "arXiv:2509.04368): closed forms, the discharge M(t), a DEM silo and fits. SI units.";
+    m.attr("__version__") = GRANDIS_VERSION_STRING;  // include/grandis/core/version.hpp, as the project's
 
     invalid_parameter_type = PyErr_NewExceptionWithDoc(
         "grandis.InvalidParameter",
@@ -736,12 +862,7 @@ PYBIND11_MODULE(grandis, m) {
         }
     }
     auto scene_cls = py::class_<py_scene>(m, "Scene", scene_doc.c_str());
-    scene_cls.def(py::init([](const py::kwargs& kw) {
-                      py_scene p;
-                      apply_fields(p.s, scene_fields(), kw, "Scene");
-                      validate(p.s);
-                      return p;
-                  }))
+    scene_cls.def(py::init([](const py::kwargs& kw) { return scene_from(kw, "Scene"); }))
         .def(
             "replace",
             [](const py_scene& self, const py::kwargs& kw) {
@@ -752,13 +873,17 @@ PYBIND11_MODULE(grandis, m) {
             },
             "A copy with the given fields changed (validated).")
         .def("__repr__", [](const py_scene& self) { return scene_repr(self.s); })
-        .def("as_dict",
-             [](const py_scene& self) {
-                 auto s = self.s;
-                 py::dict d;
-                 for (const auto& f : scene_fields()) d[f.name] = f.ref(s);
-                 return d;
-             })
+        .def("as_dict", [](const py_scene& self) { return scene_dict(self.s); },
+             "The keywords and their values: Scene(**s.as_dict()) == s.")
+        // Equal when every field is; hashable as it is immutable.
+        .def("__eq__", [](const py_scene& a, const py::object& b) -> py::object {
+            if (!py::isinstance<py_scene>(b)) return py::reinterpret_borrow<py::object>(Py_NotImplemented);
+            return py::bool_(same_scene(a.s, b.cast<const py_scene&>().s));
+        })
+        .def("__hash__", [](const py_scene& self) { return py::hash(py::tuple(scene_dict(self.s).attr("values")())); })
+        // Pickled as its keywords (multiprocessing sends scenes to workers this way).
+        .def(py::pickle([](const py_scene& self) { return scene_dict(self.s); },
+                        [](const py::dict& state) { return scene_from(state, "Scene"); }))
         .def_property_readonly("bulk_density", [](const py_scene& p) { return bulk_density(p.s); },
                                "rho_b = rho phi (kg/m^3)")
         .def_property_readonly("outlet_density", [](const py_scene& p) { return outlet_density(p.s); },
@@ -820,7 +945,28 @@ PYBIND11_MODULE(grandis, m) {
         .def_readonly("mu_o", &flow::closure<double>::mu_o)
         .def_readonly("alpha", &flow::closure<double>::alpha)
         .def_readonly("beta", &flow::closure<double>::beta)
-        .def_readonly("gamma", &flow::closure<double>::gamma);
+        .def_readonly("gamma", &flow::closure<double>::gamma)
+        .def("__eq__", [](const flow::closure<double>& a, const py::object& other) -> py::object {
+            if (!py::isinstance<flow::closure<double>>(other)) return py::reinterpret_borrow<py::object>(Py_NotImplemented);
+            const auto& b = other.cast<const flow::closure<double>&>();
+            return py::bool_(a.tan_phi == b.tan_phi && a.B == b.B && a.mu_o == b.mu_o && a.alpha == b.alpha &&
+                             a.beta == b.beta && a.gamma == b.gamma);
+        })
+        .def("__hash__", [](const flow::closure<double>& c) {
+            return py::hash(py::make_tuple(c.tan_phi, c.B, c.mu_o, c.alpha, c.beta, c.gamma));
+        })
+        .def("__repr__", [](const flow::closure<double>& c) {
+            auto r = [](double x) { return std::string(py::repr(py::float_(x))); };
+            return "grandis.Closure(tan_phi=" + r(c.tan_phi) + ", B=" + r(c.B) + ", mu_o=" + r(c.mu_o) +
+                   ", alpha=" + r(c.alpha) + ", beta=" + r(c.beta) + ", gamma=" + r(c.gamma) + ")";
+        })
+        .def(py::pickle(
+            [](const flow::closure<double>& c) { return py::make_tuple(c.tan_phi, c.B, c.mu_o, c.alpha, c.beta, c.gamma); },
+            [](const py::tuple& t) {
+                if (t.size() != 6) throw py::value_error("Closure: a pickled state of 6 numbers");
+                return flow::closure<double>{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<double>(),
+                                             t[3].cast<double>(), t[4].cast<double>(), t[5].cast<double>()};
+            }));
 
     py::class_<flow::rate_result<double>>(m, "RateResult", "Q (kg/s), the head H (m) under the root, and whether H > 0.")
         .def_readonly("flow_rate", &flow::rate_result<double>::flow_rate)
@@ -834,7 +980,43 @@ PYBIND11_MODULE(grandis, m) {
             os << "grandis.RateResult(flow_rate=" << r.flow_rate << ", head=" << r.head
                << ", flowing=" << (r.flowing ? "True" : "False") << ")";
             return os.str();
-        });
+        })
+        .def(py::pickle([](const flow::rate_result<double>& r) { return py::make_tuple(r.flow_rate, r.head, r.flowing); },
+                        [](const py::tuple& t) {
+                            if (t.size() != 3) throw py::value_error("RateResult: a pickled state of 3 values");
+                            return flow::rate_result<double>{t[0].cast<double>(), t[1].cast<double>(), t[2].cast<bool>()};
+                        }));
+
+    py::class_<rate_results>(m, "RateResults",
+                             "A rate over an array of masses: arrays flow_rate (kg/s), head (m) and flowing of the masses'\n"
+                             "shape, element by element the RateResult of each mass; np.asarray(r) is flow_rate.")
+        .def_readonly("flow_rate", &rate_results::flow_rate, "Q (kg/s); 0 where arrested")
+        .def_readonly("head", &rate_results::head, "H (m), the bracket under the square root")
+        .def_readonly("flowing", &rate_results::flowing, "H > 0 (bool array)")
+        .def_property_readonly("arrested", [](const rate_results& r) {
+            return py::module_::import("numpy").attr("logical_not")(r.flowing); }, "H <= 0 (bool array)")
+        .def_property_readonly("shape", [](const rate_results& r) { return r.flow_rate.attr("shape"); })
+        .def("__len__", [](const rate_results& r) { return r.flow_rate.shape(0); })
+        .def("__array__", [](const rate_results& r, const py::object& dtype) {
+                 return dtype.is_none() ? py::object(r.flow_rate) : r.flow_rate.attr("astype")(dtype);
+             },
+             py::arg("dtype") = py::none())
+        .def("__getitem__", [](const rate_results& r, const py::object& index) -> py::object {
+            py::object q = r.flow_rate[index], h = r.head[index], f = r.flowing[index];
+            if (is_array_argument(q))
+                return py::cast(rate_results{py::array_t<double>(q), py::array_t<double>(h), py::array_t<bool>(f)});
+            return py::cast(flow::rate_result<double>{q.cast<double>(), h.cast<double>(), f.cast<bool>()});
+        }, py::arg("index"), "r[i]: the RateResult of one mass; r[a:b] or r[mask]: RateResults")
+        .def("__repr__", [](const rate_results& r) {
+            return "grandis.RateResults(flow_rate=" + std::string(py::repr(r.flow_rate)) + ", head=" +
+                   std::string(py::repr(r.head)) + ", flowing=" + std::string(py::repr(r.flowing)) + ")";
+        })
+        .def(py::pickle([](const rate_results& r) { return py::make_tuple(r.flow_rate, r.head, r.flowing); },
+                        [](const py::tuple& t) {
+                            if (t.size() != 3) throw py::value_error("RateResults: a pickled state of 3 arrays");
+                            return rate_results{t[0].cast<py::array_t<double>>(), t[1].cast<py::array_t<double>>(),
+                                                t[2].cast<py::array_t<bool>>()};
+                        }));
 
     py::class_<flow::empirical_result<double>>(m, "EmpiricalResult",
                                                "Eq. (eq:scaling) and the validity range the paper states for it.")
@@ -854,10 +1036,12 @@ PYBIND11_MODULE(grandis, m) {
     m.def(
         "initial_rate",
         [](const py_scene& p, const py::object& mass, const closure_arg& c) {
-            return flow::initial_rate(p.s, as_double("mass", mass), resolved_closure(p.s, c));
+            const auto cl = resolved_closure(p.s, c);
+            return rate_or_rates("mass", mass, [&](double x) { return flow::initial_rate(p.s, x, cl); });
         },
         py::arg("scene"), py::arg("mass"), py::arg("closure") = py::none(),
-        "Q_ini, the tall-column rate at mass M, Eq. (eq-q-asint-inf). closure: None/'walters', 'hagen' or a Closure.");
+        "Q_ini, the tall-column rate at mass M, Eq. (eq-q-asint-inf): a RateResult, or RateResults for an\n"
+        "array of masses. closure: None/'walters', 'hagen' or a Closure.");
     m.def(
         "final_rate",
         [](const py_scene& p, const closure_arg& c) { return flow::final_rate(p.s, resolved_closure(p.s, c)); },
@@ -873,13 +1057,14 @@ PYBIND11_MODULE(grandis, m) {
           "Peng et al. (2021): Q = Q_free + a P (kg/s); NumPy arrays broadcast.");
     m.def(
         "quasi_static_rate",
-        [](const py_scene& p, const py::object& mass_arg, const closure_arg& c) {
-            const double mass = as_double("mass", mass_arg);
+        [](const py_scene& p, const py::object& mass, const closure_arg& c) {
             const auto cl = closure_of(p.s, c);
-            return cl ? flow::make_quasi_static_model(p.s, *cl).rate(mass) : flow::quasi_static_rate(p.s, mass);
+            const auto model = cl ? flow::make_quasi_static_model(p.s, *cl) : flow::quasi_static_model<double>(p.s);
+            return rate_or_rates("mass", mass, [&](double x) { return model.rate(x); });
         },
         py::arg("scene"), py::arg("mass"), py::arg("closure") = py::none(),
-        "Q(M) of Eq. (diff); .flowing is False (and Q = 0) where the column arrests (H <= 0).");
+        "Q(M) of Eq. (diff): a RateResult, or RateResults for an array of masses; .flowing is False (and\n"
+        "Q = 0) where the column arrests (H <= 0).");
     m.def(
         "quasi_static_rates",
         [](const py_scene& p, py::array_t<double, py::array::c_style | py::array::forcecast> masses,
@@ -956,7 +1141,42 @@ PYBIND11_MODULE(grandis, m) {
                << dynamics::to_string(o.r.end) << "', discharge_time=" << o.r.discharge_time
                << ", mass_left=" << o.r.mass_left << ", points=" << o.r.time.size() << ")";
             return os.str();
-        });
+        })
+        // Pickled whole (a worker of a multiprocessing sweep sends its results back this way).
+        .def(py::pickle(
+            [](const discharge_out& o) {
+                const auto& r = o.r;
+                return py::make_tuple(static_cast<int>(r.used), static_cast<int>(r.method), static_cast<int>(r.end),
+                                      r.discharge_time, r.mass_left, r.flow_rate_start, r.flow_rate_end, r.rhs_evaluations,
+                                      r.steps, r.model_error_estimate, to_numpy(r.time), to_numpy(r.mass),
+                                      to_numpy(r.flow_rate), to_numpy(r.flow_rate_rate), o.rtol);
+            },
+            [](const py::tuple& t) {
+                if (t.size() != 15) throw py::value_error("DischargeResult: a pickled state of 15 values");
+                auto in_range = [&](std::size_t i, int last) {
+                    const int v = t[i].cast<int>();
+                    if (v < 0 || v > last) throw py::value_error("DischargeResult: a pickled state out of range");
+                    return v;
+                };
+                discharge_out o;
+                auto& r = o.r;
+                r.used = static_cast<dynamics::model>(in_range(0, static_cast<int>(dynamics::model::automatic)));
+                r.method = static_cast<dynamics::solver>(in_range(1, static_cast<int>(dynamics::solver::automatic)));
+                r.end = static_cast<dynamics::outcome>(in_range(2, static_cast<int>(dynamics::outcome::unfinished)));
+                r.discharge_time = t[3].cast<double>();
+                r.mass_left = t[4].cast<double>();
+                r.flow_rate_start = t[5].cast<double>();
+                r.flow_rate_end = t[6].cast<double>();
+                r.rhs_evaluations = t[7].cast<long>();
+                r.steps = t[8].cast<long>();
+                r.model_error_estimate = t[9].cast<double>();
+                r.time = t[10].cast<std::vector<double>>();
+                r.mass = t[11].cast<std::vector<double>>();
+                r.flow_rate = t[12].cast<std::vector<double>>();
+                r.flow_rate_rate = t[13].cast<std::vector<double>>();
+                o.rtol = t[14].cast<double>();
+                return o;
+            }));
     m.def("discharge", &run_discharge, py::arg("scene"), py::arg("initial_mass"), py::kw_only(),
           py::arg("model") = "automatic", py::arg("solver") = "auto", py::arg("rtol") = py::float_(1e-8),
           py::arg("t_max") = py::none(), py::arg("grid") = py::none(), py::arg("start") = "rest",
@@ -1006,22 +1226,27 @@ PYBIND11_MODULE(grandis, m) {
     }
     auto dem_cls = py::class_<py_silo_config>(m, "SiloConfig", dem_doc.c_str());
     dem_cls
-        .def(py::init([](const py::kwargs& kw) {
-            py_silo_config p;
-            p.c.progress = false;  // a notebook's stderr: no progress line unless asked
-            std::vector<std::string> rest;
-            apply_fields(p.c, dem_fields(), kw, "SiloConfig", &rest);
-            for (const auto& key : rest) apply_dem_extra(p.c, key, kw[key.c_str()]);
-            validate(p.c.physics);
-            return p;
-        }))
+        .def(py::init([](const py::kwargs& kw) { return silo_config_from(kw); }))
         .def_property_readonly("grains", [](const py_silo_config& p) { return p.c.grains; })
         .def_property_readonly("seed", [](const py_silo_config& p) { return p.c.seed; })
         .def_property_readonly("threads", [](const py_silo_config& p) { return p.c.threads; })
+        .def_property_readonly("smooth_samples", [](const py_silo_config& p) { return p.c.smooth_samples; })
         .def_property_readonly("reinsert", [](const py_silo_config& p) { return p.c.reinsert; })
+        .def_property_readonly("limit_force", [](const py_silo_config& p) { return p.c.limit_force; })
         .def_property_readonly("pour", [](const py_silo_config& p) { return p.c.pour; })
+        .def_property_readonly("progress", [](const py_silo_config& p) { return p.c.progress; })
         .def_property_readonly("energy_balance", [](const py_silo_config& p) { return p.c.energy_balance; })
         .def_property_readonly("out_dir", [](const py_silo_config& p) { return p.c.out_dir; })
+        .def("as_dict", [](const py_silo_config& p) { return silo_config_dict(p.c); },
+             "Every keyword and its value: SiloConfig(**c.as_dict()) == c.")
+        .def("__repr__", [](const py_silo_config& p) { return silo_config_repr(p.c); })
+        .def("__eq__", [](const py_silo_config& a, const py::object& b) -> py::object {
+            if (!py::isinstance<py_silo_config>(b)) return py::reinterpret_borrow<py::object>(Py_NotImplemented);
+            return py::bool_(silo_config_dict(a.c).equal(silo_config_dict(b.cast<const py_silo_config&>().c)));
+        })
+        .def("__hash__", [](const py_silo_config& p) { return py::hash(py::tuple(silo_config_dict(p.c).attr("values")())); })
+        .def(py::pickle([](const py_silo_config& p) { return silo_config_dict(p.c); },
+                        [](const py::dict& state) { return silo_config_from(state); }))
         .def_property_readonly("scene", [](const py_silo_config& p) { return py_scene{p.c.physics}; })
         .def("run", &run_dem, "Runs the protocol to the end; returns a DemResult.");
     for (const auto& f : dem_fields()) {
@@ -1034,6 +1259,23 @@ PYBIND11_MODULE(grandis, m) {
     using R = dem::silo_result;
     py::class_<py_dem_result>(m, "DemResult",
                               "The summary of a DEM run (as `grandis dem --json`) and its time series as arrays.")
+        .def("__repr__", [](const py_dem_result& r) {
+            std::ostringstream os;
+            os.precision(10);
+            py::ssize_t rows = 0;
+            for (auto item : r.series) {
+                rows = py::len(item.second);
+                break;
+            }
+            os << "grandis.DemResult(outcome='" << r.summary.outcome << "', grains=" << r.summary.grains
+               << ", discharged_grains=" << r.summary.discharged_grains << ", discharge_time=" << r.summary.discharge_time
+               << ", Q_mean=" << r.summary.Q_mean << ", rows=" << rows;
+            if (!r.out_dir.empty()) os << ", out_dir=" << std::string(py::repr(py::str(r.out_dir)));
+            os << ")";
+            return os.str();
+        })
+        .def_property_readonly("config", [](const py_dem_result& r) { return py_silo_config{r.config}; },
+                               "the SiloConfig that ran")
         .def_property_readonly("series", [](const py_dem_result& r) { return r.series; },
                                "dict: column of series.csv -> NumPy array (one row per sample)")
         .def_property_readonly("t", [](const py_dem_result& r) { return series_column(r, "t"); }, "times (s)")

@@ -12,10 +12,15 @@ Run: PYTHONPATH=build/release/python GRANDIS_CLI=build/release/bin/grandis \
      python3 -m unittest discover -s python/tests -v
 """
 
+import copy
+import inspect
 import json
 import math
+import multiprocessing
 import os
+import pickle
 import random
+import re
 import subprocess
 import sys
 import tempfile
@@ -617,6 +622,180 @@ class Fit(unittest.TestCase):
             grandis.fit_discharge_log(t, m0 - mass, mass, window=0.05, window_spread=1.5)
         with self.assertRaises(grandis.InvalidParameter):
             grandis.fit_discharge_log(t, m0 - mass, mass, window=1e-4)
+
+
+def discharge_of(args):
+    """One point of a multiprocessing sweep: a pickled scene in, a pickled result out."""
+    scene, m0 = args
+    return grandis.discharge(scene, m0, rtol=1e-6)
+
+
+def parameter_names(function):
+    """The parameter names the compiled function declares (the first line of pybind11's docstring)."""
+    line = (function.__wrapped__.__doc__ or "").splitlines()[0]
+    return re.findall(r"(?:\(|, )(\w+): ", line) + (["**kwargs"] if ", **kwargs)" in line else [])
+
+
+class Package(unittest.TestCase):
+    """The package around the compiled module: version, signatures, arrays, pickling, equality, reprs."""
+
+    def test_version_is_the_projects(self):
+        self.assertRegex(grandis.__version__, r"^[0-9]+\.[0-9]+\.[0-9]+$")
+        out = subprocess.run([CLI, "--version"], check=True, capture_output=True, text=True).stdout
+        self.assertIn(grandis.__version__, out)
+        self.assertTrue(os.path.isfile(os.path.join(os.path.dirname(grandis.__file__), "py.typed")))
+
+    def test_signatures_are_the_stubs_and_the_stubs_the_module(self):
+        # the constructors: every keyword with its default, as the compiled classes have them
+        scene = inspect.signature(grandis.Scene)
+        self.assertEqual({k: p.default for k, p in scene.parameters.items()}, grandis.Scene().as_dict())
+        self.assertTrue(all(p.kind is p.KEYWORD_ONLY for p in scene.parameters.values()))
+        silo = inspect.signature(grandis.SiloConfig)
+        self.assertEqual({k: p.default for k, p in silo.parameters.items()}, grandis.SiloConfig().as_dict())
+        self.assertEqual(list(inspect.signature(grandis.Closure).parameters),
+                         ["tan_phi", "B", "mu_o", "alpha", "beta", "gamma"])
+        self.assertEqual(list(inspect.signature(grandis.ExponentialRate).parameters),
+                         ["initial_rate", "final_rate", "decay_mass"])
+        replace = inspect.signature(grandis.Scene().replace)
+        self.assertEqual(list(replace.parameters), list(grandis.Scene().as_dict()))
+        # every public function and method of the module: the stubs' parameters in the module's order
+        for name in grandis.__all__:
+            obj = getattr(grandis, name)
+            if inspect.isfunction(obj):
+                with self.subTest(function=name):
+                    self.assertEqual(list(inspect.signature(obj).parameters), parameter_names(obj))
+            elif isinstance(obj, type) and not issubclass(obj, BaseException):
+                for attr, member in vars(obj).items():
+                    if inspect.isfunction(member) or isinstance(member, staticmethod):
+                        function = getattr(obj, attr)
+                        if not hasattr(function, "__wrapped__"):
+                            continue
+                        with self.subTest(method=f"{name}.{attr}"):
+                            names = parameter_names(function)
+                            if names[-1:] == ["**kwargs"]:  # **kwargs in C++: the stub names them (replace)
+                                continue
+                            self.assertEqual(list(inspect.signature(function).parameters), names)
+        discharge = inspect.signature(grandis.discharge)
+        self.assertEqual(discharge.parameters["solver"].default, "auto")
+        self.assertIs(discharge.parameters["model"].kind, inspect.Parameter.KEYWORD_ONLY)
+        self.assertIs(inspect.signature(grandis.discharge).bind(grandis.Scene(), 0.5).signature, discharge)
+        # nothing public is left without a stub
+        with open(os.path.join(os.path.dirname(grandis.__file__), "__init__.pyi")) as f:
+            stub = f.read()
+        for name in grandis.__all__:
+            with self.subTest(stub=name):
+                self.assertRegex(stub, rf"(?m)^(class|def) {name}\b|^{name}: ")
+
+    def test_rates_take_arrays_element_by_element(self):
+        rng = random.Random(77)
+        for _ in range(4):
+            kw, m0 = random_scene(rng)
+            s = grandis.Scene(**kw)
+            masses = np.array([0.0, 0.5 * m0, m0, 3 * m0, 1e-9])
+            for function in (grandis.initial_rate, grandis.quasi_static_rate):
+                for closure in (None, "hagen"):
+                    with self.subTest(function=function.__name__, closure=closure):
+                        r = function(s, masses, closure=closure)
+                        self.assertIsInstance(r, grandis.RateResults)
+                        self.assertEqual(r.flow_rate.shape, masses.shape)
+                        for i, m in enumerate(masses):
+                            one = function(s, float(m), closure=closure)
+                            self.assertEqual(r.flow_rate[i], one.flow_rate)
+                            self.assertEqual(r.head[i], one.head)
+                            self.assertEqual(bool(r.flowing[i]), one.flowing)
+                            self.assertEqual(repr(r[i]), repr(one))
+                        self.assertTrue(np.array_equal(np.asarray(r), r.flow_rate))
+                        self.assertTrue(np.array_equal(r.arrested, ~r.flowing))
+                        # lists, 2-D arrays and integers too; a bool array is no mass
+                        self.assertTrue(np.array_equal(function(s, list(masses), closure=closure).flow_rate, r.flow_rate))
+                        grid = function(s, masses.reshape(5, 1), closure=closure)
+                        self.assertEqual(grid.shape, (5, 1))
+                        self.assertEqual(function(s, [1, 2]).flow_rate[1], function(s, 2.0).flow_rate)
+                        self.assertIsInstance(function(s, np.float64(0.5)), grandis.RateResult)
+                        self.assertIsInstance(function(s, np.array(0.5)), grandis.RateResult)
+            self.assertTrue(np.array_equal(grandis.quasi_static_rate(s, masses).flow_rate,
+                                           grandis.quasi_static_rates(s, masses)))
+        s = grandis.Scene()
+        with self.assertRaises(TypeError) as cm:
+            grandis.initial_rate(s, np.array([True, False]))
+        self.assertIn("mass", str(cm.exception))
+        with self.assertRaises(TypeError):
+            grandis.quasi_static_rate(s, ["a", "b"])
+        with self.assertRaises(grandis.InvalidParameter) as cm:
+            grandis.initial_rate(s, [0.5, float("nan")])
+        self.assertEqual(cm.exception.parameter, "mass")
+        with self.assertRaises(grandis.InvalidParameter):
+            grandis.quasi_static_rate(s, np.array([-1.0]))
+        self.assertEqual(len(grandis.initial_rate(s, [])), 0)
+
+    def test_scene_equality_hash_and_pickle(self):
+        self.assertEqual(grandis.Scene(), grandis.Scene())
+        self.assertEqual(grandis.Scene(piston_mass=2), grandis.Scene().replace(piston_mass=2.0))
+        self.assertNotEqual(grandis.Scene(), grandis.Scene(piston_mass=2))
+        self.assertNotEqual(grandis.Scene(), "a scene")
+        self.assertEqual(len({grandis.Scene(), grandis.Scene(), grandis.Scene(k=1.5)}), 2)
+        s = grandis.Scene(piston_mass=3.25, silo_diameter=0.05, outlet_density_ratio=0.45)
+        for protocol in range(2, pickle.HIGHEST_PROTOCOL + 1):
+            t = pickle.loads(pickle.dumps(s, protocol))
+            self.assertEqual(t, s)
+            self.assertEqual(t.as_dict(), s.as_dict())
+        self.assertEqual(grandis.Scene(**s.as_dict()), s)
+        self.assertEqual(eval(repr(s), {"grandis": grandis}), s)
+        self.assertEqual(copy.deepcopy(s), s)
+        self.assertEqual(type(s).__module__, "grandis")
+        c = grandis.Closure.hagen(0.2, 0.7)
+        self.assertEqual(pickle.loads(pickle.dumps(c)), c)
+        self.assertEqual(eval(repr(c), {"grandis": grandis}), c)
+        r = grandis.initial_rate(s, 0.5)
+        self.assertEqual(repr(pickle.loads(pickle.dumps(r))), repr(r))
+        rs = grandis.quasi_static_rate(s, np.linspace(0, 1, 5))
+        self.assertTrue(np.array_equal(pickle.loads(pickle.dumps(rs)).head, rs.head))
+
+    def test_multiprocessing_sweep(self):
+        scenes = [(grandis.Scene(piston_mass=mp), 0.3) for mp in (0.0, 2.0, 6.0)]
+        with multiprocessing.get_context("spawn").Pool(2) as pool:
+            results = pool.map(discharge_of, scenes)
+        for (scene, m0), r in zip(scenes, results):
+            here = discharge_of((scene, m0))
+            self.assertEqual((r.model, r.solver, r.end, r.steps), (here.model, here.solver, here.end, here.steps))
+            self.assertEqual(r.discharge_time, here.discharge_time)
+            self.assertTrue(np.array_equal(r.M, here.M))
+            self.assertTrue(np.array_equal(r.dQdt, here.dQdt))
+            self.assertEqual(repr(r), repr(here))
+
+    def test_model_and_solver_names_of_the_program_and_of_python(self):
+        s = grandis.Scene()
+        reference = grandis.discharge(s, 0.5, grid=5)
+        for model in ("auto", "automatic"):
+            for solver in ("auto", "automatic"):
+                r = grandis.discharge(s, 0.5, model=model, solver=solver, grid=5)
+                self.assertEqual((r.model, r.solver, r.discharge_time), (reference.model, reference.solver,
+                                                                         reference.discharge_time))
+        self.assertEqual(grandis.discharge(s, 0.5, model="quasi_static", grid=5).discharge_time,
+                         grandis.discharge(s, 0.5, model="quasi-static", grid=5).discharge_time)
+        self.assertEqual(grandis.discharge_balance(s, 0.5, solver="automatic", grid=5).discharge_time,
+                         grandis.discharge_balance(s, 0.5, solver="auto", grid=5).discharge_time)
+
+    def test_silo_config_repr_equality_and_pickle(self):
+        self.assertEqual(repr(grandis.SiloConfig()), "grandis.SiloConfig()")
+        c = grandis.SiloConfig(grains=300, t_max=0.5, seed=2**64 - 1, reinsert=True, out_dir="runs/a")
+        self.assertEqual(repr(c), "grandis.SiloConfig(t_max=0.5, grains=300, seed=18446744073709551615, "
+                                  "reinsert=True, out_dir='runs/a')")
+        self.assertEqual(eval(repr(c), {"grandis": grandis}), c)
+        self.assertEqual(grandis.SiloConfig(**c.as_dict()), c)
+        self.assertEqual(pickle.loads(pickle.dumps(c)), c)
+        self.assertEqual(grandis.SiloConfig(), grandis.SiloConfig())
+        self.assertNotEqual(grandis.SiloConfig(), grandis.SiloConfig(seed=2))
+        self.assertEqual(hash(grandis.SiloConfig(grains=5)), hash(grandis.SiloConfig(grains=5)))
+        self.assertEqual(c.scene, grandis.SiloConfig(grains=300).scene)
+
+    def test_dem_result_repr(self):
+        d = grandis.SiloConfig(grains=20, t_max=0.05).run()
+        text = repr(d)
+        self.assertTrue(text.startswith("grandis.DemResult(outcome="), text)
+        self.assertIn(f"grains={d.grains}", text)
+        self.assertIn(f"rows={len(d.t)}", text)
+        self.assertEqual(d.config, grandis.SiloConfig(grains=20, t_max=0.05))
 
 
 class Example(unittest.TestCase):
