@@ -165,7 +165,10 @@ TEST_CASE("arrest_mass: the largest zero of H below M0, or 0") {
     const double ma = arrest_mass(h, m0);
     CHECK(ma > 0);
     CHECK(ma < m0);
-    CHECK(std::abs(h.head(ma)) < 1e-13);
+    // the root to rounding, relative to the head's own scale, and bracketed by a sign change
+    CHECK(std::abs(h.head(ma)) < 1e-10 * (std::abs(h.head(0.0)) + h.head(m0)));
+    CHECK(h.head(ma * (1 - 1e-9)) < 0);
+    CHECK(h.head(ma * (1 + 1e-9)) > 0);
 }
 
 TEST_CASE("under the Hagen closure a tall column discharges at Hagen's rate for any piston") {

@@ -116,7 +116,8 @@ TEST_CASE("quadrature: M(t) by inversion matches the closed form on a grid") {
             // sqrt(M + Mp) = sqrt(M0 + Mp) - p t / (2 sqrt(a))
             const double root = std::sqrt(0.8 + mp) - p * grid[i] / (2 * std::sqrt(a));
             const double exact = grid[i] >= r.discharge_time ? 0.0 : root * root - mp;
-            CHECK(std::abs(masses[i] - exact) < 1e-13);
+            // to rounding of the mass scale M0 + M_p (the square of sqrt(M + M_p) cancels to it)
+            CHECK(std::abs(masses[i] - exact) < 1e-12 * (0.8 + mp));
             CHECK(masses[i] >= 0);
         }
     }

@@ -30,12 +30,17 @@ TEST_CASE("Beverloo and Hagen at the reference silo") {
     CHECK(fl::beverloo_rate(heavy) == rel(3 * fl::beverloo_rate(s)).epsilon(1e-14));
     CHECK(fl::beverloo_rate(strong) == rel(2 * fl::beverloo_rate(s)).epsilon(1e-14));
     CHECK(fl::beverloo_rate(wide) == rel(std::pow(2.0, 2.5) * fl::beverloo_rate(s)).epsilon(1e-14));
-    CHECK(fl::hagen_rate(s) == rel(M_PI * std::sqrt(2.0) / 4 * 750 * std::sqrt(9.81) * std::pow(de, 2.5)).epsilon(1e-14));
-    // with rho_o = rho_b/2, Hagen is Beverloo with C = pi sqrt(2)/8 = 0.5554 (paper: "less than 4 %" from 0.58)
-    CHECK(fl::hagen_rate(s) / fl::beverloo_rate(s) == rel(M_PI * std::sqrt(2.0) / 8 / 0.58).epsilon(1e-14));
-    // the paper says "less than 4 %"; it is 4.25 % (erratum 7 in docs/theory.md)
-    CHECK(1 - M_PI * std::sqrt(2.0) / 8 / 0.58 == rel(0.04248).epsilon(1e-3));
-    CHECK(fl::hagen_rate(s) == rel(3.1268717e-3).epsilon(1e-7));
+    // Hagen's rate is the outlet density times the orifice area times the free-fall speed
+    // from a height D_e: rho_o (pi D_e^2 / 4) sqrt(2 g D_e)
+    const double area = M_PI * de * de / 4, fall_speed = std::sqrt(2 * s.gravity * de);
+    CHECK(fl::hagen_rate(s) == rel(grandis::outlet_density(s) * area * fall_speed).epsilon(1e-14));
+    // Independent value (python3 + mpmath, mp.dps = 30):
+    //   pi*sqrt(2)/4*750*sqrt(mpf('9.81'))*(mpf('0.006')-mpf('1.72e-3'))**mpf(2.5) = 3.12687174986277e-3
+    CHECK(fl::hagen_rate(s) == rel(3.12687174986277e-3).epsilon(1e-13));
+    // With rho_o = rho_b/2, Hagen is Beverloo with C = pi sqrt(2)/8 = 0.5554. The paper says
+    // "less than 4 %" from C = 0.58; it is 4.25 % (erratum 7 in docs/theory.md). mpmath, as
+    // above: 1 - pi*sqrt(2)/8/mpf('0.58') = 0.0424821253969038
+    CHECK(1 - fl::hagen_rate(s) / fl::beverloo_rate(s) == rel(0.0424821253969038).epsilon(1e-12));
 }
 
 TEST_CASE("Q_ini is Hagen exactly under mu_o = tan(phi) = 1/(2 alpha), B = 1/4, gamma = (1-beta)/mu_o") {

@@ -13,7 +13,9 @@ namespace st = grandis::stress;
 TEST_CASE("Janssen: hydrostatic near the surface, saturation at depth, ODE satisfied") {
     st::janssen_parameters<double> p{1500, 0.03, 0.5, 0.4, 9.81, 0.0};
     const double lambda = st::janssen_length(p);
-    CHECK(lambda == rel(0.03 / (4 * 0.5 * 0.4)));
+    // lambda is the e-folding depth of the approach to saturation (its value follows from
+    // the slice balance checked below, whose coefficient is 4 K mu_w / D_s)
+    CHECK(1 - st::janssen_vertical_stress(p, lambda) / st::janssen_saturation_stress(p) == rel(std::exp(-1.0)).epsilon(1e-14));
     // near the surface: rho_b g h (1 - x/2), x = 4 K mu_w h / D_s
     CHECK(st::janssen_vertical_stress(p, 1e-9) == rel(1500 * 9.81 * 1e-9 * (1 - 2 * 0.5 * 0.4 * 1e-9 / 0.03)).epsilon(1e-15));
     CHECK(st::janssen_vertical_stress(p, 40 * lambda) == rel(st::janssen_saturation_stress(p)).epsilon(1e-15));
