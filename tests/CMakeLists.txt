@@ -1,6 +1,16 @@
 # Each test program is one doctest executable registered with CTest. Folders mirror
 # include/grandis/. Sub-projects add themselves with grandis_add_test().
 
+# Every test carries the label `fast` or `slow`. `ctest -L fast` runs the whole suite but
+# the tests below in under two minutes of CPU (2 cores: about one minute); `ctest -L slow`
+# runs these (seconds of a release build's run on 2 cores, the suite run with -j2):
+#   package_consumer 49 (CMake configures and builds a consumer), test_dynamics_sweep 47
+#   (2500 scenes), test_examples 13, python_grandis 11, test_dem_settled 11,
+#   test_dem_outputs 10, test_dem_study 8; python_package builds and installs a wheel.
+# A test added with grandis_add_test() is fast unless its name is in this list; tests added
+# with add_test() set their label beside it.
+set(GRANDIS_SLOW_TESTS test_dynamics_sweep test_examples test_dem_settled test_dem_outputs test_dem_study)
+
 function(grandis_add_test name)
     cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
     add_executable(${name} ${ARG_SOURCES})
@@ -10,9 +20,12 @@ function(grandis_add_test name)
     if(ARG_TIMEOUT)
         set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
     endif()
-    if(ARG_LABELS)
-        set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+    if(name IN_LIST GRANDIS_SLOW_TESTS)
+        list(APPEND ARG_LABELS slow)
+    else()
+        list(APPEND ARG_LABELS fast)
     endif()
+    set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
 endfunction()
 
 add_library(grandis_doctest_main STATIC doctest_main.cpp)

@@ -107,3 +107,8 @@ target_compile_definitions(test_dem_study PRIVATE GRANDIS_CLI="$<TARGET_FILE:gra
                            GRANDIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_dem_study grandis_cli)
 set_tests_properties(test_dem_study PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# The CLI checks above that are plain add_test() calls: fast (see tests/CMakeLists.txt).
+set_property(TEST dem_cli_json dem_cli_bad_dt dem_cli_bad_dt_message test_dem_threads_nested
+    dem_cli_t_max_bound dem_cli_t_max_bound_message dem_cli_piston_end_height_message
+    dem_cli_liggghts dem_cli_liggghts_bad_mp dem_cli_liggghts_bad_mp_message APPEND PROPERTY LABELS fast)

@@ -9,7 +9,7 @@ add_test(NAME package_consumer
         -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
         -DGRANDIS_VERSION=${PROJECT_VERSION}
         -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
-set_tests_properties(package_consumer PROPERTIES TIMEOUT 600 LABELS package)
+set_tests_properties(package_consumer PROPERTIES TIMEOUT 600 LABELS "package;slow")
 
 # The version header against the CMake project version, and `grandis --version`.
 grandis_add_test(test_version SOURCES test_version.cpp)
