@@ -16,3 +16,8 @@ grandis_add_test(test_version SOURCES test_version.cpp)
 target_compile_definitions(test_version PRIVATE GRANDIS_CMAKE_VERSION="${PROJECT_VERSION}"
     GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 add_dependencies(test_version grandis_cli)
+
+# The folders of include/grandis/ in layers, without cycles (docs/architecture.md).
+add_test(NAME include_layers COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)
+set_tests_properties(include_layers PROPERTIES LABELS "package;fast")
