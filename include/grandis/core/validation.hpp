@@ -135,6 +135,16 @@ void validate_mass(std::string_view name, const T& mass) {
     detail::require_positive(name, math::to_double(mass), "kg");
 }
 
+/// Tag of the constructors that skip validate() and validate_mass(): for a caller that
+/// has checked the scene and the initial mass itself (dynamics::discharge_solver::solve
+/// does, once per solve, and builds its systems with it), as std::adopt_lock says a mutex
+/// is held. Passing an unchecked scene with it is undefined.
+struct prevalidated_t {
+    explicit prevalidated_t() = default;
+};
+/// The prevalidated_t tag.
+inline constexpr prevalidated_t prevalidated{};
+
 /// Checks every field of the scene; throws invalid_parameter on the first violation.
 template <class T>
 void validate(const scene<T>& s) {
@@ -231,6 +241,15 @@ void validate(const scene<T>& s) {
                   {{"material_density", rho, 1, "kg/m^3"}, {"packing_fraction", phi, 1, ""}, {"gravity", g, 0.5, "m/s^2"},
                    {"silo_diameter", ds, 2.5, "m"}},
                   0, max, "kg/s");
+}
+
+/// validate(s) and validate_mass("initial_mass", initial_mass), then s itself: for a
+/// constructor that checks its scene before it builds from it.
+template <class T>
+const scene<T>& checked_scene(const scene<T>& s, const T& initial_mass) {
+    validate(s);
+    validate_mass("initial_mass", initial_mass);
+    return s;
 }
 
 /// The quantities a caller evaluates for a scene and an initial mass M0 (kg): returns the

@@ -287,7 +287,7 @@ private:
     /// The inertial model with the stop mass of its free discharge set from rtol.
     static inertial_system make_inertial(const scene<double>& s, const stress::walters_model<double>& walters,
                                          double initial_mass, const discharge_options& o) {
-        inertial_system sys(s, walters, initial_mass, o.from);
+        inertial_system sys(s, walters, initial_mass, o.from, prevalidated);
         set_stop_mass(sys, initial_mass, o.rtol);
         return sys;
     }
@@ -339,7 +339,7 @@ private:
             naive_system sys(s, walters, initial_mass, m == model::orifice_plate);
             run(sys, s, walters, initial_mass, numeric, r);
         } else {
-            quasi_static_system sys(s, walters, initial_mass, m == model::orifice_plate);
+            quasi_static_system sys(s, walters, initial_mass, m == model::orifice_plate, prevalidated);
             run(sys, s, walters, initial_mass, numeric, r);
         }
     }
@@ -476,8 +476,8 @@ public:
         model_error_estimates e;
         const double f = orifice_plate_factor(s);
         e.quasi_static_vs_orifice_plate = f - 1;
-        inertial_system in(s, walters, initial_mass, from);
-        const auto q = quadrature().solve(s, walters, initial_mass, true);
+        inertial_system in(s, walters, initial_mass, from, prevalidated);
+        const auto q = quadrature().solve(prevalidated, s, walters, initial_mass, true);
         e.discharge_time = q.discharge_time;
         const double q0 = in.steady_rate(initial_mass);
         if (q.end != outcome::emptied || !(q0 > 0)) {
@@ -509,7 +509,7 @@ private:
     class naive_system {
     public:
         naive_system(const scene<double>& s, const stress::walters_model<double>& w, double m0, bool orifice_plate)
-            : qs_(s, w, m0, orifice_plate), m0_(m0) {}
+            : qs_(s, w, m0, orifice_plate, prevalidated), m0_(m0) {}
         static constexpr std::size_t state_size = 1;
         static constexpr bool second_order = false;
         bool rhs(const state<1>& y, state<1>& dy) const {
@@ -564,7 +564,7 @@ public:
     template <discharge_system System>
     void run(const System& sys, const scene<double>& s, const stress::walters_model<double>& walters, double m0,
              const discharge_options& o, discharge_result& r) {
-        const quasi_static_system rates(s, walters, m0, false);
+        const quasi_static_system rates(s, walters, m0, false, prevalidated);
         run_with_rates(sys, [&rates](double m) { return rates.flow_rate(m); }, m0, o, r);
     }
     /// The same for a system that says its own rate scale (reference_rate(M), kg/s: the
@@ -741,10 +741,10 @@ private:
     void run_quadrature(const scene<double>& s, const stress::walters_model<double>& walters, double m0,
                         bool orifice_plate, const discharge_options& o, discharge_result& r) {
         auto& q = quadrature();
-        const auto qr = q.solve(s, walters, m0, orifice_plate, std::min(quadrature_tolerance_cap, std::sqrt(o.rtol)));
+        const auto qr = q.solve(prevalidated, s, walters, m0, orifice_plate, std::min(quadrature_tolerance_cap, std::sqrt(o.rtol)));
         // the rates on the grid, or at t_max, need the system; the time alone does not
         std::optional<quasi_static_system> sys;
-        if (!o.grid.empty() || qr.discharge_time > o.t_max) sys.emplace(s, walters, m0, orifice_plate);
+        if (!o.grid.empty() || qr.discharge_time > o.t_max) sys.emplace(s, walters, m0, orifice_plate, prevalidated);
         fill_from_quadrature(q, qr, sys ? &*sys : nullptr, o, r);
     }
     /// The quadrature of a first-order balance's system (a head other than the scene's).

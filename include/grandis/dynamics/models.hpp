@@ -299,9 +299,12 @@ public:
     basic_quasi_static_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
                               bool orifice_plate)
         requires std::same_as<Head, head_function<double>>
+        : basic_quasi_static_system(checked_scene(s, initial_mass), walters, initial_mass, orifice_plate, prevalidated) {}
+    /// The same for a scene and M0 the caller has validated (core/validation.hpp).
+    basic_quasi_static_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
+                              bool orifice_plate, prevalidated_t)
+        requires std::same_as<Head, head_function<double>>
         : head_(s, walters), mass_ref_(initial_mass) {
-        validate(s);
-        validate_mass("initial_mass", initial_mass);
         // Eq. (diff): sqrt(g / c) of the quasi-static or the orifice-plate balance
         prefactor_ = orifice_plate ? energy::make_orifice_plate_balance(s, walters).prefactor()
                                    : head_.balance().prefactor();
@@ -440,9 +443,12 @@ public:
     basic_inertial_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
                           start from)
         requires(std::same_as<Head, head_function<double>> && std::same_as<Balance, energy::inertial_balance<double>>)
+        : basic_inertial_system(checked_scene(s, initial_mass), walters, initial_mass, from, prevalidated) {}
+    /// The same for a scene and M0 the caller has validated (core/validation.hpp).
+    basic_inertial_system(const scene<double>& s, const stress::walters_model<double>& walters, double initial_mass,
+                          start from, prevalidated_t)
+        requires(std::same_as<Head, head_function<double>> && std::same_as<Balance, energy::inertial_balance<double>>)
         : head_(s, walters), balance_(energy::make_inertial_balance(s, walters)), mass_ref_(initial_mass), from_(from) {
-        validate(s);
-        validate_mass("initial_mass", initial_mass);
         mp_ = s.piston_mass;
         set_up();
     }

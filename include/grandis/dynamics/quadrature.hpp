@@ -63,6 +63,15 @@ public:
                                bool orifice_plate, T tolerance = boost::math::tools::root_epsilon<T>())
         requires std::same_as<Head, head_function<T>>
     {
+        setup(checked_scene(s, initial_mass), walters, initial_mass, orifice_plate);
+        return solve_prepared(tolerance);
+    }
+    /// The same for a scene and M0 the caller has validated (core/validation.hpp).
+    quadrature_result<T> solve(prevalidated_t, const scene<T>& s, const stress::walters_model<T>& walters,
+                               const T& initial_mass, bool orifice_plate,
+                               T tolerance = boost::math::tools::root_epsilon<T>())
+        requires std::same_as<Head, head_function<T>>
+    {
         setup(s, walters, initial_mass, orifice_plate);
         return solve_prepared(tolerance);
     }
@@ -169,8 +178,6 @@ public:
 private:
     void setup(const scene<T>& s, const stress::walters_model<T>& walters, const T& initial_mass, bool orifice_plate) {
         using std::sqrt;
-        validate(s);
-        validate_mass("initial_mass", initial_mass);
         head_.emplace(s, walters);
         prefactor_ = outlet_density(s) * orifice_area(s) * sqrt(T(2) * s.gravity);  // Eq. (diff)
         if (orifice_plate) prefactor_ *= orifice_plate_factor(s);
