@@ -51,7 +51,7 @@ if(GRANDIS_BUILD_PROGRAMS)
              COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/tests -v)
     set_tests_properties(python_grandis PROPERTIES
         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANDIS_CLI=$<TARGET_FILE:grandis_cli>;MPLBACKEND=Agg;GRANDIS_EXAMPLES=${CMAKE_CURRENT_SOURCE_DIR}/examples;GRANDIS_PYTHON_DOC=${PROJECT_SOURCE_DIR}/docs/python.md;PYTHONDONTWRITEBYTECODE=1"
-        LABELS python TIMEOUT 300)
+        LABELS "python;slow" TIMEOUT 300)
 
     # The package the Python way: a wheel built offline (python3 -m build --no-isolation,
     # one compile of the module), installed into a fresh venv that sees the system's NumPy;
@@ -60,15 +60,19 @@ if(GRANDIS_BUILD_PROGRAMS)
     execute_process(COMMAND ${Python3_EXECUTABLE} -c "import build, ensurepip, pybind11, setuptools, venv, wheel"
                     RESULT_VARIABLE grandis_python_build_missing OUTPUT_QUIET ERROR_QUIET)
     if(grandis_python_build_missing)
-        message(WARNING "python_package test not added: ${Python3_EXECUTABLE} lacks build, setuptools, wheel, "
-                        "pybind11 or venv (Debian: apt-get install python3-build python3-setuptools python3-wheel "
-                        "python3-pybind11 python3-venv python3-pip)")
+        # Without them the test fails, saying what to install, rather than being skipped.
+        message(WARNING "${Python3_EXECUTABLE} lacks build, setuptools, wheel, pybind11 or venv (Debian: "
+                        "apt-get install python3-build python3-setuptools python3-wheel python3-pybind11 "
+                        "python3-venv python3-pip, as scripts/setup.sh does): the test python_package will fail")
+        add_test(NAME python_package COMMAND ${CMAKE_COMMAND} -E echo
+                 "python_package FAILED: ${Python3_EXECUTABLE} lacks build, setuptools, wheel, pybind11 or venv; run scripts/setup.sh and configure again")
+        set_tests_properties(python_package PROPERTIES WILL_FAIL TRUE)
     else()
         add_test(NAME python_package
                  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/package.sh ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}
                          ${PROJECT_VERSION})
-        set_tests_properties(python_package PROPERTIES LABELS "python;package" TIMEOUT 1200)
     endif()
+    set_tests_properties(python_package PROPERTIES LABELS "python;package;slow" TIMEOUT 1200)
 endif()
 
 # Installed where Debian's python3 looks for site packages under the prefix

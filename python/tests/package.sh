@@ -13,8 +13,10 @@ unset PYTHONPATH PIP_INDEX_URL PIP_EXTRA_INDEX_URL
 export PIP_NO_INDEX=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PYTHONDONTWRITEBYTECODE=1
 
 start=$(date +%s)
-# GRANDIS_BUILD_DIR: setuptools' objects in the temporary folder, so this compiles afresh
-(cd "$source" && GRANDIS_BUILD_DIR="$tmp/build" "$python" -m build --wheel --no-isolation --outdir "$tmp/dist" .)
+# GRANDIS_BUILD_DIR: setuptools' objects in the temporary folder, so this compiles afresh.
+# CFLAGS -O0 -g0 (appended after Python's -O2 -g): this tests the packaging, not the
+# module's speed, and an unoptimised compile takes a fraction of the time.
+(cd "$source" && CFLAGS="-O0 -g0" GRANDIS_BUILD_DIR="$tmp/build" "$python" -m build --wheel --no-isolation --outdir "$tmp/dist" .)
 built=$(date +%s)
 wheels=("$tmp"/dist/grandis-"$version"-*.whl)
 [ -f "${wheels[0]}" ] || { echo "no wheel grandis-$version-*.whl in $tmp/dist: $(ls "$tmp/dist")" >&2; exit 1; }
