@@ -96,6 +96,17 @@ public:
         return false;
     }
 
+    /// A flag's bound variable: one of the types add() and add_switch() take.
+    using target_ref = std::variant<double*, int*, std::uint64_t*, std::string*, bool*>;
+
+    /// Calls f(flag, unit, target) for every flag in the order they were added (flag
+    /// without the leading --; a switch's unit is empty): a subcommand that reads its
+    /// flags from a file sets them through their variables before parse().
+    template <class F>
+    void for_each_flag(F&& f) const {
+        for (const auto& e : entries_) f(e.flag, e.unit, e.target);
+    }
+
     [[nodiscard]] std::string help() const {
         std::ostringstream os;
         os << "usage: " << program_ << " [flags]\n" << summary_ << "\n\nflags:\n";
@@ -117,7 +128,7 @@ public:
 private:
     struct entry {
         std::string flag;
-        std::variant<double*, int*, std::uint64_t*, std::string*, bool*> target;
+        target_ref target;
         std::string unit, help, default_text;
     };
 
@@ -234,6 +245,7 @@ public:
     }
     json_object& add(const std::string& key, long long v) { return raw(key, std::to_string(v)); }
     json_object& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
+    json_object& add(const std::string& key, std::uint64_t v) { return raw(key, std::to_string(v)); }
     json_object& add(const std::string& key, bool v) { return raw(key, v ? "true" : "false"); }
     json_object& add(const std::string& key, const std::string& v) { return raw(key, quote(v)); }
     json_object& add(const std::string& key, const char* v) { return raw(key, quote(v)); }

@@ -6,7 +6,11 @@
 // from it continues the run and its files as if it had not stopped. A second signal
 // kills the program at once. A file that cannot be written (a full disk) stops the run:
 // exit status 3, the file named on stderr, and the last checkpoint continues it.
+// summary.json (and --json) records every flag of the run with the grandis version;
+// --scene FILE reads them back, so `grandis dem --scene DIR/summary.json --out NEW` reruns
+// the same scene to the same files (flags given besides it override its fields).
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <unistd.h>
 #include <filesystem>
@@ -16,9 +20,15 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <system_error>
+#include <variant>
+#include <vector>
 
+#include <grandis/core/version.hpp>
 #include <grandis/dem/dem.hpp>
+
+#include <nlohmann/json.hpp>
 
 #include "cli.hpp"
 #include "dem_scene.hpp"
@@ -84,6 +94,124 @@ std::string continue_hint(const dem::silo_simulation& sim) {
     return os.str();
 }
 
+// ---- --scene FILE: a run's summary.json read back as flags ----
+
+// The summary.json key of a flag: the flag with '_' for '-' ("mu-wall" -> "mu_wall");
+// --no-energy-balance is the key energy_balance (true when the tally was on).
+std::string scene_key(const std::string& flag) {
+    if (flag == "no-energy-balance") return "energy_balance";
+    std::string k = flag;
+    for (char& ch : k)
+        if (ch == '-') ch = '_';
+    return k;
+}
+
+// Flags that say where and how to write, not what to run: not read from a scene.
+bool scene_flag(const std::string& flag) {
+    return flag != "out" && flag != "restart" && flag != "json" && flag != "scene";
+}
+
+// The value of a field as an error message shows it (at most 60 characters).
+std::string shown(const nlohmann::json& v) {
+    const std::string text = v.dump();
+    return text.size() <= 60 ? text : text.substr(0, 57) + "...";
+}
+
+// The FILE of `--scene FILE` (or `--scene=FILE`) on the command line, if given with a
+// value; empty under --help (the help names the flags' defaults, not the scene's).
+std::string scene_argument(int argc, char** argv) {
+    std::string path;
+    int count = 0;
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        if (arg == "--help" || arg == "-h") return {};
+        if (arg.rfind("--scene=", 0) == 0) {
+            path = arg.substr(8);
+            ++count;
+        } else if (arg == "--scene" && i + 1 < argc && std::string_view(argv[i + 1]).rfind("--", 0) != 0) {
+            path = argv[++i];
+            ++count;
+        }
+    }
+    if (count > 1) throw cli::usage_error("flag --scene: given " + std::to_string(count) + " times; give one summary");
+    return path;
+}
+
+// Sets every scene flag of `o` from the summary at `path` (the fields summary.json
+// writes, see run_dem). A file that cannot be read or parsed, a missing field or a
+// value of the wrong kind is a usage_error naming the file, the field, its value and
+// the valid range. Returns the grandis version that wrote it.
+std::string apply_scene(const std::string& path, cli::options& o) {
+    std::ifstream f(path);
+    if (!f) {
+        const int err = errno;
+        throw cli::usage_error("flag --scene: cannot read '" + path + "' (" + io_reason(err) + ")");
+    }
+    std::stringstream text;
+    text << f.rdbuf();
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(text.str());
+    } catch (const nlohmann::json::parse_error& e) {
+        throw cli::usage_error("flag --scene: '" + path + "' is not valid JSON (damaged or truncated: " +
+                               std::string(e.what()) + "): valid range is the summary.json of a grandis dem run");
+    }
+    if (!j.is_object())
+        throw cli::usage_error("flag --scene: '" + path + "' holds a JSON " + std::string(j.type_name()) +
+                               ", not an object: valid range is the summary.json of a grandis dem run");
+    auto field = [&](const std::string& key, const std::string& range) -> const nlohmann::json& {
+        if (!j.contains(key))
+            throw cli::usage_error("flag --scene: " + path + ": field \"" + key + "\" is missing: valid range is " + range +
+                                   " (every summary.json of this build records it)");
+        return j.at(key);
+    };
+    auto bad = [&](const std::string& key, const nlohmann::json& v, const std::string& range) {
+        return cli::usage_error("flag --scene: " + path + ": field \"" + key + "\" = " + shown(v) +
+                                " is invalid: valid range is " + range);
+    };
+    const std::string version_range = "the version string of the grandis that wrote it (this is " GRANDIS_VERSION_STRING ")";
+    const auto& version = field("grandis_version", version_range);
+    if (!version.is_string()) throw bad("grandis_version", version, version_range);
+    o.for_each_flag([&](const std::string& flag, const std::string& unit, const cli::options::target_ref& target) {
+        if (!scene_flag(flag)) return;
+        const std::string key = scene_key(flag);
+        if (auto* d = std::get_if<double*>(&target)) {
+            const std::string range = "a finite number" + (unit.empty() || unit == "1" ? std::string() : " in " + unit);
+            const auto& v = field(key, range);
+            if (!v.is_number() || !std::isfinite(v.get<double>())) throw bad(key, v, range);
+            **d = v.get<double>();
+        } else if (auto* n = std::get_if<int*>(&target)) {
+            const std::string range = "an integer in [1, 2147483647]";
+            const auto& v = field(key, range);
+            if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > std::numeric_limits<int>::max() ||
+                (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<int>::max())))
+                throw bad(key, v, range);
+            **n = static_cast<int>(v.get<long long>());
+        } else if (auto* u = std::get_if<std::uint64_t*>(&target)) {
+            const std::string range = "an integer in [0, 2^64 - 1]";
+            const auto& v = field(key, range);
+            if (!v.is_number_unsigned()) throw bad(key, v, range);
+            **u = v.get<std::uint64_t>();
+        } else if (auto* str = std::get_if<std::string*>(&target)) {
+            const std::string range = flag == "fill" ? "one of \"poured\", \"lattice\"" : "a string";
+            const auto& v = field(key, range);
+            if (!v.is_string() || (flag == "fill" && v != "poured" && v != "lattice")) throw bad(key, v, range);
+            **str = v.get<std::string>();
+        } else if (auto* b = std::get_if<bool*>(&target)) {
+            const std::string range = "true or false";
+            const auto& v = field(key, range);
+            if (!v.is_boolean()) throw bad(key, v, range);
+            **b = flag == "no-energy-balance" ? !v.get<bool>() : v.get<bool>();
+        }
+    });
+    return version.get<std::string>();
+}
+
+// The flag `name` (with its dashes, "--Y") came from the scene, not the command line.
+bool from_scene(const cli::options& o, const std::string& scene_path, const std::string& name) {
+    return !scene_path.empty() && name.rfind("--", 0) == 0 && !o.given(name.substr(2));
+}
+
 int run_dem(int argc, char** argv) {
     return cli::guarded("grandis dem", [&]() -> int {
         cli::dem_scene scene;
@@ -91,7 +219,7 @@ int run_dem(int argc, char** argv) {
         auto& s = c.physics;
         int threads = 1;
         bool json = false, reinsert = false, no_energy = false;
-        std::string out, restart, fill = "poured";
+        std::string out, restart, fill = "poured", scene_path;
         cli::options o("grandis dem",
                        "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, SI units).\n"
                        "Defaults: the reference scene D_s = 12 d, D_o = 4 d, 3000 glass grains d = 1 mm, free discharge.");
@@ -116,14 +244,32 @@ int run_dem(int argc, char** argv) {
         o.add("progress-every", c.progress_every, "s",
               "wall-time interval of the plain progress lines on stderr when it is not a terminal");
         o.add_switch("json", json, "print one JSON object instead of the table");
+        o.add("scene", scene_path, "FILE",
+              "rerun the run that wrote this summary.json (or --json output): every flag but --out, --restart and "
+              "--json from its fields; flags given besides it override them");
+        // The scene first, then the command line over it.
+        const std::string scene_file = scene_argument(argc, argv);
+        if (!scene_file.empty()) {
+            const std::string version = apply_scene(scene_file, o);
+            if (version != GRANDIS_VERSION_STRING)
+                std::cerr << "grandis dem: note: " << scene_file << " was written by grandis " << version << ", this is "
+                          << GRANDIS_VERSION_STRING << ": the rerun may differ from that run\n";
+        }
         if (!o.parse(argc, argv)) return 0;
+        if (o.given("scene") && scene_path.empty()) throw cli::usage_error("flag --scene: no summary file name given");
         if (o.given("restart") && restart.empty()) throw cli::usage_error("flag --restart: no checkpoint file name given");
         if (fill != "poured" && fill != "lattice")
             throw cli::usage_error("flag --fill: '" + fill + "' is not one of poured, lattice");
         c.pour = fill == "poured";
         scene.finish();
         if (threads < 1) throw cli::usage_error("flag --threads: " + std::to_string(threads) + " is not a positive count");
-        if (c.vtk_every > 0 && out.empty()) throw cli::usage_error("flag --vtk-every needs --out DIR");
+        if (c.vtk_every > 0 && out.empty()) {
+            if (from_scene(o, scene_path, "--vtk-every"))
+                throw cli::usage_error("flag --scene: " + scene_path + ": field \"vtk_every\" = " +
+                                       cli::options::format(c.vtk_every) +
+                                       " needs --out DIR: valid range is 0 without --out (give --out DIR, or --vtk-every 0)");
+            throw cli::usage_error("flag --vtk-every needs --out DIR");
+        }
         if (!out.empty()) check_out_dir(out);
         c.threads = threads;
         c.reinsert = reinsert;
@@ -171,7 +317,12 @@ int run_dem(int argc, char** argv) {
                                    " differs from the run given to --restart: " + e.valid_range() +
                                    "; give the flags of that run");
         } catch (const invalid_parameter& e) {
-            throw cli::usage_error(dem_flag(e.parameter()) + " = " + cli::options::format(e.value()) +
+            const std::string flag = dem_flag(e.parameter());
+            if (from_scene(o, scene_path, flag))  // a field of the summary given to --scene
+                throw cli::usage_error("flag --scene: " + scene_path + ": field \"" + scene_key(flag.substr(2)) + "\" = " +
+                                       cli::options::format(e.value()) + " is invalid: valid range is " + e.valid_range() +
+                                       (flag == "--dt" ? " (--dt 0: the recommended step of this scene)" : ""));
+            throw cli::usage_error(flag + " = " + cli::options::format(e.value()) +
                                    " is invalid: valid range is " + e.valid_range());
         }
         if (r.outcome == "interrupted") {
@@ -187,11 +338,21 @@ int run_dem(int argc, char** argv) {
         const double rho_b = r.bulk_density_measured ? r.bulk_density : nan;
         const double phi = r.bulk_density_measured ? r.packing_fraction : nan;
         // the summary: printed with --json, and written as summary.json beside series.csv
-        // (grandis fit reads its scene from there)
+        // (grandis fit reads its scene from there). It names every flag of the run (keys:
+        // the flags with '_' for '-'; dt the step used, threads the team that ran), so
+        // --scene reruns it; grains, dt, energy_balance and threads stand with the results.
         {
             cli::json_object j;
+            j.add("grandis_version", GRANDIS_VERSION_STRING);
             j.add("Ds", s.silo.silo_diameter).add("Do", s.silo.orifice_diameter).add("d", s.grains.diameter)
                 .add("rho", s.grains.material_density).add("Mp", s.piston_mass).add("g", s.gravity);
+            j.add("Y", s.grains.young_modulus).add("nu", s.grains.poisson_ratio).add("e", s.grains.restitution)
+                .add("mu", s.grains.friction).add("mu_wall", s.grains.wall_friction)
+                .add("polydispersity", c.polydispersity).add("seed", c.seed).add("limit_force", c.limit_force)
+                .add("fill", fill).add("reinsert", c.reinsert).add("t_max", c.t_max)
+                .add("sample_interval", c.sample_interval).add("piston_end_height", c.piston_end_height)
+                .add("ke_threshold", c.ke_threshold).add("vtk_every", c.vtk_every)
+                .add("checkpoint_every", c.checkpoint_every).add("progress_every", c.progress_every);
             j.add("grains", static_cast<long long>(r.grains))
                 .add("bulk_density", rho_b) // null when not measurable
                 .add("packing_fraction", phi);

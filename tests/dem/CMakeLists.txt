@@ -112,3 +112,27 @@ set_tests_properties(test_dem_study PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASS
 set_property(TEST dem_cli_json dem_cli_bad_dt dem_cli_bad_dt_message test_dem_threads_nested
     dem_cli_t_max_bound dem_cli_t_max_bound_message dem_cli_piston_end_height_message
     dem_cli_liggghts dem_cli_liggghts_bad_mp dem_cli_liggghts_bad_mp_message APPEND PROPERTY LABELS fast)
+
+# `grandis dem --scene summary.json` reruns a run to the same files byte for byte; flags
+# override its fields; a missing, damaged or incomplete summary is refused naming the field.
+grandis_add_test(test_dem_scene SOURCES test_scene.cpp LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_scene PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_scene grandis_cli)
+set_tests_properties(test_dem_scene PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# ParaView's own PVD reader opens dem.pvd and geometry.pvd of a tiny run: time steps, point
+# counts against the run's series.csv, discharged.csv and summary, the grain fields and
+# their components, the walls, plug and piston. pvpython comes with python3-paraview
+# (scripts/setup.sh installs it): without it the test fails, saying so, rather than
+# being skipped.
+find_program(GRANDIS_PVPYTHON NAMES pvpython pvbatch DOC "ParaView's Python (python3-paraview), for dem_paraview")
+if(GRANDIS_PVPYTHON)
+    add_test(NAME dem_paraview COMMAND ${GRANDIS_PVPYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_paraview.py
+             $<TARGET_FILE:grandis_cli> ${CMAKE_CURRENT_BINARY_DIR}/paraview_run)
+else()
+    message(WARNING "pvpython not found (Debian: python3-paraview, installed by scripts/setup.sh): the test dem_paraview will fail")
+    add_test(NAME dem_paraview COMMAND ${CMAKE_COMMAND} -E echo
+             "dem_paraview FAILED: pvpython not found; install python3-paraview (scripts/setup.sh) and configure again")
+    set_tests_properties(dem_paraview PROPERTIES WILL_FAIL TRUE)
+endif()
+set_tests_properties(dem_paraview PROPERTIES LABELS "dem;fast" TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

@@ -209,9 +209,9 @@ TEST_CASE("an atomic file whose write fails keeps the previous file and removes 
     // The VTK collection: a frame that does not fit leaves the collection of the frames before.
     const std::string pvd = (dir / "dem.pvd").string();
     grandis::dem::pvd_collection c(pvd);
-    for (int k = 0; k < 3; ++k) c.add(0.01 * k, "dem_00000" + std::to_string(k) + ".vtk");
+    for (int k = 0; k < 3; ++k) c.add(0.01 * k, "dem_00000" + std::to_string(k) + ".vtp");
     const std::string three = read_bytes(pvd);
-    CHECK(in_limited_child(three.size() + 10, [&] { c.add(0.03, "dem_000003.vtk"); }) == 3);
+    CHECK(in_limited_child(three.size() + 10, [&] { c.add(0.03, "dem_000003.vtp"); }) == 3);
     CHECK(read_bytes(pvd) == three);
     CHECK(!fs::exists(pvd + ".tmp"));
     CHECK(grandis::dem::pvd_collection::read(pvd).size() == 3);

@@ -1,9 +1,13 @@
 // The DEM run's files as other tools read them:
 // - dem.pvd and geometry.pvd: ParaView collections whose every DataSet file exists, with
 //   timesteps ascending and equal to the frames' times (the series' sample times, as the
-//   intervals are equal); a restart from a checkpoint continues them into the collection
-//   of the uninterrupted run. Each geometry file is well-formed (point and cell counts
-//   agree) and its piston disc lies at the run's piston height of that frame.
+//   intervals are equal); a restart from a checkpoint continues them, and the frames,
+//   into those of the uninterrupted run byte for byte. Each frame is VTK XML PolyData
+//   (.vtp, binary arrays) whose counts agree; a grain frame carries every field with its
+//   components (diameter twice the radius, a grain without contact has no horizontal
+//   force), a geometry frame its piston disc at the run's piston height of that frame.
+//   A run with frames is the run without them (snapshots only read the state).
+//   (tests/dem/test_paraview.py opens the same collections with ParaView itself.)
 // - One time origin (the start of the run): the rows of discharged.csv fall at the mass
 //   drops of series.csv, whose discharged mass equals the sum of the logged masses.
 // - Progress lines on a stderr that is not a terminal, a bulk density that is reported as
@@ -18,6 +22,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -113,73 +119,158 @@ std::vector<pvd_frame> parse_pvd(const fs::path& p) {
     return frames;
 }
 
-// A legacy VTK PolyData geometry file: counts consistent; returns the z of the piston
-// polygon's points (part 3), or nothing.
-std::vector<double> check_geometry(const fs::path& p) {
-    std::ifstream f(p);
-    std::string line;
-    std::getline(f, line);
-    CHECK(line == "# vtk DataFile Version 3.0");
-    std::getline(f, line);
-    std::getline(f, line);
-    CHECK(line == "ASCII");
-    std::getline(f, line);
-    CHECK(line == "DATASET POLYDATA");
-    std::string word, type;
-    std::size_t n_points = 0, n_cells = 0, size = 0;
-    f >> word >> n_points >> type;
-    REQUIRE(word == "POINTS");
-    std::vector<std::array<double, 3>> pts(n_points);
-    for (auto& q : pts) f >> q[0] >> q[1] >> q[2];
-    f >> word >> n_cells >> size;
-    REQUIRE(word == "POLYGONS");
-    std::vector<std::vector<std::size_t>> cells(n_cells);
-    std::size_t entries = 0;
-    for (auto& c : cells) {
-        std::size_t k = 0;
-        f >> k;
-        c.resize(k);
-        for (auto& i : c) {
-            f >> i;
-            CHECK(i < n_points);
-        }
-        entries += k + 1;
+// A VTK XML PolyData file (.vtp) as grandis writes it: the counts of its Piece, the
+// TimeValue, and each binary DataArray decoded (base64 of a UInt64 byte count and the
+// little-endian values), by name.
+struct vtp_array {
+    std::string type;
+    int components{1};
+    std::string bytes;
+    template <class T>
+    [[nodiscard]] std::vector<T> values() const {
+        REQUIRE(bytes.size() % sizeof(T) == 0);
+        std::vector<T> v(bytes.size() / sizeof(T));
+        if (!v.empty()) std::memcpy(v.data(), bytes.data(), bytes.size());
+        return v;
     }
-    CHECK(entries == size);
-    std::size_t n_data = 0;
-    f >> word >> n_data;
-    CHECK(word == "CELL_DATA");
-    CHECK(n_data == n_cells);
-    std::getline(f, line);
-    std::getline(f, line);
-    CHECK(line == "SCALARS part int 1");
-    std::getline(f, line);
-    std::vector<int> part(n_cells);
-    for (auto& q : part) f >> q;
-    REQUIRE(static_cast<bool>(f));
-    f >> word;
-    CHECK(f.eof()); // nothing after the data
+};
+struct vtp_file {
+    std::size_t points{0}, verts{0}, polys{0};
+    double time{0};
+    std::map<std::string, vtp_array> arrays;
+};
+
+std::string base64_decode(const std::string& text) {
+    std::string out;
+    unsigned buffer = 0;
+    int bits = 0;
+    for (char ch : text) {
+        int v = -1;
+        if (ch >= 'A' && ch <= 'Z') v = ch - 'A';
+        else if (ch >= 'a' && ch <= 'z') v = ch - 'a' + 26;
+        else if (ch >= '0' && ch <= '9') v = ch - '0' + 52;
+        else if (ch == '+') v = 62;
+        else if (ch == '/') v = 63;
+        else if (ch == '=') break;
+        REQUIRE(v >= 0);
+        buffer = (buffer << 6) | static_cast<unsigned>(v);
+        bits += 6;
+        if (bits >= 8) {
+            bits -= 8;
+            out += static_cast<char>((buffer >> bits) & 0xff);
+        }
+    }
+    return out;
+}
+
+vtp_file read_vtp(const fs::path& p) {
+    const std::string text = slurp(p);
+    REQUIRE(text.rfind("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+                       "header_type=\"UInt64\">\n  <PolyData>\n",
+                       0) == 0);
+    REQUIRE(text.ends_with("    </Piece>\n  </PolyData>\n</VTKFile>\n"));
+    vtp_file v;
+    std::smatch m;
+    static const std::regex piece(R"re(<Piece NumberOfPoints="(\d+)" NumberOfVerts="(\d+)" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="(\d+)">)re");
+    REQUIRE(std::regex_search(text, m, piece));
+    v.points = std::stoul(m[1].str());
+    v.verts = std::stoul(m[2].str());
+    v.polys = std::stoul(m[3].str());
+    static const std::regex time(R"re(<DataArray type="Float64" Name="TimeValue" NumberOfTuples="1" format="ascii">([^<]+)</DataArray>)re");
+    REQUIRE(std::regex_search(text, m, time));
+    v.time = std::stod(m[1].str());
+    static const std::regex array(R"re(<DataArray type="(\w+)" Name="(\w+)"(?: NumberOfComponents="(\d+)")? format="binary">([^<]*)</DataArray>)re");
+    std::size_t elements = 0;
+    for (auto pos = text.find("<DataArray"); pos != std::string::npos; pos = text.find("<DataArray", pos + 1)) ++elements;
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), array); it != std::sregex_iterator(); ++it) {
+        const auto& a = *it;
+        const std::string raw = base64_decode(a[4].str());
+        REQUIRE(raw.size() >= 8);
+        std::uint64_t bytes = 0;
+        std::memcpy(&bytes, raw.data(), 8);
+        CHECK(bytes == raw.size() - 8); // the header counts the bytes that follow
+        CHECK(v.arrays.count(a[2].str()) == 0);
+        v.arrays[a[2].str()] = {a[1].str(), a[3].matched ? std::stoi(a[3].str()) : 1, raw.substr(8)};
+    }
+    CHECK(v.arrays.size() + 1 == elements); // every array matched, besides TimeValue
+    return v;
+}
+
+// A geometry frame: counts consistent; returns the z of the piston polygon's points
+// (part 3), or nothing.
+std::vector<double> check_geometry(const fs::path& p) {
+    const vtp_file g = read_vtp(p);
+    REQUIRE(g.arrays.count("Points") == 1);
+    REQUIRE(g.arrays.count("part") == 1);
+    CHECK(g.verts == 0);
+    const auto pts = g.arrays.at("Points").values<double>();
+    CHECK(g.arrays.at("Points").components == 3);
+    REQUIRE(pts.size() == 3 * g.points);
+    const auto connectivity = g.arrays.at("connectivity").values<std::int64_t>();
+    const auto offsets = g.arrays.at("offsets").values<std::int64_t>();
+    const auto part = g.arrays.at("part").values<std::int32_t>();
+    CHECK(g.arrays.at("part").type == "Int32");
+    REQUIRE(offsets.size() == g.polys);
+    REQUIRE(part.size() == g.polys);
+    REQUIRE(!offsets.empty());
+    CHECK(offsets.back() == static_cast<std::int64_t>(connectivity.size()));
+    for (auto i : connectivity) CHECK((i >= 0 && i < static_cast<std::int64_t>(g.points)));
     int walls = 0, bases = 0;
     std::vector<double> piston_z;
-    for (std::size_t c = 0; c < n_cells; ++c) {
+    std::int64_t begin = 0;
+    for (std::size_t c = 0; c < g.polys; ++c) {
+        CHECK(offsets[c] > begin);
         walls += part[c] == 0;
         bases += part[c] == 1;
+        if (part[c] == 0 || part[c] == 1) CHECK(offsets[c] - begin == 4);
         if (part[c] == 3)
-            for (auto i : cells[c]) piston_z.push_back(pts[i][2]);
+            for (auto k = begin; k < offsets[c]; ++k) piston_z.push_back(pts[3 * static_cast<std::size_t>(connectivity[static_cast<std::size_t>(k)]) + 2]);
+        begin = offsets[c];
     }
-    CHECK(walls > 0);
+    CHECK(walls == 48);
     CHECK(bases == walls);
     return piston_z;
 }
 
-// The frame times of the grain files (their header line "grandis dem t=...").
-double vtk_time(const fs::path& p) {
-    std::ifstream f(p);
-    std::string line;
-    std::getline(f, line);
-    std::getline(f, line);
-    REQUIRE(line.rfind("grandis dem t=", 0) == 0);
-    return std::stod(line.substr(14));
+// A grain frame: every field with its components and one value per grain; returns its time.
+double check_grains(const fs::path& p) {
+    const vtp_file f = read_vtp(p);
+    const std::size_t n = f.points;
+    CHECK(f.verts == n);
+    CHECK(f.polys == 0);
+    const std::pair<const char*, int> fields[] = {{"id", 1}, {"radius", 1}, {"diameter", 1}, {"mass", 1}, {"velocity", 3},
+                                                  {"angular_velocity", 3}, {"force", 3}, {"torque", 3},
+                                                  {"contact_count", 1}, {"wall_contact_count", 1}, {"Points", 3}};
+    for (const auto& [name, components] : fields) {
+        INFO(p.filename().string() << " " << name);
+        REQUIRE(f.arrays.count(name) == 1);
+        const auto& a = f.arrays.at(name);
+        CHECK(a.components == components);
+        const std::size_t size = a.type == "Float64" ? 8 : 4;
+        CHECK(a.bytes.size() == n * static_cast<std::size_t>(components) * size);
+    }
+    CHECK(f.arrays.at("id").type == "UInt32");
+    CHECK(f.arrays.at("contact_count").type == "Int32");
+    const auto radius = f.arrays.at("radius").values<double>(), diameter = f.arrays.at("diameter").values<double>();
+    const auto force = f.arrays.at("force").values<double>();
+    const auto pairs = f.arrays.at("contact_count").values<std::int32_t>();
+    const auto walls = f.arrays.at("wall_contact_count").values<std::int32_t>();
+    const auto connectivity = f.arrays.at("connectivity").values<std::int64_t>();
+    const auto offsets = f.arrays.at("offsets").values<std::int64_t>();
+    REQUIRE(connectivity.size() == n);
+    REQUIRE(offsets.size() == n);
+    long long pair_ends = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        CHECK(connectivity[i] == static_cast<std::int64_t>(i));
+        CHECK(offsets[i] == static_cast<std::int64_t>(i + 1));
+        CHECK(diameter[i] == 2 * radius[i]);
+        CHECK((pairs[i] >= 0 && walls[i] >= 0 && walls[i] <= 3));
+        pair_ends += pairs[i];
+        // No contact: gravity alone, no horizontal force.
+        if (pairs[i] == 0 && walls[i] == 0) CHECK((force[3 * i] == 0 && force[3 * i + 1] == 0));
+    }
+    CHECK(pair_ends % 2 == 0); // each pair counted at both grains
+    return f.time;
 }
 
 }  // namespace
@@ -207,7 +298,9 @@ TEST_CASE("the VTK snapshots form collections ParaView opens in one step, with t
             CHECK(walls[k].t == grains[k].t);
             // The frames and the samples share the interval: frame k is row k.
             CHECK(grains[k].t == rel(t[k]).epsilon(1e-9));
-            CHECK(vtk_time(out / grains[k].file) == rel(grains[k].t).epsilon(1e-5));
+            CHECK(grains[k].file.ends_with(".vtp"));
+            CHECK(check_grains(out / grains[k].file) == grains[k].t); // both with 17 digits
+            CHECK(read_vtp(out / walls[k].file).time == walls[k].t);
             const auto disc = check_geometry(out / walls[k].file);
             if (pz[k] == 0) {
                 CHECK(disc.empty());
@@ -229,10 +322,37 @@ TEST_CASE("a restart continues the collections into those of the uninterrupted r
     silo_simulation(c).run();
     const std::string whole = slurp(out / "dem.pvd"), whole_walls = slurp(out / "geometry.pvd");
     REQUIRE(fs::exists(out / "checkpoint.bin"));
+    std::map<std::string, std::string> frames;
+    for (const auto& e : fs::directory_iterator(out))
+        if (e.path().extension() == ".vtp") frames[e.path().filename().string()] = slurp(e.path());
+    REQUIRE(frames.size() >= 10);
     silo_simulation::restart((out / "checkpoint.bin").string(), c).run();
     CHECK(slurp(out / "dem.pvd") == whole);
     CHECK(slurp(out / "geometry.pvd") == whole_walls);
     CHECK(!fs::exists(out / "dem.pvd.tmp"));
+    for (const auto& [name, bytes] : frames) {
+        INFO(name);
+        CHECK(slurp(out / name) == bytes);
+    }
+}
+
+TEST_CASE("a run with frames is the run without them: snapshots only read the state") {
+    const fs::path with = fs::temp_directory_path() / "grandis_dem_frames_with";
+    const fs::path without = fs::temp_directory_path() / "grandis_dem_frames_without";
+    fs::remove_all(with);
+    fs::remove_all(without);
+    silo_config a = small(120, 0.01, with.string());
+    a.vtk_every = 0.002; // a frame every 400 steps
+    silo_config b = small(120, 0.01, without.string());
+    b.vtk_every = 0;
+    silo_simulation(a).run();
+    silo_simulation(b).run();
+    REQUIRE(fs::exists(with / "dem_000010.vtp"));
+    CHECK(!fs::exists(without / "dem.pvd"));
+    for (const char* name : {"series.csv", "wall_profile.csv", "discharged.csv"}) {
+        INFO(name);
+        CHECK(slurp(with / name) == slurp(without / name));
+    }
 }
 
 TEST_CASE("series.csv, discharged.csv and the summary share the start of the run as time origin") {

@@ -1,6 +1,6 @@
 #pragma once
-// Files of the DEM kernel, written by hand (no VTK or HDF5 dependency): VTK legacy
-// PolyData snapshots for ParaView, and a binary checkpoint of the whole system state
+// Files of the DEM kernel, written by hand (no VTK or HDF5 dependency): VTK XML
+// PolyData snapshots of the grains for ParaView (vtk_series.hpp writes the format), and a binary checkpoint of the whole system state
 // (particles, neighbour list with contact histories, walls, piston), so that a restart
 // continues the very same trajectory. A checkpoint carries a format version, a layout
 // fingerprint and a checksum, is written atomically, and is validated field by field
@@ -28,29 +28,135 @@
 #include <grandis/core/error.hpp>
 #include <grandis/core/files.hpp>
 #include <grandis/dem/system.hpp>
+#include <grandis/dem/vtk_series.hpp>
 
 namespace grandis::dem {
 
-/// Writes the grains as VTK legacy ASCII PolyData: points, radius, velocity, id.
-/// A failed write is an io_error naming the file.
-inline void write_vtk(const particle_system& s, const std::string& path) {
-    errno = 0;
-    std::ofstream f(path);
-    if (!f) throw io_error("cannot write VTK snapshot " + path + ": " + io_reason(errno), path);
-    f.precision(9);
+/// The contacts of each grain in the current state, counted as the force evaluation
+/// finds them (particle_system::pair_forces, wall_forces): a pair touches when
+/// |x_i - x_j|^2 < (r_i + r_j)^2; a wall when its overlap is positive (the side wall,
+/// the base plane or the plug, the orifice's rim edge, the piston's face). Found from
+/// the positions alone with a cell grid of its own: the system is only read, so a
+/// snapshot leaves the trajectory as it is.
+struct grain_contacts {
+    /// grain-grain contacts of grain i (LIGGGHTS' compute contact/atom), in the system's order
+    std::vector<std::int32_t> pairs;
+    /// wall contacts of grain i: side wall, base (plane, plug or rim edge), piston (0 to 3)
+    std::vector<std::int32_t> walls;
+};
+
+/// Counts every grain's pair and wall contacts (see grain_contacts).
+[[nodiscard]] inline grain_contacts count_contacts(const particle_system& s) {
     const std::size_t n = s.size();
-    f << "# vtk DataFile Version 3.0\ngrandis dem t=" << s.time << "\nASCII\nDATASET POLYDATA\nPOINTS " << n
-      << " double\n";
-    for (std::size_t i = 0; i < n; ++i) f << s.x[i] << ' ' << s.y[i] << ' ' << s.z[i] << '\n';
-    f << "VERTICES " << n << ' ' << 2 * n << '\n';
-    for (std::size_t i = 0; i < n; ++i) f << "1 " << i << '\n';
-    f << "POINT_DATA " << n << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
-    for (std::size_t i = 0; i < n; ++i) f << s.radius[i] << '\n';
-    f << "SCALARS id unsigned_int 1\nLOOKUP_TABLE default\n";
-    for (std::size_t i = 0; i < n; ++i) f << s.id[i] << '\n';
-    f << "VECTORS velocity double\n";
-    for (std::size_t i = 0; i < n; ++i) f << s.vx[i] << ' ' << s.vy[i] << ' ' << s.vz[i] << '\n';
-    close_output(f, path);
+    grain_contacts c{std::vector<std::int32_t>(n, 0), std::vector<std::int32_t>(n, 0)};
+    if (n == 0) return c;
+    // Cells of edge 2 r_max: a grain's partners lie in its own cell or the 26 around it.
+    double rmax = 0, lo[3] = {s.x[0], s.y[0], s.z[0]};
+    for (std::size_t i = 0; i < n; ++i) {
+        rmax = std::max(rmax, s.radius[i]);
+        lo[0] = std::min(lo[0], s.x[i]);
+        lo[1] = std::min(lo[1], s.y[i]);
+        lo[2] = std::min(lo[2], s.z[i]);
+    }
+    const double edge = 2 * rmax;
+    auto cell = [&](std::size_t i, int axis) {
+        const double v = axis == 0 ? s.x[i] : axis == 1 ? s.y[i] : s.z[i];
+        return static_cast<std::int64_t>(std::floor((v - lo[axis]) / edge));
+    };
+    using key = std::array<std::int64_t, 3>;
+    std::vector<std::pair<key, std::uint32_t>> sorted(n);
+    for (std::size_t i = 0; i < n; ++i) sorted[i] = {{cell(i, 0), cell(i, 1), cell(i, 2)}, static_cast<std::uint32_t>(i)};
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t i = 0; i < n; ++i) {
+        const key k = {cell(i, 0), cell(i, 1), cell(i, 2)};
+        for (std::int64_t dx = -1; dx <= 1; ++dx)
+            for (std::int64_t dy = -1; dy <= 1; ++dy)
+                for (std::int64_t dz = -1; dz <= 1; ++dz) {
+                    const key q = {k[0] + dx, k[1] + dy, k[2] + dz};
+                    auto it = std::lower_bound(sorted.begin(), sorted.end(), std::pair<key, std::uint32_t>{q, 0});
+                    for (; it != sorted.end() && it->first == q; ++it) {
+                        const std::size_t j = it->second;
+                        if (j <= i) continue; // each pair once
+                        const double ex = s.x[i] - s.x[j], ey = s.y[i] - s.y[j], ez = s.z[i] - s.z[j];
+                        const double rs = s.radius[i] + s.radius[j];
+                        if (ex * ex + ey * ey + ez * ez < rs * rs) {
+                            ++c.pairs[i];
+                            ++c.pairs[j];
+                        }
+                    }
+                }
+    }
+    const wall_setup& w = s.walls;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double ri = s.radius[i], xi = s.x[i], yi = s.y[i], zi = s.z[i];
+        const double r2xy = xi * xi + yi * yi, rxy = std::sqrt(r2xy);
+        int k = 0;
+        const double inner = w.silo_radius - ri; // the kernel's test, far from the wall first
+        if (w.side && !(inner > 0 && r2xy < inner * inner) && rxy > 0 && ri - (w.silo_radius - rxy) > 0) ++k;
+        if (w.base && zi < ri) {
+            if (w.plugged || rxy >= w.orifice_radius) {
+                if (std::abs(zi) < ri && (zi > 0 || !w.plugged) && rxy <= w.silo_radius + ri) ++k;
+            } else if (rxy > 0) {
+                const double ex = xi - w.orifice_radius * xi / rxy, ey = yi - w.orifice_radius * yi / rxy;
+                if (ex * ex + ey * ey + zi * zi < ri * ri) ++k;
+            }
+        }
+        if (w.piston && ri - (s.piston_z - zi) > 0) ++k;
+        c.walls[i] = k;
+    }
+    return c;
+}
+
+/// Writes the grains as VTK XML PolyData (.vtp): one point and one vertex per grain,
+/// with the point data (SI units; the state after the last step, as LAMMPS' dump custom
+/// gives it) id (UInt32), radius, diameter (m), mass (kg), velocity (m/s),
+/// angular_velocity (rad/s), force (N: the total force, contacts and gravity), torque
+/// (N m), contact_count (grain-grain contacts) and wall_contact_count (count_contacts),
+/// and the field data TimeValue (s). Written as PATH.tmp and renamed over PATH once
+/// complete: a failed write removes PATH.tmp, keeps the previous PATH and is an io_error
+/// naming PATH.
+inline void write_vtp(const particle_system& s, const std::string& path) {
+    const std::size_t n = s.size();
+    const grain_contacts contacts = count_contacts(s);
+    auto vec3 = [n](const grain_array<double>& a, const grain_array<double>& b, const grain_array<double>& c) {
+        std::vector<double> v(3 * n);
+        for (std::size_t i = 0; i < n; ++i) {
+            v[3 * i] = a[i];
+            v[3 * i + 1] = b[i];
+            v[3 * i + 2] = c[i];
+        }
+        return v;
+    };
+    std::vector<double> diameter(n);
+    for (std::size_t i = 0; i < n; ++i) diameter[i] = 2 * s.radius[i];
+    std::vector<std::int64_t> connectivity(n), offsets(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        connectivity[i] = static_cast<std::int64_t>(i);
+        offsets[i] = static_cast<std::int64_t>(i + 1);
+    }
+    atomic_output f(path);
+    vtk_xml::begin_polydata(f, s.time);
+    f << "    <Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n
+      << "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+         "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
+    vtk_xml::data_array(f, "id", 1, s.id.vec());
+    vtk_xml::data_array(f, "radius", 1, s.radius.vec());
+    vtk_xml::data_array(f, "diameter", 1, diameter);
+    vtk_xml::data_array(f, "mass", 1, s.mass.vec());
+    vtk_xml::data_array(f, "velocity", 3, vec3(s.vx, s.vy, s.vz));
+    vtk_xml::data_array(f, "angular_velocity", 3, vec3(s.wx, s.wy, s.wz));
+    vtk_xml::data_array(f, "force", 3, vec3(s.fx, s.fy, s.fz));
+    vtk_xml::data_array(f, "torque", 3, vec3(s.tx, s.ty, s.tz));
+    vtk_xml::data_array(f, "contact_count", 1, contacts.pairs);
+    vtk_xml::data_array(f, "wall_contact_count", 1, contacts.walls);
+    f << "      </PointData>\n      <Points>\n";
+    vtk_xml::data_array(f, "Points", 3, vec3(s.x, s.y, s.z));
+    f << "      </Points>\n      <Verts>\n";
+    vtk_xml::data_array(f, "connectivity", 1, connectivity);
+    vtk_xml::data_array(f, "offsets", 1, offsets);
+    f << "      </Verts>\n";
+    vtk_xml::end_polydata(f);
+    f.commit();
 }
 
 /// A checkpoint that cannot be used (unreadable, truncated, corrupt, from another build,

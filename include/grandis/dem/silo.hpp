@@ -1172,16 +1172,17 @@ private:
         acc_steps_ = 0;
     }
 
-    // The grains and the walls of this instant, each listed in its .pvd collection.
+    // The grains and the walls of this instant (VTK XML PolyData), each listed in its .pvd
+    // collection. Reads the state only: a run with frames is the run without them.
     void snapshot() {
         if (cfg.out_dir.empty()) return;
         char grains[64], walls[64];
-        std::snprintf(grains, sizeof grains, "dem_%06d.vtk", vtk_count_);
-        std::snprintf(walls, sizeof walls, "geometry_%06d.vtk", vtk_count_);
+        std::snprintf(grains, sizeof grains, "dem_%06d.vtp", vtk_count_);
+        std::snprintf(walls, sizeof walls, "geometry_%06d.vtp", vtk_count_);
         ++vtk_count_;
-        write_vtk(sys, cfg.out_dir + "/" + grains);
+        write_vtp(sys, cfg.out_dir + "/" + grains);
         const auto& w = sys.walls;
-        write_geometry_vtk({w.silo_radius, top_of_fill_, w.orifice_radius, w.plugged, w.piston, sys.piston_z,
+        write_geometry_vtp({w.silo_radius, top_of_fill_, w.orifice_radius, w.plugged, w.piston, sys.piston_z,
                             w.piston_radius},
                            cfg.out_dir + "/" + walls, sys.time);
         pvd_grains_.add(sys.time, grains);
