@@ -8,6 +8,14 @@ if(TARGET grandis::dynamics)
     target_link_libraries(fig2_discharge PRIVATE grandis::dynamics grandis_project_options grandis_program_support)
 endif()
 
+# Run only by the slow test test_examples: left out of a build without the slow tests.
+if(DEFINED GRANDIS_BUILD_SLOW_TESTS AND NOT GRANDIS_BUILD_SLOW_TESTS)
+    set_target_properties(scaling_laws PROPERTIES EXCLUDE_FROM_ALL TRUE)
+    if(TARGET fig2_discharge)
+        set_target_properties(fig2_discharge PROPERTIES EXCLUDE_FROM_ALL TRUE)
+    endif()
+endif()
+
 # The code shown in README.md and docs/guide.md (built and run by CTest).
 add_subdirectory(snippets)
 

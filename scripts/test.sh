@@ -21,9 +21,13 @@ echo "== sanitizer build (address, undefined)"
 # instrumented tests at -O1 -g1 costs 55 % of -O2 -g's CPU time, which keeps the whole
 # script within its 30 minutes on 2 cores.
 cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-      -DGRANDIS_WARNINGS_AS_ERRORS=ON -DGRANDIS_SANITIZE=ON -DGRANDIS_BUILD_BENCHMARKS=OFF -DGRANDIS_PYTHON=OFF
+      -DGRANDIS_WARNINGS_AS_ERRORS=ON -DGRANDIS_SANITIZE=ON -DGRANDIS_BUILD_BENCHMARKS=OFF -DGRANDIS_PYTHON=OFF \
+      -DGRANDIS_BUILD_SLOW_TESTS=OFF
 cmake --build build/sanitize -j"$jobs"
+# The fast suite (ctest -L fast: every part of the library, the DEM, its files and the CLI)
+# under the sanitizers; the slow tests (sweeps of thousands of scenes, long DEM runs, the
+# packages) ran above in the release build.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build/sanitize --output-on-failure -j"$jobs" -LE package
+    ctest --test-dir build/sanitize --output-on-failure -j"$jobs" -L fast -LE package
 
 echo "== all tests passed in $(( $(date +%s) - start )) s"

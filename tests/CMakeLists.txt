@@ -10,6 +10,10 @@
 # A test added with grandis_add_test() is fast unless its name is in this list; tests added
 # with add_test() set their label beside it.
 set(GRANDIS_SLOW_TESTS test_dynamics_sweep test_examples test_dem_settled test_dem_outputs test_dem_study)
+# GRANDIS_BUILD_SLOW_TESTS=OFF leaves the slow test programs out of the default build and
+# disables their tests (ctest lists them as "Not Run (Disabled)"): scripts/test.sh's
+# sanitizer pass runs the fast suite only, the release pass before it runs everything.
+option(GRANDIS_BUILD_SLOW_TESTS "Build and run the tests labelled slow" ON)
 
 function(grandis_add_test name)
     cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -22,6 +26,10 @@ function(grandis_add_test name)
     endif()
     if(name IN_LIST GRANDIS_SLOW_TESTS)
         list(APPEND ARG_LABELS slow)
+        if(NOT GRANDIS_BUILD_SLOW_TESTS)
+            set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+            set_tests_properties(${name} PROPERTIES DISABLED TRUE)
+        endif()
     else()
         list(APPEND ARG_LABELS fast)
     endif()
