@@ -30,7 +30,7 @@ if [ ! -d "$work/base/apps" ]; then
 fi
 targets=(bench_closed_form bench_dynamics_work_precision)
 for side in base new; do
-    cmake -S "$work/$side" -B "$work/$side/build" -DCMAKE_BUILD_TYPE=Release -DGRANDIS_PYTHON=OFF > "$work/$side.cmake.log"
+    cmake -S "$work/$side" -B "$work/$side/build" -DCMAKE_BUILD_TYPE=Release -DGRANDIS_BUILD_BENCHMARKS=ON -DGRANDIS_PYTHON=OFF > "$work/$side.cmake.log"
     cmake --build "$work/$side/build" --target "${targets[@]}" -j"$(nproc)" > "$work/$side.build.log"
 done
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"

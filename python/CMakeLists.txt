@@ -44,7 +44,7 @@ if(TARGET grandis_project_options)
     target_link_libraries(grandis_python PRIVATE grandis_project_options)
 endif()
 
-if(GRANDIS_BUILD_PROGRAMS)
+if(GRANDIS_BUILD_TESTS)
     # The suite (python -m unittest) with the module on PYTHONPATH and the grandis program
     # it compares against in GRANDIS_CLI; the guide's example script runs in it too.
     add_test(NAME python_grandis

@@ -3,8 +3,10 @@
 function(grandis_add_snippet name)
     add_executable(snippet_${name} ${name}.cpp)
     target_link_libraries(snippet_${name} PRIVATE grandis_project_options ${ARGN})
-    add_test(NAME snippet_${name} COMMAND snippet_${name})
-    set_tests_properties(snippet_${name} PROPERTIES LABELS "snippet;fast" TIMEOUT 120)
+    if(GRANDIS_BUILD_TESTS)
+        add_test(NAME snippet_${name} COMMAND snippet_${name})
+        set_tests_properties(snippet_${name} PROPERTIES LABELS "snippet;fast" TIMEOUT 120)
+    endif()
 endfunction()
 
 grandis_add_snippet(closed_forms grandis::grandis)
@@ -20,6 +22,9 @@ endif()
 grandis_add_snippet(dem_silo grandis::dem)
 
 # The documents show exactly these files (```cpp blocks tagged with the file's path).
+if(NOT GRANDIS_BUILD_TESTS)
+    return()
+endif()
 add_test(NAME doc_snippets COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_snippets.cmake)
 set_tests_properties(doc_snippets PROPERTIES LABELS "snippet;fast")
