@@ -4,7 +4,9 @@
 #    guide's minimal consumer (examples/consumer/CMakeLists.txt);
 #  - with SUNDIALS (OpenMP) hidden from the consumer: COMPONENTS dynamics (dem) must fail
 #    with a message that names SUNDIALS (OpenMP);
-#  - through pkg-config: `pkg-config --cflags grandis` compiles the closed-form consumer;
+#  - through pkg-config: `-std=c++20 $(pkg-config --cflags grandis)` compiles the closed-form
+#    consumer (Eigen's flags through Requires: eigen3, no -std of its own), grandis-dynamics
+#    and grandis-dem compile and link the discharge and DEM snippets;
 #  - as add_subdirectory with GRANDIS_INSTALL=OFF: the parent's install holds nothing of grandis.
 file(REMOVE_RECURSE ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)
@@ -92,17 +94,41 @@ if(PKG_CONFIG_EXECUTABLE)
         endif()
     endforeach()
     file(REAL_PATH "${prefix}/include" prefix_include)
-    if(NOT rc EQUAL 0 OR NOT cflags MATCHES "-std=c\\+\\+20" OR NOT grandis_include STREQUAL prefix_include)
-        message(FATAL_ERROR "pkg-config --cflags grandis: '${cflags}' (${rc}) ${err}: wants -std=c++20 and -I${prefix_include}")
+    if(NOT rc EQUAL 0 OR cflags MATCHES "-std=" OR NOT cflags MATCHES "-I[^ ]*eigen3" OR NOT grandis_include STREQUAL prefix_include)
+        message(FATAL_ERROR "pkg-config --cflags grandis: '${cflags}' (${rc}) ${err}: wants -I${prefix_include} and "
+                            "Eigen's -I (Requires: eigen3), and no -std (the consumer picks C++20 or later)")
     endif()
     execute_process(COMMAND ${PKG_CONFIG_EXECUTABLE} --modversion grandis OUTPUT_VARIABLE pc_version
         OUTPUT_STRIP_TRAILING_WHITESPACE)
     if(NOT pc_version STREQUAL GRANDIS_VERSION)
         message(FATAL_ERROR "pkg-config --modversion grandis: '${pc_version}', the project's version is ${GRANDIS_VERSION}")
     endif()
-    run(${CMAKE_CXX_COMPILER} ${cflags_list} ${consumer_src}/main.cpp -o ${WORK_DIR}/consumer-pkgconfig)
+    execute_process(COMMAND ${PKG_CONFIG_EXECUTABLE} --variable=cxx_standard grandis OUTPUT_VARIABLE pc_std
+        OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(NOT pc_std STREQUAL "20")
+        message(FATAL_ERROR "pkg-config --variable=cxx_standard grandis: '${pc_std}', expected 20")
+    endif()
+    run(${CMAKE_CXX_COMPILER} -std=c++20 ${cflags_list} ${consumer_src}/main.cpp -o ${WORK_DIR}/consumer-pkgconfig)
     run(${WORK_DIR}/consumer-pkgconfig)
     message(STATUS "consumer via pkg-config (${cflags}): ok")
+    # the parts: the discharge snippet (CVODE) runs; the DEM snippet (OpenMP) compiles and links
+    foreach(case "grandis-dynamics;discharge;run" "grandis-dem;dem_silo;link")
+        list(GET case 0 pc)
+        list(GET case 1 snippet)
+        list(GET case 2 what)
+        execute_process(COMMAND ${PKG_CONFIG_EXECUTABLE} --cflags --libs ${pc} RESULT_VARIABLE rc
+            OUTPUT_VARIABLE flags ERROR_VARIABLE err OUTPUT_STRIP_TRAILING_WHITESPACE)
+        if(NOT rc EQUAL 0)
+            message(FATAL_ERROR "pkg-config --cflags --libs ${pc}: (${rc}) ${err}")
+        endif()
+        separate_arguments(flags_list UNIX_COMMAND "${flags}")
+        run(${CMAKE_CXX_COMPILER} -std=c++20 ${GRANDIS_SOURCE_DIR}/examples/snippets/${snippet}.cpp ${flags_list}
+            -o ${WORK_DIR}/consumer-${pc})
+        if(what STREQUAL "run")
+            run(${WORK_DIR}/consumer-${pc})
+        endif()
+        message(STATUS "consumer via pkg-config ${pc} (${flags}): ok")
+    endforeach()
 else()
     message(FATAL_ERROR "pkg-config not found (Debian: pkg-config)")
 endif()
