@@ -306,33 +306,9 @@ std::string scene_key(dem::silo_config c) {
 
 
 
-// Writes `text` to `path` atomically: a temporary file, fsync, rename, fsync of the folder.
-// A failure removes the temporary and is an io_error naming the file.
-void write_atomic(const fs::path& path, const std::string& text) {
-    const std::string tmp = path.string() + ".tmp";
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) throw io_error("cannot write " + tmp + ": " + io_reason(errno), path.string());
-    const char* p = text.data();
-    std::size_t n = text.size();
-    bool ok = true;
-    errno = 0;
-    while (n > 0 && ok) {
-        const ssize_t w = ::write(fd, p, n);
-        if (w < 0 && errno == EINTR) continue;
-        ok = w > 0;
-        if (ok) { p += w; n -= static_cast<std::size_t>(w); }
-    }
-    ok = ok && ::fsync(fd) == 0;
-    int err = errno;
-    if (::close(fd) != 0 && ok) { ok = false; err = errno; }
-    if (ok && std::rename(tmp.c_str(), path.c_str()) != 0) { ok = false; err = errno; }
-    if (!ok) {
-        std::remove(tmp.c_str());
-        throw io_error("cannot write " + path.string() + ": " + io_reason(err), path.string());
-    }
-    const int dfd = ::open(path.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (dfd >= 0) { ::fsync(dfd); ::close(dfd); }
-}
+// Writes `text` to `path` atomically and durably (core/files.hpp); a failure is an
+// io_error naming the file.
+void write_atomic(const fs::path& path, const std::string& text) { write_durably(path.string(), {text}); }
 
 
 

@@ -1,14 +1,22 @@
 #pragma once
 // Files written so that a failure is never silent: every stream is checked when it is
 // closed (io_error naming the file and the system's reason), and a file that must be
-// whole or absent is written under a temporary name and renamed once complete.
+// whole or absent is written under a temporary name and renamed once complete:
+// atomic_output streams such a file; write_durably writes bytes held in memory and
+// also flushes them to the disk (fsync) before and after the rename, for the files a
+// long run resumes from (checkpoints, a study's finished points).
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <initializer_list>
 #include <string>
+#include <string_view>
 #include <utility>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <grandis/core/error.hpp>
 
@@ -101,5 +109,54 @@ private:
     std::string path_, tmp_;
     bool committed_{false};
 };
+
+/// Writes the concatenation of `parts` to `path` atomically and durably: PATH.tmp is
+/// written, flushed to the disk (fsync), closed and renamed over PATH, then the folder's
+/// entry is flushed. PATH holds either the complete new bytes or what it held before,
+/// also after a power loss. A failed open, write, fsync, close or rename removes PATH.tmp
+/// and is an io_error "cannot write <what>PATH: reason" (`what`: e.g. "checkpoint ").
+inline void write_durably(const std::string& path, std::initializer_list<std::string_view> parts,
+                          std::string_view what = {}) {
+    const std::string tmp = path + ".tmp";
+    const std::string name = std::string(what) + path;
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw io_error("cannot write " + std::string(what) + tmp + ": " + io_reason(errno), path);
+    auto write_all = [fd](std::string_view bytes) {
+        const char* c = bytes.data();
+        std::size_t n = bytes.size();
+        while (n > 0) {
+            const ssize_t w = ::write(fd, c, n);
+            if (w < 0 && errno == EINTR) continue;
+            if (w <= 0) return false;
+            c += w;
+            n -= static_cast<std::size_t>(w);
+        }
+        return true;
+    };
+    errno = 0;
+    bool written = true;
+    for (std::string_view part : parts) written = written && write_all(part);
+    written = written && ::fsync(fd) == 0;
+    int err = errno;
+    const bool closed = ::close(fd) == 0; // a deferred write error shows here
+    if (written && !closed) err = errno;
+    bool ok = written && closed;
+    if (ok && std::rename(tmp.c_str(), path.c_str()) != 0) {
+        ok = false;
+        err = errno;
+    }
+    if (!ok) {
+        std::remove(tmp.c_str());
+        throw io_error("cannot write " + name + ": " + io_reason(err), path);
+    }
+    // The rename itself reaches the disk with the folder's entry.
+    const auto slash = path.find_last_of('/');
+    const std::string dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash + 1);
+    const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        ::fsync(dfd);
+        ::close(dfd);
+    }
+}
 
 } // namespace grandis

@@ -274,40 +274,8 @@ public:
         append(checkpoint_format::layout());
         append(static_cast<std::uint64_t>(buf_.size()));
         const std::uint64_t sum = fnv1a64(buf_.data(), buf_.size(), fnv1a64(head.data(), head.size()));
-        const std::string tmp = path + ".tmp";
-        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-        if (fd < 0) throw io_error("cannot write checkpoint " + tmp + ": " + io_reason(errno), path);
-        auto write_all = [&](const void* p, std::size_t n) {
-            const auto* c = static_cast<const char*>(p);
-            while (n > 0) {
-                const ssize_t w = ::write(fd, c, n);
-                if (w < 0 && errno == EINTR) continue;
-                if (w <= 0) return false;
-                c += w;
-                n -= static_cast<std::size_t>(w);
-            }
-            return true;
-        };
-        errno = 0;
-        const bool written = write_all(head.data(), head.size()) && write_all(buf_.data(), buf_.size()) &&
-                             write_all(&sum, sizeof sum) && ::fsync(fd) == 0;
-        int err = errno;
-        const bool closed = ::close(fd) == 0; // a deferred write error shows here
-        if (written && !closed) err = errno;
-        const bool ok = written && closed;
-        if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-            const int e = ok ? errno : err;
-            std::remove(tmp.c_str());
-            throw io_error("cannot write checkpoint " + path + ": " + io_reason(e), path);
-        }
-        // The rename itself reaches the disk with the folder's entry.
-        const auto slash = path.find_last_of('/');
-        const std::string dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash + 1);
-        const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-        if (dfd >= 0) {
-            ::fsync(dfd);
-            ::close(dfd);
-        }
+        write_durably(path, {head, buf_, std::string_view(reinterpret_cast<const char*>(&sum), sizeof sum)},
+                      "checkpoint ");
     }
 
 private:
