@@ -136,3 +136,10 @@ else()
     set_tests_properties(dem_paraview PROPERTIES WILL_FAIL TRUE)
 endif()
 set_tests_properties(dem_paraview PROPERTIES LABELS "dem;fast" TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
+# `grandis plot RUN_DIR`: the quick-look PNG of a tiny run (gnuplot, which scripts/setup.sh
+# installs), and its refusals of what is not a run.
+grandis_add_test(test_dem_plot SOURCES test_plot.cpp LABELS dem TIMEOUT 300)
+target_compile_definitions(test_dem_plot PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
+add_dependencies(test_dem_plot grandis_cli)
+set_tests_properties(test_dem_plot PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
