@@ -4,11 +4,12 @@
 //   Q(t)   the discharge rate, raw and smoothed, over the discharge;
 //   Q(M)   the smoothed rate against the mass in the silo (the paper's Fig. 2 view);
 //   stresses  the base pressure and the mean side-wall pressure over the whole run;
-//   works  the cumulative works of Eq. (energy-balance) (from the start of the run) over
-//          the discharge: gravity,
+//   works  the works of Eq. (energy-balance) done since the discharge began (the
+//          cumulative works less their values at the first discharging sample): gravity,
 //          piston, outflow and dissipation (absent when the run had no energy tally).
 // The figure is written as FILE.tmp.png and renamed over FILE once gnuplot succeeded.
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -58,9 +59,16 @@ std::string quoted(const std::string& s) {
     return q + "'";
 }
 
-// The 1-based column of every header name of series.csv; usage_error naming the file when
-// it cannot be read or lacks a required column.
-std::map<std::string, int> read_header(const fs::path& series) {
+// The header of series.csv: the 1-based column of every name, and the cumulative works
+// at the first discharging sample (empty when the run never discharged).
+struct series_header {
+    std::map<std::string, int> column;
+    std::map<std::string, std::string> work_at_start;
+};
+
+// Reads the header and finds the discharge's first sample; usage_error naming the file
+// when it cannot be read, lacks a required column or holds no rows.
+series_header read_header(const fs::path& series) {
     std::ifstream f(series);
     if (!f) {
         const int err = errno;
@@ -81,12 +89,33 @@ std::map<std::string, int> read_header(const fs::path& series) {
     std::string row;
     if (!std::getline(f, row))
         throw cli::usage_error("run folder: '" + series.string() + "' has a header but no rows: nothing to plot");
-    return index;
+    series_header h{index, {}};
+    do {
+        std::vector<std::string> cell;
+        std::stringstream cells_of_row(row);
+        for (std::string v; std::getline(cells_of_row, v, ',');) cell.push_back(v);
+        const auto at = [&](const std::string& name) {
+            const auto k = static_cast<std::size_t>(index.at(name) - 1);
+            return k < cell.size() ? cell[k] : std::string("nan");
+        };
+        if (at("phase") == "discharging") {
+            // a work the run did not tally (nan: --no-energy-balance) is left out
+            for (const char* name : work_columns) {
+                if (!index.count(name)) continue;
+                const std::string v = at(name);
+                char* end = nullptr;
+                const double x = std::strtod(v.c_str(), &end);
+                if (end != v.c_str() && *end == '\0' && std::isfinite(x)) h.work_at_start[name] = v;
+            }
+            break;
+        }
+    } while (std::getline(f, row));
+    return h;
 }
 
 // The gnuplot script of the four panels.
-std::string script(const fs::path& series, const std::string& png, const std::map<std::string, int>& col,
-                   const std::string& title) {
+std::string script(const fs::path& series, const std::string& png, const series_header& header, const std::string& title) {
+    const auto& col = header.column;
     auto c = [&col](const char* name) { return std::to_string(col.at(name)); };
     const std::string data = quoted(series.string());
     const std::string discharging = "(strcol(" + c("phase") + ") eq 'discharging')";
@@ -111,23 +140,26 @@ std::string script(const fs::path& series, const std::string& png, const std::ma
       << " with lines lw 2 lc rgb '#d62728' title 'base pressure', \\\n     " << data << " skip 1 using " << c("t_s") << ":"
       << c("wall_pressure_mean_Pa") << " with lines lw 2 lc rgb '#2ca02c' title 'mean side-wall pressure'\n";
     // cumulative works over the discharge
-    bool works = true;
-    for (const char* name : work_columns) works = works && col.count(name) > 0;
-    s << "set title 'cumulative works since the start of the run, Eq. (energy-balance)'\nset key top left\n"
+    const bool works = !header.work_at_start.empty();
+    s << "set title 'works since the discharge began, Eq. (energy-balance)'\nset key top left\n"
       << "set xlabel 't (s)'\nset ylabel 'work (J)'\n";
     if (works) {
         const char* labels[] = {"gravity W_{g}", "piston W_{p}", "outflow W_{out}", "dissipation W_{d}"};
         const char* colours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"};
         s << "plot ";
+        bool first = true;
         for (int k = 0; k < 4; ++k) {
-            if (k > 0) s << ", \\\n     ";
-            s << data << " skip 1 using " << c("t_s") << ":(" << discharging << " ? $" << c(work_columns[k])
-              << " : NaN) with lines lw 2 lc rgb '" << colours[k] << "' title '" << labels[k] << "'";
+            if (!header.work_at_start.count(work_columns[k])) continue;
+            if (!first) s << ", \\\n     ";
+            first = false;
+            s << data << " skip 1 using " << c("t_s") << ":(" << discharging << " ? $" << c(work_columns[k]) << " - ("
+              << header.work_at_start.at(work_columns[k]) << ") : NaN) with lines lw 2 lc rgb '" << colours[k] << "' title '" << labels[k] << "'";
         }
         s << "\n";
     } else {
-        s << "unset xtics\nunset ytics\nset label 1 'no energy tally in this run' at graph 0.5,0.5 center\n"
+        s << "unset xtics\nunset ytics\nset label 1 'no works tallied over a discharge in this run' at graph 0.5,0.5 center\n"
           << "plot NaN notitle\n";
+        // (also where the run never reached its discharge)
     }
     s << "unset multiplot\n";
     return s.str();
