@@ -392,17 +392,19 @@ TEST_CASE("progress lines on a stderr that is not a terminal") {
     INFO("stderr: " << r.err);
     REQUIRE(r.status == 0);
     const std::regex line(
-        R"re(grandis dem: t=([0-9.]+) s phase=(settling|static|piston_settling|discharging|done) grains=[0-9]+ speed=[0-9.e+]+ particle-steps/s ETA=([0-9]+ s|\?))re");
+        R"re(grandis dem: t=([0-9.]+) s phase=(settling|static|piston_settling|discharging|done) grains=[0-9]+ discharged=([0-9.]+)% speed=[0-9.e+]+ particle-steps/s ETA=([0-9]+ s|\?))re");
     std::stringstream ss(r.err);
     int n = 0;
-    double t_prev = -1;
+    double t_prev = -1, share_prev = 0;
     for (std::string s; std::getline(ss, s);) {
         std::smatch m;
         if (s.rfind("grandis dem: t=", 0) != 0) continue;
         REQUIRE(std::regex_match(s, m, line));
-        const double t = std::stod(m[1].str());
+        const double t = std::stod(m[1].str()), share = std::stod(m[3].str());
         CHECK(t >= t_prev);
+        CHECK((share >= share_prev && share <= 100)); // the share discharged only grows
         t_prev = t;
+        share_prev = share;
         ++n;
     }
     CHECK(n >= 2);
@@ -420,7 +422,9 @@ TEST_CASE("a column too short for a bulk density says so") {
     REQUIRE(r.status == 0);
     CHECK(r.out.find("\"bulk_density\": null") != std::string::npos);
     CHECK(r.out.find("\"packing_fraction\": null") != std::string::npos);
-    CHECK(r.out.find("\"bulk_density_note\": \"the settled column") != std::string::npos);
+    CHECK(r.out.find("\"bulk_density_note\": \"the settled column is ") != std::string::npos);
+    CHECK(r.out.find(" d tall, short of the 9 d the measurement needs (a slab of 3 d between margins of 3 d") !=
+          std::string::npos);
     CHECK(r.err.find("warning: no bulk density measured") != std::string::npos);
     // A tall column in a narrow silo (5 d wide, about 13 d tall) is measured.
     silo_config tall = small(300, 0.0, "");

@@ -439,6 +439,8 @@ public:
         const fixed_openmp_team fixed; // the same team for every step, whatever the load
         open_outputs();
         wall_start_ = std::chrono::steady_clock::now();
+        last_line_wall_ = wall_start_;  // a restart's first line counts the steps of this run only
+        last_line_steps_ = sys.step_count;
         last_wall_checkpoint_ = wall_start_;
         while (ph != phase::done) {
             if (held_ && cfg.hold_settled) { // the measured column, before the piston
@@ -658,6 +660,8 @@ private:
     std::ofstream series_, profile_, log_;
     pvd_collection pvd_grains_, pvd_walls_; ///< dem.pvd, geometry.pvd
     std::chrono::steady_clock::time_point wall_start_{}, last_progress_{}, discharge_wall_start_{};
+    std::chrono::steady_clock::time_point last_line_wall_{};  // the last progress line's wall time
+    std::uint64_t last_line_steps_{0};                         // and step count
     double discharge_wall_{0};
     bool discharge_clock_running_{false};
 
@@ -1331,8 +1335,15 @@ private:
         const double since = std::chrono::duration<double>(now - last_progress_).count();
         if (since < every && (ph != phase::done || !tty)) return;
         last_progress_ = now;
-        const double wall = std::chrono::duration<double>(now - wall_start_).count();
-        const double rate = sys.step_count > 0 && wall > 0 ? static_cast<double>(sys.size()) * sys.step_count / wall : 0;
+        // the speed since the last line (the grains present times the steps taken, over the
+        // wall time), not the run's average: it follows the column as it empties
+        const double wall = std::chrono::duration<double>(now - last_line_wall_).count();
+        const double steps = static_cast<double>(sys.step_count - last_line_steps_);
+        const double rate = steps > 0 && wall > 0 ? static_cast<double>(sys.size()) * steps / wall : 0;
+        last_line_wall_ = now;
+        last_line_steps_ = sys.step_count;
+        const double column_mass = static_cast<double>(cfg.grains) * grain_mass(cfg.physics);
+        const double discharged_percent = column_mass > 0 ? std::min(100.0, 100 * discharged_mass_ / column_mass) : 0;
         double eta = -1;
         if (ph == phase::discharging) {
             const double td = sys.time - t_unplug_;
@@ -1342,12 +1353,13 @@ private:
         }
         const std::string eta_text = eta >= 0 ? std::to_string(static_cast<long>(eta)) + " s" : "?";
         if (tty) {
-            std::fprintf(stderr, "\r t=%.4f s  %-15s grains=%zu  %.3g particle-steps/s  ETA %s   ", sys.time,
-                         phase_name(ph), sys.size(), rate, eta_text.c_str());
+            std::fprintf(stderr, "\r t=%.4f s  %-15s grains=%zu  %3.0f %% discharged  %.3g particle-steps/s  ETA %s   ",
+                         sys.time, phase_name(ph), sys.size(), discharged_percent, rate, eta_text.c_str());
             if (ph == phase::done) std::fputc('\n', stderr);
         } else {
-            std::fprintf(stderr, "grandis dem: t=%.4f s phase=%s grains=%zu speed=%.3g particle-steps/s ETA=%s\n",
-                         sys.time, phase_name(ph), sys.size(), rate, eta_text.c_str());
+            std::fprintf(stderr,
+                         "grandis dem: t=%.4f s phase=%s grains=%zu discharged=%.1f%% speed=%.3g particle-steps/s ETA=%s\n",
+                         sys.time, phase_name(ph), sys.size(), discharged_percent, rate, eta_text.c_str());
         }
     }
 
@@ -1368,8 +1380,9 @@ private:
             os.precision(3);
             if (res.slab_hi == 0 && res.slab_lo == 0) os << "the run stopped before the settled column was measured";
             else
-                os << "the settled column (" << (res.slab_hi + 3 * d) / d << " d) is shorter than the measuring slab ("
-                   << min_slab_diameters << " d) and its margins (3 d at the base and the top)";
+                os << "the settled column is " << (res.slab_hi + 3 * d) / d << " d tall, short of the "
+                   << min_slab_diameters + 6 << " d the measurement needs (a slab of " << min_slab_diameters
+                   << " d between margins of 3 d at the base and at the top)";
             res.bulk_density_note = os.str();
         }
         res.threads = threads_ran_ > 0 ? threads_ran_ : openmp_team(cfg.threads);
