@@ -28,9 +28,12 @@ endforeach()
 list(JOIN checked " " GRANDIS_DOXYGEN_INPUT)
 set(GRANDIS_DOXYGEN_WARN_AS_ERROR FAIL_ON_WARNINGS)
 set(GRANDIS_DOCS_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/check)
+set(GRANDIS_DOXYGEN_MAINPAGE "")
 configure_file(Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile-check @ONLY)
 
+# The reference: every header, with docs/api_mainpage.md as its main page.
 set(GRANDIS_DOXYGEN_INPUT ${include_root})
+set(GRANDIS_DOXYGEN_MAINPAGE ${CMAKE_CURRENT_SOURCE_DIR}/api_mainpage.md)
 set(GRANDIS_DOXYGEN_WARN_AS_ERROR NO)
 set(GRANDIS_DOCS_OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/api)
 configure_file(Doxyfile.in ${CMAKE_CURRENT_BINARY_DIR}/Doxyfile @ONLY)

@@ -60,7 +60,7 @@ T janssen_depth_for_fraction(const janssen_parameters<T>& p, const T& fraction) 
 ///   sigma^0_zz(z) = janssen_vertical_stress(z),
 ///   d sigma^0_zz/dz = (g rho_b - k q) e^{-k z},  d^2/dz^2 = -k times that,  k = 4 K mu_w / D_s,
 ///   sigma_rr = K sigma_zz at every depth (Janssen's redirection), so the column mean is
-///   <sigma_rr> = (K/z) int_0^z sigma_zz = K (g rho_b z (x - 1 + e^{-x})/x^2 + q (1 - e^{-x})/x),
+///   \<sigma_rr\> = (K/z) int_0^z sigma_zz = K (g rho_b z (x - 1 + e^{-x})/x^2 + q (1 - e^{-x})/x),
 ///   x = k z, and its derivatives in z are K sigma^0_zz and K d sigma^0_zz/dz.
 /// Walters' model (walters_stress) is this column with K mu_w = B, K = B / tan(phi) and
 /// q = beta P; a researcher's K and mu_w (a measured wall friction, a Rankine K) give
