@@ -11,6 +11,11 @@ source "$(dirname "$0")/find_grandis.sh"
 cd "$root"
 "$bin" report --study benchmarks/study/results --out docs/figures/study
 (cd docs/figures/study && gnuplot study.gp)
+# two forced points' wall stresses and power terms against the theory (docs/validation.md,
+# "Stresses and powers during a forced discharge")
+for point in g12_Mp0.461151_s1 g12_Mp1.15288_s1; do
+    "$bin" fields --point "benchmarks/study/results/points/$point" --out docs/figures/study
+done
 # the paper's material (Y = 7e7 Pa), compared with the stiff study above as its twin
 "$bin" report --study benchmarks/study/paper_material --out docs/figures/paper_material --twin benchmarks/study/results
 (cd docs/figures/paper_material && gnuplot stiffness.gp)

@@ -3,7 +3,9 @@ from the theory (automatic model), with the closed-form limits Q_ini and Q_end a
 paper's exponential law fitted to each curve. docs/python.md walks through it.
 
     PYTHONPATH=build/release/python python3 python/examples/discharge_plot.py \
-        --out docs/figures/python_discharge.png
+        --out /tmp/python_discharge.png
+
+(the committed docs/figures/python_discharge.png: bash docs/figures/make_theory.sh)
 """
 
 import argparse
@@ -25,6 +27,7 @@ for piston_mass, color in zip((0.0, 2.0, 6.0, 10.0), ("k", "tab:blue", "tab:oran
     if r.end == "arrested":  # Eq. (diff) has no real rate at M0: the column does not move
         print(f"M_p = {piston_mass:g} kg: arrested at M0 = {args.M0:g} kg")
         continue
+    print(f"M_p = {piston_mass:g} kg: {r.model}, {r.end}, T = {r.discharge_time:.0f} s")
     label = f"$M_p$ = {piston_mass:g} kg ({r.model}, T = {r.discharge_time:.0f} s)"
     ax_t.plot(r.t, r.M, color=color, label=label)
 

@@ -12,8 +12,11 @@ Run: PYTHONPATH=build/release/python GRANDIS_CLI=build/release/bin/grandis \
      python3 -m unittest discover -s python/tests -v
 """
 
+import ast
+import contextlib
 import copy
 import inspect
+import io
 import json
 import math
 import multiprocessing
@@ -24,6 +27,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import tokenize
 import unittest
 
 import numpy as np
@@ -798,28 +802,152 @@ class Package(unittest.TestCase):
         self.assertEqual(d.config, grandis.SiloConfig(grains=20, t_max=0.05))
 
 
+DOC = os.environ.get("GRANDIS_PYTHON_DOC",
+                     os.path.join(os.path.dirname(__file__), "..", "..", "docs", "python.md"))
+
+# The values a comment of docs/python.md starts with: `# 0.001965 kg/s: ...`, `# (0.03, 0.006)`,
+# `# ('inertial', 'emptied', 178.488 s)`, numbers with or without their unit, quoted strings,
+# None, True and False, up to the first other word.
+VALUE_TOKEN = re.compile(r"""\s*(?:(?P<str>'[^']*'|"[^"]*")|(?P<num>-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)(?![\w.])"""
+                         r"""|(?P<const>None|True|False)\b|(?P<unit>kg/m\^3|kg/s|kg|Pa|m|s|W|J)\b|(?P<punct>[(),]))""")
+
+
+def quoted_values(comment):
+    """The values a comment starts with, as ("num", text), ("str", text) or ("const", value)."""
+    values, pos = [], 0
+    while True:
+        m = VALUE_TOKEN.match(comment, pos)
+        if not m:
+            return values
+        pos = m.end()
+        if m.group("str"):
+            values.append(("str", m.group("str")[1:-1]))
+        elif m.group("num"):
+            values.append(("num", m.group("num")))
+        elif m.group("const"):
+            values.append(("const", {"None": None, "True": True, "False": False}[m.group("const")]))
+
+
+def shown_as(quoted, actual):
+    """Whether `actual` shows as the quoted value, a number rounded to the digits quoted."""
+    kind, value = quoted
+    if kind == "str":
+        return actual == value
+    if kind == "const":
+        return actual is value or (value is not None and isinstance(actual, (bool, np.bool_)) and bool(actual) == value)
+    if isinstance(actual, (bool, np.bool_)) or not isinstance(actual, (int, float, np.number)):
+        return False
+    mantissa, _, exponent = value.lower().partition("e")
+    if "." not in mantissa and not exponent:
+        return float(value) == actual
+    unit = 10.0 ** (int(exponent or 0) - len(mantissa.partition(".")[2]))
+    return abs(float(actual) - float(value)) <= unit / 2 * (1 + 1e-9)
+
+
+def flat_values(value):
+    """A result as the list of values a comment shows: a tuple's elements, a rate's flow_rate."""
+    items = list(value) if isinstance(value, tuple) else [value]
+    return [v.flow_rate if hasattr(v, "flow_rate") and not isinstance(v, (int, float)) else v for v in items]
+
+
+def split_comment(line):
+    """A line of Python as (code, "#", comment), or (line, "", "") without a comment."""
+    try:
+        for token in tokenize.generate_tokens(io.StringIO(line.strip() + "\n").readline):
+            if token.type == tokenize.COMMENT:
+                at = len(line) - len(line.lstrip()) + token.start[1]
+                return line[:at], "#", line[at + 1:]
+    except (tokenize.TokenError, SyntaxError):  # a line that continues on the next one
+        pass
+    return line, "", ""
+
+
+def doc_blocks(text):
+    """The ```python blocks of a page, as lists of lines."""
+    return [b.split("```", 1)[0].split("\n") for b in text.split("```python\n")[1:]]
+
+
+def checked_output_block(text, marker):
+    """The indented block after the line `marker`, without its indentation."""
+    lines = text.split("\n")
+    i = lines.index(marker) + 1
+    while not lines[i].strip():
+        i += 1
+    block = []
+    while i < len(lines) and (lines[i].startswith("    ") or (not lines[i].strip() and lines[i + 1].startswith("    "))):
+        block.append(lines[i][4:])
+        i += 1
+    return block
+
+
 class Example(unittest.TestCase):
-    """The examples of docs/python.md run: its code blocks and the figure's script."""
+    """The examples of docs/python.md run: its code blocks, the values their comments show
+    and the figure's script with what it prints."""
 
     def test_doc_code_blocks_run(self):
-        doc = os.environ.get("GRANDIS_PYTHON_DOC",
-                             os.path.join(os.path.dirname(__file__), "..", "..", "docs", "python.md"))
-        with open(doc) as f:
+        """The blocks run in order as one script. A top-level line `EXPR  # VALUES...` (or
+        `NAME = EXPR  # VALUES`) gives the values its comment starts with, to the digits shown;
+        the lines `print(...)  # TEXT` print TEXT, in order."""
+        with open(DOC) as f:
             text = f.read()
-        blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+        blocks = doc_blocks(text)
         self.assertGreaterEqual(len(blocks), 5)
-        namespace = {}
-        exec(compile("\n".join(blocks), doc, "exec"), namespace)
+        script, expected, printed = [], {}, []
+        for line in (line for block in blocks for line in block):
+            code, sep, comment = split_comment(line)
+            values = quoted_values(comment) if sep else []
+            if sep and code.lstrip().startswith("print("):
+                printed.append(comment.strip())
+            elif values and not code.startswith((" ", "\t")):
+                tree = ast.parse(code.strip()).body[0]
+                expected[len(script)] = (line, values)
+                if isinstance(tree, ast.Assign) and len(tree.targets) == 1 and isinstance(tree.targets[0], ast.Name):
+                    line = f"{code.rstrip()}; __doc_value__({len(script)}, {tree.targets[0].id})"
+                else:
+                    line = f"__doc_value__({len(script)}, ({code.strip()}))"
+            script.append(line)
+        self.assertGreaterEqual(len(expected), 10)
+        self.assertGreaterEqual(len(printed), 2)
+        got = {}
+        namespace = {"__doc_value__": lambda n, value: got.__setitem__(n, value)}
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile("\n".join(script), DOC, "exec"), namespace)
         self.assertEqual(namespace["r"].end, "emptied")
+        for n, (line, values) in expected.items():
+            with self.subTest(line=line):
+                actual = flat_values(got[n])
+                self.assertEqual(len(actual), len(values), (line, actual))
+                for quoted, value in zip(values, actual):
+                    self.assertTrue(shown_as(quoted, value), f"{line}: shows {quoted[1]!r}, the line gives {value!r}")
+        self.assertEqual(out.getvalue().splitlines(), printed)
+
+    def test_quoted_values(self):
+        """The reading of the comments fails where it should."""
+        self.assertEqual(quoted_values(" (0.03, 0.006): read-only"), [("num", "0.03"), ("num", "0.006")])
+        self.assertEqual(quoted_values(" Q_ini at M = 0.5 kg"), [])
+        self.assertEqual(quoted_values(" 0.003266 kg/s, Beverloo 0.58"), [("num", "0.003266")])
+        self.assertEqual(quoted_values(" ('t_max', 0.0003466 kg/s, None): x"),
+                         [("str", "t_max"), ("num", "0.0003466"), ("const", None)])
+        self.assertTrue(shown_as(("num", "178.488"), 178.48802))
+        self.assertFalse(shown_as(("num", "178.472"), 178.48802))
+        self.assertFalse(shown_as(("num", "0"), 1e-9))
+        self.assertFalse(shown_as(("const", None), 0.41))
+        self.assertFalse(shown_as(("num", "0.41"), None))
 
     def test_discharge_plot_runs(self):
+        """The figure's script writes a PNG and prints what docs/python.md shows."""
         script = os.path.join(EXAMPLES, "discharge_plot.py")
+        with open(DOC) as f:
+            shown = checked_output_block(f.read(), "<!-- output checked by the test python_grandis -->")
         with tempfile.TemporaryDirectory() as tmp:
             out = os.path.join(tmp, "discharge.png")
             env = dict(os.environ, MPLBACKEND="Agg")
-            subprocess.run([sys.executable, script, "--out", out], check=True, env=env, timeout=120)
+            p = subprocess.run([sys.executable, script, "--out", out], check=True, env=env, timeout=120,
+                               capture_output=True, text=True)
             with open(out, "rb") as f:
                 self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        self.assertEqual(p.stdout.replace(out, "/tmp/python_discharge.png").splitlines(), shown)
 
 
 if __name__ == "__main__":
