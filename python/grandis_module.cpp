@@ -719,26 +719,39 @@ py::object series_column(const py_dem_result& r, const std::string& quantity) {
     throw py::key_error("series has no column for " + quantity + "; its columns are " + names);
 }
 
-extern "C" void grandis_request_stop(int signo) { dem::stop_request = signo; }
+// The signal that asked a run to stop: set by the handler below, read by the run's observer.
+std::atomic<int> grandis_stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+extern "C" void grandis_request_stop(int signo) { grandis_stop_signal.store(signo); }
 
 /// While a DEM run holds the process, SIGINT (Ctrl-C, a notebook's "interrupt") asks it to
 /// stop after the current step, as in `grandis dem`; Python's handler is restored after.
-class stop_on_interrupt {
+/// It is the run's observer too: the stop request is the signal caught.
+class stop_on_interrupt final : public dem::run_observer {
 public:
     stop_on_interrupt() {
-        dem::stop_request = 0;
+        grandis_stop_signal = 0;
         struct sigaction sa {};
         sa.sa_handler = grandis_request_stop;
         sigemptyset(&sa.sa_mask);
         sa.sa_flags = SA_RESTART;
         installed_ = sigaction(SIGINT, &sa, &previous_) == 0;
     }
-    ~stop_on_interrupt() {
+    ~stop_on_interrupt() override {
         if (installed_) sigaction(SIGINT, &previous_, nullptr);
-        dem::stop_request = 0;
+        grandis_stop_signal = 0;
     }
     stop_on_interrupt(const stop_on_interrupt&) = delete;
     stop_on_interrupt& operator=(const stop_on_interrupt&) = delete;
+    int stop_requested() override { return grandis_stop_signal.load(); }
+    /// SiloConfig(progress=True): a plain progress line on stderr per report.
+    void progress(const dem::run_progress& p) override {
+        if (p.done) return;
+        const std::string phase(p.phase);
+        const std::string eta = p.eta_seconds >= 0 ? std::to_string(static_cast<long>(p.eta_seconds)) + " s" : "?";
+        std::fprintf(stderr, "grandis dem: t=%.4f s phase=%s grains=%zu discharged=%.1f%% speed=%.3g particle-steps/s ETA=%s\n",
+                     p.time, phase.c_str(), p.grains, p.discharged_percent, p.particle_steps_per_second, eta.c_str());
+    }
 
 private:
     struct sigaction previous_ {};
@@ -782,6 +795,7 @@ py_dem_result run_dem(const py_silo_config& pc) {
         py::gil_scoped_release unlock;
         dem::silo_simulation sim(c);
         stop_on_interrupt interrupt;
+        sim.set_observer(&interrupt);
         out.summary = sim.run();
         table = read_series(dir / "series.csv");
     } catch (...) {

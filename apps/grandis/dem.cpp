@@ -9,7 +9,9 @@
 // summary.json (and --json) records every flag of the run with the grandis version;
 // --scene FILE reads them back, so `grandis dem --scene DIR/summary.json --out NEW` reruns
 // the same scene to the same files (flags given besides it override its fields).
+#include <atomic>
 #include <cerrno>
+#include <cstdio>
 #include <cmath>
 #include <csignal>
 #include <unistd.h>
@@ -42,7 +44,34 @@ using namespace grandis;
 
 using cli::dem_flag;
 
-extern "C" void request_stop(int signo) { dem::stop_request = signo; }
+// The signal that asked the run to stop (0: none): set by the handler, read by the observer.
+std::atomic<int> stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+extern "C" void request_stop(int signo) { stop_signal.store(signo); }
+
+// The program's side of the run: the progress line on stderr (one line redrawn on a
+// terminal, else a plain line per report) and the stop requests of SIGINT/SIGTERM.
+class stderr_observer final : public dem::run_observer {
+public:
+    explicit stderr_observer(bool terminal) : tty_(terminal) {}
+    void progress(const dem::run_progress& p) override {
+        const std::string eta = p.eta_seconds >= 0 ? std::to_string(static_cast<long>(p.eta_seconds)) + " s" : "?";
+        const std::string phase(p.phase);
+        if (tty_) {
+            std::fprintf(stderr, "\r t=%.4f s  %-15s grains=%zu  %3.0f %% discharged  %.3g particle-steps/s  ETA %s   ",
+                         p.time, phase.c_str(), p.grains, p.discharged_percent, p.particle_steps_per_second, eta.c_str());
+            if (p.done) std::fputc('\n', stderr);
+        } else if (!p.done) {
+            std::fprintf(stderr,
+                         "grandis dem: t=%.4f s phase=%s grains=%zu discharged=%.1f%% speed=%.3g particle-steps/s ETA=%s\n",
+                         p.time, phase.c_str(), p.grains, p.discharged_percent, p.particle_steps_per_second, eta.c_str());
+        }
+    }
+    int stop_requested() override { return stop_signal.load(); }
+
+private:
+    bool tty_;
+};
 
 // SIGINT and SIGTERM ask the simulation to stop (SA_RESETHAND: a second one kills).
 void install_stop_handlers() {
@@ -242,7 +271,8 @@ int run_dem(int argc, char** argv) {
               "continue the run saved in this checkpoint (same scene flags and thread count; --dt may be left out; the CSV "
               "files in --out are cut back to the checkpoint and continued)");
         o.add("progress-every", c.progress_every, "s",
-              "wall-time interval of the plain progress lines on stderr when it is not a terminal");
+              "wall-time interval of the plain progress lines on stderr when it is not a terminal (on a terminal the "
+              "line is redrawn twice a second)");
         o.add_switch("json", json, "print one JSON object instead of the table");
         o.add("scene", scene_path, "FILE",
               "rerun the run that wrote this summary.json (or --json output): every flag but --out, --restart and "
@@ -301,6 +331,10 @@ int run_dem(int argc, char** argv) {
                 fs::remove(fs::path(out) / "summary.json", ec);
             }
             install_stop_handlers();
+            const bool tty = isatty(2) != 0;
+            if (tty) sim->cfg.progress_every = 0.5; // the terminal's line, redrawn twice a second
+            stderr_observer observer(tty);
+            sim->set_observer(&observer);
             r = sim->run();
         } catch (const io_error& e) {
             if (isatty(2)) std::cerr << "\n"; // after the progress line
@@ -326,7 +360,6 @@ int run_dem(int argc, char** argv) {
                                    " is invalid: valid range is " + e.valid_range());
         }
         if (r.outcome == "interrupted") {
-            if (isatty(2)) std::cerr << "\n"; // after the progress line
             std::cerr << "grandis dem: stopped by signal " << r.stop_signal << " at t = " << r.stopped_at
                       << " s; state saved in " << r.checkpoint << "; continue with --restart " << r.checkpoint
                       << " and the same flags\n";

@@ -412,10 +412,13 @@ std::string compact_series(const fs::path& series, double t_unplug, std::size_t 
 // handler, and no data race between the threads).
 std::atomic<int> study_stop{0};
 static_assert(std::atomic<int>::is_always_lock_free);
-extern "C" void study_signal(int signo) {
-    study_stop.store(signo);
-    dem::stop_request = signo;
-}
+extern "C" void study_signal(int signo) { study_stop.store(signo); }
+
+// Every point's run stops (with its checkpoint) once a signal asked the study to stop.
+class study_observer final : public dem::run_observer {
+public:
+    int stop_requested() override { return study_stop.load(); }
+};
 
 std::string clock_text(double s) {
     if (!(s >= 0) || !std::isfinite(s)) return "?";
@@ -444,7 +447,6 @@ public:
             {
                 std::unique_lock lk(mu_);
                 cv_main_.wait_for(lk, std::chrono::milliseconds(tty ? 500 : 200));
-                if (study_stop.load() != 0 && running_ > 0) dem::stop_request = study_stop.load(); // a run clears it when it stops
                 if (finished_workers_ == jobs_) break;
             }
             const auto now = std::chrono::steady_clock::now();
@@ -587,6 +589,8 @@ private:
             fs::create_directories(dir);
             sim.emplace(c);
         }
+        study_observer observer;
+        sim->set_observer(&observer);
         const auto r = sim->run();
         if (r.outcome == "interrupted") return task::state::pending;
         if (r.outcome != "settled") throw std::runtime_error("the column ended as " + r.outcome + ", not settled");
@@ -631,6 +635,8 @@ private:
             sim.emplace(dem::silo_simulation::from_settled((column_dir(col) / "settled.bin").string(), c));
         }
         const auto t0 = std::chrono::steady_clock::now();
+        study_observer observer;
+        sim->set_observer(&observer);
         const auto r = sim->run();
         if (r.outcome == "interrupted") return task::state::pending;
         sim.reset(); // closes the files

@@ -388,22 +388,57 @@ TEST_CASE("edits of grain data through the system rebuild the neighbour list") {
     CHECK_THROWS_AS(moved.set_position(5, 0, 0, 0), std::out_of_range);
 }
 
-TEST_CASE("a handled stop request is cleared: the next run in the same process completes") {
+namespace {
+// An observer that asks for a stop from the start (as a signal caught before the run) and
+// counts its reports.
+struct stopping_observer final : run_observer {
+    int signal{SIGINT};
+    int polls{0}, reports{0};
+    bool last_done{false};
+    int stop_requested() override {
+        ++polls;
+        return signal;
+    }
+    void progress(const run_progress& p) override {
+        ++reports;
+        last_done = p.done;
+    }
+};
+}  // namespace
+
+TEST_CASE("a stop request goes through the run's observer; without one a run has no stop and no process-wide flag") {
     silo_config c = small(40, 0.0);
     c.t_max = 0.01;
+    c.progress = true;  // reports to the observer (the library itself prints nothing)
     c.out_dir = temp_path("stop_dir");
     std::filesystem::remove_all(c.out_dir);
-    stop_request = SIGINT; // as the handler would set it
+    stopping_observer stop;
     silo_simulation first(c);
+    first.set_observer(&stop);
+    CHECK(first.observer() == &stop);
     const silo_result r1 = first.run();
     CHECK(r1.outcome == "interrupted");
     CHECK(r1.stop_signal == SIGINT);
-    CHECK(stop_request == 0);
+    CHECK(stop.polls == 1);  // polled after the first step, which then ends the run
+    CHECK(stop.reports == 1);
+    CHECK(stop.last_done);   // the run's last report
+    // another run in the same process, without an observer, completes
     silo_simulation second(c);
     const silo_result r2 = second.run();
     CHECK(r2.outcome != "interrupted");
     CHECK(r2.stop_signal == 0);
     CHECK(second.ph == phase::done);
+    // with an observer that never asks, it completes too, and reports every progress_every
+    silo_config often = c;
+    often.progress_every = 1e-9;
+    stopping_observer quiet;
+    quiet.signal = 0;
+    silo_simulation third(often);
+    third.set_observer(&quiet);
+    const silo_result r3 = third.run();
+    CHECK(r3.outcome == r2.outcome);
+    CHECK(quiet.reports > 10);
+    CHECK(quiet.last_done);
     std::filesystem::remove_all(c.out_dir);
 }
 

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <string_view>
 #include <array>
 #include <charconv>
 #include <chrono>
@@ -117,8 +118,8 @@ struct silo_config {
     /// removed: run() saves the state to checkpoint.bin (outcome "settled"), which
     /// from_settled() continues with any piston mass. Not part of the scene.
     bool hold_settled{false};
-    bool progress{true};           ///< progress on stderr: one line redrawn on a terminal, else plain lines
-    double progress_every{10};     ///< s of wall time between plain progress lines (stderr not a terminal)
+    bool progress{true};           ///< progress reports to the run's observer (silo_simulation::set_observer)
+    double progress_every{10};     ///< s of wall time between progress reports
 };
 
 /// The time-step limits of a configuration.
@@ -211,15 +212,32 @@ struct silo_result {
     bool energy_balance{true};        ///< silo_config::energy_balance of the run (of its last piece, after a restart)
 };
 
-/// Set (to the signal number) by a SIGINT/SIGTERM handler: run() finishes the current
-/// step, flushes the outputs, writes a checkpoint and returns with outcome "interrupted"
-/// (the signal in silo_result::stop_signal). run() clears the flag when it handles it, so
-/// the next run() in the same process starts afresh; a request raised before a run
-/// starts (or between runs) interrupts that run after its first step.
-/// A lock-free atomic: safe to write in a signal handler, and read by the threads that run
-/// simulations without a data race.
-inline std::atomic<int> stop_request{0};
-static_assert(std::atomic<int>::is_always_lock_free);
+/// What a run tells its observer every silo_config::progress_every seconds of wall time
+/// (while silo_config::progress) and once at its end.
+struct run_progress {
+    double time{0};                       ///< simulated time (s)
+    std::string_view phase;               ///< phase_name() of the current phase
+    std::size_t grains{0};                ///< grains in the system
+    double discharged_percent{0};         ///< discharged mass, % of the column's
+    double particle_steps_per_second{0};  ///< since the previous report (grains x steps / wall s)
+    double eta_seconds{-1};               ///< wall time to the end of the discharge; < 0 unknown
+    bool done{false};                     ///< the run's last report
+};
+
+/// The caller's side of a run (silo_simulation::set_observer): progress reports and stop
+/// requests. The library itself prints nothing and keeps no process-wide state; the
+/// grandis program's observer prints the progress line and passes on SIGINT/SIGTERM.
+class run_observer {
+public:
+    virtual ~run_observer() = default;
+    /// A progress report (see run_progress).
+    virtual void progress(const run_progress& p) { (void)p; }
+    /// Nonzero (a signal number, say) asks run() to stop after the current step: it
+    /// flushes the outputs, writes a checkpoint and returns with outcome "interrupted" and
+    /// stop_signal set to this value. Polled after every step, from the thread that calls
+    /// run(): keep it cheap (an atomic load where a signal handler sets it).
+    virtual int stop_requested() { return 0; }
+};
 
 /// A restart whose configuration differs from the scene saved in the checkpoint: names
 /// the parameter, the value given and (in valid_range) the saved one.
@@ -430,8 +448,9 @@ public:
     }
 
     /// Runs the protocol to the end (or continues it after a restart).
-    /// A stop_request (SIGINT/SIGTERM) ends it after the current step with a checkpoint
-    /// (outcome "interrupted"); a restart from it continues the identical run and files.
+    /// A stop request of the observer (run_observer::stop_requested) ends it after the
+    /// current step with a checkpoint (outcome "interrupted"); a restart from it continues
+    /// the identical run and files.
     /// A file that cannot be written (a full disk) stops it with an io_error naming the
     /// file; the files then end anywhere after the last checkpoint, and a restart from it
     /// cuts them back and continues them as if the run had not stopped.
@@ -455,10 +474,10 @@ public:
                 leave_static_measure(sys.time);
             }
             advance();
-            if (stop_request != 0 && ph != phase::done) {
+            const int stop = observer_ != nullptr ? observer_->stop_requested() : 0;
+            if (stop != 0 && ph != phase::done) {
                 res.outcome = "interrupted";
-                res.stop_signal = stop_request.load();
-                stop_request = 0; // handled: a later run in this process is not interrupted by it
+                res.stop_signal = stop;
                 res.checkpoint = checkpoint_path();
                 save(res.checkpoint);
                 res.stopped_at = sys.time;
@@ -467,8 +486,15 @@ public:
             }
         }
         finish();
+        report(true);
         return res;
     }
+
+    /// The observer of run() (progress reports, stop requests), or none (nullptr, the
+    /// default: no reports, no stop but the run's end). Not owned: it must outlive run().
+    void set_observer(run_observer* observer) noexcept { observer_ = observer; }
+    /// The observer set with set_observer, or nullptr.
+    [[nodiscard]] run_observer* observer() const noexcept { return observer_; }
 
     /// One step of the protocol, with the phase transitions, sampling and files.
     void advance() {
@@ -526,7 +552,7 @@ public:
             if (sim_due) next_checkpoint_ += cfg.checkpoint_every;
             if (wall_due) last_wall_checkpoint_ = std::chrono::steady_clock::now();
         }
-        progress_line();
+        report(false);
     }
 
     /// Grains with centre above the base (in the silo).
@@ -660,8 +686,9 @@ private:
     std::ofstream series_, profile_, log_;
     pvd_collection pvd_grains_, pvd_walls_; ///< dem.pvd, geometry.pvd
     std::chrono::steady_clock::time_point wall_start_{}, last_progress_{}, discharge_wall_start_{};
-    std::chrono::steady_clock::time_point last_line_wall_{};  // the last progress line's wall time
+    std::chrono::steady_clock::time_point last_line_wall_{};  // the last progress report's wall time
     std::uint64_t last_line_steps_{0};                         // and step count
+    run_observer* observer_{nullptr};
     double discharge_wall_{0};
     bool discharge_clock_running_{false};
 
@@ -1324,43 +1351,37 @@ private:
         res.fill_height = mtot / (res.bulk_density * As);
     }
 
-    // On a terminal a \r line twice a second; else (a log file) a plain line every
-    // progress_every seconds of wall time.
-    void progress_line() {
-        if (!cfg.progress) return;
-        const bool tty = isatty(2) != 0;
+    // A progress report to the observer every progress_every seconds of wall time, and
+    // the last one (`last`) when run() returns.
+    void report(bool last) {
+        if (!cfg.progress || observer_ == nullptr) return;
         const auto now = std::chrono::steady_clock::now();
         if (last_progress_ == std::chrono::steady_clock::time_point{}) last_progress_ = wall_start_;
-        const double every = tty ? 0.5 : cfg.progress_every;
         const double since = std::chrono::duration<double>(now - last_progress_).count();
-        if (since < every && (ph != phase::done || !tty)) return;
+        if (since < cfg.progress_every && !last) return;
         last_progress_ = now;
-        // the speed since the last line (the grains present times the steps taken, over the
-        // wall time), not the run's average: it follows the column as it empties
+        // the speed since the last report (the grains present times the steps taken, over
+        // the wall time), not the run's average: it follows the column as it empties
         const double wall = std::chrono::duration<double>(now - last_line_wall_).count();
         const double steps = static_cast<double>(sys.step_count - last_line_steps_);
         const double rate = steps > 0 && wall > 0 ? static_cast<double>(sys.size()) * steps / wall : 0;
         last_line_wall_ = now;
         last_line_steps_ = sys.step_count;
         const double column_mass = static_cast<double>(cfg.grains) * grain_mass(cfg.physics);
-        const double discharged_percent = column_mass > 0 ? std::min(100.0, 100 * discharged_mass_ / column_mass) : 0;
-        double eta = -1;
+        run_progress p;
+        p.time = sys.time;
+        p.phase = phase_name(ph);
+        p.grains = sys.size();
+        p.discharged_percent = column_mass > 0 ? std::min(100.0, 100 * discharged_mass_ / column_mass) : 0;
+        p.particle_steps_per_second = rate;
+        p.done = last;
         if (ph == phase::discharging) {
             const double td = sys.time - t_unplug_;
             const double remain_sim = cfg.t_max > 0 ? cfg.t_max - td
-                                                    : (discharged_mass_ > 0 ? td * (cfg.grains * grain_mass(cfg.physics) - discharged_mass_) / discharged_mass_ : -1);
-            if (remain_sim > 0) eta = remain_sim / sys.dt * static_cast<double>(sys.size()) / std::max(rate, 1.0);
+                                                    : (discharged_mass_ > 0 ? td * (column_mass - discharged_mass_) / discharged_mass_ : -1);
+            if (remain_sim > 0) p.eta_seconds = remain_sim / sys.dt * static_cast<double>(sys.size()) / std::max(rate, 1.0);
         }
-        const std::string eta_text = eta >= 0 ? std::to_string(static_cast<long>(eta)) + " s" : "?";
-        if (tty) {
-            std::fprintf(stderr, "\r t=%.4f s  %-15s grains=%zu  %3.0f %% discharged  %.3g particle-steps/s  ETA %s   ",
-                         sys.time, phase_name(ph), sys.size(), discharged_percent, rate, eta_text.c_str());
-            if (ph == phase::done) std::fputc('\n', stderr);
-        } else {
-            std::fprintf(stderr,
-                         "grandis dem: t=%.4f s phase=%s grains=%zu discharged=%.1f%% speed=%.3g particle-steps/s ETA=%s\n",
-                         sys.time, phase_name(ph), sys.size(), discharged_percent, rate, eta_text.c_str());
-        }
+        observer_->progress(p);
     }
 
     void finish() {
