@@ -1,6 +1,6 @@
 # Installs grandis into a temporary prefix, then configures, builds and runs the consumer:
 #  - through find_package(grandis CONFIG REQUIRED) and through add_subdirectory;
-#  - through find_package(grandis 0.1 CONFIG REQUIRED COMPONENTS dynamics dem), and the
+#  - through find_package(grandis 0.2 CONFIG REQUIRED COMPONENTS dynamics dem), and the
 #    guide's minimal consumer (examples/consumer/CMakeLists.txt);
 #  - with SUNDIALS (OpenMP) hidden from the consumer: COMPONENTS dynamics (dem) must fail
 #    with a message that names SUNDIALS (OpenMP);

@@ -6,7 +6,7 @@
 /// Major version: incremented on incompatible API changes.
 #define GRANDIS_VERSION_MAJOR 0
 /// Minor version: incremented on compatible additions.
-#define GRANDIS_VERSION_MINOR 1
+#define GRANDIS_VERSION_MINOR 2
 /// Patch version: incremented on fixes.
 #define GRANDIS_VERSION_PATCH 0
 
