@@ -1,9 +1,13 @@
 #pragma once
 // The files of a finished study point (grandis study, points/ID.json and points/ID.csv)
-// and the small JSON readers the subcommands share: the JSON is flat text written by
-// the program itself, sealed by the FNV-1a hash of its text ({..., "check": "<hash>"}),
-// and names the FNV-1a hash of its CSV (csv_fnv1a64).
+// and the JSON readers the subcommands share: the JSON is written by the program itself,
+// sealed by the FNV-1a hash of its text ({..., "check": "<hash>"}), and names the FNV-1a
+// hash of its CSV (csv_fnv1a64). Values are read with nlohmann-json (json_string,
+// json_numbers); json_members is the strict reader of a summary given by hand, which
+// names the key of a value that is not JSON (NaN, inf), where a parser's error gives only
+// a position.
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -19,6 +23,8 @@
 #include <vector>
 
 #include <grandis/dem/io.hpp>
+
+#include <nlohmann/json.hpp>
 
 namespace grandis::cli {
 
@@ -36,40 +42,45 @@ inline std::string read_file(const std::filesystem::path& p) {
     return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-/// The quoted string value of "key" in a flat JSON text written by this program.
-inline std::optional<std::string> json_string(const std::string& json, const std::string& key) {
-    const std::string pat = "\"" + key + "\": \"";
-    const auto p = json.find(pat);
-    if (p == std::string::npos) return std::nullopt;
-    const auto b = p + pat.size(), e = json.find('"', b);
-    if (e == std::string::npos) return std::nullopt;
-    return json.substr(b, e - b);
+/// A JSON object's text, or the body of a sealed one (the text before its ', "check"',
+/// which lacks the closing brace), parsed in the order written; nothing where it is not
+/// one JSON object.
+inline std::optional<nlohmann::ordered_json> parse_object(const std::string& text) {
+    auto j = nlohmann::ordered_json::parse(text, nullptr, false);
+    if (j.is_discarded()) j = nlohmann::ordered_json::parse(text + "}", nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return std::nullopt;
+    return j;
 }
 
-/// Every key of a JSON text (at any depth) whose value is a finite number; null, strings
-/// and objects are skipped. A key that occurs twice keeps its last number.
+/// The string value of the top-level "key" of a JSON object's text (or a sealed body),
+/// or nothing where the key is missing, its value is not a string, or the text is not JSON.
+inline std::optional<std::string> json_string(const std::string& json, const std::string& key) {
+    const auto j = parse_object(json);
+    if (!j) return std::nullopt;
+    const auto it = j->find(key);
+    if (it == j->end() || !it->is_string()) return std::nullopt;
+    return it->get<std::string>();
+}
+
+/// Every key of a JSON object's text (or a sealed body), at any depth, whose value is a
+/// finite number; null, strings, booleans, arrays and objects are skipped (an object's
+/// members are visited). A key that occurs twice keeps its last number in the order
+/// written. Empty where the text is not JSON.
 inline std::map<std::string, double> json_numbers(const std::string& text) {
     std::map<std::string, double> out;
-    for (std::size_t pos = text.find('"'); pos != std::string::npos; pos = text.find('"', pos)) {
-        const std::size_t close = text.find('"', pos + 1);
-        if (close == std::string::npos) break;
-        const std::string key = text.substr(pos + 1, close - pos - 1);
-        std::size_t q = close + 1;
-        while (q < text.size() && (text[q] == ' ' || text[q] == '\t')) ++q;
-        if (q < text.size() && text[q] == ':') {
-            ++q;
-            while (q < text.size() && (text[q] == ' ' || text[q] == '\t' || text[q] == '\n')) ++q;
-            char* end = nullptr;
-            const double v = std::strtod(text.c_str() + q, &end);
-            if (end != text.c_str() + q && std::isfinite(v)) out[key] = v;
-            if (q < text.size() && text[q] == '"') {  // a string value: skip it whole
-                const std::size_t vclose = text.find('"', q + 1);
-                pos = vclose == std::string::npos ? text.size() : vclose + 1;
-                continue;
+    const auto j = parse_object(text);
+    if (!j) return out;
+    std::function<void(const nlohmann::ordered_json&)> visit = [&](const nlohmann::ordered_json& object) {
+        for (const auto& [key, value] : object.items()) {
+            if (value.is_number()) {
+                const double v = value.get<double>();
+                if (std::isfinite(v)) out[key] = v;
+            } else if (value.is_object()) {
+                visit(value);
             }
         }
-        pos = close + 1;
-    }
+    };
+    visit(*j);
     return out;
 }
 
@@ -230,25 +241,6 @@ inline std::vector<json_member> json_members(const std::string& text) {
     space();
     if (i != text.size()) fail("more text after the object");
     return out;
-}
-
-/// The raw value text of "key" (its last occurrence, at any depth) in a JSON text written
-/// by this program: a number, null, true/false, or a quoted string with its quotes; nothing
-/// where the key does not occur.
-inline std::optional<std::string> json_token(const std::string& text, const std::string& key) {
-    const std::string pat = "\"" + key + "\":";
-    const auto p = text.rfind(pat);
-    if (p == std::string::npos) return std::nullopt;
-    std::size_t b = p + pat.size();
-    while (b < text.size() && (text[b] == ' ' || text[b] == '\t' || text[b] == '\n')) ++b;
-    std::size_t e = b;
-    if (e < text.size() && text[e] == '"') {
-        const auto close = text.find('"', e + 1);
-        e = close == std::string::npos ? text.size() : close + 1;
-    } else {
-        while (e < text.size() && text[e] != ',' && text[e] != '}' && text[e] != '\n' && text[e] != ' ') ++e;
-    }
-    return text.substr(b, e - b);
 }
 
 /// A JSON object sealed by the FNV-1a hash of its text: {..., "check": "<hash of the text before ', "check"'>"}.
