@@ -30,6 +30,7 @@
 #include <variant>
 #include <vector>
 
+#include <grandis/core/csv.hpp>
 #include <grandis/dem/silo.hpp>
 #include <grandis/dynamics/discharge.hpp>
 #include <grandis/energy/final_stage.hpp>
@@ -653,50 +654,25 @@ struct series_table {
 };
 
 series_table read_series(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error("cannot read " + path.string());
+    const csv_table table = csv_read(path.string(), csv_format{true});  // '#' lines are comments
     series_table t;
-    std::string line;
-    while (std::getline(in, line)) {  // the header: the first line that is not a comment
-        if (!line.empty() && line[0] != '#') break;
-    }
-    {
-        std::stringstream ss(line);
-        std::string name;
-        while (std::getline(ss, name, ',')) t.names.push_back(name);
-    }
+    t.names = table.header;
     const std::size_t n = t.names.size();
     t.numbers.resize(n);
     t.text.resize(n);
     std::vector<bool> is_text(n, false);
-    bool first_row = true;
-    while (std::getline(in, line)) {
-        if (line.empty() || line[0] == '#') continue;
-        std::size_t col = 0, pos = 0;
-        while (col < n) {
-            const std::size_t end = std::min(line.find(',', pos), line.size());
-            const std::string_view cell(line.data() + pos, end - pos);
-            if (first_row) {
-                double x = 0;
-                const auto r = std::from_chars(cell.data(), cell.data() + cell.size(), x);
-                is_text[col] = r.ec != std::errc{} || r.ptr != cell.data() + cell.size();
-            }
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+        const auto& cells = table.rows[r];
+        for (std::size_t col = 0; col < n; ++col) {
+            // a column is text when its first row's cell is no number (nan counts as one)
+            if (r == 0) is_text[col] = col < cells.size() && !csv_number(cells[col], true);
             if (is_text[col]) {
-                t.text[col].emplace_back(cell);
-            } else {
-                double x = std::numeric_limits<double>::quiet_NaN();
-                std::from_chars(cell.data(), cell.data() + cell.size(), x);
-                t.numbers[col].push_back(x);
+                t.text[col].push_back(col < cells.size() ? cells[col] : std::string());
+            } else {  // a short row's missing cells, and cells that are no number, are nan
+                const auto v = col < cells.size() ? csv_number(cells[col], true) : std::nullopt;
+                t.numbers[col].push_back(v ? *v : std::numeric_limits<double>::quiet_NaN());
             }
-            ++col;
-            if (end >= line.size()) break;
-            pos = end + 1;
         }
-        for (; col < n; ++col) {  // a short row: missing cells
-            if (is_text[col]) t.text[col].emplace_back();
-            else t.numbers[col].push_back(std::numeric_limits<double>::quiet_NaN());
-        }
-        first_row = false;
     }
     return t;
 }

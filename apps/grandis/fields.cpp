@@ -34,6 +34,8 @@
 #include <grandis/stress/walters.hpp>
 
 #include "cli.hpp"
+#include <grandis/core/csv.hpp>
+
 #include "point_files.hpp"
 
 namespace {
@@ -103,40 +105,34 @@ study_point read_point(const std::string& given) {
         throw cli::usage_error("flag --point: '" + p.id + "': " + *why);
     if (!(p.s.piston_mass > 0))
         throw cli::usage_error("flag --point: '" + p.json_path + "' is a free discharge (Mp_kg = 0): grandis fields compares a forced one");
-    std::ifstream f(p.csv_path);
-    if (!f) throw cli::usage_error("flag --point: cannot read '" + p.csv_path + "'");
-    std::string line;
-    if (!std::getline(f, line)) throw cli::usage_error("flag --point: '" + p.csv_path + "' is empty");
-    {
-        std::stringstream ss(line);
-        std::string cell;
-        while (std::getline(ss, cell, ',')) p.header.push_back(cell);
+    csv_table table;
+    try {
+        table = csv_read(p.csv_path);
+    } catch (const io_error&) {
+        throw cli::usage_error("flag --point: cannot read '" + p.csv_path + "'");
     }
+    if (table.header.empty() || (table.header.size() == 1 && table.header[0].empty()))
+        throw cli::usage_error("flag --point: '" + p.csv_path + "' is empty");
+    p.header = table.header;
     static const std::array<const char*, 10> required = {"t_s",     "M_kg",    "base_pressure_Pa", "wall_pressure_mean_Pa",
                                                          "W_g_W",   "W_p_W",   "W_out_W",          "W_d_W",
                                                          "dK_dt_W", "dE_el_dt_W"};
     for (const char* name : required)
-        if (std::find(p.header.begin(), p.header.end(), name) == p.header.end())
+        if (!table.has(name))
             throw cli::usage_error("flag --point: '" + p.csv_path + "' has no column " + name + " (a study point's CSV has)");
     for (const auto& h : p.header) p.column[h];
-    std::size_t row = 1;
-    while (std::getline(f, line)) {
-        ++row;
-        if (line.empty()) continue;
-        std::vector<std::string> cells;
-        std::stringstream ss(line);
-        std::string cell;
-        while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+        const auto& cells = table.rows[r];
+        const std::size_t row = table.lines[r];
         if (cells.size() != p.header.size())
             throw cli::usage_error("flag --point: '" + p.csv_path + "' line " + std::to_string(row) + " has " +
                                    std::to_string(cells.size()) + " columns, the header " + std::to_string(p.header.size()));
         for (std::size_t c = 0; c < cells.size(); ++c) {
-            char* end = nullptr;
-            const double v = std::strtod(cells[c].c_str(), &end);
-            if (cells[c].empty() || end != cells[c].c_str() + cells[c].size() || !std::isfinite(v))
+            const auto v = csv_number(cells[c]);
+            if (!v)
                 throw cli::usage_error("flag --point: '" + p.csv_path + "' line " + std::to_string(row) + " " + p.header[c] +
                                        ": '" + cells[c] + "' is not a finite number");
-            p.column[p.header[c]].push_back(v);
+            p.column[p.header[c]].push_back(*v);
         }
     }
     const auto& t = p.column["t_s"];

@@ -25,6 +25,8 @@
 #include <grandis/dem/silo.hpp>
 #include <grandis/grandis.hpp>
 
+#include <grandis/core/csv.hpp>
+
 #include "cli.hpp"
 #include "point_files.hpp"
 
@@ -39,18 +41,6 @@ struct discharge_log {
     std::vector<double> t, discharged, mass;
 };
 
-// The cells of a CSV line; "a,,b," has four, the last two empty.
-std::vector<std::string> split_csv(const std::string& line) {
-    std::vector<std::string> out;
-    std::size_t b = 0;
-    for (;;) {
-        const std::size_t e = std::min(line.find(',', b), line.size());
-        out.push_back(line.substr(b, e - b));
-        if (e == line.size()) return out;
-        b = e + 1;
-    }
-}
-
 // A token of a damaged file as an error message shows it: at most 60 characters.
 std::string shown(const std::string& token) { return token.size() <= 60 ? token : token.substr(0, 57) + "..."; }
 
@@ -59,46 +49,43 @@ std::string shown(const std::string& token) { return token.size() <= 60 ? token 
 // numbers, the time strictly increasing, the masses non-negative; a damaged row is refused
 // naming the file and line (path:line).
 discharge_log read_series(const std::string& path) {
-    std::ifstream f(path);
-    if (!f) throw cli::usage_error("flag --log: cannot read '" + path + "'");
-    std::string line;
-    if (!std::getline(f, line)) throw cli::usage_error("flag --log: '" + path + "' is empty");
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto header = split_csv(line);
+    csv_table table;
+    try {
+        table = csv_read(path);
+    } catch (const io_error&) {
+        throw cli::usage_error("flag --log: cannot read '" + path + "'");
+    }
+    if (table.header.empty() || (table.header.size() == 1 && table.header[0].empty()))
+        throw cli::usage_error("flag --log: '" + path + "' is empty");
+    const auto& header = table.header;
     auto column = [&](const std::string& name) {
-        const auto it = std::find(header.begin(), header.end(), name);
-        if (it == header.end()) throw cli::usage_error("flag --log: '" + path + "' has no column " + name + " (a grandis dem series.csv and a study point's CSV have)");
-        return static_cast<std::size_t>(it - header.begin());
+        const auto c = table.column(name);
+        if (!c) throw cli::usage_error("flag --log: '" + path + "' has no column " + name + " (a grandis dem series.csv and a study point's CSV have)");
+        return *c;
     };
     // a study point's CSV (grandis study, points/ID.csv) holds the discharge phase only
     // and has no phase column
-    const bool phased = std::find(header.begin(), header.end(), "phase") != header.end();
+    const bool phased = table.has("phase");
     const std::size_t ct = column("t_s"), cp = phased ? column("phase") : 0, cm = column("M_kg"), cd = column("discharged_mass_kg");
     discharge_log log{path, "grandis", {}, {}, {}};
-    std::size_t row = 1;
     double t_before = -std::numeric_limits<double>::infinity();
-    while (std::getline(f, line)) {
-        ++row;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+        const auto& cells = table.rows[r];
         std::string where = path;
         where += ':';
-        where += std::to_string(row);
+        where += std::to_string(table.lines[r]);
         where += ": ";
-        if (line.empty()) continue;
-        const auto cells = split_csv(line);
         if (cells.size() != header.size())
             throw cli::usage_error("flag --log: " + where + std::to_string(cells.size()) + " cells where the header has " +
                                    std::to_string(header.size()));
         auto number = [&](std::size_t c, bool mass) {
             const std::string& text = cells[c];
-            double v = 0;
-            const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-            if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
-                throw cli::usage_error("flag --log: " + where + header[c] + " = '" + shown(text) + "' is not a finite number");
-            if (mass && !(v >= 0))
-                throw cli::usage_error("flag --log: " + where + header[c] + " = " + cli::options::format(v) +
+            const auto v = csv_number(text);
+            if (!v) throw cli::usage_error("flag --log: " + where + header[c] + " = '" + shown(text) + "' is not a finite number");
+            if (mass && !(*v >= 0))
+                throw cli::usage_error("flag --log: " + where + header[c] + " = " + cli::options::format(*v) +
                                        " is invalid: valid range is [0, inf) kg");
-            return v;
+            return *v;
         };
         const double t = number(ct, false), M = number(cm, true), discharged = number(cd, true);
         if (!(t > t_before))

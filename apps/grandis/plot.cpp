@@ -24,6 +24,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <grandis/core/csv.hpp>
 #include <grandis/core/files.hpp>
 
 #include "cli.hpp"
@@ -69,47 +70,36 @@ struct series_header {
 // Reads the header and finds the discharge's first sample; usage_error naming the file
 // when it cannot be read, lacks a required column or holds no rows.
 series_header read_header(const fs::path& series) {
-    std::ifstream f(series);
-    if (!f) {
-        const int err = errno;
-        throw cli::usage_error("run folder: cannot read '" + series.string() + "' (" + io_reason(err) +
-                               "): valid range is a folder written by grandis dem --out (or a study point's columns/ID)");
+    csv_table table;
+    try {
+        table = csv_read(series.string());
+    } catch (const io_error& e) {
+        throw cli::usage_error("run folder: " + std::string(e.what()) +
+                               ": valid range is a folder written by grandis dem --out (or a study point's columns/ID)");
     }
-    std::string header;
-    if (!std::getline(f, header) || header.empty())
+    if (table.header.empty() || (table.header.size() == 1 && table.header[0].empty()))
         throw cli::usage_error("run folder: '" + series.string() + "' is empty: valid range is the series.csv of a grandis dem run");
     std::map<std::string, int> index;
-    std::stringstream cells(header);
-    int k = 0;
-    for (std::string name; std::getline(cells, name, ',');) index[name] = ++k;
+    for (std::size_t k = 0; k < table.header.size(); ++k) index[table.header[k]] = static_cast<int>(k) + 1;
     for (const char* name : required_columns)
         if (!index.count(name))
             throw cli::usage_error("run folder: '" + series.string() + "' has no column " + name +
                                    ": valid range is the series.csv of a grandis dem run (columns t_s, phase, M_kg, ...)");
-    std::string row;
-    if (!std::getline(f, row))
+    if (table.rows.empty())
         throw cli::usage_error("run folder: '" + series.string() + "' has a header but no rows: nothing to plot");
     series_header h{index, {}};
-    do {
-        std::vector<std::string> cell;
-        std::stringstream cells_of_row(row);
-        for (std::string v; std::getline(cells_of_row, v, ',');) cell.push_back(v);
+    for (const auto& cell : table.rows) {
         const auto at = [&](const std::string& name) {
             const auto k = static_cast<std::size_t>(index.at(name) - 1);
             return k < cell.size() ? cell[k] : std::string("nan");
         };
         if (at("phase") == "discharging") {
             // a work the run did not tally (nan: --no-energy-balance) is left out
-            for (const char* name : work_columns) {
-                if (!index.count(name)) continue;
-                const std::string v = at(name);
-                char* end = nullptr;
-                const double x = std::strtod(v.c_str(), &end);
-                if (end != v.c_str() && *end == '\0' && std::isfinite(x)) h.work_at_start[name] = v;
-            }
+            for (const char* name : work_columns)
+                if (index.count(name) && csv_number(at(name))) h.work_at_start[name] = at(name);
             break;
         }
-    } while (std::getline(f, row));
+    }
     return h;
 }
 

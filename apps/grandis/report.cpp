@@ -32,6 +32,8 @@
 #include <grandis/grandis.hpp>
 
 #include "cli.hpp"
+#include <grandis/core/csv.hpp>
+
 #include "point_files.hpp"
 
 namespace {
@@ -83,14 +85,6 @@ struct point {
 /// a window of 0.05 s at 37 g/s spans 0.9 D_s of the 12 mm silo's column.
 const std::vector<double> heights{1.0, 1.5};
 
-std::vector<std::string> split(const std::string& line) {
-    std::vector<std::string> out;
-    std::stringstream ss(line);
-    std::string item;
-    while (std::getline(ss, item, ',')) out.push_back(item);
-    return out;
-}
-
 double number(const std::map<std::string, double>& j, const std::string& key, const fs::path& file) {
     const auto it = j.find(key);
     if (it == j.end()) throw cli::usage_error("flag --study: '" + file.string() + "' has no number \"" + key + "\" (not a study point)");
@@ -137,30 +131,24 @@ point read_point(const fs::path& json_path) {
     }
     validate(p.s);
 
-    std::istringstream in(csv);
-    std::string line;
-    std::getline(in, line);
-    const auto header = split(line);
+    const csv_table table = csv_split(csv);
+    const auto& header = table.header;
     auto column = [&](const std::string& name) {
-        const auto it = std::find(header.begin(), header.end(), name);
-        if (it == header.end()) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has no column " + name);
-        return static_cast<std::size_t>(it - header.begin());
+        const auto c = table.column(name);
+        if (!c) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has no column " + name);
+        return *c;
     };
     const std::size_t ct = column("t_s"), cm = column("M_kg"), cd = column("discharged_mass_kg");
-    std::size_t line_number = 1;
-    while (std::getline(in, line)) {
-        ++line_number;
-        if (line.empty()) continue;
-        const auto cells = split(line);
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+        const auto& cells = table.rows[r];
         if (cells.size() != header.size()) throw cli::usage_error("flag --study: '" + csv_path.string() + "' has a short row");
         auto value = [&](std::size_t c) {
-            double v = 0;
             const std::string& cell = cells[c];
-            const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
-            if (cell.empty() || ec != std::errc() || ptr != cell.data() + cell.size() || !std::isfinite(v))
-                throw cli::usage_error("flag --study: '" + csv_path.string() + "' line " + std::to_string(line_number) + ", column " +
+            const auto v = csv_number(cell);
+            if (!v)
+                throw cli::usage_error("flag --study: '" + csv_path.string() + "' line " + std::to_string(table.lines[r]) + ", column " +
                                        header[c] + ": '" + cell.substr(0, 40) + "' is not a finite number");
-            return v;
+            return *v;
         };
         p.t.push_back(value(ct));
         p.M.push_back(value(cm));

@@ -44,6 +44,8 @@
 #include <grandis/dem/dem.hpp>
 
 #include "cli.hpp"
+#include <grandis/core/csv.hpp>
+
 #include "point_files.hpp"
 #include "../program_support.hpp"
 
@@ -347,18 +349,12 @@ double earlier_wall_time(const fs::path& json_path) {
 // block's mean: equal sample spans, so a block mean of Q is the block's discharged mass
 // over its span) in blocks of k rows, k the smallest that keeps at most max_rows rows.
 std::string compact_series(const fs::path& series, double t_unplug, std::size_t max_rows, std::size_t& rows_out) {
-    std::ifstream in(series);
-    std::string header;
-    if (!std::getline(in, header)) throw std::runtime_error("cannot read " + series.string());
-    std::vector<std::string> names;
-    {
-        std::stringstream hs(header);
-        for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
-    }
+    const csv_table table = csv_read(series.string());
+    if (table.header.empty()) throw std::runtime_error("cannot read " + series.string());
     auto col = [&](const std::string& n) {
-        const auto it = std::find(names.begin(), names.end(), n);
-        if (it == names.end()) throw std::runtime_error(series.string() + " has no column " + n);
-        return static_cast<std::size_t>(it - names.begin());
+        const auto c = table.column(n);
+        if (!c) throw std::runtime_error(series.string() + " has no column " + n);
+        return *c;
     };
     struct out_col { const char* name; bool rate; };
     static const out_col cols[] = {
@@ -370,15 +366,20 @@ std::string compact_series(const fs::path& series, double t_unplug, std::size_t 
     for (const auto& c : cols) idx.push_back(col(c.name));
     const std::size_t t_col = col("t_s"), phase_col = col("phase");
     std::vector<std::vector<double>> rows;
-    for (std::string line; std::getline(in, line);) {
-        std::vector<std::string> f;
-        std::stringstream ls(line);
-        for (std::string v; std::getline(ls, v, ',');) f.push_back(v);
-        if (f.size() != names.size()) throw std::runtime_error(series.string() + ": a row of " + std::to_string(f.size()) + " fields");
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+        const auto& f = table.rows[r];
+        const std::string where = series.string() + ":" + std::to_string(table.lines[r]);
+        if (f.size() != table.header.size())
+            throw std::runtime_error(where + ": a row of " + std::to_string(f.size()) + " fields");
         if (f[phase_col] != "discharging") continue;
-        std::vector<double> r{std::stod(f[t_col]) - t_unplug};
-        for (auto k : idx) r.push_back(std::stod(f[k]));
-        rows.push_back(std::move(r));
+        auto value = [&](std::size_t c) {
+            const auto v = csv_number(f[c], true);  // the energy columns are nan without the tally
+            if (!v) throw std::runtime_error(where + ": " + table.header[c] + " = '" + f[c] + "' is not a number");
+            return *v;
+        };
+        std::vector<double> row{value(t_col) - t_unplug};
+        for (auto k : idx) row.push_back(value(k));
+        rows.push_back(std::move(row));
     }
     const std::size_t k = std::max<std::size_t>(1, (rows.size() + max_rows - 1) / max_rows);
     std::ostringstream os;

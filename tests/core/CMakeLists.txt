@@ -7,3 +7,5 @@ grandis_add_test(test_combined_rules SOURCES test_combined_rules.cpp)
 # The portable uniform numbers of the DEM's insertion: the standard's engine check value,
 # exact values at chosen bits, the uniform law's moments, and (libstdc++) the distribution.
 grandis_add_test(test_random SOURCES test_random.cpp)
+# The one CSV reader: header, rows and their lines, cells, numbers, unreadable files.
+grandis_add_test(test_csv SOURCES test_csv.cpp)

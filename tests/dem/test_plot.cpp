@@ -97,7 +97,7 @@ TEST_CASE("grandis plot refuses what is not a run, naming it") {
     refused("/nonexistent/grandis_run", "'/nonexistent/grandis_run' is not a folder");
     const fs::path empty = fresh_dir("empty");
     fs::create_directories(empty);
-    refused(empty.string(), "cannot read '" + (empty / "series.csv").string() + "'");
+    refused(empty.string(), "cannot read " + (empty / "series.csv").string() + ": ");
     {
         std::ofstream f(empty / "series.csv");
         f << "t_s,phase,M_kg,Q_kg_per_s\n0,settling,1,0\n";
