@@ -20,6 +20,8 @@
 #include <variant>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include <grandis/core/error.hpp>
 #include <grandis/core/files.hpp>
 #include <grandis/core/parameters.hpp>
@@ -235,13 +237,23 @@ inline bool hagen_closure_selected(const options& o, const std::string& closure_
     return true;
 }
 
-/// Minimal JSON object writer: keys in insertion order, numbers with 17 digits.
+/// A JSON object written one member at a time, keys in insertion order, on one line
+/// ({"key": value, ...}); each value is serialised by nlohmann-json: a number as the
+/// shortest text that reads back to the same double (0.03, not 0.029999999999999999; an
+/// integral double as 2.0), a non-finite one as null, a string escaped as JSON requires.
 class json_object {
 public:
     json_object& add(const std::string& key, double v) {
-        std::ostringstream os;
-        if (std::isfinite(v)) os << std::setprecision(17) << v; else os << "null";
-        return raw(key, os.str());
+        return raw(key, std::isfinite(v) ? nlohmann::json(v).dump() : std::string("null"));
+    }
+    /// A list of numbers (each as add(double) writes it).
+    json_object& add(const std::string& key, const std::vector<double>& values) {
+        std::string list = "[";
+        for (std::size_t k = 0; k < values.size(); ++k) {
+            if (k) list += ", ";
+            list += std::isfinite(values[k]) ? nlohmann::json(values[k]).dump() : std::string("null");
+        }
+        return raw(key, list + "]");
     }
     json_object& add(const std::string& key, long long v) { return raw(key, std::to_string(v)); }
     json_object& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
@@ -262,15 +274,9 @@ public:
         }
         return out + "}";
     }
+    /// A string as JSON text (bytes that are not UTF-8 become U+FFFD).
     static std::string quote(std::string_view s) {
-        std::string out = "\"";
-        for (char ch : s) {
-            if (ch == '"' || ch == '\\') { out += '\\'; out += ch; }
-            else if (ch == '\n') out += "\\n";
-            else if (static_cast<unsigned char>(ch) < 0x20) { char buf[8]; std::snprintf(buf, sizeof buf, "\\u%04x", ch); out += buf; }
-            else out += ch;
-        }
-        return out + "\"";
+        return nlohmann::json(std::string(s)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     }
 
 private:

@@ -412,15 +412,10 @@ int run_fit(int argc, char** argv) {
         };
         cli::json_object spread_json;
         {
-            std::ostringstream list;
-            list.precision(17);
-            list << '[';
-            for (std::size_t k = 0; k < windows.size(); ++k) list << (k ? ", " : "") << windows[k];
-            list << ']';
             // a spread needs the nominal fit and one more: null otherwise
             const bool spread = fitted.converged >= 2 && fit.estimates;
             const double none = std::numeric_limits<double>::quiet_NaN();
-            spread_json.raw("windows_s", list.str())
+            spread_json.add("windows_s", std::vector<double>(windows.begin(), windows.end()))
                 .add("converged", static_cast<long long>(fitted.converged))
                 .add("Q_ini_half_range_kg_per_s", spread ? fitted.initial_rate_half_range : none)
                 .add("Q_end_half_range_kg_per_s", spread ? fitted.final_rate_half_range : none)

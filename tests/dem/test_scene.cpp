@@ -97,13 +97,13 @@ void refused(const fs::path& summary, const std::string& extra, const std::strin
 
 TEST_CASE("summary.json names every flag of the run and the grandis version") {
     const std::string s = read_bytes(first_run() / "summary.json");
-    for (const char* key : {"\"grandis_version\": \"", "\"seed\": 7,", "\"Y\": 200000000,", "\"nu\": ", "\"e\": ", "\"mu\": ",
+    for (const char* key : {"\"grandis_version\": \"", "\"seed\": 7,", "\"Y\": 200000000.0,", "\"nu\": ", "\"e\": ", "\"mu\": ",
                             "\"mu_wall\": 0.4", "\"polydispersity\": 0.08", "\"rho\": ", "\"d\": ", "\"Ds\": 0.006",
                             "\"Do\": 0.004", "\"Mp\": 0.01", "\"g\": ", "\"dt\": ", "\"ke_threshold\": ", "\"fill\": \"lattice\"",
                             "\"reinsert\": false", "\"limit_force\": false", "\"t_max\": 0.05", "\"sample_interval\": 0.005",
-                            "\"piston_end_height\": 0,", "\"vtk_every\": 0.02", "\"checkpoint_every\": 0,",
+                            "\"piston_end_height\": 0.0,", "\"vtk_every\": 0.02", "\"checkpoint_every\": 0.0,",
                             "\"progress_every\": ", "\"grains\": 80,", "\"energy_balance\": true", "\"threads\": 1}"}) {
-        INFO(key);
+        INFO(std::string(key));
         CHECK(s.find(key) != std::string::npos);
     }
     // Every flag of `grandis dem --help` but where to write is a field.
@@ -158,7 +158,7 @@ TEST_CASE("flags given with --scene override its fields") {
     REQUIRE(r.status == 0);
     CHECK(r.out.find("\"seed\": 8,") != std::string::npos);
     CHECK(r.out.find("\"Mp\": 0.02,") != std::string::npos);
-    CHECK(r.out.find("\"Y\": 200000000,") != std::string::npos);       // the rest from the scene
+    CHECK(r.out.find("\"Y\": 200000000.0,") != std::string::npos);       // the rest from the scene
     CHECK(r.out.find("\"fill\": \"lattice\"") != std::string::npos);
     CHECK(!fs::exists(other / "dem.pvd"));
     CHECK(read_bytes(other / "series.csv") != read_bytes(first_run() / "series.csv"));
