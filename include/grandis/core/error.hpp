@@ -2,6 +2,8 @@
 // Errors raised by grandis. Every message names the parameter, its value and the
 // valid range, so that a user can fix the input without reading the source.
 
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -9,6 +11,17 @@
 #include <utility>
 
 namespace grandis {
+
+/// A number as the shortest %g text that reads back to the same double (0.006, not
+/// 0.0060000000000000001; 17 significant digits at most): what an error message shows.
+[[nodiscard]] inline std::string shortest_text(double v) {
+    char buf[40];
+    for (int digits = 1; digits <= 17; ++digits) {
+        std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+        if (std::strtod(buf, nullptr) == v) break;
+    }
+    return buf;
+}
 
 /// Thrown when an input parameter is outside its valid range (or NaN/infinite).
 class invalid_parameter : public std::invalid_argument {
@@ -27,10 +40,13 @@ public:
 
 private:
     static std::string compose(std::string_view p, double v, std::string_view range) {
-        std::ostringstream os;
-        os.precision(17);
-        os << "invalid parameter " << p << " = " << v << ": valid range is " << range;
-        return os.str();
+        std::string m = "invalid parameter ";
+        m += p;
+        m += " = ";
+        m += shortest_text(v);
+        m += ": valid range is ";
+        m += range;
+        return m;
     }
     std::string parameter_;
     double value_;
@@ -58,8 +74,7 @@ public:
 private:
     static std::string compose(std::string_view f, double x, unsigned long long n) {
         std::ostringstream os;
-        os.precision(17);
-        os << f << "(" << x << "): the series did not converge to working precision within " << n << " terms";
+        os << f << "(" << shortest_text(x) << "): the series did not converge to working precision within " << n << " terms";
         return os.str();
     }
     std::string function_;
