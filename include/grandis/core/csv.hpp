@@ -58,7 +58,7 @@ struct csv_format {
 }
 
 /// Splits a CSV text: the first line (that is not a comment) is the header, every later
-/// non-empty line a row; a '\r' before a line's end is dropped. A text without a header
+/// non-empty line a row; a carriage return before a line's end is dropped. A text without a header
 /// line gives an empty header.
 [[nodiscard]] inline csv_table csv_split(std::string_view text, csv_format format = {}) {
     csv_table t;
