@@ -18,17 +18,15 @@
 #include "file_limit.hpp"
 #include "run_program.hpp"
 #include "synthetic_discharge.hpp"
+#include "files.hpp"
 
 namespace {
+
+using grandis_test::read_bytes;
 
 namespace fs = std::filesystem;
 using grandis_test::run_program;
 using grandis_test::run_with_file_limit;
-
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
 
 fs::path fresh_dir(const std::string& tag) {
     const fs::path d = fs::temp_directory_path() / ("grandis_cli_io_" + tag + "_" + std::to_string(::getpid()));

@@ -19,6 +19,7 @@
 #include <string>
 
 #include <grandis/dem/dem.hpp>
+#include "files.hpp"
 
 using namespace grandis::dem;
 
@@ -32,6 +33,9 @@ struct raw_access {
 } // namespace grandis::dem
 
 namespace {
+
+using grandis_test::read_bytes;
+using grandis_test::write_bytes;
 
 silo_config small(std::size_t n, double piston_mass) {
     silo_config c;
@@ -49,16 +53,6 @@ silo_config small(std::size_t n, double piston_mass) {
 
 std::string temp_path(const std::string& name) {
     return (std::filesystem::temp_directory_path() / ("grandis_ckpt_test_" + name)).string();
-}
-
-std::string read_bytes(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-void write_bytes(const std::string& path, const std::string& bytes) {
-    std::ofstream f(path, std::ios::binary | std::ios::trunc);
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 // Rewrites the checksum of a checkpoint image after an edit (a "valid" file holding

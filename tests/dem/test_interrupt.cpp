@@ -26,19 +26,17 @@
 #include <vector>
 
 #include "run_program.hpp"
+#include "files.hpp"
 
 namespace {
+
+using grandis_test::read_bytes;
 
 namespace fs = std::filesystem;
 
 const std::vector<std::string> scene = {"dem",         "--grains", "200",    "--Ds",     "0.008",
                                         "--Do",        "0.005",    "--t-max", "0.25",    "--sample-interval",
                                         "0.005",       "--checkpoint-every", "0.02", "--json"};
-
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
 
 // Starts the program with stdout and stderr into files of `dir`.
 pid_t spawn(const std::vector<std::string>& args, const fs::path& dir, const std::string& tag) {

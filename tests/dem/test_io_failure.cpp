@@ -32,8 +32,11 @@
 
 #include "file_limit.hpp"
 #include "run_program.hpp"
+#include "files.hpp"
 
 namespace {
+
+using grandis_test::read_bytes;
 
 namespace fs = std::filesystem;
 using grandis_test::run_program;
@@ -41,11 +44,6 @@ using grandis_test::run_with_file_limit;
 
 const std::string scene = "dem --grains 80 --Ds 0.006 --Do 0.004 --t-max 0.15 --sample-interval 0.001 --json";
 const std::string files = " --checkpoint-every 0.02 --vtk-every 0.02";
-
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
 
 fs::path fresh_dir(const std::string& tag) {
     const fs::path d = fs::temp_directory_path() / ("grandis_io_" + tag + "_" + std::to_string(::getpid()));

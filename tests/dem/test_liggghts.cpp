@@ -32,19 +32,15 @@
 
 #include <grandis/dem/dem.hpp>
 #include <grandis/dem/liggghts.hpp>
+#include "files.hpp"
 
 using namespace grandis::dem;
 
 namespace {
 
-namespace fs = std::filesystem;
+constexpr auto slurp = &grandis_test::read_bytes;  // the whole file
 
-std::string slurp(const fs::path& p) {
-    std::ifstream f(p);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
+namespace fs = std::filesystem;
 
 bool liggghts_on_path() { return std::system("command -v liggghts > /dev/null 2>&1") == 0; }
 

@@ -33,11 +33,14 @@
 #include <vector>
 
 #include <grandis/dem/dem.hpp>
+#include "files.hpp"
 
 using namespace grandis::dem;
 using grandis_test::run_program;
 
 namespace {
+
+constexpr auto slurp = &grandis_test::read_bytes;  // the whole file
 
 namespace fs = std::filesystem;
 
@@ -57,13 +60,6 @@ silo_config small(std::size_t n, double piston_mass, const std::string& out) {
     c.sample_interval = 0.01;
     c.vtk_every = 0.01;
     return c;
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream f(p);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
 }
 
 // A CSV as columns by header name.

@@ -15,8 +15,11 @@
 #include <unistd.h>
 
 #include "run_program.hpp"
+#include "files.hpp"
 
 namespace {
+
+using grandis_test::read_bytes;
 
 namespace fs = std::filesystem;
 using grandis_test::run_program;
@@ -25,11 +28,6 @@ fs::path fresh_dir(const std::string& tag) {
     const fs::path d = fs::temp_directory_path() / ("grandis_plot_" + tag + "_" + std::to_string(::getpid()));
     fs::remove_all(d);
     return d;
-}
-
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
 const fs::path& tiny_run(bool energy) {

@@ -21,24 +21,18 @@
 #include <unistd.h>
 
 #include "run_program.hpp"
+#include "files.hpp"
 
 namespace {
+
+using grandis_test::read_bytes;
+using grandis_test::write_bytes;
 
 namespace fs = std::filesystem;
 using grandis_test::run_program;
 
 const std::string scene = "dem --grains 80 --Ds 0.006 --Do 0.004 --Mp 0.01 --Y 2e8 --seed 7 --fill lattice "
                           "--polydispersity 0.08 --mu-wall 0.4 --t-max 0.05 --vtk-every 0.02 --sample-interval 0.005";
-
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-void write_bytes(const fs::path& path, const std::string& text) {
-    std::ofstream f(path, std::ios::binary);
-    f << text;
-}
 
 fs::path fresh_dir(const std::string& tag) {
     const fs::path d = fs::temp_directory_path() / ("grandis_scene_" + tag + "_" + std::to_string(::getpid()));

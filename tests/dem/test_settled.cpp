@@ -25,16 +25,14 @@
 #include <unistd.h>
 
 #include <grandis/dem/dem.hpp>
+#include "files.hpp"
 
 using namespace grandis::dem;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
+using grandis_test::read_bytes;
 
 const char* const outputs[] = {"series.csv", "wall_profile.csv", "discharged.csv"};
 

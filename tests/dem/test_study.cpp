@@ -28,8 +28,12 @@
 #include <vector>
 
 #include "run_program.hpp"
+#include "files.hpp"
 
 namespace {
+
+using grandis_test::read_bytes;
+using grandis_test::write_bytes;
 
 namespace fs = std::filesystem;
 using grandis_test::run_program;
@@ -39,13 +43,6 @@ const std::string grains = "30", t_max = "0.03";
 #else
 const std::string grains = "40", t_max = "0.05";
 #endif
-
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-void write_bytes(const fs::path& path, const std::string& s) { std::ofstream(path, std::ios::binary) << s; }
 
 fs::path write_study(const fs::path& root) {
     const fs::path f = root / "tiny.study";

@@ -23,19 +23,17 @@
 #include <grandis/dem/dem.hpp>
 
 #include "run_program.hpp"
+#include "files.hpp"
 
 namespace {
+
+using grandis_test::read_bytes;
 
 namespace fs = std::filesystem;
 using grandis_test::run_program;
 
 const std::string scene =
     "dem --grains 80 --Ds 0.006 --Do 0.004 --t-max 0.1 --sample-interval 0.005 --checkpoint-every 0.05 --json";
-
-std::string read_bytes(const fs::path& path) {
-    std::ifstream f(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
 
 fs::path fresh_dir(const std::string& tag) {
     const fs::path d = fs::temp_directory_path() / ("grandis_threads_" + tag + "_" + std::to_string(::getpid()));
