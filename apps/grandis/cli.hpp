@@ -5,6 +5,7 @@
 // prints nothing on stdout. A file that cannot be written exits 3, naming the file.
 
 #include <charconv>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -282,6 +283,17 @@ public:
 private:
     std::vector<std::pair<std::string, std::string>> items_;
 };
+
+/// SIGINT and SIGTERM call `handler` (which asks a long run to stop with its state saved);
+/// SA_RESETHAND: a second signal kills the program at once.
+inline void install_stop_signals(void (*handler)(int)) {
+    struct sigaction sa {};
+    sa.sa_handler = handler;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND | SA_RESTART;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+}
 
 /// A subcommand: `grandis <name> [flags]`. run gets argv with argv[0] = the subcommand.
 struct command {

@@ -73,15 +73,6 @@ private:
     bool tty_;
 };
 
-// SIGINT and SIGTERM ask the simulation to stop (SA_RESETHAND: a second one kills).
-void install_stop_handlers() {
-    struct sigaction sa {};
-    sa.sa_handler = request_stop;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESETHAND | SA_RESTART;
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-}
 
 // --out must name a folder this program can write into (created if missing): checked
 // before the run, so a long run cannot end without its files.
@@ -330,7 +321,7 @@ int run_dem(int argc, char** argv) {
                 std::error_code ec;
                 fs::remove(fs::path(out) / "summary.json", ec);
             }
-            install_stop_handlers();
+            cli::install_stop_signals(request_stop); // SIGINT, SIGTERM: stop with the state saved
             const bool tty = isatty(2) != 0;
             if (tty) sim->cfg.progress_every = 0.5; // the terminal's line, redrawn twice a second
             stderr_observer observer(tty);

@@ -896,12 +896,7 @@ int run_study(int argc, char** argv) {
             std::cout << points << " points, " << skipped << " finished, " << points - skipped << " to run\n";
             return 0;
         }
-        struct sigaction sa {};
-        sa.sa_handler = study_signal;
-        sigemptyset(&sa.sa_mask);
-        sa.sa_flags = SA_RESETHAND | SA_RESTART;
-        sigaction(SIGINT, &sa, nullptr);
-        sigaction(SIGTERM, &sa, nullptr);
+        cli::install_stop_signals(study_signal);
         runner r(geoms, tasks, dir, jobs, ckpt_wall, progress_every, static_cast<std::size_t>(max_rows));
         const auto t0 = std::chrono::steady_clock::now();
         r.run();
