@@ -37,6 +37,8 @@
 namespace {
 
 using grandis_test::read_bytes;
+constexpr auto names = &grandis_test::file_names;
+using grandis_test::without_speed;
 
 namespace fs = std::filesystem;
 using grandis_test::run_program;
@@ -51,21 +53,10 @@ fs::path fresh_dir(const std::string& tag) {
     return d;
 }
 
-std::set<std::string> names(const fs::path& dir) {
-    std::set<std::string> n;
-    for (const auto& e : fs::directory_iterator(dir)) n.insert(e.path().filename().string());
-    return n;
-}
-
 bool has_temporary(const fs::path& dir) {
     for (const auto& name : names(dir))
         if (name.ends_with(".tmp")) return true;
     return false;
-}
-
-// The summary without the measured speed (wall time differs between runs).
-std::string without_speed(const std::string& json) {
-    return std::regex_replace(json, std::regex("\"particle_steps_per_second\": [^,]*, "), "");
 }
 
 // The uninterrupted run's folder, made once.

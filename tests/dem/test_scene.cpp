@@ -26,6 +26,8 @@
 namespace {
 
 using grandis_test::read_bytes;
+constexpr auto names = &grandis_test::file_names;
+using grandis_test::without_speed;
 using grandis_test::write_bytes;
 
 namespace fs = std::filesystem;
@@ -38,17 +40,6 @@ fs::path fresh_dir(const std::string& tag) {
     const fs::path d = fs::temp_directory_path() / ("grandis_scene_" + tag + "_" + std::to_string(::getpid()));
     fs::remove_all(d);
     return d;
-}
-
-std::set<std::string> names(const fs::path& dir) {
-    std::set<std::string> n;
-    for (const auto& e : fs::directory_iterator(dir)) n.insert(e.path().filename().string());
-    return n;
-}
-
-// The summary without the measured speed (wall time differs between runs).
-std::string without_speed(const std::string& json) {
-    return std::regex_replace(json, std::regex("\"particle_steps_per_second\": [^,]*, "), "");
 }
 
 // The first run, made once.

@@ -1,8 +1,11 @@
 #pragma once
-// Whole files as bytes, for the tests that compare a run's files or damage them on purpose.
+// Whole files as bytes, for the tests that compare a run's files or damage them on purpose,
+// and what those comparisons leave aside.
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <regex>
+#include <set>
 #include <string>
 
 namespace grandis_test {
@@ -17,6 +20,18 @@ inline std::string read_bytes(const std::filesystem::path& path) {
 inline void write_bytes(const std::filesystem::path& path, const std::string& bytes) {
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
     f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+/// The names of the files in a folder.
+inline std::set<std::string> file_names(const std::filesystem::path& dir) {
+    std::set<std::string> n;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) n.insert(e.path().filename().string());
+    return n;
+}
+
+/// A grandis dem summary without its measured speed (the wall time differs between runs).
+inline std::string without_speed(const std::string& json) {
+    return std::regex_replace(json, std::regex("\"particle_steps_per_second\": [^,]*, "), "");
 }
 
 }  // namespace grandis_test
