@@ -8,3 +8,6 @@ endif()
 # Replicates (analysis/replicates.hpp): coverage of the mean, prediction and Welch ratio
 # intervals over seeded normal replicates; Boost's t quantiles against a table.
 grandis_add_test(test_analysis_replicates SOURCES test_replicates.cpp)
+# Hold-out judging (analysis/holdout.hpp): the coverages against exact t probabilities over
+# seeded log-normal replicates, cross-validation that never fits on the held-out group.
+grandis_add_test(test_analysis_holdout SOURCES test_holdout.cpp)
