@@ -22,3 +22,6 @@ add_subdirectory(snippets)
 # The final-stage variants against DEM points (docs/figures/final_stage.sh runs it).
 add_executable(final_stage_dem final_stage_dem.cpp)
 target_link_libraries(final_stage_dem PRIVATE grandis::grandis grandis_project_options)
+# The final-stage variants judged by prediction on held-out sweeps (docs/figures/final_stage_judge.sh).
+add_executable(final_stage_judge final_stage_judge.cpp)
+target_link_libraries(final_stage_judge PRIVATE grandis::grandis grandis_project_options)

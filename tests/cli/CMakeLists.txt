@@ -86,3 +86,8 @@ set_tests_properties(docs_outputs PROPERTIES LABELS "cli;fast" TIMEOUT 120)
 if(GRANDIS_SANITIZE)  # the DEM run under ASan/UBSan takes several times longer
     set_tests_properties(docs_outputs PROPERTIES TIMEOUT 900)
 endif()
+# final_stage_judge on a synthetic study of the flat base's own discharges (its hold-outs
+# recover lambda; the paper's balance misses every scene).
+grandis_add_test(test_final_stage_judge SOURCES test_final_stage_judge.cpp LABELS cli)
+target_compile_definitions(test_final_stage_judge PRIVATE GRANDIS_FINAL_STAGE_JUDGE="$<TARGET_FILE:final_stage_judge>")
+add_dependencies(test_final_stage_judge final_stage_judge)
