@@ -33,6 +33,7 @@
 // sd 0.0154, and the band +-2.9 sd is 90.5-99.5 %.
 #include <doctest/doctest.h>
 
+#include "draws.hpp"
 #include "relative.hpp"
 
 #include <algorithm>
@@ -65,8 +66,8 @@ constexpr double band_lo = 0.93, band_hi = 0.97;
 constexpr int light = 200, flat_sets = 200, flat_refused = 184;
 #endif
 
-double uniform(std::mt19937_64& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
-double log_uniform(std::mt19937_64& rng, double a, double b) { return std::exp(uniform(rng, std::log(a), std::log(b))); }
+using grandis_test::log_uniform;
+using grandis_test::uniform;
 int integer(std::mt19937_64& rng, int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); }
 double normal(std::mt19937_64& rng) { return std::normal_distribution<double>(0, 1)(rng); }
 

@@ -9,6 +9,7 @@
 // 600 accepted scenes in Release, 100 under the sanitizers.
 #include <doctest/doctest.h>
 
+#include "draws.hpp"
 #include "relative.hpp"
 
 #include <cmath>
@@ -27,10 +28,8 @@ constexpr int scenes = 100;
 constexpr int scenes = 600;
 #endif
 
-double log_uniform(std::mt19937_64& rng, double lo, double hi) {
-    return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
-}
-double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+using grandis_test::log_uniform;
+using grandis_test::uniform;
 
 bool draw(std::mt19937_64& rng, scene<double>& s, double& m0) {
     s = scene<double>{};

@@ -13,6 +13,7 @@
 // t_max = T/2 reports Q_end = Q(mass_left) and mass_left within 10 rtol of M(T/2).
 #include <doctest/doctest.h>
 
+#include "draws.hpp"
 #include "relative.hpp"
 
 #include <cmath>
@@ -26,9 +27,7 @@ using namespace grandis::dynamics;
 
 namespace {
 
-double log_uniform(std::mt19937_64& rng, double lo, double hi) {
-    return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
-}
+using grandis_test::log_uniform;
 
 struct random_scene {
     scene<double> s;

@@ -27,6 +27,7 @@
 // Release: 2500 scenes; the sanitizer build (GRANDIS_SANITIZE) runs 250.
 #include <doctest/doctest.h>
 
+#include "draws.hpp"
 #include "relative.hpp"
 
 #include <algorithm>
@@ -51,10 +52,8 @@ constexpr int sweep_scenes = 250;
 constexpr int sweep_scenes = 2500;
 #endif
 
-double log_uniform(std::mt19937_64& rng, double lo, double hi) {
-    return std::exp(std::uniform_real_distribution<double>(std::log(lo), std::log(hi))(rng));
-}
-double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+using grandis_test::log_uniform;
+using grandis_test::uniform;
 
 struct case_ {
     scene<double> s;
