@@ -91,6 +91,7 @@ struct seed_data {
     std::string id;
     double q_end = std::nan("");  // the exponential fit's Q_end (kg/s); NaN where it did not converge
     std::vector<window> windows;
+    std::vector<double> base_mass, base_pressure;  // each discharge row's M (kg) and the DEM's base force / A_s (Pa)
 };
 
 struct scene_data {
@@ -154,6 +155,18 @@ std::vector<window> measured_windows(const std::filesystem::path& log) {
     return w;
 }
 
+// The DEM's base pressure (base force / A_s) on the rows of the discharge (the first grain
+// gone, grains left).
+void read_base_pressure(const std::filesystem::path& log, seed_data& sd) {
+    const csv_table t = csv_read(log.string());
+    const auto cp = t.column("base_pressure_Pa"), cm = t.column("discharged_mass_kg"), cM = t.column("M_kg");
+    if (!cp || !cm || !cM) return;
+    for (const auto& r : t.rows) {
+        const double p = csv_number(r[*cp]).value_or(std::nan("")), out = csv_number(r[*cm]).value_or(0), in = csv_number(r[*cM]).value_or(0);
+        if (out > 0 && in > 0 && std::isfinite(p)) sd.base_mass.push_back(in), sd.base_pressure.push_back(p);
+    }
+}
+
 std::vector<scene_data> read_scenes(const std::string& report_points, const std::filesystem::path& points_dir,
                                     std::vector<std::string>& left_out) {
     const csv_table t = csv_read(report_points);
@@ -190,6 +203,7 @@ std::vector<scene_data> read_scenes(const std::string& report_points, const std:
         sd.id = id;
         if (text_cell(t, r, "fit_outcome") == "converged") sd.q_end = cell(t, r, "Q_end_kg_per_s");
         sd.windows = measured_windows(points_dir / (id + ".csv"));
+        read_base_pressure(points_dir / (id + ".csv"), sd);
         auto& sc = by_name[name];
         // the scene's bulk density: the mean over its seeds
         const double n = static_cast<double>(sc.seeds.size());
@@ -474,6 +488,35 @@ int main(int argc, char** argv) try {
             std::cout << ' ' << fmt(v) << (e.covers(v) ? " ✓" : "") << " |";
         }
         std::cout << '\n';
+    }
+    // Where the stresses stand: the DEM's base pressure against Walters' sigma^0_zz(z) at the
+    // same column height z = M / (rho_b A_s).
+    std::cout << "\nThe DEM's base pressure (base force / A_s) over Walters' sigma^0_zz(z), Eq. (diff)'s base stress, at "
+                 "z = M / (rho_b A_s): the median over the discharge's rows of each seed (range over the seeds), the column's "
+                 "upper two thirds (M > M0/3) and its last third:\n\n| scene | M > M0/3 | M < M0/3 |\n|---|---|---|\n";
+    for (const auto& sc : scenes) {
+        const stress::walters_stress<double> walters(stress::make_walters(sc.s));
+        std::vector<double> upper, lower;
+        for (const auto& sd : sc.seeds) {
+            std::vector<double> hi, lo;
+            for (std::size_t i = 0; i < sd.base_mass.size(); ++i) {
+                const double z = sd.base_mass[i] / (bulk_density(sc.s) * silo_area(sc.s));
+                const double r = sd.base_pressure[i] / walters.column(z).base_sigma_zz;
+                (sd.base_mass[i] > sc.mass0 / 3 ? hi : lo).push_back(r);
+            }
+            auto median = [](std::vector<double> v) {
+                if (v.empty()) return std::nan("");
+                std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+                return v[v.size() / 2];
+            };
+            upper.push_back(median(hi));
+            lower.push_back(median(lo));
+        }
+        auto range = [](const std::vector<double>& v) {
+            const auto [a, b] = std::minmax_element(v.begin(), v.end());
+            return fmt(*a, 2) + "-" + fmt(*b, 2);
+        };
+        std::cout << "| " << sc.name << " | " << range(upper) << " | " << range(lower) << " |\n";
     }
     if (!left_out.empty()) {
         std::cout << "\nLeft out (free, P <= 10 g rho_b D_s, or fewer than 2 fitted seeds):";
