@@ -49,6 +49,7 @@
 #include <grandis/core/csv.hpp>
 #include <grandis/energy/final_stage.hpp>
 #include <grandis/flow/empirical.hpp>
+#include <grandis/rheology/friction_hill.hpp>
 
 using namespace grandis;
 
@@ -253,6 +254,13 @@ std::vector<model> models() {
                  }});
     m.push_back({"C, lambda = 1", "", 0, 0, true, [cone](const scene<double>& s, double, double M) {
                      return energy::make_flat_base_balance(s, stress::make_walters(s), 1.0, cone(s)).flow_rate(M);
+                 }});
+    // D: the friction hill of a layer h0 thick that stays between piston and base (Q_end only)
+    m.push_back({"D: friction hill", "h0 (m)", 1e-4, 0.02, false, [](const scene<double>& s, double h0, double) {
+                     const double share = rheology::friction_hill_pressure_ratio(0.5 * s.silo.silo_diameter, 0.5 * s.silo.orifice_diameter,
+                                                                                 h0, s.constants.mu_o);
+                     const double outlet = energy::make_quasi_static_balance(s).term<energy::outflow_term<double>>().outlet_mass_per_length;
+                     return outlet * std::sqrt(2 * piston_pressure(s) * share / bulk_density(s));  // Eq. (eq-q-inf) with eps = p_o / P
                  }});
     m.push_back({"Eq. (eq:scaling), chi = 0.25", "", 0, 0, false,
                  [](const scene<double>& s, double, double) { return flow::final_rate_empirical(s).flow_rate; }});
