@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <grandis/core/equations.hpp>
 #include <grandis/grandis.hpp>
 
 #include "cli.hpp"
@@ -174,49 +175,51 @@ int run_predict(int argc, char** argv) {
             std::cout << j.str() << "\n";
             return 0;
         }
-        auto row = [](const char* name, double v, const char* unit, const char* note = "") {
-            std::printf("  %-44s %14.6g %-8s %s\n", name, v, unit, note);
+        auto row = [](const std::string& name, double v, const char* unit, const char* note = "") {
+            std::printf("  %-50s %14.6g %-8s %s\n", name.c_str(), v, unit, note);
         };
+        // a name with the paper's printed equation number and its label: "Q_end, Eq. (41) [eq-q-inf]"
+        auto eq = [](const char* name, const char* label) { return std::string(name) + ", " + equation_ref(label); };
         std::printf("grandis predict: D_s = %g m, D_o = %g m, d = %g m, rho = %g kg/m^3, phi = %g, M_p = %g kg, M0 = %g kg\n\n",
                     s.silo.silo_diameter, s.silo.orifice_diameter, s.grains.diameter, s.grains.material_density,
                     s.grains.packing_fraction, s.piston_mass, initial_mass);
-        std::printf("stresses (Walters; closure: %s)\n", hagen ? "Hagen, tan(phi) = mu_o, B = 1/4" : "Jenike's rule and Eq. (eq-B)");
-        row("tan(phi)  Eq. (ec-jenike)", w.tan_phi, "");
-        row("B  Eq. (eq-B)", w.B, "");
+        std::printf("stresses (Walters; closure: %s)\n", hagen ? "Hagen, tan(phi) = mu_o, B = 1/4" : ("Jenike's rule and " + equation_ref("eq-B")).c_str());
+        row(eq("tan(phi)", "ec-jenike"), w.tan_phi, "");
+        row(eq("B", "eq-B"), w.B, "");
         row("P = g M_p / A_s", p, "Pa");
         row("column height z0", z0, "m");
         row("mu_o", s.constants.mu_o, "");
-        row("alpha (convention of Eq. wd)", s.constants.alpha, "");
+        row("alpha (the convention of " + equation_ref("wd") + ")", s.constants.alpha, "");
         row("beta", s.constants.beta, "");
         row("gamma", s.constants.gamma, "");
-        row("sigma_zz at the base  (eq-walters2)", pr.sigma_zz_base, "Pa");
-        row("<sigma_rr> over the column (eq-walters3)", pr.sigma_rr_mean, "Pa");
+        row(eq("sigma_zz at the base", "eq-walters2"), pr.sigma_zz_base, "Pa");
+        row(eq("<sigma_rr> over the column", "eq-walters3"), pr.sigma_rr_mean, "Pa");
         std::printf("\nflow rates\n");
         row("Q Beverloo", q_bev, "kg/s");
-        row("Q Hagen  (eq-q-asint2)", q_hagen, "kg/s");
+        row(eq("Q Hagen", "eq-q-asint2"), q_hagen, "kg/s");
         if (q_ini)
-            row("Q_ini at M0  (eq-q-asint-inf)", q_ini->flow_rate, "kg/s", q_ini->flowing ? "" : "arrested: no real rate");
+            row(eq("Q_ini at M0", "eq-q-asint-inf"), q_ini->flow_rate, "kg/s", q_ini->flowing ? "" : "arrested: no real rate");
         else
-            std::printf("  %-44s %14s %-8s %s\n", "Q_ini at M0  (eq-q-asint-inf)", "n/a", "", no_tall_column);
+            std::printf("  %-50s %14s %-8s %s\n", eq("Q_ini at M0", "eq-q-asint-inf").c_str(), "n/a", "", no_tall_column);
         if (!hagen) {
             if (pr.q_ini_hagen)
                 row("Q_ini at M0, Hagen closure", pr.q_ini_hagen->flow_rate, "kg/s", pr.q_ini_hagen->flowing ? "" : "arrested: no real rate");
             else
-                std::printf("  %-44s %14s %-8s %s\n", "Q_ini at M0, Hagen closure", "n/a", "", "the Hagen closure needs mu_o > 0, beta <= 1");
+                std::printf("  %-50s %14s %-8s %s\n", "Q_ini at M0, Hagen closure", "n/a", "", "the Hagen closure needs mu_o > 0, beta <= 1");
         }
-        row("Q quasi-static at M0  (diff)", q_qs.flow_rate, "kg/s", q_qs.flowing ? "" : "arrested: no real rate");
-        row("Q_end general  (eq-q-inf)", q_end.flow_rate, "kg/s", q_end.flowing ? "" : "no real rate");
-        row("Q_end reduced  (eq-q-0)", q_end_red, "kg/s",
+        row(eq("Q quasi-static at M0", "diff"), q_qs.flow_rate, "kg/s", q_qs.flowing ? "" : "arrested: no real rate");
+        row(eq("Q_end general", "eq-q-inf"), q_end.flow_rate, "kg/s", q_end.flowing ? "" : "no real rate");
+        row(eq("Q_end reduced", "eq-q-0"), q_end_red, "kg/s",
             reduced_holds ? "" : "its relations do not hold for these constants (rho_o = rho_b/2, mu_o alpha = 1/2, mu_o gamma = 1 - beta)");
-        row("Q_end empirical  (eq:scaling)", q_emp.flow_rate, "kg/s",
+        row(eq("Q_end empirical", "eq:scaling"), q_emp.flow_rate, "kg/s",
             q_emp.within_validity ? "within stated validity" : "OUTSIDE stated validity (Ds < 10 Do, P > 10 g rho_b Ds)");
         std::printf("\nlocal exponents d ln Q / d ln x (autodiff)\n");
         for (const auto& e : exps) {
             const std::string label = e.law + " vs " + std::string(analysis::name(e.parameter));
             if (!e.value)
-                std::printf("  %-44s %14s %-8s %s\n", label.c_str(), "n/a", "",
+                std::printf("  %-50s %14s %-8s %s\n", label.c_str(), "n/a", "",
                             e.law == "Q_ini" && !q_ini ? "no tall-column limit" : "no real rate (arrested)");
-            else std::printf("  %-44s %14.6f\n", label.c_str(), *e.value);
+            else std::printf("  %-50s %14.6f\n", label.c_str(), *e.value);
         }
         return 0;
     });

@@ -9,3 +9,6 @@ grandis_add_test(test_combined_rules SOURCES test_combined_rules.cpp)
 grandis_add_test(test_random SOURCES test_random.cpp)
 # The one CSV reader: header, rows and their lines, cells, numbers, unreadable files.
 grandis_add_test(test_csv SOURCES test_csv.cpp)
+# The paper's labels and printed numbers (core/equations.hpp) against docs/theory.md's label map.
+grandis_add_test(test_equations SOURCES test_equations.cpp)
+target_compile_definitions(test_equations PRIVATE GRANDIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
