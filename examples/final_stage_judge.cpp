@@ -93,6 +93,10 @@ struct seed_data {
     double q_end = std::nan("");  // the exponential fit's Q_end (kg/s); NaN where it did not converge
     std::vector<window> windows;
     std::vector<double> base_mass, base_pressure;  // each discharge row's M (kg) and the DEM's base force / A_s (Pa)
+    // the DEM's powers summed over the rows of a stage (W): the final stage M < M0/5, the start 0.5 M0 <= M < 0.9 M0
+    struct stage {
+        double piston = 0, outflow = 0, dissipated = 0, elastic = 0, kinetic = 0, q_cubed = 0;
+    } end, start;
 };
 
 struct scene_data {
@@ -158,13 +162,28 @@ std::vector<window> measured_windows(const std::filesystem::path& log) {
 
 // The DEM's base pressure (base force / A_s) on the rows of the discharge (the first grain
 // gone, grains left).
-void read_base_pressure(const std::filesystem::path& log, seed_data& sd) {
+// and its powers in the final stage and at the start (the rows' interval averages, summed).
+void read_base_pressure(const std::filesystem::path& log, seed_data& sd, double mass0) {
     const csv_table t = csv_read(log.string());
     const auto cp = t.column("base_pressure_Pa"), cm = t.column("discharged_mass_kg"), cM = t.column("M_kg");
     if (!cp || !cm || !cM) return;
+    auto value = [&](const std::vector<std::string>& r, const char* name) {
+        const auto k = t.column(name);
+        return k ? csv_number(r[*k], true).value_or(std::nan("")) : std::nan("");
+    };
     for (const auto& r : t.rows) {
         const double p = csv_number(r[*cp]).value_or(std::nan("")), out = csv_number(r[*cm]).value_or(0), in = csv_number(r[*cM]).value_or(0);
         if (out > 0 && in > 0 && std::isfinite(p)) sd.base_mass.push_back(in), sd.base_pressure.push_back(p);
+        if (!(out > 0)) continue;
+        seed_data::stage* st = in < 0.2 * mass0 ? &sd.end : (in >= 0.5 * mass0 && in < 0.9 * mass0) ? &sd.start : nullptr;
+        const double q = value(r, "Q_smooth_kg_per_s");
+        if (!st || !(q > 0)) continue;
+        st->piston += value(r, "W_p_W");
+        st->outflow += value(r, "W_out_W");
+        st->dissipated += value(r, "W_d_W");
+        st->elastic += value(r, "dE_el_dt_W");
+        st->kinetic += value(r, "dK_dt_W");
+        st->q_cubed += q * q * q;
     }
 }
 
@@ -204,7 +223,7 @@ std::vector<scene_data> read_scenes(const std::string& report_points, const std:
         sd.id = id;
         if (text_cell(t, r, "fit_outcome") == "converged") sd.q_end = cell(t, r, "Q_end_kg_per_s");
         sd.windows = measured_windows(points_dir / (id + ".csv"));
-        read_base_pressure(points_dir / (id + ".csv"), sd);
+        read_base_pressure(points_dir / (id + ".csv"), sd, cell(t, r, "M0_kg"));
         auto& sc = by_name[name];
         // the scene's bulk density: the mean over its seeds
         const double n = static_cast<double>(sc.seeds.size());
@@ -525,6 +544,41 @@ int main(int argc, char** argv) try {
             return fmt(*a, 2) + "-" + fmt(*b, 2);
         };
         std::cout << "| " << sc.name << " | " << range(upper) << " | " << range(lower) << " |\n";
+    }
+    // Where the piston's power goes in the final stage, and the outflow's kinetic coefficient.
+    std::cout << "\nThe DEM's powers in the final stage (M < M0/5), as shares of the piston's (the sums over the rows; range over "
+                 "the seeds), beside the share eps = H(0) g rho_b / P that reaches the outflow in the paper's balance and in C at "
+                 "its fitted lambda; kappa = W_out / (c_out Q^3), the DEM's outflow power over Eq. (wout)'s at the same Q_smooth "
+                 "(c_out = 1/(2 (rho_o A_o)^2), the library's rho_o and D_e), at the start (0.5-0.9 M0) and in the final stage:\n\n"
+                 "| scene | W_out / W_p | W_d / W_p | dE_el/dt / W_p | dK/dt / W_p | eps, paper | eps, C | kappa, start | kappa, end |\n"
+                 "|---|---|---|---|---|---|---|---|---|\n";
+    std::size_t flat_index = 0;
+    for (std::size_t k = 0; k < nm; ++k)
+        if (ms[k].name == "C: flat base") flat_index = k;
+    for (const auto& sc : scenes) {
+        const auto w = stress::make_walters(sc.s);
+        const auto paper = energy::make_quasi_static_balance(sc.s, w);
+        const auto flat = energy::make_flat_base_balance(sc.s, w, J[flat_index].constant, rheology::stagnant_cone_height(sc.s, w));
+        const double to_share = sc.s.gravity * bulk_density(sc.s) / piston_pressure(sc.s);
+        const double c_out = paper.term<energy::outflow_term<double>>().rate_cubed();
+        std::vector<double> out, dis, el, kin, k0, k1;
+        for (const auto& sd : sc.seeds) {
+            if (!(sd.end.piston > 0)) continue;
+            out.push_back(sd.end.outflow / sd.end.piston);
+            dis.push_back(sd.end.dissipated / sd.end.piston);
+            el.push_back(sd.end.elastic / sd.end.piston);
+            kin.push_back(sd.end.kinetic / sd.end.piston);
+            if (sd.start.q_cubed > 0) k0.push_back(sd.start.outflow / (c_out * sd.start.q_cubed));
+            if (sd.end.q_cubed > 0) k1.push_back(sd.end.outflow / (c_out * sd.end.q_cubed));
+        }
+        auto range = [](const std::vector<double>& v, int digits) {
+            if (v.empty()) return std::string("-");
+            const auto [a, b] = std::minmax_element(v.begin(), v.end());
+            return fmt(*a, digits) + " to " + fmt(*b, digits);
+        };
+        std::cout << "| " << sc.name << " | " << range(out, 2) << " | " << range(dis, 3) << " | " << range(el, 2) << " | " << range(kin, 2)
+                  << " | " << fmt(paper.head(0.0).value * to_share, 2) << " | " << fmt(flat.head(0.0).value * to_share, 2) << " | "
+                  << range(k0, 2) << " | " << range(k1, 2) << " |\n";
     }
     if (!left_out.empty()) {
         std::cout << "\nLeft out (free, P <= 10 g rho_b D_s, or fewer than 2 fitted seeds):";
