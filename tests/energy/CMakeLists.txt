@@ -3,3 +3,8 @@ grandis_add_test(test_energy_final_stage SOURCES test_final_stage.cpp)
 if(GRANDIS_SANITIZE)
     target_compile_definitions(test_energy_final_stage PRIVATE GRANDIS_SANITIZE_BUILD=1)
 endif()
+# Rate-dependent heads: mu(I) on the side wall (the limits, the root, the slopes, the powers).
+grandis_add_test(test_energy_rate_dependent SOURCES test_rate_dependent.cpp)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_energy_rate_dependent PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()

@@ -19,6 +19,8 @@
 // A term has any of the three (at least one) and a name. The balance then gives
 //   the quasi-static rate Q(M) = sqrt(g H(M) / c) with H = sum h_i, c = sum c_i,
 //   and, with inertia, dQ/dt = (g H - c Q^2) / mu(M), mu = sum mu_i.
+// A head may also depend on the rate, h_i(M, Q) (a friction coefficient mu(I) of the shear
+// rate): the quasi-static rate is then the root of g H(M, Q) = c Q^2.
 
 #include <concepts>
 #include <string_view>
@@ -55,13 +57,32 @@ concept has_inertia = requires(const Term& t, const column_point<T>& c) {
     { t.inertia(c) } -> std::same_as<mass_jet<T>>;
 };
 
-/// One power of the work-energy balance: a name and at least one of the three coefficients.
+/// A head that depends on the flow rate Q as well as on M (has_rate_head): its value
+/// h(M, Q) (m) and its slopes in M at fixed Q and in Q at fixed M.
+template <class T = double>
+struct rate_jet {
+    T value{0};       ///< h (m)
+    T slope{0};       ///< dh/dM at fixed Q (m/kg)
+    T rate_slope{0};  ///< dh/dQ at fixed M (m s/kg)
+};
+
+/// A term whose head depends on the flow rate: a quasi-static power g Q h(M, Q) (m), such as
+/// a friction coefficient that depends on the shear rate, mu(I) (rheology/mu_of_i.hpp). A
+/// balance with one has no closed-form rate: its quasi-static Q(M) solves g H(M, Q) = c Q^2.
+template <class Term, class T>
+concept has_rate_head = requires(const Term& t, const column_point<T>& c, const T& q) {
+    { t.head(c, q) } -> std::same_as<rate_jet<T>>;
+};
+
+/// One power of the work-energy balance: a name and at least one of the coefficients (a
+/// head h(M) or h(M, Q), a cubic coefficient, an inertia).
 template <class Term, class T>
 concept balance_term = requires {
     { Term::name } -> std::convertible_to<std::string_view>;
-} && (has_head<Term, T> || has_rate_cubed<Term, T> || has_inertia<Term, T>);
+} && (has_head<Term, T> || has_rate_head<Term, T> || has_rate_cubed<Term, T> || has_inertia<Term, T>);
 
-/// The power P = g Q h - c Q^3 - mu Q dQ/dt (W) of one term at a state (Q = -dM/dt,
+/// The power P = g Q h - c Q^3 - mu Q dQ/dt (W) of one term at a state (h = h(M, Q) for a
+/// rate-dependent head) (Q = -dM/dt,
 /// dQ/dt = -d^2M/dt^2), with the sign it has on the driving side of the balance: positive
 /// where it feeds the flow (gravity, the piston's weight), negative where it takes from it
 /// (dissipation, the energy carried out, the column's acceleration).
@@ -71,6 +92,7 @@ T term_power(const Term& term, const column_point<T>& c, const discharge_state<T
     const T q = T(-x.mass_rate);
     T p = T(0);
     if constexpr (has_head<Term, T>) p = T(p + gravity * q * term.head(c).value);
+    if constexpr (has_rate_head<Term, T>) p = T(p + gravity * q * term.head(c, q).value);
     if constexpr (has_rate_cubed<Term, T>) p = T(p - T(term.rate_cubed()) * q * q * q);
     if constexpr (has_inertia<Term, T>) p = T(p - term.inertia(c).value * q * T(-x.mass_acceleration));
     return p;

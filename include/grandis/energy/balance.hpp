@@ -13,17 +13,24 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <string>
 #include <string_view>
 #include <tuple>
 #include <type_traits>
 #include <utility>
 
+#include <boost/math/tools/roots.hpp>
+
 #include <grandis/core/components.hpp>
+#include <grandis/core/error.hpp>
+#include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/core/state.hpp>
 #include <grandis/energy/power_terms.hpp>
 #include <grandis/rheology/dissipation.hpp>
+#include <grandis/rheology/mu_of_i.hpp>
 #include <grandis/stress/walters.hpp>
 
 /// \namespace grandis::energy
@@ -44,6 +51,9 @@ public:
     static constexpr std::size_t term_count = sizeof...(Terms);
     /// True when some term has an inertia: the balance is then second order in M.
     static constexpr bool inertial = (has_inertia<Terms, T> || ...);
+    /// True when some term's head depends on the flow rate (has_rate_head): Q(M) is then the
+    /// root of g H(M, Q) = c Q^2, and H has no meaning without a rate (rate_head).
+    static constexpr bool rate_dependent = (has_rate_head<Terms, T> || ...);
 
     /// From rho_b A_s (kg/m), g (m/s^2), the stress model and the terms.
     work_energy_balance(const T& mass_per_height, const T& gravity, Stress stress, Terms... terms)
@@ -55,12 +65,53 @@ public:
     /// The column at mass M (kg): the stress model's state at z = M / (rho_b A_s).
     [[nodiscard]] column_point<T> point(const T& mass) const { return column_at(stress_, a_, mass); }
 
-    /// H(M) of Eq. (diff) (m) with its slope and curvature in M: the sum of the terms' heads.
-    [[nodiscard]] mass_jet<T> head(const T& mass) const { return head_at(point(mass)); }
+    /// H(M) of Eq. (diff) (m) with its slope and curvature in M: the sum of the terms' heads
+    /// (a balance without rate-dependent terms; otherwise rate_head).
+    [[nodiscard]] mass_jet<T> head(const T& mass) const
+        requires(!rate_dependent)
+    {
+        return head_at(point(mass));
+    }
+    /// H(M, Q) (m) with its slopes in M and in Q: every term's head at the flow rate Q (kg/s),
+    /// for any balance (a rate-independent head has no slope in Q).
+    [[nodiscard]] rate_jet<T> rate_head(const T& mass, const T& rate) const { return rate_head_at(point(mass), rate); }
+    /// H(M, Q) at a column point, summed as head_at sums.
+    [[nodiscard]] rate_jet<T> rate_head_at(const column_point<T>& c, const T& rate) const {
+        using std::abs;
+        rate_jet<T> h{};
+        T carry = T(0);
+        auto add = [&](const T& value, const T& slope, const T& rate_slope) {
+            const T sum = T(h.value + value);
+            carry = abs(h.value) >= abs(value) ? T(carry + ((h.value - sum) + value)) : T(carry + ((value - sum) + h.value));
+            h.value = sum;
+            h.slope = T(h.slope + slope);
+            h.rate_slope = T(h.rate_slope + rate_slope);
+        };
+        std::apply(
+            [&](const auto&... t) {
+                (
+                    [&](const auto& term) {
+                        using Term = std::decay_t<decltype(term)>;
+                        if constexpr (has_rate_head<Term, T>) {
+                            const rate_jet<T> j = term.head(c, rate);
+                            add(j.value, j.slope, j.rate_slope);
+                        } else if constexpr (has_head<Term, T>) {
+                            const mass_jet<T> j = term.head(c);
+                            add(j.value, j.slope, T(0));
+                        }
+                    }(t),
+                    ...);
+            },
+            terms_);
+        h.value = T(h.value + carry);
+        return h;
+    }
     /// H at a column point. The heads nearly cancel where the column is about to arrest or a
     /// heavy piston's weight meets its friction (H << M_p / (rho_b A_s)): their values are
     /// summed with Neumaier's compensation, so that H carries the terms' own rounding only.
-    [[nodiscard]] mass_jet<T> head_at(const column_point<T>& c) const {
+    [[nodiscard]] mass_jet<T> head_at(const column_point<T>& c) const
+        requires(!rate_dependent)
+    {
         using std::abs;
         mass_jet<T> h{};
         T carry = T(0);
@@ -78,7 +129,9 @@ public:
     }
     /// The sum of the magnitudes of the terms' heads at M (m): H's condition number is this
     /// over |H|, and H's rounding error about a unit roundoff times this sum.
-    [[nodiscard]] T head_magnitude(const T& mass) const {
+    [[nodiscard]] T head_magnitude(const T& mass) const
+        requires(!rate_dependent)
+    {
         using std::abs;
         const auto c = point(mass);
         T m = T(0);
@@ -100,10 +153,47 @@ public:
         return T(sqrt(g_ / c_));
     }
     /// The quasi-static flow rate sqrt(g H(M) / c) (kg/s), 0 where H <= 0 (no real rate).
+    /// With rate-dependent terms, the root Q > 0 of F(Q) = g H(M, Q) - c Q^2 (TOMS 748 to a
+    /// few units of rounding), 0 where F(0) <= 0 (the column does not start: its static head
+    /// is not positive); where F has no sign change up to 2^200 times the rate of the static
+    /// head (a head growing with Q as fast as c Q^2), model_breakdown says so.
     [[nodiscard]] T flow_rate(const T& mass) const {
         using std::sqrt;
-        const T h = head(mass).value;
-        return h > T(0) ? T(prefactor() * sqrt(h)) : T(0);
+        if constexpr (rate_dependent) {
+            const auto c = point(mass);
+            auto f = [&](const T& q) { return T(g_ * rate_head_at(c, q).value - c_ * q * q); };
+            const T f0 = f(T(0));
+            if (!(f0 > T(0))) return T(0);
+            T hi = T(prefactor() * sqrt(T(f0 / g_)));  // the rate of the static head
+            T f_hi = f(hi);
+            for (int k = 0; !(f_hi < T(0)); ++k) {
+                if (f_hi == T(0)) return hi;
+                if (k == 200 || !(f_hi == f_hi))
+                    throw model_breakdown("no quasi-static flow rate: g H(M, Q) - c Q^2 stays positive up to Q = " +
+                                          std::to_string(math::to_double(hi)) + " kg/s at M = " +
+                                          std::to_string(math::to_double(mass)) + " kg (the rate-dependent head grows as fast as c Q^2)");
+                hi = T(2 * hi);
+                f_hi = f(hi);
+            }
+            std::uintmax_t iterations = 200;
+            const auto r = boost::math::tools::toms748_solve(f, T(0), hi, f0, f_hi,
+                                                             boost::math::tools::eps_tolerance<T>(std::numeric_limits<T>::digits - 3),
+                                                             iterations);
+            return T((r.first + r.second) / T(2));
+        } else {
+            const T h = head(mass).value;
+            return h > T(0) ? T(prefactor() * sqrt(h)) : T(0);
+        }
+    }
+    /// dQ/dM of the quasi-static rate (s^-1), where it flows: p H'/(2 sqrt H); with
+    /// rate-dependent terms, by implicit differentiation of g H(M, Q) = c Q^2,
+    /// g H_M / (2 c Q - g H_Q). 0 where Q = 0.
+    [[nodiscard]] T flow_rate_slope(const T& mass) const {
+        using std::sqrt;
+        const T q = flow_rate(mass);
+        if (!(q > T(0))) return T(0);
+        const rate_jet<T> h = rate_head(mass, q);
+        return T(g_ * h.slope / (T(2) * c_ * q - g_ * h.rate_slope));
     }
 
     /// Each term's power P_i (W, core/components.hpp) at a state, in the order of the terms.
@@ -261,6 +351,25 @@ inertial_balance<T> make_inertial_balance(const scene<T>& s, const stress::walte
 template <class T>
 inertial_balance<T> make_inertial_balance(const scene<T>& s) {
     return make_inertial_balance(s, stress::make_walters(s));
+}
+
+/// The quasi-static balance with the side wall's friction following mu(I)
+/// (rheology::side_wall_mu_of_i_term) instead of the constant mu_o: rate-dependent.
+template <class T>
+using mu_of_i_balance =
+    work_energy_balance<stress::walters_stress<T>, gravity_term<T>, piston_weight_term<T>,
+                        rheology::side_wall_mu_of_i_term<T>, rheology::cone_friction_term<T>,
+                        rheology::piston_friction_term<T>, outflow_term<T>>;
+
+/// The balance of Eq. (diff) under a Walters model with the side wall's friction mu(I) of the
+/// rheology r over a shear band band_width wide (m); r.mu_s = r.mu_2 = mu_o gives Eq. (diff).
+template <class T>
+mu_of_i_balance<T> make_mu_of_i_balance(const scene<T>& s, const stress::walters_model<T>& w, const rheology::jop_rheology<T>& r,
+                                        const T& band_width) {
+    return mu_of_i_balance<T>(T(bulk_density(s) * silo_area(s)), s.gravity, stress::walters_stress<T>(w), gravity_term<T>{},
+                              piston_weight_term<T>{s.piston_mass}, rheology::side_wall_mu_of_i_term<T>(s, r, band_width),
+                              rheology::cone_friction_term<T>(s), rheology::piston_friction_term<T>(s),
+                              outflow_term<T>{T(outlet_density(s) * orifice_area(s))});
 }
 
 /// Every term of dK_in/dt = W_g + W_p - W_out - W_el - W_d at one state (W), in the paper's
