@@ -46,3 +46,9 @@ endif()
 # long-double quadrature and dopri5 at 1e-11.
 # The timeout turns a solver that never returns (an underflowing outflow) into a failure.
 grandis_add_test(test_dynamics_wide_scenes SOURCES test_wide_scenes.cpp LIBS grandis::dynamics LABELS dynamics TIMEOUT 120)
+# A rate-dependent balance (mu(I) on the side wall) in time: every solver against the
+# quadrature of its own Q(M); a constant friction gives the paper's discharge; arrests.
+grandis_add_test(test_dynamics_rate_dependent SOURCES test_rate_dependent_discharge.cpp LIBS grandis::dynamics LABELS dynamics)
+if(GRANDIS_SANITIZE)
+    target_compile_definitions(test_dynamics_rate_dependent PRIVATE GRANDIS_SANITIZE_BUILD=1)
+endif()

@@ -187,7 +187,9 @@ public:
     /// below M0 (arrest_mass for any head). The balance is the model: o.chosen is not used
     /// (result.used says which system ran), and a closure belongs to the balance's stress
     /// model (o.closure must be empty). Every ODE solver runs it; solver::quadrature (a
-    /// first-order balance only) is the tanh-sinh of t(M) = int dM/Q, the reference;
+    /// first-order balance only) is the tanh-sinh of t(M) = int dM/Q, the reference; a
+    /// balance with rate-dependent terms (Balance::rate_dependent: Q(M) the root of
+    /// g H(M, Q) = c Q^2) is integrated as rate_dependent_system by the ODE solvers;
     /// solver::automatic runs dopri5 (an inertial balance: where it is not stiff), then
     /// CVODE BDF, then BDF at a hundredth of rtol, then dopri5 without a step budget
     /// where stiffness does not rule it out. Throws invalid_parameter on bad input (a head
@@ -210,7 +212,9 @@ public:
         check_numbers(o);
         // A term's mistake (a NaN, an overflow) would read as a column that does not flow.
         for (const double m : {initial_mass, 0.0}) {
-            const double h = b.head(m).value;
+            double h = 0;
+            if constexpr (Balance::rate_dependent) h = b.rate_head(m, 0.0).value;  // the static head
+            else h = b.head(m).value;
             if (!std::isfinite(h)) {
                 std::string range = "finite at every mass: a term's head is not finite at M = ";
                 range += grandis::detail::fmt(m);
@@ -222,7 +226,20 @@ public:
             throw invalid_parameter("rate_cubed", b.rate_cubed(),
                                     "(0, inf) m^2/kg^2: the balance's sum of c_i, g H = c Q^2 at steady flow");
         discharge_result r;
-        if constexpr (Balance::inertial) {
+        if constexpr (Balance::rate_dependent) {
+            static_assert(!Balance::inertial, "solve(balance): a rate-dependent balance with an inertia is not integrated");
+            if (o.method == solver::quadrature)
+                throw std::invalid_argument("solver quadrature needs Q = sqrt(g H(M) / c): this balance's rate depends on "
+                                            "its own head's rate terms (a root of g H(M, Q) = c Q^2); use an ODE solver");
+            const rate_dependent_system<Balance> sys(b, initial_mass);
+            auto one = [&](const discharge_options& numeric, discharge_result& out) {
+                out.method = numeric.method;
+                run(sys, initial_mass, numeric, out);
+            };
+            if (o.method == solver::automatic) automatic_sequence(false, 0, false, o, one, r);
+            else one(o, r);
+            r.used = model::quasi_static;
+        } else if constexpr (Balance::inertial) {
             if (o.method == solver::quadrature)
                 throw std::invalid_argument("solver quadrature needs a first-order balance (no term with an inertia): "
                                             "this one is second order in M");

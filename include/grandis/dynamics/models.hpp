@@ -594,6 +594,141 @@ private:
     double stop_level_{0};
 };
 
+/// The static head of a balance with rate-dependent terms, H(M, Q -> 0): what the column
+/// has to start (or stop) with, in head_function's interface for arrest_mass and the
+/// solvers' hints. Its curvature is a central difference of the analytic slope (step
+/// 1e-4 of max(M, the decay mass)); nothing in the rate-dependent system's steps uses it.
+template <class Balance>
+class static_head {
+public:
+    /// The scalar type.
+    using value_type = typename Balance::value_type;
+    /// The static head of b (a copy is kept).
+    explicit static_head(Balance b) : balance_(std::move(b)) {}
+    /// H(M, 0), its slope and its curvature (m, m/kg, m/kg^2) at M (kg, >= 0).
+    [[nodiscard]] head_value<value_type> operator()(const value_type& mass) const {
+        const auto j = balance_.rate_head(mass, value_type(0));
+        const value_type scale = std::max(mass, std::isfinite(balance_.decay_mass()) ? balance_.decay_mass() : mass);
+        const value_type step = value_type(1e-4) * (scale > 0 ? scale : value_type(1e-6));
+        const value_type lo = std::max(value_type(0), mass - step), hi = mass + step;
+        const value_type curvature = (balance_.rate_head(hi, value_type(0)).slope - balance_.rate_head(lo, value_type(0)).slope) / (hi - lo);
+        return {j.value, j.slope, curvature};
+    }
+    /// H(M, 0) (m) alone.
+    [[nodiscard]] value_type head(const value_type& mass) const { return balance_.rate_head(mass, value_type(0)).value; }
+    /// rho_b A_s (kg/m).
+    [[nodiscard]] const value_type& mass_per_height() const { return balance_.mass_per_height(); }
+    /// The mass over which the stress model's stresses bend (kg; +inf where they never saturate).
+    [[nodiscard]] value_type decay_mass() const { return balance_.decay_mass(); }
+    /// The balance.
+    [[nodiscard]] const Balance& balance() const { return balance_; }
+
+private:
+    Balance balance_;
+};
+
+/// The quasi-static discharge of a balance with rate-dependent terms (Balance::rate_dependent,
+/// first order), whose rate Q(M) is the root of g H(M, Q) = c Q^2
+/// (work_energy_balance::flow_rate), as the regular system (M, Q), y = (M/M0, Q/Q_ref):
+///   dM/dt = -Q,   dQ/dt = (dQ/dM) dM/dt = -g H_M Q / (2 c Q - g H_Q),
+/// the derivative of the constraint along the flow (H_M, H_Q its slopes in M and Q), regular
+/// where dQ/dM is not: at the end of a free discharge (Q ~ sqrt(M)) and at an arrest. A
+/// rate-independent head gives dQ/dt = -g H_M / (2 c), the paper's (M, sqrt(H)) system in
+/// other variables; a friction that grows with the rate (H_Q < 0) slows the approach to an
+/// arrest to an exponential one, which never reaches Q = 0. Events: y0 = 0 where M crosses 0
+/// at a finite rate (a piston); y1 = 1e-9 (Q = 1e-9 Q_ref: the flow has stopped) otherwise,
+/// emptied where the static head H(M, 0) stays positive down to M = 0 and arrested at its
+/// largest zero below M0 (arrest_mass) otherwise. The Jacobian is a central difference of
+/// rhs (relative steps 1e-7).
+template <class Balance>
+    requires(Balance::rate_dependent && !Balance::inertial && std::same_as<typename Balance::value_type, double>)
+class rate_dependent_system {
+public:
+    /// The discharge of b from initial_mass M0 (kg, > 0); invalid_parameter on a bad M0.
+    rate_dependent_system(Balance b, double initial_mass) : head_(std::move(b)), mass_ref_(initial_mass) {
+        validate_mass("initial_mass", initial_mass);
+        const double q0 = flow_rate(mass_ref_), qe = flow_rate(0.0);
+        rate_ref_ = std::max({q0, qe, std::numeric_limits<double>::min()});
+        arrest_ = q0 > 0 ? arrest_mass(head_, mass_ref_) : mass_ref_;
+        if (arrest_ == 0 && qe > 0) {
+            mass_level_ = 0;  // a piston: M crosses 0 at the rate Q(0)
+            flow_level_ = -1;
+        }
+    }
+    /// Two components, (M, Q).
+    static constexpr std::size_t state_size = 2;
+    /// y1 is Q.
+    static constexpr bool second_order = true;
+    /// The flow counts as stopped below this fraction of Q_ref.
+    static constexpr double stop_fraction = 1e-9;
+
+    /// The scaled right-hand side; false where it is not finite.
+    bool rhs(const state2& y, state2& dy) const {
+        const double m = std::max(0.0, y[0]) * mass_ref_, q = std::max(0.0, y[1]) * rate_ref_;
+        dy[0] = -q / mass_ref_;
+        dy[1] = rate_of_rate(m, q) / rate_ref_;
+        return std::isfinite(dy[1]);
+    }
+    /// d(dy/dt)/dy by central differences of rhs.
+    void jacobian(const state2& y, jacobian2& J) const {
+        for (std::size_t j = 0; j < 2; ++j) {
+            const double h = 1e-7 * std::max(std::abs(y[j]), 1e-3);
+            state2 up = y, down = y, fu{}, fd{};
+            up[j] += h;
+            down[j] -= h;
+            (void)rhs(up, fu);
+            (void)rhs(down, fd);
+            for (std::size_t i = 0; i < 2; ++i) J[i][j] = (fu[i] - fd[i]) / (2 * h);
+        }
+    }
+    /// y = (1, Q(M0)/Q_ref); false where Q(M0) = 0 (the static head does not start the column).
+    [[nodiscard]] bool initial_state(state2& y) const {
+        const double q0 = flow_rate(mass_ref_);
+        y = {1.0, q0 / rate_ref_};
+        return q0 > 0;
+    }
+    /// M, Q and dQ/dt at y.
+    [[nodiscard]] physical_state physical(const state2& y) const {
+        const double m = std::max(0.0, y[0]) * mass_ref_, q = std::max(0.0, y[1]) * rate_ref_;
+        return {m, q, rate_of_rate(m, q)};
+    }
+    /// Q(M) (kg/s), the constraint's root.
+    [[nodiscard]] double flow_rate(double mass) const { return balance().flow_rate(mass); }
+    /// The rate that sets the solvers' time scale: Q(M).
+    [[nodiscard]] double reference_rate(double mass) const { return flow_rate(mass); }
+    /// M0 (kg).
+    [[nodiscard]] double mass_scale() const { return mass_ref_; }
+    /// 0 if the column empties, else the arrest M_a (kg).
+    [[nodiscard]] double end_mass() const { return arrest_; }
+    /// The event on y0: 0 with a piston (Q(0) > 0), else off (-1).
+    [[nodiscard]] double stop_level() const { return mass_level_; }
+    /// The event on y1: 1e-9 where the flow ends with Q = 0, else off (-1).
+    [[nodiscard]] double flow_stop_level() const { return flow_level_; }
+    /// No closed-form tail.
+    [[nodiscard]] double tail_time(const state2&) const { return 0.0; }
+    /// The static head H(M, 0).
+    [[nodiscard]] const static_head<Balance>& head() const { return head_; }
+    /// The balance.
+    [[nodiscard]] const Balance& balance() const { return head_.balance(); }
+
+private:
+    /// dQ/dt = -g H_M Q / (2 c Q - g H_Q) at (M, Q); -g H_M / (2 c) at Q = 0 where H_Q = 0.
+    double rate_of_rate(double mass, double rate) const {
+        const auto& b = balance();
+        const auto h = b.rate_head(mass, rate);
+        const double g = b.gravity(), c = b.rate_cubed();
+        if (rate > 0) return -g * h.slope * rate / (2 * c * rate - g * h.rate_slope);
+        return h.rate_slope == 0 ? -g * h.slope / (2 * c) : 0.0;
+    }
+
+    static_head<Balance> head_;
+    double mass_ref_;
+    double rate_ref_{1};
+    double arrest_{0};
+    double mass_level_{-1};
+    double flow_level_{stop_fraction};
+};
+
 /// The quasi-static (or orifice-plate) system of a scene: the paper's balance, Eq. (diff).
 using quasi_static_system = basic_quasi_static_system<head_function<double>>;
 /// The inertial system of a scene: the paper's full balance.
@@ -603,5 +738,6 @@ static_assert(discharge_system<quasi_static_system>);
 static_assert(discharge_system<inertial_system>);
 static_assert(discharge_system<basic_quasi_static_system<balance_head<energy::quasi_static_balance<double>>>>);
 static_assert(discharge_system<basic_inertial_system<energy::inertial_balance<double>>>);
+static_assert(discharge_system<rate_dependent_system<energy::mu_of_i_balance<double>>>);
 
 } // namespace grandis::dynamics
