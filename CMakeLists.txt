@@ -62,6 +62,17 @@ if(OpenMP_CXX_FOUND)
     target_link_libraries(grandis_dem INTERFACE OpenMP::OpenMP_CXX)
 endif()
 
+# ---- grandis::study: the validation study (study files, sealed point files, the
+# scheduler, the report's aggregation): grandis::dem and grandis::dynamics, and
+# nlohmann-json (Debian: nlohmann-json3-dev) for the points' JSON. In the build tree only
+# (the program, the tests, the Python module); its headers install with the others.
+find_package(nlohmann_json 3.11 QUIET)
+if(nlohmann_json_FOUND AND TARGET grandis_dynamics)
+    add_library(grandis_study INTERFACE)
+    add_library(grandis::study ALIAS grandis_study)
+    target_link_libraries(grandis_study INTERFACE grandis_dem grandis_dynamics nlohmann_json::nlohmann_json)
+endif()
+
 # ---- install and package export ------------------------------------------------------
 # A parent project that uses add_subdirectory(grandis) and does not want grandis' headers,
 # CMake package and pkg-config file in its own install sets this OFF.

@@ -1,6 +1,6 @@
 #pragma once
 // The `grandis` program's shared machinery: a flag parser bound to variables, the scene
-// flags every subcommand shares, a small JSON writer and the subcommand registry.
+// flags every subcommand shares and the subcommand registry.
 // Bad input is reported as one line on stderr naming the flag; the program exits 2 and
 // prints nothing on stdout. A file that cannot be written exits 3, naming the file.
 
@@ -21,11 +21,10 @@
 #include <variant>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include <grandis/core/error.hpp>
 #include <grandis/core/files.hpp>
 #include <grandis/core/parameters.hpp>
+#include <grandis/study/json.hpp>
 
 namespace grandis::cli {
 
@@ -238,51 +237,8 @@ inline bool hagen_closure_selected(const options& o, const std::string& closure_
     return true;
 }
 
-/// A JSON object written one member at a time, keys in insertion order, on one line
-/// ({"key": value, ...}); each value is serialised by nlohmann-json: a number as the
-/// shortest text that reads back to the same double (0.03, not 0.029999999999999999; an
-/// integral double as 2.0), a non-finite one as null, a string escaped as JSON requires.
-class json_object {
-public:
-    json_object& add(const std::string& key, double v) {
-        return raw(key, std::isfinite(v) ? nlohmann::json(v).dump() : std::string("null"));
-    }
-    /// A list of numbers (each as add(double) writes it).
-    json_object& add(const std::string& key, const std::vector<double>& values) {
-        std::string list = "[";
-        for (std::size_t k = 0; k < values.size(); ++k) {
-            if (k) list += ", ";
-            list += std::isfinite(values[k]) ? nlohmann::json(values[k]).dump() : std::string("null");
-        }
-        return raw(key, list + "]");
-    }
-    json_object& add(const std::string& key, long long v) { return raw(key, std::to_string(v)); }
-    json_object& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
-    json_object& add(const std::string& key, std::uint64_t v) { return raw(key, std::to_string(v)); }
-    json_object& add(const std::string& key, bool v) { return raw(key, v ? "true" : "false"); }
-    json_object& add(const std::string& key, const std::string& v) { return raw(key, quote(v)); }
-    json_object& add(const std::string& key, const char* v) { return raw(key, quote(v)); }
-    json_object& add(const std::string& key, const json_object& v) { return raw(key, v.str()); }
-    json_object& raw(const std::string& key, const std::string& json) {
-        items_.emplace_back(quote(key), json);
-        return *this;
-    }
-    [[nodiscard]] std::string str() const {
-        std::string out = "{";
-        for (std::size_t i = 0; i < items_.size(); ++i) {
-            if (i) out += ", ";
-            out += items_[i].first + ": " + items_[i].second;
-        }
-        return out + "}";
-    }
-    /// A string as JSON text (bytes that are not UTF-8 become U+FFFD).
-    static std::string quote(std::string_view s) {
-        return nlohmann::json(std::string(s)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    }
-
-private:
-    std::vector<std::pair<std::string, std::string>> items_;
-};
+/// The one-line JSON object every subcommand writes (study/json.hpp).
+using study::json_object;
 
 /// SIGINT and SIGTERM call `handler` (which asks a long run to stop with its state saved);
 /// SA_RESETHAND: a second signal kills the program at once.

@@ -36,7 +36,7 @@
 #include "cli.hpp"
 #include <grandis/core/csv.hpp>
 
-#include "point_files.hpp"
+#include <grandis/study/point_file.hpp>
 
 namespace {
 
@@ -53,22 +53,8 @@ struct study_point {
     [[nodiscard]] std::size_t rows() const { return column.at("t_s").size(); }
 };
 
-// A number of the point's JSON (cli::json_numbers), or none.
-std::optional<double> json_number(const std::map<std::string, double>& numbers, const std::string& key) {
-    const auto it = numbers.find(key);
-    if (it == numbers.end()) return std::nullopt;
-    return it->second;
-}
-
-std::string read_text(const std::string& path) {
-    std::ifstream f(path);
-    if (!f) throw cli::usage_error("flag --point: cannot read '" + path + "'");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
-// --point: points/ID (both files), ID.json or ID.csv (the other beside it).
+// --point: points/ID (both files), ID.json or ID.csv (the other beside it), read by
+// study::read_point (the seal and the CSV's hash checked).
 study_point read_point(const std::string& given) {
     if (given.empty()) throw cli::usage_error("flag --point: a study point is required (benchmarks/study/results/points/ID, its .json or .csv)");
     fs::path stem(given);
@@ -78,10 +64,16 @@ study_point read_point(const std::string& given) {
     p.csv_path = stem.string() + ".csv";
     p.id = stem.filename().string();
 
-    const std::string json = read_text(p.json_path);
-    const auto numbers = cli::json_numbers(json);
+    study::point_file file;
+    try {
+        file = study::read_point(p.json_path);
+    } catch (const study::damaged_point& e) {
+        std::error_code ec;
+        if (!fs::is_regular_file(p.json_path, ec)) throw cli::usage_error("flag --point: cannot read '" + p.json_path + "'");
+        throw cli::usage_error("flag --point: '" + p.id + "': " + e.why());
+    }
     auto need = [&](const char* key, const char* what) {
-        const auto v = json_number(numbers, key);
+        const auto v = file.number(key);
         if (!v) throw cli::usage_error("flag --point: '" + p.json_path + "' has no number " + key + " (" + what + ")");
         return *v;
     };
@@ -91,26 +83,19 @@ study_point read_point(const std::string& given) {
     p.s.grains.material_density = need("rho_kg_per_m3", "the grain material density");
     p.s.piston_mass = need("Mp_kg", "the piston mass");
     p.bulk_density = need("bulk_density_kg_per_m3", "the bulk density measured after the fill");
-    if (const auto g = json_number(numbers, "g_m_per_s2")) p.s.gravity = *g;
-    if (const auto mw = json_number(numbers, "mu_wall")) p.s.grains.wall_friction = *mw;
-    if (const auto mu = json_number(numbers, "mu")) p.s.grains.friction = *mu;
+    if (const auto g = file.number("g_m_per_s2")) p.s.gravity = *g;
+    if (const auto mw = file.number("mu_wall")) p.s.grains.wall_friction = *mw;
+    if (const auto mu = file.number("mu")) p.s.grains.friction = *mu;
     p.s.grains.packing_fraction = p.bulk_density / p.s.grains.material_density;
-    p.outcome = cli::json_string(json, "outcome").value_or("");
+    p.outcome = file.string("outcome").value_or("");
     // the id names the output files: taken from the JSON only if it is a plain file name
-    if (const auto id = cli::json_string(json, "id").value_or("");
+    if (const auto id = file.string("id").value_or("");
         !id.empty() && id.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._-") == std::string::npos)
         p.id = id;
 
-    if (const auto why = cli::point_damage(json, cli::read_file(p.csv_path)))
-        throw cli::usage_error("flag --point: '" + p.id + "': " + *why);
     if (!(p.s.piston_mass > 0))
         throw cli::usage_error("flag --point: '" + p.json_path + "' is a free discharge (Mp_kg = 0): grandis fields compares a forced one");
-    csv_table table;
-    try {
-        table = csv_read(p.csv_path);
-    } catch (const io_error&) {
-        throw cli::usage_error("flag --point: cannot read '" + p.csv_path + "'");
-    }
+    const csv_table table = file.table();
     if (table.header.empty() || (table.header.size() == 1 && table.header[0].empty()))
         throw cli::usage_error("flag --point: '" + p.csv_path + "' is empty");
     p.header = table.header;

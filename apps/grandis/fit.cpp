@@ -28,7 +28,7 @@
 #include <grandis/core/csv.hpp>
 
 #include "cli.hpp"
-#include "point_files.hpp"
+#include <grandis/study/point_file.hpp>
 
 namespace {
 
@@ -144,9 +144,11 @@ discharge_log read_log(const std::string& given_path) {
     if (p.extension() == ".csv") {
         fs::path json = p;
         json.replace_extension(".json");
+        // a study point's JSON beside it: the two must be an intact, sealed point
         if (fs::exists(json, ec))
-            if (const auto why = cli::point_damage(cli::read_file(json), cli::read_file(p)))
-                throw cli::usage_error("flag --log: '" + given + "': " + *why);
+            if (const std::string text = study::read_file(json); study::is_point_text(text) || study::has_seal(text))
+                if (const auto why = study::point_damage(text, study::read_file(p)))
+                    throw cli::usage_error("flag --log: '" + given + "': " + *why);
     }
     if (fs::is_directory(p, ec)) {
         if (fs::exists(p / "series.csv", ec)) return read_series((p / "series.csv").string());
@@ -162,15 +164,15 @@ discharge_log read_log(const std::string& given_path) {
 
 // A JSON summary (grandis dem --json or its summary.json, a study point's JSON, or one
 // written by hand): its text and its members. It must be one whole object, read strictly
-// (cli::json_members: no key twice in one object, no value that is not JSON), and a
+// (study::json_members: no key twice in one object, no value that is not JSON), and a
 // sealed one (a study point's) must match its check.
 struct summary_file {
     std::string path, text;
-    std::vector<cli::json_member> members;
+    std::vector<study::json_member> members;
 
     /// The members with this key, at any depth.
-    [[nodiscard]] std::vector<const cli::json_member*> find(const std::string& key) const {
-        std::vector<const cli::json_member*> found;
+    [[nodiscard]] std::vector<const study::json_member*> find(const std::string& key) const {
+        std::vector<const study::json_member*> found;
         for (const auto& m : members)
             if (m.key == key) found.push_back(&m);
         return found;
@@ -186,10 +188,10 @@ summary_file read_summary(const std::string& path) {
     const auto b = out.text.find_first_not_of(" \t\r\n"), e = out.text.find_last_not_of(" \t\r\n");
     if (b == std::string::npos || out.text[b] != '{' || out.text[e] != '}')
         throw cli::usage_error("flag --summary: '" + path + "' is not one whole JSON object (empty, truncated or damaged)");
-    if (out.text.find(", \"check\": \"") != std::string::npos && !cli::sealed_body(out.text))
+    if (study::has_seal(out.text) && !study::sealed_body(out.text))
         throw cli::usage_error("flag --summary: '" + path + "': its JSON does not match its check (damaged)");
     try {
-        out.members = cli::json_members(out.text);
+        out.members = study::json_members(out.text);
     } catch (const std::runtime_error& err) {
         throw cli::usage_error("flag --summary: '" + path + "' is not valid JSON: " + err.what());
     }

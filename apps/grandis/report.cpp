@@ -34,7 +34,7 @@
 #include "cli.hpp"
 #include <grandis/core/csv.hpp>
 
-#include "point_files.hpp"
+#include <grandis/study/point_file.hpp>
 
 namespace {
 
@@ -91,25 +91,24 @@ double number(const std::map<std::string, double>& j, const std::string& key, co
     return it->second;
 }
 
-/// Reads points/ID.json and points/ID.csv; a damaged file is an error naming it.
+/// Reads points/ID.json and points/ID.csv (study::read_point); a damaged file is an error naming it.
 point read_point(const fs::path& json_path) {
-    const std::string text = cli::read_file(json_path);
-    const auto body = cli::sealed_body(text);
-    if (!body)
-        throw cli::usage_error("flag --study: '" + json_path.string() +
-                               "' is incomplete or does not match its check (damaged): grandis study recomputes it");
-    fs::path csv_path = json_path;
-    csv_path.replace_extension(".csv");
-    const std::string csv = cli::read_file(csv_path);
-    if (!cli::csv_matches(*body, csv))
-        throw cli::usage_error("flag --study: '" + csv_path.string() + "' is missing or does not match its point's JSON (damaged)");
+    study::point_file file;
+    try {
+        file = study::read_point(json_path);
+    } catch (const study::damaged_point& e) {
+        throw cli::usage_error("flag --study: " + std::string(e.what()) + ": grandis study runs it again");
+    }
+    const std::string* body = &file.body;
+    const fs::path& csv_path = file.csv_path;
+    const std::string& csv = file.csv;
     point p;
-    p.id = cli::json_string(*body, "id").value_or("");
-    p.geometry = cli::json_string(*body, "geometry").value_or("");
-    p.outcome = cli::json_string(*body, "outcome").value_or("");
+    p.id = file.string("id").value_or("");
+    p.geometry = file.string("geometry").value_or("");
+    p.outcome = file.string("outcome").value_or("");
     // a point resumed from a checkpoint records only its last piece's wall time
     p.resumed = body->find("\"resumed\": true") != std::string::npos;
-    const auto j = cli::json_numbers(*body);
+    const auto& j = file.numbers;
     p.s = dem::silo_config{}.physics;
     p.s.silo.silo_diameter = number(j, "Ds_m", json_path);
     p.s.silo.orifice_diameter = number(j, "Do_m", json_path);
@@ -565,12 +564,12 @@ report_output write_report(const report_request& rq) {
         {
             // not a study point (a stray JSON file), or a point whose column was too short
             // for a bulk density (grandis study writes null): left out, and said so
-            const std::string text = cli::read_file(f);
-            if (text.find("\"format\": \"grandis-study-point") == std::string::npos) {
+            const std::string text = study::read_file(f);
+            if (!study::is_point_text(text)) {
                 if (rq.print) std::cerr << "grandis report: " << f.string() << " is not a study point; left out\n";
                 continue;
             }
-            const auto body = cli::sealed_body(text);  // a damaged one is refused by read_point
+            const auto body = study::sealed_body(text);  // a damaged one is refused by read_point
             if (body && body->find("\"bulk_density_kg_per_m3\": null") != std::string::npos) {
                 left_out.push_back(f.stem().string() + " (no bulk density: its settled column was too short to measure one)");
                 continue;

@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <random>
 #include <sstream>
@@ -29,6 +30,7 @@
 #include <grandis/dynamics/discharge.hpp>
 #include <grandis/energy/balance.hpp>
 #include <grandis/stress/walters.hpp>
+#include <grandis/study/point_file.hpp>
 
 namespace {
 
@@ -66,6 +68,15 @@ scene<double> draw_scene(std::mt19937_64& rng, double& z_over_ds) {
     s = with_piston_pressure(s, in(5e3, 1e5));
     z_over_ds = in(20, 30);
     return s;
+}
+
+// Seals a point's JSON object text (without its closing brace) as grandis study does:
+// the hash of the CSV beside it named, the whole sealed (study/point_file.hpp).
+void write_sealed(const fs::path& stem, const std::string& open_object) {
+    std::ifstream in(stem.string() + ".csv", std::ios::binary);
+    const std::string csv((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(stem.string() + ".json", std::ios::binary)
+        << study::seal(open_object + ", \"csv_fnv1a64\": \"" + study::hex64(dem::fnv1a64(csv.data(), csv.size())) + "\"}");
 }
 
 // The point's files, as grandis study writes them (the columns fields reads and the rest).
@@ -113,13 +124,15 @@ synthetic write_point(const std::string& name, std::mt19937_64& rng, int rows = 
         p.Q.push_back(r.flow_rate[i]);
         p.dQ.push_back(r.flow_rate_rate[i]);
     }
-    std::ofstream json(p.stem.string() + ".json");
+    csv.close();
+    std::ostringstream json;
     json.precision(17);
     json << "{\"format\": \"grandis-study-point 1\", \"id\": \"" << name << "\", \"scene\": {\"Ds_m\": " << p.s.silo.silo_diameter
          << ", \"Do_m\": " << p.s.silo.orifice_diameter << ", \"d_m\": " << p.s.grains.diameter
          << ", \"rho_kg_per_m3\": " << p.s.grains.material_density << ", \"Mp_kg\": " << p.s.piston_mass
          << ", \"mu_wall\": " << p.s.grains.wall_friction << ", \"g_m_per_s2\": " << p.s.gravity
-         << "}, \"outcome\": \"synthetic\", \"bulk_density_kg_per_m3\": " << p.bulk_density << "}\n";
+         << "}, \"outcome\": \"synthetic\", \"bulk_density_kg_per_m3\": " << p.bulk_density;
+    write_sealed(p.stem, json.str());
     return p;
 }
 
@@ -293,7 +306,11 @@ TEST_CASE("fields: bad input is exit 2 with one line on stderr naming the flag, 
         const fs::path stem = dir / name;
         std::ofstream f(stem.string() + ".csv");
         for (const auto& l : copy) f << l << '\n';
-        fs::copy_file(p.stem.string() + ".json", stem.string() + ".json", fs::copy_options::overwrite_existing);
+        f.close();
+        // sealed anew over the damaged CSV: the CSV's own checks are what is tested here
+        std::ifstream js(p.stem.string() + ".json");
+        std::string text((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
+        write_sealed(stem, text.substr(0, text.find(", \"csv_fnv1a64\"")));
         return stem.string();
     };
     expect_usage("fields --point " + damaged("fields-short", [](auto& c) { c[5] = c[5].substr(0, c[5].rfind(',')); }) + base,
@@ -306,10 +323,19 @@ TEST_CASE("fields: bad input is exit 2 with one line on stderr naming the flag, 
     {
         const fs::path stem = dir / "fields-nobulk";
         fs::copy_file(p.stem.string() + ".csv", stem.string() + ".csv", fs::copy_options::overwrite_existing);
-        std::ofstream f(stem.string() + ".json");
-        f << "{\"scene\": {\"Ds_m\": 0.012, \"Do_m\": 0.006, \"d_m\": 0.001, \"rho_kg_per_m3\": 2500, \"Mp_kg\": 0.4}}\n";
-        f.close();
+        write_sealed(stem, "{\"scene\": {\"Ds_m\": 0.012, \"Do_m\": 0.006, \"d_m\": 0.001, \"rho_kg_per_m3\": 2500, \"Mp_kg\": 0.4}");
         expect_usage("fields --point " + stem.string() + base, "bulk_density_kg_per_m3");
+    }
+    // a point whose JSON is not sealed, or whose CSV is not the one its JSON names: refused
+    // by the one reader of points, naming why
+    {
+        const fs::path stem = dir / "fields-unsealed";
+        fs::copy_file(p.stem.string() + ".csv", stem.string() + ".csv", fs::copy_options::overwrite_existing);
+        std::ofstream(stem.string() + ".json") << "{\"scene\": {\"Ds_m\": 0.012}, \"bulk_density_kg_per_m3\": 1500}\n";
+        expect_usage("fields --point " + stem.string() + base, "its JSON is incomplete");
+        fs::copy_file(p.stem.string() + ".json", stem.string() + ".json", fs::copy_options::overwrite_existing);
+        std::ofstream(stem.string() + ".csv", std::ios::app) << "1,2,3\n";
+        expect_usage("fields --point " + stem.string() + base, "its CSV is missing or damaged");
     }
     // --help: usage on stdout, exit 0
     const auto h = run("fields --help");

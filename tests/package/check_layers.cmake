@@ -9,6 +9,7 @@ set(layer_energy 3)
 set(layer_flow 4)
 set(layer_analysis 5)
 set(layer_dynamics 5)
+set(layer_study 6)
 
 file(GLOB folders LIST_DIRECTORIES true RELATIVE ${SOURCE_DIR}/include/grandis ${SOURCE_DIR}/include/grandis/*)
 set(errors "")

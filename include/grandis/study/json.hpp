@@ -1,32 +1,29 @@
 #pragma once
-// The files of a finished study point (grandis study, points/ID.json and points/ID.csv)
-// and the JSON readers the subcommands share: the JSON is written by the program itself,
-// sealed by the FNV-1a hash of its text ({..., "check": "<hash>"}), and names the FNV-1a
-// hash of its CSV (csv_fnv1a64). Values are read with nlohmann-json (json_string,
-// json_numbers); json_members is the strict reader of a summary given by hand, which
-// names the key of a value that is not JSON (NaN, inf), where a parser's error gives only
-// a position.
+// The JSON text of the study (study/): the writer of its one-line objects (json_object,
+// the format of a point's JSON, a report's fits.json and the grandis program's --json
+// output), the readers of the values in such a text (json_string, json_numbers, with
+// nlohmann-json), the strict reader of a text given by hand (json_members, which names the
+// key of a value that is not JSON where a parser's error gives only a position). The seal
+// of a point's JSON is in point_file.hpp.
 
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <functional>
+#include <filesystem>
 #include <iterator>
 #include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
-
-#include <grandis/dem/io.hpp>
 
 #include <nlohmann/json.hpp>
 
-namespace grandis::cli {
+namespace grandis::study {
 
 /// 16 lower-case hex digits.
 inline std::string hex64(std::uint64_t h) {
@@ -243,36 +240,50 @@ inline std::vector<json_member> json_members(const std::string& text) {
     return out;
 }
 
-/// A JSON object sealed by the FNV-1a hash of its text: {..., "check": "<hash of the text before ', "check"'>"}.
-inline std::string seal(const std::string& object) {
-    const std::string body = object.substr(0, object.size() - 1);
-    return body + ", \"check\": \"" + hex64(dem::fnv1a64(body.data(), body.size())) + "\"}\n";
-}
+/// A JSON object written one member at a time, keys in insertion order, on one line
+/// ({"key": value, ...}); each value is serialised by nlohmann-json: a number as the
+/// shortest text that reads back to the same double (0.03, not 0.029999999999999999; an
+/// integral double as 2.0), a non-finite one as null, a string escaped as JSON requires.
+class json_object {
+public:
+    json_object& add(const std::string& key, double v) {
+        return raw(key, std::isfinite(v) ? nlohmann::json(v).dump() : std::string("null"));
+    }
+    /// A list of numbers (each as add(double) writes it).
+    json_object& add(const std::string& key, const std::vector<double>& values) {
+        std::string list = "[";
+        for (std::size_t k = 0; k < values.size(); ++k) {
+            if (k) list += ", ";
+            list += std::isfinite(values[k]) ? nlohmann::json(values[k]).dump() : std::string("null");
+        }
+        return raw(key, list + "]");
+    }
+    json_object& add(const std::string& key, long long v) { return raw(key, std::to_string(v)); }
+    json_object& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
+    json_object& add(const std::string& key, std::uint64_t v) { return raw(key, std::to_string(v)); }
+    json_object& add(const std::string& key, bool v) { return raw(key, v ? "true" : "false"); }
+    json_object& add(const std::string& key, const std::string& v) { return raw(key, quote(v)); }
+    json_object& add(const std::string& key, const char* v) { return raw(key, quote(v)); }
+    json_object& add(const std::string& key, const json_object& v) { return raw(key, v.str()); }
+    json_object& raw(const std::string& key, const std::string& json) {
+        items_.emplace_back(quote(key), json);
+        return *this;
+    }
+    [[nodiscard]] std::string str() const {
+        std::string out = "{";
+        for (std::size_t i = 0; i < items_.size(); ++i) {
+            if (i) out += ", ";
+            out += items_[i].first + ": " + items_[i].second;
+        }
+        return out + "}";
+    }
+    /// A string as JSON text (bytes that are not UTF-8 become U+FFFD).
+    static std::string quote(std::string_view s) {
+        return nlohmann::json(std::string(s)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    }
 
-/// The text of a sealed JSON object before its check, or nothing where the check is
-/// missing or does not match (a damaged or incomplete file).
-inline std::optional<std::string> sealed_body(const std::string& json) {
-    const auto cp = json.rfind(", \"check\": \"");
-    if (cp == std::string::npos || json.size() < cp + 30) return std::nullopt;
-    std::string body = json.substr(0, cp);
-    if (json.substr(cp) != ", \"check\": \"" + hex64(dem::fnv1a64(body.data(), body.size())) + "\"}\n") return std::nullopt;
-    return body;
-}
+private:
+    std::vector<std::pair<std::string, std::string>> items_;
+};
 
-/// Whether a CSV text is the one a point's JSON body names (csv_fnv1a64) and not empty.
-inline bool csv_matches(const std::string& body, const std::string& csv) {
-    return !csv.empty() && json_string(body, "csv_fnv1a64") == hex64(dem::fnv1a64(csv.data(), csv.size()));
-}
-
-/// Why a study point's files are damaged, or nothing: a JSON that carries a check must
-/// match it, and a CSV whose hash the JSON names must have that hash. (Files without a
-/// check or a hash, written by hand or by other programs, are taken as they are.)
-inline std::optional<std::string> point_damage(const std::string& json, const std::string& csv) {
-    if (json.find(", \"check\": \"") != std::string::npos && !sealed_body(json))
-        return std::string("its JSON does not match its check (damaged)");
-    if (json_string(json, "csv_fnv1a64") && !csv_matches(json, csv))
-        return std::string("its CSV does not match the hash its JSON names (damaged)");
-    return std::nullopt;
-}
-
-}  // namespace grandis::cli
+}  // namespace grandis::study
