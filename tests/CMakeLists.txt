@@ -39,7 +39,7 @@ endfunction()
 add_library(grandis_doctest_main STATIC doctest_main.cpp)
 target_link_libraries(grandis_doctest_main PUBLIC doctest::doctest)
 
-foreach(part core stress rheology energy flow analysis dynamics dem cli package)
+foreach(part core stress rheology energy flow analysis dynamics dem study cli package)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
         add_subdirectory(${part})
     endif()
