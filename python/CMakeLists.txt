@@ -39,7 +39,7 @@ if(grandis_stale_module)
 endif()
 # pybind11's and Python's headers come from imported targets, hence as SYSTEM: -Werror
 # applies to grandis' own code only.
-target_link_libraries(grandis_python PRIVATE grandis::grandis grandis::dynamics grandis::dem)
+target_link_libraries(grandis_python PRIVATE grandis::grandis grandis::dynamics grandis::dem grandis::study)
 if(TARGET grandis_project_options)
     target_link_libraries(grandis_python PRIVATE grandis_project_options)
 endif()

@@ -37,6 +37,9 @@
 #include <grandis/grandis.hpp>
 #include <grandis/analysis/fits.hpp>
 #include <grandis/core/version.hpp>
+#include <grandis/study/point_file.hpp>
+#include <grandis/study/report_files.hpp>
+#include <grandis/study/scheduler.hpp>
 
 namespace py = pybind11;
 using namespace grandis;
@@ -815,6 +818,318 @@ py::dict rates_dict(const std::vector<grandis::analysis::windowed_rate>& r) {
     return d;
 }
 
+// ---- the study (study/) ---------------------------------------------------------------
+
+// A JSON text (an object) as Python's json module reads it.
+py::object json_loads(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+
+// A point's CSV as a dict: column -> NumPy array ("nan" where the energy tally was off).
+py::dict csv_columns(const study::point_file& p) {
+    const auto table = p.table();
+    py::dict out;
+    for (std::size_t c = 0; c < table.header.size(); ++c) {
+        std::vector<double> v;
+        v.reserve(table.rows.size());
+        for (const auto& row : table.rows) {
+            const auto x = c < row.size() ? csv_number(row[c], true) : std::nullopt;
+            if (!x) throw study::damaged_point(p.csv_path.string(), "line " + std::to_string(table.lines[v.size()]) + ", column " +
+                                                                        table.header[c] + ": not a number");
+            v.push_back(*x);
+        }
+        out[table.header[c].c_str()] = to_numpy(v);
+    }
+    return out;
+}
+
+// The finished points of a study folder, each checked by the one reader (study::read_point).
+py::list read_study_points(const std::string& study_dir) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(std::filesystem::path(study_dir) / "points", ec))
+        raise_invalid("invalid parameter study_dir = '" + study_dir + "': valid range is a study folder (with points/)", "study_dir",
+                      py::str(study_dir), "a study folder (with points/)");
+    py::list out;
+    for (const auto& f : study::point_paths(study_dir)) {
+        if (!study::is_point_text(study::read_file(f))) continue;  // a stray JSON file
+        study::point_file p;
+        try {
+            p = study::read_point(f);
+        } catch (const study::damaged_point& e) {
+            raise_invalid("invalid parameter study_dir = '" + study_dir + "': " + e.what(), "study_dir", py::str(e.path()),
+                          "intact, sealed points (grandis study runs a damaged one again)");
+        }
+        py::dict d;
+        d["id"] = p.string("id").value_or("");
+        d["json_path"] = p.json_path.string();
+        d["csv_path"] = p.csv_path.string();
+        d["json"] = json_loads(p.body + "}");
+        d["series"] = csv_columns(p);
+        out.append(d);
+    }
+    return out;
+}
+
+py::dict interval_dict(const study::interval& v) {
+    py::dict d;
+    d["value"] = v.value;
+    d["lower"] = v.lower;
+    d["upper"] = v.upper;
+    return d;
+}
+
+py::dict replicate_dict(const analysis::replicate_summary& r) {
+    py::dict d;
+    d["count"] = r.count;
+    d["mean"] = r.mean;
+    d["standard_deviation"] = r.standard_deviation;
+    d["mean_lower"] = r.mean_lower;
+    d["mean_upper"] = r.mean_upper;
+    d["prediction_lower"] = r.prediction_lower;
+    d["prediction_upper"] = r.prediction_upper;
+    return d;
+}
+
+py::object ratio_object(const std::optional<analysis::ratio_interval>& r) {
+    if (!r) return py::none();
+    py::dict d;
+    d["value"] = r->value;
+    d["lower"] = r->lower;
+    d["upper"] = r->upper;
+    return d;
+}
+
+py::dict exponent_dict(const study::exponent_row& e) {
+    py::dict d;
+    d["figure"] = e.figure;
+    d["quantity"] = e.quantity;
+    d["outcome"] = std::string(analysis::name(e.fit.outcome));
+    d["points"] = e.points;
+    if (e.fit.estimates) {
+        d["exponent"] = e.fit.estimates->exponent.value;
+        d["lower"] = e.fit.estimates->exponent.lower;
+        d["upper"] = e.fit.estimates->exponent.upper;
+        d["prefactor"] = e.fit.estimates->prefactor.value;
+    } else {
+        for (const char* k : {"exponent", "lower", "upper", "prefactor"}) d[k] = py::none();
+    }
+    d["curvature_p_value"] = e.curvature.curvature ? py::object(py::float_(e.curvature.p_value)) : py::object(py::none());
+    d["paper_dem_exponent"] = e.paper_dem;
+    d["theory_exponent"] = e.theory;
+    return d;
+}
+
+// A study's report as dicts and arrays (study::make_report), its files written where asked.
+py::dict run_study_report(const std::string& study_dir, const std::optional<std::string>& out_dir,
+                          const std::optional<std::string>& twin, const std::string& reference, const py::object& window,
+                          const py::object& skip, const py::object& plateau_fraction, const py::object& window_spread,
+                          const py::object& min_windows, const py::object& sweep_pressure, const py::object& high_pressure,
+                          const py::object& low_pressure) {
+    study::report_settings rs;
+    rs.reference = reference;
+    rs.window = as_double("window", window);
+    rs.skip = as_double("skip", skip);
+    rs.plateau_fraction = as_double("plateau_fraction", plateau_fraction);
+    rs.window_spread = as_double("window_spread", window_spread);
+    rs.min_windows = static_cast<int>(as_count("min_windows", min_windows, 0, 1'000'000, "[0, 1e6]"));
+    rs.sweep_pressure = as_double("sweep_pressure", sweep_pressure);
+    rs.high_pressure = as_double("high_pressure", high_pressure);
+    rs.low_pressure = as_double("low_pressure", low_pressure);
+    auto check = [](const char* name, double v, bool ok, const std::string& range) {
+        if (!ok) raise_invalid("invalid parameter " + std::string(name) + " = " + shortest_text(v) + ": valid range is " + range, name,
+                               py::float_(v), range);
+    };
+    check("window", rs.window, rs.window > 0 && std::isfinite(rs.window), "(0, inf) s");
+    check("skip", rs.skip, rs.skip >= 0 && std::isfinite(rs.skip), "[0, inf) s");
+    check("plateau_fraction", rs.plateau_fraction, rs.plateau_fraction >= 0 && rs.plateau_fraction < 1, "[0, 1)");
+    check("window_spread", rs.window_spread, rs.window_spread >= 0 && rs.window_spread < 1, "[0, 1)");
+    for (auto [name, v] : {std::pair{"sweep_pressure", rs.sweep_pressure}, {"high_pressure", rs.high_pressure}, {"low_pressure", rs.low_pressure}})
+        check(name, v, v > 0 && std::isfinite(v), "(0, inf) Pa");
+    std::optional<study::study_report> twin_report;
+    std::optional<study::study_report> rep;
+    std::optional<study::twin_comparison> cmp;
+    try {
+        py::gil_scoped_release unlock;
+        if (twin) twin_report.emplace(study::make_report(*twin, rs));
+        rep.emplace(study::make_report(study_dir, rs));
+        if (twin_report) cmp.emplace(study::compare_twin(*rep, *twin_report));
+        if (out_dir) study::write_report_files(*rep, *out_dir, cmp ? &*cmp : nullptr, twin ? *twin : std::string());
+    } catch (const study::report_error& e) {
+        const std::string parameter = e.setting() == "study" ? (twin_report || !twin ? "study_dir" : "twin")
+                                      : e.setting() == "out" ? "out_dir" : e.setting();
+        raise_invalid("invalid parameter " + parameter + ": " + e.what(), parameter, py::none(), e.what());
+    }
+    const auto& r = *rep;
+    py::dict out;
+    out["study_dir"] = r.study_dir;
+    py::dict qf = interval_dict(r.q_free);
+    qf["seeds"] = r.free_reference.size();
+    out["Q_free"] = qf;
+    py::list points;
+    for (const auto& p : *r.points) {
+        py::dict d;
+        d["id"] = p.id;
+        d["geometry"] = p.geometry;
+        d["outcome"] = p.outcome;
+        d["seed"] = p.seed;
+        d["P"] = p.pressure;
+        d["M0"] = p.initial_mass;
+        d["source"] = p.source;
+        d["window"] = p.window;
+        d["Q_ini"] = interval_dict(p.q_ini);
+        d["Q_end"] = interval_dict(p.q_end);
+        d["Q_mean"] = interval_dict(p.mean_rate);
+        d["M_decay"] = p.fit.estimates && p.source == "exponential" ? py::object(py::float_(p.fit.estimates->decay_mass.value)) : py::object(py::none());
+        d["Q_fast3"] = p.q_fast3;
+        d["Q_end_over_Q_fast3"] = p.extrapolation;
+        d["theory_Q_ini"] = p.theory_ini;
+        d["theory_Q_end"] = p.pressure > 0 ? py::object(py::float_(p.theory_end)) : py::object(py::none());
+        d["empirical_Q_end"] = p.pressure > 0 ? py::object(py::float_(p.theory_empirical)) : py::object(py::none());
+        std::vector<double> t, M, Q;
+        for (const auto& w : p.rates) {
+            t.push_back(w.time);
+            M.push_back(w.mass);
+            Q.push_back(w.flow_rate);
+        }
+        py::dict rates;
+        rates["t"] = to_numpy(t);
+        rates["M"] = to_numpy(M);
+        rates["Q"] = to_numpy(Q);
+        d["rates"] = rates;
+        points.append(d);
+    }
+    out["points"] = points;
+    py::list scenes;
+    for (const auto& g : r.scenes) {
+        py::dict d;
+        d["geometry"] = g.geometry;
+        d["P"] = g.pressure;
+        py::list ids;
+        for (const auto* p : g.seeds) ids.append(p->id);
+        d["points"] = ids;
+        d["fitted"] = g.fitted;
+        d["Q_ini"] = replicate_dict(g.q_ini);
+        d["Q_end"] = replicate_dict(g.q_end);
+        d["M_decay"] = replicate_dict(g.decay_mass);
+        d["Q_fast3"] = replicate_dict(g.q_fast3);
+        d["Q_end_over_Q_fast3"] = replicate_dict(g.extrapolation);
+        scenes.append(d);
+    }
+    out["scenes"] = scenes;
+    py::list exponents;
+    for (const auto& e : r.exponents) exponents.append(exponent_dict(e));
+    out["exponents"] = exponents;
+    py::list left_out;
+    for (const auto& l : r.left_out) left_out.append(l);
+    out["left_out"] = left_out;
+    py::list clogs;
+    for (const auto& c : r.clogs) {
+        py::dict d;
+        d["id"] = c.id;
+        d["geometry"] = c.geometry;
+        d["P"] = c.pressure;
+        d["discharged_fraction"] = c.discharged_fraction;
+        clogs.append(d);
+    }
+    out["clogged"] = clogs;
+    out["fits"] = json_loads(r.fits.str());
+    if (cmp) {
+        py::dict t;
+        t["study_dir"] = *twin;
+        py::list ts;
+        for (const auto& sc : cmp->scenes) {
+            py::dict d;
+            d["geometry"] = sc.mine->geometry;
+            d["P"] = sc.mine->pressure;
+            d["seeds"] = py::make_tuple(sc.mine->seeds.size(), sc.twin->seeds.size());
+            d["Q_ini"] = ratio_object(sc.q_ini);
+            d["Q_end"] = ratio_object(sc.q_end);
+            d["M_decay"] = ratio_object(sc.decay_mass);
+            d["Q_fast3"] = ratio_object(sc.q_fast3);
+            ts.append(d);
+        }
+        t["scenes"] = ts;
+        py::list te;
+        for (const auto& e : cmp->exponents) {
+            py::dict d;
+            d["figure"] = e.mine->figure;
+            d["quantity"] = e.mine->quantity;
+            d["this"] = exponent_dict(*e.mine);
+            d["twin"] = exponent_dict(*e.twin);
+            d["difference"] = e.difference ? py::object(interval_dict(*e.difference)) : py::object(py::none());
+            te.append(d);
+        }
+        t["exponents"] = te;
+        out["twin"] = t;
+    } else {
+        out["twin"] = py::none();
+    }
+    return out;
+}
+
+// A study run from Python: SIGINT (Ctrl-C) asks every running point and column to stop
+// with its checkpoint, as SIGINT does to `grandis study`; what the run says is kept, not printed.
+class study_interrupt final : public study::study_observer {
+public:
+    int stop_requested() override { return interrupt_.stop_requested(); }
+    void failed(const study::task& t) override { failed_.emplace_back(t.id, t.message); }
+    void note(const std::string& m) override { notes_.push_back(m); }
+    std::vector<std::pair<std::string, std::string>> failed_;
+    std::vector<std::string> notes_;
+
+private:
+    stop_on_interrupt interrupt_;  // installs the SIGINT handler for the run, restores Python's after
+};
+
+py::dict run_study_file(const std::string& study_file, const std::string& out_dir, const py::object& jobs_arg,
+                        const py::object& threads_arg, const py::object& checkpoint_wall_arg, const py::object& max_rows_arg) {
+    study::study_options o;
+    o.jobs = static_cast<int>(as_count("jobs", jobs_arg, 1, 256, "[1, 256]"));
+    o.threads = static_cast<int>(as_count("threads", threads_arg, 1, 1024, "[1, 1024]"));
+    o.checkpoint_wall = as_double("checkpoint_wall", checkpoint_wall_arg);
+    if (!(o.checkpoint_wall > 0 && std::isfinite(o.checkpoint_wall)))
+        raise_invalid("invalid parameter checkpoint_wall = " + shortest_text(o.checkpoint_wall) + ": valid range is (0, inf) s",
+                      "checkpoint_wall", py::float_(o.checkpoint_wall), "(0, inf) s");
+    o.max_rows = static_cast<std::size_t>(as_count("max_rows", max_rows_arg, 10, 2147483647LL, "[10, 2^31)"));
+    o.progress_every = 1e300;  // no progress calls but the last
+    study::study_summary s;
+    std::vector<std::pair<std::string, std::string>> failed;
+    std::vector<std::string> notes;
+    try {
+        std::optional<study::study_run> run;
+        run.emplace(study::parse_study_file(study_file), std::filesystem::path(out_dir), o);
+        std::error_code ec;
+        std::filesystem::create_directories(out_dir, ec);
+        if (!std::filesystem::is_directory(out_dir, ec))
+            raise_invalid("invalid parameter out_dir = '" + out_dir + "': valid range is a folder that exists or can be created",
+                          "out_dir", py::str(out_dir), "a folder that exists or can be created");
+        py::gil_scoped_release unlock;
+        study_interrupt observer;
+        s = run->run(observer);
+        failed = observer.failed_;
+        notes = observer.notes_;
+    } catch (const study::study_file_error& e) {
+        raise_invalid(std::string("invalid parameter study_file: ") + e.what(), "study_file", py::str(e.file()), e.what());
+    } catch (const study::study_busy& e) {
+        throw std::runtime_error(e.what());
+    }
+    py::dict d;
+    d["points"] = s.points;
+    d["ran"] = s.ran;
+    d["skipped"] = s.skipped;
+    d["rerun_damaged"] = s.rerun_damaged;
+    d["failed"] = s.failed;
+    d["columns_built"] = s.columns_built;
+    d["left"] = s.left;
+    d["interrupted"] = s.stop_signal != 0;
+    d["wall_time_s"] = s.wall_time;
+    py::list f;
+    for (const auto& [id, why] : failed) f.append(py::make_tuple(id, why));
+    d["failures"] = f;
+    py::list n;
+    for (const auto& x : notes) n.append(x);
+    d["notes"] = n;
+    return d;
+}
+
 } // namespace
 
 PYBIND11_MODULE(_grandis, m) {
@@ -1412,6 +1727,28 @@ PYBIND11_MODULE(_grandis, m) {
         "slopes over windows, the exponential fit weighted for shot noise (sd of a window's Q ~ sqrt(Q)), and the\n"
         "spread of the estimates over the windows (1 -+ window_spread) x window (analysis::fit_discharge_log);\n"
         "stride 0: disjoint windows (overlapping ones correlate the rates, which the fit does not allow for).");
+
+    // ---- the study -----------------------------------------------------------------------
+    m.def("run_study", &run_study_file, py::arg("study_file"), py::arg("out_dir"), py::kw_only(), py::arg("jobs") = py::int_(1),
+          py::arg("threads") = py::int_(1), py::arg("checkpoint_wall") = py::float_(180.0), py::arg("max_rows") = py::int_(5000),
+          "Runs (or resumes) a study file into out_dir, as `grandis study` (docs/validation.md, \"Study\"): one settled column\n"
+          "per (geometry, seed), shared by its piston masses; finished points are skipped, damaged ones run again. Ctrl-C\n"
+          "(SIGINT) stops it with every running point saved ('interrupted': True); the same call goes on. Returns the\n"
+          "summary: points, ran, skipped, rerun_damaged, failed, columns_built, left, interrupted, wall_time_s, failures\n"
+          "[(id, why)], notes.");
+    m.def("study_report", &run_study_report, py::arg("study_dir"), py::arg("out_dir") = py::none(), py::kw_only(),
+          py::arg("twin") = py::none(), py::arg("reference") = "g12", py::arg("window") = py::float_(0.05),
+          py::arg("skip") = py::float_(0.1), py::arg("plateau_fraction") = py::float_(0.25), py::arg("window_spread") = py::float_(0.4),
+          py::arg("min_windows") = py::int_(12), py::arg("sweep_pressure") = py::float_(4e4), py::arg("high_pressure") = py::float_(1e4),
+          py::arg("low_pressure") = py::float_(7e3),
+          "The report of a study folder, as `grandis report` computes it (docs/validation.md, \"The study's results\"):\n"
+          "a dict with Q_free, points (each with its Q_ini, Q_end, M_decay, intervals, theory and windowed rates as arrays),\n"
+          "scenes (the seeds together), exponents (every power law fitted), fits (fits.json), clogged, left_out, and twin\n"
+          "(the comparison with the twin study, or None). With out_dir, writes the same files as `grandis report`.");
+    m.def("read_points", &read_study_points, py::arg("study_dir"),
+          "The finished points of a study folder (points/ID.json and ID.csv), each checked by its seal and its CSV's hash:\n"
+          "a list of dicts with id, json (the point's JSON), series (column -> array) and the two paths. A damaged point\n"
+          "raises InvalidParameter naming the file.");
 
     m.attr("standard_gravity") = standard_gravity;
 }

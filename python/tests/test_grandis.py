@@ -517,6 +517,101 @@ class Dem(unittest.TestCase):
         self.assertEqual(out.stdout.split(), ["interrupted", "True", "True", "True"])
 
 
+class Study(unittest.TestCase):
+    """run_study, study_report and read_points: the library's study, as `grandis study` and
+    `grandis report` run it (the same files), Ctrl-C saving the running points."""
+
+    TINY = ("defaults d=0.001 rho=2500 grains=40 dt=5e-6 t_max=0.05 sample_interval=0.002 ke_threshold=1e-9 "
+            "stall_time=0.05 seeds=1,2,3\ngeometry a Ds=0.008 Do=0.005\nmasses 0 0.005\n")
+    RESULTS = os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks", "study", "results")
+
+    def test_run_study_writes_the_programs_points_and_reads_them_back_sealed(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = os.path.join(d, "tiny.study")
+            with open(study, "w") as f:
+                f.write(self.TINY)
+            mine, theirs = os.path.join(d, "python"), os.path.join(d, "program")
+            s = grandis.run_study(study, mine, jobs=2)
+            self.assertEqual((s["points"], s["ran"], s["failed"], s["interrupted"]), (6, 6, 0, False))
+            subprocess.run([CLI, "study", "--file", study, "--out", theirs, "--jobs", "1"], check=True, capture_output=True)
+            points = grandis.read_points(mine)
+            self.assertEqual(len(points), 6)
+            for p in points:
+                with open(os.path.join(theirs, "points", p["id"] + ".csv")) as f:
+                    header = f.readline().strip().split(",")
+                self.assertEqual(sorted(p["series"]), sorted(header))
+                with open(p["csv_path"]) as a, open(os.path.join(theirs, "points", p["id"] + ".csv")) as b:
+                    self.assertEqual(a.read(), b.read())
+                self.assertEqual(p["json"]["id"], p["id"])
+            # finished: skipped; a tampered point: refused by read_points, run again by run_study
+            self.assertEqual(grandis.run_study(study, mine)["skipped"], 6)
+            path = points[0]["json_path"]
+            with open(path) as f:
+                text = f.read()
+            with open(path, "w") as f:
+                f.write(text.replace('"settled": ', '"settled":  ', 1))
+            with self.assertRaisesRegex(grandis.InvalidParameter, "does not match its check"):
+                grandis.read_points(mine)
+            again = grandis.run_study(study, mine)
+            self.assertEqual((again["rerun_damaged"], again["ran"]), (1, 1))
+            self.assertIn("running it again", again["notes"][0])
+            self.assertEqual(len(grandis.read_points(mine)), 6)
+
+    def test_bad_study_file_names_the_line_and_field(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = os.path.join(d, "bad.study")
+            with open(study, "w") as f:
+                f.write("geometry g12 Ds=-0.012 Do=0.006\nmasses 0.5\n")
+            with self.assertRaisesRegex(grandis.InvalidParameter, r"bad.study:1: field Ds = -0.012 is invalid: valid range is \(0, inf\) m"):
+                grandis.run_study(study, os.path.join(d, "out"))
+            self.assertFalse(os.path.exists(os.path.join(d, "out")))
+
+    def test_interrupt_saves_the_running_points_and_the_same_call_goes_on(self):
+        with tempfile.TemporaryDirectory() as d:
+            study = os.path.join(d, "tiny.study")
+            with open(study, "w") as f:
+                f.write(self.TINY.replace("t_max=0.05", "t_max=0.3"))
+            script = (
+                "import signal, threading, os, sys, grandis\n"
+                "before = signal.getsignal(signal.SIGINT)\n"
+                "threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()\n"
+                "s = grandis.run_study(sys.argv[1], sys.argv[2], jobs=2, checkpoint_wall=0.01)\n"
+                "print(s['interrupted'], s['left'] > 0, signal.getsignal(signal.SIGINT) is before)\n"
+            )
+            out = subprocess.run([sys.executable, "-c", script, study, os.path.join(d, "out")], capture_output=True, text=True,
+                                 timeout=300)
+            self.assertEqual(out.returncode, 0, out.stderr)
+            self.assertEqual(out.stdout.split(), ["True", "True", "True"])
+            s = grandis.run_study(study, os.path.join(d, "out"), jobs=2)
+            self.assertFalse(s["interrupted"])
+            self.assertEqual(s["ran"] + s["skipped"], 6)
+
+    def test_study_report_is_the_programs_report(self):
+        with tempfile.TemporaryDirectory() as d:
+            r = grandis.study_report(self.RESULTS, os.path.join(d, "python"))
+            subprocess.run([CLI, "report", "--study", self.RESULTS, "--out", os.path.join(d, "program")], check=True,
+                           capture_output=True)
+            for name in sorted(os.listdir(os.path.join(d, "program"))):
+                with self.subTest(file=name), open(os.path.join(d, "python", name)) as a, \
+                        open(os.path.join(d, "program", name)) as b:
+                    self.assertEqual(a.read(), b.read())
+            with open(os.path.join(d, "program", "fits.json")) as f:
+                self.assertEqual(r["fits"], json.load(f))
+            self.assertEqual(r["Q_free"]["value"], r["fits"]["Q_free_kg_per_s"]["value"])
+            fig3 = [e for e in r["exponents"] if e["figure"].startswith("Fig. 3") and e["quantity"] == "Q_end vs P"][0]
+            self.assertEqual(fig3["exponent"], r["fits"]["fig3_pressure"]["Q_end_high_pressure"]["exponent"]["value"])
+            self.assertIsNone(r["twin"])
+            self.assertEqual(len(r["points"]), r["fits"]["points"])
+            p = r["points"][0]
+            self.assertEqual(len(p["rates"]["t"]), len(p["rates"]["Q"]))
+            twin = grandis.study_report(self.RESULTS, twin=self.RESULTS)
+            for e in twin["twin"]["exponents"]:
+                if e["difference"] is not None:
+                    self.assertEqual(e["difference"]["value"], 0)
+            with self.assertRaisesRegex(grandis.InvalidParameter, "reference"):
+                grandis.study_report(self.RESULTS, reference="nope")
+
+
 class Fit(unittest.TestCase):
     """fit_exponential_rate recovers known parameters from synthetic Q(M)."""
 
