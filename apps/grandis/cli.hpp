@@ -121,11 +121,7 @@ public:
         return os.str();
     }
 
-    static std::string format(double v) {
-        std::ostringstream os;
-        os << std::setprecision(10) << v;
-        return os.str();
-    }
+    static std::string format(double v) { return study::format_value(v); }
 
 private:
     struct entry {

@@ -3,14 +3,17 @@
 // the format of a point's JSON, a report's fits.json and the grandis program's --json
 // output), the readers of the values in such a text (json_string, json_numbers, with
 // nlohmann-json), the strict reader of a text given by hand (json_members, which names the
-// key of a value that is not JSON where a parser's error gives only a position). The seal
-// of a point's JSON is in point_file.hpp.
+// key of a value that is not JSON where a parser's error gives only a position), and
+// the number format of the messages (format_value). The seal of a point's JSON is in
+// point_file.hpp.
 
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <iomanip>
+#include <sstream>
 #include <filesystem>
 #include <iterator>
 #include <map>
@@ -24,6 +27,13 @@
 #include <nlohmann/json.hpp>
 
 namespace grandis::study {
+
+/// A number as the study's messages and the grandis program's show it: 10 significant digits.
+[[nodiscard]] inline std::string format_value(double v) {
+    std::ostringstream os;
+    os << std::setprecision(10) << v;
+    return os.str();
+}
 
 /// 16 lower-case hex digits.
 inline std::string hex64(std::uint64_t h) {

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include <grandis/dem/silo.hpp>
+#include <grandis/study/json.hpp>
 
 namespace grandis::study {
 
@@ -47,13 +48,6 @@ private:
     int line_;
     bool unreadable_;
 };
-
-/// A number as the study's messages show it: 10 significant digits.
-[[nodiscard]] inline std::string format_value(double v) {
-    std::ostringstream os;
-    os << std::setprecision(10) << v;
-    return os.str();
-}
 
 /// One geometry of a study file: its scene, seeds and piston masses.
 struct geometry_spec {
