@@ -256,6 +256,7 @@ inline std::vector<json_member> json_members(const std::string& text) {
 /// integral double as 2.0), a non-finite one as null, a string escaped as JSON requires.
 class json_object {
 public:
+    /// A number: the shortest text that reads back to it; null where it is not finite.
     json_object& add(const std::string& key, double v) {
         return raw(key, std::isfinite(v) ? nlohmann::json(v).dump() : std::string("null"));
     }
@@ -268,17 +269,26 @@ public:
         }
         return raw(key, list + "]");
     }
+    /// An integer.
     json_object& add(const std::string& key, long long v) { return raw(key, std::to_string(v)); }
+    /// An integer.
     json_object& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
+    /// An integer in [0, 2^64 - 1].
     json_object& add(const std::string& key, std::uint64_t v) { return raw(key, std::to_string(v)); }
+    /// true or false.
     json_object& add(const std::string& key, bool v) { return raw(key, v ? "true" : "false"); }
+    /// A string, escaped as JSON requires.
     json_object& add(const std::string& key, const std::string& v) { return raw(key, quote(v)); }
+    /// A string, escaped as JSON requires.
     json_object& add(const std::string& key, const char* v) { return raw(key, quote(v)); }
+    /// An object, nested.
     json_object& add(const std::string& key, const json_object& v) { return raw(key, v.str()); }
+    /// A value given as JSON text, written as it is.
     json_object& raw(const std::string& key, const std::string& json) {
         items_.emplace_back(quote(key), json);
         return *this;
     }
+    /// The object on one line: {"key": value, ...}, keys in the order added.
     [[nodiscard]] std::string str() const {
         std::string out = "{";
         for (std::size_t i = 0; i < items_.size(); ++i) {

@@ -81,6 +81,7 @@ inline std::optional<std::string> sealed_body(const std::string& json) {
 /// cannot be read: what() is "'<the file at fault>': <why>".
 class damaged_point : public std::runtime_error {
 public:
+    /// `path`: the file at fault; `why`: what is wrong with it.
     damaged_point(std::string path, std::string why)
         : std::runtime_error("'" + path + "': " + why), path_(std::move(path)), why_(std::move(why)) {}
     /// The file at fault: the point's JSON, or its CSV.
@@ -94,7 +95,8 @@ private:
 
 /// One finished, sealed study point as read from its two files.
 struct point_file {
-    std::filesystem::path json_path, csv_path;
+    std::filesystem::path json_path;  ///< points/ID.json
+    std::filesystem::path csv_path;   ///< points/ID.csv
     std::string body;   ///< the JSON's text before its check
     std::string csv;    ///< the CSV's text (the one the JSON names by its hash)
     std::map<std::string, double> numbers;  ///< every finite number of the JSON, at any depth (json_numbers)

@@ -44,6 +44,7 @@ namespace grandis::study {
 /// "skip", "plateau_fraction") and what is wrong, naming the file, the value and its range.
 class report_error : public std::invalid_argument {
 public:
+    /// `setting`: what the error concerns; `message`: what is wrong.
     report_error(std::string setting, const std::string& message) : std::invalid_argument(message), setting_(std::move(setting)) {}
     /// The report_settings field (or "study": the folder and its points) the error concerns.
     [[nodiscard]] const std::string& setting() const noexcept { return setting_; }
@@ -67,39 +68,52 @@ struct report_settings {
 
 /// A value with its 95 % interval.
 struct interval {
-    double value{0}, lower{0}, upper{0};
+    double value{0};  ///< the estimate
+    double lower{0};  ///< lower end of the 95 % interval
+    double upper{0};  ///< upper end of the 95 % interval
 };
 
 /// One finished study point, read, windowed and fitted, with the theory for its scene.
 struct report_point {
-    std::string id, geometry, outcome;
-    scene<double> s;            // the theory's scene: the DEM's geometry, material and measured bulk density
-    double pressure{0};         // P (Pa)
-    double seed{0};
-    double initial_mass{0};     // M0 (kg): the mass in the silo at the unplug
-    double wall_time{0};        // s: the point's own run and its column's (grandis study's record)
-    double threads{0};          // the OpenMP threads it ran on; 0: not recorded (points written before the field)
-    bool resumed{false};        // resumed from a checkpoint: wall_time is its last piece only
-    std::vector<double> t, M, m;
-    std::vector<analysis::windowed_rate> rates;
-    analysis::exponential_rate_fit fit;
-    // over the --window-spread windows (kg/s): NaN where there is no spread (a mean-rate
-    // point, the nominal fit not converged, or fewer than 2 windows' fits converged)
+    std::string id;             ///< the point's id (GEOMETRY_MpMASS_sSEED)
+    std::string geometry;       ///< its geometry's name in the study file
+    std::string outcome;        ///< emptied, clogged, piston_down or t_max
+    scene<double> s;            ///< the theory's scene: the DEM's geometry, material and measured bulk density
+    double pressure{0};         ///< P (Pa)
+    double seed{0};             ///< the fill seed
+    double initial_mass{0};     ///< M0 (kg): the mass in the silo at the unplug
+    double wall_time{0};        ///< s: the point's own run and its column's (grandis study's record)
+    double threads{0};          ///< the OpenMP threads it ran on; 0: not recorded (points written before the field)
+    bool resumed{false};        ///< resumed from a checkpoint: wall_time is its last piece only
+    std::vector<double> t;      ///< s since the unplug, each row of the CSV
+    std::vector<double> M;      ///< kg in the silo
+    std::vector<double> m;      ///< kg discharged
+    std::vector<analysis::windowed_rate> rates;  ///< Q(M) over the point's window
+    analysis::exponential_rate_fit fit;          ///< the exponential fit at the point's window
+    /// Half the spread of Q_ini over the window_spread windows (kg/s): NaN where there is
+    /// no spread (a mean-rate point, the nominal fit not converged, or fewer than 2
+    /// windows' fits converged).
     double q_ini_window_half_range{std::numeric_limits<double>::quiet_NaN()};
+    /// The same for Q_end (kg/s).
     double q_end_window_half_range{std::numeric_limits<double>::quiet_NaN()};
-    std::size_t window_fits{0}, window_fits_converged{0};
-    double window{0};  // s: the point's window (--window, shorter where --min-windows asks)
-    interval mean_rate;         // mean of the window rates with M >= plateau_fraction M0, Student t
-    interval q_ini, q_end;      // from the exponential fit, or the mean rate (source says which)
-    std::string source;         // "exponential" or "mean"
-    double theory_ini{0}, theory_end{0}, theory_empirical{0}, theory_beverloo{0};
-    bool theory_end_flowing{false}, empirical_valid{false};
-    // measured, not extrapolated: the mean of the three fastest windows, Q_end over it (the
-    // extrapolation factor; NaN for a mean-rate point), and Q at the column heights
-    // h = heights[k] D_s, interpolated in M between the two windows around it (NaN where
-    // the windows do not reach that height)
-    double q_fast3{0};
+    std::size_t window_fits{0};            ///< windows fitted (the nominal and the spread ones)
+    std::size_t window_fits_converged{0};  ///< of those, the converged fits
+    double window{0};  ///< s: the point's window (--window, shorter where --min-windows asks)
+    interval mean_rate;         ///< mean of the window rates with M >= plateau_fraction M0, Student t
+    interval q_ini;             ///< Q_ini from the exponential fit, or the mean rate (source says which)
+    interval q_end;             ///< Q_end, the same
+    std::string source;         ///< "exponential" or "mean"
+    double theory_ini{0};        ///< the theory's Q_ini at M0, Eq. (eq-q-asint-inf) (kg/s)
+    double theory_end{0};        ///< the theory's Q_end, Eq. (eq-q-inf) (kg/s; forced points)
+    double theory_empirical{0};  ///< the empirical final rate, Eq. (eq:scaling) (kg/s; forced points)
+    double theory_beverloo{0};   ///< Beverloo's rate (kg/s)
+    bool theory_end_flowing{false};  ///< the theory's final stage flows
+    bool empirical_valid{false};     ///< the scene is within Eq. (eq:scaling)'s stated validity
+    double q_fast3{0};  ///< measured, not extrapolated: the mean of the three fastest windows (kg/s)
+    /// Q_end over q_fast3 (the extrapolation factor); NaN for a mean-rate point.
     double extrapolation{std::numeric_limits<double>::quiet_NaN()};
+    /// Q at the column heights h = heights[k] D_s, interpolated in M between the two
+    /// windows around it (kg/s; NaN where the windows do not reach that height).
     std::vector<double> q_at_height;
 };
 
@@ -116,6 +130,7 @@ inline std::string fmt(double v, int digits = 3) {
     return buf;
 }
 
+/// The number `key` of a point's JSON; a report_error naming the file where it has none.
 inline double json_number_of(const std::map<std::string, double>& j, const std::string& key, const std::filesystem::path& file) {
     const auto it = j.find(key);
     if (it == j.end()) throw report_error("study", "'" + file.string() + "' has no number \"" + key + "\" (not a study point)");
@@ -193,7 +208,7 @@ inline report_point read_report_point(const std::filesystem::path& json_path) {
 
 /// Q(M), the exponential fit and the mean rate of one point.
 inline void analyse(report_point& p, const report_settings& o) {
-    std::size_t last = 0;  // the last sample whose discharged mass grew: no rate after it
+    std::size_t last = 0;  ///< the last sample whose discharged mass grew: no rate after it
     for (std::size_t i = 1; i < p.t.size(); ++i)
         if (p.m[i] > p.m[i - 1]) last = i;
     std::vector<double> t, m, M;
@@ -276,6 +291,7 @@ inline void analyse(report_point& p, const report_settings& o) {
 /// Whether two values agree to 1e-9 relative (scenes from different files).
 inline bool same(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
 
+/// A fitted parameter as JSON: value, standard error and its 95 % interval.
 inline json_object param_json(const analysis::fitted_parameter& p) {
     json_object j;
     j.add("value", p.value).add("standard_error", p.standard_error).add("lower_95", p.lower).add("upper_95", p.upper);
@@ -284,11 +300,13 @@ inline json_object param_json(const analysis::fitted_parameter& p) {
 
 /// One fitted exponent, for results.md.
 struct exponent_row {
-    std::string figure, quantity;
-    std::size_t points{0};               // the points fitted
-    analysis::power_law_fit fit;
-    double paper_dem, theory;
-    analysis::curvature_test curvature;  // the same points against ln y bending in ln x
+    std::string figure;                  ///< the sweep ("Fig. 3, P >= 1e+04 Pa", ...)
+    std::string quantity;                ///< what against what ("Q_end vs P", ...)
+    std::size_t points{0};               ///< the points fitted
+    analysis::power_law_fit fit;         ///< y = A x^b in log-log, with 95 % intervals
+    double paper_dem;                    ///< the paper's DEM exponent
+    double theory;                       ///< the theory's local exponent over the sweep's range
+    analysis::curvature_test curvature;  ///< the same points against ln y bending in ln x
 };
 
 /// A power law y = A x^b over a sweep's points, as JSON (outcome, exponent, prefactor);
@@ -324,8 +342,11 @@ inline std::string height_tag(double h) {
 /// A sweep's measured rates (Q at fixed h / D_s) and extrapolation factors, fitted as
 /// power laws beside the fitted Q_end's: the measured side of each law.
 struct measured_series {
-    std::vector<std::vector<double>> x{heights.size()}, q{heights.size()};
-    std::vector<double> xe, extrapolation;
+    std::vector<std::vector<double>> x{heights.size()};  ///< the swept quantity, at each of `heights`
+    std::vector<std::vector<double>> q{heights.size()};  ///< Q at that height (kg/s)
+    std::vector<double> xe;             ///< the swept quantity of the points with an extrapolation factor
+    std::vector<double> extrapolation;  ///< their Q_end / Q_fast3
+    /// Adds a point at x = xv (where its values are finite).
     void add(double xv, const report_point& p) {
         for (std::size_t k = 0; k < heights.size(); ++k)
             if (std::isfinite(p.q_at_height[k])) {
@@ -351,8 +372,9 @@ struct measured_series {
 
 /// A clogged point: the flow stopped with grains over the orifice.
 struct clog_record {
-    std::string id, geometry;
-    double pressure{0};
+    std::string id;        ///< the point's id
+    std::string geometry;  ///< its geometry
+    double pressure{0};    ///< P (Pa)
     double discharged_fraction{0};  ///< of M0, when the flow stopped
 };
 
@@ -360,15 +382,17 @@ struct clog_record {
 /// least 5 % of M0 out before the arch), and the clog fraction with Clopper and Pearson's
 /// 95 % interval.
 struct clog_scene {
-    std::string geometry;
-    double pressure{0};
-    std::size_t runs{0}, clogged{0}, mid_flow{0};
-    analysis::proportion_interval fraction;
+    std::string geometry;                    ///< the geometry
+    double pressure{0};                      ///< P (Pa)
+    std::size_t runs{0};                     ///< the scene's runs (seeds), clogged or not
+    std::size_t clogged{0};                  ///< of those, clogged
+    std::size_t mid_flow{0};                 ///< of those, clogged with at least 5 % of M0 out
+    analysis::proportion_interval fraction;  ///< clogged / runs with its 95 % interval
 };
 
 /// The scenes with a clog, in the order of (geometry, pressure).
 inline std::vector<clog_scene> clog_scenes(const std::vector<clog_record>& clogs, const std::vector<report_point>& pts) {
-    std::map<std::pair<std::string, double>, std::pair<std::size_t, std::size_t>> runs;  // scene -> (runs, clogs)
+    std::map<std::pair<std::string, double>, std::pair<std::size_t, std::size_t>> runs;  ///< scene -> (runs, clogs)
     std::map<std::pair<std::string, double>, std::size_t> mid_flow;
     for (const auto& p : pts)
         if (p.outcome != "clogged") ++runs[{p.geometry, p.pressure}].first;
@@ -388,14 +412,19 @@ inline std::vector<clog_scene> clog_scenes(const std::vector<clog_record>& clogs
 
 /// One scene (geometry and pressure) over its seeds.
 struct scene_group {
-    std::string geometry;
-    double pressure{0};
-    std::vector<const report_point*> seeds;  // not clogged
-    analysis::replicate_summary q_ini, q_end, decay_mass, q_fast3, extrapolation;
-    std::vector<analysis::replicate_summary> q_at_height;
-    std::size_t fitted{0};             // seeds whose Q_end is the exponential fit's
+    std::string geometry;                    ///< the geometry's name
+    double pressure{0};                      ///< P (Pa)
+    std::vector<const report_point*> seeds;  ///< not clogged
+    analysis::replicate_summary q_ini;       ///< Q_ini over the seeds (kg/s)
+    analysis::replicate_summary q_end;       ///< Q_end over the seeds (kg/s)
+    analysis::replicate_summary decay_mass;  ///< M_decay over the fitted seeds (kg)
+    analysis::replicate_summary q_fast3;     ///< the three fastest windows' mean over the seeds (kg/s)
+    analysis::replicate_summary extrapolation;  ///< Q_end / Q_fast3 over the fitted seeds
+    std::vector<analysis::replicate_summary> q_at_height;  ///< Q at each of `heights` (kg/s)
+    std::size_t fitted{0};             ///< seeds whose Q_end is the exponential fit's
 };
 
+/// The points' scenes (geometry and pressure), each over its seeds, clogged points left out.
 inline std::vector<scene_group> group_scenes(const std::vector<report_point>& pts) {
     std::map<std::pair<std::string, double>, scene_group> by;
     for (const auto& p : pts) {
@@ -440,9 +469,12 @@ inline std::vector<scene_group> group_scenes(const std::vector<report_point>& pt
 /// others' 95 % prediction interval holds the seed (with it): over the scenes whose seeds
 /// are all fitted, at least 3 of them.
 struct coverage_count {
-    std::size_t own{0}, prediction{0}, cases{0};
+    std::size_t own{0};         ///< a seed's own interval holds the others' mean
+    std::size_t prediction{0};  ///< the others' prediction interval holds the seed
+    std::size_t cases{0};       ///< seeds counted
 };
 
+/// The coverage count over the scenes.
 inline coverage_count replicate_coverage(const std::vector<scene_group>& scenes) {
     coverage_count c;
     for (const auto& g : scenes) {
@@ -461,6 +493,7 @@ inline coverage_count replicate_coverage(const std::vector<scene_group>& scenes)
     return c;
 }
 
+/// fits.json's "replicates": the coverage count.
 inline json_object replicates_json(const std::vector<scene_group>& scenes) {
     const auto c = replicate_coverage(scenes);
     json_object j;
@@ -474,19 +507,24 @@ inline json_object replicates_json(const std::vector<scene_group>& scenes) {
 /// where every point records its threads, and the resumed points (whose records hold only
 /// their last piece).
 struct cost_row {
-    std::string name;
-    int points{0}, resumed{0};
-    double hours{0}, core_hours{0};
+    std::string name;       ///< the figure
+    int points{0};          ///< its points
+    int resumed{0};         ///< of those, resumed from a checkpoint
+    double hours{0};        ///< their wall time summed (h)
+    double core_hours{0};   ///< wall time x threads summed (h)
     bool every_thread_count{true};  ///< every point records its threads (core_hours holds)
 };
 
 /// Fig. 2: one pressure of the reference geometry (its lowest seed): the windowed rates,
 /// the fitted law at each window's mass, and the theory's M(t) from the same M0.
 struct fig2_series {
-    double pressure{0};
-    const report_point* point{nullptr};
+    double pressure{0};                  ///< P (Pa)
+    const report_point* point{nullptr};  ///< the pressure's point of the lowest seed
     std::vector<double> fit_rate;  ///< at each of point->rates: the fitted law (the mean rate where none)
-    std::vector<double> grid, quasi_static_mass, quasi_static_rate, inertial_rate;  ///< the theory, every 0.01 s
+    std::vector<double> grid;               ///< the theory's times, every 0.01 s from the unplug (s)
+    std::vector<double> quasi_static_mass;  ///< the quasi-static M(t), Eq. (diff) (kg)
+    std::vector<double> quasi_static_rate;  ///< its Q(t) (kg/s)
+    std::vector<double> inertial_rate;      ///< the inertial balance's Q(t) from rest (kg/s)
 };
 
 /// A sweep of Figs. 4-6 (or Fig. 3 against P): the points in it and the theory's curve.
@@ -502,15 +540,15 @@ struct sweep_result {
 
 /// Fig. 7: a forced point with a fitted Q_end against Eq. (eq:scaling) with chi = 1.
 struct scaling_row {
-    const report_point* point{nullptr};
+    const report_point* point{nullptr};  ///< the point
     double law_chi1{0};       ///< Eq. (eq:scaling) with chi = 1 (kg/s)
-    bool within_validity{false};
+    bool within_validity{false};  ///< the scene is within the law's stated validity
 };
 
 /// Everything a report computes from one study folder.
 struct study_report {
-    std::string study_dir;
-    report_settings settings;
+    std::string study_dir;     ///< the study's folder
+    report_settings settings;  ///< the settings it was made with
     std::shared_ptr<const std::vector<report_point>> owned;  ///< what the pointers below point into
     const std::vector<report_point>* points{nullptr};        ///< analysed, in the order of their files
     std::vector<std::string> not_points;  ///< JSON files in points/ that are not study points (left out)
@@ -519,16 +557,17 @@ struct study_report {
     const report_point* reference{nullptr};     ///< the reference geometry's first point
     std::vector<const report_point*> free_reference;  ///< its free discharges (not clogged)
     interval q_free;                      ///< Q_free (kg/s) with its 95 % interval
-    std::vector<fig2_series> fig2;
-    sweep_result fig3;
+    std::vector<fig2_series> fig2;        ///< Fig. 2: each pressure of the reference geometry
+    sweep_result fig3;                    ///< Fig. 3: the reference geometry against P
     std::vector<sweep_result> sweeps;     ///< Figs. 4-6
-    std::vector<scaling_row> fig7;
-    analysis::chi_fit chi_all, chi_within_validity;
+    std::vector<scaling_row> fig7;        ///< Fig. 7: every forced point with a fitted Q_end
+    analysis::chi_fit chi_all;            ///< chi of Eq. (eq:scaling) over them
+    analysis::chi_fit chi_within_validity;  ///< over those within the law's stated validity
     std::vector<exponent_row> exponents;  ///< every power law fitted, in the order of fits.json
-    std::vector<scene_group> scenes;
-    coverage_count coverage;
-    std::vector<clog_scene> clog_table;
-    std::vector<cost_row> costs;
+    std::vector<scene_group> scenes;      ///< every scene over its seeds
+    coverage_count coverage;              ///< how often the seeds' intervals hold each other
+    std::vector<clog_scene> clog_table;   ///< the scenes with a clog
+    std::vector<cost_row> costs;          ///< the wall time of each figure's points
     json_object fits;                     ///< fits.json's object
 };
 
@@ -857,9 +896,12 @@ inline std::optional<analysis::ratio_interval> twin_ratio(const std::vector<doub
 
 /// One scene (geometry and pressure) of both studies: this study's seed means over the twin's.
 struct twin_scene {
-    const scene_group* mine{nullptr};
-    const scene_group* twin{nullptr};
-    std::optional<analysis::ratio_interval> q_ini, q_end, decay_mass, q_fast3;  ///< q_end, decay_mass: forced scenes only
+    const scene_group* mine{nullptr};  ///< this study's scene
+    const scene_group* twin{nullptr};  ///< the twin's
+    std::optional<analysis::ratio_interval> q_ini;       ///< Q_ini (the fitted seeds of a forced scene)
+    std::optional<analysis::ratio_interval> q_end;       ///< Q_end (forced scenes only)
+    std::optional<analysis::ratio_interval> decay_mass;  ///< M_decay (forced scenes only)
+    std::optional<analysis::ratio_interval> q_fast3;     ///< the three fastest windows' mean
     std::vector<std::optional<analysis::ratio_interval>> q_at_height;           ///< at each of `heights`
 };
 
@@ -867,15 +909,15 @@ struct twin_scene {
 /// interval (the fits' standard errors in quadrature, Student t at the smaller fit's
 /// degrees of freedom); no difference where either fit has no estimate or 2 points or fewer.
 struct twin_exponent {
-    const exponent_row* mine{nullptr};
-    const exponent_row* twin{nullptr};
-    std::optional<interval> difference;
+    const exponent_row* mine{nullptr};   ///< this study's fit
+    const exponent_row* twin{nullptr};   ///< the twin's
+    std::optional<interval> difference;  ///< this one's exponent minus the twin's
 };
 
 /// A study against its twin (the same scenes, another material or code).
 struct twin_comparison {
-    std::vector<twin_scene> scenes;
-    std::vector<twin_exponent> exponents;
+    std::vector<twin_scene> scenes;        ///< the scenes both have
+    std::vector<twin_exponent> exponents;  ///< the power laws both fitted
 };
 
 /// The scenes both studies have (geometry and pressure), and the exponents both fitted.

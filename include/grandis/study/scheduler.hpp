@@ -44,15 +44,20 @@ namespace grandis::study {
 
 /// One column (a (geometry, seed) filled and settled) or one point (a piston mass on it).
 struct task {
-    enum class kind { column, point } type;
-    std::size_t geometry{0};
-    std::uint64_t seed{0};
-    double mass{0}, pressure{0};
-    std::string id;                    ///< file name stem: <geometry>_s<seed>, <geometry>_Mp<M_p>_s<seed>
+    /// A column or a point.
+    enum class kind { column, point };
+    kind type;                         ///< a column or a point
+    std::size_t geometry{0};           ///< its geometry (the study file's order)
+    std::uint64_t seed{0};             ///< its fill seed
+    double mass{0};                    ///< a point's piston mass (kg)
+    double pressure{0};                ///< a point's pressure as the study file gives it (Pa; NaN: given as a mass)
+    std::string id;                    ///< file name stem: GEOMETRY_sSEED (a column), GEOMETRY_MpMASS_sSEED (a point)
     std::size_t column{0};             ///< a point's column task
     dem::silo_config cfg;              ///< the run's configuration (out_dir set by the scheduler)
     std::string scene_key;             ///< every scene value, to detect a changed study file
-    enum class state { pending, running, done, failed, skipped } st{state::pending};
+    /// Where it stands: pending, running, done (in this run), failed, skipped (finished earlier, or a column not needed).
+    enum class state { pending, running, done, failed, skipped };
+    state st{state::pending};          ///< where it stands
     double weight{0};                  ///< for the ETA: grains
     double wall{0};                    ///< s of wall time in this run
     double earlier_wall{-1};           ///< a point finished earlier: its run's wall time (s); -1 unknown or resumed
@@ -81,7 +86,8 @@ struct study_progress {
     std::size_t points{0};    ///< points of the study
     std::size_t finished{0};  ///< finished, in this run or an earlier one
     std::size_t earlier{0};   ///< of those, finished by an earlier run
-    std::size_t running{0}, failed{0};
+    std::size_t running{0};   ///< points running
+    std::size_t failed{0};    ///< points failed
     double elapsed{0};        ///< s since the run started
     /// s left: the wall time per grain of the tasks finished (columns and points apart),
     /// times the grains of the tasks left, less the wall time the running ones have had,
@@ -120,7 +126,12 @@ struct study_options {
 
 /// What a study run did.
 struct study_summary {
-    std::size_t points{0}, ran{0}, skipped{0}, rerun_damaged{0}, failed{0}, columns_built{0};
+    std::size_t points{0};         ///< points of the study
+    std::size_t ran{0};            ///< finished in this run
+    std::size_t skipped{0};        ///< finished before
+    std::size_t rerun_damaged{0};  ///< run again: their files were damaged or stale
+    std::size_t failed{0};         ///< failed (each told to the observer)
+    std::size_t columns_built{0};  ///< columns filled and settled in this run
     std::size_t left{0};        ///< points not finished (a stop, or a failed column)
     std::size_t io_failed{0};   ///< tasks failed because a file could not be written
     int stop_signal{0};         ///< the observer's stop request at the end (0: not stopped)
@@ -129,8 +140,8 @@ struct study_summary {
 
 /// A point of a study's plan: whether it is finished, and why it runs again.
 struct planned_point {
-    std::string id;
-    bool finished{false};
+    std::string id;         ///< the point's id
+    bool finished{false};   ///< its files are intact and of this scene
     std::string again;  ///< why a point with files runs again (damaged or stale); empty otherwise
 };
 

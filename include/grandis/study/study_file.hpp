@@ -32,6 +32,7 @@ namespace grandis::study {
 /// wrong", naming the field, its value and the valid range where a field is wrong.
 class study_file_error : public std::invalid_argument {
 public:
+    /// The file, the line (0: the whole file), the field (or empty), the message, and whether the file could not be read.
     study_file_error(std::string file, int line, std::string field, const std::string& message, bool unreadable = false)
         : std::invalid_argument(message), file_(std::move(file)), field_(std::move(field)), line_(line), unreadable_(unreadable) {}
     /// The study file.
@@ -51,14 +52,14 @@ private:
 
 /// One geometry of a study file: its scene, seeds and piston masses.
 struct geometry_spec {
-    std::string name;
+    std::string name;                  ///< letters, digits, '_', '-', '.'
     int line{0};                       ///< of the geometry line
     dem::silo_config cfg;              ///< the scene without piston
-    std::vector<std::uint64_t> seeds;
+    std::vector<std::uint64_t> seeds;  ///< fill seeds, one column each
     std::vector<double> masses;        ///< kg
     std::vector<double> pressures;     ///< Pa as given (NaN: given as a mass)
-    std::vector<int> mass_lines;
-    int seeds_line{0};
+    std::vector<int> mass_lines;       ///< the line of each mass
+    int seeds_line{0};                 ///< the line that set the seeds (0: the defaults')
 };
 
 /// The shortest text that reads back to the same double (std::to_chars).
@@ -78,6 +79,9 @@ inline std::string label(double v) {
     return buf;
 }
 
+namespace detail {
+
+// Reads a study file line by line (parse_study_file).
 class study_parser {
 public:
     explicit study_parser(std::string file) : file_(std::move(file)) {}
@@ -247,6 +251,8 @@ private:
     }
 };
 
+}  // namespace detail
+
 /// The study file's field for a kernel parameter (invalid_parameter::parameter()).
 inline std::string study_field(const std::string& parameter) {
     static const std::map<std::string, std::string> fields = {
@@ -260,15 +266,15 @@ inline std::string study_field(const std::string& parameter) {
 
 /// A study file's geometries, in the order written.
 struct study_file {
-    std::string path;
-    std::vector<geometry_spec> geometries;
+    std::string path;                       ///< the file
+    std::vector<geometry_spec> geometries;  ///< its geometries
     /// "FILE:LINE: ", the start of a message about a line.
     [[nodiscard]] std::string where(int line) const { return path + ":" + std::to_string(line) + ": "; }
 };
 
 /// Reads and checks a study file (study_file_error naming its line and field).
 [[nodiscard]] inline study_file parse_study_file(const std::string& path) {
-    study_parser p(path);
+    detail::study_parser p(path);
     return {path, p.parse()};
 }
 
