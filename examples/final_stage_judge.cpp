@@ -591,7 +591,7 @@ int main(int argc, char** argv) try {
     std::ostringstream csv;
     csv.precision(10);
     csv << "scene,sweep,Ds_m,De_m,rho_b_kg_per_m3,P_Pa,seeds_count,Q_end_mean_kg_per_s,Q_end_prediction_lower_kg_per_s,"
-           "Q_end_prediction_upper_kg_per_s,dem_curve_rms_log,dem_curve_end_rms_log";
+           "Q_end_prediction_upper_kg_per_s,dem_curve_rms_log_relative,dem_curve_end_rms_log_relative";
     auto slug = [](std::string s) {
         std::string o;
         for (char ch : s)
@@ -601,7 +601,8 @@ int main(int argc, char** argv) try {
         return o;
     };
     for (const auto& m : ms)
-        csv << ",Q_end_" << slug(m.name) << "_sweep_out_kg_per_s,curve_rms_log_" << slug(m.name) << ",curve_end_rms_log_" << slug(m.name);
+        csv << ",Q_end_" << slug(m.name) << "_sweep_out_kg_per_s," << slug(m.name) << "_curve_rms_log_relative," << slug(m.name)
+            << "_curve_end_rms_log_relative";
     csv << '\n';
     for (std::size_t i = 0; i < scenes.size(); ++i) {
         const auto iv = analysis::replicate_prediction_interval(reps[i].values);

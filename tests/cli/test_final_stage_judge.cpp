@@ -143,16 +143,16 @@ TEST_CASE("final_stage_judge recovers the flat base's lambda on held-out sweeps 
             // the curves: C's residual is the seed factors', the DEM's the seeds' against each other
             // (the factors' RMS is the floor; the model's M(t) through each window's mean mass is
             // the seed's only to first order in the window, so up to 20 % above it)
-            const double c_curve = num(row, "curve_rms_log_c_flat_base"), floor = std::sqrt(2.0 / 3) * 0.03;
+            const double c_curve = num(row, "c_flat_base_curve_rms_log_relative"), floor = std::sqrt(2.0 / 3) * 0.03;
             CHECK(c_curve >= 0.99 * floor);
             CHECK(c_curve <= 1.2 * floor);
             // (each seed against the others interpolated between their windows in M: above the
             // factors' sqrt(2/3) 0.045 where Q changes fast across a window, as in the 8-10 mm silo)
-            const double dem_curve = num(row, "dem_curve_rms_log");
+            const double dem_curve = num(row, "dem_curve_rms_log_relative");
             CHECK(dem_curve >= 0.97 * std::sqrt(2.0 / 3) * 0.045);
             CHECK(dem_curve <= 1.5 * std::sqrt(2.0 / 3) * 0.045);
-            CHECK(num(row, "curve_rms_log_paper_eq_diff") > c_curve);
-            CHECK(num(row, "curve_end_rms_log_paper_eq_diff") > 1.5 * num(row, "curve_end_rms_log_c_flat_base"));
+            CHECK(num(row, "paper_eq_diff_curve_rms_log_relative") > c_curve);
+            CHECK(num(row, "paper_eq_diff_curve_end_rms_log_relative") > 1.5 * num(row, "c_flat_base_curve_end_rms_log_relative"));
         }
         CHECK(r.out.find("| C: flat base | lambda = ") != std::string::npos);
         CHECK(r.out.find("| 7 of 7 | 7 of 7 | 7 of 7 |") != std::string::npos);
