@@ -21,6 +21,7 @@
 #include <variant>
 #include <vector>
 
+#include <grandis/core/equations.hpp>
 #include <grandis/core/error.hpp>
 #include <grandis/core/files.hpp>
 #include <grandis/core/parameters.hpp>
@@ -200,21 +201,21 @@ inline void add_scene_flags(options& o, scene<double>& s, double& initial_mass) 
     o.add("g", s.gravity, "m/s^2", "gravity");
     auto& c = s.constants;
     o.add("k", c.k, "1", "Beverloo constant k (D_e = D_o - k d)");
-    o.add("beta", c.beta, "1", "orifice correction beta of Eq. (eq-walters2)");
+    o.add("beta", c.beta, "1", "orifice correction beta of " + equation_ref("eq-walters2"));
     o.add("mu-o", c.mu_o, "1", "quasistatic effective friction mu_o");
-    o.add("alpha", c.alpha, "1", "stagnant-cone constant alpha (convention of Eq. wd)");
-    o.add("gamma", c.gamma, "1", "piston slip factor gamma of Eq. (eq:wd3)");
+    o.add("alpha", c.alpha, "1", "stagnant-cone constant alpha (the convention of " + equation_ref("wd") + ")");
+    o.add("gamma", c.gamma, "1", "piston slip factor gamma of " + equation_ref("eq:wd3"));
     o.add("tan-delta", c.tan_delta, "1", "tan(delta), internal friction of the Walters model");
     o.add("mu-wall", s.grains.wall_friction, "1", "particle-wall friction (tan(phi) by Jenike's rule)");
     o.add("C", c.beverloo_C, "1", "Beverloo constant C");
-    o.add("chi", c.chi, "1", "prefactor chi of the empirical final rate, Eq. (eq:scaling)");
+    o.add("chi", c.chi, "1", "prefactor chi of the empirical final rate, " + equation_ref("eq:scaling"));
     o.add("outlet-density-ratio", c.outlet_density_ratio, "1", "rho_o / rho_b");
 }
 
 /// The --closure flag shared by the subcommands that evaluate Eq. (diff).
 inline void add_closure_flag(options& o, std::string& closure_name) {
     o.add("closure", closure_name, "walters|hagen",
-          "tan(phi) and B from Jenike's rule and Eq. (eq-B) (walters), or the Hagen closure "
+          "tan(phi) and B from Jenike's rule and " + equation_ref("eq-B") + " (walters), or the Hagen closure "
           "tan(phi) = mu_o, B = 1/4, alpha = 1/(2 mu_o), gamma = (1 - beta)/mu_o (hagen)");
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <grandis/core/equations.hpp>
 #include <grandis/dynamics/discharge.hpp>
 #include <grandis/energy/balance.hpp>
 #include <grandis/stress/walters.hpp>
@@ -99,7 +100,7 @@ int run_discharge(int argc, char** argv) {
         int points = 200;
         bool json = false;
         cli::options o("grandis discharge",
-                       "The whole discharge M(t), Q(t) of one scene (SI units): quasi-static (Eq. diff), with the\n"
+                       "The whole discharge M(t), Q(t) of one scene (SI units): quasi-static (" + equation_ref("diff") + "), with the\n"
                        "orifice-plate correction, or inertial (state M, Q), and the time it takes to empty or arrest.\n"
                        "Defaults: the paper's reference silo, D_s = 30 d, D_o = 6 d, d = 1 mm, glass, M_p = 6 kg.");
         cli::add_scene_flags(o, s, initial_mass);

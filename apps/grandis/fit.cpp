@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include <grandis/core/equations.hpp>
 #include <grandis/analysis/fits.hpp>
 #include <grandis/dem/liggghts.hpp>
 #include <grandis/dem/silo.hpp>
@@ -508,15 +509,19 @@ int run_fit(int argc, char** argv) {
                             "sample intervals, at most the discharge's duration plus one)\n",
                             (1 - window_spread) * window, (1 + window_spread) * window);
         }
-        print_fit("the exponential fit, unweighted (no noise), to the theory's quasi-static Q(M), Eq. (diff), at the same masses", theory_fit);
-        std::printf("\ntheory (closure: %s)\n", hagen ? "Hagen" : "Jenike's rule and Eq. (eq-B)");
-        auto row = [](const char* name, double v, const char* note) { std::printf("  %-40s %12.5g kg/s %s\n", name, v, note); };
+        print_fit(("the exponential fit, unweighted (no noise), to the theory's quasi-static Q(M), " + equation_ref("diff") + ", at the same masses").c_str(), theory_fit);
+        std::printf("\ntheory (closure: %s)\n", hagen ? "Hagen" : ("Jenike's rule and " + equation_ref("eq-B")).c_str());
+        auto row = [](const std::string& name, double v, const char* note) {
+            std::printf("  %-44s %12.5g kg/s %s\n", name.c_str(), v, note);
+        };
+        auto eq = [](const char* name, const char* label) { return std::string(name) + ", " + equation_ref(label); };
         if (q_ini)
-            row("Q_ini at M0  (eq-q-asint-inf)", q_ini->flow_rate, q_ini->flowing ? "" : "arrested: no real rate");
+            row(eq("Q_ini at M0", "eq-q-asint-inf"), q_ini->flow_rate, q_ini->flowing ? "" : "arrested: no real rate");
         else
-            std::printf("  %-40s %12s      no tall-column limit: a frictionless wall (tan(phi) = 0)\n", "Q_ini at M0  (eq-q-asint-inf)", "n/a");
-        row("Q_end  (eq-q-inf)", q_end.flow_rate, q_end.flowing ? "" : "no real rate (M_p = 0 or the bracket <= 0)");
-        row("Q_end empirical  (eq:scaling)", q_emp.flow_rate, q_emp.within_validity ? "" : "outside its stated validity");
+            std::printf("  %-44s %12s      no tall-column limit: a frictionless wall (tan(phi) = 0)\n",
+                        eq("Q_ini at M0", "eq-q-asint-inf").c_str(), "n/a");
+        row(eq("Q_end", "eq-q-inf"), q_end.flow_rate, q_end.flowing ? "" : "no real rate (M_p = 0 or the bracket <= 0)");
+        row(eq("Q_end empirical", "eq:scaling"), q_emp.flow_rate, q_emp.within_validity ? "" : "outside its stated validity");
         row("Q Beverloo", q_bev, "");
         return 0;
     });
