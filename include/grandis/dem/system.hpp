@@ -4,6 +4,13 @@
 // across rebuilds and particle re-sorting, the silo's walls (cylinder, base with orifice
 // and rim edge, plug, heavy piston moving along z), and OpenMP threads.
 //
+// This header holds particle_system (the grain data, the step, the rebuild and the force
+// evaluation's parallel region) and includes its parts: threads.hpp (OpenMP teams),
+// records.hpp (run_error, step_tally, ...), grain_array.hpp (the read-only views),
+// contact_law.hpp (the law concept, the Hertz law), force_loop.hpp (the pair loop and a
+// wall contact, templated on the law), walls.hpp (the walls and their histories) and
+// neighbour_list.hpp (cells, the half list, the work split).
+//
 // Determinism: for a fixed thread count every run is bit-identical. Pair forces of a
 // thread go to its own buffers (thread 0: the main arrays), reduced in thread order;
 // the work split depends only on the neighbour list and the thread count. The thread
@@ -17,6 +24,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <span>
 #include <sstream>
@@ -24,189 +32,17 @@
 #include <string>
 #include <vector>
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 #include <grandis/core/error.hpp>
 #include <grandis/dem/contact.hpp>
+#include <grandis/dem/contact_law.hpp>
+#include <grandis/dem/force_loop.hpp>
+#include <grandis/dem/grain_array.hpp>
+#include <grandis/dem/neighbour_list.hpp>
+#include <grandis/dem/records.hpp>
+#include <grandis/dem/threads.hpp>
+#include <grandis/dem/walls.hpp>
 
 namespace grandis::dem {
-
-/// Turns OpenMP's dynamic adjustment of team sizes (OMP_DYNAMIC, omp_set_dynamic) off for
-/// the calling thread while it lives, and restores the previous setting: every parallel
-/// region of a run then starts the same team, so the run's thread count, and with it its
-/// trajectory, does not depend on the machine's load. Without OpenMP it does nothing.
-class fixed_openmp_team {
-public:
-    /// Saves the setting and turns dynamic adjustment off.
-    fixed_openmp_team() {
-#ifdef _OPENMP
-        was_dynamic_ = omp_get_dynamic() != 0;
-        omp_set_dynamic(0);
-#endif
-    }
-    /// Restores the saved setting.
-    ~fixed_openmp_team() {
-#ifdef _OPENMP
-        omp_set_dynamic(was_dynamic_ ? 1 : 0);
-#endif
-    }
-    fixed_openmp_team(const fixed_openmp_team&) = delete;
-    fixed_openmp_team& operator=(const fixed_openmp_team&) = delete;
-
-private:
-    bool was_dynamic_{false};
-};
-
-/// The team a parallel region of `threads` threads starts here (from this thread, at
-/// this nesting level), with dynamic adjustment off: `threads`, or fewer under
-/// OMP_THREAD_LIMIT, inside another parallel region, or 1 without OpenMP. The team that
-/// particle_system::team() then reports.
-[[nodiscard]] inline int openmp_team(int threads) {
-#ifdef _OPENMP
-    const fixed_openmp_team fixed;
-    int team = 1;
-#pragma omp parallel num_threads(threads > 0 ? threads : 1)
-    {
-#pragma omp master
-        team = omp_get_num_threads();
-    }
-    return team;
-#else
-    (void)threads;
-    return 1;
-#endif
-}
-
-/// The walls of the silo. The silo axis is z, the base is the plane z = 0.
-struct wall_setup {
-    bool side{false};            ///< cylinder x^2 + y^2 = R_s^2
-    double silo_radius{0};       ///< R_s (m)
-    bool base{false};            ///< base plane z = 0 (an annulus R_o <= r <= R_s)
-    double orifice_radius{0};    ///< R_o (m); 0: closed base
-    bool plugged{true};          ///< plug closes the orifice: the base is a full plane
-    bool piston{false};          ///< rigid disc z = z_p, pressing down on the grains
-    double piston_mass{0};       ///< M_p (kg)
-    double piston_radius{0};     ///< slightly less than R_s; frictionless against the wall
-    double removal_z{-1e300};    ///< grains whose centre falls below this are removed (m)
-};
-
-/// A run that cannot go on: a grain with a non-finite position, one that escaped the
-/// domain, went through a wall, or overlaps a partner or a wall beyond the limit. The
-/// message names the grain, the step and the quantity; the state is left as it was when
-/// the problem was found (nothing is written after it).
-class run_error : public std::runtime_error {
-public:
-    /// `what`: the message; `grain`: the grain's id; `step`: the step count when it was
-    /// found; `quantity`: what went wrong (e.g. "x", "overlap", "grains_lost").
-    run_error(const std::string& what, std::uint32_t grain, std::uint64_t step, std::string quantity)
-        : std::runtime_error(what), grain_(grain), step_(step), quantity_(std::move(quantity)) {}
-    [[nodiscard]] std::uint32_t grain() const noexcept { return grain_; }       ///< the grain's id
-    [[nodiscard]] std::uint64_t step() const noexcept { return step_; }         ///< the step it happened in
-    [[nodiscard]] const std::string& quantity() const noexcept { return quantity_; } ///< e.g. "x", "overlap"
-
-private:
-    std::uint32_t grain_;
-    std::uint64_t step_;
-    std::string quantity_;
-};
-
-/// The largest overlap beyond the limit found in one force evaluation (indices of the
-/// current order; wall: -1 a pair, else the wall_kind).
-struct overlap_record {
-    double ratio{0};          ///< overlap / (r_i + r_j), or / (2 r_i) for a wall
-    double overlap{0};        ///< m
-    /// \var grain
-    /// index of the overlapping grain
-    /// \var partner
-    /// index of the other grain of a pair (a wall: the grain itself)
-    std::size_t grain{0}, partner{0};
-    /// -1: a pair; a wall: 0 side wall, 1 base plane, 2 orifice rim edge, 3 piston
-    int wall{-1};
-    /// Keeps `o` instead if its ratio is larger.
-    void keep_worse(const overlap_record& o) {
-        if (o.ratio > ratio) *this = o;
-    }
-};
-
-/// What one step's forces cost the grains, summed over the step (for the energy terms).
-struct step_tally {
-    double dissipation{0};     ///< power dissipated in all contacts (W)
-    double base_force{0};      ///< downward force of the grains on base + plug (N)
-    double side_force{0};      ///< radial force on the side wall (N)
-    double piston_force{0};    ///< upward force of the grains on the piston (N)
-    double piston_power{0};    ///< power of the piston on the grains (W)
-    double elastic_normal{0};  ///< sum 8/15 Y* sqrt(R*) delta^(5/2) (J)
-    double elastic_tangential{0}; ///< sum |F_t|^2 / (2 k_t) (J)
-    overlap_record worst_overlap{}; ///< the worst contact beyond max_overlap_fraction (ratio 0: none)
-    /// Adds another thread's tally: sums the forces, powers and energies, keeps the worse overlap.
-    void add(const step_tally& o) {
-        dissipation += o.dissipation; base_force += o.base_force; side_force += o.side_force;
-        piston_force += o.piston_force; piston_power += o.piston_power;
-        elastic_normal += o.elastic_normal; elastic_tangential += o.elastic_tangential;
-        worst_overlap.keep_worse(o.worst_overlap);
-    }
-};
-
-/// A grain that left through z = removal_z.
-struct removal_record {
-    /// simulated time of the step that removed it (s)
-    double time;
-    /// its mass (kg, > 0)
-    double mass;
-    /// its id (particle_system::add())
-    std::uint32_t id;
-};
-
-/// A read-only view of one of particle_system's arrays: indexing, iteration, size(),
-/// data() and comparison are const, so a caller cannot write a grain's state past the
-/// system (which would leave the cells and neighbour list stale). The system writes the
-/// storage itself; edit() hands a callback the mutable arrays (particle_system::arrays).
-template <class T>
-class grain_array {
-public:
-    grain_array() = default;
-    /// Copies the values (a snapshot of the array, detached from the system).
-    grain_array(const grain_array&) = default;
-    /// Moves the values.
-    grain_array(grain_array&&) noexcept = default;
-    ~grain_array() = default;
-
-    /// Element i, unchecked (i < size()).
-    [[nodiscard]] const T& operator[](std::size_t i) const { return v_[i]; }
-    /// Element i; std::out_of_range if i >= size().
-    [[nodiscard]] const T& at(std::size_t i) const { return v_.at(i); }
-    /// The contiguous storage, read-only.
-    [[nodiscard]] const T* data() const noexcept { return v_.data(); }
-    /// Number of elements (grains; 3 per grain for the wall histories).
-    [[nodiscard]] std::size_t size() const noexcept { return v_.size(); }
-    /// Whether the array has no element.
-    [[nodiscard]] bool empty() const noexcept { return v_.empty(); }
-    /// Const iterator to the first element.
-    [[nodiscard]] auto begin() const noexcept { return v_.cbegin(); }
-    /// Const iterator past the last element.
-    [[nodiscard]] auto end() const noexcept { return v_.cend(); }
-    /// The underlying vector, read-only.
-    [[nodiscard]] const std::vector<T>& vec() const noexcept { return v_; }
-    /// The underlying vector, read-only (for functions taking a const std::vector&).
-    operator const std::vector<T>&() const noexcept { return v_; } // NOLINT: a read-only view
-    /// A read-only span over the elements.
-    operator std::span<const T>() const noexcept { return v_; }    // NOLINT
-    friend bool operator==(const grain_array& a, const grain_array& b) { return a.v_ == b.v_; }
-
-private:
-    friend class particle_system;
-    friend struct raw_access; // not defined by the library: a test that builds an impossible state defines it
-    template <class Archive, class System>
-    friend void system_fields(Archive& a, System& s);
-    template <class Archive, class System>
-    friend void wall_history_fields(Archive& a, System& s);
-    explicit grain_array(std::vector<T> v) : v_(std::move(v)) {}
-    grain_array& operator=(const grain_array&) = default;
-    grain_array& operator=(grain_array&&) noexcept = default;
-    std::vector<T> v_;
-};
 
 /// The particle system and its integrator.
 class particle_system {
@@ -339,9 +175,9 @@ public:
     [[nodiscard]] std::size_t size() const { return x.v_.size(); }
 
     /// wall_slot of a grain without a wall history row
-    static constexpr std::uint32_t no_wall_slot = std::numeric_limits<std::uint32_t>::max();
+    static constexpr std::uint32_t no_wall_slot = wall_history_rows::no_slot;
     /// Doubles per row of wall_shear: 3 wall kinds (side, base or rim, piston) times 3 components
-    static constexpr std::size_t wall_row = 9;
+    static constexpr std::size_t wall_row = wall_history_rows::row;
     /// Which wall history: the side wall, the base plane or its orifice rim, the piston.
     enum wall_history_kind : int { side_history = 0, base_history = 1, piston_history = 2 };
 
@@ -423,7 +259,7 @@ public:
             std::vector<double> part_out(static_cast<std::size_t>(threads) * 3, 0.0);
 #pragma omp parallel num_threads(threads) reduction(max : maxd2) reduction(+ : sumd2) reduction(|| : below, bad)
             {
-                const auto [lo, hi] = chunk(n);
+                const auto [lo, hi] = detail::chunk(n);
                 double eo = 0, mo = 0;
                 for (std::size_t i = lo; i < hi; ++i) {
                     const double a = h * inv_mass.v_[i], b = h * inv_inertia.v_[i];
@@ -445,8 +281,8 @@ public:
                     maxd2 = std::max(maxd2, d2);
                     sumd2 += d2;
                 }
-                part_out[static_cast<std::size_t>(thread_id()) * 3] = eo;
-                part_out[static_cast<std::size_t>(thread_id()) * 3 + 1] = mo;
+                part_out[static_cast<std::size_t>(detail::thread_id()) * 3] = eo;
+                part_out[static_cast<std::size_t>(detail::thread_id()) * 3 + 1] = mo;
             }
             for (int t = 0; t < threads; ++t) {
                 out_energy += part_out[static_cast<std::size_t>(t) * 3];
@@ -531,43 +367,12 @@ public:
         for (auto i : dead_) alive[i] = 0;
         dead_.clear();
         // Cell grid over the bounding box of the live grains.
-        double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300}, rmax = 0;
-        for (std::size_t i = 0; i < n_old; ++i) {
-            if (!alive[i]) continue;
-            const double p[3] = {x.v_[i], y.v_[i], z.v_[i]};
-            for (int a = 0; a < 3; ++a) { lo[a] = std::min(lo[a], p[a]); hi[a] = std::max(hi[a], p[a]); }
-            rmax = std::max(rmax, radius.v_[i]);
-        }
-        double cell = 2.0 * rmax + skin;
-        check_positions(alive, lo, hi, cell);
-        int nc[3] = {1, 1, 1};
-        std::size_t ncell = 1;
+        cell_grid grid = cell_grid::around(alive, x.v_.data(), y.v_.data(), z.v_.data(), radius.v_.data(), skin);
+        check_positions(alive, grid.lo, grid.hi, grid.cell);
         const std::size_t n_alive = n_old - static_cast<std::size_t>(std::count(alive.begin(), alive.end(), 0));
-        for (int grow = 0; rmax > 0 && grow < 200; ++grow) {
-            for (int a = 0; a < 3; ++a)
-                nc[a] = std::max(1, std::min(1 << 20, static_cast<int>((hi[a] - lo[a]) / cell) + 1));
-            ncell = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
-            if (ncell <= 8 * n_alive + 64) break;
-            cell *= 1.26; // sparse configuration: coarser cells keep the grid O(N)
-        }
-        auto cell_of = [&](std::size_t i, int c[3]) {
-            const double p[3] = {x.v_[i], y.v_[i], z.v_[i]};
-            for (int a = 0; a < 3; ++a) c[a] = std::min(nc[a] - 1, static_cast<int>((p[a] - lo[a]) / cell));
-        };
-        std::vector<std::uint32_t> cid(n_old), count(ncell + 1, 0);
-        for (std::size_t i = 0; i < n_old; ++i) {
-            if (!alive[i]) continue;
-            int c[3];
-            cell_of(i, c);
-            cid[i] = static_cast<std::uint32_t>((static_cast<std::size_t>(c[2]) * nc[1] + c[1]) * nc[0] + c[0]);
-            ++count[cid[i] + 1];
-        }
-        std::partial_sum(count.begin(), count.end(), count.begin()); // cell starts
-        std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
-        const std::size_t n = count[ncell];
-        std::vector<std::uint32_t> old_of(n), new_of(n_old, UINT32_MAX);
-        for (std::size_t i = 0; i < n_old; ++i)
-            if (alive[i]) { old_of[fill[cid[i]]] = static_cast<std::uint32_t>(i); new_of[i] = fill[cid[i]]++; }
+        grid.size_for(n_alive);
+        const cell_order cells = sort_by_cell(grid, alive, x.v_.data(), y.v_.data(), z.v_.data());
+        const std::vector<std::uint32_t>& old_of = cells.old_of;
 
         // Permute the particle arrays.
         for (auto* a : {&x.v_, &y.v_, &z.v_, &vx.v_, &vy.v_, &vz.v_, &wx.v_, &wy.v_, &wz.v_, &fx.v_, &fy.v_, &fz.v_, &tx.v_, &ty.v_, &tz.v_, &radius.v_, &mass.v_,
@@ -575,78 +380,16 @@ public:
             permute(*a, old_of, 1);
         permute(id.v_, old_of, 1);
         permute(wall_slot.v_, old_of, 1);
-        compact_wall_rows();
+        wall_history_rows::compact(wall_slot.v_, wall_shear.v_);
         x0.v_ = x.v_; y0.v_ = y.v_; z0.v_ = z.v_;
 
-        // New half list: pairs (i < j) within 2 r_max + skin... per pair r_i + r_j + skin.
-        std::vector<std::uint32_t> new_start(n + 1, 0);
-        std::vector<std::vector<std::uint32_t>> rows_t(static_cast<std::size_t>(threads));
-        std::vector<std::vector<std::uint32_t>> len_t(static_cast<std::size_t>(threads));
-        std::vector<std::uint32_t> row_len(n, 0);
-        int list_team = 1; // the team that built rows_t (the copy below follows its split)
-#pragma omp parallel num_threads(threads)
-        {
-#pragma omp master
-            list_team = team_size();
-            auto& mine = rows_t[static_cast<std::size_t>(thread_id())];
-            const auto [a0, a1] = chunk(n);
-            for (std::size_t i = a0; i < a1; ++i) {
-                int c[3];
-                cell_of(i, c);
-                const std::size_t before = mine.size();
-                for (int dz = -1; dz <= 1; ++dz) {
-                    const int cz = c[2] + dz;
-                    if (cz < 0 || cz >= nc[2]) continue;
-                    for (int dy = -1; dy <= 1; ++dy) {
-                        const int cy = c[1] + dy;
-                        if (cy < 0 || cy >= nc[1]) continue;
-                        for (int dx = -1; dx <= 1; ++dx) {
-                            const int cx = c[0] + dx;
-                            if (cx < 0 || cx >= nc[0]) continue;
-                            const std::size_t cc = (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0] + cx;
-                            for (std::uint32_t j = std::max<std::uint32_t>(count[cc], static_cast<std::uint32_t>(i + 1));
-                                 j < count[cc + 1]; ++j) {
-                                const double ex = x.v_[i] - x.v_[j], ey = y.v_[i] - y.v_[j], ez = z.v_[i] - z.v_[j];
-                                const double cut = radius.v_[i] + radius.v_[j] + skin;
-                                if (ex * ex + ey * ey + ez * ez < cut * cut) mine.push_back(j);
-                            }
-                        }
-                    }
-                }
-                std::sort(mine.begin() + static_cast<std::ptrdiff_t>(before), mine.end());
-                row_len[i] = static_cast<std::uint32_t>(mine.size() - before);
-            }
-        }
-        for (std::size_t i = 0; i < n; ++i) new_start[i + 1] = new_start[i] + row_len[i];
-        std::vector<std::uint32_t> new_nbr(new_start[n]);
-        std::vector<double> new_shear(3 * static_cast<std::size_t>(new_start[n]), 0.0);
-#pragma omp parallel num_threads(threads)
-        {
-            // Thread u of the first region listed rows [n u / U, n (u + 1) / U).
-            const auto U = static_cast<std::size_t>(list_team);
-            for (auto u = static_cast<std::size_t>(thread_id()); u < U; u += static_cast<std::size_t>(team_size()))
-                std::copy(rows_t[u].begin(), rows_t[u].end(), new_nbr.begin() + new_start[n * u / U]);
-            const auto [a0, a1] = chunk(n);
-            // History transfer: the old owner of a pair was the smaller old index.
-            if (!nbr.v_.empty())
-                for (std::size_t a = a0; a < a1; ++a)
-                    for (std::uint32_t k = new_start[a]; k < new_start[a + 1]; ++k) {
-                        const std::uint32_t oa = old_of[a], ob = old_of[new_nbr[k]];
-                        const std::uint32_t own = std::min(oa, ob), oth = std::max(oa, ob);
-                        if (own + 1 >= row_start.v_.size()) continue; // both grains are new
-                        for (std::uint32_t q = row_start.v_[own]; q < row_start.v_[own + 1]; ++q)
-                            if (nbr.v_[q] == oth) {
-                                const double s = (own == oa) ? 1.0 : -1.0;
-                                for (int c = 0; c < 3; ++c) new_shear[3 * k + c] = s * shear.v_[3 * q + c];
-                                break;
-                            }
-                    }
-        }
-        row_start.v_ = std::move(new_start);
-        nbr.v_ = std::move(new_nbr);
-        shear.v_ = std::move(new_shear);
+        half_list list = build_half_list(grid, cells, x.v_.data(), y.v_.data(), z.v_.data(), radius.v_.data(), skin, threads,
+                                         row_start.v_, nbr.v_, shear.v_);
+        row_start.v_ = std::move(list.row_start);
+        nbr.v_ = std::move(list.nbr);
+        shear.v_ = std::move(list.shear);
         dirty_ = false;
-        split_.clear();
+        split_ = {};
         check_pairs_ = true;
     }
 
@@ -671,7 +414,7 @@ public:
     }
 
     /// After loading a checkpoint: the saved list and forces are valid as they are.
-    void restored() { dirty_ = false; initialised_ = true; split_.clear(); dead_.clear(); }
+    void restored() { dirty_ = false; initialised_ = true; split_ = {}; dead_.clear(); }
 
     /// Forces must be recomputed (e.g. after a wall change).
     void invalidate() { initialised_ = false; }
@@ -770,8 +513,16 @@ public:
     [[nodiscard]] bool forces_current() const { return initialised_ && !dirty_; }
 
 private:
+    // The force evaluation with the run's contact law.
     template <bool Advance>
     void evaluate(double kick) {
+        evaluate_with<Advance, hertz_law>(kick);
+    }
+
+    // Gravity, the pair loop and the wall loop with the law Law (particle-particle from
+    // pp, particle-wall from pw), the threads' sums in thread order, and the half kick.
+    template <bool Advance, contact_law Law>
+    void evaluate_with(double kick) {
         if (dirty_) rebuild();
         const std::size_t n = size();
         const bool profiling = Advance && profile_dz > 0; // a re-evaluation adds no samples
@@ -785,46 +536,54 @@ private:
         std::vector<double> prof;
         auto prepare = [&](int team) {
             T = team;
-            if (split_.size() != static_cast<std::size_t>(T) + 1) make_split(T);
+            if (split_.pairs.size() != static_cast<std::size_t>(T) + 1)
+                split_ = work_split::make(T, size(), row_start.v_.data(), nbr.v_.data(), x0.v_.data(), y0.v_.data(), z0.v_.data(),
+                                          radius.v_.data(), walls, skin);
             buf_.resize(static_cast<std::size_t>(T - 1) * 6 * n);
             part.assign(static_cast<std::size_t>(T), step_tally{});
             wall_new_.resize(static_cast<std::size_t>(T));
             prof.assign(profiling ? static_cast<std::size_t>(T) * nbins : 0, 0.0);
         };
         prepare(T);
-        const hertz_factors wall_law = hertz_factors::of(pw);
+        const Law pair_law = Law::of(pp);
+        const grain_pointers g{x.v_.data(), y.v_.data(), z.v_.data(), vx.v_.data(), vy.v_.data(), vz.v_.data(),
+                               wx.v_.data(), wy.v_.data(), wz.v_.data(), radius.v_.data(), mass.v_.data(), inv_mass.v_.data(),
+                               fx.v_.data(), fy.v_.data(), fz.v_.data(), tx.v_.data(), ty.v_.data(), tz.v_.data()};
+        const pair_list_pointers list{row_start.v_.data(), nbr.v_.data(), shear.v_.data()};
+        const wall_loop<Law> wall{Law::of(pw), g, wall_slot.v_.data(), wall_shear.v_.data(), walls, piston_z, piston_v,
+                                  profile_dz, energy_tally, dt, max_overlap_fraction};
 #pragma omp parallel num_threads(threads)
         {
-            if (team_size() != T) { // the same for the whole team
+            if (detail::team_size() != T) { // the same for the whole team
 #pragma omp barrier
 #pragma omp single
-                prepare(team_size());
+                prepare(detail::team_size());
             }
-            const int t = thread_id(), team = T; // T is final here: keep it in a register
+            const int t = detail::thread_id(), team = T; // T is final here: keep it in a register
             double* F[6];
             if (t == 0) {
                 F[0] = fx.v_.data(); F[1] = fy.v_.data(); F[2] = fz.v_.data(); F[3] = tx.v_.data(); F[4] = ty.v_.data(); F[5] = tz.v_.data();
             } else {
                 for (int c = 0; c < 6; ++c) F[c] = buf_.data() + (static_cast<std::size_t>(t - 1) * 6 + c) * n;
             }
-            const std::size_t r0 = split_[static_cast<std::size_t>(t)], r1 = split_[static_cast<std::size_t>(t) + 1];
+            const std::size_t r0 = split_.pairs[static_cast<std::size_t>(t)], r1 = split_.pairs[static_cast<std::size_t>(t) + 1];
             // Only the range this thread's pairs reach is cleared (and summed below); the
             // grains beyond thread 0's reach are cleared after the barrier, by their owners.
-            const std::size_t z0 = t == 0 ? 0 : r0, z1 = reach_[static_cast<std::size_t>(t)];
+            const std::size_t z0 = t == 0 ? 0 : r0, z1 = split_.reach[static_cast<std::size_t>(t)];
             for (int c = 0; c < 6; ++c) std::fill(F[c] + z0, F[c] + z1, 0.0);
             step_tally& acc = part[static_cast<std::size_t>(t)];
             if (energy_tally) {
-                if (check_pairs) pair_forces<Advance, true, true>(r0, r1, F, acc);
-                else pair_forces<Advance, false, true>(r0, r1, F, acc);
+                if (check_pairs) pair_forces<Law, Advance, true, true>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
+                else pair_forces<Law, Advance, false, true>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
             } else {
-                if (check_pairs) pair_forces<Advance, true, false>(r0, r1, F, acc);
-                else pair_forces<Advance, false, false>(r0, r1, F, acc);
+                if (check_pairs) pair_forces<Law, Advance, true, false>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
+                else pair_forces<Law, Advance, false, false>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
             }
 #pragma omp barrier
-            const std::size_t lo = wall_split_[static_cast<std::size_t>(t)], hi = wall_split_[static_cast<std::size_t>(t) + 1];
+            const std::size_t lo = split_.walls[static_cast<std::size_t>(t)], hi = split_.walls[static_cast<std::size_t>(t) + 1];
             {
                 double* M[6] = {fx.v_.data(), fy.v_.data(), fz.v_.data(), tx.v_.data(), ty.v_.data(), tz.v_.data()};
-                const std::size_t c0 = std::max(lo, reach_[0]);
+                const std::size_t c0 = std::max(lo, split_.reach[0]);
                 if (c0 < hi)
                     for (int c = 0; c < 6; ++c) std::fill(M[c] + c0, M[c] + hi, 0.0);
             }
@@ -832,8 +591,8 @@ private:
             auto& fresh = wall_new_[static_cast<std::size_t>(t)];
             for (int u = 1; u < team; ++u) { // in thread order: the sums do not depend on timing
                 const double* B = buf_.data() + static_cast<std::size_t>(u - 1) * 6 * n;
-                const std::size_t b0 = std::max(lo, split_[static_cast<std::size_t>(u)]);
-                const std::size_t b1 = std::min(hi, reach_[static_cast<std::size_t>(u)]);
+                const std::size_t b0 = std::max(lo, split_.pairs[static_cast<std::size_t>(u)]);
+                const std::size_t b1 = std::min(hi, split_.reach[static_cast<std::size_t>(u)]);
                 for (std::size_t i = b0; i < b1; ++i) {
                     fx.v_[i] += B[i]; fy.v_[i] += B[n + i]; fz.v_[i] += B[2 * n + i];
                     tx.v_[i] += B[3 * n + i]; ty.v_[i] += B[4 * n + i]; tz.v_[i] += B[5 * n + i];
@@ -841,7 +600,7 @@ private:
             }
             for (std::size_t i = lo; i < hi; ++i) {
                 fx.v_[i] += mass.v_[i] * gravity[0]; fy.v_[i] += mass.v_[i] * gravity[1]; fz.v_[i] += mass.v_[i] * gravity[2];
-                wall_forces(wall_law, i, acc, pf, nbins, Advance, fresh);
+                wall.grain(i, acc, pf, nbins, Advance, fresh);
                 if (kick > 0) {
                     const double a = kick * inv_mass.v_[i], b = kick * inv_inertia.v_[i];
                     vx.v_[i] += a * fx.v_[i]; vy.v_[i] += a * fy.v_[i]; vz.v_[i] += a * fz.v_[i];
@@ -850,7 +609,7 @@ private:
             }
         }
         team_ = T;
-        store_new_wall_histories();
+        wall_history_rows::store(wall_new_, wall_slot.v_, wall_shear.v_);
         tally = {};
         for (const auto& p : part) tally.add(p);
         if (profiling)
@@ -859,45 +618,15 @@ private:
         if (walls.piston) piston_f = tally.piston_force + walls.piston_mass * gravity[2];
     }
 
-    // A wall history that grain `grain` (without a row) loaded in this evaluation: stored
-    // after the parallel region, in thread order (wall_slot rows are only appended there).
-    struct new_wall_history {
-        std::uint32_t grain;
-        int kind;
-        double h[3];
-    };
     std::vector<std::uint32_t> dead_;
     bool dirty_{true};
     bool initialised_{false};
     std::vector<double> buf_;
-    std::vector<std::size_t> split_;
-    std::vector<std::size_t> reach_; ///< reach_[u]: one past the last grain thread u's pairs write
-    std::vector<std::size_t> wall_split_; ///< thread u's grains for walls, reduction and kick: [wall_split_[u], wall_split_[u + 1])
-    std::vector<std::vector<new_wall_history>> wall_new_; ///< per thread: wall histories of grains without a row
+    work_split split_; ///< the team's share of the pairs, the walls, the reduction and the kick (made at need)
+    std::vector<std::vector<wall_history_rows::fresh_history>> wall_new_; ///< per thread: wall histories of grains without a row
     int team_{1 << 30}; ///< the team of the last force evaluation (capped by `threads`)
     bool piston_fresh_{false}; ///< placed since the last step: at rest, never kicked
     bool check_pairs_{true};   ///< the next evaluation checks pair overlaps (set by rebuild())
-
-    static int thread_id() {
-#ifdef _OPENMP
-        return omp_get_thread_num();
-#else
-        return 0;
-#endif
-    }
-    /// The size of the team running the current region (1 outside any region).
-    static int team_size() {
-#ifdef _OPENMP
-        return omp_get_num_threads();
-#else
-        return 1;
-#endif
-    }
-    /// This thread's share [lo, hi) of n items, split over the team that actually runs.
-    [[nodiscard]] static std::pair<std::size_t, std::size_t> chunk(std::size_t n) {
-        const auto t = static_cast<std::size_t>(thread_id()), T = static_cast<std::size_t>(team_size());
-        return {n * t / T, n * (t + 1) / T};
-    }
 
     // Before the cell index converts positions to integers: every live grain finite, and
     // the grains span at most 2^20 cells along each axis (a grain beyond that escaped).
@@ -981,309 +710,6 @@ private:
         throw run_error(os.str(), id.v_[w.grain], step_count, "overlap");
     }
 
-    template <class V>
-    static void permute(V& a, const std::vector<std::uint32_t>& old_of, std::size_t stride) {
-        V out(old_of.size() * stride);
-        for (std::size_t k = 0; k < old_of.size(); ++k)
-            for (std::size_t c = 0; c < stride; ++c) out[k * stride + c] = a[old_of[k] * stride + c];
-        a = std::move(out);
-    }
-
-    // The work of a force evaluation split over a team, at each rebuild (and on restore),
-    // from saved state only (the list and the positions at the last rebuild, x0), so that a
-    // restored run splits as the uninterrupted one did and sums in the same order.
-    // Pairs: thread u owns rows [split_[u], split_[u + 1]); a row costs one unit, an entry
-    // one, and an entry whose grains overlapped at the rebuild pair_contact_weight more (a
-    // contact costs several distance tests; splitting by entries alone left the thread with
-    // the dense bottom of a discharging column 20 % more pair work than the other).
-    // Walls, the reduction and the kick: thread u owns grains [wall_split_[u],
-    // wall_split_[u + 1]); a grain costs one unit, wall_contact_weight more if it was within
-    // its radius and the skin of the side wall or the base plane at the rebuild.
-    static constexpr std::size_t pair_contact_weight = 12, wall_contact_weight = 6;
-    void make_split(int team) {
-        const std::size_t n = size(), T = static_cast<std::size_t>(team);
-        if (T == 1) { // one thread owns everything: no weights to compute
-            split_ = {0, n};
-            wall_split_ = {0, n};
-            reach_ = {n};
-            return;
-        }
-        std::vector<std::size_t> work(n + 1, 0); // cumulative
-        for (std::size_t i = 0; i < n; ++i) {
-            std::size_t w = 1 + (row_start.v_[i + 1] - row_start.v_[i]);
-            for (std::uint32_t k = row_start.v_[i]; k < row_start.v_[i + 1]; ++k) {
-                const std::size_t j = nbr.v_[k];
-                const double dx = x0.v_[i] - x0.v_[j], dy = y0.v_[i] - y0.v_[j], dz = z0.v_[i] - z0.v_[j];
-                const double c = radius.v_[i] + radius.v_[j];
-                if (dx * dx + dy * dy + dz * dz < c * c) w += pair_contact_weight;
-            }
-            work[i + 1] = work[i] + w;
-        }
-        auto cut = [&](std::vector<std::size_t>& out) {
-            out.assign(T + 1, n);
-            out[0] = 0;
-            std::size_t t = 1;
-            for (std::size_t i = 0; i < n && t < T; ++i)
-                while (t < T && work[i] >= work[n] * t / T) out[t++] = i;
-        };
-        cut(split_);
-        // Thread u writes forces to grains [split_[u], reach_[u]) only: its rows and their
-        // partners (a half list's partners follow the owner).
-        reach_.assign(T, 0);
-        for (std::size_t u = 0; u < T; ++u) {
-            std::size_t top = split_[u + 1];
-            for (std::uint32_t k = row_start.v_[split_[u]]; k < row_start.v_[split_[u + 1]]; ++k)
-                top = std::max<std::size_t>(top, nbr.v_[k] + 1);
-            reach_[u] = top;
-        }
-        for (std::size_t i = 0; i < n; ++i) {
-            const double r = radius.v_[i], rxy2 = x0.v_[i] * x0.v_[i] + y0.v_[i] * y0.v_[i];
-            const double inner = walls.silo_radius - r - skin;
-            const bool near = (walls.side && (inner <= 0 || rxy2 > inner * inner)) || (walls.base && z0.v_[i] < r + skin);
-            work[i + 1] = work[i] + 1 + (near ? wall_contact_weight : 0);
-        }
-        cut(wall_split_);
-    }
-
-    // Advance: add v_t dt to each history (a step's evaluation); else evaluate the stored
-    // history and leave it as it is (refresh_forces()).
-    // Check: record overlaps beyond max_overlap_fraction (the first evaluation after a
-    // rebuild: the check costs the hot loop ~3 %, so it runs every ~35 steps, not every step).
-    // Tally: book the dissipated power and the elastic energies (energy_tally).
-    template <bool Advance, bool Check, bool Tally>
-    void pair_forces(std::size_t lo, std::size_t hi, double* const F[6], step_tally& acc) {
-        const hertz_factors law = hertz_factors::of(pp);
-        const double kt_f = law.kt_f;
-        double diss = 0, eel = 0, etl = 0;
-        // Local restrict pointers: the force buffers alias none of the particle arrays,
-        // which lets the compiler keep loads in registers across the stores.
-        const double* __restrict X = x.v_.data(); const double* __restrict Yp = y.v_.data(); const double* __restrict Z = z.v_.data();
-        const double* __restrict VX = vx.v_.data(); const double* __restrict VY = vy.v_.data(); const double* __restrict VZ = vz.v_.data();
-        const double* __restrict WX = wx.v_.data(); const double* __restrict WY = wy.v_.data(); const double* __restrict WZ = wz.v_.data();
-        const double* __restrict R = radius.v_.data(); const double* __restrict IM = inv_mass.v_.data();
-        const std::uint32_t* __restrict RS = row_start.v_.data(); const std::uint32_t* __restrict NB = nbr.v_.data();
-        double* __restrict SH = shear.v_.data();
-        double* __restrict F0 = F[0]; double* __restrict F1 = F[1]; double* __restrict F2 = F[2];
-        double* __restrict F3 = F[3]; double* __restrict F4 = F[4]; double* __restrict F5 = F[5];
-        const double h = dt;
-        const double olim = max_overlap_fraction;
-        for (std::size_t i = lo; i < hi; ++i) {
-            const double xi = X[i], yi = Yp[i], zi = Z[i], ri = R[i];
-            for (std::uint32_t k = RS[i]; k < RS[i + 1]; ++k) {
-                const std::size_t j = NB[k];
-                const double dx = xi - X[j], dy = yi - Yp[j], dz = zi - Z[j];
-                const double rs = ri + R[j];
-                const double r2 = dx * dx + dy * dy + dz * dz;
-                double* sh = &SH[3 * static_cast<std::size_t>(k)];
-                if (r2 >= rs * rs) { // history dropped (written only when set: stores cost more than loads)
-                    if (sh[0] != 0.0 || sh[1] != 0.0 || sh[2] != 0.0) {
-                        if constexpr (!Tally) {
-                            sh[0] = sh[1] = sh[2] = 0.0;
-                            continue;
-                        }
-                        // its spring energy at last step's overlap is lost with it
-                        const double r = std::sqrt(r2);
-                        const double vn = ((VX[i] - VX[j]) * dx + (VY[i] - VY[j]) * dy + (VZ[i] - VZ[j]) * dz) / r;
-                        const double delta_old = rs - r + vn * h;
-                        if (delta_old > 0.0)
-                            diss += 0.5 * kt_f * std::sqrt(ri * R[j] / rs * delta_old) * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2]) / h;
-                        sh[0] = sh[1] = sh[2] = 0.0;
-                    }
-                    continue;
-                }
-                const double r = std::sqrt(r2), rinv = 1.0 / r;
-                const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
-                const double delta = rs - r;
-                if constexpr (Check)
-                    if (delta > olim * rs) acc.worst_overlap.keep_worse({delta / rs, delta, i, j, -1});
-                const double reff = ri * R[j] / rs;
-                const double meff = 1.0 / (IM[i] + IM[j]);
-                const double vrx = VX[i] - VX[j], vry = VY[i] - VY[j], vrz = VZ[i] - VZ[j];
-                const double vn = vrx * nx + vry * ny + vrz * nz;
-                const double cri = ri - 0.5 * delta, crj = R[j] - 0.5 * delta;
-                const double Wx = cri * WX[i] + crj * WX[j], Wy = cri * WY[i] + crj * WY[j],
-                             Wz = cri * WZ[i] + crj * WZ[j];
-                // v_t at the contact: v_r - vn n + n x W  (surface_model_default.h)
-                const double vtx = vrx - vn * nx + (ny * Wz - nz * Wy);
-                const double vty = vry - vn * ny + (nz * Wx - nx * Wz);
-                const double vtz = vrz - vn * nz + (nx * Wy - ny * Wx);
-                const contact_forces cf = hertz_history_law<Advance, Tally>(law, reff, meff, delta, nx, ny, nz, vn, vtx, vty, vtz, sh, h, diss);
-                const double fn = cf.fn, ftx = cf.ft[0], fty = cf.ft[1], ftz = cf.ft[2];
-                if constexpr (Tally) {
-                    eel += 0.4 * cf.kn * delta * delta;
-                    etl += 0.5 * cf.kt * cf.history2;
-                }
-                const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
-                const double t1 = ny * ftz - nz * fty, t2 = nz * ftx - nx * ftz, t3 = nx * fty - ny * ftx;
-                F0[i] += Fx; F1[i] += Fy; F2[i] += Fz;
-                F0[j] -= Fx; F1[j] -= Fy; F2[j] -= Fz;
-                F3[i] -= cri * t1; F4[i] -= cri * t2; F5[i] -= cri * t3;
-                F3[j] -= crj * t1; F4[j] -= crj * t2; F5[j] -= crj * t3;
-            }
-        }
-        acc.dissipation += diss;
-        acc.elastic_normal += eel;
-        acc.elastic_tangential += etl;
-    }
-
-    // One wall contact of grain i with normal n (from the wall to the grain), overlap
-    // delta, wall velocity vw; returns the normal force magnitude.
-    double wall_contact(const hertz_factors& wall_law, std::size_t i, int wall, const double n[3], double delta, const double vw[3],
-                        double* hist, step_tally& acc, double out_force[3], bool advance) {
-        const double ri = radius.v_[i];
-        if (delta > max_overlap_fraction * 2 * ri) acc.worst_overlap.keep_worse({delta / (2 * ri), delta, i, i, wall});
-        const double vr[3] = {vx.v_[i] - vw[0], vy.v_[i] - vw[1], vz.v_[i] - vw[2]};
-        const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
-        const double cr = ri - 0.5 * delta;
-        const double W[3] = {cr * wx.v_[i], cr * wy.v_[i], cr * wz.v_[i]};
-        const double vt[3] = {vr[0] - vn * n[0] + (n[1] * W[2] - n[2] * W[1]),
-                              vr[1] - vn * n[1] + (n[2] * W[0] - n[0] * W[2]),
-                              vr[2] - vn * n[2] + (n[0] * W[1] - n[1] * W[0])};
-        const auto law = [&]<bool Advance, bool Tally>() {
-            return hertz_history_law<Advance, Tally>(wall_law, ri, mass.v_[i], delta, n[0], n[1], n[2], vn, vt[0], vt[1], vt[2], hist, dt,
-                                                     acc.dissipation);
-        };
-        const contact_forces res = energy_tally ? (advance ? law.template operator()<true, true>() : law.template operator()<false, true>())
-                                                : (advance ? law.template operator()<true, false>() : law.template operator()<false, false>());
-        if (energy_tally) {
-            acc.elastic_normal += 0.4 * res.kn * delta * delta;
-            acc.elastic_tangential += 0.5 * res.kt * res.history2;
-        }
-        for (int a = 0; a < 3; ++a) out_force[a] = res.fn * n[a] + res.ft[a];
-        fx.v_[i] += out_force[0]; fy.v_[i] += out_force[1]; fz.v_[i] += out_force[2];
-        const double t1 = n[1] * res.ft[2] - n[2] * res.ft[1], t2 = n[2] * res.ft[0] - n[0] * res.ft[2],
-                     t3 = n[0] * res.ft[1] - n[1] * res.ft[0];
-        tx.v_[i] -= cr * t1; ty.v_[i] -= cr * t2; tz.v_[i] -= cr * t3;
-        return res.fn;
-    }
-
-    enum wall_kind : int { side_wall = 0, base_plane, rim_edge, piston_disc };
-    static const char* wall_name(int w) {
-        switch (w) {
-            case side_wall: return "the side wall";
-            case base_plane: return "the base (or plug)";
-            case rim_edge: return "the orifice rim";
-            case piston_disc: return "the piston";
-            default: return "a grain";
-        }
-    }
-
-    static void keep_new(std::vector<new_wall_history>& fresh, std::size_t i, int kind, const double h[3]) {
-        if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) fresh.push_back({static_cast<std::uint32_t>(i), kind, {h[0], h[1], h[2]}});
-    }
-    // Gives every grain in the lists a row (if it has none) and stores its new histories.
-    void store_new_wall_histories() {
-        for (auto& list : wall_new_) {
-            for (const auto& e : list) {
-                std::uint32_t& r = wall_slot.v_[e.grain];
-                if (r == no_wall_slot) {
-                    r = static_cast<std::uint32_t>(wall_shear.v_.size() / wall_row);
-                    wall_shear.v_.resize(wall_shear.v_.size() + wall_row, 0.0);
-                }
-                double* h = &wall_shear.v_[wall_row * r + 3 * static_cast<std::size_t>(e.kind)];
-                h[0] = e.h[0]; h[1] = e.h[1]; h[2] = e.h[2];
-            }
-            list.clear();
-        }
-    }
-    // At a rebuild (after the permutation): drops the rows whose nine values are all zero
-    // and renumbers the others in grain order.
-    void compact_wall_rows() {
-        std::vector<double> out;
-        std::uint32_t rows = 0;
-        for (auto& r : wall_slot.v_) {
-            if (r == no_wall_slot) continue;
-            const double* h = &wall_shear.v_[wall_row * r];
-            if (std::all_of(h, h + wall_row, [](double v) { return v == 0.0; })) {
-                r = no_wall_slot;
-                continue;
-            }
-            out.insert(out.end(), h, h + wall_row);
-            r = rows++;
-        }
-        wall_shear.v_ = std::move(out);
-    }
-
-    void wall_forces(const hertz_factors& wall_law, std::size_t i, step_tally& acc, double* prof, std::size_t nbins, bool advance,
-                     std::vector<new_wall_history>& fresh) {
-        const double ri = radius.v_[i];
-        const double zero[3] = {0, 0, 0};
-        double f[3];
-        auto clear = [](double* h) {
-            if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) h[0] = h[1] = h[2] = 0.0;
-        };
-        // The grain's history row, or none: then every history is zero, and a contact
-        // evaluates a zero history in `tmp` and keeps it (keep_new) if it loaded it.
-        double* row = wall_slot.v_[i] == no_wall_slot ? nullptr : &wall_shear.v_[wall_row * wall_slot.v_[i]];
-        const double r2xy = x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i];
-        const double inner = walls.silo_radius - ri;
-        if (walls.side && inner > 0 && r2xy < inner * inner) {
-            if (row) clear(row + 3 * side_history); // far from the wall: no square root
-        } else if (walls.side) {
-            const double rxy = std::sqrt(r2xy);
-            const double delta = ri - (walls.silo_radius - rxy);
-            double tmp[3] = {0, 0, 0};
-            double* h = row ? row + 3 * side_history : tmp;
-            if (delta > 0 && rxy > 0) {
-                const double n[3] = {-x.v_[i] / rxy, -y.v_[i] / rxy, 0};
-                const double fnm = wall_contact(wall_law, i, side_wall, n, delta, zero, h, acc, f, advance);
-                if (!row) keep_new(fresh, i, side_history, tmp);
-                acc.side_force += fnm;
-                if (prof && z.v_[i] >= 0) {
-                    const auto b = static_cast<std::size_t>(z.v_[i] / profile_dz);
-                    if (b < nbins) prof[b] += fnm;
-                }
-            } else if (row) {
-                h[0] = h[1] = h[2] = 0;
-            }
-        }
-        if (walls.base && z.v_[i] >= ri) {
-            if (row) clear(row + 3 * base_history); // above the base plane and its rim
-        } else if (walls.base) {
-            double tmp[3] = {0, 0, 0};
-            double* h = row ? row + 3 * base_history : tmp;
-            const double rxy = std::sqrt(x.v_[i] * x.v_[i] + y.v_[i] * y.v_[i]);
-            bool touch = false;
-            if (walls.plugged || rxy >= walls.orifice_radius) {
-                // Plane (or plug): contact from above (or, outside the orifice, from below).
-                const double dist = std::abs(z.v_[i]);
-                if (dist < ri && (z.v_[i] > 0 || !walls.plugged) && rxy <= walls.silo_radius + ri) {
-                    const double n[3] = {0, 0, z.v_[i] >= 0 ? 1.0 : -1.0};
-                    wall_contact(wall_law, i, base_plane, n, ri - dist, zero, h, acc, f, advance);
-                    acc.base_force += f[2];
-                    touch = true;
-                }
-            } else if (rxy > 0) {
-                // Rim edge: the circle r = R_o, z = 0.
-                const double ex = x.v_[i] - walls.orifice_radius * x.v_[i] / rxy, ey = y.v_[i] - walls.orifice_radius * y.v_[i] / rxy;
-                const double d2 = ex * ex + ey * ey + z.v_[i] * z.v_[i];
-                if (d2 < ri * ri) {
-                    const double d = std::sqrt(d2);
-                    const double n[3] = {ex / d, ey / d, z.v_[i] / d};
-                    wall_contact(wall_law, i, rim_edge, n, ri - d, zero, h, acc, f, advance);
-                    acc.base_force += f[2];
-                    touch = true;
-                }
-            }
-            if (touch && !row) keep_new(fresh, i, base_history, tmp);
-            if (!touch && row) h[0] = h[1] = h[2] = 0;
-        }
-        if (walls.piston) {
-            double tmp[3] = {0, 0, 0};
-            double* h = row ? row + 3 * piston_history : tmp;
-            const double delta = ri - (piston_z - z.v_[i]);
-            if (delta > 0) {
-                const double n[3] = {0, 0, -1};
-                const double vw[3] = {0, 0, piston_v};
-                wall_contact(wall_law, i, piston_disc, n, delta, vw, h, acc, f, advance);
-                if (!row) keep_new(fresh, i, piston_history, tmp);
-                acc.piston_force -= f[2];
-                acc.piston_power += f[2] * piston_v;
-            } else if (row) {
-                h[0] = h[1] = h[2] = 0;
-            }
-        }
-    }
 };
 
 } // namespace grandis::dem

@@ -1,0 +1,63 @@
+#pragma once
+// The contact-law seam of the DEM kernel: the `contact_law` concept that the pair loop and
+// the wall loop (force_loop.hpp, walls.hpp) are templated on, and the Hertz/Coulomb history
+// law of contact.hpp as its model (hertz_law). A second law is a type with the same
+// members; particle_system picks one per run (contact_model).
+
+#include <cmath>
+#include <concepts>
+
+#include <grandis/dem/contact.hpp>
+
+namespace grandis::dem {
+
+/// What the force loops need of a contact law, evaluated for one contact with effective
+/// radius R* and mass m* (a wall: the grain's radius and mass) at overlap delta > 0:
+/// * `evaluate<Advance, Tally>(r_eff, m_eff, delta, nx, ny, nz, vn, vtx, vty, vtz, shear,
+///   dt, dissipation)`: the forces (contact_forces) with hertz_history_law's conventions
+///   (n from the partner to i, vn = (v_i - v_j).n, v_t at the contact point, the history
+///   xi in `shear`, advanced when Advance; Tally: add the dissipated power to
+///   `dissipation` and fill history2);
+/// * `normal_energy(forces, delta)`: the normal spring's elastic energy (J);
+/// * `lost_spring_power(r_eff, m_eff, delta_old, history2, dt)`: the power (W) booked when
+///   a pair whose surfaces separated drops a history of |xi|^2 = history2 that it loaded
+///   at last step's overlap delta_old > 0 (its spring energy over dt);
+/// * `separation_needs_mass`: whether lost_spring_power reads m_eff (else the pair loop
+///   passes 0 and skips computing it).
+template <class L>
+concept contact_law = std::copyable<L> && requires(const L& law, double x, double* shear, double& dissipation,
+                                                   const contact_forces& forces) {
+    { law.template evaluate<true, true>(x, x, x, x, x, x, x, x, x, x, shear, x, dissipation) } -> std::same_as<contact_forces>;
+    { law.template evaluate<false, false>(x, x, x, x, x, x, x, x, x, x, shear, x, dissipation) } -> std::same_as<contact_forces>;
+    { law.normal_energy(forces, x) } -> std::same_as<double>;
+    { law.lost_spring_power(x, x, x, x, x) } -> std::same_as<double>;
+    { L::separation_needs_mass } -> std::convertible_to<bool>;
+};
+
+/// LIGGGHTS' `model hertz tangential history` (contact.hpp: hertz_history_law), the
+/// kernel's default law.
+struct hertz_law {
+    hertz_factors f; ///< the law's factors for the pair of materials
+
+    /// The law for the constants c.
+    static hertz_law of(const contact_constants& c) { return {hertz_factors::of(c)}; }
+
+    /// hertz_history_law<Advance, Tally> with these factors.
+    template <bool Advance, bool Tally>
+    contact_forces evaluate(double r_eff, double m_eff, double delta, double nx, double ny, double nz, double vn, double vtx,
+                            double vty, double vtz, double* shear, double dt, double& dissipation) const {
+        return hertz_history_law<Advance, Tally>(f, r_eff, m_eff, delta, nx, ny, nz, vn, vtx, vty, vtz, shear, dt, dissipation);
+    }
+
+    /// Hertz' elastic energy 8/15 Y* sqrt(R*) delta^(5/2) = 2/5 k_n delta^2 (J).
+    [[nodiscard]] double normal_energy(const contact_forces& c, double delta) const { return 0.4 * c.kn * delta * delta; }
+
+    static constexpr bool separation_needs_mass = false;
+    /// k_t(delta_old) |xi|^2 / (2 dt), k_t = 8 G* sqrt(R* delta_old).
+    [[nodiscard]] double lost_spring_power(double r_eff, double, double delta_old, double history2, double dt) const {
+        return 0.5 * f.kt_f * std::sqrt(r_eff * delta_old) * history2 / dt;
+    }
+};
+static_assert(contact_law<hertz_law>);
+
+} // namespace grandis::dem
