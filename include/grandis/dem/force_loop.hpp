@@ -35,17 +35,24 @@ struct pair_list_pointers {
     double* shear;                  ///< the history xi of each entry, oriented with n from partner to owner
 };
 
-/// The pair forces of rows [lo, hi) of the list, added to F (fx, fy, fz, tx, ty, tz of
-/// this thread). Advance: add v_t dt to each history (a step's evaluation); else evaluate
+/// The pair forces of rows [lo, hi) of the list with the law Law of the constants c
+/// (Law::of(c)), added to F (fx, fy, fz, tx, ty, tz of this thread). Advance: add v_t dt to each history (a step's evaluation); else evaluate
 /// the stored history and leave it as it is (particle_system::refresh_forces()).
 /// Check: record overlaps beyond max_overlap_fraction of r_i + r_j in acc.worst_overlap
 /// (the first evaluation after a rebuild: the check costs the hot loop ~3 %, so it runs
 /// every ~35 steps, not every step). Tally: book the dissipated power and the elastic
-/// energies in acc (particle_system::energy_tally).
+/// energies in acc (particle_system::energy_tally). Not inlined into the caller's
+/// parallel region, and without GCC's straight-line (SLP) vectorization: it pairs scalar
+/// operations of this latency-bound loop into vector ones, whose packing and unpacking
+/// made it 6 % slower.
 template <contact_law Law, bool Advance, bool Check, bool Tally>
-void pair_forces(const Law& contact, const grain_pointers& g, const pair_list_pointers& list, std::size_t lo, std::size_t hi,
-                 double* const F[6], double dt, double max_overlap_fraction, step_tally& acc) {
-    const Law law = contact; // a local copy: its constants stay in registers
+[[gnu::noinline, gnu::optimize("no-tree-slp-vectorize")]] void pair_forces(const contact_constants& c, const grain_pointers& g, const pair_list_pointers& list,
+                                   std::size_t lo, std::size_t hi, double* const F[6], double dt, double max_overlap_fraction,
+                                   step_tally& acc) {
+    // The law's factors computed here, not copied from memory: GCC 12 then keeps them in
+    // registers, where a copy let it pair their loads into vector operations that cost
+    // the loop's chain of dependent operations 7 %.
+    const Law law = Law::of(c);
     double diss = 0, eel = 0, etl = 0;
     // Local restrict pointers: the force buffers alias none of the particle arrays,
     // which lets the compiler keep loads in registers across the stores.

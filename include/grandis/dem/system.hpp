@@ -545,7 +545,6 @@ private:
             prof.assign(profiling ? static_cast<std::size_t>(T) * nbins : 0, 0.0);
         };
         prepare(T);
-        const Law pair_law = Law::of(pp);
         const grain_pointers g{x.v_.data(), y.v_.data(), z.v_.data(), vx.v_.data(), vy.v_.data(), vz.v_.data(),
                                wx.v_.data(), wy.v_.data(), wz.v_.data(), radius.v_.data(), mass.v_.data(), inv_mass.v_.data(),
                                fx.v_.data(), fy.v_.data(), fz.v_.data(), tx.v_.data(), ty.v_.data(), tz.v_.data()};
@@ -573,11 +572,11 @@ private:
             for (int c = 0; c < 6; ++c) std::fill(F[c] + z0, F[c] + z1, 0.0);
             step_tally& acc = part[static_cast<std::size_t>(t)];
             if (energy_tally) {
-                if (check_pairs) pair_forces<Law, Advance, true, true>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
-                else pair_forces<Law, Advance, false, true>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
+                if (check_pairs) pair_forces<Law, Advance, true, true>(pp, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
+                else pair_forces<Law, Advance, false, true>(pp, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
             } else {
-                if (check_pairs) pair_forces<Law, Advance, true, false>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
-                else pair_forces<Law, Advance, false, false>(pair_law, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
+                if (check_pairs) pair_forces<Law, Advance, true, false>(pp, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
+                else pair_forces<Law, Advance, false, false>(pp, g, list, r0, r1, F, dt, max_overlap_fraction, acc);
             }
 #pragma omp barrier
             const std::size_t lo = split_.walls[static_cast<std::size_t>(t)], hi = split_.walls[static_cast<std::size_t>(t) + 1];
