@@ -47,12 +47,17 @@ struct contact_constants {
     /// Off by default, as in LIGGGHTS: the damping law reproduces e only without the clip
     /// (with it, e = 0.5 becomes 0.550, see docs/dem.md).
     bool limit_force{false};
+    /// LIGGGHTS' characteristicVelocity V (m/s): the impact speed whose Hertz peak overlap
+    /// the Hooke law's linear spring reaches (hooke.hpp); the Hertz law does not read it.
+    double characteristic_velocity{0};
 
     /// The constants of a contact between materials a and b: Y* and G* from both,
-    /// beta from the restitution coefficient e in (0, 1], Coulomb friction mu >= 0.
+    /// beta from the restitution coefficient e in (0, 1], Coulomb friction mu >= 0,
+    /// and (for the Hooke law) the characteristic velocity V.
     static contact_constants make(const material& a, const material& b, double restitution, double friction,
-                                  bool limit_force = false) {
-        return {effective_young(a, b), effective_shear(a, b), damping_beta(restitution), friction, limit_force};
+                                  bool limit_force = false, double characteristic_velocity = 0) {
+        return {effective_young(a, b), effective_shear(a, b), damping_beta(restitution), friction, limit_force,
+                characteristic_velocity};
     }
 };
 
@@ -145,8 +150,74 @@ struct contact_forces {
     double history2;  ///< |xi|^2 of the history after the evaluation (m^2; 0 when the law ran without Tally)
 };
 
-/// The hertz/history law, the one evaluator of the kernel's pair loop and wall loop
-/// (HOOMD's evaluator pattern). f: the factors of the two materials; r_eff = R*, m_eff = m*
+/// The tangential history spring with Coulomb's limit, shared by the contact laws
+/// (LIGGGHTS tangential_model_history.h): kt, gt: k_t and gamma_t of the contact; r.fn: its
+/// normal force (set); n, vt, shear, dt, Advance, Tally as hertz_history_law. Advance: add
+/// vt dt to the history, project it on the tangent plane; F_t = -k_t xi, and if
+/// k_t |xi| > mu |F_n|, F_t scaled to mu |F_n| and xi = -F_t / k_t (no damping), else
+/// F_t -= gamma_t vt. Fills r.ft (and r.history2 with Tally); books gamma_t |vt|^2 and the
+/// projected spring energy when sticking, the Coulomb force's power on the slip less the
+/// spring's change when sliding.
+template <bool Advance, bool Tally>
+inline void coulomb_history(double kt, double gt, double friction, double nx, double ny, double nz, double vtx, double vty,
+                            double vtz, double* shear, double dt, double& dissipation, contact_forces& r) {
+    double* sh = shear;
+    double s2_old = 0.0;
+    if constexpr (Tally) s2_old = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    // The history used: in place when advancing, else a copy (the stored one stays).
+    double kept[3];
+    double rsht = 0.0;  // the part of the history the projection removes
+    if constexpr (Advance) {
+        sh[0] += vtx * dt;
+        sh[1] += vty * dt;
+        sh[2] += vtz * dt;
+        rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
+        sh[0] -= rsht * nx;
+        sh[1] -= rsht * ny;
+        sh[2] -= rsht * nz;
+    } else {
+        kept[0] = sh[0];
+        kept[1] = sh[1];
+        kept[2] = sh[2];
+        sh = kept;
+    }
+    const double slide = Advance ? 1.0 : coulomb_recheck_margin * coulomb_recheck_margin;
+    const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    r.ft[0] = -kt * sh[0];
+    r.ft[1] = -kt * sh[1];
+    r.ft[2] = -kt * sh[2];
+    const double ffr = friction * std::abs(r.fn);
+    const double fsh2 = kt * kt * s2;
+    if (fsh2 > ffr * ffr * slide) {
+        if (s2 != 0.0) {
+            const double ratio = ffr / std::sqrt(fsh2);
+            r.ft[0] *= ratio;
+            r.ft[1] *= ratio;
+            r.ft[2] *= ratio;
+            sh[0] = -r.ft[0] / kt;
+            sh[1] = -r.ft[1] / kt;
+            sh[2] = -r.ft[2] / kt;
+            // Sliding: the Coulomb force's power on the slip velocity less what went into
+            // (or came out of) the spring: -F_t . v_t alone counts the onset of sliding
+            // twice and is negative when the cap bites on an unloading spring.
+            if constexpr (Tally)
+                dissipation -= r.ft[0] * vtx + r.ft[1] * vty + r.ft[2] * vtz +
+                               0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2] - s2_old) / dt;
+        } else {
+            r.ft[0] = r.ft[1] = r.ft[2] = 0.0;
+        }
+    } else {
+        r.ft[0] -= gt * vtx;
+        r.ft[1] -= gt * vty;
+        r.ft[2] -= gt * vtz;
+        if constexpr (Tally)  // and the spring energy the projection removed
+            dissipation += gt * (vtx * vtx + vty * vty + vtz * vtz) + 0.5 * kt * rsht * rsht / dt;
+    }
+    if constexpr (Tally) r.history2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+}
+
+/// The hertz/history law, the kernel's default evaluator of the pair loop and wall loop
+/// (HOOMD's evaluator pattern; contact_law.hpp). f: the factors of the two materials; r_eff = R*, m_eff = m*
 /// (a wall: R* = the grain's radius, m* = its mass); delta: overlap (> 0); n = (nx, ny, nz):
 /// unit normal pointing from the partner to i; vn: relative normal velocity (v_i - v_j).n
 /// (negative when approaching); vt: relative tangential velocity at the contact point,
@@ -176,60 +247,9 @@ inline contact_forces hertz_history_law(const hertz_factors& f, double r_eff, do
     } else if constexpr (Tally) {
         dissipation += gn * vn * vn;
     }
-    double* sh = shear;
-    double s2_old = 0.0;
-    if constexpr (Tally) {
-        dissipation -= history_stiffening_energy(kt, delta, vn, dt, shear) / dt;
-        s2_old = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
-    }
-    // The history used: in place when advancing, else a copy (the stored one stays).
-    double kept[3];
-    double rsht = 0.0;  // the part of the history the projection removes
-    if constexpr (Advance) {
-        sh[0] += vtx * dt;
-        sh[1] += vty * dt;
-        sh[2] += vtz * dt;
-        rsht = sh[0] * nx + sh[1] * ny + sh[2] * nz;
-        sh[0] -= rsht * nx;
-        sh[1] -= rsht * ny;
-        sh[2] -= rsht * nz;
-    } else {
-        kept[0] = sh[0];
-        kept[1] = sh[1];
-        kept[2] = sh[2];
-        sh = kept;
-    }
-    const double slide = Advance ? 1.0 : coulomb_recheck_margin * coulomb_recheck_margin;
-    const double s2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
-    contact_forces r{fn, {-kt * sh[0], -kt * sh[1], -kt * sh[2]}, kn, kt, 0.0};
-    const double ffr = f.friction * std::abs(fn);
-    const double fsh2 = kt * kt * s2;
-    if (fsh2 > ffr * ffr * slide) {
-        if (s2 != 0.0) {
-            const double ratio = ffr / std::sqrt(fsh2);
-            r.ft[0] *= ratio;
-            r.ft[1] *= ratio;
-            r.ft[2] *= ratio;
-            sh[0] = -r.ft[0] / kt;
-            sh[1] = -r.ft[1] / kt;
-            sh[2] = -r.ft[2] / kt;
-            // Sliding: the Coulomb force's power on the slip velocity less what went into
-            // (or came out of) the spring: -F_t . v_t alone counts the onset of sliding
-            // twice and is negative when the cap bites on an unloading spring.
-            if constexpr (Tally)
-                dissipation -= r.ft[0] * vtx + r.ft[1] * vty + r.ft[2] * vtz +
-                               0.5 * kt * (sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2] - s2_old) / dt;
-        } else {
-            r.ft[0] = r.ft[1] = r.ft[2] = 0.0;
-        }
-    } else {
-        r.ft[0] -= gt * vtx;
-        r.ft[1] -= gt * vty;
-        r.ft[2] -= gt * vtz;
-        if constexpr (Tally)  // and the spring energy the projection removed
-            dissipation += gt * (vtx * vtx + vty * vty + vtz * vtz) + 0.5 * kt * rsht * rsht / dt;
-    }
-    if constexpr (Tally) r.history2 = sh[0] * sh[0] + sh[1] * sh[1] + sh[2] * sh[2];
+    if constexpr (Tally) dissipation -= history_stiffening_energy(kt, delta, vn, dt, shear) / dt;
+    contact_forces r{fn, {0.0, 0.0, 0.0}, kn, kt, 0.0};
+    coulomb_history<Advance, Tally>(kt, gt, f.friction, nx, ny, nz, vtx, vty, vtz, shear, dt, dissipation, r);
     return r;
 }
 

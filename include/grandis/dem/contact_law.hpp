@@ -1,13 +1,18 @@
 #pragma once
 // The contact-law seam of the DEM kernel: the `contact_law` concept that the pair loop and
-// the wall loop (force_loop.hpp, walls.hpp) are templated on, and the Hertz/Coulomb history
-// law of contact.hpp as its model (hertz_law). A second law is a type with the same
-// members; particle_system picks one per run (contact_model).
+// the wall loop (force_loop.hpp, walls.hpp) are templated on, its two models, LIGGGHTS'
+// Hertz/Coulomb history law (hertz_law, contact.hpp) and Hooke/Coulomb history law
+// (hooke_law, hooke.hpp), and the run's choice between them (contact_model, with the names
+// of the `--contact-law` flag). particle_system::evaluate dispatches on it once per force
+// evaluation.
 
 #include <cmath>
 #include <concepts>
+#include <optional>
+#include <string_view>
 
 #include <grandis/dem/contact.hpp>
+#include <grandis/dem/hooke.hpp>
 
 namespace grandis::dem {
 
@@ -59,5 +64,50 @@ struct hertz_law {
     }
 };
 static_assert(contact_law<hertz_law>);
+
+/// LIGGGHTS' `model hooke tangential history` (hooke.hpp: hooke_history_law); needs the
+/// characteristic velocity (contact_constants::characteristic_velocity > 0).
+struct hooke_law {
+    hooke_factors f; ///< the law's factors for the pair of materials
+
+    /// The law for the constants c.
+    static hooke_law of(const contact_constants& c) { return {hooke_factors::of(c)}; }
+
+    /// hooke_history_law<Advance, Tally> with these factors.
+    template <bool Advance, bool Tally>
+    contact_forces evaluate(double r_eff, double m_eff, double delta, double nx, double ny, double nz, double vn, double vtx,
+                            double vty, double vtz, double* shear, double dt, double& dissipation) const {
+        return hooke_history_law<Advance, Tally>(f, r_eff, m_eff, delta, nx, ny, nz, vn, vtx, vty, vtz, shear, dt, dissipation);
+    }
+
+    /// The linear spring's elastic energy k_n delta^2 / 2 (J).
+    [[nodiscard]] double normal_energy(const contact_forces& c, double delta) const { return hooke_elastic_energy(c.kn, delta); }
+
+    static constexpr bool separation_needs_mass = true;
+    /// k_t |xi|^2 / (2 dt), k_t = k_n(R*, m*) (the same at any overlap).
+    [[nodiscard]] double lost_spring_power(double r_eff, double m_eff, double, double history2, double dt) const {
+        return 0.5 * f.kn(r_eff, m_eff) * history2 / dt;
+    }
+};
+static_assert(contact_law<hooke_law>);
+
+/// The contact law of a run (`grandis dem --contact-law`).
+enum class contact_model : int {
+    hertz = 0, ///< hertz_law: LIGGGHTS' model hertz tangential history (the default)
+    hooke = 1, ///< hooke_law: LIGGGHTS' model hooke tangential history
+};
+
+/// The law's name ("hertz", "hooke"): the flag's value, summary.json's "contact_law".
+inline const char* contact_model_name(contact_model m) { return m == contact_model::hooke ? "hooke" : "hertz"; }
+
+/// The law of a name, or none (the valid names: contact_model_names).
+inline std::optional<contact_model> contact_model_of(std::string_view name) {
+    if (name == "hertz") return contact_model::hertz;
+    if (name == "hooke") return contact_model::hooke;
+    return std::nullopt;
+}
+
+/// The valid names, for messages.
+inline constexpr const char* contact_model_names = "hertz, hooke";
 
 } // namespace grandis::dem
