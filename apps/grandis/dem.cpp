@@ -195,6 +195,9 @@ std::string apply_scene(const std::string& path, cli::options& o) {
     o.for_each_flag([&](const std::string& flag, const std::string& unit, const cli::options::target_ref& target) {
         if (!scene_flag(flag)) return;
         const std::string key = scene_key(flag);
+        // A summary of an earlier build, without the contact law and its characteristic
+        // velocity, is a Hertz run: the defaults stand.
+        if ((flag == "contact-law" || flag == "characteristic-velocity") && !j.contains(key)) return;
         if (auto* d = std::get_if<double*>(&target)) {
             const std::string range = "a finite number" + (unit.empty() || unit == "1" ? std::string() : " in " + unit);
             const auto& v = field(key, range);
@@ -213,9 +216,13 @@ std::string apply_scene(const std::string& path, cli::options& o) {
             if (!v.is_number_unsigned()) throw bad(key, v, range);
             **u = v.get<std::uint64_t>();
         } else if (auto* str = std::get_if<std::string*>(&target)) {
-            const std::string range = flag == "fill" ? "one of \"poured\", \"lattice\"" : "a string";
+            const std::string range = flag == "fill"          ? "one of \"poured\", \"lattice\""
+                                      : flag == "contact-law" ? "one of \"hertz\", \"hooke\""
+                                                              : "a string";
             const auto& v = field(key, range);
-            if (!v.is_string() || (flag == "fill" && v != "poured" && v != "lattice")) throw bad(key, v, range);
+            if (!v.is_string() || (flag == "fill" && v != "poured" && v != "lattice") ||
+                (flag == "contact-law" && !dem::contact_model_of(v.get<std::string>())))
+                throw bad(key, v, range);
             **str = v.get<std::string>();
         } else if (auto* b = std::get_if<bool*>(&target)) {
             const std::string range = "true or false";
@@ -241,7 +248,7 @@ int run_dem(int argc, char** argv) {
         bool json = false, reinsert = false, no_energy = false;
         std::string out, restart, fill = "poured", scene_path;
         cli::options o("grandis dem",
-                       "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, SI units).\n"
+                       "DEM simulation of a silo discharge (LIGGGHTS' hertz/tangential-history model, or its hooke model, SI units).\n"
                        "Defaults: the reference scene D_s = 12 d, D_o = 4 d, 3000 glass grains d = 1 mm, free discharge.");
         scene.add_flags(o);
         o.add("threads", threads, "count",
@@ -337,6 +344,10 @@ int run_dem(int argc, char** argv) {
             if (e.parameter() == "pour")
                 throw cli::usage_error("--fill = " + std::string(c.pour ? "poured" : "lattice") +
                                        " differs from the run given to --restart; give the flags of that run");
+            if (e.parameter() == "contact_law")
+                throw cli::usage_error("--contact-law = " + std::string(dem::contact_model_name(c.contact_law)) +
+                                       " differs from the run given to --restart: " + e.valid_range() +
+                                       "; give the flags of that run");
             throw cli::usage_error(dem_flag(e.parameter()) + " = " +
                                    cli::options::format(e.value()) +
                                    " differs from the run given to --restart: " + e.valid_range() +
@@ -373,6 +384,8 @@ int run_dem(int argc, char** argv) {
             j.add("Y", s.grains.young_modulus).add("nu", s.grains.poisson_ratio).add("e", s.grains.restitution)
                 .add("mu", s.grains.friction).add("mu_wall", s.grains.wall_friction)
                 .add("polydispersity", c.polydispersity).add("seed", c.seed).add("limit_force", c.limit_force)
+                .add("contact_law", dem::contact_model_name(c.contact_law))
+                .add("characteristic_velocity", c.characteristic_velocity) // read by the Hooke law only
                 .add("fill", fill).add("reinsert", c.reinsert).add("t_max", c.t_max)
                 .add("sample_interval", c.sample_interval).add("piston_end_height", c.piston_end_height)
                 .add("ke_threshold", c.ke_threshold).add("vtk_every", c.vtk_every)

@@ -22,6 +22,7 @@ inline std::string dem_flag(const std::string& parameter) {
         {"seed", "--seed"},           {"limit_force", "--limit-force"},   {"reinsert", "--reinsert"},
         {"settle_time", "--settle-time"}, {"discharge_time", "--t-max"}, {"piston_settle_time", "--piston-settle-time"},
         {"print_interval", "--sample-interval"}, {"static_window", "--static-window"},
+        {"contact_law", "--contact-law"}, {"characteristic_velocity", "--characteristic-velocity"},
     };
     auto it = flags.find(parameter);
     return it != flags.end() ? it->second : flag_for_parameter(parameter);
@@ -35,6 +36,7 @@ struct dem_scene {
     int grains{static_cast<int>(config.grains)};
     std::uint64_t seed{1};
     bool limit_force{false};
+    std::string contact_law{"hertz"};
 
     dem_scene() = default;
     dem_scene(const dem_scene&) = delete;
@@ -60,6 +62,12 @@ struct dem_scene {
         o.add("dt", config.dt, "s", "time step (0: 0.75 of the safe limit from the Rayleigh and Hertz times)");
         o.add("seed", seed, "int", "random seed of insertion and re-insertion, in [0, 2^64 - 1] (a study's seeds)");
         o.add_switch("limit-force", limit_force, "clip attractive normal forces (LIGGGHTS limitForce on)");
+        o.add("contact-law", contact_law, "hertz|hooke",
+              "contact law: LIGGGHTS' model hertz tangential history, or model hooke tangential history (a linear "
+              "spring, see --characteristic-velocity)");
+        o.add("characteristic-velocity", config.characteristic_velocity, "m/s",
+              "the Hooke law's characteristic velocity V (LIGGGHTS' characteristicVelocity, >= 0.01): its spring is the "
+              "secant stiffness of a Hertz impact at V (read with --contact-law hooke only)");
         o.add("t-max", config.t_max, "s",
               fixed_discharge ? "discharge time (> 0)" : "discharge time limit (0: until emptied or clogged, at most 600 s)");
         o.add("sample-interval", config.sample_interval, "s", "interval of the time series");
@@ -75,6 +83,11 @@ struct dem_scene {
         config.grains = static_cast<std::size_t>(grains);
         config.seed = seed;
         config.limit_force = limit_force;
+        const auto law = dem::contact_model_of(contact_law);
+        if (!law)
+            throw usage_error("--contact-law = '" + contact_law + "' is invalid: valid range is one of " +
+                              dem::contact_model_names);
+        config.contact_law = *law;
     }
 };
 

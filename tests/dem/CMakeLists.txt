@@ -47,6 +47,14 @@ target_compile_definitions(test_dem_io_failure PRIVATE GRANDIS_CLI="$<TARGET_FIL
 add_dependencies(test_dem_io_failure grandis_cli)
 set_tests_properties(test_dem_io_failure PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 
+# The Hooke law (hooke.hpp) through the kernel's loops: LIGGGHTS' coefficients, the force
+# linear in the overlap, energy and restitution in collisions at any speed, a restart.
+grandis_add_test(test_dem_hooke SOURCES test_hooke.cpp LIBS grandis::dem LABELS dem)
+set_tests_properties(test_dem_hooke PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+# The Hooke law against LIGGGHTS on one small scene (skipped without liggghts on PATH).
+grandis_add_test(test_dem_hooke_liggghts SOURCES test_hooke_liggghts.cpp LIBS grandis::dem LABELS dem TIMEOUT 120)
+set_tests_properties(test_dem_hooke_liggghts PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+
 # Histories advance once per step; a re-evaluation between steps keeps them.
 grandis_add_test(test_dem_history SOURCES test_history.cpp LIBS grandis::dem LABELS dem)
 set_tests_properties(test_dem_history PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

@@ -24,6 +24,7 @@
 #include <unistd.h>
 
 #include "liggghts_data.hpp"
+#include "files.hpp"
 #include "run_program.hpp"
 
 using grandis_test::run_program;
@@ -209,5 +210,44 @@ TEST_CASE("grandis liggghts --from-settled writes a study's settled column into 
         }
         CHECK(rows >= 1);
     }
+    fs::remove_all(root);
+}
+
+TEST_CASE("--contact-law and --characteristic-velocity: bad values are refused naming the flag, the value, the valid set") {
+    refused("--contact-law Hooke", "--contact-law = 'Hooke' is invalid: valid range is one of hertz, hooke");
+    refused("--contact-law hooke --characteristic-velocity 0.001",
+            "--characteristic-velocity = 0.001 is invalid: valid range is [0.01, inf) m/s");
+    refused("--contact-law hooke --characteristic-velocity nan", "--characteristic-velocity");
+    refused("--contact-law linear --out " + (std::filesystem::temp_directory_path() / "grandis_cli_law").string(),
+            "--contact-law = 'linear' is invalid", "liggghts");
+}
+
+TEST_CASE("a hooke run records its law in summary.json; --scene reruns it; grandis liggghts writes its deck") {
+    namespace fs = std::filesystem;
+    const fs::path root = fs::temp_directory_path() / "grandis_cli_hooke";
+    fs::remove_all(root);
+    const std::string scene = "--contact-law hooke --characteristic-velocity 0.7 --grains 80 --Ds 0.006 --Do 0.004 --t-max 0.03";
+    const auto first = run_program(GRANDIS_CLI, "dem " + scene + " --json --out " + (root / "a").string());
+    INFO(first.err);
+    REQUIRE(first.status == 0);
+    CHECK(first.out.find("\"contact_law\": \"hooke\", \"characteristic_velocity\": 0.7,") != std::string::npos);
+    const auto again = run_program(GRANDIS_CLI, "dem --scene " + (root / "a" / "summary.json").string() + " --json --out " +
+                                                    (root / "b").string());
+    REQUIRE(again.status == 0);
+    for (const char* f : {"series.csv", "wall_profile.csv", "discharged.csv"}) {
+        INFO(f);
+        CHECK(grandis_test::read_bytes(root / "b" / f) == grandis_test::read_bytes(root / "a" / f));
+    }
+    // The Hertz run of the same scene differs (another law), and records "hertz".
+    const auto hertz = run_program(GRANDIS_CLI, "dem --grains 80 --Ds 0.006 --Do 0.004 --t-max 0.03 --json --out " +
+                                                    (root / "h").string());
+    REQUIRE(hertz.status == 0);
+    CHECK(hertz.out.find("\"contact_law\": \"hertz\"") != std::string::npos);
+    CHECK(grandis_test::read_bytes(root / "h" / "series.csv") != grandis_test::read_bytes(root / "a" / "series.csv"));
+    const auto deck = run_program(GRANDIS_CLI, "liggghts " + scene + " --out " + (root / "deck").string());
+    REQUIRE(deck.status == 0);
+    const std::string in = grandis_test::read_bytes(root / "deck" / "in.silo");
+    CHECK(in.find("pair_style gran model hooke tangential history") != std::string::npos);
+    CHECK(in.find("fix m5 all property/global characteristicVelocity scalar 0.7") != std::string::npos);
     fs::remove_all(root);
 }

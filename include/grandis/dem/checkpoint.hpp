@@ -85,6 +85,33 @@ struct silo_checkpoint {
         if (a.version() >= 4) a.fields(self.threads_ran_); // the team that ran (0: no step yet)
     }
 
+    /// The contact law and its characteristic velocity saved after the scene (format 5;
+    /// a file of version 2-4 holds a Hertz run): `check(name, given, saved, saved's text)`
+    /// for the law, and for the characteristic velocity when the law is Hooke's. Reads
+    /// them from `a` and compares them with c's.
+    template <class F>
+    static void law_fields(const silo_config& c, archive_in& a, F&& check) {
+        contact_model law = contact_model::hertz;
+        double v = 0;
+        if (a.version() >= 5) a.fields(law, v);
+        if (law != contact_model::hertz && law != contact_model::hooke)
+            a.fail("contact law " + std::to_string(static_cast<int>(law)) + " is not one of 0 (hertz), 1 (hooke)");
+        check("contact_law", static_cast<int>(c.contact_law), static_cast<int>(law), std::string(contact_model_name(law)));
+        if (law == contact_model::hooke) check("characteristic_velocity", c.characteristic_velocity, v, shortest(v));
+    }
+
+    /// The scene saved in the checkpoint read by `a`: c with the fields of
+    /// silo_scene_fields() and the contact law (law_fields) replaced by the saved values.
+    static silo_config saved_scene(archive_in& a, silo_config c) {
+        silo_scene_fields(c, [&a](const char*, auto& field) { a.get(field); });
+        contact_model law = contact_model::hertz;
+        double v = c.characteristic_velocity;
+        if (a.version() >= 5) a.fields(law, v);
+        c.contact_law = law;
+        c.characteristic_velocity = v;
+        return c;
+    }
+
     // The shortest text that reads back as v.
         template <class T>
         static std::string shortest(T v) {
@@ -108,9 +135,15 @@ struct silo_checkpoint {
     /// this step.
     template <class Sim>
     static void save(Sim& s, const std::string& path, std::uint32_t format_version) {
+        if (format_version == 0) format_version = checkpoint_format::version_for(s.cfg.contact_law);
+        if (format_version < 5 && s.cfg.contact_law != contact_model::hertz)
+            throw std::invalid_argument("checkpoint format version " + std::to_string(format_version) +
+                                        " holds no contact law but Hertz's; the law " + contact_model_name(s.cfg.contact_law) +
+                                        " needs version 5");
         s.out_.record_lengths();
         archive_out a(format_version);
         silo_scene_fields(s.cfg, [&a](const char*, const auto& v) { a.put(v); });
+        if (a.version() >= 5) a.fields(s.cfg.contact_law, s.cfg.characteristic_velocity);
         save_system(a, s.sys);
         std::ostringstream r;
         r << s.rng;
@@ -134,6 +167,9 @@ struct silo_checkpoint {
             a.get(saved);
             if (saved != given)
                 throw scene_mismatch(name, static_cast<double>(given), saved_value(shortest(saved), a.path()));
+        });
+        law_fields(s.cfg, a, [&a](const char* name, const auto& given, const auto& saved, const std::string& shown) {
+            if (saved != given) throw scene_mismatch(name, static_cast<double>(given), saved_value(shown, a.path()));
         });
         load_system(a, s.sys, s.cfg.grains);
         std::string r;
@@ -185,8 +221,9 @@ struct silo_checkpoint {
             a.fail("the piston differs from the scene's");
         auto same = [](const contact_constants& u, const contact_constants& v) {
             return u.Y_eff == v.Y_eff && u.G_eff == v.G_eff && u.beta == v.beta && u.friction == v.friction &&
-                   u.limit_force == v.limit_force;
+                   u.limit_force == v.limit_force && u.characteristic_velocity == v.characteristic_velocity;
         };
+        if (s.sys.law != fresh.sys.law) a.fail("the contact law differs from the scene's");
         if (!same(s.sys.pp, fresh.sys.pp) || !same(s.sys.pw, fresh.sys.pw)) a.fail("the contact constants differ from the scene's");
         for (int k = 0; k < 3; ++k)
             if (s.sys.gravity[k] != fresh.sys.gravity[k]) a.fail("gravity differs from the scene's");

@@ -184,9 +184,15 @@ inline std::uint64_t fnv1a64(const void* data, std::size_t n, std::uint64_t h = 
 struct checkpoint_format {
     /// The first 8 bytes of every checkpoint file ("GRDEMCK" and a newline).
     static constexpr char magic[8] = {'G', 'R', 'D', 'E', 'M', 'C', 'K', '\n'};
-    /// Format version this build writes (4: the OpenMP team that ran, after the protocol;
-    /// 3: wall histories in rows, particle_system::wall_slot).
-    static constexpr std::uint32_t version = 4;
+    /// The newest format version this build writes (5: the contact law and its
+    /// characteristic velocity, after the scene and the contact constants; 4: the OpenMP
+    /// team that ran, after the protocol; 3: wall histories in rows,
+    /// particle_system::wall_slot). A run of the default law (Hertz) is written in
+    /// version 4, which holds its whole state (version_for()).
+    static constexpr std::uint32_t version = 5;
+    /// The version a run of the contact law m writes: 4 for Hertz (a version 2-4 file is a
+    /// Hertz run), 5 for another law.
+    static constexpr std::uint32_t version_for(contact_model m) { return m == contact_model::hertz ? 4 : 5; }
     /// The oldest version this build reads (2: a dense wall history of 9 values per grain);
     /// a file of a version outside [oldest_version, version] is refused.
     static constexpr std::uint32_t oldest_version = 2;
@@ -473,6 +479,16 @@ void system_fields(Archive& a, System& s) {
     a.fields(w.side, w.silo_radius, w.base, w.orifice_radius, w.plugged, w.piston, w.piston_mass, w.piston_radius,
              w.removal_z);
     for (auto* c : {&s.pp, &s.pw}) a.fields(c->Y_eff, c->G_eff, c->beta, c->friction, c->limit_force);
+    if (a.version() >= 5) {
+        a.fields(s.law, s.pp.characteristic_velocity, s.pw.characteristic_velocity);
+    } else if constexpr (std::is_const_v<System>) {
+        if (s.law != contact_model::hertz)
+            throw std::invalid_argument("checkpoint format version " + std::to_string(a.version()) + " holds no contact law but " +
+                                        "Hertz's; the law " + contact_model_name(s.law) + " needs version 5");
+    } else {
+        s.law = contact_model::hertz; // versions 2-4: the Hertz law
+        s.pp.characteristic_velocity = s.pw.characteristic_velocity = 0;
+    }
     a.fields(s.piston_z, s.piston_v, s.piston_f, s.next_id, s.rebuilds);
     a.each(s.removed_log, [](auto& ar, auto& r) { ar.fields(r.time, r.mass, r.id); });
     a.fields(s.profile_dz, s.profile_force);
@@ -530,6 +546,12 @@ inline void check_system(const archive_in& a, const particle_system& s, std::siz
             if (s.nbr[k] <= i || s.nbr[k] >= n)
                 a.fail("neighbour " + std::to_string(s.nbr[k]) + " of grain " + std::to_string(i) + " is outside (" +
                        std::to_string(i) + ", " + std::to_string(n) + ")");
+    if (s.law != contact_model::hertz && s.law != contact_model::hooke)
+        a.fail("contact law " + std::to_string(static_cast<int>(s.law)) + " is not one of 0 (hertz), 1 (hooke)");
+    if (s.law == contact_model::hooke)
+        for (const auto* c : {&s.pp, &s.pw})
+            if (!(std::isfinite(c->characteristic_velocity) && c->characteristic_velocity > 0))
+                a.fail("the Hooke law's characteristic velocity is not a positive number");
     auto finite = [&](const std::vector<double>& v, const char* name) {
         for (std::size_t i = 0; i < v.size(); ++i)
             if (!std::isfinite(v[i])) a.fail(std::string(name) + "[" + std::to_string(i) + "] is not finite");

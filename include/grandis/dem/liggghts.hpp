@@ -5,7 +5,9 @@
 // The deck (documented in docs/dem.md, Sec. 5):
 //   * the grains: read_data with grandis' inserted positions, radii, densities and
 //     velocities (same initial condition, no LIGGGHTS insertion);
-//   * contact: pair_style gran model hertz tangential history (limitForce as grandis);
+//   * contact: pair_style gran model hertz tangential history, or with the Hooke law
+//     model hooke tangential history and the characteristicVelocity of grandis' run
+//     (fix property/global characteristicVelocity scalar V); limitForce as grandis;
 //     atom types 1 grains, 2 walls (so that wall friction can differ) and, with a
 //     piston, 3 the piston (grain-piston friction: the wall friction, as grandis'
 //     piston, or liggghts_case::piston_friction);
@@ -196,7 +198,9 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
     const long every = std::max<long>(1, steps(lc.print_interval));
     atomic_output f(dir + "/in.silo");
     f.precision(12);
-    const std::string model = std::string("model hertz tangential history") + (s.pp.limit_force ? " limitForce on" : "");
+    const bool hooke_law = s.law == contact_model::hooke;
+    const std::string model = std::string(hooke_law ? "model hooke tangential history" : "model hertz tangential history") +
+                              (s.pp.limit_force ? " limitForce on" : "");
     // Walls and integration act on the grains only where a dummy atom exists.
     const std::string grains = piston ? "grains" : "all";
     if (piston)
@@ -231,6 +235,8 @@ inline void write_liggghts_case(const std::string& dir, const silo_simulation& s
           << "fix m4 all property/global coefficientFriction peratomtypepair 2 " << g.friction << ' ' << g.wall_friction
           << ' ' << g.wall_friction << ' ' << g.wall_friction << '\n';
     }
+    if (hooke_law) // the Hooke law's k_n (normal_model_hooke.h): the grains' characteristic velocity
+        f << "fix m5 all property/global characteristicVelocity scalar " << s.pp.characteristic_velocity << '\n';
     f << "pair_style gran " << model << "\npair_coeff * *\n"
       << "timestep " << dt << '\n'
       << "fix gravi all gravity " << c.physics.gravity << " vector 0.0 0.0 -1.0\n"

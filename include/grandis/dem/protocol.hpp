@@ -119,8 +119,7 @@ public:
     /// that is not a readable checkpoint is a checkpoint_error.
     static silo_config saved_scene(const std::string& path, silo_config c) {
         archive_in a(path);
-        scene_fields(c, [&a](const char*, auto& field) { a.get(field); });
-        return c;
+        return silo_checkpoint::saved_scene(a, std::move(c));
     }
 
     /// The scene of a run, as (parameter name, field) pairs: saved in the checkpoint, and
@@ -290,9 +289,11 @@ public:
     /// flushed first and their lengths saved, so a restart cuts them back to this step.
     /// A failed write of an output or of the checkpoint is an io_error naming the file
     /// (the previous checkpoint stays).
-    /// `format_version`: checkpoint_format::version, or an older one that earlier builds
-    /// read (2: dense wall histories; the same state).
-    void save(const std::string& path, std::uint32_t format_version = checkpoint_format::version) {
+    /// `format_version`: 0 (the default), the version the run's contact law needs
+    /// (checkpoint_format::version_for: 4 for Hertz, 5 for Hooke), or another one from
+    /// checkpoint_format::oldest_version to checkpoint_format::version that holds the
+    /// state (2: dense wall histories; the same state; a Hooke run needs 5).
+    void save(const std::string& path, std::uint32_t format_version = 0) {
         silo_checkpoint::save(*this, path, format_version);
     }
 
@@ -358,8 +359,11 @@ private:
     void setup_system() {
         const auto& g = cfg.physics.grains;
         const material m{g.young_modulus, g.poisson_ratio};
-        sys.pp = contact_constants::make(m, m, g.restitution, g.friction, cfg.limit_force);
-        sys.pw = contact_constants::make(m, m, g.restitution, g.wall_friction, cfg.limit_force);
+        // The characteristic velocity is a constant of the Hooke law only.
+        const double V = cfg.contact_law == contact_model::hooke ? cfg.characteristic_velocity : 0.0;
+        sys.pp = contact_constants::make(m, m, g.restitution, g.friction, cfg.limit_force, V);
+        sys.pw = contact_constants::make(m, m, g.restitution, g.wall_friction, cfg.limit_force, V);
+        sys.law = cfg.contact_law;
         sys.gravity[0] = sys.gravity[1] = 0;
         sys.gravity[2] = -cfg.physics.gravity;
         sys.skin = cfg.skin;

@@ -12,6 +12,7 @@
 
 #include <grandis/core/error.hpp>
 #include <grandis/core/parameters.hpp>
+#include <grandis/dem/contact_law.hpp>
 
 namespace grandis::dem {
 
@@ -30,6 +31,13 @@ struct silo_config {
     int threads{1};
     bool reinsert{false};          ///< re-insert discharged grains at the top
     bool limit_force{false};       ///< LIGGGHTS limitForce: no attractive normal force
+    /// The contact law (contact_law.hpp): LIGGGHTS' hertz/history (the default) or
+    /// hooke/history. Part of the scene: a restart must give the same.
+    contact_model contact_law{contact_model::hertz};
+    /// The Hooke law's characteristic velocity V (m/s; LIGGGHTS' characteristicVelocity),
+    /// [0.01, inf): its k_n is the secant stiffness of a Hertz impact at V. Read only with
+    /// contact_law = hooke (then part of the scene).
+    double characteristic_velocity{1.0};
     /// Book the energy terms of Eq. (energy-balance) that need the contacts: dissipation and
     /// elastic energies (particle_system::energy_tally). false: series.csv gives E_el_J,
     /// E_el_t_J, W_d_W, dE_el_dt_W, balance_residual_W and cum_W_d_J as nan, and the kernel
@@ -102,7 +110,7 @@ struct silo_config {
 /// The time-step limits of a configuration.
 struct time_step_limits {
     double rayleigh_time;   ///< of the smallest grain (s)
-    double hertz_time;      ///< of the stiffest impact at max_impact_speed (s)
+    double hertz_time;      ///< contact time of the stiffest impact at max_impact_speed (s; Hooke: its half period)
     double verlet_bound;    ///< 2/omega at that impact's peak stiffness (s)
     double safe;            ///< min(f_R t_R, f_V verlet_bound): larger dt is refused
     double recommended;     ///< 0.75 safe: the default dt

@@ -140,6 +140,10 @@ public:
     /// \var pp
     /// constants of grain-grain contacts
     contact_constants pp{}, pw{};   ///< particle-particle and particle-wall constants
+    /// The contact law of every contact, grain-grain and grain-wall (contact_law.hpp):
+    /// LIGGGHTS' Hertz law (the default) or its Hooke law (which reads the constants'
+    /// characteristic_velocity)
+    contact_model law{contact_model::hertz};
     /// \var piston_z
     /// height z_p of the piston disc (m)
     /// \var piston_v
@@ -513,10 +517,11 @@ public:
     [[nodiscard]] bool forces_current() const { return initialised_ && !dirty_; }
 
 private:
-    // The force evaluation with the run's contact law.
+    // The force evaluation with the run's contact law (`law`).
     template <bool Advance>
     void evaluate(double kick) {
-        evaluate_with<Advance, hertz_law>(kick);
+        if (law == contact_model::hooke) evaluate_with<Advance, hooke_law>(kick);
+        else evaluate_with<Advance, hertz_law>(kick);
     }
 
     // Gravity, the pair loop and the wall loop with the law Law (particle-particle from

@@ -13,6 +13,7 @@
 #include <grandis/core/error.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/dem/contact.hpp>
+#include <grandis/dem/hooke.hpp>
 #include <grandis/dem/silo_config.hpp>
 
 namespace grandis::dem {
@@ -43,6 +44,18 @@ inline time_step_limits silo_time_step_limits(const silo_config& c, double fill_
     L.load_overlap = load_delta / (2 * rmin);
     // The loaded contact's stiffness bounds dt as well (a heavy piston squeezes the grains).
     L.verlet_bound = std::min(L.verlet_bound, verlet_stability_bound_at_overlap(Y, rmin / 2, mmin / 2, load_delta));
+    if (c.contact_law == contact_model::hooke) {
+        // The linear spring: k_n of the pair (R* = r/2, m* = m/2) and the wall (R* = r,
+        // m* = m), the same at any overlap: omega^2 = k_n / m*, the undamped impact's
+        // peak overlap v sqrt(m* / k_n), its duration pi sqrt(m* / k_n), the static
+        // overlap F / k_n.
+        const contact_constants cc = contact_constants::make(m, m, 1.0, 0.0, false, c.characteristic_velocity);
+        const double kn_pair = hooke(cc, rmin / 2, mmin / 2).kn, kn_wall = hooke(cc, rmin, mmin).kn;
+        L.verlet_bound = std::min(hooke_verlet_bound(kn_pair, mmin / 2), hooke_verlet_bound(kn_wall, mmin));
+        L.hertz_time = std::numbers::pi * std::min(std::sqrt(mmin / 2 / kn_pair), std::sqrt(mmin / kn_wall));
+        L.impact_overlap = v * std::sqrt(mmin / kn_wall) / (2 * rmin);
+        L.load_overlap = load_force / kn_pair / (2 * rmin);
+    }
     L.safe = std::min(c.safe_rayleigh_fraction * L.rayleigh_time, c.safe_verlet_fraction * L.verlet_bound);
     L.recommended = 0.75 * L.safe;
     L.minimum = c.min_dt_fraction * L.safe;
@@ -57,9 +70,12 @@ inline void check_silo_stiffness(const silo_config& c, const time_step_limits& L
     const double Y = c.physics.grains.young_modulus;
     // delta_max ~ Y^(-2/5) (hertz_peak_overlap), the static delta ~ (F / Y)^(2/3)
     // (hertz_static_overlap): the smallest Y for each rule, and the load allowed.
+    // Hooke (k_n ~ Y^(4/5) at a fixed V): the impact overlap ~ Y^(-2/5) as Hertz's, the
+    // static one ~ F / Y^(4/5).
+    const bool hooke_law = c.contact_law == contact_model::hooke;
     const double Y_impact = Y * std::pow(L.impact_overlap / c.max_overlap_fraction, 2.5);
-    const double Y_load = Y * std::pow(L.load_overlap / c.load_overlap_fraction, 1.5);
-    const double load_ratio = std::pow(c.load_overlap_fraction / L.load_overlap, 1.5); // allowed / actual
+    const double Y_load = Y * std::pow(L.load_overlap / c.load_overlap_fraction, hooke_law ? 1.25 : 1.5);
+    const double load_ratio = std::pow(c.load_overlap_fraction / L.load_overlap, hooke_law ? 1.0 : 1.5); // allowed / actual
     const double column_mass = static_cast<double>(c.grains) * grain_mass(c.physics);
     const double Mp_max = load_ratio * (column_mass + c.physics.piston_mass) - column_mass;
     std::ostringstream os;
@@ -156,6 +172,12 @@ inline void check_silo_config(silo_config& cfg) {
         throw invalid_parameter("piston_mass", cfg.physics.piston_mass, "0 kg when re-inserting grains");
     if (!(cfg.max_impact_speed >= 0))
         throw invalid_parameter("max_impact_speed", cfg.max_impact_speed, "[0, inf) m/s");
+    if (cfg.contact_law != contact_model::hertz && cfg.contact_law != contact_model::hooke)
+        throw invalid_parameter("contact_law", static_cast<int>(cfg.contact_law), "0 (hertz) or 1 (hooke)");
+    if (cfg.contact_law == contact_model::hooke &&
+        !(cfg.characteristic_velocity >= 0.01 && std::isfinite(cfg.characteristic_velocity)))
+        throw invalid_parameter("characteristic_velocity", cfg.characteristic_velocity,
+                                "[0.01, inf) m/s (LIGGGHTS requires characteristicVelocity >= 1e-2 in SI units)");
 }
 
 } // namespace grandis::dem
