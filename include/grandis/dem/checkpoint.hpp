@@ -112,7 +112,7 @@ struct silo_checkpoint {
         return c;
     }
 
-    // The shortest text that reads back as v.
+    /// The shortest text that reads back as v ("on"/"off" for a bool).
         template <class T>
         static std::string shortest(T v) {
             if constexpr (std::is_same_v<T, bool>) {
@@ -124,7 +124,7 @@ struct silo_checkpoint {
             }
         }
 
-        // The valid range of a scene field that differs from the checkpoint's: its saved value.
+        /// The valid range of a scene field that differs from the checkpoint's: its saved value.
         static std::string saved_value(const std::string& value, const std::string& checkpoint) {
             return value + ", the value saved in checkpoint " + checkpoint + " (a run from a saved state continues its scene)";
         }

@@ -57,6 +57,7 @@ struct hertz_law {
     /// Hertz' elastic energy 8/15 Y* sqrt(R*) delta^(5/2) = 2/5 k_n delta^2 (J).
     [[nodiscard]] double normal_energy(const contact_forces& c, double delta) const { return 0.4 * c.kn * delta * delta; }
 
+    /// Whether the pair loop must pass the reduced mass to the law's separation test (Hertz: no).
     static constexpr bool separation_needs_mass = false;
     /// k_t(delta_old) |xi|^2 / (2 dt), k_t = 8 G* sqrt(R* delta_old).
     [[nodiscard]] double lost_spring_power(double r_eff, double, double delta_old, double history2, double dt) const {
@@ -83,6 +84,7 @@ struct hooke_law {
     /// The linear spring's elastic energy k_n delta^2 / 2 (J).
     [[nodiscard]] double normal_energy(const contact_forces& c, double delta) const { return hooke_elastic_energy(c.kn, delta); }
 
+    /// Whether the pair loop must pass the reduced mass to the law's separation test (Hooke: yes).
     static constexpr bool separation_needs_mass = true;
     /// k_t |xi|^2 / (2 dt), k_t = k_n(R*, m*) (the same at any overlap).
     [[nodiscard]] double lost_spring_power(double r_eff, double m_eff, double, double history2, double dt) const {

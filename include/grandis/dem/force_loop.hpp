@@ -17,15 +17,26 @@ namespace grandis::dem {
 /// The grain arrays a force evaluation reads and writes (particle_system's storage; the
 /// arrays keep their lengths while the loops run).
 struct grain_pointers {
-    /// \var x
-    /// positions, velocities, spins (read)
-    const double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz;
-    /// \var radius
-    /// radius, mass, 1/mass (read)
-    const double *radius, *mass, *inv_mass;
-    /// \var fx
-    /// the force and torque accumulators of the wall loop (the pair loop writes a thread's own)
-    double *fx, *fy, *fz, *tx, *ty, *tz;
+    // positions, velocities, spins (read)
+    const double* x;   ///< x (m)
+    const double* y;   ///< y (m)
+    const double* z;   ///< z (m)
+    const double* vx;  ///< velocity x (m/s)
+    const double* vy;  ///< velocity y (m/s)
+    const double* vz;  ///< velocity z (m/s)
+    const double* wx;  ///< angular velocity x (1/s)
+    const double* wy;  ///< angular velocity y (1/s)
+    const double* wz;  ///< angular velocity z (1/s)
+    const double* radius;    ///< radius (m)
+    const double* mass;      ///< mass (kg)
+    const double* inv_mass;  ///< 1 / mass (1/kg)
+    // the force and torque accumulators of the wall loop (the pair loop writes a thread's own)
+    double* fx;  ///< force x (N)
+    double* fy;  ///< force y (N)
+    double* fz;  ///< force z (N)
+    double* tx;  ///< torque x (N m)
+    double* ty;  ///< torque y (N m)
+    double* tz;  ///< torque z (N m)
 };
 
 /// The half neighbour list (CSR) and its shear histories, 3 per entry.

@@ -28,6 +28,7 @@ public:
     static constexpr std::uint64_t no_output = ~std::uint64_t{0};
     /// The CSV files, in the order of `bytes` and path(k).
     static constexpr const char* names[3] = {"series.csv", "wall_profile.csv", "discharged.csv"};
+    /// The CSV files by index: series.csv, wall_profile.csv, discharged.csv.
     enum file : std::size_t { series_file = 0, profile_file = 1, log_file = 2 };
 
     /// Bytes of series.csv, wall_profile.csv, discharged.csv at the last checkpoint

@@ -61,9 +61,9 @@ bool is_quasistatic(const T& I) { return math::to_double(I) < 0.01; }
 
 /// The side wall's shear of Eq. (eq:wd1) with the friction of mu(I) in place of mu_o: a
 /// rate-dependent head (core/components.hpp, has_rate_head),
-///   h(M, Q) = -mu(I) f' z <sigma_rr>,   f' = 2 pi R_s / (g rho_b A_s),
+///   h(M, Q) = -mu(I) f' z \<sigma_rr\>,   f' = 2 pi R_s / (g rho_b A_s),
 /// with the inertial number of the wall's shear band, the plane-shear form
-///   I = v d sqrt(rho_s) / (L sqrt(<sigma_rr>)),   v = Q / (rho_b A_s)
+///   I = v d sqrt(rho_s) / (L sqrt(\<sigma_rr\>)),   v = Q / (rho_b A_s)
 /// (the column's slip speed at the wall, the band L wide). mu_s = mu_2 = mu_o is the paper's
 /// rate-independent term (rheology::side_wall_friction_term) exactly; in general the flow's
 /// dissipation grows with its rate, and the balance's Q(M) is the root of g H(M, Q) = c Q^2.
