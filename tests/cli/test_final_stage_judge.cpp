@@ -70,7 +70,9 @@ struct study_files {
 
 study_files write_study(const std::string& name, std::mt19937_64& rng, double lambda) {
     std::uniform_real_distribution<double> u(0, 1);
-    const fs::path dir = fs::temp_directory_path() / ("grandis-judge-" + name);
+    std::string folder = "grandis-judge-";
+    folder += name;
+    const fs::path dir = fs::temp_directory_path() / folder;
     fs::remove_all(dir);
     fs::create_directories(dir / "points");
     std::ofstream f(dir / "points.csv");
@@ -118,7 +120,9 @@ TEST_CASE("final_stage_judge recovers the flat base's lambda on held-out sweeps 
     std::uniform_real_distribution<double> u(0, 1);
     for (int trial = 0; trial < 2; ++trial) {
         const double lambda = 0.7 + 0.25 * u(rng);
-        const auto files = write_study("t" + std::to_string(trial), rng, lambda);
+        std::string name = "t";
+        name += std::to_string(trial);  // (not "t" + ...: GCC 12's -Wrestrict misfires on it)
+        const auto files = write_study(name, rng, lambda);
         const std::string out = fs::path(files.points_dir).parent_path().string();
         const auto r = grandis_test::run_program(program, files.points_csv + " " + files.points_dir + " " + out);
         REQUIRE(r.status == 0);
