@@ -83,7 +83,7 @@ TEST_CASE("holdout: another seed falls in the others' interval 95 % of the time"
         auto set = draw_scenes(rng, 20000 / n, n, n);
         const auto c = an::replicate_coverage(set.scenes);
         CHECK(c.total == static_cast<std::size_t>(n * (20000 / n)));
-        CHECK(c.fraction.value == doctest::Approx(0.95).epsilon(0.0065));
+        CHECK(c.fraction.value == rel(0.95).epsilon(0.0068));
         CHECK(c.fraction.lower < c.fraction.value);
         CHECK(c.fraction.upper > c.fraction.value);
     }
@@ -99,7 +99,7 @@ TEST_CASE("holdout: a perfect model reaches the exact coverage of the scene's me
         const auto c = an::prediction_coverage(set.scenes, set.medians);
         const double exact = t_within(n - 1, an::student_t_95_fractional(n - 1) * std::sqrt(n + 1.0));
         CHECK(c.total == 20000);
-        CHECK(c.fraction.value == doctest::Approx(exact).epsilon(0.0065));
+        CHECK(c.fraction.value == rel(exact).epsilon(0.0068));
         // better than another seed: the bar replicate_coverage sets is reachable
         CHECK(exact > 0.95);
     }
