@@ -8,6 +8,8 @@
 // a report_error naming its setting.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -93,8 +95,8 @@ TEST_CASE("the exponent of an exact power law, and the replicate intervals, agai
 
     // Q_free: the mean of the two free discharges' mean rates
     REQUIRE(r.free_reference.size() == 2);
-    CHECK(r.q_free.value == doctest::Approx((r.free_reference[0]->mean_rate.value + r.free_reference[1]->mean_rate.value) / 2).epsilon(1e-15));
-    CHECK(r.q_free.value == doctest::Approx(free_rate).epsilon(5e-3));
+    CHECK(r.q_free.value == rel((r.free_reference[0]->mean_rate.value + r.free_reference[1]->mean_rate.value) / 2).epsilon(1e-15));
+    CHECK(r.q_free.value == rel(free_rate).epsilon(5e-3));
 
     // Fig. 3, P >= 10 kPa: ordinary least squares of ln Q_end on ln P over the fitted points
     std::vector<double> lx, ly;
@@ -117,7 +119,7 @@ TEST_CASE("the exponent of an exact power law, and the replicate intervals, agai
     const auto& e = row(r, "Fig. 3", "Q_end vs P");
     REQUIRE(e.fit.estimates);
     CHECK(e.points == 6);
-    CHECK(e.fit.estimates->exponent.value == doctest::Approx(sxy / sxx).epsilon(1e-9));
+    CHECK(e.fit.estimates->exponent.value == rel(sxy / sxx).epsilon(1e-9));
     CHECK(e.fit.estimates->exponent.lower <= 0.5);
     CHECK(0.5 <= e.fit.estimates->exponent.upper);
     CHECK(std::abs(e.fit.estimates->exponent.value - 0.5) < 0.03);
@@ -134,11 +136,11 @@ TEST_CASE("the exponent of an exact power law, and the replicate intervals, agai
     for (const auto* p : at40->seeds) mean += p->q_end.value / 3;
     for (const auto* p : at40->seeds) ss += (p->q_end.value - mean) * (p->q_end.value - mean);
     const double sd = std::sqrt(ss / 2), t2 = 4.302652729911275;
-    CHECK(at40->q_end.mean == doctest::Approx(mean).epsilon(1e-14));
-    CHECK(at40->q_end.standard_deviation == doctest::Approx(sd).epsilon(1e-12));
-    CHECK(at40->q_end.mean_lower == doctest::Approx(mean - t2 * sd / std::sqrt(3.0)).epsilon(1e-9));
-    CHECK(at40->q_end.mean_upper == doctest::Approx(mean + t2 * sd / std::sqrt(3.0)).epsilon(1e-9));
-    CHECK(at40->q_end.prediction_upper == doctest::Approx(mean + t2 * sd * std::sqrt(1 + 1 / 3.0)).epsilon(1e-9));
+    CHECK(at40->q_end.mean == rel(mean).epsilon(1e-14));
+    CHECK(at40->q_end.standard_deviation == rel(sd).epsilon(1e-12));
+    CHECK(at40->q_end.mean_lower == rel(mean - t2 * sd / std::sqrt(3.0)).epsilon(1e-9));
+    CHECK(at40->q_end.mean_upper == rel(mean + t2 * sd / std::sqrt(3.0)).epsilon(1e-9));
+    CHECK(at40->q_end.prediction_upper == rel(mean + t2 * sd * std::sqrt(1 + 1 / 3.0)).epsilon(1e-9));
     // the seeds' chi were 0.97, 1 and 1.04 of chi_true: the mean is within its interval of their mean
     const double de = d_o - k_beverloo * d;
     const double law_mean = (0.97 + 1 + 1.04) / 3 * chi_true * std::sqrt(phi * 2500 * 4e4) * de * de * de / ds;
@@ -149,13 +151,13 @@ TEST_CASE("the exponent of an exact power law, and the replicate intervals, agai
 
     // chi of Eq. (eq:scaling) over every forced point
     REQUIRE(r.chi_all.chi);
-    CHECK(r.chi_all.chi->value == doctest::Approx(chi_true).epsilon(0.03));
+    CHECK(r.chi_all.chi->value == rel(chi_true).epsilon(0.03));
     CHECK(r.fig7.size() == 6);
     // the costs: every point 60 s, on one thread
     CHECK(r.costs.back().name == "all points");
     CHECK(r.costs.back().points == 8);
-    CHECK(r.costs.back().hours == doctest::Approx(8 * 60 / 3600.0));
-    CHECK(r.costs.back().core_hours == doctest::Approx(8 * 60 / 3600.0));
+    CHECK(r.costs.back().hours == rel(8 * 60 / 3600.0));
+    CHECK(r.costs.back().core_hours == rel(8 * 60 / 3600.0));
     // fits.json's object is JSON and holds the same exponent
     const auto j = nlohmann::json::parse(r.fits.str());
     CHECK(j["fig3_pressure"]["Q_end_high_pressure"]["exponent"]["value"].get<double>() == e.fit.estimates->exponent.value);
@@ -167,8 +169,8 @@ TEST_CASE("a study against itself as its twin: ratios 1, exponent differences 0"
     const auto c = study::compare_twin(r, r);
     CHECK(c.scenes.size() == r.scenes.size());
     for (const auto& s : c.scenes) {
-        if (s.q_fast3) CHECK(s.q_fast3->value == doctest::Approx(1).epsilon(1e-14));
-        if (s.q_end) CHECK(s.q_end->value == doctest::Approx(1).epsilon(1e-14));
+        if (s.q_fast3) CHECK(s.q_fast3->value == rel(1).epsilon(1e-14));
+        if (s.q_end) CHECK(s.q_end->value == rel(1).epsilon(1e-14));
     }
     bool any = false;
     for (const auto& e : c.exponents)

@@ -5,6 +5,8 @@
 // come from study_run, naming the line and the study file's field.
 #include <doctest/doctest.h>
 
+#include "relative.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -61,7 +63,7 @@ TEST_CASE("a good study file: defaults, geometries, seeds, pressures as piston m
     CHECK(g.seeds == std::vector<std::uint64_t>{1, 2, 3});
     REQUIRE(g.masses.size() == 3);
     const double area = std::numbers::pi / 4 * 0.012 * 0.012;
-    CHECK(g.masses[1] == doctest::Approx(1e3 * area / g.cfg.physics.gravity).epsilon(1e-14));
+    CHECK(g.masses[1] == rel(1e3 * area / g.cfg.physics.gravity).epsilon(1e-14));
     CHECK(g.masses[2] == 0.5);
     CHECK(g.mass_lines == std::vector<int>{4, 4, 5});
     CHECK(s.geometries[1].seeds == std::vector<std::uint64_t>{7});
