@@ -16,6 +16,7 @@
 #include <grandis/dynamics/discharge.hpp>
 
 #include "draws.hpp"
+#include "mu_of_i_scenes.hpp"
 #include "random_scenes.hpp"
 #include "relative.hpp"
 
@@ -32,22 +33,9 @@ constexpr int scenes = 6;
 constexpr int scenes = 40;
 #endif
 
-struct case_t {
-    scene<double> s;
-    double mass;
-    rheology::jop_rheology<double> r;
-    double band;
-};
+using case_t = grandis_test::mu_of_i_draw;
 
-case_t draw(std::mt19937_64& rng) {
-    const auto d = grandis_test::random_balance_scene(rng);
-    case_t c{d.s, d.mass, {}, 0};
-    c.r.mu_s = d.s.constants.mu_o;
-    c.r.mu_2 = c.r.mu_s + uniform(rng, 0.05, 0.5);
-    c.r.I_0 = uniform(rng, 0.05, 0.5);
-    c.band = d.s.grains.diameter * log_uniform(rng, 2, 50);
-    return c;
-}
+case_t draw(std::mt19937_64& rng) { return grandis_test::random_mu_of_i_scene(rng); }
 
 // t(M) from M0 down to M: the quadrature of 1/Q (the integrable 1/sqrt singularity at the end
 // of a free discharge is resolved by the substitution M = M_end + u^2)

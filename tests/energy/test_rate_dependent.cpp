@@ -17,6 +17,7 @@
 #include <grandis/energy/balance.hpp>
 
 #include "draws.hpp"
+#include "mu_of_i_scenes.hpp"
 #include "random_scenes.hpp"
 #include "relative.hpp"
 
@@ -26,22 +27,9 @@ using grandis_test::uniform;
 
 namespace {
 
-struct draw_t {
-    scene<double> s;
-    double mass;
-    rheology::jop_rheology<double> r;
-    double band;
-};
+using draw_t = grandis_test::mu_of_i_draw;
 
-draw_t draw(std::mt19937_64& rng) {
-    const auto d = grandis_test::random_balance_scene(rng);
-    draw_t out{d.s, d.mass, {}, 0};
-    out.r.mu_s = d.s.constants.mu_o;
-    out.r.mu_2 = out.r.mu_s + uniform(rng, 0.05, 0.5);
-    out.r.I_0 = uniform(rng, 0.05, 0.5);
-    out.band = d.s.grains.diameter * log_uniform(rng, 2, 50);
-    return out;
-}
+draw_t draw(std::mt19937_64& rng) { return grandis_test::random_mu_of_i_scene(rng); }
 
 // Eq. (diff) with the side wall's constant friction mu (the cone and the piston keep mu_o)
 energy::work_energy_balance<stress::walters_stress<double>, energy::gravity_term<double>, energy::piston_weight_term<double>,
