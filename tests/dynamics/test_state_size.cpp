@@ -7,11 +7,14 @@
 //    component, dD/dt = Q. M + D = M0 is a linear invariant, which Runge-Kutta methods,
 //    BDF and Adams (and their interpolants) keep to rounding; the discharge time is that of
 //    the two-component model, to the solvers' tolerance;
+//  * a model with none of the optional hints (no head, tail time or rate scale; no scene):
+//    dM/dt = -(a + b M), whose discharge time is ln(1 + b M0 / a) / b, run without a scene;
 //  * the spectral radius of the three-component Jacobian (Eigen's eigenvalues) equals the
 //    closed form of its two-component block (the third column is zero).
 // Scenes: tests/support/random_scenes.hpp (seeded; its ranges are stated there).
 #include <doctest/doctest.h>
 
+#include "draws.hpp"
 #include "random_scenes.hpp"
 #include "relative.hpp"
 
@@ -56,6 +59,35 @@ private:
     double mass_ref_, rate_;
 };
 static_assert(discharge_system<constant_rate_system>);
+
+/// dM/dt = -(a + b M): an ODE and its emptied event, nothing else (a kg/s, b 1/s).
+class linear_law_system {
+public:
+    linear_law_system(double initial_mass, double a, double b) : mass_ref_(initial_mass), a_(a), b_(b) {}
+    static constexpr std::size_t state_size = 1;
+    static constexpr bool second_order = false;
+    bool rhs(const state<1>& y, state<1>& dy) const {
+        dy[0] = -(a_ + b_ * y[0] * mass_ref_) / mass_ref_;
+        return true;
+    }
+    void jacobian(const state<1>&, jacobian<1>& J) const { J[0][0] = -b_; }
+    bool initial_state(state<1>& y) const {
+        y = {1.0};
+        return true;
+    }
+    physical_state physical(const state<1>& y) const {
+        const double q = a_ + b_ * y[0] * mass_ref_;
+        return {y[0] * mass_ref_, q, -b_ * q};
+    }
+    double mass_scale() const { return mass_ref_; }
+    double end_mass() const { return 0.0; }
+    double stop_level() const { return 0.0; }
+
+private:
+    double mass_ref_, a_, b_;
+};
+static_assert(discharge_system<linear_law_system>);
+static_assert(!dynamics::detail::has_head_hint<linear_law_system> && !dynamics::detail::has_rate_hint<linear_law_system>);
 
 /// The inertial model with y2 = D / M0, the discharged mass, as a third component.
 class inertial_with_discharged_mass {
@@ -125,6 +157,36 @@ TEST_CASE("a one-component model: the constant outflow empties at M0 / Q with ev
             CHECK(r.mass_left == 0.0);
             for (std::size_t i = 1; i + 1 < o.grid.size(); ++i)
                 CHECK(r.mass[i] == rel(draw.mass - rate * o.grid[i]).epsilon(1e-9));
+            CHECK(r.mass.back() == 0.0);
+        }
+    }
+}
+
+TEST_CASE("a model with no hints and no scene: dM/dt = -(a + b M) from every solver, to the closed form") {
+    // M0 in [1e-3, 1e2] kg, a in [1e-3, 1] kg/s, b M0 / a in [1e-3, 1e2] (from a constant rate
+    // to a decay 100 times the constant part), 60 draws.
+    std::mt19937_64 rng(20261225);
+    discharge_solver solver;
+    for (int k = 0; k < 60; ++k) {
+        const double m0 = grandis_test::log_uniform(rng, 1e-3, 1e2);
+        const double a = grandis_test::log_uniform(rng, 1e-3, 1.0);
+        const double b = grandis_test::log_uniform(rng, 1e-3, 1e2) * a / m0;
+        const linear_law_system sys(m0, a, b);
+        const double t_end = std::log1p(b * m0 / a) / b;
+        const auto mass_at = [&](double t) { return (m0 + a / b) * std::exp(-b * t) - a / b; };
+        for (const auto method : {solver::cvode_bdf, solver::cvode_adams, solver::dopri5, solver::rk4}) {
+            discharge_options o;
+            o.method = method;
+            o.rtol = 1e-8;
+            o.grid = {0.0, 0.25 * t_end, 0.5 * t_end, 0.9 * t_end, 2 * t_end};
+            discharge_result r;
+            solver.run(sys, m0, o, r);
+            CAPTURE(k);
+            CAPTURE(std::string(to_string(method)));
+            REQUIRE(r.end == outcome::emptied);
+            CHECK(r.discharge_time == rel(t_end).epsilon(1e-7));
+            CHECK(r.flow_rate_end == rel(a).epsilon(1e-7));
+            for (std::size_t i = 1; i + 1 < o.grid.size(); ++i) CHECK(r.mass[i] == rel(mass_at(o.grid[i])).epsilon(1e-6));
             CHECK(r.mass.back() == 0.0);
         }
     }

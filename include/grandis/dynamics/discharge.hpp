@@ -584,12 +584,14 @@ public:
         const quasi_static_system rates(s, walters, m0, false, prevalidated);
         run_with_rates(sys, [&rates](double m) { return rates.flow_rate(m); }, m0, o, r);
     }
-    /// The same for a system that says its own rate scale (reference_rate(M), kg/s: the
-    /// systems of any balance), with no scene: the physics is the system's alone.
+    /// The same with no scene: the physics is the system's alone. Its rate scale is its
+    /// reference_rate(M) hint (kg/s: the systems of any balance), or else its rate at M0.
     template <discharge_system System>
-        requires requires(const System& sys, double m) { { sys.reference_rate(m) } -> std::convertible_to<double>; }
     void run(const System& sys, double m0, const discharge_options& o, discharge_result& r) {
-        run_with_rates(sys, [&sys](double m) { return sys.reference_rate(m); }, m0, o, r);
+        if constexpr (detail::has_rate_hint<System>)
+            run_with_rates(sys, [&sys](double m) { return sys.reference_rate(m); }, m0, o, r);
+        else
+            run_with_rates(sys, [](double) { return 0.0; }, m0, o, r);
     }
 
 private:
@@ -642,7 +644,7 @@ private:
             st.rtol = internal;
             st.atol = internal * atol_fraction;
         }
-        {
+        if constexpr (detail::has_head_hint<System>) {
             // Within knee_decays decay masses of the bottom H bends (e^{-40} ~ 4e-18 above):
             // steps there traverse at most one decay mass at the quasi-static rate of the knee
             // or of the bottom, whichever is larger.
@@ -691,7 +693,7 @@ private:
         case solver::quadrature:
         case solver::automatic: break;  // handled by the caller
         }
-        if (N >= 2 && System::second_order && tr.event == 1) {
+        if constexpr (detail::has_head_hint<System>) if (N >= 2 && System::second_order && tr.event == 1) {
             // The flow can only stop where the bracket H vanishes (quasi-static: s^2 = H) or is
             // negative (inertial: Q' = a^2 (g H - c Q^2)/(M/4 + M_p) <= 0 at Q = 0). A stop
             // where H is clearly positive is an artefact of an unstable step: say so.
@@ -707,7 +709,7 @@ private:
                                           : "cvode-bdf or a smaller step"));
         }
         double tail = 0;  // closed-form end of the inertial free discharge (models.hpp)
-        if (tr.end == outcome::emptied) tail = sys.tail_time(tr.end_state);
+        if (tr.end == outcome::emptied) tail = detail::tail_time_of(sys, tr.end_state);
         if (tail > 0 && tr.end_time + tail > st.t_max) {
             tr.end = outcome::unfinished;
             tail = st.t_max - tr.end_time;
@@ -721,7 +723,7 @@ private:
         r.flow_rate_end = tr.end == outcome::arrested ? 0.0 : std::max(pe.flow_rate, 0.0);
         double tail_total = 0;
         if (tail > 0) {  // the tail ends with M = Q = 0 (or is cut by t_max)
-            tail_total = sys.tail_time(tr.end_state);
+            tail_total = detail::tail_time_of(sys, tr.end_state);
             const double tau = tail_total - tail;  // left at t_max (0 when emptied)
             const double A = pe.mass / (tail_total * tail_total);
             r.mass_left = A * tau * tau;

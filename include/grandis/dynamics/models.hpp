@@ -258,8 +258,18 @@ struct physical_state {
 /// first-order model in M alone, 2 for the library's models, more for a model that carries
 /// extra fields), its Jacobian, the start, the physical quantities of a state, and where it
 /// ends. The events are y0 = stop_level() (the silo empties) and, for N >= 2,
-/// y1 = flow_stop_level() (the column stops). quasi_static_system and inertial_system
-/// satisfy it; discharge_solver::run integrates any type that does.
+/// y1 = flow_stop_level() (the column stops). Nothing here is physics: a system need not
+/// know a scene, a stress or a balance.
+///
+/// Optional hints, used where a system has them (discharge_solver::run):
+///  - `reference_rate(M)` (kg/s): the rate scale, for the time scale M0 / Q;
+///  - `head()`, an object with `head(M)` (m) and `decay_mass()` (kg): the bracket H(M) of
+///    Eq. (diff) whose zero is an arrest (a stop where it is clearly positive is reported
+///    as an unstable step) and the mass where it bends (steps there are limited);
+///  - `tail_time(y)` (s): a closed-form time after the emptied event (0 without it);
+///  - `spectral_bound()` (1/s): the fastest mode, for the fixed RK4 step.
+/// quasi_static_system, inertial_system and the systems of any balance satisfy it;
+/// discharge_solver::run integrates any type that does.
 template <class S>
 concept discharge_system =
     requires { { S::state_size } -> std::convertible_to<std::size_t>; } && (S::state_size >= 1) &&
@@ -273,13 +283,27 @@ concept discharge_system =
         { sys.mass_scale() } -> std::convertible_to<double>;          // M0 (kg): y0 = M / M0
         { sys.end_mass() } -> std::convertible_to<double>;            // 0, or the mass of the arrest (kg)
         { sys.stop_level() } -> std::convertible_to<double>;          // the emptied event on y0
-        { sys.tail_time(y) } -> std::convertible_to<double>;          // closed-form time after the event (s)
-        { sys.head().head(0.0) } -> std::convertible_to<double>;      // H(M) of Eq. (diff) (m)
-        { sys.head().decay_mass() } -> std::convertible_to<double>;   // where H bends (kg)
     } &&
     (S::state_size == 1 || requires(const S& sys) {
         { sys.flow_stop_level() } -> std::convertible_to<double>;     // the event on y1
     });
+
+namespace detail {
+/// The optional hints of a discharge_system (see the concept), with their defaults.
+template <class S>
+concept has_head_hint = requires(const S& sys, double m) {
+    { sys.head().head(m) } -> std::convertible_to<double>;
+    { sys.head().decay_mass() } -> std::convertible_to<double>;
+};
+template <class S>
+concept has_rate_hint = requires(const S& sys, double m) { { sys.reference_rate(m) } -> std::convertible_to<double>; };
+/// tail_time(y) where the system has one, else 0.
+template <class S>
+double tail_time_of(const S& sys, const state<S::state_size>& y) {
+    if constexpr (requires { { sys.tail_time(y) } -> std::convertible_to<double>; }) return sys.tail_time(y);
+    else return 0.0;
+}
+}  // namespace detail
 
 /// Quasi-static (or orifice-plate) discharge as the regular system (M, s), s = sqrt(H):
 ///   dM/dt = -p s,  ds/dt = -p H'(M)/2,   y = (M/M_ref, s/s_ref).
