@@ -1632,23 +1632,6 @@ PYBIND11_MODULE(_grandis, m) {
                  return elementwise(mass, [&law](double m) { return law(m); });
              },
              py::arg("mass"));
-    py::class_<flow::exponential_fit>(m, "ExponentialFit")
-        .def_readonly("law", &flow::exponential_fit::law)
-        .def_readonly("rms_residual", &flow::exponential_fit::rms_residual, "kg/s")
-        .def_readonly("samples", &flow::exponential_fit::samples);
-    m.def(
-        "fit_exponential_rate",
-        [](py::array_t<double, py::array::c_style | py::array::forcecast> mass,
-           py::array_t<double, py::array::c_style | py::array::forcecast> rate) {
-            if (mass.ndim() != 1 || rate.ndim() != 1)
-                raise_invalid("invalid parameter mass, rate: valid range is one-dimensional arrays", "mass",
-                              py::int_(mass.ndim()), "one-dimensional arrays");
-            return flow::fit_exponential_rate(std::span<const double>(mass.data(), static_cast<std::size_t>(mass.size())),
-                                              std::span<const double>(rate.data(), static_cast<std::size_t>(rate.size())));
-        },
-        py::arg("mass"), py::arg("rate"),
-        "Least-squares fit of Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini to samples (M_i, Q_i).");
-
     py::class_<analysis::fitted_parameter>(m, "FittedParameter", "An estimate with its standard error and 95 % interval.")
         .def_readonly("value", &analysis::fitted_parameter::value)
         .def_readonly("standard_error", &analysis::fitted_parameter::standard_error)
@@ -1667,20 +1650,45 @@ PYBIND11_MODULE(_grandis, m) {
         .def_property_readonly("final_rate", [](const analysis::exponential_rate_fit& f) -> py::object {
             return f.estimates ? py::cast(f.estimates->final_rate) : py::none(); }, "Q_end (kg/s), None unless converged")
         .def_property_readonly("decay_mass", [](const analysis::exponential_rate_fit& f) -> py::object {
-            return f.estimates ? py::cast(f.estimates->decay_mass) : py::none(); }, "M_decay (kg), None unless converged");
+            return f.estimates ? py::cast(f.estimates->decay_mass) : py::none(); }, "M_decay (kg), None unless converged")
+        .def_property_readonly("law", [](const analysis::exponential_rate_fit& f) -> py::object {
+            return f.estimates ? py::cast(f.estimates->law()) : py::none(); }, "the fitted ExponentialRate Q(M), None unless converged")
+        .def_readonly("residual_standard_deviation", &analysis::exponential_rate_fit::residual_standard_deviation,
+                      "s = sqrt(RSS / (n - 3)) (kg/s; of the weighted residuals where rate_sd was given)")
+        .def("__repr__", [](const analysis::exponential_rate_fit& f) {
+            std::string t = "ExponentialRateFit(outcome='";
+            t += analysis::name(f.outcome);
+            t += "'";
+            if (f.estimates) {
+                t += ", initial_rate=";
+                t += grandis::detail::fmt(f.estimates->initial_rate.value);
+                t += ", final_rate=";
+                t += grandis::detail::fmt(f.estimates->final_rate.value);
+                t += ", decay_mass=";
+                t += grandis::detail::fmt(f.estimates->decay_mass.value);
+            }
+            t += ", samples=";
+            t += std::to_string(f.samples);
+            t += ")";
+            return t;
+        });
     m.def(
-        "fit_exponential_rate_intervals",
+        "fit_exponential_rate",
         [](py::array_t<double, py::array::c_style | py::array::forcecast> mass,
-           py::array_t<double, py::array::c_style | py::array::forcecast> rate) {
-            if (mass.ndim() != 1 || rate.ndim() != 1)
-                raise_invalid("invalid parameter mass, rate: valid range is one-dimensional arrays", "mass",
+           py::array_t<double, py::array::c_style | py::array::forcecast> rate,
+           std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>> rate_sd) {
+            if (mass.ndim() != 1 || rate.ndim() != 1 || (rate_sd && rate_sd->ndim() != 1))
+                raise_invalid("invalid parameter mass, rate, rate_sd: valid range is one-dimensional arrays", "mass",
                               py::int_(mass.ndim()), "one-dimensional arrays");
+            const std::span<const double> sd = rate_sd ? std::span<const double>(rate_sd->data(), static_cast<std::size_t>(rate_sd->size()))
+                                                       : std::span<const double>{};
             return analysis::fit_exponential_rate_lm(std::span<const double>(mass.data(), static_cast<std::size_t>(mass.size())),
-                                                     std::span<const double>(rate.data(), static_cast<std::size_t>(rate.size())));
+                                                     std::span<const double>(rate.data(), static_cast<std::size_t>(rate.size())), sd);
         },
-        py::arg("mass"), py::arg("rate"),
-        "Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini by Levenberg-Marquardt, with standard errors and 95 % intervals\n"
-        "(Student t) and an outcome: 'not_identifiable' (with the reason) where the data do not determine the parameters.");
+        py::arg("mass"), py::arg("rate"), py::arg("rate_sd") = py::none(),
+        "Q(M) = (Q_end - Q_ini) exp(-M/M_decay) + Q_ini by Levenberg-Marquardt (analysis::fit_exponential_rate_lm),\n"
+        "weighted by rate_sd (kg/s) where given, with standard errors and 95 % intervals (Student t) and an outcome:\n"
+        "'not_identifiable' (with the reason) or 'too_few_points' where the data do not determine the parameters.");
 
     py::class_<analysis::discharge_log_fit>(m, "DischargeLogFit",
                                             "Q_ini, Q_end, M_decay of a discharge log (shot-noise weights) and the spread over windows.")

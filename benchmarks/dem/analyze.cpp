@@ -15,6 +15,7 @@
 
 #include <boost/math/tools/minima.hpp>
 
+#include <grandis/analysis/fits.hpp>
 #include <grandis/core/parameters.hpp>
 #include <grandis/flow/beverloo.hpp>
 #include <grandis/flow/empirical.hpp>
@@ -206,14 +207,19 @@ static int run(int argc, char** argv) {
                     band(Mf, Qf, 0.6 * Mmax, 0.95 * Mmax), band(Mf, Qf, 0.05 * Mmax, 0.25 * Mmax),
                     band(Mf, Qf, 0.05 * Mmax, 0.25 * Mmax) / band(Mf, Qf, 0.6 * Mmax, 0.95 * Mmax));
         if (M.size() >= 4) {
-            const auto fit = grandis::flow::fit_exponential_rate(M, Q);
-            std::ofstream c(out + "/forced_fit.dat");
-            for (int k = 0; k <= 100; ++k) c << Mmax * k / 100 << ' ' << fit.law(Mmax * k / 100) << '\n';
-            std::printf("Forced (D_o = 5 d, M_p = %.3g kg): outcome %s, Q_ini = %.4g kg/s, Q_end = %.4g kg/s "
-                        "(Q_end/Q_ini = %.2f), M_decay = %.3g kg, rms %.2g kg/s over %zu samples\n",
-                        field(forced, "Mp"), sfield(forced, "outcome").c_str(), fit.law.initial_rate,
-                        fit.law.final_rate, fit.law.final_rate / fit.law.initial_rate, fit.law.decay_mass,
-                        fit.rms_residual, fit.samples);
+            const auto fit = grandis::analysis::fit_exponential_rate_lm(M, Q);
+            if (!fit.converged()) {
+                std::printf("Forced (D_o = 5 d, M_p = %.3g kg): outcome %s; exponential fit %s: %s\n", field(forced, "Mp"),
+                            sfield(forced, "outcome").c_str(), grandis::analysis::name(fit.outcome).data(), fit.reason.c_str());
+            } else {
+                const auto law = fit.estimates->law();
+                std::ofstream c(out + "/forced_fit.dat");
+                for (int k = 0; k <= 100; ++k) c << Mmax * k / 100 << ' ' << law(Mmax * k / 100) << '\n';
+                std::printf("Forced (D_o = 5 d, M_p = %.3g kg): outcome %s, Q_ini = %.4g kg/s, Q_end = %.4g kg/s "
+                            "(Q_end/Q_ini = %.2f), M_decay = %.3g kg, residual sd %.2g kg/s over %zu samples\n",
+                            field(forced, "Mp"), sfield(forced, "outcome").c_str(), law.initial_rate, law.final_rate,
+                            law.final_rate / law.initial_rate, law.decay_mass, fit.residual_standard_deviation, fit.samples);
+            }
         }
         if (!free_run.empty())
             std::printf("Free (D_o = 5 d): outcome %s, Q_mean = %.4g kg/s\n", sfield(free_run, "outcome").c_str(),

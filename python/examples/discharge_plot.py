@@ -35,7 +35,8 @@ for piston_mass, color in zip((0.0, 2.0, 6.0, 10.0), ("k", "tab:blue", "tab:oran
     ax_m.plot(r.M[moving], 1e3 * r.Q[moving], color=color)
     fit = grandis.fit_exponential_rate(r.M[moving], r.Q[moving])
     m = np.linspace(0, args.M0, 100)
-    ax_m.plot(m, 1e3 * fit.law(m), ":", color=color)
+    if fit.law is not None:  # None where the fit is not identifiable (fit.reason says why)
+        ax_m.plot(m, 1e3 * fit.law(m), ":", color=color)
     ax_m.plot([args.M0], [1e3 * grandis.initial_rate(scene, args.M0).flow_rate], "o", color=color, mfc="none")
     q_end = grandis.final_rate(scene)
     if q_end.flowing:

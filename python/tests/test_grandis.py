@@ -358,7 +358,7 @@ class Errors(unittest.TestCase):
         self.check("grains", grandis.SiloConfig, grains=0)
         self.check("polydispersity", grandis.SiloConfig(polydispersity=0.6).run)
         self.check("grain_diameter", grandis.SiloConfig, grain_diameter=-1.0)
-        self.check("samples", grandis.fit_exponential_rate, [1.0, 2.0], [1.0, 2.0])
+        self.check("rate.size()", grandis.fit_exponential_rate, [1.0, 2.0], [1.0])
         with self.assertRaises(TypeError):
             grandis.Scene(silo_diametre=0.1)
         with self.assertRaises(TypeError):
@@ -623,59 +623,60 @@ class Fit(unittest.TestCase):
                                           decay_mass=rng.uniform(0.02, 0.5))
             m = np.linspace(0, 5 * law.decay_mass, 80)
             fit = grandis.fit_exponential_rate(m, law(m))
+            self.assertEqual(fit.outcome, "converged", fit.reason)
             self.assertEqual(fit.samples, 80)
             for key in ("initial_rate", "final_rate", "decay_mass"):
                 self.assertLessEqual(relative(getattr(fit.law, key), getattr(law, key)), 1e-6, key)
-            self.assertLessEqual(fit.rms_residual, 1e-9 * law.final_rate)
+                self.assertLessEqual(relative(getattr(fit, key).value, getattr(law, key)), 1e-6, key)
+            self.assertLessEqual(fit.residual_standard_deviation, 1e-9 * law.final_rate)
+            self.assertIn("converged", repr(fit))
 
     def test_noisy_samples(self):
-        """1% Gaussian noise on 400 samples: the parameters within 3%."""
+        """1% Gaussian noise on 400 samples: the parameters within 3%, and weights given as
+        rate_sd (the noise's own sd) give a residual sd near 1."""
         law = grandis.ExponentialRate(initial_rate=2e-3, final_rate=3.6e-2, decay_mass=0.05)
         m = np.linspace(0, 0.5, 400)
         noise = np.random.default_rng(11).normal(0, 0.01, m.size)
         fit = grandis.fit_exponential_rate(m, law(m) * (1 + noise))
         for key in ("initial_rate", "final_rate", "decay_mass"):
             self.assertLessEqual(relative(getattr(fit.law, key), getattr(law, key)), 0.03, key)
-
-    def test_extrapolation_that_overflows_is_a_model_breakdown(self):
-        """Samples 1e6 decay masses away from M = 0: Q_end = Q(0) overflows, and the C++
-        model_breakdown arrives as grandis.ModelBreakdown, a RuntimeError."""
-        m = np.linspace(1000, 1001, 50)
-        with self.assertRaises(RuntimeError) as cm:
-            grandis.fit_exponential_rate(m, 1e-3 + np.exp(-(m - 1000) / 1e-3))
-        self.assertIsInstance(cm.exception, grandis.ModelBreakdown)
-        self.assertIn("overflows", str(cm.exception))
+        weighted = grandis.fit_exponential_rate(m, law(m) * (1 + noise), rate_sd=0.01 * law(m))
+        self.assertEqual(weighted.outcome, "converged", weighted.reason)
+        self.assertLessEqual(abs(weighted.residual_standard_deviation - 1), 0.15)
 
     def test_fit_of_a_discharge_gives_its_end_rates(self):
         """A discharge's own Q(M) fitted: Q_end of the fit is Eq. (eq-q-inf)'s within 8%.
         The theory's Q(M) is not exactly the paper's exponential, and the time grid's last
-        point is at M = 0.014 kg: the fit extrapolates to M = 0, 6.0 % above Q_end here."""
+        point is at M = 0.014 kg: the fit extrapolates to M = 0."""
         s = grandis.Scene()
         r = grandis.discharge(s, 0.5, model="quasi-static", grid=400)
         moving = r.Q > 0
         fit = grandis.fit_exponential_rate(r.M[moving], r.Q[moving])
+        self.assertEqual(fit.outcome, "converged", fit.reason)
         self.assertLessEqual(relative(fit.law.final_rate, grandis.final_rate(s).flow_rate), 0.08)
 
-
     def test_fit_with_intervals_covers_the_truth_and_says_when_it_cannot(self):
-        """The Levenberg-Marquardt fit with 95 % intervals (analysis/fits.hpp): on noisy
-        samples of a known exponential the intervals cover the true parameters in about
-        95 % of 200 seeded trials (binomial band 88-99.5 %); a flat Q(M) has no decay to
-        find and is reported not identifiable, with no estimates."""
+        """The 95 % intervals (analysis/fits.hpp): on noisy samples of a known exponential
+        they cover the true parameters in about 95 % of 200 seeded trials (binomial band
+        88-99.5 %); a flat Q(M) has no decay to find and is reported not identifiable, with
+        no estimates and no law."""
         law = grandis.ExponentialRate(initial_rate=3e-3, final_rate=9e-3, decay_mass=2e-3)
         m = np.linspace(0, 0.01, 60)
         rng = np.random.default_rng(2026)
         covered = 0
         for _ in range(200):
-            fit = grandis.fit_exponential_rate_intervals(m, law(m) + rng.normal(0, 2e-4, m.size))
+            fit = grandis.fit_exponential_rate(m, law(m) + rng.normal(0, 2e-4, m.size))
             self.assertEqual(fit.outcome, "converged", fit.reason)
             covered += fit.final_rate.covers(law.final_rate)
         self.assertGreaterEqual(covered, 176)
         self.assertLessEqual(covered, 199)
-        flat = grandis.fit_exponential_rate_intervals(m, 3e-3 + rng.normal(0, 2e-5, m.size))
+        flat = grandis.fit_exponential_rate(m, 3e-3 + rng.normal(0, 2e-5, m.size))
         self.assertEqual(flat.outcome, "not_identifiable")
         self.assertTrue(flat.reason)
         self.assertIsNone(flat.final_rate)
+        self.assertIsNone(flat.law)
+        few = grandis.fit_exponential_rate([1.0, 2.0], [1.0, 2.0])
+        self.assertEqual(few.outcome, "too_few_points")
 
     def test_fit_discharge_log_recovers_an_exact_discharge(self):
         """fit_discharge_log on an exact exponential discharge (M(t) in closed form, the

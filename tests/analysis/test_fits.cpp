@@ -34,6 +34,7 @@
 #include <doctest/doctest.h>
 
 #include "draws.hpp"
+#include "exponential_projection.hpp"
 #include "relative.hpp"
 
 #include <algorithm>
@@ -42,6 +43,7 @@
 #include <cstdlib>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <grandis/analysis/fits.hpp>
@@ -180,13 +182,14 @@ TEST_CASE("exponential Q(M): exact data give the parameters to rounding; agrees 
     }
     CAPTURE(worst);
     CHECK(worst < 1e-10);
-    // noisy data: the same least-squares optimum as flow::fit_exponential_rate (a 1-D
-    // Brent search over M_decay with the linear part solved exactly: an independent method)
+    // noisy data: the same least-squares optimum as variable projection (tests/support/
+    // exponential_projection.hpp: a 1-D Brent search over M_decay with the linear part
+    // solved exactly, an independent method)
     std::mt19937_64 rng2(11);
     for (int trial = 0; trial < light / 4; ++trial) {
         const auto c = draw_exponential(rng2, true);
         const auto f = an::fit_exponential_rate_lm(c.mass, c.rate);
-        const auto g = fl::fit_exponential_rate(c.mass, c.rate);
+        const auto g = grandis_test::fit_exponential_projection(c.mass, c.rate);
         REQUIRE(f.converged());
         CHECK(f.estimates->decay_mass.value == rel(g.law.decay_mass).epsilon(1e-5));
         CHECK(f.estimates->initial_rate.value == rel(g.law.initial_rate).epsilon(1e-5));
@@ -194,6 +197,31 @@ TEST_CASE("exponential Q(M): exact data give the parameters to rounding; agrees 
         // RSS/n of the LM optimum is not above the Brent one's (both minimise the same sum)
         CHECK(f.residual_standard_deviation * std::sqrt(static_cast<double>(c.mass.size() - 3) / static_cast<double>(c.mass.size())) <=
               g.rms_residual * (1 + 1e-9));
+    }
+}
+
+TEST_CASE("exponential Q(M) beyond the fit's numerical reach: an outcome with its reason, where variable projection still fits") {
+    // The fit works in (Q_ini, Q_end, ln M_decay) unscaled. An amplitude of 1e-12 of Q_ini
+    // leaves J^T J singular in double, and masses of 1e307 kg leave it no usable step; it
+    // says so (not_identifiable, a reason, no estimates) where the reference recovers the
+    // law from its centred linear part. These are the limits of the one fit, stated.
+    std::vector<double> m, q, big_m, big_q;
+    const fl::exponential_rate<double> faint{1.0, 1.0 - 1e-12, 0.3}, huge{2.0, 0.5, 3e306};
+    for (int i = 0; i <= 40; ++i) {
+        m.push_back(0.05 * i);
+        q.push_back(faint(m.back()));
+    }
+    for (int i = 0; i <= 20; ++i) {
+        big_m.push_back(5e306 * i);
+        big_q.push_back(huge(big_m.back()));
+    }
+    for (const auto& [mass, rate, truth] : {std::tuple{m, q, faint}, std::tuple{big_m, big_q, huge}}) {
+        const auto f = an::fit_exponential_rate_lm(mass, rate);
+        CHECK(f.outcome == an::fit_outcome::not_identifiable);
+        CHECK_FALSE(f.estimates.has_value());
+        CHECK(f.reason.find("J^T J is singular") != std::string::npos);
+        const auto g = grandis_test::fit_exponential_projection(mass, rate);
+        CHECK(g.law.decay_mass == rel(truth.decay_mass).epsilon(1e-3));
     }
 }
 

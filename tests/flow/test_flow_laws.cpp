@@ -1,11 +1,10 @@
 // Flow-rate laws: the reductions the paper states, identities between the asymptotic
-// forms and Eq. (diff), the empirical laws' validity flags, and the exponential fit.
+// forms and Eq. (diff), and the empirical laws' validity flags.
 #include <doctest/doctest.h>
 
 #include "relative.hpp"
 
 #include <cmath>
-#include <random>
 #include <vector>
 
 #include <grandis/flow/asymptotic.hpp>
@@ -163,27 +162,4 @@ TEST_CASE("Peng et al.'s linear model") {
     const double q1 = fl::peng_linear_rate(0.003, 2e-8, 1e5), q2 = fl::peng_linear_rate(0.003, 2e-8, 2e5);
     CHECK(q2 - q1 == rel(q1 - 0.003).epsilon(1e-12));
     CHECK(q1 - 0.003 == rel(2e-3).epsilon(1e-12));  // a P = 2e-8 kg/(s Pa) x 1e5 Pa
-}
-
-TEST_CASE("the exponential fit recovers Q_ini, Q_end, M_decay from noisy samples") {
-    const fl::exponential_rate<double> truth{0.0031, 0.012, 0.045};
-    std::mt19937 rng(7);
-    std::normal_distribution<double> noise(0, 1e-5);
-    std::vector<double> m, q;
-    for (int i = 0; i <= 200; ++i) {
-        m.push_back(0.4 * i / 200.0);
-        q.push_back(truth(m.back()) + noise(rng));
-    }
-    const auto fit = fl::fit_exponential_rate(m, q);
-    CHECK(fit.law.initial_rate == rel(truth.initial_rate).epsilon(2e-3));
-    CHECK(fit.law.final_rate == rel(truth.final_rate).epsilon(2e-3));
-    CHECK(fit.law.decay_mass == rel(truth.decay_mass).epsilon(2e-2));
-    CHECK(fit.rms_residual == rel(1e-5).epsilon(0.2));
-    // exact data: exact fit
-    std::vector<double> qe;
-    for (double mi : m) qe.push_back(truth(mi));
-    const auto exact = fl::fit_exponential_rate(m, qe);
-    CHECK(exact.law.decay_mass == rel(truth.decay_mass).epsilon(1e-6));
-    CHECK(exact.rms_residual < 1e-10);
-    CHECK_THROWS_AS(fl::fit_exponential_rate(std::vector<double>{1, 2}, std::vector<double>{1, 2}), grandis::invalid_parameter);
 }

@@ -1,6 +1,5 @@
-// Straight-line least squares (core/least_squares.hpp) and the fits built on it: the
-// exponential-rate fit (flow/empirical.hpp) and, through the same helper, the DEM
-// ensemble's steady rate. The data carry a huge offset (times 1e6-1e8 s spread over a
+// Straight-line least squares (core/least_squares.hpp) and, through the same helper, the
+// DEM ensemble's steady rate. The data carry a huge offset (times 1e6-1e8 s spread over a
 // few seconds; rates of 1 kg/s varying by 1e-12) where the uncentred normal equations
 // n sxx - sx^2 lose most or all of their digits; the exact answers are known by
 // construction (a line plus residuals orthogonal to every line).
@@ -8,17 +7,14 @@
 
 #include "relative.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <vector>
 
 #include <grandis/core/error.hpp>
 #include <grandis/core/least_squares.hpp>
-#include <grandis/flow/empirical.hpp>
 
 namespace gm = grandis::math;
-namespace fl = grandis::flow;
 
 namespace {
 
@@ -70,41 +66,4 @@ TEST_CASE("fit_line: the slope of equal abscissae is undetermined, the fit is th
     CHECK(fit(0.1) == rel(7.0 / 3.0).epsilon(1e-15));
     CHECK_THROWS_AS(gm::fit_line(std::vector<double>{1.0}, std::vector<double>{1.0}), grandis::invalid_parameter);
     CHECK_THROWS_AS(gm::fit_line(std::vector<double>{1.0, 2.0}, std::vector<double>{1.0}), grandis::invalid_parameter);
-}
-
-TEST_CASE("fit_exponential_rate keeps a 1e-12 relative variation of the rate on a 1 kg/s offset") {
-    // Q(M) = Q_ini + (Q_end - Q_ini) e^{-M/M_decay}, Q_ini = 1 kg/s, Q_end - Q_ini = -1e-12 kg/s
-    const fl::exponential_rate<double> truth{1.0, 1.0 - 1e-12, 0.3};
-    std::vector<double> m, q;
-    for (int i = 0; i <= 40; ++i) {
-        m.push_back(0.05 * i);
-        q.push_back(truth(m.back()));
-    }
-    const auto fit = fl::fit_exponential_rate(m, q);
-    CHECK(fit.law.initial_rate == rel(1.0).epsilon(1e-15));
-    // The data are rounded to 1.1e-16 kg/s, 1e-4 of the amplitude per sample; over 41
-    // samples the centred fit gets amplitude and M_decay to 2e-5 and 3e-5. The uncentred
-    // normal equations lost another factor 10: 2.4e-4 and 1.0e-3.
-    CHECK(fit.law.final_rate - fit.law.initial_rate == rel(-1e-12).epsilon(1e-4));
-    CHECK(fit.law.decay_mass == rel(0.3).epsilon(2e-4));
-}
-
-TEST_CASE("fit_exponential_rate returns promptly for masses spread over 1e307 kg") {
-    const fl::exponential_rate<double> truth{2.0, 0.5, 3e306};
-    std::vector<double> m, q;
-    for (int i = 0; i <= 20; ++i) {
-        m.push_back(5e306 * i);
-        q.push_back(truth(m.back()));
-    }
-    const auto start = std::chrono::steady_clock::now();
-    const auto fit = fl::fit_exponential_rate(m, q);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    CHECK(seconds < 5);
-    CHECK(std::isfinite(fit.law.decay_mass));
-    CHECK(fit.law.initial_rate == rel(2.0).epsilon(1e-6));
-    CHECK(fit.law.final_rate == rel(0.5).epsilon(1e-6));
-    CHECK(fit.law.decay_mass == rel(3e306).epsilon(1e-4));
-    // and for masses that differ by one subnormal step
-    const std::vector<double> tiny{0.0, 5e-324, 1e-323, 1.5e-323}, rates{1.0, 2.0, 3.0, 4.0};
-    CHECK_NOTHROW((void)fl::fit_exponential_rate(tiny, rates));
 }
