@@ -64,12 +64,12 @@ endif()
 
 # ---- grandis::study: the validation study (study files, sealed point files, the
 # scheduler, the report's aggregation): grandis::dem and grandis::dynamics, and
-# nlohmann-json (Debian: nlohmann-json3-dev) for the points' JSON. In the build tree only
-# (the program, the tests, the Python module); its headers install with the others.
+# nlohmann-json (Debian: nlohmann-json3-dev) for the points' JSON.
 find_package(nlohmann_json 3.11 QUIET)
 if(nlohmann_json_FOUND AND TARGET grandis_dynamics)
     add_library(grandis_study INTERFACE)
     add_library(grandis::study ALIAS grandis_study)
+    set_target_properties(grandis_study PROPERTIES EXPORT_NAME study)
     target_link_libraries(grandis_study INTERFACE grandis_dem grandis_dynamics nlohmann_json::nlohmann_json)
 endif()
 
@@ -81,8 +81,12 @@ option(GRANDIS_INSTALL "Install grandis (headers, CMake package, grandis.pc, LIC
 # gets grandis::grandis and a message naming what grandis::dynamics (grandis::dem) needs.
 set(GRANDIS_HAS_DYNAMICS OFF)
 set(GRANDIS_DEM_USES_OPENMP OFF)
+set(GRANDIS_HAS_STUDY OFF)
 if(TARGET grandis_dynamics)
     set(GRANDIS_HAS_DYNAMICS ON)
+endif()
+if(TARGET grandis_study)
+    set(GRANDIS_HAS_STUDY ON)
 endif()
 if(OpenMP_CXX_FOUND)
     set(GRANDIS_DEM_USES_OPENMP ON)
@@ -98,6 +102,10 @@ if(GRANDIS_INSTALL)
     endif()
     install(TARGETS grandis_dem EXPORT grandisDemTargets)
     install(EXPORT grandisDemTargets NAMESPACE grandis:: DESTINATION ${grandis_cmake_dir})
+    if(TARGET grandis_study)
+        install(TARGETS grandis_study EXPORT grandisStudyTargets)
+        install(EXPORT grandisStudyTargets NAMESPACE grandis:: DESTINATION ${grandis_cmake_dir})
+    endif()
     configure_package_config_file(cmake/grandisConfig.cmake.in
         ${CMAKE_CURRENT_BINARY_DIR}/grandisConfig.cmake
         INSTALL_DESTINATION ${grandis_cmake_dir})

@@ -1,9 +1,9 @@
 # Installs grandis into a temporary prefix, then configures, builds and runs the consumer:
 #  - through find_package(grandis CONFIG REQUIRED) and through add_subdirectory;
-#  - through find_package(grandis 0.2 CONFIG REQUIRED COMPONENTS dynamics dem), and the
+#  - through find_package(grandis 0.2 CONFIG REQUIRED COMPONENTS dynamics dem study), and the
 #    guide's minimal consumer (examples/consumer/CMakeLists.txt);
-#  - with SUNDIALS (OpenMP) hidden from the consumer: COMPONENTS dynamics (dem) must fail
-#    with a message that names SUNDIALS (OpenMP);
+#  - with SUNDIALS (OpenMP, nlohmann-json) hidden: COMPONENTS dynamics (dem, study) must fail
+#    with a message that names it;
 #  - through pkg-config: `-std=c++20 $(pkg-config --cflags grandis)` compiles the closed-form
 #    consumer (Eigen's flags through Requires: eigen3, no -std of its own), grandis-dynamics
 #    and grandis-dem compile and link the discharge and DEM snippets;
@@ -35,7 +35,7 @@ foreach(mode find_package components subdirectory)
     set(build ${WORK_DIR}/consumer-${mode})
     set(extra "")
     if(mode STREQUAL "components")
-        set(extra "-DCONSUMER_COMPONENTS=dynamics\\;dem")
+        set(extra "-DCONSUMER_COMPONENTS=dynamics,dem,study")  # commas: a list would split in run()
     endif()
     set(cmode ${mode})
     if(mode STREQUAL "components")
@@ -46,6 +46,12 @@ foreach(mode find_package components subdirectory)
         -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
     run(${CMAKE_COMMAND} --build ${build})
     run(${build}/consumer)
+    if(mode STREQUAL "components")
+        execute_process(COMMAND ${build}/study_consumer WORKING_DIRECTORY ${build} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+        if(NOT rc EQUAL 0 OR NOT out MATCHES "1 geometry, g12")
+            message(FATAL_ERROR "the study consumer (grandis::study): (${rc}) ${out} ${err}")
+        endif()
+    endif()
     message(STATUS "consumer via ${mode}: ok")
 endforeach()
 
@@ -60,7 +66,7 @@ run(${guide_src}/build/silo)
 message(STATUS "the guide's consumer (examples/consumer): ok")
 
 # 3. a requested component whose dependency is hidden: the configure fails and names it
-foreach(case "dynamics;SUNDIALS" "dem;OpenMP")
+foreach(case "dynamics;SUNDIALS" "dem;OpenMP" "study;nlohmann_json")
     list(GET case 0 comp)
     list(GET case 1 dep)
     set(build ${WORK_DIR}/consumer-no-${dep})
