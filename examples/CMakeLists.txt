@@ -16,7 +16,7 @@ if(DEFINED GRANDIS_BUILD_SLOW_TESTS AND NOT GRANDIS_BUILD_SLOW_TESTS)
     endif()
 endif()
 
-# The code shown in README.md and docs/guide.md (built and run by CTest).
+# The code shown in README.md and docs/*.md (built and run by CTest).
 add_subdirectory(snippets)
 
 # The final-stage variants against DEM points (docs/figures/final_stage.sh runs it).

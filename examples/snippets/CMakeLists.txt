@@ -1,4 +1,4 @@
-# The code shown in README.md and docs/*.md: each file here is built and run by CTest,
+# The code shown in README.md, docs/*.md and docs/reports/*.md: each file here is built and run by CTest,
 # and test_doc_snippets checks that the documents show these files verbatim.
 function(grandis_add_snippet name)
     add_executable(snippet_${name} ${name}.cpp)

@@ -1,10 +1,10 @@
-# Checks that README.md and docs/*.md show the files under examples/ verbatim: every
+# Checks that README.md, docs/*.md and docs/reports/*.md show the files under examples/ verbatim: every
 # ```cpp or ```cmake block must follow a line "<!-- snippet: PATH -->" (PATH from the
 # repository root) and equal that file's content. Run: cmake -DSOURCE_DIR="$PWD" -P THIS
 cmake_minimum_required(VERSION 3.25)
 get_filename_component(SOURCE_DIR "${SOURCE_DIR}" ABSOLUTE)
 set(failures "")
-file(GLOB docs RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/docs/*.md)
+file(GLOB docs RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/docs/*.md ${SOURCE_DIR}/docs/reports/*.md)
 list(SORT docs)
 foreach(doc README.md ${docs})
     file(READ ${SOURCE_DIR}/${doc} text)

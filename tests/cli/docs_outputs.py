@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The printed outputs that README.md and docs/*.md show, against the programs that print them.
+"""The printed outputs that README.md, docs/*.md and docs/reports/*.md show, against the programs that print them.
 
 A block (indented by four spaces, or fenced) that follows the line
 
@@ -286,7 +286,7 @@ def main():
                         help="a program this build does not have: its blocks are skipped")
     parser.add_argument("--regenerate", action="store_true",
                         help="run the blocks marked as regenerated and write their output into the documents")
-    parser.add_argument("documents", nargs="*", help="default: README.md and docs/*.md")
+    parser.add_argument("documents", nargs="*", help="default: README.md, docs/*.md and docs/reports/*.md")
     args = parser.parse_args()
     source_dir = os.path.abspath(args.source_dir)
     programs = {}
@@ -306,7 +306,8 @@ def main():
             return 2
         programs[name] = path
     documents = args.documents or [os.path.join(source_dir, "README.md")] + sorted(
-        glob.glob(os.path.join(source_dir, "docs", "*.md")))
+        glob.glob(os.path.join(source_dir, "docs", "*.md"))) + sorted(
+        glob.glob(os.path.join(source_dir, "docs", "reports", "*.md")))
     total, problems = 0, []
     for doc in documents:
         checked, found = process(os.path.abspath(doc), programs, set(args.absent), source_dir, args.regenerate)
