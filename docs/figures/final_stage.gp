@@ -1,5 +1,5 @@
 # Renders docs/figures/final_stage.png: the final-stage variants of the balance against the
-# DEM study's points (docs/theory.md, "The final stage: model variants"). Regenerate
+# DEM study's points (docs/reports/final_stage.md). Regenerate
 # everything (points, fits, CSV, this figure) from the repository root with
 #   sh docs/figures/final_stage.sh
 # Inputs: final_stage.csv (one row per DEM point), final_stage_curves.csv (the models'

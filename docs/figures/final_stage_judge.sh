@@ -1,6 +1,6 @@
 #!/bin/sh
 # Regenerates docs/figures/final_stage_judge.md and final_stage_judge.csv: the final-stage
-# variants judged by prediction on the paper's-material study (docs/theory.md, "Judged by
+# variants judged by prediction on the paper's-material study (docs/reports/final_stage.md, "Judged by
 # prediction"). From the repository root, after building final_stage_judge and the study's
 # report (docs/figures/paper_material/points.csv, from `grandis report`):
 #   sh docs/figures/final_stage_judge.sh

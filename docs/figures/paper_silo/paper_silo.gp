@@ -1,4 +1,4 @@
-# The paper's silo in the DEM (docs/validation.md, "The paper's silo"): (a) Q(t), (b) Q(M)
+# The paper's silo in the DEM (docs/reports/paper_silo.md): (a) Q(t), (b) Q(M)
 # with the paper's exponential fit, as the paper's Fig. 2, and the empirical law's and the
 # theory's Q_end for the same scene (the theory's is off the scale and named in the key).
 # Drawn by make.sh (bash docs/figures/paper_silo/make.sh) from the point CSVs of

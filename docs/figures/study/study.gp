@@ -1,4 +1,4 @@
-# The validation study's figures (docs/validation.md, "The study's results"), drawn from
+# The validation study's figures (docs/reports/validation_study.md, "The study's results"), drawn from
 # the tables `grandis report` writes. From the repository root:
 #   bash benchmarks/study/make_figures.sh
 # (or: cd docs/figures/study && gnuplot study.gp, after grandis report --out docs/figures/study)
