@@ -3,7 +3,7 @@
 // ratio W_out/W_p measured in the DEM, and the scene. Fits each variant's free constant on
 // one half of the points (sorted by D_s, D_e, P, id: every other one) and tests it on the
 // other; writes final_stage.csv (one row per point) into the output folder and prints the
-// tables of docs/theory.md (markdown) on stdout. docs/figures/final_stage.sh runs it.
+// tables of docs/reports/final_stage.md (markdown) on stdout. docs/figures/final_stage.sh runs it.
 // HELD_OUT.csv (the same columns): points predicted with the constants fitted on POINTS.csv
 // and not used for the fit (e.g. a scene outside the study's range), in
 // final_stage_held_out.csv and a table of their own.

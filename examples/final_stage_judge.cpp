@@ -1,7 +1,7 @@
 // Judges the final-stage variants of the balance (energy/final_stage.hpp) by prediction:
 // each model's one constant (at most) is fitted on some of a study's scenes and predicts
-// the others (analysis/holdout.hpp). docs/theory.md, "Judged by prediction", shows its
-// tables; docs/figures/final_stage_judge.sh runs it.
+// the others (analysis/holdout.hpp). docs/reports/final_stage.md, "Judged by prediction",
+// shows its tables; docs/figures/final_stage_judge.sh runs it.
 //
 //   final_stage_judge REPORT_POINTS.csv POINTS_DIR OUT_DIR
 //

@@ -2,7 +2,7 @@
 // series.csv, or the fix-print file of the LIGGGHTS deck), next to the theory's values for
 // the same scene. Q(M) comes from least-squares slopes of the discharged mass over windows
 // (grandis::analysis::windowed_flow_rate), the fit from
-// grandis::analysis::fit_exponential_rate_lm (docs/validation.md, "Fits").
+// grandis::analysis::fit_exponential_rate_lm (docs/fits.md).
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -45,7 +45,7 @@ struct discharge_log {
 // A token of a damaged file as an error message shows it: at most 60 characters.
 std::string shown(const std::string& token) { return token.size() <= 60 ? token : token.substr(0, 57) + "..."; }
 
-// grandis dem's series.csv (docs/dem.md): the rows of the phase "discharging". Every row
+// grandis dem's series.csv (docs/dem_runs.md): the rows of the phase "discharging". Every row
 // is checked, whatever its phase: as many cells as the header, a known phase, finite
 // numbers, the time strictly increasing, the masses non-negative; a damaged row is refused
 // naming the file and line (path:line).

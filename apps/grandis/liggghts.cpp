@@ -1,4 +1,4 @@
-// `grandis liggghts`: writes the LIGGGHTS 3.8 deck (liggghts.hpp, docs/dem.md Sec. 5) for
+// `grandis liggghts`: writes the LIGGGHTS 3.8 deck (liggghts.hpp, docs/dem_runs.md Sec. 5) for
 // the scene given with `grandis dem`'s scene flags into --out, heavy piston included
 // when --Mp > 0, and prints how to run it. The grains start from grandis' whole inserted
 // lattice (as `grandis dem --fill lattice`), or with --from-settled from a column grandis

@@ -1,6 +1,6 @@
 # DEM benchmarks: speed (particle-steps per second) of grandis against LIGGGHTS in one
 # run, and the physical comparison on the reference scene. Built by CI, run by hand
-# (see docs/dem.md for the commands).
+# (see docs/reports/dem_speed.md and docs/reports/dem_liggghts.md for the commands).
 add_executable(dem_compare compare_liggghts.cpp)
 target_link_libraries(dem_compare PRIVATE grandis::dem grandis_project_options)
 add_executable(dem_sweep sweep.cpp)

@@ -1,6 +1,6 @@
 #!/bin/bash
-# grandis and LIGGGHTS 3.8 on one forced discharge, three seeds per code (docs/validation.md,
-# "grandis and LIGGGHTS on a forced discharge, three seeds").
+# grandis and LIGGGHTS 3.8 on one forced discharge, three seeds per code
+# (docs/reports/dem_liggghts.md, "grandis and LIGGGHTS on a forced discharge, three seeds").
 #
 #   benchmarks/dem/liggghts_forced_seeds.sh [BUILD_DIR] [DO_D] [RUNS] [RESULTS]
 #

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Analysis and figures of docs/dem.md:
+# Analysis and figures of docs/reports/dem_theory_checks.md and docs/reports/dem_liggghts.md:
 #   make_figures.sh BUILD_DIR THEORY_DIR POURED_JANSSEN_DIR OUT_DIR [REF_DIR TAG]...
 set -euo pipefail
 BUILD=$1; THEORY=$2; JDIR=$3; OUT=$4; shift 4

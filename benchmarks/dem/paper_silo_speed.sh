@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # grandis against LIGGGHTS on the paper's silo (benchmarks/study/paper_silo.study: D_s = 30 d,
 # D_o = 6 d, 3e4 grains, Y = 7e8 Pa, dt = 1.45e-6 s, P = 85 kPa), both from the study's own
-# grains (docs/dem.md, "The paper's silo"):
+# grains (docs/reports/dem_speed.md, "The paper's silo"):
 # - grandis: dem_kernel_speed on a copy of the forced point's checkpoint (the running
 #   discharge, all grains but a few hundred in the silo, without the energy tally, as the
 #   study runs it), 1 and 2 threads alternately, RUNS pairs of STEPS steps;

@@ -1,6 +1,6 @@
 // Runs of the silo protocol for the theory checks: Janssen saturation of the static base
 // pressure against fill height, and the Beverloo fit over D_o (re-insertion keeps the
-// column height). One run per call; docs/dem.md has the driver script.
+// column height). One run per call; docs/reports/dem_theory_checks.md has the driver script.
 //
 //   dem_sweep [--out DIR] [--grains N] [--Ds m] [--Do m] [--Mp kg] [--reinsert] [--t-max s]
 //             [--threads T] [--seed S] [--static-only]

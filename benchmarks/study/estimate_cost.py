@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The CPU time of a `grandis study` file, from the pilot runs (docs/validation.md, "Pilot").
+"""The CPU time of a `grandis study` file, from the pilot runs (docs/reports/validation_study.md, "Pilot").
 
 Model, per (geometry, seed) and point, in grain-seconds G (grains in the silo times
 simulated time), CPU seconds = G / dt / R:

@@ -11,8 +11,7 @@ source "$(dirname "$0")/find_grandis.sh"
 cd "$root"
 "$bin" report --study benchmarks/study/results --out docs/figures/study
 (cd docs/figures/study && gnuplot study.gp)
-# two forced points' wall stresses and power terms against the theory (docs/validation.md,
-# "Stresses and powers during a forced discharge")
+# two forced points' wall stresses and power terms against the theory (docs/reports/stresses_powers.md)
 for point in g12_Mp0.461151_s1 g12_Mp1.15288_s1; do
     "$bin" fields --point "benchmarks/study/results/points/$point" --out docs/figures/study
 done

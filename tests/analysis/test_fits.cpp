@@ -134,7 +134,7 @@ struct coverage {
     [[nodiscard]] double fraction() const { return static_cast<double>(hits) / n; }
 };
 
-// GRANDIS_PRINT_COVERAGE=1 prints each measured coverage (the numbers in docs/validation.md).
+// GRANDIS_PRINT_COVERAGE=1 prints each measured coverage (the numbers in docs/reports/fits.md).
 void report(const char* what, const coverage& c) {
     if (std::getenv("GRANDIS_PRINT_COVERAGE")) std::printf("coverage %-28s %d / %d = %.3f\n", what, c.hits, c.n, c.fraction());
 }

@@ -207,7 +207,7 @@ TEST_CASE("a study killed, stopped and resumed ends with the uninterrupted study
     fs::remove_all(root);
 }
 
-// energy_balance=off skips the DEM's energy tally (docs/dem.md, section 4): the same
+// energy_balance=off skips the DEM's energy tally (docs/dem_runs.md, Sec. 1): the same
 // trajectory, so every point's series equals the booked study's outside the three energy
 // columns, which are nan; the point's JSON says which it was.
 TEST_CASE("a study with energy_balance=off gives the booked study's points, its energy columns nan") {

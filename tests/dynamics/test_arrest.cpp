@@ -174,7 +174,7 @@ TEST_CASE("a light piston's narrow dip near M = 0: quadrature and the ODE solver
     CHECK(q.end == outcome::arrested);
     // The ODE solvers' error on this arrest is not proportional to rtol: measured against
     // the quadrature, 4.5-82 rtol at rtol 1e-6, 155-265 at 1e-8, 100-260 at 1e-10, 43-390 at
-    // 1e-12 (CVODE BDF, Adams, dopri5; docs/dynamics.md); at 1e-12 that is <= 4e-10.
+    // 1e-12 (CVODE BDF, Adams, dopri5; docs/reports/dynamics_numerics.md); at 1e-12 that is <= 4e-10.
     o.rtol = 1e-12;
     for (const solver m : {solver::cvode_bdf, solver::cvode_adams, solver::dopri5}) {
         o.method = m;

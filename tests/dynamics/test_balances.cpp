@@ -142,8 +142,8 @@ TEST_CASE("a researcher's term: M(t) from every solver is the quadrature of the 
             o.grid = grid;
             const auto r = solver.solve(balance, draw.mass, o);
             CHECK(r.end == ref.end);
-            // CVODE's time to an arrest is its least accurate case (docs/dynamics.md, "Random
-            // sweep"): measured up to 180 rtol here, against 20 for the others.
+            // CVODE's time to an arrest is its least accurate case (docs/reports/dynamics_numerics.md,
+            // "Random sweep"): measured up to 180 rtol here, against 20 for the others.
             const bool cvode = method == solver::cvode_bdf || method == solver::cvode_adams;
             const double time_tol = cvode && ref.end == outcome::arrested ? 500 * rtol : 20 * rtol;
             CHECK(r.discharge_time == rel(ref.discharge_time).epsilon(time_tol));

@@ -86,7 +86,7 @@ TEST_CASE("tolerance proportionality: error within 10 rtol for rtol = 1e-4 ... 1
 
 TEST_CASE("the naive CVODE setup misses 10 rtol at rtol = 1e-8; the regular one does not") {
     // Free discharge: Q(0) = 0 and M ~ (t_e - t)^2, a double root of the event M = 0. The
-    // time error goes like sqrt(atol / M0) with a fixed atol (docs/dynamics.md).
+    // time error goes like sqrt(atol / M0) with a fixed atol (docs/reports/dynamics_numerics.md).
     const auto s = forced(0.0);
     const auto ref = make_reference(s, 1.0, false);
     discharge_solver solver;

@@ -23,7 +23,7 @@
 //    outcomes that differ, discharge times more than rtol off, and scenes beyond the
 //    estimate + rtol/10 (all of them the numerical error of the solve, which gets rtol/10
 //    but is measured up to 64 times that on a quasi-static model, 82 times on the inertial
-//    one; docs/dynamics.md, "Random sweep").
+//    one; docs/reports/dynamics_numerics.md, "Random sweep").
 // Release: 2500 scenes; the sanitizer build (GRANDIS_SANITIZE) runs 250.
 #include <doctest/doctest.h>
 
@@ -242,8 +242,8 @@ TEST_CASE("sweep: model::automatic on random scenes, against the inertial model"
     MESSAGE(sweep_scenes << " scenes: " << solver_failures << " solver failures (documented), " << reference_failures
                          << " without an inertial reference (" << loose_references << " with a looser one), " << outcome_differs << " outcomes differ, " << off
                          << " beyond rtol, " << estimate_short << " beyond estimate + rtol/10");
-    // What the sweep measured (docs/dynamics.md, "Random sweep"): the residue of scenes where
-    // the automatic choice is not yet within its tolerance. A regression guard, not a claim.
+    // What the sweep measured (docs/reports/dynamics_numerics.md, "Random sweep"): the residue of
+    // scenes where the automatic choice is not yet within its tolerance. A regression guard, not a claim.
     CHECK(solver_failures <= sweep_scenes / 1000);  // measured: 0 of 2500
     CHECK(outcome_differs <= sweep_scenes / 300);   // measured: 0 of 2500
     CHECK(reference_failures <= std::max(2, sweep_scenes / 500));  // measured: 3 of 2500

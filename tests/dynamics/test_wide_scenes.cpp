@@ -230,7 +230,7 @@ TEST_CASE("extreme outflows: a right answer or a refusal naming the input, never
             CHECK(std::isfinite(r.discharge_time));
             if (ref.discharge_time == 0) CHECK(r.discharge_time == 0.0);  // arrested at once
             // 10 rtol; CVODE 100 rtol: on the quasi-static models it is the least accurate
-            // solver near the bottom of a tall column (docs/dynamics.md, Sec. 5).
+            // solver near the bottom of a tall column (docs/reports/dynamics_numerics.md, "Random sweep").
             else CHECK(r.discharge_time == rel(static_cast<double>(ref.discharge_time))
                                                .epsilon(method == solver::cvode_bdf ? 1e-4 : 1e-5));
         }

@@ -3,7 +3,7 @@
 // the library already has, exactly), Q_ini (the tall-column rate) against the paper's
 // balance within the bound the derivation gives, and the exponents of Q_end = Q(M = 0) in
 // P, rho_b, D_e and D_s measured by finite ratios of the balance's own rates on random
-// scenes: an independent check of the exponents derived in docs/theory.md.
+// scenes: an independent check of the exponents derived in docs/reports/final_stage.md.
 //
 // Random scenes: tests/support/random_scenes.hpp (its ranges); the Hagen closure, where
 // used, sets alpha = 1/(2 mu_o) and gamma = (1 - beta)/mu_o on them. lambda 0-1,

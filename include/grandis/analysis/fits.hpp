@@ -1,5 +1,5 @@
 #pragma once
-// Statistical fits of the validation study (docs/validation.md, "Fits"):
+// Statistical fits of the validation study (docs/fits.md):
 //   * the paper's exponential Q(M) (Fig. 2 of arXiv:2509.04368), by Levenberg-Marquardt;
 //   * a power law y = A x^b in log-log, optionally weighted;
 //   * Beverloo's C and k together (nonlinear in k);
@@ -887,7 +887,7 @@ inline std::vector<windowed_rate> windowed_flow_rate(std::span<const double> tim
 /// residuals, as in any fit here) normalised so that residual_standard_deviation is in
 /// kg/s, the noise of a window at the mean rate. Unweighted, the fit pools the quiet
 /// plateau's residuals with those of the faster end, and Q_end's 95 % interval is too
-/// short (docs/validation.md gives the coverage on synthetic shot-noise logs).
+/// short (docs/reports/fits.md gives the coverage on synthetic shot-noise logs).
 /// Where the first fit does not converge it is returned (its outcome and reason).
 inline exponential_rate_fit fit_exponential_rate_shot_noise(std::span<const double> mass, std::span<const double> rate) {
     exponential_rate_fit first = fit_exponential_rate_lm(mass, rate);
@@ -972,7 +972,7 @@ struct discharge_log_fit {
 /// holds the bias of averaging Q over a window (on an exact exponential log it is about
 /// 0.8 of the nominal window's bias: the bias grows as the window squared) and, on a noisy
 /// log, a fresh draw of the noise, since each window cuts the log into different samples
-/// (docs/validation.md, "The rate window", compares it with the intervals).
+/// (docs/reports/validation_study.md, "The rate window", compares it with the intervals).
 ///
 /// Bad input throws invalid_parameter: windows empty, mass_min negative or not finite,
 /// and whatever windowed_flow_rate or fit_exponential_rate_lm reject.

@@ -1,5 +1,5 @@
 #pragma once
-// The CSV tables grandis writes (docs/dem.md, docs/guide.md: a header line of column names,
+// The CSV tables grandis writes (docs/dem_runs.md, docs/guide.md: a header line of column names,
 // then one row per line, cells separated by ',', no quoting), read back by one reader: the
 // grandis program's subcommands (fit, report, fields, plot, study) and the Python module
 // read series.csv and a study point's CSV through it. It splits the text and keeps each

@@ -2,7 +2,7 @@
 // The contact law of the DEM kernel: LIGGGHTS' `pair_style gran model hertz tangential
 // history` (with `limitForce on`), written from its documented equations and checked
 // against LIGGGHTS-PUBLIC 3.8 src/normal_model_hertz.h, src/tangential_model_history.h,
-// src/surface_model_default.h and src/global_properties.cpp (see docs/dem.md for the
+// src/surface_model_default.h and src/global_properties.cpp (see docs/reports/dem_kernel.md for the
 // line-by-line comparison). Closed forms for tests: Hertz contact time, peak overlap,
 // Rayleigh time, the Verlet stability bound.
 

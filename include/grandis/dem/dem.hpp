@@ -7,4 +7,5 @@
 
 /// \namespace grandis::dem
 /// The embedded DEM kernel (LIGGGHTS' hertz/tangential-history law), the silo scene and
-/// protocol, its files (CSV, VTK, checkpoints) and the LIGGGHTS deck (docs/dem.md).
+/// protocol (docs/dem.md), its files (CSV, VTK, checkpoints) and the LIGGGHTS deck
+/// (docs/dem_runs.md).

@@ -4,7 +4,7 @@
 // (particles, neighbour list with contact histories, walls, piston), so that a restart
 // continues the very same trajectory. A checkpoint carries a format version, a layout
 // fingerprint and a checksum, is written atomically, and is validated field by field
-// when it is read (docs/dem.md, "Checkpoints").
+// when it is read (docs/reports/dem_kernel.md, "Checkpoints").
 
 #include <algorithm>
 #include <array>

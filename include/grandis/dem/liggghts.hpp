@@ -2,7 +2,7 @@
 // LIGGGHTS 3.8 input for the same silo scene as a grandis run, and a reader of its
 // output, so that the two codes can be compared on identical initial conditions.
 //
-// The deck (documented in docs/dem.md, Sec. 5):
+// The deck (documented in docs/dem_runs.md, Sec. 5):
 //   * the grains: read_data with grandis' inserted positions, radii, densities and
 //     velocities (same initial condition, no LIGGGHTS insertion);
 //   * contact: pair_style gran model hertz tangential history, or with the Hooke law
@@ -28,7 +28,7 @@
 //     dummy's velocity, so it follows the dummy's trajectory exactly. The mesh force a
 //     variable can read during a step is the previous step's; the deck applies the
 //     linear extrapolation 2 F_n - F_(n-1) (from `fix ave/time ... ave window 2`), without
-//     which the one-step lag pumps energy into the piston's bounce (docs/dem.md).
+//     which the one-step lag pumps energy into the piston's bounce (docs/reports/dem_liggghts.md).
 
 #include <charconv>
 #include <cmath>

@@ -40,7 +40,7 @@ namespace grandis::dem {
 
 /// A silo run: the scene built from a silo_config, and the protocol (fill, settle,
 /// static measurement, piston, discharge) driven by run() or step by step by advance(),
-/// writing the files of docs/dem.md into silo_config::out_dir.
+/// writing the files of docs/dem_runs.md into silo_config::out_dir.
 class silo_simulation {
 public:
     /// The configuration, with dt = 0 and skin = 0 resolved to the values used

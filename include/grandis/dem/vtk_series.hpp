@@ -8,8 +8,8 @@
 // the doubles of the run, bit for bit, and a frame is the same bytes for the same state.
 // The silo's geometry per frame: the side wall (a cylinder of quads), the base (an
 // annulus around the orifice), the plug while the orifice is closed and the piston at its
-// height (discs). Cell data "part": 0 wall, 1 base, 2 plug, 3 piston (docs/dem.md,
-// "Output files").
+// height (discs). Cell data "part": 0 wall, 1 base, 2 plug, 3 piston (docs/dem_runs.md,
+// "What a run writes").
 
 #include <array>
 #include <bit>

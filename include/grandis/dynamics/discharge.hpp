@@ -62,7 +62,7 @@ inline const char* to_string(solver s) {
 /// How the CVODE quasi-static problem is posed. regular: the pair (M, sqrt H) with
 /// tolerances scaled to the problem (the default). naive: dM/dt = -Q(M) alone with a fixed
 /// absolute tolerance of 1e-10 kg and the root on M, kept to show why it fails (its root
-/// is double where Q(0) = 0, so the time error goes like sqrt(atol); docs/dynamics.md).
+/// is double where Q(0) = 0, so the time error goes like sqrt(atol); docs/reports/dynamics_numerics.md).
 enum class formulation { regular, naive };
 
 /// What to solve and how: the model, the solver, the tolerance, the output grid.
@@ -309,7 +309,7 @@ private:
         return sys;
     }
     /// Stop short of the singular end of a free discharge: the closed-form tail's relative
-    /// error is O(fraction^1.5) of the discharge time (docs/dynamics.md). The tail takes H
+    /// error is O(fraction^1.5) of the discharge time (docs/reports/dynamics_numerics.md). The tail takes H
     /// linear, H'(0) M: the stop mass is also that fraction of the decay mass of H, below
     /// which H bends (a tall column: M_x << M0).
     template <class InertialSystem>

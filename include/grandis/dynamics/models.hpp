@@ -551,7 +551,7 @@ public:
     }
     /// Without a piston the model is singular at M = 0 (the factor 1/(M/4)): its
     /// solution ends on the self-similar branch M = A tau^2, Q = 2 A tau (tau = t_e - t;
-    /// A = g H'(0)/(4c - 1/(2a^2)), docs/dynamics.md), to which it is attracted at the
+    /// A = g H'(0)/(4c - 1/(2a^2)), docs/reports/dynamics_numerics.md), to which it is attracted at the
     /// rate ~ 16 a^2 c / tau. The integration stops at M = stop_mass (a simple root,
     /// Q > 0) and the last tau = 2 M / Q is added in closed form, with a relative error
     /// O(stop_mass / M0) of that short tail. With a piston the end is regular and the

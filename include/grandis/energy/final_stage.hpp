@@ -1,6 +1,7 @@
 #pragma once
 // The final-stage variants of the work-energy balance (docs/theory.md, "The final stage:
-// model variants"): the paper's quasi-static balance, Eq. (diff), with one more term each.
+// model variants"; derived and tested against the DEM in docs/reports/final_stage.md): the
+// paper's quasi-static balance, Eq. (diff), with one more term each.
 //
 //   auto plug = energy::make_plug_flow_balance(s, w);                  // K_in in plug flow
 //   auto temp = energy::make_granular_temperature_balance(s, w, 0.3);  // fluctuations carried out

@@ -1,7 +1,8 @@
 #pragma once
 // Two kinetic terms of the balance beyond the paper's: the column's kinetic energy in plug
 // flow, and the fluctuation (granular-temperature) energy carried out with the grains.
-// Both are cubic in Q (core/components.hpp); docs/theory.md, "The final stage: model variants".
+// Both are cubic in Q (core/components.hpp); docs/theory.md, "The final stage: model variants"
+// (derived in docs/reports/final_stage.md).
 
 #include <cmath>
 #include <string_view>

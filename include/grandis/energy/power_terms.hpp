@@ -74,7 +74,7 @@ struct outflow_term {
 
 /// Second term of Eq. (k-in), (M')^3 / (8 (rho_b A_s)^2): the kinetic energy lost with the
 /// mass leaving the column, a cubic coefficient -1 / (8 (rho_b A_s)^2) (it feeds the flow).
-/// Keeping it is the orifice-plate model (docs/theory.md).
+/// Keeping it is the orifice-plate model (docs/reports/derivations.md).
 template <class T = double>
 struct column_kinetic_loss_term {
     /// The term's name in tables and CSV columns.
@@ -152,7 +152,7 @@ T kinetic_rate_acceleration(const scene<T>& s, const discharge_state<T>& x) {
 
 /// Second term of Eq. (k-in): (M')^3 / (8 rho_b^2 A_s^2), kinetic energy lost with the
 /// mass (column_kinetic_loss_term). Keeping only this term gives the orifice-plate
-/// correction (docs/theory.md).
+/// correction (docs/reports/derivations.md).
 template <class T>
 T kinetic_rate_mass_loss(const scene<T>& s, const discharge_state<T>& x) {
     const auto c = bare_point(s, x.mass);

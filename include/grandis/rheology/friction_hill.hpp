@@ -6,7 +6,7 @@
 // edge outwards, p(r) = p_o e^{2 mu (r - R_o) / h}, and the piston's load fixes p_o:
 //   P pi R_s^2 = p_o pi R_o^2 + integral_{R_o}^{R_s} p(r) 2 pi r dr.
 // The orifice sees p_o / P, which is 1 for a thick layer (or no friction) and falls like
-// (mu R_s / h) e^{-2 mu (R_s - R_o) / h} as the layer thins. docs/theory.md, "Variant D".
+// (mu R_s / h) e^{-2 mu (R_s - R_o) / h} as the layer thins. docs/reports/final_stage.md, "Variant D".
 //
 //   double share = grandis::rheology::friction_hill_pressure_ratio(0.006, 0.003, 0.002, 0.5);
 
