@@ -26,7 +26,8 @@ cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS
 cmake --build build/sanitize -j"$jobs"
 # The fast suite (ctest -L fast: every part of the library, the DEM, its files and the CLI)
 # under the sanitizers; the slow tests (sweeps of thousands of scenes, long DEM runs, the
-# packages) ran above in the release build.
+# packages) and the discharge models' property sweeps (GRANDIS_UNSANITIZED_TESTS in
+# tests/CMakeLists.txt) ran above in the release build.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build/sanitize --output-on-failure -j"$jobs" -L fast -LE package
 

@@ -8,7 +8,7 @@ add_dependencies(test_cli grandis_cli)
 grandis_add_test(test_predict_input SOURCES test_predict_input.cpp)
 target_compile_definitions(test_predict_input PRIVATE GRANDIS_CLI="$<TARGET_FILE:grandis_cli>")
 if(GRANDIS_SANITIZE)
-    target_compile_definitions(test_predict_input PRIVATE GRANDIS_PROPERTY_SCENES=200)
+    target_compile_definitions(test_predict_input PRIVATE GRANDIS_PROPERTY_SCENES=80)
 endif()
 add_dependencies(test_predict_input grandis_cli)
 # The example and benchmark programs' contract (--help, --out, flags named in errors) and

@@ -1,6 +1,6 @@
 // rheology/friction_hill.hpp: the friction hill's orifice pressure p_o / P.
 //
-// Property tests over 2000 seeded layers: R_s 4-50 mm (log-uniform), R_o / R_s 0-0.8,
+// Property tests over 2000 seeded layers (400 under the sanitizers): R_s 4-50 mm (log-uniform), R_o / R_s 0-0.8,
 // h 0.05 mm-1 m (log-uniform), mu 0-1 (0 in one draw of ten), so u = 2 mu (R_s - R_o) / h
 // runs from 0 to about 1600 (the identity is checked up to u = 700; p_o / P underflows to 0
 // near 740):
@@ -26,6 +26,11 @@ using grandis_test::log_uniform;
 using grandis_test::uniform;
 
 namespace {
+#ifdef GRANDIS_SANITIZE_BUILD
+constexpr int layers = 400;  // the adaptive quadrature is slow under ASan/UBSan
+#else
+constexpr int layers = 2000;
+#endif
 struct layer {
     double rs, ro, h, mu;
 };
@@ -41,7 +46,7 @@ layer draw(std::mt19937_64& rng) {
 
 TEST_CASE("friction hill: the orifice pressure carries the piston's load") {
     std::mt19937_64 rng(1881);
-    for (int i = 0; i < 2000; ++i) {
+    for (int i = 0; i < layers; ++i) {
         const layer l = draw(rng);
         const double a = 2 * l.mu / l.h, u = a * (l.rs - l.ro);
         if (u > 700) continue;
