@@ -17,17 +17,18 @@ cmake --build build/release --target docs   # Doxygen: undocumented public API f
 ctest --test-dir build/release --output-on-failure -j"$jobs"
 
 echo "== sanitizer build (address, undefined)"
-# -O1 -g1 (line tables: the sanitizers' reports still name file and line): compiling the
-# instrumented tests at -O1 -g1 costs 55 % of -O2 -g's CPU time, which keeps the whole
+# -Og -g1 (line tables: the sanitizers' reports still name file and line). Instrumented,
+# -Og compiles in about half the CPU time of -O1 (the study report's test: 54 s against
+# 103 s; the balances' test: 34 s against 55 s) and the tests run as fast (the silo's DEM
+# test 9.9 s against 10.2 s; the balances' 2.4 s against 2.3 s), which keeps the whole
 # script within its 30 minutes on 2 cores.
-cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+cmake -S . -B build/sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-Og -g1 -DNDEBUG" \
       -DGRANDIS_WARNINGS_AS_ERRORS=ON -DGRANDIS_SANITIZE=ON -DGRANDIS_BUILD_TESTS=ON -DGRANDIS_BUILD_BENCHMARKS=OFF \
       -DGRANDIS_PYTHON=OFF -DGRANDIS_BUILD_SLOW_TESTS=OFF
 cmake --build build/sanitize -j"$jobs"
 # The fast suite (ctest -L fast: every part of the library, the DEM, its files and the CLI)
 # under the sanitizers; the slow tests (sweeps of thousands of scenes, long DEM runs, the
-# packages) and the discharge models' property sweeps (GRANDIS_UNSANITIZED_TESTS in
-# tests/CMakeLists.txt) ran above in the release build.
+# packages) ran above in the release build.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build/sanitize --output-on-failure -j"$jobs" -L fast -LE package
 

@@ -14,14 +14,6 @@ set(GRANDIS_SLOW_TESTS test_dynamics_sweep test_examples test_dem_settled test_d
 # disables their tests (ctest lists them as "Not Run (Disabled)"): scripts/test.sh's
 # sanitizer pass runs the fast suite only, the release pass before it runs everything.
 option(GRANDIS_BUILD_SLOW_TESTS "Build and run the tests labelled slow" ON)
-# Built and run by the release pass only, not under the sanitizers (GRANDIS_SANITIZE=ON):
-# property sweeps of the discharge models over seeded scenes, arithmetic on std::array states
-# through the code of dynamics/ that test_dynamics_models, _solvers, _inertial, _arrest,
-# _quadrature, _cvode, _rate_dependent and _cli run under ASan and UBSan. Instrumented, these
-# six took about 250 s of CPU to compile (2 to 2.5 times their release build) and under 5 s
-# to run: the sanitizers would check the same lines again on other numbers.
-set(GRANDIS_UNSANITIZED_TESTS test_dynamics_balances test_dynamics_state_size test_dynamics_automatic
-    test_dynamics_random_scenes test_dynamics_multiprecision test_dynamics_wide_scenes)
 
 function(grandis_add_test name)
     cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -31,10 +23,6 @@ function(grandis_add_test name)
     add_test(NAME ${name} COMMAND ${name})
     if(ARG_TIMEOUT)
         set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
-    endif()
-    if(GRANDIS_SANITIZE AND name IN_LIST GRANDIS_UNSANITIZED_TESTS)
-        set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
-        set_tests_properties(${name} PROPERTIES DISABLED TRUE)
     endif()
     if(name IN_LIST GRANDIS_SLOW_TESTS)
         list(APPEND ARG_LABELS slow)
