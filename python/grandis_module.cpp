@@ -31,6 +31,8 @@
 #include <vector>
 
 #include <grandis/core/csv.hpp>
+#include <grandis/core/scene_parameters.hpp>
+#include <grandis/core/validation.hpp>
 #include <grandis/dem/silo.hpp>
 #include <grandis/dynamics/discharge.hpp>
 #include <grandis/energy/final_stage.hpp>
@@ -96,32 +98,50 @@ struct field {
     std::function<double&(Target&)> ref;
 };
 
+/// The scene's keywords, from its table (core/scene_parameters.hpp): the API names, their
+/// descriptions with unit and range, in the table's order.
 const std::vector<field<scene<double>>>& scene_fields() {
     using S = scene<double>;
-    static const std::vector<field<S>> f = {
-        {"silo_diameter", "D_s (m)", [](S& s) -> double& { return s.silo.silo_diameter; }},
-        {"orifice_diameter", "D_o (m)", [](S& s) -> double& { return s.silo.orifice_diameter; }},
-        {"grain_diameter", "d (m)", [](S& s) -> double& { return s.grains.diameter; }},
-        {"material_density", "rho (kg/m^3)", [](S& s) -> double& { return s.grains.material_density; }},
-        {"packing_fraction", "phi, in (0, 0.74]", [](S& s) -> double& { return s.grains.packing_fraction; }},
-        {"friction", "particle-particle mu", [](S& s) -> double& { return s.grains.friction; }},
-        {"wall_friction", "particle-wall mu_wall", [](S& s) -> double& { return s.grains.wall_friction; }},
-        {"young_modulus", "Y (Pa)", [](S& s) -> double& { return s.grains.young_modulus; }},
-        {"poisson_ratio", "nu, in (-1, 0.5)", [](S& s) -> double& { return s.grains.poisson_ratio; }},
-        {"restitution", "e, in (0, 1]", [](S& s) -> double& { return s.grains.restitution; }},
-        {"piston_mass", "M_p (kg); 0: free discharge", [](S& s) -> double& { return s.piston_mass; }},
-        {"gravity", "g (m/s^2)", [](S& s) -> double& { return s.gravity; }},
-        {"k", "Beverloo k, D_e = D_o - k d", [](S& s) -> double& { return s.constants.k; }},
-        {"beta", "orifice correction of Eq. (eq-walters2)", [](S& s) -> double& { return s.constants.beta; }},
-        {"mu_o", "quasistatic effective friction", [](S& s) -> double& { return s.constants.mu_o; }},
-        {"alpha", "stagnant-cone constant (Eq. wd)", [](S& s) -> double& { return s.constants.alpha; }},
-        {"gamma", "piston slip factor (Eq. eq:wd3)", [](S& s) -> double& { return s.constants.gamma; }},
-        {"tan_delta", "tan(delta) of the Walters model", [](S& s) -> double& { return s.constants.tan_delta; }},
-        {"beverloo_C", "Beverloo C", [](S& s) -> double& { return s.constants.beverloo_C; }},
-        {"chi", "prefactor of Eq. (eq:scaling)", [](S& s) -> double& { return s.constants.chi; }},
-        {"outlet_density_ratio", "rho_o / rho_b, in (0, 1]", [](S& s) -> double& { return s.constants.outlet_density_ratio; }},
-    };
+    static const std::vector<std::string> docs = [] {
+        std::vector<std::string> d;
+        for (const auto& p : scene_parameters) d.push_back(p.description_text() + ", in " + p.range_text());
+        return d;
+    }();
+    static const std::vector<field<S>> f = [] {
+        std::vector<field<S>> v;
+        for (std::size_t i = 0; i < scene_parameters.size(); ++i) {
+            const std::string_view name = scene_parameters[i].name;  // a string literal: NUL-terminated
+            v.push_back({name.data(), docs[i].c_str(), [name](S& s) -> double& { return *scene_field(s, name); }});
+        }
+        return v;
+    }();
     return f;
+}
+
+/// grandis.scene_parameters(): the table as a list of dicts.
+py::list scene_parameter_list() {
+    py::list out;
+    const scene<double> defaults{};
+    for_each_scene_parameter(defaults, [&](const scene_parameter& p, double value) {
+        py::dict d;
+        d["name"] = std::string(p.name);
+        d["flag"] = "--" + std::string(p.flag);
+        d["key"] = std::string(p.key);
+        d["key_with_unit"] = p.key_with_unit();
+        d["unit"] = std::string(p.unit);
+        d["lower"] = p.lower;
+        d["lower_closed"] = p.lower_closed;
+        d["upper"] = p.upper;
+        d["upper_closed"] = p.upper_closed;
+        d["range"] = p.range_text();
+        d["theory"] = (p.use & used_by_theory) != 0;
+        d["dem"] = (p.use & used_by_dem) != 0;
+        d["physical"] = (p.use & physical) != 0;
+        d["default"] = value;
+        d["description"] = p.description_text();
+        out.append(d);
+    });
+    return out;
 }
 
 /// The name of a Python object's type, for messages.
@@ -1632,6 +1652,10 @@ PYBIND11_MODULE(_grandis, m) {
                  return elementwise(mass, [&law](double m) { return law(m); });
              },
              py::arg("mass"));
+    m.def("scene_parameters", &scene_parameter_list,
+          "The scene's parameters, one dict each (name, flag, key, key_with_unit, unit, lower, lower_closed, upper,\n"
+          "upper_closed, range, theory, dem, physical, default, description): the table the program's flags, the\n"
+          "JSON keys, the study files and these keywords are made from.");
     py::class_<analysis::fitted_parameter>(m, "FittedParameter", "An estimate with its standard error and 95 % interval.")
         .def_readonly("value", &analysis::fitted_parameter::value)
         .def_readonly("standard_error", &analysis::fitted_parameter::standard_error)

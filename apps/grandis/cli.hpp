@@ -25,6 +25,7 @@
 #include <grandis/core/error.hpp>
 #include <grandis/core/files.hpp>
 #include <grandis/core/parameters.hpp>
+#include <grandis/core/scene_parameters.hpp>
 #include <grandis/study/json.hpp>
 
 namespace grandis::cli {
@@ -172,44 +173,29 @@ private:
     std::vector<std::string> given_;
 };
 
-/// API parameter names (as in grandis::invalid_parameter) -> command-line flags.
+/// API parameter names (as in grandis::invalid_parameter) -> command-line flags: the scene's
+/// from its table (core/scene_parameters.hpp), and the inputs that are not scene fields.
 inline std::string flag_for_parameter(const std::string& parameter) {
-    static const std::map<std::string, std::string> flags = {
-        {"silo_diameter", "--Ds"},        {"orifice_diameter", "--Do"},    {"grain_diameter", "--d"},
-        {"material_density", "--rho"},    {"packing_fraction", "--packing-fraction"},
-        {"piston_mass", "--Mp"},          {"initial_mass", "--M0"},        {"k", "--k"},
-        {"beta", "--beta"},               {"mu_o", "--mu-o"},              {"alpha", "--alpha"},
-        {"gamma", "--gamma"},             {"tan_delta", "--tan-delta"},    {"wall_friction", "--mu-wall"},
-        {"friction", "--mu"},             {"beverloo_C", "--C"},           {"chi", "--chi"},
-        {"young_modulus", "--Y"},         {"poisson_ratio", "--nu"},       {"restitution", "--e"},
-        {"gravity", "--g"},               {"outlet_density_ratio", "--outlet-density-ratio"},
-        {"tan_phi", "--mu-wall"},         {"piston_end_height", "--piston-end-height"},
-    };
-    auto it = flags.find(parameter);
-    return it == flags.end() ? parameter : it->second;
+    if (const auto* p = find_scene_parameter(parameter)) return "--" + std::string(p->flag);
+    static const std::map<std::string, std::string> others = {
+        {"initial_mass", "--M0"}, {"tan_phi", "--mu-wall"}, {"piston_end_height", "--piston-end-height"}};
+    auto it = others.find(parameter);
+    return it == others.end() ? parameter : it->second;
 }
 
-/// The scene flags shared by predict, discharge and dem. initial_mass is M0 (kg).
+/// Registers the flag of each scene parameter whose `use` has a bit of `uses`, in the
+/// table's order, bound to its field of s; after piston_mass, M0 when initial_mass is given.
+inline void add_scene_parameter_flags(options& o, scene<double>& s, unsigned uses, double* initial_mass = nullptr) {
+    for_each_scene_parameter(s, [&](const scene_parameter& p, double& field) {
+        if (!(p.use & uses)) return;
+        o.add(std::string(p.flag), field, std::string(p.unit), p.description_text());
+        if (p.name == "piston_mass" && initial_mass) o.add("M0", *initial_mass, "kg", "initial mass of grains in the silo");
+    });
+}
+
+/// The scene flags shared by predict and discharge: every parameter of the theory, and M0 (kg).
 inline void add_scene_flags(options& o, scene<double>& s, double& initial_mass) {
-    o.add("Ds", s.silo.silo_diameter, "m", "silo diameter D_s");
-    o.add("Do", s.silo.orifice_diameter, "m", "orifice diameter D_o");
-    o.add("d", s.grains.diameter, "m", "grain diameter d");
-    o.add("rho", s.grains.material_density, "kg/m^3", "grain material density rho");
-    o.add("packing-fraction", s.grains.packing_fraction, "1", "packing fraction phi (rho_b = rho phi)");
-    o.add("Mp", s.piston_mass, "kg", "piston mass M_p (0: free discharge)");
-    o.add("M0", initial_mass, "kg", "initial mass of grains in the silo");
-    o.add("g", s.gravity, "m/s^2", "gravity");
-    auto& c = s.constants;
-    o.add("k", c.k, "1", "Beverloo constant k (D_e = D_o - k d)");
-    o.add("beta", c.beta, "1", "orifice correction beta of " + equation_ref("eq-walters2"));
-    o.add("mu-o", c.mu_o, "1", "quasistatic effective friction mu_o");
-    o.add("alpha", c.alpha, "1", "stagnant-cone constant alpha (the convention of " + equation_ref("wd") + ")");
-    o.add("gamma", c.gamma, "1", "piston slip factor gamma of " + equation_ref("eq:wd3"));
-    o.add("tan-delta", c.tan_delta, "1", "tan(delta), internal friction of the Walters model");
-    o.add("mu-wall", s.grains.wall_friction, "1", "particle-wall friction (tan(phi) by Jenike's rule)");
-    o.add("C", c.beverloo_C, "1", "Beverloo constant C");
-    o.add("chi", c.chi, "1", "prefactor chi of the empirical final rate, " + equation_ref("eq:scaling"));
-    o.add("outlet-density-ratio", c.outlet_density_ratio, "1", "rho_o / rho_b");
+    add_scene_parameter_flags(o, s, used_by_theory, &initial_mass);
 }
 
 /// The --closure flag shared by the subcommands that evaluate Eq. (diff).

@@ -17,8 +17,7 @@ inline std::string dem_flag(const std::string& parameter) {
         {"grains", "--grains"},       {"threads", "--threads"},           {"dt", "--dt"},
         {"t_max", "--t-max"},         {"vtk_every", "--vtk-every"},       {"checkpoint_every", "--checkpoint-every"},
         {"polydispersity", "--polydispersity"}, {"ke_threshold", "--ke-threshold"},
-        {"sample_interval", "--sample-interval"}, {"grain_diameter", "--d"},
-        {"piston_mass", "--Mp"},      {"progress_every", "--progress-every"},
+        {"sample_interval", "--sample-interval"}, {"progress_every", "--progress-every"},
         {"seed", "--seed"},           {"limit_force", "--limit-force"},   {"reinsert", "--reinsert"},
         {"settle_time", "--settle-time"}, {"discharge_time", "--t-max"}, {"piston_settle_time", "--piston-settle-time"},
         {"print_interval", "--sample-interval"}, {"static_window", "--static-window"},
@@ -45,18 +44,7 @@ struct dem_scene {
     /// Registers the scene flags; their defaults are the current values of `config`.
     /// fixed_discharge: --t-max is a fixed discharge time (a LIGGGHTS deck), not a limit.
     void add_flags(options& o, bool fixed_discharge = false) {
-        auto& s = config.physics;
-        o.add("Ds", s.silo.silo_diameter, "m", "silo diameter D_s");
-        o.add("Do", s.silo.orifice_diameter, "m", "orifice diameter D_o");
-        o.add("d", s.grains.diameter, "m", "mean grain diameter d");
-        o.add("rho", s.grains.material_density, "kg/m^3", "grain material density rho");
-        o.add("Mp", s.piston_mass, "kg", "piston mass M_p (0: free discharge)");
-        o.add("g", s.gravity, "m/s^2", "gravity");
-        o.add("Y", s.grains.young_modulus, "Pa", "Young modulus Y");
-        o.add("nu", s.grains.poisson_ratio, "1", "Poisson ratio nu");
-        o.add("e", s.grains.restitution, "1", "restitution coefficient e");
-        o.add("mu", s.grains.friction, "1", "particle-particle friction mu");
-        o.add("mu-wall", s.grains.wall_friction, "1", "particle-wall friction (side wall, base, piston)");
+        add_scene_parameter_flags(o, config.physics, used_by_dem);
         o.add("grains", grains, "count", "number of grains");
         o.add("polydispersity", config.polydispersity, "1", "radii uniform in r (1 +- p)");
         o.add("dt", config.dt, "s", "time step (0: 0.75 of the safe limit from the Rayleigh and Hertz times)");

@@ -153,15 +153,15 @@ int run_predict(int argc, char** argv) {
             }
             undefined += "]";
             cli::json_object j;
-            j.add("Ds", s.silo.silo_diameter).add("Do", s.silo.orifice_diameter).add("d", s.grains.diameter)
-                .add("rho", s.grains.material_density).add("packing_fraction", s.grains.packing_fraction)
-                .add("Mp", s.piston_mass).add("M0", initial_mass).add("closure", closure_name).add("rho_b", bulk_density(s))
+            // every parameter of the theory, keyed as in core/scene_parameters.hpp
+            for_each_scene_parameter(s, [&](const scene_parameter& sp, double field) {
+                if (sp.use & used_by_theory) j.add(std::string(sp.key), field);
+            });
+            j.add("M0", initial_mass).add("closure", closure_name).add("rho_b", bulk_density(s))
                 .add("De", effective_orifice_diameter(s)).add("column_height", z0)
                 .add("B", w.B).add("tan_phi", w.tan_phi).add("P", p)
                 .add("sigma_zz_base", pr.sigma_zz_base).add("sigma_rr_mean", pr.sigma_rr_mean)
-                .add("Q_beverloo", q_bev).add("Q_hagen", q_hagen)
-                .add("mu_o", s.constants.mu_o).add("alpha", s.constants.alpha).add("beta", s.constants.beta)
-                .add("gamma", s.constants.gamma);
+                .add("Q_beverloo", q_bev).add("Q_hagen", q_hagen);
             // a frictionless wall has no tall-column limit: no Q_ini (as Q_ini_hagen_closure where that closure does not apply)
             if (q_ini) j.add("Q_ini", q_ini->flow_rate).add("Q_ini_flowing", q_ini->flowing);
             j.add("Q_ini_tall_column_limit", q_ini.has_value());

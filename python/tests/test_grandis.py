@@ -39,14 +39,8 @@ EXAMPLES = os.environ.get("GRANDIS_EXAMPLES",
                           os.path.join(os.path.dirname(__file__), "..", "examples"))
 
 # Scene keyword -> flag of `grandis predict` / `grandis discharge`.
-FLAGS = {
-    "silo_diameter": "--Ds", "orifice_diameter": "--Do", "grain_diameter": "--d",
-    "material_density": "--rho", "packing_fraction": "--packing-fraction",
-    "piston_mass": "--Mp", "gravity": "--g", "k": "--k", "beta": "--beta", "mu_o": "--mu-o",
-    "alpha": "--alpha", "gamma": "--gamma", "tan_delta": "--tan-delta",
-    "wall_friction": "--mu-wall", "beverloo_C": "--C", "chi": "--chi",
-    "outlet_density_ratio": "--outlet-density-ratio",
-}
+# The program's flag of each theory parameter, from the one table (core/scene_parameters.hpp).
+FLAGS = {p["name"]: p["flag"] for p in grandis.scene_parameters() if p["theory"]}
 
 
 def relative(a, b):
@@ -610,6 +604,42 @@ class Study(unittest.TestCase):
                     self.assertEqual(e["difference"]["value"], 0)
             with self.assertRaisesRegex(grandis.InvalidParameter, "reference"):
                 grandis.study_report(self.RESULTS, reference="nope")
+
+
+class ParameterTable(unittest.TestCase):
+    """Every scene parameter of the table (grandis.scene_parameters(), core/scene_parameters.hpp)
+    round-trips through its Python keyword, the program's flag and its JSON key, and a value
+    outside its range is refused naming it in each."""
+
+    def test_every_parameter_round_trips(self):
+        table = grandis.scene_parameters()
+        self.assertEqual([p["name"] for p in table], list(grandis.Scene().as_dict()))
+        for p in table:
+            with self.subTest(name=p["name"]):
+                self.assertEqual(getattr(grandis.Scene(), p["name"]), p["default"])
+                value = 0.9 * p["default"]  # inside every range and every rule between fields
+                s = grandis.Scene(**{p["name"]: value})
+                self.assertEqual(getattr(s, p["name"]), value)
+                self.assertEqual(s.as_dict()[p["name"]], value)
+                if p["theory"]:  # predict prints every parameter of the theory under its key
+                    out = cli_json("predict", p["flag"], repr(value))
+                    self.assertEqual(out[p["key"]], value)
+                self.assertIn(p["range"], getattr(grandis.Scene, p["name"]).__doc__)
+
+    def test_a_value_outside_the_range_is_refused_naming_the_parameter(self):
+        for p in grandis.scene_parameters():
+            bad = p["lower"] - 1 if p["lower_closed"] else p["lower"]
+            with self.subTest(name=p["name"], value=bad):
+                with self.assertRaises(grandis.InvalidParameter) as cm:
+                    grandis.Scene(**{p["name"]: bad})
+                self.assertEqual(cm.exception.parameter, p["name"])
+                self.assertEqual(cm.exception.valid_range, p["range"])
+                command = "predict" if p["theory"] else "dem"
+                out = subprocess.run([CLI, command, p["flag"], repr(bad)], capture_output=True, text=True)
+                self.assertEqual(out.returncode, 2)
+                self.assertEqual(out.stdout, "")
+                self.assertIn(p["flag"] + " = ", out.stderr)
+                self.assertIn(p["range"], out.stderr)
 
 
 class Fit(unittest.TestCase):

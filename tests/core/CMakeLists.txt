@@ -12,3 +12,6 @@ grandis_add_test(test_csv SOURCES test_csv.cpp)
 # The paper's labels and printed numbers (core/equations.hpp) against docs/theory.md's label map.
 grandis_add_test(test_equations SOURCES test_equations.cpp)
 target_compile_definitions(test_equations PRIVATE GRANDIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The scene's parameter table (core/scene_parameters.hpp): every field once, unique names,
+# flags and keys, each field's range in validate(), the checkpoint's order.
+grandis_add_test(test_scene_parameters SOURCES test_scene_parameters.cpp)

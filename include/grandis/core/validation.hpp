@@ -17,6 +17,7 @@
 #include <grandis/core/error.hpp>
 #include <grandis/core/math.hpp>
 #include <grandis/core/parameters.hpp>
+#include <grandis/core/scene_parameters.hpp>
 
 namespace grandis {
 
@@ -57,28 +58,16 @@ struct scale_factor {
     std::string_view unit;
 };
 
-/// The reference value of each parameter a scale can name (the paper's reference silo).
+/// The reference value of each parameter a scale can name (the paper's reference silo,
+/// M0 = 0.5 kg); 1 for another name.
 inline double reference_value(std::string_view name) {
-    const scene<double> r;
-    if (name == "silo_diameter") return r.silo.silo_diameter;
-    if (name == "orifice_diameter") return r.silo.orifice_diameter;
-    if (name == "grain_diameter") return r.grains.diameter;
-    if (name == "material_density") return r.grains.material_density;
-    if (name == "packing_fraction") return r.grains.packing_fraction;
-    if (name == "wall_friction") return r.grains.wall_friction;
-    if (name == "piston_mass") return r.piston_mass;
     if (name == "initial_mass") return 0.5;
-    if (name == "gravity") return r.gravity;
-    if (name == "k") return r.constants.k;
-    if (name == "beta") return r.constants.beta;
-    if (name == "mu_o") return r.constants.mu_o;
-    if (name == "alpha") return r.constants.alpha;
-    if (name == "gamma") return r.constants.gamma;
-    if (name == "tan_delta") return r.constants.tan_delta;
-    if (name == "beverloo_C") return r.constants.beverloo_C;
-    if (name == "chi") return r.constants.chi;
-    if (name == "outlet_density_ratio") return r.constants.outlet_density_ratio;
-    return 1;
+    double value = 1;
+    const scene<double> r;
+    for_each_scene_parameter(r, [&](const scene_parameter& p, double field) {
+        if (p.name == name) value = field;
+    });
+    return value;
 }
 
 /// Requires lo <= constant prod value_i^power_i <= hi, evaluated in logarithms (it may
@@ -149,35 +138,17 @@ inline constexpr prevalidated_t prevalidated{};
 template <class T>
 void validate(const scene<T>& s) {
     using detail::require_finite;
-    using detail::require_non_negative;
-    using detail::require_positive;
     const auto v = [](const T& x) { return math::to_double(x); };
 
+    // Each field in its own range (core/scene_parameters.hpp), in the table's order.
+    for_each_scene_parameter(s, [&](const scene_parameter& p, const T& field) {
+        const double x = v(field);
+        require_finite(p.name, x);
+        if (!p.contains(x)) throw invalid_parameter(p.name, x, p.range_text());
+    });
     const double ds = v(s.silo.silo_diameter), d0 = v(s.silo.orifice_diameter), d = v(s.grains.diameter);
-    require_positive("silo_diameter", ds, "m");
-    require_positive("orifice_diameter", d0, "m");
-    require_positive("grain_diameter", d, "m");
-
-    require_positive("material_density", v(s.grains.material_density), "kg/m^3");
     const double phi = v(s.grains.packing_fraction);
-    require_finite("packing_fraction", phi);
-    if (!(phi > 0 && phi <= 0.74)) throw invalid_parameter("packing_fraction", phi, "(0, 0.74]");
-
-    require_non_negative("friction", v(s.grains.friction), "");
-    require_non_negative("wall_friction", v(s.grains.wall_friction), "");
-    require_positive("young_modulus", v(s.grains.young_modulus), "Pa");
-    const double nu = v(s.grains.poisson_ratio);
-    require_finite("poisson_ratio", nu);
-    if (!(nu > -1 && nu < 0.5)) throw invalid_parameter("poisson_ratio", nu, "(-1, 0.5)");
-    const double e = v(s.grains.restitution);
-    require_finite("restitution", e);
-    if (!(e > 0 && e <= 1)) throw invalid_parameter("restitution", e, "(0, 1]");
-
-    require_non_negative("piston_mass", v(s.piston_mass), "kg");
-    require_positive("gravity", v(s.gravity), "m/s^2");
-
     const auto& c = s.constants;
-    require_non_negative("k", v(c.k), "");
     // The orifice lies in (k d, D_s). Where that interval is not empty the orifice is
     // named; where it is (k d >= D_s), no orifice fits: the silo is named if it is narrower
     // than the orifice, else the grains (or k, whichever is further from the reference).
@@ -212,17 +183,6 @@ void validate(const scene<T>& s) {
         if (blame_k) throw invalid_parameter("k", k, r);
         throw invalid_parameter("grain_diameter", d, r);
     }
-    require_non_negative("beta", v(c.beta), "");
-    require_non_negative("mu_o", v(c.mu_o), "");
-    require_non_negative("alpha", v(c.alpha), "");
-    require_non_negative("gamma", v(c.gamma), "");
-    require_positive("tan_delta", v(c.tan_delta), "");
-    require_positive("beverloo_C", v(c.beverloo_C), "");
-    require_positive("chi", v(c.chi), "");
-    const double ro = v(c.outlet_density_ratio);
-    require_finite("outlet_density_ratio", ro);
-    if (!(ro > 0 && ro <= 1)) throw invalid_parameter("outlet_density_ratio", ro, "(0, 1]");
-
     // Inputs finite one by one can still overflow together (D_s = 1e308 m): the model's
     // derived scales must be finite too. Each names the input furthest from the reference.
     using detail::require_scale;
@@ -256,36 +216,37 @@ const scene<T>& checked_scene(const scene<T>& s, const T& initial_mass) {
 /// name of the first that is not a finite number, or an empty string when all are.
 using finiteness_check = std::function<std::string(const scene<double>&, double initial_mass)>;
 
-/// The inputs require_finite_results can name: every positive parameter of a scene and M0.
+/// The field of a scene named `name` (a scene_parameter's API name), or nullptr.
+inline double* scene_field(scene<double>& s, std::string_view name) {
+    double* out = nullptr;
+    for_each_scene_parameter(s, [&](const scene_parameter& p, double& field) {
+        if (p.name == name) out = &field;
+    });
+    return out;
+}
+
+/// An input require_finite_results can name: a parameter of the theory, or M0.
 struct scene_input {
     std::string_view name;  ///< as spelled in the API (invalid_parameter)
-    std::string_view unit;  ///< its SI unit, for the message
-    double& (*field)(scene<double>&, double& initial_mass);  ///< the input in a scene (or M0)
+    std::string_view unit;  ///< its SI unit, for the message ("" for a number)
+    /// The input in a scene (or M0).
+    [[nodiscard]] double& field(scene<double>& s, double& initial_mass) const {
+        return name == "initial_mass" ? initial_mass : *scene_field(s, name);
+    }
 };
 
-/// Every input require_finite_results can name, with its unit and where it sits in a scene.
+/// Every input require_finite_results can name: the theory's parameters
+/// (core/scene_parameters.hpp) and M0, after the piston mass.
 inline const std::vector<scene_input>& scene_inputs() {
-    using S = scene<double>;
-    static const std::vector<scene_input> inputs = {
-        {"silo_diameter", "m", [](S& s, double&) -> double& { return s.silo.silo_diameter; }},
-        {"orifice_diameter", "m", [](S& s, double&) -> double& { return s.silo.orifice_diameter; }},
-        {"grain_diameter", "m", [](S& s, double&) -> double& { return s.grains.diameter; }},
-        {"material_density", "kg/m^3", [](S& s, double&) -> double& { return s.grains.material_density; }},
-        {"packing_fraction", "", [](S& s, double&) -> double& { return s.grains.packing_fraction; }},
-        {"wall_friction", "", [](S& s, double&) -> double& { return s.grains.wall_friction; }},
-        {"piston_mass", "kg", [](S& s, double&) -> double& { return s.piston_mass; }},
-        {"initial_mass", "kg", [](S&, double& m) -> double& { return m; }},
-        {"gravity", "m/s^2", [](S& s, double&) -> double& { return s.gravity; }},
-        {"k", "", [](S& s, double&) -> double& { return s.constants.k; }},
-        {"beta", "", [](S& s, double&) -> double& { return s.constants.beta; }},
-        {"mu_o", "", [](S& s, double&) -> double& { return s.constants.mu_o; }},
-        {"alpha", "", [](S& s, double&) -> double& { return s.constants.alpha; }},
-        {"gamma", "", [](S& s, double&) -> double& { return s.constants.gamma; }},
-        {"tan_delta", "", [](S& s, double&) -> double& { return s.constants.tan_delta; }},
-        {"beverloo_C", "", [](S& s, double&) -> double& { return s.constants.beverloo_C; }},
-        {"chi", "", [](S& s, double&) -> double& { return s.constants.chi; }},
-        {"outlet_density_ratio", "", [](S& s, double&) -> double& { return s.constants.outlet_density_ratio; }},
-    };
+    static const std::vector<scene_input> inputs = [] {
+        std::vector<scene_input> v;
+        for (const auto& p : scene_parameters) {
+            if (!(p.use & used_by_theory)) continue;
+            v.push_back({p.name, p.unit == "1" ? std::string_view() : p.unit});
+            if (p.name == "piston_mass") v.push_back({"initial_mass", "kg"});
+        }
+        return v;
+    }();
     return inputs;
 }
 

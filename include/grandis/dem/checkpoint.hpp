@@ -17,6 +17,7 @@
 #include <type_traits>
 
 #include <grandis/core/error.hpp>
+#include <grandis/core/scene_parameters.hpp>
 #include <grandis/dem/contact.hpp>
 #include <grandis/dem/io.hpp>
 #include <grandis/dem/outputs.hpp>
@@ -29,20 +30,11 @@ namespace grandis::dem {
 /// a restart must give the same values (the names are invalid_parameter's).
 template <class Config, class F>
 void silo_scene_fields(Config& c, F&& f) {
-    auto& p = c.physics;
-    auto& g = p.grains;
-    f("silo_diameter", p.silo.silo_diameter);
-    f("orifice_diameter", p.silo.orifice_diameter);
-    f("grain_diameter", g.diameter);
-    f("material_density", g.material_density);
-    f("packing_fraction", g.packing_fraction);
-    f("friction", g.friction);
-    f("wall_friction", g.wall_friction);
-    f("young_modulus", g.young_modulus);
-    f("poisson_ratio", g.poisson_ratio);
-    f("restitution", g.restitution);
-    f("piston_mass", p.piston_mass);
-    f("gravity", p.gravity);
+    // the physical parameters of the scene, in the table's order (core/scene_parameters.hpp;
+    // the names are string literals there, so name.data() ends in a NUL)
+    for_each_scene_parameter(c.physics, [&f](const scene_parameter& p, auto& field) {
+        if (p.use & physical) f(p.name.data(), field);
+    });
     f("grains", c.grains);
     f("polydispersity", c.polydispersity);
     f("skin", c.skin);

@@ -182,7 +182,6 @@ private:
             fail("field " + shown(key) + " is given twice on this line (" + shown(key) + "=" + shown(text) + " again)");
         line_keys_.push_back(key);
         auto& c = g.cfg;
-        auto& gr = c.physics.grains;
         if (key == "seeds") {
             g.seeds.clear();
             std::size_t b = 0;
@@ -209,15 +208,34 @@ private:
             else fail("field energy_balance = '" + shown(text) + "' is invalid: valid values are on, off");
             return;
         }
-        static const char* const known[] = {"Ds", "Do", "d", "rho", "grains", "Y", "nu", "e", "mu", "mu_wall",
-                                            "polydispersity", "dt", "t_max", "sample_interval", "ke_threshold",
-                                            "stall_time", "settle_max_time", "load_overlap_fraction",
-                                            "piston_end_height"};
-        if (std::find(std::begin(known), std::end(known), key) == std::end(known))
-            fail("unknown field '" + shown(key) +
-                 "' (Ds, Do, d, rho, grains, seeds, Y, nu, e, mu, mu_wall, polydispersity, dt, t_max, sample_interval, "
-                 "ke_threshold, stall_time, settle_max_time, load_overlap_fraction, piston_end_height, energy_balance)");
+        // the scene's DEM parameters by their keys (core/scene_parameters.hpp), but the piston's
+        // mass, which the pressures and masses lines set; then the run's settings
+        static const char* const run_fields[] = {"grains", "polydispersity", "dt", "t_max", "sample_interval",
+                                                 "ke_threshold", "stall_time", "settle_max_time",
+                                                 "load_overlap_fraction", "piston_end_height"};
+        const auto scene_key = [](const scene_parameter& p) { return (p.use & used_by_dem) && p.name != "piston_mass"; };
+        bool is_scene_key = false;
+        for (const auto& p : scene_parameters) is_scene_key = is_scene_key || (scene_key(p) && p.key == key);
+        if (!is_scene_key && std::find(std::begin(run_fields), std::end(run_fields), key) == std::end(run_fields)) {
+            std::string all;
+            for (const auto& p : scene_parameters)
+                if (scene_key(p)) (all += p.key) += ", ";
+            all += "grains, seeds";
+            for (const char* f : run_fields)
+                if (std::string_view(f) != "grains") (all += ", ") += f;
+            all += ", energy_balance";
+            fail("unknown field '" + shown(key) + "' (" + all + ")");
+        }
         const double v = number(key, text);
+        if (is_scene_key) {
+            // a positive length, density or modulus is checked here; the kernel checks the rest per point
+            for_each_scene_parameter(c.physics, [&](const scene_parameter& p, double& field) {
+                if (!scene_key(p) || p.key != key) return;
+                if (p.lower == 0 && !p.lower_closed && std::isinf(p.upper) && !(v > 0)) range(key, v, p.range_text());
+                field = v;
+            });
+            return;
+        }
         auto positive = [&](double& target, const char* unit) {
             if (!(v > 0)) range(key, v, std::string("(0, inf) ") + unit);
             target = v;
@@ -226,16 +244,7 @@ private:
             if (!(v >= 0)) range(key, v, std::string("[0, inf) ") + unit + zero);
             target = v;
         };
-        if (key == "Ds") positive(c.physics.silo.silo_diameter, "m");
-        else if (key == "Do") positive(c.physics.silo.orifice_diameter, "m");
-        else if (key == "d") positive(gr.diameter, "m");
-        else if (key == "rho") positive(gr.material_density, "kg/m^3");
-        else if (key == "Y") positive(gr.young_modulus, "Pa");
-        else if (key == "nu") gr.poisson_ratio = v;
-        else if (key == "e") gr.restitution = v;
-        else if (key == "mu") gr.friction = v;
-        else if (key == "mu_wall") gr.wall_friction = v;
-        else if (key == "polydispersity") c.polydispersity = v;
+        if (key == "polydispersity") c.polydispersity = v;
         else if (key == "dt") non_negative(c.dt, "s", " (0: the recommended step of the heaviest piston)");
         else if (key == "t_max") non_negative(c.t_max, "s", " (0: until emptied or clogged, at most 600 s)");
         else if (key == "sample_interval") positive(c.sample_interval, "s");
@@ -255,13 +264,9 @@ private:
 
 /// The study file's field for a kernel parameter (invalid_parameter::parameter()).
 inline std::string study_field(const std::string& parameter) {
-    static const std::map<std::string, std::string> fields = {
-        {"silo_diameter", "Ds"},      {"orifice_diameter", "Do"},  {"grain_diameter", "d"},
-        {"material_density", "rho"},  {"young_modulus", "Y"},      {"poisson_ratio", "nu"},
-        {"restitution", "e"},         {"friction", "mu"},          {"wall_friction", "mu_wall"},
-        {"piston_mass", "piston mass (from pressures/masses)"},    {"load_overlap_fraction", "load_overlap_fraction"}};
-    const auto it = fields.find(parameter);
-    return it != fields.end() ? it->second : parameter;
+    if (parameter == "piston_mass") return "piston mass (from pressures/masses)";
+    if (const auto* p = find_scene_parameter(parameter)) return std::string(p->key);
+    return parameter;
 }
 
 /// A study file's geometries, in the order written.
