@@ -614,6 +614,9 @@ class ParameterTable(unittest.TestCase):
     def test_every_parameter_round_trips(self):
         table = grandis.scene_parameters()
         self.assertEqual([p["name"] for p in table], list(grandis.Scene().as_dict()))
+        # the stubs' keywords (__init__.pyi, which editors read) are the table's, with its defaults
+        signature = inspect.signature(grandis.Scene).parameters
+        self.assertEqual({k: v.default for k, v in signature.items()}, {p["name"]: p["default"] for p in table})
         for p in table:
             with self.subTest(name=p["name"]):
                 self.assertEqual(getattr(grandis.Scene(), p["name"]), p["default"])
