@@ -47,11 +47,7 @@ using grandis_test::run_with_file_limit;
 const std::string scene = "dem --grains 80 --Ds 0.006 --Do 0.004 --t-max 0.15 --sample-interval 0.001 --json";
 const std::string files = " --checkpoint-every 0.02 --vtk-every 0.02";
 
-fs::path fresh_dir(const std::string& tag) {
-    const fs::path d = fs::temp_directory_path() / ("grandis_io_" + tag + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    return d;
-}
+fs::path fresh_dir(const std::string& tag) { return grandis_test::fresh_dir("io", tag); }
 
 bool has_temporary(const fs::path& dir) {
     for (const auto& name : names(dir))

@@ -24,11 +24,7 @@ using grandis_test::read_bytes;
 namespace fs = std::filesystem;
 using grandis_test::run_program;
 
-fs::path fresh_dir(const std::string& tag) {
-    const fs::path d = fs::temp_directory_path() / ("grandis_plot_" + tag + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    return d;
-}
+fs::path fresh_dir(const std::string& tag) { return grandis_test::fresh_dir("plot", tag); }
 
 const fs::path& tiny_run(bool energy) {
     static const fs::path with = fresh_dir("run"), without = fresh_dir("run_no_energy");

@@ -36,11 +36,7 @@ using grandis_test::run_program;
 const std::string scene = "dem --grains 80 --Ds 0.006 --Do 0.004 --Mp 0.01 --Y 2e8 --seed 7 --fill lattice "
                           "--polydispersity 0.08 --mu-wall 0.4 --t-max 0.05 --vtk-every 0.02 --sample-interval 0.005";
 
-fs::path fresh_dir(const std::string& tag) {
-    const fs::path d = fs::temp_directory_path() / ("grandis_scene_" + tag + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    return d;
-}
+fs::path fresh_dir(const std::string& tag) { return grandis_test::fresh_dir("scene", tag); }
 
 // The first run, made once.
 const fs::path& first_run() {

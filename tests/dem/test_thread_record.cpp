@@ -35,11 +35,7 @@ using grandis_test::run_program;
 const std::string scene =
     "dem --grains 80 --Ds 0.006 --Do 0.004 --t-max 0.1 --sample-interval 0.005 --checkpoint-every 0.05 --json";
 
-fs::path fresh_dir(const std::string& tag) {
-    const fs::path d = fs::temp_directory_path() / ("grandis_threads_" + tag + "_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    return d;
-}
+fs::path fresh_dir(const std::string& tag) { return grandis_test::fresh_dir("threads", tag); }
 
 // `grandis dem` with the environment assignments `env` (e.g. "OMP_THREAD_LIMIT=1").
 grandis_test::program_result dem(const std::string& env, const std::string& args) {

@@ -8,7 +8,17 @@
 #include <set>
 #include <string>
 
+#include <unistd.h>
+
 namespace grandis_test {
+
+/// An empty folder path of the system's temporary folder, "grandis_PREFIX_TAG_PID" (removed
+/// if it was there; not created).
+inline std::filesystem::path fresh_dir(const std::string& prefix, const std::string& tag) {
+    const auto d = std::filesystem::temp_directory_path() / ("grandis_" + prefix + "_" + tag + "_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(d);
+    return d;
+}
 
 /// The file's bytes; empty where it cannot be read.
 inline std::string read_bytes(const std::filesystem::path& path) {
