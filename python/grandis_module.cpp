@@ -550,31 +550,44 @@ discharge_out run_balance_discharge(const py_scene& sc, const py::object& initia
 
 // ---- DEM ---------------------------------------------------------------------------------
 
+/// The float keywords of SiloConfig: the scene's DEM parameters from its table
+/// (core/scene_parameters.hpp), then the run's settings.
 const std::vector<field<dem::silo_config>>& dem_fields() {
     using C = dem::silo_config;
-    static const std::vector<field<C>> f = {
-        {"silo_diameter", "D_s (m)", [](C& c) -> double& { return c.physics.silo.silo_diameter; }},
-        {"orifice_diameter", "D_o (m)", [](C& c) -> double& { return c.physics.silo.orifice_diameter; }},
-        {"grain_diameter", "mean d (m)", [](C& c) -> double& { return c.physics.grains.diameter; }},
-        {"material_density", "rho (kg/m^3)", [](C& c) -> double& { return c.physics.grains.material_density; }},
-        {"friction", "particle-particle mu", [](C& c) -> double& { return c.physics.grains.friction; }},
-        {"wall_friction", "particle-wall mu", [](C& c) -> double& { return c.physics.grains.wall_friction; }},
-        {"young_modulus", "Y (Pa)", [](C& c) -> double& { return c.physics.grains.young_modulus; }},
-        {"poisson_ratio", "nu", [](C& c) -> double& { return c.physics.grains.poisson_ratio; }},
-        {"restitution", "e", [](C& c) -> double& { return c.physics.grains.restitution; }},
-        {"piston_mass", "M_p (kg)", [](C& c) -> double& { return c.physics.piston_mass; }},
-        {"gravity", "g (m/s^2)", [](C& c) -> double& { return c.physics.gravity; }},
-        {"polydispersity", "radii uniform in r (1 +- p)", [](C& c) -> double& { return c.polydispersity; }},
-        {"dt", "s; 0: from the Rayleigh and Hertz times", [](C& c) -> double& { return c.dt; }},
-        {"skin", "Verlet skin (m)", [](C& c) -> double& { return c.skin; }},
-        {"pour_speed", "m/s", [](C& c) -> double& { return c.pour_speed; }},
-        {"ke_threshold", "J per grain", [](C& c) -> double& { return c.ke_threshold; }},
-        {"settle_max_time", "s", [](C& c) -> double& { return c.settle_max_time; }},
-        {"sample_interval", "s between series rows", [](C& c) -> double& { return c.sample_interval; }},
-        {"t_max", "s of discharge; 0: until emptied or clogged", [](C& c) -> double& { return c.t_max; }},
-        {"stall_time", "s", [](C& c) -> double& { return c.stall_time; }},
-        {"vtk_every", "s between VTK snapshots (needs out_dir)", [](C& c) -> double& { return c.vtk_every; }},
-    };
+    static const std::vector<std::string> docs = [] {
+        std::vector<std::string> d;
+        for (const auto& p : scene_parameters)
+            if (p.use & used_by_dem) d.push_back(p.description_text() + ", in " + p.range_text());
+        return d;
+    }();
+    static const std::vector<field<C>> f = [] {
+        std::vector<field<C>> v;
+        std::size_t k = 0;
+        for (const auto& p : scene_parameters) {
+            if (!(p.use & used_by_dem)) continue;
+            const std::string_view name = p.name;  // a string literal: NUL-terminated
+            v.push_back({name.data(), docs[k++].c_str(), [name](C& c) -> double& { return *scene_field(c.physics, name); }});
+        }
+        const std::vector<field<C>> run = {
+            {"polydispersity", "radii uniform in r (1 +- p)", [](C& c) -> double& { return c.polydispersity; }},
+            {"dt", "s; 0: from the Rayleigh and Hertz times", [](C& c) -> double& { return c.dt; }},
+            {"skin", "Verlet skin (m)", [](C& c) -> double& { return c.skin; }},
+            {"pour_speed", "m/s", [](C& c) -> double& { return c.pour_speed; }},
+            {"ke_threshold", "J per grain", [](C& c) -> double& { return c.ke_threshold; }},
+            {"settle_max_time", "s", [](C& c) -> double& { return c.settle_max_time; }},
+            {"sample_interval", "s between series rows", [](C& c) -> double& { return c.sample_interval; }},
+            {"t_max", "s of discharge; 0: until emptied or clogged", [](C& c) -> double& { return c.t_max; }},
+            {"stall_time", "s", [](C& c) -> double& { return c.stall_time; }},
+            {"vtk_every", "s between VTK snapshots (needs out_dir)", [](C& c) -> double& { return c.vtk_every; }},
+            {"piston_end_height", "m: a forced discharge ends (piston_down) once the piston's face is this close to the "
+                                  "base; 0: off", [](C& c) -> double& { return c.piston_end_height; }},
+            {"characteristic_velocity", "m/s: the Hooke law's V (its spring is the secant stiffness of a Hertz impact "
+                                        "at V; read with contact_law='hooke' only)",
+             [](C& c) -> double& { return c.characteristic_velocity; }},
+        };
+        v.insert(v.end(), run.begin(), run.end());
+        return v;
+    }();
     return f;
 }
 
@@ -606,6 +619,14 @@ void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) 
         c.pour = as_bool("pour");
     } else if (key == "progress") {
         c.progress = as_bool("progress");
+    } else if (key == "contact_law") {
+        if (!py::isinstance<py::str>(v)) throw py::type_error("contact_law must be a str, got " + type_name(v));
+        const auto law = dem::contact_model_of(v.cast<std::string>());
+        if (!law)
+            raise_invalid("invalid parameter contact_law = '" + v.cast<std::string>() + "': valid range is one of " +
+                              dem::contact_model_names,
+                          "contact_law", py::reinterpret_borrow<py::object>(v), dem::contact_model_names);
+        c.contact_law = *law;
     } else if (key == "out_dir") {
         if (!py::isinstance<py::str>(v)) throw py::type_error("out_dir must be a str, got " + type_name(v));
         c.out_dir = v.cast<std::string>();
@@ -617,7 +638,7 @@ void apply_dem_extra(dem::silo_config& c, const std::string& key, py::handle v) 
         std::string names;
         for (const auto& f : dem_fields()) names += std::string(f.name) + ", ";
         throw py::type_error("SiloConfig() got an unexpected keyword argument '" + key + "'; the keywords are " + names +
-                             "grains, seed, threads, smooth_samples, reinsert, limit_force, energy_balance, pour, progress, out_dir");
+                             "grains, seed, threads, smooth_samples, reinsert, limit_force, energy_balance, pour, progress, contact_law, out_dir");
     }
 }
 
@@ -652,6 +673,7 @@ py::dict silo_config_dict(const dem::silo_config& c0) {
     d["energy_balance"] = c.energy_balance;
     d["pour"] = c.pour;
     d["progress"] = c.progress;
+    d["contact_law"] = std::string(dem::contact_model_name(c.contact_law));
     d["out_dir"] = c.out_dir;
     return d;
 }
@@ -1562,6 +1584,8 @@ PYBIND11_MODULE(_grandis, m) {
         .def_property_readonly("progress", [](const py_silo_config& p) { return p.c.progress; })
         .def_property_readonly("energy_balance", [](const py_silo_config& p) { return p.c.energy_balance; })
         .def_property_readonly("out_dir", [](const py_silo_config& p) { return p.c.out_dir; })
+        .def_property_readonly("contact_law", [](const py_silo_config& p) { return std::string(dem::contact_model_name(p.c.contact_law)); },
+                               "'hertz' (LIGGGHTS' hertz/history) or 'hooke' (hooke/history)")
         .def("as_dict", [](const py_silo_config& p) { return silo_config_dict(p.c); },
              "Every keyword and its value: SiloConfig(**c.as_dict()) == c.")
         .def("__repr__", [](const py_silo_config& p) { return silo_config_repr(p.c); })

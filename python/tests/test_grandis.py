@@ -495,6 +495,28 @@ class Dem(unittest.TestCase):
             self.assertLessEqual(np.max(np.abs(mine - theirs)) / np.max(np.abs(theirs)), 1e-9, quantity)
 
 
+    def test_hooke_law_and_the_piston_end_are_the_programs(self):
+        """contact_law='hooke' (LIGGGHTS' hooke/history, spring from characteristic_velocity)
+        and piston_end_height run the same discharge as the program's flags; a law not in
+        the library is refused naming contact_law."""
+        kw = dict(self.KW, contact_law="hooke", characteristic_velocity=0.5, piston_mass=0.05, piston_end_height=0.002)
+        cfg = grandis.SiloConfig(**kw)
+        self.assertEqual(cfg.as_dict()["contact_law"], "hooke")
+        self.assertEqual(grandis.SiloConfig(**cfg.as_dict()), cfg)
+        self.assertIn("contact_law='hooke'", repr(cfg))
+        r = cfg.run()
+        ref = cli_json("dem", "--grains", "100", "--t-max", "0.3", "--seed", "3", "--contact-law", "hooke",
+                       "--characteristic-velocity", "0.5", "--Mp", "0.05", "--piston-end-height", "0.002")
+        self.assertEqual(ref["contact_law"], "hooke")
+        for key in ("fill_height", "discharge_time", "discharged_mass", "dt"):
+            self.assertLessEqual(relative(getattr(r, key), ref[key]), 1e-12, key)
+        self.assertEqual(r.outcome, ref["outcome"])
+        hertz = grandis.SiloConfig(**dict(kw, contact_law="hertz")).run()
+        self.assertNotEqual(hertz.fill_height, r.fill_height)  # another law: another packing
+        with self.assertRaises(grandis.InvalidParameter) as cm:
+            grandis.SiloConfig(contact_law="hookean")
+        self.assertEqual(cm.exception.parameter, "contact_law")
+
     def test_interrupt_stops_the_run_with_its_series(self):
         """SIGINT during a 3000-grain run (a notebook's interrupt): the run stops after the
         current step with outcome 'interrupted', its series so far, and Python's own SIGINT
