@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iomanip>
 #include <iostream>
@@ -196,6 +197,89 @@ inline void add_scene_parameter_flags(options& o, scene<double>& s, unsigned use
 /// The scene flags shared by predict and discharge: every parameter of the theory, and M0 (kg).
 inline void add_scene_flags(options& o, scene<double>& s, double& initial_mass) {
     add_scene_parameter_flags(o, s, used_by_theory, &initial_mass);
+}
+
+/// The FILE of `--scene FILE` (or `--scene=FILE`) on the command line, if given with a
+/// value; empty under --help (the help names the flags' defaults, not the file's). A
+/// subcommand reads the file before parse(), so that the flags given override it.
+inline std::string scene_argument(int argc, char** argv) {
+    std::string path;
+    int count = 0;
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        if (arg == "--help" || arg == "-h") return {};
+        if (arg.rfind("--scene=", 0) == 0) {
+            path = arg.substr(8);
+            ++count;
+        } else if (arg == "--scene" && i + 1 < argc && std::string_view(argv[i + 1]).rfind("--", 0) != 0) {
+            path = argv[++i];
+            ++count;
+        }
+    }
+    if (count > 1) throw usage_error("flag --scene: given " + std::to_string(count) + " times; give one file");
+    return path;
+}
+
+/// `--scene FILE` of predict and discharge: a JSON object with the theory's parameters under
+/// their keys (core/scene_parameters.hpp: "Ds", "mu_wall", ...), "M0" (kg) and "closure", the
+/// keys `grandis predict --json` prints, so that its output is a scene file. Each key given
+/// sets its parameter; the flags on the command line override them. Other keys (a predict
+/// output's results) are left aside and named in one note on stderr. A file that cannot be
+/// read or is no JSON object, or a parameter that is not a finite number (closure: not
+/// "walters" or "hagen") is a usage_error naming the file, the key and the valid range.
+inline void apply_theory_scene_file(const std::string& path, scene<double>& s, double& initial_mass, std::string& closure,
+                                    const std::string& program) {
+    std::ifstream f(path);
+    if (!f) {
+        const int err = errno;
+        throw usage_error("flag --scene: cannot read '" + path + "' (" + io_reason(err) + ")");
+    }
+    std::stringstream text;
+    text << f.rdbuf();
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(text.str());
+    } catch (const nlohmann::json::parse_error& e) {
+        throw usage_error("flag --scene: '" + path + "' is not valid JSON (" + std::string(e.what()) +
+                          "): valid range is a JSON object of the scene's keys, as grandis predict --json prints");
+    }
+    if (!j.is_object())
+        throw usage_error("flag --scene: '" + path + "' holds a JSON " + std::string(j.type_name()) +
+                          ", not an object of the scene's keys");
+    auto number = [&](const std::string& key, const nlohmann::json& v) {
+        if (!v.is_number() || !std::isfinite(v.get<double>())) {
+            std::string shown_value = v.dump();
+            if (shown_value.size() > 60) shown_value = shown_value.substr(0, 57) + "...";
+            throw usage_error("flag --scene: " + path + ": field \"" + key + "\" = " + shown_value +
+                              " is invalid: valid range is a finite number");
+        }
+        return v.get<double>();
+    };
+    std::string ignored;
+    for (const auto& [key, value] : j.items()) {
+        bool used = false;
+        for_each_scene_parameter(s, [&](const scene_parameter& p, double& field) {
+            if (!(p.use & used_by_theory) || p.key != key) return;
+            field = number(key, value);
+            used = true;
+        });
+        if (key == "M0") {
+            initial_mass = number(key, value);
+            used = true;
+        } else if (key == "closure") {
+            if (!value.is_string() || (value != "walters" && value != "hagen"))
+                throw usage_error("flag --scene: " + path + ": field \"closure\" = " + value.dump() +
+                                  " is invalid: valid range is one of \"walters\", \"hagen\"");
+            closure = value.get<std::string>();
+            used = true;
+        }
+        if (!used) {
+            if (!ignored.empty()) ignored += ", ";
+            ignored += key;
+        }
+    }
+    if (!ignored.empty())
+        std::cerr << program << ": note: " << path << ": not scene keys, left aside: " << ignored << "\n";
 }
 
 /// The --closure flag shared by the subcommands that evaluate Eq. (diff).

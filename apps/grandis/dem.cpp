@@ -137,26 +137,6 @@ std::string shown(const nlohmann::json& v) {
     return text.size() <= 60 ? text : text.substr(0, 57) + "...";
 }
 
-// The FILE of `--scene FILE` (or `--scene=FILE`) on the command line, if given with a
-// value; empty under --help (the help names the flags' defaults, not the scene's).
-std::string scene_argument(int argc, char** argv) {
-    std::string path;
-    int count = 0;
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        if (arg == "--help" || arg == "-h") return {};
-        if (arg.rfind("--scene=", 0) == 0) {
-            path = arg.substr(8);
-            ++count;
-        } else if (arg == "--scene" && i + 1 < argc && std::string_view(argv[i + 1]).rfind("--", 0) != 0) {
-            path = argv[++i];
-            ++count;
-        }
-    }
-    if (count > 1) throw cli::usage_error("flag --scene: given " + std::to_string(count) + " times; give one summary");
-    return path;
-}
-
 // Sets every scene flag of `o` from the summary at `path` (the fields summary.json
 // writes, see run_dem). A file that cannot be read or parsed, a missing field or a
 // value of the wrong kind is a usage_error naming the file, the field, its value and
@@ -276,7 +256,7 @@ int run_dem(int argc, char** argv) {
               "rerun the run that wrote this summary.json (or --json output): every flag but --out, --restart and "
               "--json from its fields; flags given besides it override them");
         // The scene first, then the command line over it.
-        const std::string scene_file = scene_argument(argc, argv);
+        const std::string scene_file = cli::scene_argument(argc, argv);
         if (!scene_file.empty()) {
             const std::string version = apply_scene(scene_file, o);
             if (version != GRANDIS_VERSION_STRING)

@@ -105,6 +105,10 @@ int run_discharge(int argc, char** argv) {
                        "Defaults: the paper's reference silo, D_s = 30 d, D_o = 6 d, d = 1 mm, glass, M_p = 6 kg.");
         cli::add_scene_flags(o, s, initial_mass);
         cli::add_closure_flag(o, closure_name);
+        std::string scene_path;
+        o.add("scene", scene_path, "FILE",
+              "read the scene from this JSON file first (the parameters' keys, M0 and closure, as grandis predict "
+              "--json prints them); the flags given override it");
         o.add("model", model_name, "quasi-static|orifice-plate|inertial|auto",
               "model; auto: the cheapest whose estimated error is below --rtol");
         o.add("solver", solver_name, "auto|quadrature|cvode-bdf|cvode-adams|dopri5|rk4",
@@ -119,6 +123,8 @@ int run_discharge(int argc, char** argv) {
               "model, solver and outcome in FILE.json)");
         o.add("points", points, "1", "number of time points in --csv, >= 2");
         o.add_switch("json", json, "print one JSON object instead of the summary");
+        if (const std::string file = cli::scene_argument(argc, argv); !file.empty())
+            cli::apply_theory_scene_file(file, s, initial_mass, closure_name, "grandis discharge");
         if (!o.parse(argc, argv)) return 0;
 
         const bool hagen = cli::hagen_closure_selected(o, closure_name);

@@ -8,9 +8,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include <unistd.h>
 
 #include <grandis/grandis.hpp>
 
@@ -128,4 +133,50 @@ TEST_CASE("the program lists its subcommands; an unknown one is exit 2") {
     CHECK(u.status == 2);
     CHECK(u.out.empty());
     CHECK(u.err.find("frobnicate") != std::string::npos);
+}
+
+TEST_CASE("--scene FILE: predict's JSON is a scene file for predict and discharge; the flags given override it") {
+    const std::string dir = std::filesystem::temp_directory_path() / ("grandis_scene_file_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    const std::string flags = "--Ds 0.05 --Do 0.008 --mu-o 0.25 --Mp 12 --M0 1.5 --chi 0.3 --closure hagen";
+    const auto direct = run("predict --json " + flags);
+    REQUIRE(direct.status == 0);
+    const std::string file = dir + "/scene.json";
+    std::ofstream(file) << direct.out;
+    // its own output read back: the same output, with the results' keys noted as left aside
+    const auto again = run("predict --json --scene " + file);
+    CHECK(again.status == 0);
+    CHECK(again.out == direct.out);
+    CHECK(again.err.find("left aside: ") != std::string::npos);
+    CHECK(again.err.find("Q_ini") != std::string::npos);
+    // discharge from the same file equals discharge from the flags
+    const auto d1 = run("discharge --json --model quasi-static --scene " + file);
+    const auto d2 = run("discharge --json --model quasi-static " + flags);
+    CHECK(d1.status == 0);
+    CHECK(d1.out == d2.out);
+    // a hand-written file with a few keys; a flag on the command line wins over the file
+    std::ofstream(dir + "/few.json") << "{\"Ds\": 0.05, \"M0\": 1.5}";
+    CHECK(run("predict --json --scene " + dir + "/few.json").out == run("predict --json --Ds 0.05 --M0 1.5").out);
+    CHECK(run("predict --json --scene " + dir + "/few.json --Ds 0.04").out == run("predict --json --Ds 0.04 --M0 1.5").out);
+    // bad files: exit 2, nothing on stdout, the file and the key named
+    std::ofstream(dir + "/bad.json") << "{\"Ds\": \"wide\"}";
+    std::ofstream(dir + "/closure.json") << "{\"closure\": \"jenike\"}";
+    std::ofstream(dir + "/list.json") << "[1, 2]";
+    std::ofstream(dir + "/cut.json") << "{\"Ds\": 0.0";
+    for (const auto& [name, needle] : std::vector<std::pair<std::string, std::string>>{
+             {"bad.json", "field \"Ds\" = \"wide\" is invalid"}, {"closure.json", "field \"closure\""},
+             {"list.json", "not an object"}, {"cut.json", "is not valid JSON"}, {"missing.json", "cannot read"}}) {
+        const auto r = run("predict --scene " + dir + "/" + name);
+        CAPTURE(name);
+        CHECK(r.status == 2);
+        CHECK(r.out.empty());
+        CHECK(r.err.find(needle) != std::string::npos);
+    }
+    // an out-of-range value from a file is refused as the flag's would be
+    std::ofstream(dir + "/range.json") << "{\"packing_fraction\": 0.9}";
+    const auto r = run("predict --scene " + dir + "/range.json");
+    CHECK(r.status == 2);
+    CHECK(r.err.find("--packing-fraction = 0.9 is invalid: valid range is (0, 0.74]") != std::string::npos);
+    std::filesystem::remove_all(dir);
 }

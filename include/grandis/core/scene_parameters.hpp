@@ -33,10 +33,10 @@ struct scene_parameter {
     std::string_view key;          ///< JSON key and study-file key
     std::string_view unit;         ///< SI unit; "1" for a number
     std::string_view unit_suffix;  ///< "_m", "_kg_per_m3", ... for keys that carry the unit ("" for a number)
-    double lower;                  ///< the field's own range [lower, upper] or open ends, see the flags below
-    bool lower_closed;
-    double upper;
-    bool upper_closed;
+    double lower;                  ///< the lower end of the field's own range
+    bool lower_closed;             ///< whether the range holds its lower end ("[") or not ("(")
+    double upper;                  ///< the upper end (infinity: none)
+    bool upper_closed;             ///< whether the range holds its upper end ("]") or not (")")
     unsigned use;                  ///< parameter_use bits
     std::string_view description;  ///< what it is, with its symbol; equations as "Eq. (LABEL)"
 
