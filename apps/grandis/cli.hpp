@@ -4,6 +4,7 @@
 // Bad input is reported as one line on stderr naming the flag; the program exits 2 and
 // prints nothing on stdout. A file that cannot be written exits 3, naming the file.
 
+#include <cerrno>
 #include <charconv>
 #include <csignal>
 #include <cmath>
@@ -227,8 +228,9 @@ inline std::string scene_argument(int argc, char** argv) {
 /// output's results) are left aside and named in one note on stderr. A file that cannot be
 /// read or is no JSON object, or a parameter that is not a finite number (closure: not
 /// "walters" or "hagen") is a usage_error naming the file, the key and the valid range.
-inline void apply_theory_scene_file(const std::string& path, scene<double>& s, double& initial_mass, std::string& closure,
-                                    const std::string& program) {
+/// The JSON object in the file of `--scene` (`path`); a file that cannot be read, is no
+/// valid JSON or holds no object is a usage_error naming it, with `expected` as the valid range.
+inline nlohmann::json read_scene_json(const std::string& path, const std::string& expected) {
     std::ifstream f(path);
     if (!f) {
         const int err = errno;
@@ -240,12 +242,18 @@ inline void apply_theory_scene_file(const std::string& path, scene<double>& s, d
     try {
         j = nlohmann::json::parse(text.str());
     } catch (const nlohmann::json::parse_error& e) {
-        throw usage_error("flag --scene: '" + path + "' is not valid JSON (" + std::string(e.what()) +
-                          "): valid range is a JSON object of the scene's keys, as grandis predict --json prints");
+        throw usage_error("flag --scene: '" + path + "' is not valid JSON (damaged or truncated: " + std::string(e.what()) +
+                          "): valid range is " + expected);
     }
     if (!j.is_object())
         throw usage_error("flag --scene: '" + path + "' holds a JSON " + std::string(j.type_name()) +
-                          ", not an object of the scene's keys");
+                          ", not an object: valid range is " + expected);
+    return j;
+}
+
+inline void apply_theory_scene_file(const std::string& path, scene<double>& s, double& initial_mass, std::string& closure,
+                                    const std::string& program) {
+    const nlohmann::json j = read_scene_json(path, "a JSON object of the scene's keys, as grandis predict --json prints");
     auto number = [&](const std::string& key, const nlohmann::json& v) {
         if (!v.is_number() || !std::isfinite(v.get<double>())) {
             std::string shown_value = v.dump();

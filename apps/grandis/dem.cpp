@@ -142,23 +142,7 @@ std::string shown(const nlohmann::json& v) {
 // value of the wrong kind is a usage_error naming the file, the field, its value and
 // the valid range. Returns the grandis version that wrote it.
 std::string apply_scene(const std::string& path, cli::options& o) {
-    std::ifstream f(path);
-    if (!f) {
-        const int err = errno;
-        throw cli::usage_error("flag --scene: cannot read '" + path + "' (" + io_reason(err) + ")");
-    }
-    std::stringstream text;
-    text << f.rdbuf();
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(text.str());
-    } catch (const nlohmann::json::parse_error& e) {
-        throw cli::usage_error("flag --scene: '" + path + "' is not valid JSON (damaged or truncated: " +
-                               std::string(e.what()) + "): valid range is the summary.json of a grandis dem run");
-    }
-    if (!j.is_object())
-        throw cli::usage_error("flag --scene: '" + path + "' holds a JSON " + std::string(j.type_name()) +
-                               ", not an object: valid range is the summary.json of a grandis dem run");
+    const nlohmann::json j = cli::read_scene_json(path, "the summary.json of a grandis dem run");
     auto field = [&](const std::string& key, const std::string& range) -> const nlohmann::json& {
         if (!j.contains(key))
             throw cli::usage_error("flag --scene: " + path + ": field \"" + key + "\" is missing: valid range is " + range +
